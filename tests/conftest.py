@@ -1,0 +1,27 @@
+"""Shared fixtures: robot models are loaded once per session (they are read-only in tests)."""
+
+import pytest
+
+from tarek import RobotModel
+
+PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
+
+
+@pytest.fixture(scope="session")
+def two_link():
+    return RobotModel.load("urdf/two_link_arm.urdf")
+
+
+@pytest.fixture(scope="session")
+def planar():
+    return RobotModel.load("urdf/two_link_planar.urdf")
+
+
+@pytest.fixture(scope="session")
+def ur5():
+    return RobotModel.load("ur5")
+
+
+@pytest.fixture(scope="session")
+def panda():
+    return RobotModel.load("panda", locked_joints=PANDA_FINGERS)
