@@ -24,6 +24,25 @@ def _info(args: argparse.Namespace) -> None:
         print(f"  {name:<{width}} = {value: .6g}    ({expression})")
 
 
+DEFAULT_EXPERIMENT = "ch7_pid_test1"
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .experiment import load_experiment
+    from .results import format_summary, write_outputs
+
+    experiment = load_experiment(args.config or DEFAULT_EXPERIMENT, args.set)
+    out = Path(args.out) if args.out else Path("results") / experiment.name
+    print(f"running {experiment.file.name} -> {out}", file=sys.stderr)
+    result = experiment.run(progress=not args.quiet)
+    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    print(format_summary(summary))
+    print(f"wrote {out}/summary.json, timeseries.csv, config.yaml" + ("" if args.no_plots else " and plots"))
+    return 0 if result.status == "ok" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -31,17 +50,24 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("robot", help="URDF path or example-robot-data name (e.g. urdf/two_link_arm.urdf, ur5)")
     info.add_argument("--lock", action="append", default=[], metavar="JOINT", help="lock a joint (repeatable)")
     info.set_defaults(func=_info)
+    run = commands.add_parser("run", help="simulate an experiment config and write summary.json, CSV and plots")
+    run.add_argument("config", nargs="?", help=f"config file or shipped config name (default: {DEFAULT_EXPERIMENT})")
+    run.add_argument("--out", help="output folder (default: results/<config name>)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a config key, e.g. --set controller.kp=150 --set duration=1.0 (repeatable)")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=_run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        args.func(args)
+        return args.func(args) or 0
     except TarekError as exc:
         print(f"tarek: error: {exc}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":

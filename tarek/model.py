@@ -17,6 +17,7 @@ inverse dynamics and subtracts it from the torque before ABA.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -96,6 +97,13 @@ class RobotModel:
         self.coulomb = np.zeros(n) if coulomb is None else _vector(coulomb, n, "Coulomb friction")
         if np.any(self.viscous < 0) or np.any(self.coulomb < 0):
             raise ModelError("friction coefficients must be >= 0")
+        self.has_friction = bool(self.viscous.any() or self.coulomb.any())
+        # unchecked fast paths for inner loops (the simulator's RK4, controllers)
+        self._rnea = functools.partial(pin.rnea, self.model, self.data)
+        self._aba = functools.partial(pin.aba, self.model, self.data)
+        if not self.has_friction:
+            self._inverse_dynamics = self._rnea
+            self._forward_dynamics = self._aba
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -302,10 +310,7 @@ class RobotModel:
         return self._inverse_dynamics(q, v, a)
 
     def _inverse_dynamics(self, q, v, a):
-        tau = pin.rnea(self.model, self.data, q, v, a)
-        if self.has_friction:
-            tau = tau + self.viscous * v + self.coulomb * np.sign(v)
-        return tau
+        return self._rnea(q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """a = M(q)^-1 (tau - N(q, v)) (ABA with friction), rad/s^2."""
@@ -313,13 +318,7 @@ class RobotModel:
         return self._forward_dynamics(q, v, tau)
 
     def _forward_dynamics(self, q, v, tau):
-        if self.has_friction:
-            tau = tau - self.viscous * v - self.coulomb * np.sign(v)
-        return pin.aba(self.model, self.data, q, v, tau)
-
-    @property
-    def has_friction(self) -> bool:
-        return bool(self.viscous.any() or self.coulomb.any())
+        return self._aba(q, v, tau - self.viscous * v - self.coulomb * np.sign(v))
 
     def regressor(self, q, v, a) -> np.ndarray:
         """Joint torque regressor Y (n x 10 n): rigid-body torque = Y @ standard_parameters()."""

@@ -1,0 +1,400 @@
+"""Experiment configuration: a strict, typed schema for the YAML files in ``configs/``.
+
+Loading (:func:`load_config`) reads a YAML file, merges it onto the file it
+``extends:`` (recursively; mappings merge key by key, everything else is replaced),
+applies command-line overrides (``--set controller.kp=150``; the value is parsed as
+YAML), and validates the result. Unknown keys, wrong types, missing required keys
+and impossible values raise one :class:`~tarek.errors.ConfigError` that names the
+file, the key and what is allowed. Checks that need the robot (list lengths, link
+names) happen when the experiment is built (:mod:`tarek.experiment`) and raise the
+same error.
+
+Angles are in degrees in the configuration (as in the dissertation) and converted
+to radians on load; every other quantity is SI. ``docs/configuration.md`` is
+generated from this schema (``python -m tarek.config_docs``).
+"""
+
+from __future__ import annotations
+
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ConfigError
+
+__all__ = ["ExperimentConfig", "load_config", "apply_override", "CONFIG_DIR"]
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+def _as_list(value):
+    return value if isinstance(value, (list, tuple)) or value is None else [value]
+
+
+PerJoint = Annotated[list[float], BeforeValidator(_as_list)]
+"""A number for every joint, or a list with one number per joint (a number is read as a list of one)."""
+
+
+def _field(default: Any = ..., unit: str = "", description: str = "", **constraints) -> Any:
+    extra = {"unit": unit} if unit else None
+    return Field(default, description=description, json_schema_extra=extra, **constraints)
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=True)
+
+
+# ---------------------------------------------------------------- trajectories
+class _ProfileBase(Strict):
+    offset_deg: PerJoint = _field(0.0, "deg", "added to the profile; a list gives one offset per joint")
+
+
+class DifficultSpec(_ProfileBase):
+    """The difficult trajectory of eqs. (7.1)-(7.3): center + amplitude (cos t + cos 3t)."""
+
+    type: Literal["difficult"]
+    center_deg: float = _field(15.0, "deg", "center of the motion")
+    amplitude_deg: float = _field(5.0, "deg", "amplitude of each cosine")
+
+
+class SimpleSpec(_ProfileBase):
+    """The simple trajectory of section 7.2.1: 15 deg to 75 deg in 3 s (quintic)."""
+
+    type: Literal["simple"]
+
+
+class QuinticSpec(_ProfileBase):
+    """Point to point with zero velocity and acceleration at both ends."""
+
+    type: Literal["quintic"]
+    start_deg: float = _field(..., "deg", "start position")
+    end_deg: float = _field(..., "deg", "end position")
+    duration_s: float = _field(..., "s", "time to go from start to end", gt=0)
+    start_time_s: float = _field(0.0, "s", "when the motion begins", ge=0)
+
+
+class FourierSpec(_ProfileBase):
+    """Finite Fourier series offset + sum_k a_k sin(2 pi k f t) + b_k cos(2 pi k f t)."""
+
+    type: Literal["fourier"]
+    frequency_hz: float = _field(..., "Hz", "base frequency f", gt=0)
+    sin_deg: list[float] = _field([], "deg", "sine amplitudes a_1, a_2, ...")
+    cos_deg: list[float] = _field([], "deg", "cosine amplitudes b_1, b_2, ...")
+
+
+class ConstantSpec(_ProfileBase):
+    """A set-point."""
+
+    type: Literal["constant"]
+    value_deg: float = _field(0.0, "deg", "the set-point")
+
+
+ProfileSpec = Annotated[
+    Union[DifficultSpec, SimpleSpec, QuinticSpec, FourierSpec, ConstantSpec], Field(discriminator="type")
+]
+
+
+# ---------------------------------------------------------------- controllers
+class PIDSpec(Strict):
+    """PID computed torque, eq. (3.21)."""
+
+    type: Literal["pid"]
+    kp: PerJoint = _field(..., "1/s^2", "proportional gain (Table 7.2 k_p)")
+    kd: PerJoint = _field(..., "1/s", "derivative gain (Table 7.2 k_d, k_v of eq. 3.21)")
+    ki: PerJoint = _field(0.0, "1/s^3", "integral gain (Table 7.2 k_i)")
+    torque_limit_nm: PerJoint | None = _field(None, "N m", "symmetric torque saturation; null: none")
+
+    @model_validator(mode="after")
+    def _limits_positive(self):
+        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
+            raise ValueError("torque_limit_nm must be > 0")
+        return self
+
+    @model_validator(mode="after")
+    def _gains_positive(self):
+        for name in ("kp", "kd", "ki"):
+            values = getattr(self, name)
+            if any(g < 0 for g in values):
+                raise ValueError(f"{name} must be >= 0")
+        return self
+
+
+ControllerSpec = Annotated[Union[PIDSpec], Field(discriminator="type")]
+
+
+# ---------------------------------------------------------------- models, plant, events
+class FrictionSpec(Strict):
+    """Joint friction F(v) = viscous v + coulomb sign(v), eqs. (2.28)-(2.31)."""
+
+    viscous: PerJoint = _field(0.0, "N m s/rad", "viscous coefficient")
+    coulomb: PerJoint = _field(0.0, "N m", "Coulomb (dry) friction torque")
+
+
+class ControllerModelSpec(Strict):
+    """How the controller's model differs from the plant's exact model."""
+
+    link_masses_kg: dict[str, float] = _field(
+        {}, "kg", "new mass per link (keys: link or joint name, or 1-based joint index); inertia scales with it"
+    )
+    mass_scale: float = _field(1.0, "", "multiplies every link's mass and inertia", gt=0)
+    friction: FrictionSpec = _field(FrictionSpec(), "", "friction the controller assumes")
+
+
+class PlantSpec(Strict):
+    """The simulated arm: the exact model, integrated by fixed-step RK4."""
+
+    friction: FrictionSpec = _field(FrictionSpec(), "", "the plant's joint friction")
+    initial_q_deg: list[float] | None = _field(None, "deg", "initial positions; null: on the trajectory at t = 0")
+    initial_v_deg_s: list[float] | None = _field(None, "deg/s", "initial velocities; null: at rest")
+
+
+class MeasurementSpec(Strict):
+    """Sensor model: Gaussian noise on the sampled joint positions and velocities."""
+
+    position_noise_deg: PerJoint = _field(0.0, "deg", "standard deviation of the position noise")
+    velocity_noise_deg_s: PerJoint = _field(0.0, "deg/s", "standard deviation of the velocity noise")
+
+
+class PayloadSpec(Strict):
+    """A point mass carried by a link of the plant (section 7.2.3)."""
+
+    type: Literal["payload"]
+    link: str | int = _field(..., "", "link or joint name, or 1-based joint index")
+    mass_kg: float = _field(..., "kg", "mass added (negative removes)")
+    start_s: float = _field(..., "s", "when it is picked up", ge=0)
+    end_s: float | None = _field(None, "s", "when it is put down; null: never")
+    position_m: list[float] | None = _field(None, "m", "position in the link's joint frame; null: the link's centre of mass")
+
+
+class DisturbanceSpec(Strict):
+    """A step disturbance torque added to the plant input."""
+
+    type: Literal["disturbance"]
+    torque_nm: PerJoint = _field(..., "N m", "torque per joint")
+    start_s: float = _field(..., "s", "when it starts", ge=0)
+    end_s: float | None = _field(None, "s", "when it ends; null: never")
+
+
+EventSpec = Annotated[Union[PayloadSpec, DisturbanceSpec], Field(discriminator="type")]
+
+
+class DivergenceSpec(Strict):
+    """When a run is stopped as diverged (non-finite values always stop it)."""
+
+    max_position_error_deg: float = _field(45.0, "deg", "largest allowed |q - q_ref| on any joint", gt=0)
+
+
+class ExperimentConfig(Strict):
+    """One closed-loop experiment."""
+
+    description: str = _field("", "", "what the experiment shows")
+    robot: str = _field(..., "", "URDF path (relative to the working directory, the config or the repository) or example-robot-data name")
+    locked_joints: list[str] = _field([], "", "joints frozen at the neutral configuration (e.g. the Panda's fingers)")
+    gravity: list[float] | None = _field(None, "m/s^2", "gravity vector in the base frame; null: (0, 0, -9.81)")
+    duration: float = _field(..., "s", "simulated time", gt=0)
+    control_rate_hz: float = _field(1000.0, "Hz", "controller sampling rate (zero-order hold between samples)", gt=0)
+    plant_step_s: float = _field(1e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)
+    seed: int = _field(0, "", "seed of the measurement noise")
+    trajectory: list[ProfileSpec] = _field(
+        ..., "", "one profile for every joint, or a list of one profile per joint (a single mapping is a list of one)"
+    )
+    controller: ControllerSpec = _field(..., "", "the control law")
+    controller_model: ControllerModelSpec = _field(ControllerModelSpec(), "", "the controller's estimated model")
+    plant: PlantSpec = _field(PlantSpec(), "", "the simulated arm")
+    measurement: MeasurementSpec = _field(MeasurementSpec(), "", "sensor noise")
+    events: list[EventSpec] = _field([], "", "payloads and disturbances during the run")
+    divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
+
+    @model_validator(mode="after")
+    def _plant_step_divides_control_period(self):
+        ratio = 1.0 / (self.control_rate_hz * self.plant_step_s)
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+            raise ValueError(
+                f"plant_step_s = {self.plant_step_s} must divide the control period 1/control_rate_hz = "
+                f"{1.0 / self.control_rate_hz:.6g} s into a whole number of steps (got {ratio:.6g})"
+            )
+        return self
+
+
+# ---------------------------------------------------------------- loading
+def load_config(path: str | Path, overrides: list[str] = ()) -> tuple[ExperimentConfig, Path]:
+    """Load, merge ``extends:``, apply ``KEY=VALUE`` overrides and validate.
+
+    Returns the config and the resolved path of its file. ``path`` may also be the
+    name of a shipped config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``).
+    """
+    file = _find(path)
+    data = _read_with_extends(file, ())
+    for override in overrides:
+        apply_override(data, override, file)
+    return validate(data, file), file
+
+
+def validate(data: dict, file: Path | str) -> ExperimentConfig:
+    """Validate merged config data; errors name ``file``, the key and what is allowed."""
+    if isinstance(data.get("trajectory"), dict):
+        data = {**data, "trajectory": [data["trajectory"]]}
+    try:
+        return ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(_explain(exc, data, file)) from None
+
+
+def apply_override(data: dict, override: str, file: Path | str = "<command line>") -> None:
+    """Set ``a.b.c=value`` in nested ``data`` (list items by index: ``events.0.mass_kg=1``)."""
+    key, sep, text = override.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"{file}: --set {override!r}: expected KEY=VALUE, e.g. controller.kp=150")
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{file}: --set {override!r}: the value is not valid YAML ({exc})") from None
+    parts = key.split(".")
+    node: Any = data
+    for i, part in enumerate(parts[:-1]):
+        node = _child(node, part, parts[: i + 1], file, create=True)
+    last = parts[-1]
+    if isinstance(node, list):
+        index = _list_index(node, last, key, file)
+        node[index] = value
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise ConfigError(f"{file}: --set {key}: {'.'.join(parts[:-1])} is not a mapping or list")
+
+
+def _child(node, part, path, file, create):
+    if isinstance(node, list):
+        return node[_list_index(node, part, ".".join(path), file)]
+    if not isinstance(node, dict):
+        raise ConfigError(f"{file}: --set {'.'.join(path)}: {'.'.join(path[:-1])} is not a mapping or list")
+    if part not in node or node[part] is None:
+        node[part] = {}
+    return node[part]
+
+
+def _list_index(node: list, part: str, key: str, file) -> int:
+    try:
+        index = int(part)
+        node[index]
+    except (ValueError, IndexError):
+        raise ConfigError(f"{file}: --set {key}: {part!r} is not an index of a list of {len(node)} items") from None
+    return index
+
+
+def _find(path: str | Path) -> Path:
+    path = Path(path)
+    for candidate in (path, CONFIG_DIR / path, CONFIG_DIR / f"{path}.yaml"):
+        if candidate.is_file():
+            return candidate.resolve()
+    shipped = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob("*.yaml")))
+    raise ConfigError(f"config file not found: {str(path)!r}; shipped configs: {shipped}")
+
+
+def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
+    if file in chain:
+        raise ConfigError(f"{file}: extends: circular chain {' -> '.join(str(p) for p in (*chain, file))}")
+    try:
+        data = yaml.safe_load(file.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{file}: not valid YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{file}: the top level must be a mapping of keys, got {type(data).__name__}")
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise ConfigError(f"{file}: extends: must be the path of another config file, got {parent!r}")
+    parent_file = (file.parent / parent).resolve()
+    if not parent_file.is_file():
+        raise ConfigError(f"{file}: extends: file not found: {parent} (paths are relative to this file)")
+    return _merge(_read_with_extends(parent_file, (*chain, file)), data)
+
+
+def _merge(base: dict, update: dict) -> dict:
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _explain(exc: ValidationError, data: dict, file) -> str:
+    lines = []
+    for error in exc.errors():
+        is_value_error = error["type"] == "value_error"
+        path = ".".join(_walk(error["loc"], data, keep_missing_last=not is_value_error)[0])
+        message = error["msg"].removeprefix("Value error, ")
+        if error["type"] == "extra_forbidden":
+            allowed = _allowed_keys(error["loc"], data)
+            message = f"unknown key; allowed keys here: {', '.join(allowed)}" if allowed else "unknown key"
+        elif error["type"] == "missing":
+            message = "required key is missing"
+        elif error["type"] == "union_tag_invalid":
+            message = f"unknown type {error['input'].get('type')!r}; allowed: {error['ctx']['expected_tags']}"
+        elif error["type"] == "union_tag_not_found":
+            message = f"needs a 'type' key; allowed: {error['ctx']['discriminator']}"
+        elif "input" in error and not isinstance(error["input"], dict) and not is_value_error:
+            message = f"{message} (got {error['input']!r})"
+        lines.append(f"{path}: {message}" if path else message)
+    unique = list(dict.fromkeys(lines))
+    return f"{file}: invalid configuration:\n  " + "\n  ".join(unique)
+
+
+def _walk(loc, data, keep_missing_last: bool = True):
+    """Follow an error location through ``data``: the keys a user wrote and the node
+    reached. Pydantic inserts union member labels (``pid``, ``float``, ...) in the
+    location; they are skipped."""
+    node, keys = data, []
+    for i, part in enumerate(loc):
+        if isinstance(node, dict):
+            if part in node:
+                keys.append(str(part))
+                node = node[part]
+            elif keep_missing_last and i == len(loc) - 1:
+                keys.append(str(part))
+                node = None
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            keys.append(str(part))
+            node = node[part]
+        else:
+            break
+    return keys, node
+
+
+def _allowed_keys(loc, data) -> list[str]:
+    """Keys allowed beside the unknown key at ``loc``: those of the schema class there."""
+    keys = _walk(loc, data)[0][:-1]
+    annotation: Any = ExperimentConfig
+    node: Any = data
+    for key in keys:
+        node = node[int(key)] if isinstance(node, list) else node.get(key) if isinstance(node, dict) else None
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            field = annotation.model_fields.get(key)
+            annotation = field.annotation if field else None
+    model = _resolve_model(annotation, node)
+    return sorted(model.model_fields) if model else []
+
+
+def _resolve_model(annotation, node):
+    """The schema class among those in ``annotation`` that validates the mapping ``node``."""
+    candidates = []
+    stack = [annotation]
+    while stack:
+        a = stack.pop()
+        if isinstance(a, type) and issubclass(a, BaseModel):
+            candidates.append(a)
+        elif a is not None:
+            stack.extend(typing.get_args(a))
+    if isinstance(node, dict) and "type" in node:
+        for c in candidates:
+            tag = c.model_fields.get("type")
+            if tag is not None and node["type"] in typing.get_args(tag.annotation):
+                return c
+    return candidates[0] if len(candidates) == 1 else None

@@ -1,0 +1,52 @@
+"""PID computed-torque control (chapter III, eqs. 3.19-3.21).
+
+    e = q_ref - q,   eps_dot = e,
+    tau = M_hat(q) (a_ref + Kd e_dot + Kp e + Ki eps) + N_hat(q, v),
+
+with M_hat, N_hat from the controller's own (estimated) model, evaluated in one
+call of its inverse dynamics (RNEA plus the model's friction). The integral is
+accumulated by the backward rectangle rule: at each sample ``eps += e dt`` before
+the torque is computed. With exact model and no disturbance the error obeys
+``e''' + Kd e'' + Kp e' + Ki e = 0`` (eq. 3.22), stable when Kd, Kp, Ki > 0 and
+Ki < Kd Kp (eq. 3.30).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import RobotModel
+from .base import Controller
+
+__all__ = ["PIDComputedTorque", "PIDState"]
+
+
+@dataclass
+class PIDState:
+    """Running state: the error integral eps (rad s)."""
+
+    integral: np.ndarray
+
+
+class PIDComputedTorque(Controller):
+    """PID computed torque on ``model`` with per-joint gains (1/s^2, 1/s, 1/s^3)."""
+
+    def __init__(self, model: RobotModel, kp, kd, ki, dt: float):
+        self.model = model
+        self.n = model.n
+        self.dt = float(dt)
+        self.kp, self.kd, self.ki = (np.broadcast_to(np.asarray(g, float), (self.n,)).copy() for g in (kp, kd, ki))
+
+    def initial_state(self) -> PIDState:
+        return PIDState(np.zeros(self.n))
+
+    def torque(self, state: PIDState, q, v, q_ref, v_ref, a_ref):
+        e = q_ref - q
+        state.integral += e * self.dt
+        u = a_ref + self.kd * (v_ref - v) + self.kp * e + self.ki * state.integral
+        return self.model._inverse_dynamics(q, v, u)
+
+    def describe(self) -> dict:
+        return {"kp": self.kp.tolist(), "kd": self.kd.tolist(), "ki": self.ki.tolist()}

@@ -1,0 +1,162 @@
+"""Build an experiment from its configuration and run it.
+
+This is the only place that turns config values (degrees, per-joint lists) into
+the objects of :mod:`tarek.model`, :mod:`tarek.trajectories`,
+:mod:`tarek.controllers`, :mod:`tarek.pipeline` and :mod:`tarek.simulate`.
+Checks that need the robot (list lengths, link names) raise
+:class:`~tarek.errors.ConfigError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import trajectories as tr
+from .config import ExperimentConfig, load_config
+from .controllers import PIDComputedTorque
+from .errors import ConfigError, ModelError
+from .model import RobotModel
+from .pipeline import Pipeline
+from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
+
+__all__ = ["Experiment", "build", "load_experiment"]
+
+
+@dataclass
+class Experiment:
+    """Everything one run needs, built from a config."""
+
+    config: ExperimentConfig
+    file: Path
+    plant_model: RobotModel
+    controller_model: RobotModel
+    pipeline: Pipeline
+    plant: Plant
+
+    @property
+    def name(self) -> str:
+        return self.file.stem
+
+    def run(self, progress: bool = False) -> SimulationResult:
+        c = self.config
+        n = self.plant_model.n
+        q0 = None if c.plant.initial_q_deg is None else np.deg2rad(_per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", self.file, broadcast=False))
+        v0 = None if c.plant.initial_v_deg_s is None else np.deg2rad(_per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", self.file, broadcast=False))
+        return simulate(
+            self.plant,
+            self.pipeline,
+            c.duration,
+            q0=q0,
+            v0=v0,
+            position_noise=np.deg2rad(_per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", self.file)),
+            velocity_noise=np.deg2rad(_per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", self.file)),
+            seed=c.seed,
+            max_position_error=np.deg2rad(c.divergence.max_position_error_deg),
+            progress=progress,
+        )
+
+
+def load_experiment(path: str | Path, overrides: list[str] = ()) -> Experiment:
+    """Load a config file (with ``extends:`` and ``--set`` overrides) and build it."""
+    config, file = load_config(path, overrides)
+    return build(config, file)
+
+
+def build(config: ExperimentConfig, file: Path) -> Experiment:
+    c = config
+    try:
+        plant_model = RobotModel.load(c.robot, locked_joints=c.locked_joints, gravity=c.gravity, base_dir=file.parent)
+    except ModelError as exc:
+        raise ConfigError(f"{file}: robot: {exc}") from None
+    n = plant_model.n
+    plant_model = _with_friction(plant_model, c.plant.friction, "plant.friction", file)
+    controller_model = _controller_model(plant_model, c, file)
+    trajectory = _trajectory(c.trajectory, n, file)
+    dt = 1.0 / c.control_rate_hz
+    controller = _controller(c.controller, controller_model, dt, n, file)
+    limit = c.controller.torque_limit_nm
+    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file))
+    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file))
+    return Experiment(c, file, plant_model, controller_model, pipeline, plant)
+
+
+def _per_joint(values: list[float], n: int, key: str, file: Path, broadcast: bool = True) -> np.ndarray:
+    if len(values) == 1 and broadcast:
+        return np.full(n, float(values[0]))
+    if len(values) != n:
+        allowed = f"one number for all joints or a list of {n}" if broadcast else f"a list of {n} numbers"
+        raise ConfigError(f"{file}: {key}: {len(values)} values given, the robot has {n} joints; allowed: {allowed}")
+    return np.asarray(values, dtype=float)
+
+
+def _with_friction(robot: RobotModel, spec, key: str, file: Path) -> RobotModel:
+    viscous = _per_joint(spec.viscous, robot.n, f"{key}.viscous", file)
+    coulomb = _per_joint(spec.coulomb, robot.n, f"{key}.coulomb", file)
+    if np.any(viscous < 0) or np.any(coulomb < 0):
+        raise ConfigError(f"{file}: {key}: friction coefficients must be >= 0")
+    return robot.with_friction(viscous, coulomb)
+
+
+def _controller_model(plant_model: RobotModel, c: ExperimentConfig, file: Path) -> RobotModel:
+    spec = c.controller_model
+    masses = {int(k) if k.isdigit() else k: v for k, v in spec.link_masses_kg.items()}
+    try:
+        model = plant_model.with_link_masses(masses).with_mass_scale(spec.mass_scale)
+    except ModelError as exc:
+        raise ConfigError(f"{file}: controller_model: {exc}") from None
+    return _with_friction(model, spec.friction, "controller_model.friction", file)
+
+
+def _profile(spec) -> tr.Profile:
+    d = np.deg2rad
+    if spec.type == "difficult":
+        return tr.Difficult(d(spec.center_deg), d(spec.amplitude_deg))
+    if spec.type == "simple":
+        return tr.simple_trajectory()
+    if spec.type == "quintic":
+        return tr.Quintic(d(spec.start_deg), d(spec.end_deg), spec.duration_s, spec.start_time_s)
+    if spec.type == "fourier":
+        return tr.Fourier(spec.frequency_hz, tuple(d(spec.sin_deg)), tuple(d(spec.cos_deg)))
+    return tr.Constant(d(spec.value_deg))
+
+
+def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
+    if len(specs) == 1:
+        offsets = np.deg2rad(_per_joint(specs[0].offset_deg, n, "trajectory.offset_deg", file))
+        return tr.JointTrajectory([_profile(specs[0])] * n, offsets)
+    if len(specs) != n:
+        raise ConfigError(f"{file}: trajectory: {len(specs)} profiles given, the robot has {n} joints; allowed: one profile for all joints or a list of {n}")
+    offsets = []
+    for i, spec in enumerate(specs):
+        if len(spec.offset_deg) != 1:
+            raise ConfigError(f"{file}: trajectory.{i}.offset_deg: a per-joint profile takes one offset, got {len(spec.offset_deg)}")
+        offsets.append(np.deg2rad(spec.offset_deg[0]))
+    return tr.JointTrajectory([_profile(s) for s in specs], offsets)
+
+
+def _controller(spec, model: RobotModel, dt: float, n: int, file: Path):
+    gains = {k: _per_joint(getattr(spec, k), n, f"controller.{k}", file) for k in ("kp", "kd", "ki")}
+    return PIDComputedTorque(model, dt=dt, **gains)
+
+
+def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
+    payloads, disturbances = [], []
+    for i, e in enumerate(c.events):
+        key = f"events.{i}"
+        if e.end_s is not None and e.end_s <= e.start_s:
+            raise ConfigError(f"{file}: {key}.end_s: must be after start_s = {e.start_s} s, got {e.end_s}")
+        if e.type == "payload":
+            link = int(e.link) if isinstance(e.link, str) and e.link.isdigit() else e.link
+            position = None if e.position_m is None else tuple(e.position_m)
+            try:
+                robot.with_payload(link, e.mass_kg, position)
+            except ModelError as exc:
+                raise ConfigError(f"{file}: {key}: {exc}") from None
+            payloads.append(PayloadEvent(link, e.mass_kg, e.start_s, e.end_s, position))
+        else:
+            torque = _per_joint(e.torque_nm, robot.n, f"{key}.torque_nm", file)
+            disturbances.append(DisturbanceEvent(tuple(torque), e.start_s, e.end_s))
+    return payloads, disturbances

@@ -1,0 +1,140 @@
+"""What a run leaves behind: ``summary.json``, ``timeseries.csv``, ``config.yaml`` and PNG plots.
+
+Errors are actual minus desired (``q - q_ref``), reported in degrees; the CSV is
+SI (s, rad, rad/s, N m) with one column per joint named ``signal[i]`` (1-based).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .simulate import SimulationResult
+
+__all__ = ["summarize", "write_csv", "read_csv", "write_plots", "write_outputs", "format_summary"]
+
+
+def summarize(result: SimulationResult, experiment) -> dict:
+    """The summary of a run (lists have one value per joint)."""
+    c = experiment.config
+    e = np.rad2deg(result.q - result.q_ref)
+    de = np.rad2deg(result.v - result.v_ref)
+    empty = result.steps == 0
+    return {
+        "config": str(experiment.file.name),
+        "robot": c.robot,
+        "joints": experiment.plant_model.joint_names,
+        "controller": c.controller.type,
+        "controller_parameters": experiment.pipeline.controller.describe(),
+        "duration_s": float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
+        "control_rate_hz": c.control_rate_hz,
+        "plant_step_s": c.plant_step_s,
+        "max_abs_position_error_deg": _per_joint(np.abs(e).max(axis=0), empty),
+        "rms_position_error_deg": _per_joint(np.sqrt(np.mean(e**2, axis=0)), empty),
+        "max_abs_velocity_error_deg_s": _per_joint(np.abs(de).max(axis=0), empty),
+        "max_abs_torque_nm": _per_joint(np.abs(result.tau).max(axis=0), empty),
+        "steps": result.steps,
+        "wall_time_s": result.wall_time_s,
+        "status": result.status,
+    }
+
+
+def _per_joint(values, empty: bool) -> list:
+    return [] if empty else [float(x) for x in values]
+
+
+def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
+    n = result.q.shape[1] if result.q.ndim == 2 else 0
+    signals = [("q_ref", result.q_ref), ("q", result.q), ("v_ref", result.v_ref), ("v", result.v), ("tau", result.tau),
+               ("q_meas", result.q_meas), ("v_meas", result.v_meas), *result.signals.items()]
+    columns = [("time", result.t)]
+    for name, values in signals:
+        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(n)]
+    return columns
+
+
+def write_csv(result: SimulationResult, path: Path) -> None:
+    columns = _columns(result)
+    table = np.column_stack([c[1] for c in columns]) if result.steps else np.empty((0, len(columns)))
+    np.savetxt(path, table, delimiter=",", header=",".join(c[0] for c in columns), comments="", fmt="%.17g")
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a CSV written by :func:`write_csv`, by header name."""
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: table[:, i] for i, name in enumerate(header)}
+
+
+def format_summary(summary: dict) -> str:
+    """A short table for the terminal."""
+    rows = [
+        ("max |q - q_ref| (deg)", "max_abs_position_error_deg"),
+        ("rms  q - q_ref  (deg)", "rms_position_error_deg"),
+        ("max |v - v_ref| (deg/s)", "max_abs_velocity_error_deg_s"),
+        ("max |tau| (N m)", "max_abs_torque_nm"),
+    ]
+    joints = summary["joints"]
+    width = max(len(label) for label, _ in rows)
+    lines = [f"{summary['config']}: {summary['robot']}, {summary['controller']}, {summary['duration_s']:.4g} s at "
+             f"{summary['control_rate_hz']:g} Hz (plant step {summary['plant_step_s']:g} s), status: {summary['status']}"]
+    lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in joints))
+    for label, key in rows:
+        lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in summary[key]))
+    lines.append(f"wall time {summary['wall_time_s']:.3g} s")
+    return "\n".join(lines)
+
+
+def write_plots(result: SimulationResult, folder: Path, title: str) -> list[Path]:
+    """Figures like 7.1-7.17 of the dissertation: one subplot per joint."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    deg = np.rad2deg
+    figures = {
+        "positions.png": ("position (deg)", [("desired", deg(result.q_ref), "--"), ("actual", deg(result.q), "-")]),
+        "velocities.png": ("velocity (deg/s)", [("desired", deg(result.v_ref), "--"), ("actual", deg(result.v), "-")]),
+        "position_errors.png": ("q - q_ref (deg)", [("error", deg(result.q - result.q_ref), "-")]),
+        "velocity_errors.png": ("v - v_ref (deg/s)", [("error", deg(result.v - result.v_ref), "-")]),
+        "torques.png": ("torque (N m)", [("tau", result.tau, "-")]),
+    }
+    for name, values in result.signals.items():
+        figures[f"signal_{name}.png"] = (name, [(name, values, "-")])
+    n = result.q.shape[1]
+    written = []
+    for filename, (ylabel, curves) in figures.items():
+        fig, axes = plt.subplots(n, 1, sharex=True, figsize=(8, 1.6 + 1.7 * n), squeeze=False)
+        for j in range(n):
+            ax = axes[j, 0]
+            for label, values, style in curves:
+                ax.plot(result.t, values[:, j], style, label=label, linewidth=1)
+            ax.set_ylabel(f"joint {j + 1}\n{ylabel}")
+            ax.grid(True, alpha=0.3)
+        if len(curves) > 1:
+            axes[0, 0].legend(loc="best", fontsize="small")
+        axes[-1, 0].set_xlabel("time (s)")
+        fig.suptitle(f"{title}: {ylabel.split(' (')[0]}")
+        fig.tight_layout()
+        path = folder / filename
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def write_outputs(result: SimulationResult, experiment, folder: Path, plots: bool = True) -> dict:
+    """Write summary.json, timeseries.csv, config.yaml (the resolved config) and plots into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    summary = summarize(result, experiment)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_csv(result, folder / "timeseries.csv")
+    (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
+    if plots and result.steps > 1:
+        write_plots(result, folder, experiment.name)
+    return summary

@@ -1,0 +1,239 @@
+"""Closed-loop simulation: an exact plant, sampled measurements and a pipeline.
+
+Step order (written once, here and in :mod:`tarek.pipeline`), at each control
+instant t_k = k T:
+
+1. measure: q_meas = q + noise, v_meas = v + noise (seeded Gaussian);
+2. pipeline: estimate, reference, control, saturate -> tau_k;
+3. hold tau_k for one control period T, adding any disturbance torque active at
+   each plant step, while the plant advances ``T / h`` fixed RK4 steps of size h
+   with the plant model active at that step (payload events switch it);
+4. check divergence: non-finite state or |q - q_ref| above the limit stops the run.
+
+Row k of the result holds the state at t_k, the reference at t_k and the torque
+applied on [t_k, t_k + T). A run that stops early keeps the rows computed so far.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from .model import RobotModel
+from .pipeline import Pipeline
+
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate"]
+
+
+@dataclass(frozen=True)
+class PayloadEvent:
+    """A point mass on ``link`` from ``start`` to ``end`` seconds (``end=None``: to the end)."""
+
+    link: str | int
+    mass: float
+    start: float
+    end: float | None = None
+    position: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class DisturbanceEvent:
+    """A constant disturbance torque (N m per joint) added to the plant input on [start, end)."""
+
+    torque: tuple[float, ...]
+    start: float
+    end: float | None = None
+
+
+class Plant:
+    """The exact model integrated by fixed-step RK4 (``h`` s), with payload and disturbance events.
+
+    Event times are rounded to the nearest plant step.
+    """
+
+    def __init__(self, robot: RobotModel, h: float, payloads: Sequence[PayloadEvent] = (), disturbances: Sequence[DisturbanceEvent] = ()):
+        self.robot = robot
+        self.h = float(h)
+        self.n = robot.n
+        self._payloads = list(payloads)
+        self._disturbances = list(disturbances)
+        # every time the plant changes, as a plant-step index
+        marks = {0}
+        for e in [*self._payloads, *self._disturbances]:
+            marks.add(self._index(e.start))
+            if e.end is not None:
+                marks.add(self._index(e.end))
+        self.change_steps = sorted(marks)
+        self._variants: dict[tuple, RobotModel] = {}
+
+    def _index(self, t: float) -> int:
+        return int(round(t / self.h))
+
+    def _active(self, event, step: int) -> bool:
+        return self._index(event.start) <= step and (event.end is None or step < self._index(event.end))
+
+    def segment(self, step: int) -> tuple[RobotModel, np.ndarray | None]:
+        """The model and disturbance torque in force at plant step ``step``."""
+        active = tuple(i for i, e in enumerate(self._payloads) if self._active(e, step))
+        model = self._variants.get(active)
+        if model is None:
+            model = self.robot
+            for i in active:
+                e = self._payloads[i]
+                model = model.with_payload(e.link, e.mass, e.position)
+            self._variants[active] = model
+        disturbance = None
+        for e in self._disturbances:
+            if self._active(e, step):
+                disturbance = np.asarray(e.torque, float) + (0.0 if disturbance is None else disturbance)
+        return model, disturbance
+
+    def advance(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int):
+        """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau``."""
+        end = first_step + steps
+        if len(self.change_steps) == 1:  # no events: one model, no disturbance
+            return rk4(self.robot._forward_dynamics, q, v, tau, self.h, steps)
+        step = first_step
+        while step < end:
+            following = [c for c in self.change_steps if c > step]
+            stop = min(end, following[0]) if following else end
+            model, disturbance = self.segment(step)
+            applied = tau if disturbance is None else tau + disturbance
+            q, v = rk4(model._forward_dynamics, q, v, applied, self.h, stop - step)
+            step = stop
+        return q, v
+
+
+def rk4(acceleration, q, v, tau, h, steps):
+    """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau)."""
+    h2, h6 = 0.5 * h, h / 6.0
+    for _ in range(steps):
+        a1 = acceleration(q, v, tau)
+        v2 = v + h2 * a1
+        a2 = acceleration(q + h2 * v, v2, tau)
+        v3 = v + h2 * a2
+        a3 = acceleration(q + h2 * v2, v3, tau)
+        v4 = v + h * a3
+        a4 = acceleration(q + h * v3, v4, tau)
+        q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
+        v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+    return q, v
+
+
+@dataclass
+class SimulationResult:
+    """Time series at the control instants (SI units) and how the run ended."""
+
+    t: np.ndarray
+    q_ref: np.ndarray
+    q: np.ndarray
+    v_ref: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    q_meas: np.ndarray
+    v_meas: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    status: str = "ok"
+    wall_time_s: float = 0.0
+
+    @property
+    def steps(self) -> int:
+        return len(self.t)
+
+
+def simulate(
+    plant: Plant,
+    pipeline: Pipeline,
+    duration: float,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    position_noise: np.ndarray | float = 0.0,
+    velocity_noise: np.ndarray | float = 0.0,
+    seed: int = 0,
+    max_position_error: float = np.inf,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run the closed loop for ``duration`` s (see the module docstring for the step order).
+
+    ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
+    deviations are in rad and rad/s; ``max_position_error`` in rad.
+    """
+    n, T, h = plant.n, pipeline.dt, plant.h
+    substeps = int(round(T / h))
+    steps = int(np.ceil(duration / T - 1e-9))
+    t = np.arange(steps) * T
+    q_ref, v_ref, a_ref = pipeline.trajectory(t)
+    q = q_ref[0].copy() if q0 is None else np.asarray(q0, float).copy()
+    v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
+    rng = np.random.default_rng(seed)
+    noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
+    noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
+    out = {k: np.empty((steps, n)) for k in ("q", "v", "tau", "q_meas", "v_meas")}
+    signals = {name: np.empty((steps, n)) for name in pipeline.signal_names}
+    status = "ok"
+    done = 0
+    bar = _progress(steps, progress)
+    start = time.perf_counter()
+    for k in range(steps):
+        q_meas = q + noise_q[k]
+        v_meas = v + noise_v[k]
+        tau = pipeline.step(t[k], q_meas, v_meas, (q_ref[k], v_ref[k], a_ref[k]))
+        out["q"][k], out["v"][k], out["tau"][k] = q, v, tau
+        out["q_meas"][k], out["v_meas"][k] = q_meas, v_meas
+        for name, value in pipeline.signals.items():
+            signals[name][k] = value
+        done = k + 1
+        status = _check(t[k], q, v, tau, q_ref[k], max_position_error)
+        if status != "ok":
+            break
+        q, v = plant.advance(q, v, tau, k * substeps, substeps)
+        if bar is not None and k % 100 == 99:
+            bar.update(100)
+    wall = time.perf_counter() - start
+    if bar is not None:
+        bar.update(done - bar.n)
+        bar.close()
+    return SimulationResult(
+        t=t[:done],
+        q_ref=q_ref[:done],
+        q=out["q"][:done],
+        v_ref=v_ref[:done],
+        v=out["v"][:done],
+        tau=out["tau"][:done],
+        q_meas=out["q_meas"][:done],
+        v_meas=out["v_meas"][:done],
+        signals={k: s[:done] for k, s in signals.items()},
+        status=status,
+        wall_time_s=wall,
+    )
+
+
+def _check(t, q, v, tau, q_ref, limit) -> str:
+    worst = float(np.max(np.abs(q - q_ref)))
+    total = worst + float(v @ v) + float(tau @ tau)  # NaN and inf propagate
+    if worst <= limit and math.isfinite(total):
+        return "ok"
+    for name, x in (("q", q), ("v", v), ("tau", tau)):
+        if not np.all(np.isfinite(x)):
+            j = int(np.flatnonzero(~np.isfinite(x))[0]) + 1
+            return f"diverged at t = {t:.6g} s: {name}[{j}] is not finite"
+    error = np.abs(q - q_ref)
+    if np.any(error > limit):
+        j = int(np.argmax(error)) + 1
+        return (
+            f"diverged at t = {t:.6g} s: |q[{j}] - q_ref[{j}]| = {np.rad2deg(error[j - 1]):.4g} deg "
+            f"exceeds the limit of {np.rad2deg(limit):.4g} deg"
+        )
+    return "ok"
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="simulating", mininterval=0.5, leave=False)

@@ -1,0 +1,68 @@
+"""The tarek command: every shipped config runs, outputs agree with each other, errors are clean."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tarek.cli import main
+from tarek.config import CONFIG_DIR
+from tarek.results import read_csv
+
+SHIPPED = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("config", SHIPPED)
+def test_every_shipped_config_runs(config, tmp_path):
+    assert main(["run", config, "--out", str(tmp_path), "--set", "duration=0.2", "--quiet", "--no-plots"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["steps"] == int(round(0.2 * summary["control_rate_hz"]))
+
+
+def test_outputs_agree(tmp_path, capsys):
+    assert main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--set", "duration=1.0", "--quiet"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("robot", "controller", "duration_s", "control_rate_hz", "plant_step_s", "max_abs_position_error_deg",
+                "rms_position_error_deg", "max_abs_velocity_error_deg_s", "max_abs_torque_nm", "wall_time_s", "status"):
+        assert key in summary
+    columns = read_csv(tmp_path / "timeseries.csv")
+    for j in (1, 2):
+        e = np.rad2deg(columns[f"q[{j}]"] - columns[f"q_ref[{j}]"])
+        assert np.abs(e).max() == pytest.approx(summary["max_abs_position_error_deg"][j - 1], rel=1e-12)
+        assert np.sqrt(np.mean(e**2)) == pytest.approx(summary["rms_position_error_deg"][j - 1], rel=1e-12)
+        de = np.rad2deg(columns[f"v[{j}]"] - columns[f"v_ref[{j}]"])
+        assert np.abs(de).max() == pytest.approx(summary["max_abs_velocity_error_deg_s"][j - 1], rel=1e-12)
+        assert np.abs(columns[f"tau[{j}]"]).max() == pytest.approx(summary["max_abs_torque_nm"][j - 1], rel=1e-12)
+    assert summary["duration_s"] == pytest.approx(1.0) and len(columns["time"]) == 1000
+    for png in ("positions", "velocities", "position_errors", "velocity_errors", "torques"):
+        assert (tmp_path / f"{png}.png").stat().st_size > 10_000
+    printed = capsys.readouterr().out
+    assert "max |q - q_ref| (deg)" in printed and "status: ok" in printed
+
+
+def test_robot_swap_by_one_override(tmp_path):
+    assert main(["run", "generic_pid", "--out", str(tmp_path), "--set", "robot=ur5", "--set", "duration=0.5", "--quiet", "--no-plots"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["robot"] == "ur5" and len(summary["max_abs_position_error_deg"]) == 6
+    assert max(summary["max_abs_position_error_deg"]) < 2.0
+
+
+def test_diverged_run_writes_outputs_and_fails(tmp_path, capsys):
+    code = main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--set", "divergence.max_position_error_deg=0.5", "--quiet", "--no-plots"])
+    assert code == 1
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"].startswith("diverged at t =")
+    assert len(read_csv(tmp_path / "timeseries.csv")["time"]) == summary["steps"]
+
+
+def test_bad_config_is_one_line_error_not_traceback(tmp_path, capsys):
+    assert main(["run", "ch7_pid_test1", "--set", "controller.kq=1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "tarek: error:" in err and "controller.kq: unknown key" in err and "Traceback" not in err
+
+
+def test_info_prints_base_parameters(capsys):
+    assert main(["info", "urdf/two_link_planar.urdf"]) == 0
+    out = capsys.readouterr().out
+    assert "base inertial parameters (4 of 20 standard)" in out and "Izz_1 + 0.140625 m_2" in out

@@ -1,0 +1,93 @@
+"""Config loading: extends, overrides, and clear errors for bad configs."""
+
+from pathlib import Path
+
+import pytest
+
+from tarek.config import CONFIG_DIR, load_config
+from tarek.config_docs import markdown
+from tarek.errors import ConfigError
+from tarek.experiment import load_experiment
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _write(tmp_path, text, name="exp.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+GOOD = """
+robot: urdf/two_link_arm.urdf
+duration: 0.1
+trajectory: {type: difficult}
+controller: {type: pid, kp: 100, kd: 20, ki: 500}
+"""
+
+
+def test_extends_and_overrides():
+    config, _ = load_config(CONFIG_DIR / "ch7_pid_test3.yaml", ["duration=1.0", "controller.ki=900"])
+    assert config.controller.kp == [200] and config.controller.kd == [40] and config.controller.ki == [900]
+    assert config.duration == 1.0
+    assert config.controller_model.link_masses_kg == {"link1": 2.5, "link2": 2.5}  # inherited from test 1
+
+
+def test_shipped_config_by_name():
+    config, file = load_config("ch7_pid_test2")
+    assert file.name == "ch7_pid_test2.yaml" and config.controller.kp == [150]
+
+
+@pytest.mark.parametrize(
+    "text, overrides, message",
+    [
+        (GOOD + "durration: 3\n", [], r"(?s)exp.yaml: invalid configuration:.*durration: unknown key; allowed keys here: .*duration"),
+        (GOOD.replace("kd: 20", "kd: fast"), [], r"controller.kd: Input should be a valid number.*'fast'"),
+        (GOOD.replace("duration: 0.1\n", ""), [], r"duration: required key is missing"),
+        (GOOD + "plant_step_s: -1.0e-4\n", [], r"plant_step_s: Input should be greater than 0"),
+        (GOOD + "control_rate_hz: 0\n", [], r"control_rate_hz: Input should be greater than 0"),
+        (GOOD + "control_rate_hz: 3000\n", [], r"plant_step_s = 0.0001 must divide the control period"),
+        (GOOD, ["controller.kp=-5"], r"controller: kp must be >= 0"),
+        (GOOD, ["controller.type=lqr"], r"controller: unknown type 'lqr'; allowed: 'pid'"),
+        (GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 1, when: 2}]\n", [],
+         r"events.0.when: unknown key; allowed keys here: end_s, link, mass_kg, position_m, start_s, type"),
+        (GOOD, ["duration"], r"expected KEY=VALUE"),
+        ("- just\n- a list\n", [], r"top level must be a mapping"),
+        ("robot: [unclosed\n", [], r"not valid YAML"),
+        ("extends: missing.yaml\n", [], r"extends: file not found: missing.yaml"),
+    ],
+)
+def test_bad_configs_raise_one_clear_error(tmp_path, text, overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        load_config(_write(tmp_path, text), overrides)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (GOOD.replace("kp: 100", "kp: [100, 100, 100]"), r"controller.kp: 3 values given, the robot has 2 joints"),
+        (GOOD + "controller_model: {link_masses_kg: {link1: -2.5}}\n", r"controller_model: mass of link 'link1' must be a positive"),
+        (GOOD + "controller_model: {link_masses_kg: {link9: 2.5}}\n", r"no joint or link 'link9'"),
+        (GOOD.replace("urdf/two_link_arm.urdf", "nowhere.urdf"), r"robot: URDF file not found"),
+        (GOOD.replace("urdf/two_link_arm.urdf", "ur55"), r"robot: unknown robot 'ur55'.*valid names"),
+        (GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 2, end_s: 1}]\n", r"events.0.end_s: must be after"),
+        (GOOD + "events: [{type: payload, link: 2, mass_kg: -5, start_s: 1}]\n", r"events.0: payload of -5.0 kg .* non-physical"),
+        (GOOD + "plant: {initial_q_deg: [1, 2, 3]}\n", r"plant.initial_q_deg: 3 values given, the robot has 2 joints"),
+        (GOOD.replace("{type: difficult}", "[{type: difficult}, {type: simple}, {type: simple}]"), r"trajectory: 3 profiles given"),
+    ],
+)
+def test_robot_dependent_errors(tmp_path, text, message):
+    with pytest.raises(ConfigError, match=message):
+        load_experiment(_write(tmp_path, text)).run() if "initial_q" in text else load_experiment(_write(tmp_path, text))
+
+
+def test_circular_extends(tmp_path):
+    _write(tmp_path, "extends: b.yaml\n", "a.yaml")
+    _write(tmp_path, "extends: a.yaml\n", "b.yaml")
+    with pytest.raises(ConfigError, match="circular"):
+        load_config(tmp_path / "a.yaml")
+
+
+def test_configuration_docs_are_current():
+    committed = (ROOT / "docs" / "configuration.md").read_text()
+    assert committed == markdown(), "docs/configuration.md is stale: run python -m tarek.config_docs > docs/configuration.md"

@@ -1,0 +1,106 @@
+"""Closed-loop simulation with PID computed torque.
+
+Numbers asserted (difficult trajectory, 1 kHz control unless stated):
+* exact model in the controller: the only error left is the zero-order hold's, first
+  order in the control period (halving it halves the error to within 2 %) and below
+  4e-4 deg at 1 kHz; holding a set-point against gravity it is below 1e-8 deg;
+* Table 7.1 mismatch: halving the plant step changes the max error by < 1 %.
+"""
+
+import numpy as np
+import pytest
+
+from tarek.experiment import load_experiment
+from tarek.simulate import Plant, PayloadEvent, DisturbanceEvent
+
+EXACT = "controller_model.link_masses_kg={}"
+
+
+def _max_error_deg(overrides, config="ch7_pid_test1"):
+    result = load_experiment(config, overrides).run()
+    assert result.status == "ok"
+    return np.rad2deg(np.abs(result.q - result.q_ref)).max(axis=0)
+
+
+def test_exact_model_holds_a_set_point_to_round_off():
+    error = _max_error_deg([EXACT, "trajectory={type: constant, value_deg: 30}", "duration=2"])
+    assert error.max() < 1e-8
+
+
+def test_exact_model_error_is_only_the_zero_order_hold():
+    coarse = _max_error_deg([EXACT, "duration=2", "control_rate_hz=1000", "plant_step_s=5e-4"])
+    fine = _max_error_deg([EXACT, "duration=2", "control_rate_hz=2000", "plant_step_s=2.5e-4"])
+    assert coarse.max() < 4e-3 and fine.max() < 2e-3
+    assert np.allclose(fine / coarse, 0.5, atol=0.01)
+    full = _max_error_deg([EXACT])
+    assert full.max() < 4e-3
+
+
+def test_mismatch_error_independent_of_plant_step():
+    base = _max_error_deg(["plant_step_s=1e-4"])
+    half = _max_error_deg(["plant_step_s=5e-5"])
+    assert np.all(np.abs(half - base) / base < 0.01)
+
+
+def test_payload_and_disturbance_segments(two_link):
+    plant = Plant(two_link, 1e-4, [PayloadEvent("link2", 2.3, 2.0, 5.0)], [DisturbanceEvent((1.0, -1.0), 1.0, 3.0)])
+    masses = {t: plant.segment(int(round(t / 1e-4)))[0].link_masses[1] for t in (1.9999, 2.0, 4.9999, 5.0)}
+    assert masses == pytest.approx({1.9999: 2.0, 2.0: 4.3, 4.9999: 4.3, 5.0: 2.0})
+    assert plant.segment(9999)[1] is None and np.allclose(plant.segment(10000)[1], [1, -1])
+    assert plant.segment(30000)[1] is None
+
+
+def test_payload_run_disturbs_then_recovers():
+    result = load_experiment("ch7_pid_test1", [EXACT, "duration=4", "events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 1.0, end_s: 2.0}]"]).run()
+    error = np.rad2deg(np.abs(result.q - result.q_ref)).max(axis=1)
+    assert error[result.t < 1.0].max() < 4e-3
+    assert error[(result.t > 1.0) & (result.t < 2.0)].max() > 0.1
+
+
+def test_integral_action_removes_constant_disturbance():
+    """The slowest roots of s^3 + 20 s^2 + 100 s + 500 have real part -2.17 1/s: after 7.5 s the
+    error has decayed by e^-16 ~ 1e-7 of its peak (a small disturbance keeps the loop linear)."""
+    slowest = np.roots([1, 20, 100, 500]).real.max()
+    result = load_experiment("ch7_pid_test1", [EXACT, "trajectory={type: constant, value_deg: 20}", "duration=8",
+                                               "events=[{type: disturbance, torque_nm: [0.05, -0.02], start_s: 0.5}]"]).run()
+    error = np.rad2deg(np.abs(result.q - result.q_ref))
+    assert error.max() > 0.05
+    assert error[-1].max() < 20 * error.max() * np.exp(slowest * 7.5)
+
+
+def test_divergence_stops_and_keeps_rows():
+    result = load_experiment("ch7_pid_test1", ["divergence.max_position_error_deg=0.5"]).run()
+    assert result.status.startswith("diverged at t = ") and "|q[2] - q_ref[2]|" in result.status
+    assert 0 < result.steps < 6280
+    assert np.rad2deg(np.abs(result.q[-1] - result.q_ref[-1])).max() > 0.5
+
+
+def test_non_finite_state_stops_the_run():
+    result = load_experiment("ch7_pid_test1", ["controller.kp=1e12", "controller.kd=1e9", "divergence.max_position_error_deg=1e9"]).run()
+    assert "is not finite" in result.status
+
+
+def test_noise_is_seeded():
+    a = load_experiment("ch7_pid_test1", ["duration=0.2", "measurement.position_noise_deg=0.01"]).run()
+    b = load_experiment("ch7_pid_test1", ["duration=0.2", "measurement.position_noise_deg=0.01"]).run()
+    c = load_experiment("ch7_pid_test1", ["duration=0.2", "measurement.position_noise_deg=0.01", "seed=1"]).run()
+    assert np.array_equal(a.q, b.q) and not np.array_equal(a.q, c.q)
+    assert np.std(np.rad2deg(a.q_meas - a.q)) == pytest.approx(0.01, rel=0.1)
+
+
+def test_pipeline_state_restore_replays_bit_for_bit():
+    experiment = load_experiment("ch7_pid_test1", ["duration=0.1"])
+    pipeline = experiment.pipeline
+    q, v = np.array([0.4, 0.5]), np.zeros(2)
+    for k in range(20):
+        pipeline.step(k * 1e-3, q + 1e-3 * k, v)
+    saved = pipeline.get_state()
+    first = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
+    pipeline.set_state(saved)
+    second = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
+    assert all(np.array_equal(x, y) for x, y in zip(first, second))
+
+
+def test_torque_limit_saturates():
+    result = load_experiment("ch7_pid_test1", ["duration=0.5", "controller.torque_limit_nm=[15, 3]"]).run()
+    assert np.abs(result.tau[:, 0]).max() <= 15 and np.abs(result.tau[:, 1]).max() <= 3

@@ -1,0 +1,53 @@
+"""Trajectories: values of the dissertation's formulas and derivatives by finite differences.
+
+Tolerance: central differences with h = 1e-5 s agree to 1e-7 (rad/s, rad/s^2).
+"""
+
+import numpy as np
+import pytest
+
+from tarek import trajectories as tr
+
+PROFILES = [
+    tr.Difficult(),
+    tr.simple_trajectory(),
+    tr.Quintic(0.2, -0.4, 1.5, t0=0.5),
+    tr.Fourier(0.3, sin=(0.2, 0.05), cos=(0.1, -0.02), offset=0.3),
+    tr.Constant(0.7),
+]
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: type(p).__name__)
+def test_derivatives_match_finite_differences(profile):
+    t = np.linspace(0.01, 4.9, 300)
+    t = t[np.min(np.abs(t[:, None] - np.array([0.5, 2.0, 3.0])), axis=1) > 1e-3]  # away from quintic knots
+    h = 1e-5
+    q, v, a = profile.evaluate(t)
+    qp, vp, _ = profile.evaluate(t + h)
+    qm, vm, _ = profile.evaluate(t - h)
+    assert np.abs((qp - qm) / (2 * h) - v).max() < 1e-7
+    assert np.abs((vp - vm) / (2 * h) - a).max() < 1e-7
+
+
+def test_difficult_trajectory_is_eq_7_1():
+    t = np.array([0.0, 1.0, np.pi])
+    q, v, a = tr.Difficult().evaluate(t)
+    expected = 15 + 5 * (np.cos(t) + np.cos(3 * t))
+    assert np.allclose(np.rad2deg(q), expected, atol=1e-12)
+    assert np.allclose(np.rad2deg(v), -5 * (np.sin(t) + 3 * np.sin(3 * t)), atol=1e-12)
+    assert np.allclose(np.rad2deg(a), -5 * (np.cos(t) + 9 * np.cos(3 * t)), atol=1e-12)
+    assert np.rad2deg(q[0]) == pytest.approx(25.0) and v[0] == 0
+
+
+def test_simple_trajectory_goes_15_to_75_in_3_s_smoothly():
+    q, v, a = tr.simple_trajectory().evaluate(np.array([0.0, 1.5, 3.0, 4.0]))
+    assert np.allclose(np.rad2deg(q), [15, 45, 75, 75])
+    assert np.allclose(v[[0, 2, 3]], 0) and np.allclose(a[[0, 2, 3]], 0)
+
+
+def test_joint_trajectory_shapes_and_offsets():
+    traj = tr.JointTrajectory([tr.Difficult(), tr.Constant(0.1)], offsets=[0.5, -0.1])
+    q, v, a = traj(0.0)
+    assert q.shape == (2,) and np.allclose(q, [np.deg2rad(25) + 0.5, 0.0])
+    q, v, a = traj(np.linspace(0, 1, 11))
+    assert q.shape == v.shape == a.shape == (11, 2)
