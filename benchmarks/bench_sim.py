@@ -18,6 +18,8 @@ CASES = [
     ("ch7_pid_test1", "10 kHz plant / 1 kHz control", ["plant_step_s=1e-4", "control_rate_hz=1000"]),
     ("ch7_pid_test1", "10 kHz plant / 10 kHz control", ["plant_step_s=1e-4", "control_rate_hz=10000"]),
     ("ur5_pid", "5 kHz plant / 1 kHz control", []),
+    ("ch7_smc", "10 kHz plant / 10 kHz control", []),
+    ("ch7_smfc", "10 kHz plant / 10 kHz control", []),
 ]
 
 

@@ -1,7 +1,8 @@
 """Experiment configuration: a strict, typed schema for the YAML files in ``configs/``.
 
 Loading (:func:`load_config`) reads a YAML file, merges it onto the file it
-``extends:`` (recursively; mappings merge key by key, everything else is replaced),
+``extends:`` (recursively; mappings merge key by key unless their ``type`` differs,
+everything else is replaced),
 applies command-line overrides (``--set controller.kp=150``; the value is parsed as
 YAML), and validates the result. Unknown keys, wrong types, missing required keys
 and impossible values raise one :class:`~tarek.errors.ConfigError` that names the
@@ -121,7 +122,73 @@ class PIDSpec(Strict):
         return self
 
 
-ControllerSpec = Annotated[Union[PIDSpec], Field(discriminator="type")]
+class BoundsSpec(Strict):
+    """A priori bounds the robust controllers are designed for (section 4.2, 6.4, Table 7.1)."""
+
+    mass_error_kg: dict[str, float] = _field(
+        {}, "kg", "largest error of the estimated mass per link (keys: link or joint name, or 1-based index)"
+    )
+    mass_error_fraction: float = _field(0.0, "", "largest relative mass error of every link", ge=0, lt=1)
+    payload_kg: dict[str, float] = _field({}, "kg", "payload allowance per link (added to the upper mass bound)")
+    torque_bound_nm: PerJoint = _field(0.0, "N m", "bound on unmodelled torques (friction, disturbances)")
+    velocity_margin: float = _field(0.1, "", "speeds and accelerations of the trajectory are grown by this fraction", ge=0)
+
+    @model_validator(mode="after")
+    def _nonnegative(self):
+        for key in ("mass_error_kg", "payload_kg"):
+            if any(v < 0 for v in getattr(self, key).values()):
+                raise ValueError(f"{key} values must be >= 0")
+        if any(t < 0 for t in self.torque_bound_nm):
+            raise ValueError("torque_bound_nm must be >= 0")
+        return self
+
+
+class _SlidingSpec(Strict):
+    model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True)
+
+    lam: PerJoint = Field(..., alias="lambda", description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
+                          json_schema_extra={"unit": "1/s"})
+    n: PerJoint = _field(..., "rad/s", "boundary layer half-width of s (Table 7.3)")
+    bounds: BoundsSpec = _field(BoundsSpec(), "", "the uncertainty the gains are computed for")
+    torque_limit_nm: PerJoint | None = _field(None, "N m", "symmetric torque saturation; null: none")
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if any(x <= 0 for x in self.lam) or any(x <= 0 for x in self.n):
+            raise ValueError("lambda and n must be > 0")
+        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
+            raise ValueError("torque_limit_nm must be > 0")
+        return self
+
+
+class SMCSpec(_SlidingSpec):
+    """Sliding mode control with boundary layer, eq. (4.55); P and Q computed from the bounds."""
+
+    type: Literal["smc"]
+    k: PerJoint = _field(..., "N m s/rad", "attractiveness k of the sliding surfaces (Table 7.3), enters P (eq. 4.49)")
+
+
+class SMFCSpec(_SlidingSpec):
+    """Sliding mode fuzzy control, eqs. (6.23)-(6.31), (6.49); K_iFz|max computed from the bounds."""
+
+    type: Literal["smfc"]
+    eta: PerJoint = _field(1.0, "rad/s^2", "reaching margin eta of the sliding condition")
+    phi: PerJoint | None = _field(None, "rad/s", "boundary layer of eq. (6.31); null: n/3 (one term spacing)")
+    switching: Literal["fuzzy", "sat"] = _field("fuzzy", "", "fuzzy rule table, or sat(s/n) (the SMC with boundary layer of eq. 6.16)")
+    terms: int = _field(7, "", "terms per phase-plane variable and of the output (odd)", ge=3)
+    implication: Literal["min", "prod"] = _field("min", "", "Mamdani (min) or Larsen (product)")
+    defuzzifier: Literal["centroid", "mom", "som"] = _field("centroid", "", "centre of area, mean of maxima, max criterion")
+    table_resolution: int = _field(121, "", "grid points per axis of the compiled rule table", ge=2)
+    rule3_gain: float = _field(0.0, "", "rule 3 of section 6.3: extra output terms per unit distance from the perpendicular line", ge=0)
+
+    @model_validator(mode="after")
+    def _odd_terms(self):
+        if self.terms % 2 == 0:
+            raise ValueError(f"terms must be odd (a zero term on the switching line), got {self.terms}")
+        return self
+
+
+ControllerSpec = Annotated[Union[PIDSpec, SMCSpec, SMFCSpec], Field(discriminator="type")]
 
 
 # ---------------------------------------------------------------- models, plant, events
@@ -318,7 +385,8 @@ def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
 def _merge(base: dict, update: dict) -> dict:
     out = dict(base)
     for key, value in update.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
+        old = out.get(key)
+        if isinstance(value, dict) and isinstance(old, dict) and value.get("type", old.get("type")) == old.get("type"):
             out[key] = _merge(out[key], value)
         else:
             out[key] = value
@@ -379,7 +447,7 @@ def _allowed_keys(loc, data) -> list[str]:
             field = annotation.model_fields.get(key)
             annotation = field.annotation if field else None
     model = _resolve_model(annotation, node)
-    return sorted(model.model_fields) if model else []
+    return sorted(f.alias or name for name, f in model.model_fields.items()) if model else []
 
 
 def _resolve_model(annotation, node):

@@ -52,7 +52,7 @@ def _default(field) -> str:
 def _table(model: type[BaseModel], prefix: str, sections: list) -> list[str]:
     rows = ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
     for name, field in model.model_fields.items():
-        key = f"{prefix}{name}"
+        key = f"{prefix}{field.alias or name}"
         unit = (field.json_schema_extra or {}).get("unit", "") if isinstance(field.json_schema_extra, dict) else ""
         nested = _models_in(field.annotation)
         kind = _type_name(field)
@@ -75,7 +75,7 @@ def markdown() -> str:
         "Generated from the schema in `tarek/config.py` by `python -m tarek.config_docs`; do not edit by hand.",
         "",
         "An experiment is one YAML file. `extends: other.yaml` (relative to the file) merges the file onto",
-        "another: mappings merge key by key, everything else is replaced. `tarek run --set KEY=VALUE`",
+        "another: mappings merge key by key (unless their `type` differs), everything else is replaced. `tarek run --set KEY=VALUE`",
         "overrides any key after that (`--set controller.kp=150`, `--set events.0.mass_kg=1.0`). Unknown",
         "keys, wrong types, missing required keys and impossible values are errors naming the file and key.",
         "A per-joint value is a number (every joint) or a list with one number per joint.",

@@ -16,7 +16,9 @@ import numpy as np
 
 from . import trajectories as tr
 from .config import ExperimentConfig, load_config
-from .controllers import PIDComputedTorque
+from .controllers import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
+from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains
+from .controllers.smfc import phase_plane_table
 from .errors import ConfigError, ModelError
 from .model import RobotModel
 from .pipeline import Pipeline
@@ -76,7 +78,7 @@ def build(config: ExperimentConfig, file: Path) -> Experiment:
     controller_model = _controller_model(plant_model, c, file)
     trajectory = _trajectory(c.trajectory, n, file)
     dt = 1.0 / c.control_rate_hz
-    controller = _controller(c.controller, controller_model, dt, n, file)
+    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
     limit = c.controller.torque_limit_nm
     pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file))
     plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file))
@@ -102,7 +104,7 @@ def _with_friction(robot: RobotModel, spec, key: str, file: Path) -> RobotModel:
 
 def _controller_model(plant_model: RobotModel, c: ExperimentConfig, file: Path) -> RobotModel:
     spec = c.controller_model
-    masses = {int(k) if k.isdigit() else k: v for k, v in spec.link_masses_kg.items()}
+    masses = _link_keys(spec.link_masses_kg)
     try:
         model = plant_model.with_link_masses(masses).with_mass_scale(spec.mass_scale)
     except ModelError as exc:
@@ -137,9 +139,42 @@ def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
     return tr.JointTrajectory([_profile(s) for s in specs], offsets)
 
 
-def _controller(spec, model: RobotModel, dt: float, n: int, file: Path):
-    gains = {k: _per_joint(getattr(spec, k), n, f"controller.{k}", file) for k in ("kp", "kd", "ki")}
-    return PIDComputedTorque(model, dt=dt, **gains)
+def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float):
+    def joint_values(key: str, values) -> np.ndarray:
+        return _per_joint(values, n, f"controller.{key}", file)
+
+    if spec.type == "pid":
+        gains = {k: joint_values(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
+        return PIDComputedTorque(model, dt=dt, **gains)
+    lam, n_layer = joint_values("lambda", spec.lam), joint_values("n", spec.n)
+    b = spec.bounds
+    uncertainty = Uncertainty(
+        mass_error=_link_keys(b.mass_error_kg),
+        mass_error_fraction=b.mass_error_fraction,
+        payload=_link_keys(b.payload_kg),
+        torque_bound=joint_values("bounds.torque_bound_nm", b.torque_bound_nm),
+    )
+    region = operating_region(trajectory, duration, b.velocity_margin)
+    try:
+        if spec.type == "smc":
+            gains = smc_gains(model, uncertainty, region, lam, n_layer, joint_values("k", spec.k))
+            rate = smc_required_rate(model, region, gains, n_layer)
+            details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
+            return SlidingModeController(model, lam, n_layer, gains.P, gains.Q, dt, details)
+        gains = smfc_gains(model, uncertainty, region, lam, n_layer, joint_values("eta", spec.eta))
+    except ModelError as exc:
+        raise ConfigError(f"{file}: controller.bounds: {exc}") from None
+    phi = n_layer / 3.0 if spec.phi is None else joint_values("phi", spec.phi)
+    table, u_max = None, 1.0
+    if spec.switching == "fuzzy":
+        table, u_max, _ = phase_plane_table(spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution, spec.rule3_gain)
+    rate = gains.beta_max * gains.G * gains.K / n_layer
+    details = {"bounds": gains.as_dict(), "u_N_max": u_max, "required_rate_hz": rate.tolist()}
+    return SlidingModeFuzzyController(model, lam, n_layer, phi, gains.K, gains.G, dt, table, u_max, details)
+
+
+def _link_keys(mapping: dict) -> dict:
+    return {int(k) if k.isdigit() else k: v for k, v in mapping.items()}
 
 
 def _events(c: ExperimentConfig, robot: RobotModel, file: Path):

@@ -109,18 +109,23 @@ class Plant:
 
 
 def rk4(acceleration, q, v, tau, h, steps):
-    """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau)."""
-    h2, h6 = 0.5 * h, h / 6.0
+    """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau).
+
+    The textbook stages with the position stages written out for q' = v:
+    q + h/2 v,  q + h/2 v + h^2/4 a1,  q + h v + h^2/2 a2, and the update
+    q + h v + h^2/6 (a1 + a2 + a3), v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme
+    with fewer array operations (this loop is the simulator's hot path)."""
+    h2, h6, hh4, hh2, hh6 = 0.5 * h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0
     for _ in range(steps):
+        qa = q + h2 * v
         a1 = acceleration(q, v, tau)
-        v2 = v + h2 * a1
-        a2 = acceleration(q + h2 * v, v2, tau)
-        v3 = v + h2 * a2
-        a3 = acceleration(q + h2 * v2, v3, tau)
-        v4 = v + h * a3
-        a4 = acceleration(q + h * v3, v4, tau)
-        q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
-        v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        a2 = acceleration(qa, v + h2 * a1, tau)
+        a3 = acceleration(qa + hh4 * a1, v + h2 * a2, tau)
+        qb = q + h * v
+        a4 = acceleration(qb + hh2 * a2, v + h * a3, tau)
+        a23 = a2 + a3
+        q = qb + hh6 * (a1 + a23)
+        v = v + h6 * (a1 + a4 + 2.0 * a23)
     return q, v
 
 
@@ -172,50 +177,59 @@ def simulate(
     rng = np.random.default_rng(seed)
     noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
     noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
-    out = {k: np.empty((steps, n)) for k in ("q", "v", "tau", "q_meas", "v_meas")}
-    signals = {name: np.empty((steps, n)) for name in pipeline.signal_names}
+    noisy = bool(np.any(noise_q) or np.any(noise_v))
+    # rows are collected as lists of the (fresh, never mutated) arrays each step produces
+    rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
+    rows_q, rows_v, rows_tau, rows_qm, rows_vm = rows.values()
+    live = pipeline.signals
+    recorded = [(name, []) for name in pipeline.signal_names]
+    references = list(zip(q_ref, v_ref, a_ref))  # row views made once, not per step
+    times = t.tolist()
+    step, advance = pipeline.step, plant.advance
     status = "ok"
-    done = 0
     bar = _progress(steps, progress)
     start = time.perf_counter()
     for k in range(steps):
-        q_meas = q + noise_q[k]
-        v_meas = v + noise_v[k]
-        tau = pipeline.step(t[k], q_meas, v_meas, (q_ref[k], v_ref[k], a_ref[k]))
-        out["q"][k], out["v"][k], out["tau"][k] = q, v, tau
-        out["q_meas"][k], out["v_meas"][k] = q_meas, v_meas
-        for name, value in pipeline.signals.items():
-            signals[name][k] = value
-        done = k + 1
-        status = _check(t[k], q, v, tau, q_ref[k], max_position_error)
+        q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
+        tau = step(times[k], q_meas, v_meas, references[k])
+        rows_q.append(q)
+        rows_v.append(v)
+        rows_tau.append(tau)
+        rows_qm.append(q_meas)
+        rows_vm.append(v_meas)
+        for name, values in recorded:
+            values.append(live[name])
+        status = _check(times[k], q, v, tau, references[k][0], max_position_error)
         if status != "ok":
             break
-        q, v = plant.advance(q, v, tau, k * substeps, substeps)
+        q, v = advance(q, v, tau, k * substeps, substeps)
         if bar is not None and k % 100 == 99:
             bar.update(100)
     wall = time.perf_counter() - start
+    done = len(rows_q)
     if bar is not None:
         bar.update(done - bar.n)
         bar.close()
+    stack = lambda values: np.array(values).reshape(len(values), n)  # noqa: E731
     return SimulationResult(
         t=t[:done],
         q_ref=q_ref[:done],
-        q=out["q"][:done],
+        q=stack(rows_q),
         v_ref=v_ref[:done],
-        v=out["v"][:done],
-        tau=out["tau"][:done],
-        q_meas=out["q_meas"][:done],
-        v_meas=out["v_meas"][:done],
-        signals={k: s[:done] for k, s in signals.items()},
+        v=stack(rows_v),
+        tau=stack(rows_tau),
+        q_meas=stack(rows_qm),
+        v_meas=stack(rows_vm),
+        signals={name: stack(values) for name, values in recorded},
         status=status,
         wall_time_s=wall,
     )
 
 
 def _check(t, q, v, tau, q_ref, limit) -> str:
-    worst = float(np.max(np.abs(q - q_ref)))
-    total = worst + float(v @ v) + float(tau @ tau)  # NaN and inf propagate
-    if worst <= limit and math.isfinite(total):
+    d = q - q_ref
+    # |d|^2 >= max |d_i|^2; a NaN or inf in q, v (through the controller) or tau fails both tests
+    if d @ d <= limit * limit and tau @ tau < math.inf:
         return "ok"
     for name, x in (("q", q), ("v", v), ("tau", tau)):
         if not np.all(np.isfinite(x)):

@@ -4,5 +4,7 @@ saved, restored and replayed."""
 
 from .base import Controller
 from .pid import PIDComputedTorque, PIDState
+from .smc import SlidingModeController
+from .smfc import SlidingModeFuzzyController
 
-__all__ = ["Controller", "PIDComputedTorque", "PIDState"]
+__all__ = ["Controller", "PIDComputedTorque", "PIDState", "SlidingModeController", "SlidingModeFuzzyController"]

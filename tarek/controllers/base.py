@@ -13,7 +13,8 @@ class Controller:
     Subclasses set ``n`` (joints), ``dt`` (s) and ``signal_names`` (extra outputs, e.g.
     ``("s",)`` for sliding surfaces) and implement :meth:`initial_state` and :meth:`torque`.
     ``torque`` may update ``state`` in place and returns the torque (N m, shape (n,));
-    the extra outputs of the last call are in ``signals`` (name -> array of n).
+    the extra outputs of the last call are in ``signals`` (name -> array of n). Both are
+    new arrays at every call, never modified afterwards (the simulator keeps references).
     """
 
     n: int

@@ -1,0 +1,55 @@
+"""Sliding mode control with boundary layer (Chen et al., section 4.2, eq. 4.55).
+
+    e = q - q_ref,  s = Lambda e + e_dot,
+    tau = M_hat (a_ref - Lambda e_dot) + N_hat - Q sat(s / n) - P s,
+
+with M_hat (a_ref - Lambda e_dot) + N_hat evaluated in one call of the estimated
+model's inverse dynamics. P and Q come from :func:`tarek.controllers.bounds.smc_gains`.
+Inside the boundary layer the surface obeys approximately
+``M s' = -(Q/n + P) s + (model error)``: a first-order filter whose rate
+``(Q_i/n_i + P_i) (M^-1)_ii`` sets the control rate the sampled loop needs
+(``rate * T`` well below 2; see ``required_rate_hz``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import RobotModel
+from .base import Controller
+
+__all__ = ["SlidingModeController"]
+
+
+class SlidingModeController(Controller):
+    """SMC with boundary layer on ``model``; per-joint ``lam`` (1/s), ``n`` (rad/s), ``P`` (N m s/rad), ``Q`` (N m)."""
+
+    signal_names = ("s",)
+
+    def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
+        self.model = model
+        self.n = model.n
+        self.dt = float(dt)
+        self.lam, self.n_layer, self.P, self.Q = (np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, P, Q))
+        self._details = details or {}
+        self._gains = [x.tolist() for x in (self.lam, self.n_layer, self.P, self.Q)]
+        self.signals = {"s": np.zeros(self.n)}
+
+    def initial_state(self):
+        return None
+
+    def torque(self, state, q, v, q_ref, v_ref, a_ref):
+        # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
+        a, switching, surface = [], [], []
+        for qi, vi, qr, vr, ar, lam, n, P, Q in zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), *self._gains):
+            de = vi - vr
+            s = lam * (qi - qr) + de
+            x = s / n
+            surface.append(s)
+            a.append(ar - lam * de)
+            switching.append(Q * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x) + P * s)
+        self.signals["s"] = np.array(surface)
+        return self.model._inverse_dynamics(q, v, np.array(a)) - np.array(switching)
+
+    def describe(self) -> dict:
+        return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "P": self.P.tolist(), "Q": self.Q.tolist(), **self._details}

@@ -1,0 +1,125 @@
+"""Sliding mode fuzzy control (chapter VI, after Palm), in the compensated form of eq. (6.49)
+with the boundary layer of eq. (6.31).
+
+    e = q - q_ref,  s = lambda e + e_dot,
+    tau = M_hat tau~ + N_hat,   tau~_i = G_i (a_ref_i - lambda_i e_dot_i - K_i sigma_i),
+    sigma_i = F_N(e_N, e_dot_N) sat(s_i / phi_i).
+
+The fuzzy part works on the normalized phase plane ``e_N = N_e e``, ``e_dot_N = N_edot e_dot``
+with ``N_edot = 1/n`` and ``N_e = lambda/n`` (so that ``lambda = lambda_N N_e / N_edot`` with
+``lambda_N = 1``, eq. 6.24, and ``e_N + e_dot_N = s/n``): the switching line is the table's
+main anti-diagonal and the plane covers the layer ``|s| <= n``. A rule table on seven terms
+NB..PB, in Palm's diagonal form by default (the consequent depends only on ``i + j``; the
+output is negative above the switching line, rules 1 and 2 of section 6.3), is compiled
+into a lookup table; ``F_N = |u_N| / |u_N|max`` is its magnitude, and states outside the
+plane get ``F_N = 1`` (rule 4). ``rule3_gain > 0`` adds rule 3: the magnitude also grows
+with the distance from the line perpendicular to the switching line.
+
+``sat(s/phi)`` gives the sign (rule 1) and removes the crisp change at the line (eq. 6.31).
+``switching="sat"`` replaces ``sigma`` by ``sat(s/n)``: the SMC with boundary layer in the
+same compensated form (eq. 6.16), which the fuzzy controller approaches as its table
+becomes fine and linear.
+
+K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import fuzzy
+from ..model import RobotModel
+from .base import Controller
+
+__all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
+
+
+def phase_plane_table(terms: int = 7, implication: str = "min", defuzzifier: str = "centroid", resolution: int = 121, rule3_gain: float = 0.0):
+    """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2 and its largest |u_N|."""
+    names = fuzzy.DEFAULT_TERMS if terms == 7 else tuple(f"T{i}" for i in range(terms))
+    e_var = fuzzy.LinguisticVariable.evenly_spaced("e_N", -1.0, 1.0, names)
+    de_var = fuzzy.LinguisticVariable.evenly_spaced("e_dot_N", -1.0, 1.0, names)
+    out = fuzzy.LinguisticVariable.evenly_spaced("u_N", -1.0, 1.0, names)
+    table = fuzzy.diagonal_table(terms, names, sign=-1)
+    if rule3_gain > 0:
+        table = _with_rule3(table, names, rule3_gain)
+    system = fuzzy.FuzzySystem([e_var, de_var], out, table, implication=implication, defuzzifier=defuzzifier)
+    compiled = system.compile(resolution)
+    return compiled, float(np.abs(compiled.values).max()), table
+
+
+def _with_rule3(table, names, gain):
+    """Rule 3 of section 6.3: off the switching line, |u_N| grows by ``gain`` terms per unit of
+    normalized distance from the perpendicular line (the main diagonal i = j)."""
+    m = len(names)
+    mid = (m - 1) // 2
+    out = []
+    for i, row in enumerate(table):
+        new = []
+        for j, term in enumerate(row):
+            k = names.index(term) - mid
+            if k != 0:
+                extra = int(round(gain * abs(i - j) / (m - 1)))
+                k = int(np.sign(k)) * min(mid, abs(k) + extra)
+            new.append(names[mid + k])
+        out.append(new)
+    return out
+
+
+class SlidingModeFuzzyController(Controller):
+    """SMFC on ``model``: per-joint ``lam`` (1/s), ``n`` and ``phi`` (rad/s), ``K`` (rad/s^2), ``G`` (1)."""
+
+    signal_names = ("s",)
+
+    def __init__(self, model: RobotModel, lam, n_layer, phi, K, G, dt: float, table=None, u_max: float = 1.0, details: dict | None = None):
+        self.model = model
+        self.n = model.n
+        self.dt = float(dt)
+        self.lam, self.n_layer, self.phi, self.K, self.G = (
+            np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, phi, K, G)
+        )
+        self.N_e = (self.lam / self.n_layer).tolist()
+        self.N_de = (1.0 / self.n_layer).tolist()
+        self.table = table
+        self.u_max = float(u_max)
+        self._phi, self._n, self._lam = self.phi.tolist(), self.n_layer.tolist(), self.lam.tolist()
+        self._K, self._G = self.K.tolist(), self.G.tolist()
+        self._details = details or {}
+        self.signals = {"s": np.zeros(self.n)}
+
+    def initial_state(self):
+        return None
+
+    def sigma(self, e: np.ndarray, de: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The normalized switching term in [-1, 1] (arrays of n)."""
+        return np.array([self._sigma(*x) for x in zip(e.tolist(), de.tolist(), s.tolist(), range(self.n))])
+
+    def _sigma(self, e: float, de: float, s: float, i: int) -> float:
+        if self.table is None:
+            x = s / self._n[i]
+        else:
+            eN, deN = e * self.N_e[i], de * self.N_de[i]
+            if -1.0 <= eN <= 1.0 and -1.0 <= deN <= 1.0:
+                magnitude = abs(self.table.scalar(eN, deN)) / self.u_max
+            else:
+                magnitude = 1.0  # rule 4: outside the plane, the largest output
+            x = s / self._phi[i]
+            x = magnitude * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x)
+        return 1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x
+
+    def torque(self, state, q, v, q_ref, v_ref, a_ref):
+        # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
+        s_list, tau_tilde = [], []
+        for i, (qi, vi, qr, vr, ar) in enumerate(zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist())):
+            e, de = qi - qr, vi - vr
+            lam = self._lam[i]
+            s = lam * e + de
+            s_list.append(s)
+            tau_tilde.append(self._G[i] * (ar - lam * de - self._K[i] * self._sigma(e, de, s, i)))
+        self.signals["s"] = np.array(s_list)
+        return self.model._inverse_dynamics(q, v, np.array(tau_tilde))
+
+    def describe(self) -> dict:
+        return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "phi": self.phi.tolist(),
+                "K_Fz_max": self.K.tolist(), "G": self.G.tolist(), "N_e": self.N_e, "N_edot": self.N_de,
+                "switching": "sat" if self.table is None else "fuzzy", **self._details}
