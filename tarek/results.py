@@ -39,6 +39,24 @@ def summarize(result: SimulationResult, experiment) -> dict:
         "steps": result.steps,
         "wall_time_s": result.wall_time_s,
         "status": result.status,
+        **_surface_summary(result, experiment.pipeline.controller),
+    }
+
+
+def _surface_summary(result: SimulationResult, controller) -> dict:
+    """For sliding controllers: when every |s_i| <= n_i first held, and the largest |s_i| after."""
+    s = result.signals.get("s")
+    layer = getattr(controller, "n_layer", None)
+    if s is None or layer is None or result.steps == 0:
+        return {}
+    inside = np.all(np.abs(s) <= layer, axis=1)
+    if not inside.any():
+        return {"surface_reached_time_s": None, "max_abs_s_after_reaching": None}
+    k = int(np.argmax(inside))
+    return {
+        "surface_reached_time_s": float(result.t[k]),
+        "max_abs_s_after_reaching": [float(x) for x in np.abs(s[k:]).max(axis=0)],
+        "boundary_layer_n": [float(x) for x in layer],
     }
 
 
@@ -85,6 +103,13 @@ def format_summary(summary: dict) -> str:
     lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in joints))
     for label, key in rows:
         lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in summary[key]))
+    parameters = summary.get("controller_parameters", {})
+    for key, label in (("P", "P (N m s/rad)"), ("Q", "Q (N m)"), ("K_Fz_max", "K_Fz|max (rad/s^2)"),
+                       ("required_rate_hz", "required rate (1/s)")):
+        if key in parameters:
+            lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in parameters[key]))
+    if "max_abs_s_after_reaching" in summary and summary["max_abs_s_after_reaching"] is not None:
+        lines.append(f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in summary["max_abs_s_after_reaching"]))
     lines.append(f"wall time {summary['wall_time_s']:.3g} s")
     return "\n".join(lines)
 

@@ -59,7 +59,7 @@ class Region:
     v_max: np.ndarray
     a_max: np.ndarray
 
-    def samples(self, points: int = 9, random: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def samples(self, points: int = 9, random: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) samples: a full grid for n <= 3 joints, random states otherwise."""
         n = self.q_min.size
         if n <= 3:

@@ -109,14 +109,16 @@ class SlidingModeFuzzyController(Controller):
 
     def torque(self, state, q, v, q_ref, v_ref, a_ref):
         # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
-        s_list, tau_tilde = [], []
-        for i, (qi, vi, qr, vr, ar) in enumerate(zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist())):
+        surface, tau_tilde = [], []
+        sigma = self._sigma
+        for i, (qi, vi, qr, vr, ar, lam, G, K) in enumerate(
+            zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), self._lam, self._G, self._K)
+        ):
             e, de = qi - qr, vi - vr
-            lam = self._lam[i]
             s = lam * e + de
-            s_list.append(s)
-            tau_tilde.append(self._G[i] * (ar - lam * de - self._K[i] * self._sigma(e, de, s, i)))
-        self.signals["s"] = np.array(s_list)
+            surface.append(s)
+            tau_tilde.append(G * (ar - lam * de - K * sigma(e, de, s, i)))
+        self.signals["s"] = np.array(surface)
         return self.model._inverse_dynamics(q, v, np.array(tau_tilde))
 
     def describe(self) -> dict:
