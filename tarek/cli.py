@@ -43,6 +43,15 @@ def _run(args: argparse.Namespace) -> int:
     return 0 if result.status == "ok" else 1
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .reproduction import reproduce
+
+    reproduce(Path(args.out))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -58,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
+    rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
+    rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
+    rep.set_defaults(func=_reproduce)
     return parser
 
 

@@ -78,6 +78,4 @@ class Pipeline:
         q, v = q_meas, v_meas  # estimate: identity until an estimator is configured
         q_ref, v_ref, a_ref = self.trajectory(t) if reference is None else reference
         tau = self.controller.torque(self.state.controller, q, v, q_ref, v_ref, a_ref)
-        if self.torque_limit is not None:
-            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
-        return tau
+        return tau if self.torque_limit is None else np.clip(tau, -self.torque_limit, self.torque_limit)

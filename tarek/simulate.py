@@ -16,7 +16,6 @@ applied on [t_k, t_k + T). A run that stops early keeps the rows computed so far
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -26,7 +25,7 @@ import numpy as np
 from .model import RobotModel
 from .pipeline import Pipeline
 
-__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate"]
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4", "rk4_coefficients"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +67,7 @@ class Plant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
+        self._coefficients = rk4_coefficients(self.h, self.n)
         self._variants: dict[tuple, RobotModel] = {}
 
     def _index(self, t: float) -> int:
@@ -96,36 +96,43 @@ class Plant:
         """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau``."""
         end = first_step + steps
         if len(self.change_steps) == 1:  # no events: one model, no disturbance
-            return rk4(self.robot._forward_dynamics, q, v, tau, self.h, steps)
+            return rk4(self.robot._forward_dynamics, q, v, tau, self._coefficients, steps)
         step = first_step
         while step < end:
             following = [c for c in self.change_steps if c > step]
             stop = min(end, following[0]) if following else end
             model, disturbance = self.segment(step)
             applied = tau if disturbance is None else tau + disturbance
-            q, v = rk4(model._forward_dynamics, q, v, applied, self.h, stop - step)
+            q, v = rk4(model._forward_dynamics, q, v, applied, self._coefficients, stop - step)
             step = stop
         return q, v
 
 
-def rk4(acceleration, q, v, tau, h, steps):
+def rk4_coefficients(h: float, n: int) -> tuple[np.ndarray, ...]:
+    """The step-size factors of :func:`rk4` as length-``n`` vectors (NumPy multiplies two small
+    arrays about twice as fast as an array by a Python float)."""
+    return tuple(np.full(n, x) for x in (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0))
+
+
+def rk4(acceleration, q, v, tau, coefficients, steps):
     """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau).
 
-    The textbook stages with the position stages written out for q' = v:
-    q + h/2 v,  q + h/2 v + h^2/4 a1,  q + h v + h^2/2 a2, and the update
-    q + h v + h^2/6 (a1 + a2 + a3), v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme
-    with fewer array operations (this loop is the simulator's hot path)."""
-    h2, h6, hh4, hh2, hh6 = 0.5 * h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0
+    ``coefficients`` come from :func:`rk4_coefficients`. The textbook stages with the
+    position stages written out for q' = v: q + h/2 v,  q + h/2 v + h^2/4 a1,
+    q + h v + h^2/2 a2, and the update q + h v + h^2/6 (a1 + a2 + a3),
+    v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme with fewer array operations
+    (this loop is the simulator's hot path)."""
+    h2, h1, h6, hh4, hh2, hh6 = coefficients
     for _ in range(steps):
         qa = q + h2 * v
         a1 = acceleration(q, v, tau)
         a2 = acceleration(qa, v + h2 * a1, tau)
         a3 = acceleration(qa + hh4 * a1, v + h2 * a2, tau)
-        qb = q + h * v
-        a4 = acceleration(qb + hh2 * a2, v + h * a3, tau)
+        qb = q + h1 * v
+        a4 = acceleration(qb + hh2 * a2, v + h1 * a3, tau)
         a23 = a2 + a3
         q = qb + hh6 * (a1 + a23)
-        v = v + h6 * (a1 + a4 + 2.0 * a23)
+        v = v + h6 * (a1 + a4 + (a23 + a23))
     return q, v
 
 
@@ -228,8 +235,8 @@ def simulate(
 
 def _check(t, q, v, tau, q_ref, limit) -> str:
     d = q - q_ref
-    # |d|^2 >= max |d_i|^2; a NaN or inf in q, v (through the controller) or tau fails both tests
-    if d @ d <= limit * limit and tau @ tau < math.inf:
+    # |d|^2 >= max |d_i|^2, and NaN fails the test; a non-finite v or tau reaches q one step later
+    if d @ d <= limit * limit:
         return "ok"
     for name, x in (("q", q), ("v", v), ("tau", tau)):
         if not np.all(np.isfinite(x)):

@@ -66,3 +66,14 @@ def test_info_prints_base_parameters(capsys):
     assert main(["info", "urdf/two_link_planar.urdf"]) == 0
     out = capsys.readouterr().out
     assert "base inertial parameters (4 of 20 standard)" in out and "Izz_1 + 0.140625 m_2" in out
+
+
+@pytest.mark.slow
+def test_reproduce_regenerates_the_report(tmp_path):
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "reproduction.md").read_text()
+    for heading in ("## Section 7.2.2", "## Table 7.3", "## Sample rate", "## Section 7.2.3", "## Figures"):
+        assert heading in text
+    assert "150.4" in text and "99.8" in text
+    for number, (_, config, png) in __import__("tarek.dissertation", fromlist=["FIGURES"]).FIGURES.items():
+        assert (tmp_path / "figures" / config / png).is_file(), number

@@ -104,3 +104,19 @@ def test_pipeline_state_restore_replays_bit_for_bit():
 def test_torque_limit_saturates():
     result = load_experiment("ch7_pid_test1", ["duration=0.5", "controller.torque_limit_nm=[15, 3]"]).run()
     assert np.abs(result.tau[:, 0]).max() <= 15 and np.abs(result.tau[:, 1]).max() <= 3
+
+
+def test_rk4_is_fourth_order_against_scipy(two_link):
+    """Against scipy's DOP853 at rtol = atol = 1e-12: halving h divides the error by 16 +- 10 %."""
+    from scipy.integrate import solve_ivp
+
+    from tarek.simulate import rk4, rk4_coefficients
+
+    q, v, tau = np.array([0.4, 0.3]), np.array([0.5, -0.2]), np.array([10.0, 2.0])
+    f = lambda t, x: np.concatenate((x[2:], two_link.forward_dynamics(x[:2], x[2:], tau)))  # noqa: E731
+    exact = solve_ivp(f, (0, 0.2), np.concatenate((q, v)), method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+    errors = []
+    for h in (2e-3, 1e-3):
+        qh, vh = rk4(two_link._forward_dynamics, q, v, tau, rk4_coefficients(h, 2), int(round(0.2 / h)))
+        errors.append(np.abs(np.concatenate((qh, vh)) - exact).max())
+    assert errors[1] < 1e-9 and 16 * 0.9 < errors[0] / errors[1] < 16 * 1.1

@@ -82,42 +82,35 @@ class SlidingModeFuzzyController(Controller):
         self.N_de = (1.0 / self.n_layer).tolist()
         self.table = table
         self.u_max = float(u_max)
-        self._phi, self._n, self._lam = self.phi.tolist(), self.n_layer.tolist(), self.lam.tolist()
-        self._K, self._G = self.K.tolist(), self.G.tolist()
+        self._per_joint = [x.tolist() for x in (self.lam, self.G, self.K, self.n_layer, self.phi)] + [self.N_e, self.N_de]
+        self._lookup = None if table is None else table.scalar
+        self._inv_u_max = 1.0 / self.u_max
         self._details = details or {}
         self.signals = {"s": np.zeros(self.n)}
 
     def initial_state(self):
         return None
 
-    def sigma(self, e: np.ndarray, de: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """The normalized switching term in [-1, 1] (arrays of n)."""
-        return np.array([self._sigma(*x) for x in zip(e.tolist(), de.tolist(), s.tolist(), range(self.n))])
-
-    def _sigma(self, e: float, de: float, s: float, i: int) -> float:
-        if self.table is None:
-            x = s / self._n[i]
-        else:
-            eN, deN = e * self.N_e[i], de * self.N_de[i]
-            if -1.0 <= eN <= 1.0 and -1.0 <= deN <= 1.0:
-                magnitude = abs(self.table.scalar(eN, deN)) / self.u_max
-            else:
-                magnitude = 1.0  # rule 4: outside the plane, the largest output
-            x = s / self._phi[i]
-            x = magnitude * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x)
-        return 1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x
-
     def torque(self, state, q, v, q_ref, v_ref, a_ref):
         # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
         surface, tau_tilde = [], []
-        sigma = self._sigma
-        for i, (qi, vi, qr, vr, ar, lam, G, K) in enumerate(
-            zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), self._lam, self._G, self._K)
+        lookup, inv_u_max = self._lookup, self._inv_u_max
+        for qi, vi, qr, vr, ar, lam, G, K, n, phi, Ne, Nde in zip(
+            q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), *self._per_joint
         ):
             e, de = qi - qr, vi - vr
             s = lam * e + de
+            if lookup is None:  # the boundary-layer law sat(s/n)
+                x = s / n
+            else:
+                eN, deN = e * Ne, de * Nde
+                # rule 4: outside the normalized plane, the largest output
+                magnitude = abs(lookup(eN, deN)) * inv_u_max if -1.0 <= eN <= 1.0 and -1.0 <= deN <= 1.0 else 1.0
+                x = s / phi
+                x = magnitude * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x)
+            sigma = 1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x
             surface.append(s)
-            tau_tilde.append(G * (ar - lam * de - K * sigma(e, de, s, i)))
+            tau_tilde.append(G * (ar - lam * de - K * sigma))
         self.signals["s"] = np.array(surface)
         return self.model._inverse_dynamics(q, v, np.array(tau_tilde))
 
