@@ -169,9 +169,12 @@ class SMCSpec(_SlidingSpec):
 
 
 class SMFCSpec(_SlidingSpec):
-    """Sliding mode fuzzy control, eqs. (6.23)-(6.31), (6.49); K_iFz|max computed from the bounds."""
+    """Sliding mode fuzzy control, eqs. (6.23)-(6.31), (6.49); K_iFz|max computed from the bounds
+    unless given."""
 
     type: Literal["smfc"]
+    K_Fz_max: PerJoint | None = _field(None, "rad/s^2", "given maximum fuzzy gains (with G); null: computed from the bounds")
+    G: PerJoint | None = _field(None, "", "given gain factors G_i of eq. (6.47) (with K_Fz_max)")
     eta: PerJoint = _field(1.0, "rad/s^2", "reaching margin eta of the sliding condition")
     phi: PerJoint | None = _field(None, "rad/s", "boundary layer of eq. (6.31); null: n/3 (one term spacing)")
     switching: Literal["fuzzy", "sat"] = _field("fuzzy", "", "fuzzy rule table, or sat(s/n) (the SMC with boundary layer of eq. 6.16)")
@@ -185,10 +188,45 @@ class SMFCSpec(_SlidingSpec):
     def _odd_terms(self):
         if self.terms % 2 == 0:
             raise ValueError(f"terms must be odd (a zero term on the switching line), got {self.terms}")
+        if (self.K_Fz_max is None) != (self.G is None):
+            raise ValueError("give both K_Fz_max and G, or neither (then they are computed from the bounds)")
         return self
 
 
 ControllerSpec = Annotated[Union[PIDSpec, SMCSpec, SMFCSpec], Field(discriminator="type")]
+
+
+# ---------------------------------------------------------------- estimator
+class EKFSpec(Strict):
+    """Extended Kalman filter of joint states and inertial parameters (chapters VIII-IX);
+    the controller then runs on its estimates (TAREK)."""
+
+    type: Literal["ekf"]
+    parameters: Literal["base", "planar", "link"] = _field(
+        "base", "", "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), or one link's"
+    )
+    link: str | None = _field(None, "", "the link for parameters: link (name or 1-based index)")
+    initial_estimate: list[float] | None = _field(None, "", "theta_0 in the parametrization's units; null: the controller model's")
+    R: PerJoint = _field(1e-4, "rad^2", "measurement noise variance (section 9.3.2)")
+    Q1: PerJoint = _field(0.01, "N^2 m^2 s", "torque noise spectral density (model confidence)")
+    Q2: PerJoint = _field(0.0025, "theta^2/s", "parameter random-walk spectral density")
+    P0_q: PerJoint = _field(1e-4, "rad^2", "initial variance of q (section 9.3.1)")
+    P0_v: PerJoint = _field(1e-4, "rad^2/s^2", "initial variance of v (start at rest)")
+    P0_theta: PerJoint = _field(1e-4, "theta^2", "initial variance of theta")
+    theta_min: list[float] | None = _field(None, "", "a priori lower bounds of theta (sigma-modification, section 9.2)")
+    theta_max: list[float] | None = _field(None, "", "a priori upper bounds of theta")
+    alpha: float = _field(0.0, "1/s", "gain of the sigma-modification (0: off)", ge=0)
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if self.parameters == "link" and self.link is None:
+            raise ValueError("parameters: link needs link: <link name or index>")
+        for key in ("R", "Q1", "Q2", "P0_q", "P0_v", "P0_theta"):
+            if any(x < 0 for x in getattr(self, key)):
+                raise ValueError(f"{key} must be >= 0")
+        if any(x <= 0 for x in self.R):
+            raise ValueError("R must be > 0")
+        return self
 
 
 # ---------------------------------------------------------------- models, plant, events
@@ -268,6 +306,9 @@ class ExperimentConfig(Strict):
         ..., "", "one profile for every joint, or a list of one profile per joint (a single mapping is a list of one)"
     )
     controller: ControllerSpec = _field(..., "", "the control law")
+    estimator: Annotated[Union[EKFSpec], Field(discriminator="type")] | None = _field(
+        None, "", "state and parameter estimator; null: the controller sees the measured q and v"
+    )
     controller_model: ControllerModelSpec = _field(ControllerModelSpec(), "", "the controller's estimated model")
     plant: PlantSpec = _field(PlantSpec(), "", "the simulated arm")
     measurement: MeasurementSpec = _field(MeasurementSpec(), "", "sensor noise")

@@ -20,6 +20,7 @@ from .controllers import PIDComputedTorque, SlidingModeController, SlidingModeFu
 from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains
 from .controllers.smfc import phase_plane_table
 from .errors import ConfigError, ModelError
+from .estimation import ExtendedKalmanFilter, Parametrization
 from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
@@ -78,11 +79,45 @@ def build(config: ExperimentConfig, file: Path) -> Experiment:
     controller_model = _controller_model(plant_model, c, file)
     trajectory = _trajectory(c.trajectory, n, file)
     dt = 1.0 / c.control_rate_hz
+    estimator = None
+    if c.estimator is not None:
+        estimator = _estimator(c.estimator, controller_model, dt, file)
+        controller_model = estimator.param.model(controller_model, estimator.theta0)
     controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
     limit = c.controller.torque_limit_nm
-    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file))
+    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file), estimator)
     plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file))
     return Experiment(c, file, plant_model, controller_model, pipeline, plant)
+
+
+def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKalmanFilter:
+    """The EKF on the controller's model: theta_0 is the initial estimate (section 9.3.1)."""
+    key = "estimator"
+    try:
+        if spec.parameters == "planar":
+            param = Parametrization.planar(reference)
+        elif spec.parameters == "link":
+            param = Parametrization.link(reference, int(spec.link) if spec.link.isdigit() else spec.link)
+        else:
+            param = Parametrization.base_parameters(reference)
+    except ModelError as exc:
+        raise ConfigError(f"{file}: {key}.parameters: {exc}") from None
+    p, n = param.p, reference.n
+
+    def per_param(values, name):
+        return None if values is None else _per_joint(values, p, f"{key}.{name}", file)
+
+    theta0 = param.theta0 if spec.initial_estimate is None else per_param(spec.initial_estimate, "initial_estimate")
+    try:
+        return ExtendedKalmanFilter(
+            reference, param, theta0, dt,
+            Q1=_per_joint(spec.Q1, n, f"{key}.Q1", file), Q2=per_param(spec.Q2, "Q2"), R=_per_joint(spec.R, n, f"{key}.R", file),
+            P0_q=_per_joint(spec.P0_q, n, f"{key}.P0_q", file), P0_v=_per_joint(spec.P0_v, n, f"{key}.P0_v", file),
+            P0_theta=per_param(spec.P0_theta, "P0_theta"), theta_min=per_param(spec.theta_min, "theta_min"),
+            theta_max=per_param(spec.theta_max, "theta_max"), alpha=spec.alpha,
+        )
+    except ModelError as exc:
+        raise ConfigError(f"{file}: {key}: {exc}") from None
 
 
 def _per_joint(values: list[float], n: int, key: str, file: Path, broadcast: bool = True) -> np.ndarray:
@@ -147,6 +182,9 @@ def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajecto
         gains = {k: joint_values(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
         return PIDComputedTorque(model, dt=dt, **gains)
     lam, n_layer = joint_values("lambda", spec.lam), joint_values("n", spec.n)
+    if spec.type == "smfc" and spec.K_Fz_max is not None:
+        return _smfc(spec, model, lam, n_layer, joint_values("K_Fz_max", spec.K_Fz_max), joint_values("G", spec.G), dt,
+                     joint_values, {"gains": "given"})
     b = spec.bounds
     uncertainty = Uncertainty(
         mass_error=_link_keys(b.mass_error_kg),
@@ -164,13 +202,17 @@ def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajecto
         gains = smfc_gains(model, uncertainty, region, lam, n_layer, joint_values("eta", spec.eta))
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None
+    rate = gains.beta_max * gains.G * gains.K / n_layer
+    return _smfc(spec, model, lam, n_layer, gains.K, gains.G, dt, joint_values,
+                 {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()})
+
+
+def _smfc(spec, model, lam, n_layer, K, G, dt, joint_values, details):
     phi = n_layer / 3.0 if spec.phi is None else joint_values("phi", spec.phi)
     table, u_max = None, 1.0
     if spec.switching == "fuzzy":
         table, u_max, _ = phase_plane_table(spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution, spec.rule3_gain)
-    rate = gains.beta_max * gains.G * gains.K / n_layer
-    details = {"bounds": gains.as_dict(), "u_N_max": u_max, "required_rate_hz": rate.tolist()}
-    return SlidingModeFuzzyController(model, lam, n_layer, phi, gains.K, gains.G, dt, table, u_max, details)
+    return SlidingModeFuzzyController(model, lam, n_layer, phi, K, G, dt, table, u_max, {**details, "u_N_max": u_max})
 
 
 def _link_keys(mapping: dict) -> dict:

@@ -22,12 +22,20 @@ from .controllers.base import Controller
 from .errors import ModelError
 from .trajectories import JointTrajectory
 
-__all__ = ["Pipeline", "PipelineState"]
+__all__ = ["Pipeline", "PipelineState", "ESTIMATOR_SIGNALS"]
+
+#: Extra signals of a pipeline with an estimator (theta_hat has p values, nis one).
+ESTIMATOR_SIGNALS = ("q_hat", "v_hat", "theta_hat", "nis")
 
 
 @dataclass
 class PipelineState:
+    """The whole running state: controller state, estimator state (EKF mean and covariance,
+    ``None`` before the first measurement) and the torque held since the last step."""
+
     controller: Any
+    estimator: Any = None
+    last_tau: np.ndarray | None = None
 
 
 class Pipeline:
@@ -38,9 +46,12 @@ class Pipeline:
     controller: the control law.
     trajectory: the desired motion, used when ``step`` is not given a reference.
     torque_limit: symmetric limits per joint (N m) or ``None``.
+    estimator: an :class:`~tarek.estimation.ExtendedKalmanFilter`; the controller then sees its
+        estimates q_hat, v_hat, and its model is rebuilt from theta_hat at every step (TAREK,
+        eq. 9.14 and Figure 9.1). The measured velocity is not used.
     """
 
-    def __init__(self, controller: Controller, trajectory: JointTrajectory, torque_limit=None):
+    def __init__(self, controller: Controller, trajectory: JointTrajectory, torque_limit=None, estimator=None):
         if trajectory.n != controller.n:
             raise ModelError(f"trajectory has {trajectory.n} joints, controller {controller.n}")
         self.controller = controller
@@ -48,18 +59,21 @@ class Pipeline:
         self.n = controller.n
         self.dt = controller.dt
         self.torque_limit = None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
-        self.state = PipelineState(controller.initial_state())
+        self.estimator = estimator
+        if estimator is not None and estimator.dt != self.dt:
+            raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
+        self.signals: dict[str, np.ndarray] = getattr(controller, "signals", {})
+        self.reset()
 
     @property
     def signal_names(self) -> tuple[str, ...]:
-        return self.controller.signal_names
-
-    @property
-    def signals(self) -> dict[str, np.ndarray]:
-        return getattr(self.controller, "signals", {})
+        names = self.controller.signal_names
+        return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
 
     def reset(self) -> None:
-        self.state = PipelineState(self.controller.initial_state())
+        self.state = PipelineState(self.controller.initial_state(), None, np.zeros(self.n))
+        if self.estimator is not None:
+            self.estimator.param.apply(self.controller.model, self.estimator.theta0)
 
     def get_state(self) -> PipelineState:
         """A deep copy of the running state."""
@@ -75,7 +89,29 @@ class Pipeline:
         ``reference`` is ``(q_ref, v_ref, a_ref)``; when ``None`` the pipeline's own
         trajectory is evaluated at ``t``.
         """
-        q, v = q_meas, v_meas  # estimate: identity until an estimator is configured
+        state = self.state
+        if self.estimator is None:
+            q, v = q_meas, v_meas
+        else:
+            q, v = self._estimate(state, q_meas)
         q_ref, v_ref, a_ref = self.trajectory(t) if reference is None else reference
-        tau = self.controller.torque(self.state.controller, q, v, q_ref, v_ref, a_ref)
-        return tau if self.torque_limit is None else np.clip(tau, -self.torque_limit, self.torque_limit)
+        tau = self.controller.torque(state.controller, q, v, q_ref, v_ref, a_ref)
+        if self.torque_limit is not None:
+            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
+        state.last_tau = tau
+        return tau
+
+    def _estimate(self, state: PipelineState, z: np.ndarray):
+        ekf = self.estimator
+        if state.estimator is None:
+            state.estimator = ekf.initial_state(z)
+        else:
+            ekf.step(state.estimator, z, state.last_tau)
+        x = state.estimator.x
+        n = self.n
+        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
+        ekf.param.apply(self.controller.model, theta)
+        signals = self.signals
+        signals["q_hat"], signals["v_hat"], signals["theta_hat"] = q, v, theta
+        signals["nis"] = np.array([state.estimator.nis])
+        return q, v

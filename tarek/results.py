@@ -40,6 +40,34 @@ def summarize(result: SimulationResult, experiment) -> dict:
         "wall_time_s": result.wall_time_s,
         "status": result.status,
         **_surface_summary(result, experiment.pipeline.controller),
+        **_estimator_summary(result, experiment),
+    }
+
+
+def _estimator_summary(result: SimulationResult, experiment) -> dict:
+    """Filter errors (estimate minus true), parameters and the normalized innovation squared."""
+    ekf = experiment.pipeline.estimator
+    if ekf is None or result.steps == 0:
+        return {}
+    deg = np.rad2deg
+    eq = deg(result.signals["q_hat"] - result.q)
+    ev = deg(result.signals["v_hat"] - result.v)
+    late = result.t >= 1.0
+    nis = result.signals["nis"][1:, 0]  # no innovation at the first sample (initialization)
+
+    def worst(x):
+        return [float(v) for v in np.abs(x).max(axis=0)] if len(x) else None
+
+    return {
+        "theta_names": list(ekf.param.names),
+        "theta_true": [float(v) for v in ekf.param.of_model(experiment.plant_model)],
+        "theta_initial": [float(v) for v in ekf.theta0],
+        "theta_hat_final": [float(v) for v in result.signals["theta_hat"][-1]],
+        "max_abs_filter_position_error_deg": worst(eq),
+        "max_abs_filter_velocity_error_deg_s": worst(ev),
+        "max_abs_filter_position_error_after_1s_deg": worst(eq[late]),
+        "max_abs_filter_velocity_error_after_1s_deg_s": worst(ev[late]),
+        "filter_nis_mean": float(nis.mean()) if nis.size else None,
     }
 
 
@@ -70,7 +98,7 @@ def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
                ("q_meas", result.q_meas), ("v_meas", result.v_meas), *result.signals.items()]
     columns = [("time", result.t)]
     for name, values in signals:
-        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(n)]
+        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1] if values.ndim == 2 else n)]
     return columns
 
 
@@ -114,8 +142,9 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def write_plots(result: SimulationResult, folder: Path, title: str) -> list[Path]:
-    """Figures like 7.1-7.17 of the dissertation: one subplot per joint."""
+def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=None, theta_names=None) -> list[Path]:
+    """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4 and the
+    parameter estimates against ``theta_true``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -129,17 +158,24 @@ def write_plots(result: SimulationResult, folder: Path, title: str) -> list[Path
         "velocity_errors.png": ("v - v_ref (deg/s)", [("error", deg(result.v - result.v_ref), "-")]),
         "torques.png": ("torque (N m)", [("tau", result.tau, "-")]),
     }
-    for name, values in result.signals.items():
-        figures[f"signal_{name}.png"] = (name, [(name, values, "-")])
-    n = result.q.shape[1]
+    if "s" in result.signals:
+        figures["sliding_surfaces.png"] = ("s (rad/s)", [("s", result.signals["s"], "-")])
+    if "q_hat" in result.signals:
+        figures["filter_position_errors.png"] = ("q_hat - q (deg)", [("filter error", deg(result.signals["q_hat"] - result.q), "-")])
+        figures["filter_velocity_errors.png"] = ("v_hat - v (deg/s)", [("filter error", deg(result.signals["v_hat"] - result.v), "-")])
+        theta = result.signals["theta_hat"]
+        truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
+        figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
     written = []
     for filename, (ylabel, curves) in figures.items():
-        fig, axes = plt.subplots(n, 1, sharex=True, figsize=(8, 1.6 + 1.7 * n), squeeze=False)
-        for j in range(n):
+        rows = curves[0][1].shape[1]
+        fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(8, 1.6 + 1.7 * rows), squeeze=False)
+        for j in range(rows):
             ax = axes[j, 0]
             for label, values, style in curves:
                 ax.plot(result.t, values[:, j], style, label=label, linewidth=1)
-            ax.set_ylabel(f"joint {j + 1}\n{ylabel}")
+            label_j = theta_names[j] if filename == "parameters.png" and theta_names else f"joint {j + 1}"
+            ax.set_ylabel(f"{label_j}\n{ylabel}")
             ax.grid(True, alpha=0.3)
         if len(curves) > 1:
             axes[0, 0].legend(loc="best", fontsize="small")
@@ -161,5 +197,5 @@ def write_outputs(result: SimulationResult, experiment, folder: Path, plots: boo
     write_csv(result, folder / "timeseries.csv")
     (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
-        write_plots(result, folder, experiment.name)
+        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"))
     return summary

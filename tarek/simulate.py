@@ -217,7 +217,7 @@ def simulate(
     if bar is not None:
         bar.update(done - bar.n)
         bar.close()
-    stack = lambda values: np.array(values).reshape(len(values), n)  # noqa: E731
+    stack = lambda values: np.array(values).reshape(len(values), -1)  # noqa: E731
     return SimulationResult(
         t=t[:done],
         q_ref=q_ref[:done],

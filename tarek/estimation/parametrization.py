@@ -1,0 +1,120 @@
+"""The inertial parameters an estimator works with, and how they set a robot model.
+
+A :class:`Parametrization` maps an estimated vector ``theta`` (p values) to the base
+parameters of :mod:`tarek.base_parameters`,
+
+    theta_b = theta_b0 + W (theta - theta0),
+
+and the base parameters to a full standard parameter vector that Pinocchio's
+algorithms can use: the dependent standard parameters keep the values of a reference
+model, the independent ones absorb the rest (``theta_std[ind] = theta_b - K theta_ref[dep]``),
+so that ``B theta_std = theta_b`` exactly and the torques are those of ``theta_b``.
+
+Three kinds:
+
+* :meth:`Parametrization.base` - all base parameters (``W = I``);
+* :meth:`Parametrization.planar` - p1..p4 of section 9.4 for a horizontal two-link arm
+  (``W = T^-1`` with ``p = T theta_b`` from :func:`~tarek.base_parameters.change_of_basis`);
+* :meth:`Parametrization.link` - the base parameters led by one link's standard parameters
+  (e.g. to estimate a payload on that link), the others fixed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..base_parameters import BaseParameters, base_parameters, change_of_basis
+from ..closed_form import PlanarArm
+from ..errors import ModelError
+from ..model import RobotModel
+
+__all__ = ["Parametrization"]
+
+
+@dataclass
+class Parametrization:
+    """``theta`` (p) <-> base parameters (n_b) <-> standard parameters of ``reference``."""
+
+    names: list[str]
+    base: BaseParameters
+    W: np.ndarray  # n_b x p
+    theta0: np.ndarray  # p, the value at the reference
+    reference: np.ndarray  # standard parameters of the reference model (10 N)
+
+    @property
+    def p(self) -> int:
+        return len(self.names)
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def base_parameters(cls, robot: RobotModel) -> "Parametrization":
+        base = base_parameters(robot)
+        theta = robot.standard_parameters()
+        return cls(list(base.names), base, np.eye(base.count), base.from_standard(theta), theta)
+
+    @classmethod
+    def planar(cls, robot: RobotModel) -> "Parametrization":
+        """p1..p4 of section 9.4 (kg m^2); the robot must be a horizontal two-link arm."""
+        base = base_parameters(robot)
+        if robot.n != 2 or base.count != 4:
+            raise ModelError(f"the p1..p4 parametrization needs a horizontal two-link arm with 4 base parameters; "
+                             f"{robot.name} has {robot.n} joints and {base.count} base parameters")
+        T = change_of_basis(robot, base, PlanarArm.regressor)
+        theta = robot.standard_parameters()
+        return cls(["p1", "p2", "p3", "p4"], base, np.linalg.inv(T), T @ base.from_standard(theta), theta)
+
+    @classmethod
+    def link(cls, robot: RobotModel, link: str | int) -> "Parametrization":
+        """The base parameters whose leading standard parameter belongs to ``link``."""
+        base = base_parameters(robot)
+        j = robot.joint_id(link)
+        chosen = [i for i, name in enumerate(base.names) if name.endswith(f"_{j}")]
+        if not chosen:
+            raise ModelError(f"link {link!r} leads no base parameter of {robot.name}; base parameters: {', '.join(base.names)}")
+        W = np.eye(base.count)[:, chosen]
+        theta = robot.standard_parameters()
+        return cls([base.names[i] for i in chosen], base, W, base.from_standard(theta)[chosen], theta)
+
+    # ------------------------------------------------------------ maps
+    def to_base(self, theta: np.ndarray) -> np.ndarray:
+        return self.base.from_standard(self.reference) + self.W @ (np.asarray(theta, float) - self.theta0)
+
+    def of_model(self, robot: RobotModel) -> np.ndarray:
+        """The value of ``theta`` that describes ``robot`` (e.g. the true plant), by least squares
+        when ``theta`` covers only part of the base parameters."""
+        delta = self.base.from_standard(robot.standard_parameters()) - self.base.from_standard(self.reference)
+        return self.theta0 + np.linalg.lstsq(self.W, delta, rcond=None)[0]
+
+    def __post_init__(self):
+        dependent = np.setdiff1d(np.arange(self.reference.size), self.base.independent)
+        # standard = fixed + S (W theta): the affine map from theta to the standard parameters
+        fixed = self.reference.copy()
+        base_ref = self.base.from_standard(self.reference)
+        fixed[self.base.independent] = base_ref - self.W @ self.theta0 - self.base.projection[:, dependent] @ self.reference[dependent]
+        self._fixed = fixed
+        self._linear = np.zeros((self.reference.size, self.p))
+        self._linear[self.base.independent] = self.W
+
+    def standard(self, theta: np.ndarray) -> np.ndarray:
+        """Standard parameters (10 N) with base parameters ``to_base(theta)``."""
+        return self._fixed + self._linear @ np.asarray(theta, float)
+
+    def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
+        """Set ``robot``'s link inertias so that its base parameters are ``to_base(theta)``."""
+        standard = self.standard(theta)
+        inertias = robot.model.inertias
+        for j in range(1, robot.model.njoints):
+            inertias[j] = pin.Inertia.FromDynamicParameters(standard[10 * (j - 1) : 10 * j])
+
+    def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
+        """A copy of ``reference`` set to ``theta``."""
+        out = reference.copy()
+        self.apply(out, theta)
+        return out
+
+    def regressor(self, robot: RobotModel, q, v, a) -> np.ndarray:
+        """d tau / d theta = Y_b(q, v, a) W (n x p)."""
+        return pin.computeJointTorqueRegressor(robot.model, robot.data, q, v, a) @ self._linear
