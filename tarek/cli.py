@@ -24,7 +24,7 @@ def _info(args: argparse.Namespace) -> None:
         print(f"  {name:<{width}} = {value: .6g}    ({expression})")
 
 
-DEFAULT_EXPERIMENT = "ch7_pid_test1"
+DEFAULT_EXPERIMENT = "ch9_tarek"
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -1,4 +1,4 @@
-"""Numbers the dissertation publishes (chapter VII), for side-by-side reports.
+"""Numbers the dissertation publishes (chapters VII and IX), for side-by-side reports.
 
 Only what the text prints, as printed (degrees and deg/s where it uses them). Where
 the print is inconsistent the value is kept and the inconsistency noted.
@@ -47,7 +47,7 @@ SECTION_7_2_2 = {
     "smfc": {"position_deg": [-2.41e-2, -1.58e-2], "velocity_deg_s": [0.095, 0.215]},
 }
 
-#: Figures of chapter VII: number -> (title, config, plot file).
+#: Figures of chapters VII and IX: number -> (title, config, plot file).
 FIGURES = {
     "7.1": ("Desired position, difficult trajectory", "ch7_pid_test1", "positions.png"),
     "7.2": ("Actual position, PID", "ch7_pid_test1", "positions.png"),
@@ -72,4 +72,6 @@ FIGURES = {
     "7.21": ("Velocity errors, SMFC, payload", "ch7_smfc_payload", "velocity_errors.png"),
     "7.22": ("Joint torques, SMC, payload", "ch7_smc_payload", "torques.png"),
     "7.23": ("Joint torques, SMFC, payload", "ch7_smfc_payload", "torques.png"),
+    "9.3": ("Filtering position errors q_hat - q", "ch9_tarek", "filter_position_errors.png"),
+    "9.4": ("Filtering velocity errors v_hat - v", "ch9_tarek", "filter_velocity_errors.png"),
 }

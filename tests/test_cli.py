@@ -77,3 +77,12 @@ def test_reproduce_regenerates_the_report(tmp_path):
     assert "150.4" in text and "99.8" in text
     for number, (_, config, png) in __import__("tarek.dissertation", fromlist=["FIGURES"]).FIGURES.items():
         assert (tmp_path / "figures" / config / png).is_file(), number
+
+
+def test_run_without_argument_is_the_tarek_reproduction(tmp_path):
+    assert main(["run", "--out", str(tmp_path), "--set", "duration=0.05", "--quiet", "--no-plots"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["config"] == "ch9_tarek.yaml" and summary["theta_names"] == ["p1", "p2", "p3", "p4"]
+    assert summary["theta_true"] == pytest.approx([0.24, 0.06, 0.09, 0.0], abs=1e-12)
+    columns = read_csv(tmp_path / "timeseries.csv")
+    assert {"q_hat[1]", "v_hat[2]", "theta_hat[4]", "nis[1]"} <= set(columns)

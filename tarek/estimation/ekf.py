@@ -88,7 +88,9 @@ class ExtendedKalmanFilter:
         self._zeros_p = np.zeros(p)
         self._F = np.zeros((2 * n + p, 2 * n + p))
         self._F[:n, n : 2 * n] = np.eye(n)
-        self._Q1T, self._Q2T = (self.Q1 * self.dt)[None, :], np.diag(self.Q2 * self.dt)
+        self._Q1T = (self.Q1 * self.dt)[None, :]
+        self._GQG = np.zeros((2 * n + p, 2 * n + p))
+        self._GQG[2 * n :, 2 * n :] = np.diag(self.Q2 * self.dt)
         self._Rm = np.diag(self.R)
 
     # ------------------------------------------------------------ model
@@ -159,10 +161,9 @@ class ExtendedKalmanFilter:
         state.x = state.x + T * f + (0.5 * T * T) * (F @ f)
         FT = F * T
         Phi = self._I + FT @ (self._I + 0.5 * FT)
-        P = Phi @ state.P @ Phi.T  # symmetric up to round-off; update() symmetrizes
-        P[n : 2 * n, n : 2 * n] += (Minv * self._Q1T) @ Minv.T
-        P[2 * n :, 2 * n :] += self._Q2T
-        state.P = P
+        noise = self._GQG  # G Q G^T T; its theta block is constant
+        noise[n : 2 * n, n : 2 * n] = (Minv * self._Q1T) @ Minv.T
+        state.P = Phi @ state.P @ Phi.T + noise  # symmetric up to round-off; update() symmetrizes
 
     def update(self, state: EKFState, z: np.ndarray) -> None:
         """Measurement update with z = q + noise (Joseph form)."""

@@ -104,10 +104,10 @@ class Parametrization:
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
         """Set ``robot``'s link inertias so that its base parameters are ``to_base(theta)``."""
-        standard = self.standard(theta)
         inertias = robot.model.inertias
-        for j in range(1, robot.model.njoints):
-            inertias[j] = pin.Inertia.FromDynamicParameters(standard[10 * (j - 1) : 10 * j])
+        from_parameters = pin.Inertia.FromDynamicParameters
+        for j, body in enumerate((self._fixed + self._linear @ theta).reshape(-1, 10), start=1):
+            inertias[j] = from_parameters(body)
 
     def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
         """A copy of ``reference`` set to ``theta``."""

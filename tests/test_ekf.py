@@ -1,0 +1,161 @@
+"""Extended Kalman filter and the TAREK pipeline (chapters VIII-IX).
+
+Tolerances: Jacobians against central differences (h = 1e-6) to 1e-6 relative to the
+block's scale; parametrized models reproduce their base parameters to 1e-12; with the
+true parameters the TAREK loop matches the SMFC on true states to 2e-3 deg; on the
+exciting trajectory p1..p4 converge to within 5e-3 kg m^2; P stays symmetric positive
+definite; the sigma-modification pulls theta back to its bounds; save/restore replays
+bit for bit.
+"""
+
+import numpy as np
+import pytest
+
+from tarek.base_parameters import base_parameters
+from tarek.estimation import ExtendedKalmanFilter, Parametrization
+from tarek.experiment import load_experiment
+
+from conftest import PANDA_FINGERS
+
+
+def _ekf(robot, param, **kw):
+    args = dict(dt=1e-4, Q1=0.01, Q2=0.0025, R=1e-4, P0_q=1e-4, P0_v=1e-4, P0_theta=1e-4)
+    args.update(kw)
+    return ExtendedKalmanFilter(robot, param, param.theta0, **args)
+
+
+def _fd_jacobian(ekf, x, u, h=1e-6):
+    return np.column_stack([(ekf.f(x + h * e, u) - ekf.f(x - h * e, u)) / (2 * h) for e in np.eye(x.size)])
+
+
+def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
+    rows = [slice(0, n), slice(n, 2 * n), slice(2 * n, None)]
+    for r in rows:
+        for c in rows:
+            scale = max(1.0, np.abs(F_fd[r, c]).max(initial=0.0))
+            assert np.abs(F[r, c] - F_fd[r, c]).max(initial=0.0) <= rtol * scale
+
+
+@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7"])
+def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda):
+    rng = np.random.default_rng(3)
+    if case == "planar_p":
+        robot, param = planar, Parametrization.planar(planar)
+    elif case == "two_link_friction":
+        robot = two_link.with_friction(viscous=[0.3, 0.2])
+        param = Parametrization.base_parameters(robot)
+    elif case == "ur5_base":
+        robot, param = ur5, Parametrization.base_parameters(ur5)
+    else:
+        robot, param = panda, Parametrization.link(panda, "panda_joint7")
+    ekf = _ekf(robot, param)
+    n = robot.n
+    for _ in range(3):
+        q, v = rng.uniform(-1, 1, n), rng.normal(0, 1, n)
+        theta = param.theta0 * (1 + 0.05 * rng.normal(size=param.p))
+        x, u = np.concatenate([q, v, theta]), rng.normal(0, 2, n)
+        F, Minv = ekf.jacobian(x, u)
+        _assert_blocks_close(F, _fd_jacobian(ekf, x, u), n)
+        ekf._set(theta)
+        assert np.allclose(Minv, np.linalg.inv(ekf.model.mass_matrix(q)), rtol=1e-9)
+
+
+def test_sigma_modification_and_its_jacobian(planar):
+    param = Parametrization.planar(planar)
+    ekf = _ekf(planar, param, theta_min=[0.2, 0.05, 0.05, -0.01], theta_max=[0.3, 0.1, 0.1, 0.01], alpha=50.0)
+    theta = np.array([0.35, 0.02, 0.07, 0.0])  # above, below, inside, inside
+    s, d = ekf.sigma(theta)
+    assert np.allclose(s, [-50 * 0.05, -50 * (0.02 - 0.05), 0, 0]) and np.allclose(d, [-50, -50, 0, 0])
+    x, u = np.concatenate([[0.2, 0.4], [0.1, -0.3], theta]), np.array([0.1, 0.05])
+    F, _ = ekf.jacobian(x, u)
+    _assert_blocks_close(F, _fd_jacobian(ekf, x, u), 2)
+
+
+@pytest.mark.parametrize("name, make", [("planar", lambda r: Parametrization.planar(r)),
+                                        ("two_link", lambda r: Parametrization.base_parameters(r))])
+def test_parametrized_model_has_the_asked_base_parameters(name, make, request):
+    robot = request.getfixturevalue(name)
+    param = make(robot)
+    theta = param.theta0 * 1.3 + 0.01
+    model = param.model(robot, theta)
+    base = base_parameters(robot)
+    assert np.allclose(base.from_standard(model.standard_parameters()), param.to_base(theta), rtol=1e-12, atol=1e-12)
+    assert np.allclose(param.of_model(model), theta, atol=1e-12)
+
+
+def test_planar_truth_in_the_p_convention(planar):
+    assert np.allclose(Parametrization.planar(planar).of_model(planar), [0.24, 0.06, 0.09, 0.0], atol=1e-12)
+
+
+def test_tarek_with_true_parameters_matches_smfc_on_true_states():
+    truth = "estimator.initial_estimate=[0.24, 0.06, 0.09, 0.0]"
+    tarek = load_experiment("ch9_tarek", ["duration=2", truth, "estimator.Q2=0", "estimator.P0_theta=1e-12"]).run()
+    smfc = load_experiment("ch9_tarek", ["duration=2", "estimator=null"]).run()
+    assert tarek.status == smfc.status == "ok"
+    late = tarek.t >= 1.0
+    assert np.rad2deg(np.abs(tarek.signals["v_hat"] - tarek.v)[late]).max() < 0.05  # deg/s
+    assert np.rad2deg(np.abs(tarek.q - smfc.q)).max() < 2e-3
+    assert np.allclose(tarek.signals["theta_hat"][-1], [0.24, 0.06, 0.09, 0.0], atol=1e-6)
+
+
+@pytest.mark.slow
+def test_parameters_converge_on_an_exciting_trajectory():
+    experiment = load_experiment("ch9_tarek_exciting")
+    result = experiment.run()
+    assert result.status == "ok"
+    theta = result.signals["theta_hat"]
+    assert np.abs(theta[-1] - [0.24, 0.06, 0.09, 0.0]).max() < 5e-3
+    assert np.abs(theta[0] - [0.24, 0.06, 0.09, 0.0]).max() > 0.1  # it started far away
+
+
+def test_covariance_stays_symmetric_positive_definite():
+    """Replay a noisy ch9 run (6.28 s, 62800 updates) through a fresh filter and check P."""
+    experiment = load_experiment("ch9_tarek_noise")
+    result = experiment.run()
+    ekf = experiment.pipeline.estimator
+    state = ekf.initial_state(result.q_meas[0])
+    worst = np.inf
+    for k in range(1, result.steps):
+        ekf.step(state, result.q_meas[k], result.tau[k - 1])
+        if k % 2000 == 0 or k == result.steps - 1:
+            assert np.array_equal(state.P, state.P.T)
+            worst = min(worst, np.linalg.eigvalsh(state.P).min())
+    assert worst > 0
+    assert np.allclose(state.x, np.concatenate([result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]))
+
+
+def test_sigma_modification_pulls_parameters_to_their_bounds():
+    """p2 starts at 0.2 above its bound 0.15: with alpha = 100 1/s it is back within 1e-3 after 0.1 s."""
+    bounded = ["duration=0.2", "estimator.theta_min=[0.1, 0.02, 0.0, -0.05]", "estimator.theta_max=[0.5, 0.15, 0.2, 0.05]"]
+    on = load_experiment("ch9_tarek", bounded + ["estimator.alpha=100"]).run()
+    off = load_experiment("ch9_tarek", bounded + ["estimator.alpha=0"]).run()
+    after = on.t >= 0.1
+    assert on.signals["theta_hat"][after, 1].max() < 0.15 + 1e-3
+    assert off.signals["theta_hat"][after, 1].min() > 0.15 + 0.01
+
+
+def test_pipeline_state_with_estimator_replays_bit_for_bit():
+    experiment = load_experiment("ch9_tarek", ["duration=0.1"])
+    pipeline = experiment.pipeline
+    rng = np.random.default_rng(0)
+    z = np.deg2rad(25.0) + 1e-4 * rng.standard_normal((60, 2))
+    for k in range(30):
+        pipeline.step(k * 1e-4, z[k], None)
+    saved = pipeline.get_state()
+    first = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
+    theta_first = pipeline.state.estimator.x.copy()
+    pipeline.set_state(saved)
+    second = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, second))
+    assert np.array_equal(theta_first, pipeline.state.estimator.x)
+
+
+def test_bad_estimator_configs(tmp_path):
+    from tarek.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"estimator.initial_estimate: 3 values given"):
+        load_experiment("ch9_tarek", ["estimator.initial_estimate=[0.3, 0.2, 0.1]"])
+    with pytest.raises(ConfigError, match=r"estimator.parameters: .*p1..p4 parametrization needs a horizontal two-link arm"):
+        load_experiment("generic_pid", ["estimator={type: ekf, parameters: planar}", "robot=ur5"])
+    with pytest.raises(ConfigError, match=r"estimator: R must be > 0"):
+        load_experiment("ch9_tarek", ["estimator.R=0"])
