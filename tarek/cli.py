@@ -52,6 +52,28 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_fmu(args: argparse.Namespace) -> int:
+    from .fmu import build_fmu
+
+    path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set)
+    print(f"wrote {path}")
+    return 0
+
+
+def _cosim(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .fmu import cosimulate
+    from .results import format_summary, write_outputs
+
+    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet)
+    out = Path(args.out) if args.out else Path("results") / f"{experiment.name}_cosim"
+    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    print(format_summary(summary))
+    print(f"wrote {out}/summary.json, timeseries.csv, config.yaml" + ("" if args.no_plots else " and plots"))
+    return 0 if result.status == "ok" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -67,6 +89,19 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
+    fmu = commands.add_parser("export-fmu", help="build an FMI 2.0 co-simulation FMU of a config's pipeline (or --plant)")
+    fmu.add_argument("config", help="config file or shipped config name")
+    fmu.add_argument("-o", "--output", help="output folder or .fmu path (default: fmu/)")
+    fmu.add_argument("--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead")
+    fmu.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    fmu.set_defaults(func=_export_fmu)
+    cosim = commands.add_parser("cosim", help="export pipeline and plant FMUs and co-simulate them with fmpy")
+    cosim.add_argument("config", help="config file or shipped config name")
+    cosim.add_argument("--out", help="output folder (default: results/<config name>_cosim)")
+    cosim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    cosim.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    cosim.add_argument("--quiet", action="store_true", help="no progress bar")
+    cosim.set_defaults(func=_cosim)
     rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
     rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
     rep.set_defaults(func=_reproduce)

@@ -43,14 +43,21 @@ class Experiment:
     def name(self) -> str:
         return self.file.stem
 
-    def run(self, progress: bool = False) -> SimulationResult:
-        c = self.config
-        n = self.plant_model.n
+    def initial_state(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(q0, v0) in rad and rad/s from the config; ``None``: on the trajectory at rest."""
+        c, n = self.config, self.plant_model.n
         q0 = None if c.plant.initial_q_deg is None else np.deg2rad(_per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", self.file, broadcast=False))
         v0 = None if c.plant.initial_v_deg_s is None else np.deg2rad(_per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", self.file, broadcast=False))
+        return q0, v0
+
+    def run(self, progress: bool = False, plant=None, pipeline=None) -> SimulationResult:
+        """Simulate the closed loop; ``plant`` and ``pipeline`` may be replaced by objects with the
+        same interface (the co-simulation passes adapters to the FMUs)."""
+        c, n = self.config, self.plant_model.n
+        q0, v0 = self.initial_state()
         return simulate(
-            self.plant,
-            self.pipeline,
+            self.plant if plant is None else plant,
+            self.pipeline if pipeline is None else pipeline,
             c.duration,
             q0=q0,
             v0=v0,

@@ -32,8 +32,12 @@ class SlidingModeController(Controller):
         self.dt = float(dt)
         self.lam, self.n_layer, self.P, self.Q = (np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, P, Q))
         self._details = details or {}
-        self._gains = [x.tolist() for x in (self.lam, self.n_layer, self.P, self.Q)]
+        self.refresh()
         self.signals = {"s": np.zeros(self.n)}
+
+    def refresh(self) -> None:
+        """Re-read the gain arrays after they were changed (e.g. an FMU's tunable parameters)."""
+        self._gains = [x.tolist() for x in (self.lam, self.n_layer, self.P, self.Q)]
 
     def initial_state(self):
         return None

@@ -78,15 +78,19 @@ class SlidingModeFuzzyController(Controller):
         self.lam, self.n_layer, self.phi, self.K, self.G = (
             np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, phi, K, G)
         )
-        self.N_e = (self.lam / self.n_layer).tolist()
-        self.N_de = (1.0 / self.n_layer).tolist()
         self.table = table
         self.u_max = float(u_max)
-        self._per_joint = [x.tolist() for x in (self.lam, self.G, self.K, self.n_layer, self.phi)] + [self.N_e, self.N_de]
         self._lookup = None if table is None else table.scalar
         self._inv_u_max = 1.0 / self.u_max
+        self.refresh()
         self._details = details or {}
         self.signals = {"s": np.zeros(self.n)}
+
+    def refresh(self) -> None:
+        """Re-derive the normalization and cached per-joint values after a gain array changed."""
+        self.N_e = (self.lam / self.n_layer).tolist()
+        self.N_de = (1.0 / self.n_layer).tolist()
+        self._per_joint = [x.tolist() for x in (self.lam, self.G, self.K, self.n_layer, self.phi)] + [self.N_e, self.N_de]
 
     def initial_state(self):
         return None

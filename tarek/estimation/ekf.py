@@ -88,6 +88,11 @@ class ExtendedKalmanFilter:
         self._zeros_p = np.zeros(p)
         self._F = np.zeros((2 * n + p, 2 * n + p))
         self._F[:n, n : 2 * n] = np.eye(n)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Re-derive the cached noise matrices after Q1, Q2 or R changed (e.g. FMU tunable parameters)."""
+        n, p = self.n, self.p
         self._Q1T = (self.Q1 * self.dt)[None, :]
         self._GQG = np.zeros((2 * n + p, 2 * n + p))
         self._GQG[2 * n :, 2 * n :] = np.diag(self.Q2 * self.dt)

@@ -1,0 +1,6 @@
+"""FMU export of a config's pipeline and plant (pythonfmu), and co-simulation with fmpy."""
+
+from .build import build_fmu
+from .cosim import cosimulate
+
+__all__ = ["build_fmu", "cosimulate"]

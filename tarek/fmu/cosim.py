@@ -1,0 +1,113 @@
+"""``tarek cosim``: co-simulate a config's pipeline FMU and plant FMU with fmpy.
+
+The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given two adapters that forward to
+the FMUs: one step order, written once. The communication step is the control period; the
+plant FMU sub-steps internally. The pipeline FMU receives the references as inputs
+(``use_reference_inputs = true``), so the co-simulation equals ``tarek run`` to round-off.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..experiment import load_experiment
+from .build import build_fmu
+
+__all__ = ["FMUInstance", "cosimulate"]
+
+
+class FMUInstance:
+    """An fmpy FMU2Slave with variables by name (``q[1]`` ...), instantiated and initialized."""
+
+    def __init__(self, path: Path, parameters: dict | None = None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.description = read_model_description(str(path))
+        self.folder = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.folder,
+                               modelIdentifier=self.description.coSimulation.modelIdentifier, instanceName=path.stem)
+        self.slave.instantiate()
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        for name, value in (parameters or {}).items():
+            if isinstance(value, bool):
+                self.slave.setBoolean([self.vr[name]], [value])
+            else:
+                self.slave.setReal([self.vr[name]], [float(value)])
+        self.slave.exitInitializationMode()
+
+    def refs(self, name: str, count: int) -> list[int]:
+        return [self.vr[f"{name}[{i + 1}]"] for i in range(count)]
+
+    def close(self) -> None:
+        self.slave.terminate()
+        self.slave.freeInstance()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+class _PlantAdapter:
+    """What :func:`simulate` needs of a plant, forwarded to the plant FMU."""
+
+    def __init__(self, fmu: FMUInstance, n: int, h: float):
+        self.fmu, self.n, self.h = fmu, n, h
+        self._tau, self._q, self._v = fmu.refs("tau", n), fmu.refs("q", n), fmu.refs("v", n)
+
+    def advance(self, q, v, tau, first_step, steps):
+        s = self.fmu.slave
+        s.setReal(self._tau, tau.tolist())
+        s.doStep(currentCommunicationPoint=first_step * self.h, communicationStepSize=steps * self.h)
+        return np.array(s.getReal(self._q)), np.array(s.getReal(self._v))
+
+
+class _PipelineAdapter:
+    """What :func:`simulate` needs of a pipeline, forwarded to the pipeline FMU."""
+
+    def __init__(self, fmu: FMUInstance, pipeline):
+        self.fmu, self.n, self.dt = fmu, pipeline.n, pipeline.dt
+        self.trajectory, self.signal_names = pipeline.trajectory, pipeline.signal_names
+        n = self.n
+        self._in = {name: fmu.refs(name, n) for name in ("q_meas", "q_ref", "v_ref", "a_ref")}
+        self._v_meas = fmu.refs("v_meas", n) if pipeline.estimator is None else None
+        self._tau = fmu.refs("tau", n)
+        counts = {"theta_hat": pipeline.estimator.p if pipeline.estimator is not None else 0}
+        self._signals = {name: fmu.refs(name, counts.get(name, n)) for name in self.signal_names if name != "nis"}
+        self.signals: dict[str, np.ndarray] = {}
+        if "nis" in self.signal_names:
+            self.signals["nis"] = np.array([np.nan])  # not an FMU output
+
+    def step(self, t, q_meas, v_meas, reference):
+        s = self.fmu.slave
+        s.setReal(self._in["q_meas"], q_meas.tolist())
+        if self._v_meas is not None:
+            s.setReal(self._v_meas, v_meas.tolist())
+        for name, values in zip(("q_ref", "v_ref", "a_ref"), reference):
+            s.setReal(self._in[name], values.tolist())
+        s.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
+        for name, refs in self._signals.items():
+            self.signals[name] = np.array(s.getReal(refs))
+        return np.array(s.getReal(self._tau))
+
+
+def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
+    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
+    experiment = load_experiment(config, list(overrides))
+    c = experiment.config
+    with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
+        folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
+        pipeline_fmu = build_fmu(experiment.file, folder, plant=False, overrides=list(overrides))
+        plant_fmu = build_fmu(experiment.file, folder, plant=True, overrides=list(overrides))
+        pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
+        plant = FMUInstance(plant_fmu)
+        try:
+            result = experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
+                                    pipeline=_PipelineAdapter(pipe, experiment.pipeline))
+        finally:
+            pipe.close()
+            plant.close()
+    return result, experiment
