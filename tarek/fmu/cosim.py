@@ -9,6 +9,7 @@ plant FMU sub-steps internally. The pipeline FMU receives the references as inpu
 from __future__ import annotations
 
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -30,8 +31,12 @@ class FMUInstance:
         self.description = read_model_description(str(path))
         self.folder = extract(str(path))
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
+        identifier = self.description.coSimulation.modelIdentifier
+        # pythonfmu imports the slave module into this (Python) process; a module cached from an
+        # earlier instance of the same FMU makes its class lookup fail, so import it afresh
+        sys.modules.pop(identifier, None)
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.folder,
-                               modelIdentifier=self.description.coSimulation.modelIdentifier, instanceName=path.stem)
+                               modelIdentifier=identifier, instanceName=path.stem)
         self.slave.instantiate()
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()

@@ -129,10 +129,11 @@ class _TarekSlave(Fmi2Slave):
     def _check_step(self, current_time: float, step_size: float, period: float) -> str | None:
         if not self.initialized:
             return "doStep before initialization: call enterInitializationMode/exitInitializationMode first"
-        if not (math.isfinite(step_size) and step_size > 0):
+        if not (step_size > 0 and math.isfinite(step_size)):
             return f"step size must be a positive number of seconds, got {step_size}"
         ratio = step_size / period
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        whole = round(ratio)
+        if whole < 1 or abs(ratio - whole) > 1e-9 * ratio:
             return f"step size {step_size} s is not a whole number of periods of {period} s"
         return None
 
@@ -245,19 +246,21 @@ class PipelineSlave(_TarekSlave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self._check_step(current_time, step_size, self.pipeline.dt)
-        if problem is None and not (np.all(np.isfinite(self.q_meas)) and np.all(np.isfinite(self.v_meas))):
+        # a sum is finite exactly when every (moderate) entry is: one cheap test per vector
+        if problem is None and not math.isfinite(float(self.q_meas.sum() + self.v_meas.sum())):
             problem = f"non-finite input q_meas = {self.q_meas.tolist()} or v_meas = {self.v_meas.tolist()}"
-        if problem is None and self.use_reference_inputs and not all(np.all(np.isfinite(x)) for x in (self.q_ref, self.v_ref, self.a_ref)):
+        if problem is None and self.use_reference_inputs and not math.isfinite(float(self.q_ref.sum() + self.v_ref.sum() + self.a_ref.sum())):
             problem = "non-finite reference input"
         if problem is not None:
             return self._error(problem)
         reference = (self.q_ref.copy(), self.v_ref.copy(), self.a_ref.copy()) if self.use_reference_inputs else None
         tau = self.pipeline.step(current_time, self.q_meas.copy(), self.v_meas.copy(), reference)
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(float(tau.sum())):
             return self._error(f"the pipeline produced a non-finite torque at t = {current_time} s")
         self.tau[:] = tau
+        signals = self.pipeline.signals
         for name, values in self._signal_values.items():
-            values[:] = self.pipeline.signals[name]
+            values[:] = signals[name]
         self.time = current_time + step_size
         return True
 
