@@ -95,7 +95,7 @@ class Plant:
     def advance(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int):
         """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau``."""
         end = first_step + steps
-        if len(self.change_steps) == 1:  # no events: one model, no disturbance
+        if not self._payloads and not self._disturbances:  # one model, no disturbance
             return rk4(self.robot._forward_dynamics, q, v, tau, self._coefficients, steps)
         step = first_step
         while step < end:

@@ -120,3 +120,14 @@ def test_rk4_is_fourth_order_against_scipy(two_link):
         qh, vh = rk4(two_link._forward_dynamics, q, v, tau, rk4_coefficients(h, 2), int(round(0.2 / h)))
         errors.append(np.abs(np.concatenate((qh, vh)) - exact).max())
     assert errors[1] < 1e-9 and 16 * 0.9 < errors[0] / errors[1] < 16 * 1.1
+
+
+def test_payload_from_the_start_is_applied(two_link):
+    """A payload event at t = 0 used to be skipped by the no-event fast path."""
+    plant = Plant(two_link, 1e-4, [PayloadEvent("link2", 2.3, 0.0)])
+    q, v, tau = np.array([0.3, 0.2]), np.zeros(2), np.zeros(2)
+    loaded = two_link.with_payload("link2", 2.3)
+    expected = loaded.forward_dynamics(q, v, tau)
+    q1, v1 = plant.advance(q, v, tau, 0, 1)
+    assert np.allclose(v1 / 1e-4, expected, rtol=1e-3)
+    assert not np.allclose(v1 / 1e-4, two_link.forward_dynamics(q, v, tau), rtol=1e-2)
