@@ -1,14 +1,14 @@
 # TAREK on the Franka Panda (example-robot-data, fingers locked): the filter estimates
-# q, v and all 44 base inertial parameters from position measurements only, starting
+# q, v and all 43 base inertial parameters from position measurements only, starting
 # from a deliberately wrong model (every link 30 % heavier), while the SMFC tracks an
 # exciting motion (different frequencies per joint, within the joint limits) on the
 # filter's estimates. The controller is the sliding mode controller (SMC), its P and Q
 # computed for +-30 % mass error around that initial model. With position measurements
-# only, 44 parameters converge slowly: the filter must stay cautious (small P0_theta and
+# only, 43 parameters converge slowly: the filter must stay cautious (small P0_theta and
 # Q2) or nonphysical intermediate estimates make the controller's model indefinite and
-# the loop diverges (seen with P0_theta = 1e-5, Q2 = 1e-6, R = 1e-4 after 1.3 s). In 8 s
-# the relative parameter error falls from 30 % to about 28 %.
-description: "Panda, EKF over all 44 base parameters + SMC, initial model 30 % heavier"
+# the loop diverges (seen with P0_theta = 1e-5 after 1.9 s, and with P0_theta = 3e-6,
+# Q2 = 3e-8 after 4.1 s). In 8 s the relative parameter error falls only from 30 % to 29.6 %.
+description: "Panda, EKF over all 43 base parameters + SMC, initial model 30 % heavier"
 robot: panda
 locked_joints: [panda_finger_joint1, panda_finger_joint2]
 duration: 8.0
@@ -39,4 +39,4 @@ estimator:
   Q2: 1.0e-7
   P0_q: 1.0e-6
   P0_v: 1.0e-4
-  P0_theta: 1.0e-5
+  P0_theta: 1.0e-6

@@ -119,10 +119,11 @@ def _independent_columns(W: np.ndarray, order: list[int], rtol: float) -> np.nda
     ``rtol`` times the column's norm (modified Gram-Schmidt, re-orthogonalized)."""
     basis: list[np.ndarray] = []
     kept = []
+    largest = np.linalg.norm(W, axis=0).max(initial=0.0)
     for index in order:
         column = W[:, index]
         norm = np.linalg.norm(column)
-        if norm == 0.0:
+        if norm <= rtol * largest:  # zero, or only rounding noise (e.g. the Panda's mcz_2 at 1e-17)
             continue
         residual = column / norm
         for _ in range(2):

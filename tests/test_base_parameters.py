@@ -11,7 +11,7 @@ from tarek.base_parameters import base_parameters, change_of_basis
 from tarek.closed_form import PlanarArm
 
 
-@pytest.mark.parametrize("name, count", [("two_link", 6), ("planar", 4), ("ur5", None), ("panda", None)])
+@pytest.mark.parametrize("name, count", [("two_link", 6), ("planar", 4), ("ur5", 36), ("panda", 43)])
 def test_base_regressor_reproduces_torques(name, count, request):
     robot = request.getfixturevalue(name)
     base = base_parameters(robot)
@@ -24,6 +24,7 @@ def test_base_regressor_reproduces_torques(name, count, request):
     W = np.vstack([base.regressor(robot, *s) for s in zip(*robot.random_states(60, seed=22))])
     W = W / np.linalg.norm(W, axis=0)  # columns differ by orders of magnitude (masses vs small inertias)
     assert np.linalg.matrix_rank(W) == base.count, "base columns must be independent"
+    assert np.linalg.svd(W, compute_uv=False).min() > 1e-6, "no base column may be rounding noise (Panda's mcz_2 was)"
 
 
 def test_base_parameters_are_invariant_under_regrouping(two_link):
