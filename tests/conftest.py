@@ -1,8 +1,13 @@
 """Shared fixtures: robot models are loaded once per session (they are read-only in tests)."""
 
-import pytest
+import os
 
-from tarek import RobotModel
+# tiny matrices: BLAS threads only contend (measured 80x slower small linear algebra under load)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
+
+from tarek import RobotModel  # noqa: E402
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 
