@@ -67,7 +67,9 @@ def main() -> None:
     print(f"{args.config}: {steps} steps of {period:g} s; final q = {[round(x, 6) for x in q]} rad, tau = {[round(x, 4) for x in tau]} N m")
     for slave, folder in ((pipeline, p_dir), (plant, q_dir)):
         slave.terminate()
-        slave.freeInstance()
+        # free the instance but keep the library loaded: a pythonfmu FMU leaves objects in this
+        # Python interpreter that point into it (see tarek.fmu.cosim.release)
+        slave.fmi2FreeInstance(slave.component)
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from ..experiment import load_experiment
 from .build import build_fmu
 
-__all__ = ["FMUInstance", "cosimulate"]
+__all__ = ["FMUInstance", "cosimulate", "release"]
 
 
 class FMUInstance:
@@ -51,9 +51,16 @@ class FMUInstance:
         return [self.vr[f"{name}[{i + 1}]"] for i in range(count)]
 
     def close(self) -> None:
-        self.slave.terminate()
-        self.slave.freeInstance()
+        release(self.slave)
         shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def release(slave) -> None:
+    """Terminate and free an fmpy FMU2Slave of a pythonfmu FMU *without* unloading its library:
+    the FMU leaves Python objects in this interpreter that point into the library (its logger),
+    and a later garbage collection would touch unloaded code (a segmentation fault)."""
+    slave.terminate()
+    slave.fmi2FreeInstance(slave.component)
 
 
 class _PlantAdapter:
