@@ -105,6 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
     rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
     rep.set_defaults(func=_reproduce)
+    from .identification.cli import add_parser as add_identify
+
+    add_identify(commands)  # tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR]
     return parser
 
 

@@ -315,6 +315,13 @@ class ExperimentConfig(Strict):
     events: list[EventSpec] = _field([], "", "payloads and disturbances during the run")
     divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _one_profile_is_a_list_of_one(cls, data):
+        if isinstance(data, dict) and isinstance(data.get("trajectory"), dict):
+            data = {**data, "trajectory": [data["trajectory"]]}
+        return data
+
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):
         ratio = 1.0 / (self.control_rate_hz * self.plant_step_s)
@@ -327,27 +334,29 @@ class ExperimentConfig(Strict):
 
 
 # ---------------------------------------------------------------- loading
-def load_config(path: str | Path, overrides: list[str] = ()) -> tuple[ExperimentConfig, Path]:
-    """Load, merge ``extends:``, apply ``KEY=VALUE`` overrides and validate.
+def load_config(path: str | Path, overrides: list[str] = (), schema: type[BaseModel] | None = None,
+                shipped: str = "*.yaml") -> tuple[Any, Path]:
+    """Load, merge ``extends:``, apply ``KEY=VALUE`` overrides and validate against ``schema``
+    (default :class:`ExperimentConfig`).
 
     Returns the config and the resolved path of its file. ``path`` may also be the
-    name of a shipped config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``).
+    name of a shipped config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``); ``shipped`` is the
+    pattern listing them in the not-found message.
     """
-    file = _find(path)
+    file = _find(path, shipped)
     data = _read_with_extends(file, ())
     for override in overrides:
         apply_override(data, override, file)
-    return validate(data, file), file
+    return validate(data, file, schema), file
 
 
-def validate(data: dict, file: Path | str) -> ExperimentConfig:
+def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None) -> Any:
     """Validate merged config data; errors name ``file``, the key and what is allowed."""
-    if isinstance(data.get("trajectory"), dict):
-        data = {**data, "trajectory": [data["trajectory"]]}
+    schema = ExperimentConfig if schema is None else schema
     try:
-        return ExperimentConfig.model_validate(data)
+        return schema.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_explain(exc, data, file)) from None
+        raise ConfigError(_explain(exc, data, file, schema)) from None
 
 
 def apply_override(data: dict, override: str, file: Path | str = "<command line>") -> None:
@@ -392,13 +401,13 @@ def _list_index(node: list, part: str, key: str, file) -> int:
     return index
 
 
-def _find(path: str | Path) -> Path:
+def _find(path: str | Path, shipped: str = "*.yaml") -> Path:
     path = Path(path)
     for candidate in (path, CONFIG_DIR / path, CONFIG_DIR / f"{path}.yaml"):
         if candidate.is_file():
             return candidate.resolve()
-    shipped = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob("*.yaml")))
-    raise ConfigError(f"config file not found: {str(path)!r}; shipped configs: {shipped}")
+    names = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob(shipped)))
+    raise ConfigError(f"config file not found: {str(path)!r}; shipped configs: {names}")
 
 
 def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
@@ -434,14 +443,14 @@ def _merge(base: dict, update: dict) -> dict:
     return out
 
 
-def _explain(exc: ValidationError, data: dict, file) -> str:
+def _explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> str:
     lines = []
     for error in exc.errors():
         is_value_error = error["type"] == "value_error"
         path = ".".join(_walk(error["loc"], data, keep_missing_last=not is_value_error)[0])
         message = error["msg"].removeprefix("Value error, ")
         if error["type"] == "extra_forbidden":
-            allowed = _allowed_keys(error["loc"], data)
+            allowed = _allowed_keys(error["loc"], data, schema)
             message = f"unknown key; allowed keys here: {', '.join(allowed)}" if allowed else "unknown key"
         elif error["type"] == "missing":
             message = "required key is missing"
@@ -477,16 +486,16 @@ def _walk(loc, data, keep_missing_last: bool = True):
     return keys, node
 
 
-def _allowed_keys(loc, data) -> list[str]:
+def _allowed_keys(loc, data, schema: type[BaseModel]) -> list[str]:
     """Keys allowed beside the unknown key at ``loc``: those of the schema class there."""
     keys = _walk(loc, data)[0][:-1]
-    annotation: Any = ExperimentConfig
+    annotation: Any = schema
     node: Any = data
     for key in keys:
+        model = _resolve_model(annotation, node)
         node = node[int(key)] if isinstance(node, list) else node.get(key) if isinstance(node, dict) else None
-        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-            field = annotation.model_fields.get(key)
-            annotation = field.annotation if field else None
+        field = model.model_fields.get(key) if model is not None else None
+        annotation = field.annotation if field is not None else annotation if key.isdigit() else None
     model = _resolve_model(annotation, node)
     return sorted(f.alias or name for name, f in model.model_fields.items()) if model else []
 

@@ -10,7 +10,7 @@ from tarek.cli import main
 from tarek.config import CONFIG_DIR
 from tarek.results import read_csv
 
-SHIPPED = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+SHIPPED = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml") if not p.stem.startswith("identify_"))  # identification configs: tests/test_identification.py
 
 
 @pytest.mark.parametrize("config", SHIPPED)

@@ -1,0 +1,60 @@
+"""``tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR] [--set KEY=VALUE ...] [--no-plots]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_parser", "run", "format_report"]
+
+
+def add_parser(commands) -> argparse.ArgumentParser:
+    """Add the ``identify`` subcommand to the ``tarek`` parser's subparsers."""
+    p = commands.add_parser("identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data")
+    p.add_argument("config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)")
+    p.add_argument("--data", help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate")
+    p.add_argument("--out", help="output folder (default: results/<config name>)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=run)
+    return p
+
+
+def format_report(content: dict) -> str:
+    """A short terminal summary of identification.json."""
+    lines = [f"{content['config']}: {content['robot']}, {len(content['names'])} parameters "
+             f"({content['method']}, {content['fit_samples']} samples from {content['source']})"]
+    if "excitation" in content:
+        x = content["excitation"]
+        lines.append(f"exciting trajectory: condition number {x['condition_number']:.4g} (random start "
+                     f"{x['initial_condition_number']:.4g}, difficult trajectory {x['difficult_trajectory_condition_number']:.4g})")
+    lines.append(f"condition number of the fitting data: {content['condition_number']:.4g}")
+    if content.get("true") is not None:
+        rel = [r for r in content["relative_error"] if r is not None]
+        lines.append(f"errors: {100 * content['fraction_within_3_std']:.1f} % within 3 std; median relative error "
+                     f"{float(__import__('numpy').median(rel)):.3g}")
+    fmt = lambda xs: ", ".join(f"{x:.4g}" for x in xs)  # noqa: E731
+    lines.append(f"validation torque RMS (N m): {fmt(content['validation_torque_rms_nm'])}")
+    if content.get("validation_torque_rms_true_nm") is not None:
+        lines.append(f"  with the true parameters:  {fmt(content['validation_torque_rms_true_nm'])}")
+    if "physically_consistent" in content:
+        k = content["physically_consistent"]
+        lines.append(f"physically consistent: {k['consistent']}; validation torque RMS (N m): {fmt(k['validation_torque_rms_nm'])}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .config import load_identification_config
+    from .workflow import run_identification, write_report
+
+    config, file = load_identification_config(args.config, args.set)
+    out = Path(args.out) if args.out else Path("results") / file.stem
+    print(f"identifying {file.name} -> {out}", file=sys.stderr)
+    result = run_identification(config, file, args.data)
+    content = write_report(result, out, plots=not args.no_plots)
+    print(format_report(content))
+    written = "identification.json" + (", identified.urdf" if result.consistent is not None else "")
+    print(f"wrote {out}/{written}" + ("" if args.no_plots else " and plots"))
+    return 0

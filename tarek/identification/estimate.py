@@ -1,0 +1,197 @@
+"""Least-squares estimation of the base parameters (and joint friction) from stacked data.
+
+For samples k = 1..N of (q, v, a, tau) the rigid-body torques are linear in the base
+parameters, ``tau_k = Y_b(q_k, v_k, a_k) theta_b`` (:mod:`tarek.base_parameters`).
+Stacking the samples gives the overdetermined system ``y = W theta`` with
+
+* ``W`` of shape (N n, p): row ``k n + j`` is joint j at sample k (sample-major);
+* ``y = tau.reshape(-1)`` (N m);
+* optionally 2 n friction columns per joint, ``viscous_j`` (v_j, N m s/rad) and
+  ``coulomb_j`` (sign v_j, N m), after the p_b base columns, so p = p_b + 2 n.
+
+Ordinary least squares (OLS) solves ``min ||y - W theta||``; its covariance is
+``sigma^2 (W^T W)^-1`` with ``sigma^2 = ||r||^2 / (N n - p)``. Weighted least squares
+(WLS, Gautier's method) estimates one residual standard deviation per joint from the
+OLS residuals, ``sigma_j^2 = ||r_j||^2 / (N - p / n)``, divides the rows of joint j by
+``sigma_j`` and solves again; its covariance is ``s^2 (W~^T W~)^-1`` with ``s^2`` the
+whitened residual variance (about 1). The relative standard deviation of parameter i is
+``std_i / |theta_i|`` (a fraction, not a percentage; ``None`` for an estimate of exactly 0).
+
+The covariance is exact for independent, zero-mean torque errors. Filtered data have
+errors correlated over the filter window; :mod:`tarek.identification.data` decimates
+them so that neighbouring rows are nearly independent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..base_parameters import BaseParameters, base_parameters
+from ..model import RobotModel
+from .data import DataError, Samples
+
+__all__ = [
+    "Estimate",
+    "stacked_regressor",
+    "friction_names",
+    "least_squares",
+    "identify",
+    "predict",
+    "check_excitation",
+    "MAX_CONDITION_NUMBER",
+]
+
+#: Above this condition number of the column-normalized stacked regressor the data are
+#: taken not to excite all base parameters (the estimate would be noise).
+MAX_CONDITION_NUMBER = 1e8
+
+
+def friction_names(n: int) -> list[str]:
+    """Names of the friction parameters: ``viscous_1..n`` then ``coulomb_1..n``."""
+    return [f"viscous_{j}" for j in range(1, n + 1)] + [f"coulomb_{j}" for j in range(1, n + 1)]
+
+
+def stacked_regressor(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool = False) -> np.ndarray:
+    """The stacked base regressor ``W`` (N n x p) of samples q, v, a (each N x n, SI units),
+    with 2 n friction columns appended when ``friction``."""
+    q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+    N, n = q.shape
+    if n != robot.n or v.shape != q.shape or a.shape != q.shape:
+        raise DataError(f"q, v, a must each be (samples x {robot.n}) for {robot.name}, got {q.shape}, {v.shape}, {a.shape}")
+    p_b = base.count
+    W = np.zeros((N * n, p_b + (2 * n if friction else 0)))
+    model, data, columns = robot.model, robot.data, base.independent
+    regressor = pin.computeJointTorqueRegressor
+    for k in range(N):
+        W[k * n:(k + 1) * n, :p_b] = regressor(model, data, q[k], v[k], a[k])[:, columns]
+    if friction:
+        rows = np.arange(N)[:, None] * n + np.arange(n)[None, :]
+        W[rows, p_b + np.arange(n)] = v
+        W[rows, p_b + n + np.arange(n)] = np.sign(v)
+    return W
+
+
+@dataclass
+class Estimate:
+    """A least-squares estimate.
+
+    Attributes
+    ----------
+    names: parameter names (base parameters, then friction if identified).
+    values: the estimate (p,), SI units (kg, kg m, kg m^2, N m s/rad, N m).
+    covariance: its covariance (p x p).
+    std: standard deviations (p,).
+    relative_std: ``std / |values|`` (p,), ``inf`` where a value is exactly 0.
+    condition_number: of the stacked regressor used (unweighted, as is).
+    residual_rms: RMS of the torque residual per joint on the fitting data (n,), N m.
+    sigma_joint: the per-joint residual standard deviation the WLS weights came from (n,), N m.
+    weighted: WLS (True) or OLS (False).
+    rows: number of equations (N n).
+    friction: whether friction parameters are included.
+    """
+
+    names: list[str]
+    values: np.ndarray
+    covariance: np.ndarray
+    std: np.ndarray
+    relative_std: np.ndarray
+    condition_number: float
+    residual_rms: np.ndarray
+    sigma_joint: np.ndarray
+    weighted: bool
+    rows: int
+    friction: bool
+
+    @property
+    def count(self) -> int:
+        return len(self.values)
+
+
+def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") -> float:
+    """Raise :class:`DataError` when ``W`` does not determine every parameter; return cond(W).
+
+    The test is on the column-normalized ``W`` (units removed): a zero column or a
+    condition number above :data:`MAX_CONDITION_NUMBER` means some combination of
+    parameters leaves the torques unchanged along this motion; the message names the
+    parameters of that combination.
+    """
+    norms = np.linalg.norm(W, axis=0)
+    zero = [names[i] for i in np.flatnonzero(norms == 0)]
+    if zero:
+        raise DataError(f"{what} do not excite the parameters {', '.join(zero)} at all (their regressor columns are zero): "
+                        "the motion must move every joint, with varying speeds and accelerations")
+    _, s, vt = np.linalg.svd(W / norms, full_matrices=False)
+    if not np.isfinite(s).all():
+        raise DataError(f"{what} give a non-finite regressor (check the samples for NaN or huge values)")
+    normalized = s[0] / s[-1] if s[-1] > 0 else np.inf
+    if normalized > MAX_CONDITION_NUMBER:
+        direction = vt[-1]
+        worst = [names[i] for i in np.argsort(-np.abs(direction))[:4] if abs(direction[i]) > 0.1]
+        raise DataError(
+            f"{what} do not excite all {len(names)} parameters: the column-normalized stacked regressor has "
+            f"condition number {normalized:.3g} (> {MAX_CONDITION_NUMBER:.0e}); the least excited combination involves "
+            f"{', '.join(worst)}. Use an exciting trajectory (excitation: in the identification config)"
+        )
+    s_raw = np.linalg.svd(W, compute_uv=False)
+    return float(s_raw[0] / s_raw[-1])
+
+
+def least_squares(W: np.ndarray, y: np.ndarray, joint_of_row: np.ndarray, names: list[str], weighted: bool = True,
+                  friction: bool = False) -> Estimate:
+    """OLS or WLS estimate of ``y = W theta``; ``joint_of_row`` (rows,) gives each row's joint
+    (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking."""
+    rows, p = W.shape
+    joint_of_row = np.asarray(joint_of_row, dtype=int)
+    n_joints = int(joint_of_row.max()) + 1 if rows else 1
+    if rows <= p:
+        raise DataError(f"too few samples: {rows} equations for {p} parameters; record a longer motion")
+    condition = check_excitation(W, names)
+    theta = np.linalg.lstsq(W, y, rcond=None)[0]
+    r = y - W @ theta
+    counts = np.bincount(joint_of_row, minlength=n_joints).astype(float)
+    sums = np.bincount(joint_of_row, weights=r**2, minlength=n_joints)
+    sigma_joint = np.sqrt(sums / np.maximum(counts * (1 - p / rows), 1.0))
+    weights = np.ones(n_joints)
+    if weighted:
+        floor = max(1e-12 * sigma_joint.max(), 1e-300)
+        weights = 1.0 / np.maximum(sigma_joint, floor)
+    w_rows = weights[joint_of_row]
+    Ww, yw = W * w_rows[:, None], y * w_rows
+    if weighted:
+        theta = np.linalg.lstsq(Ww, yw, rcond=None)[0]
+    residual = yw - Ww @ theta
+    s2 = residual @ residual / (rows - p)
+    _, s, vt = np.linalg.svd(Ww, full_matrices=False)
+    covariance = (vt.T / s**2) @ vt * s2
+    std = np.sqrt(np.diag(covariance))
+    with np.errstate(divide="ignore"):
+        relative = std / np.abs(theta)
+    r = y - W @ theta
+    rms = np.sqrt(np.bincount(joint_of_row, weights=r**2, minlength=n_joints) / np.maximum(counts, 1))
+    return Estimate(list(names), theta, covariance, std, relative, condition, rms, sigma_joint, weighted, rows, friction)
+
+
+def identify(robot: RobotModel, base: BaseParameters, samples: Samples, friction: bool = False,
+             weighted: bool = True) -> Estimate:
+    """Estimate the base parameters (and friction) of ``robot`` from processed ``samples``.
+
+    With ``friction``, the rows of a joint within half a filter window of one of its velocity
+    reversals (``samples.near_reversal``) are left out: there the filter smooths the jump of
+    the Coulomb torque, which ``sign(v)`` of the smoothed velocity does not."""
+    W = stacked_regressor(robot, base, samples.q, samples.v, samples.a, friction)
+    names = list(base.names) + (friction_names(robot.n) if friction else [])
+    y = samples.tau.reshape(-1)
+    joint = np.tile(np.arange(robot.n), samples.count)
+    if friction and samples.near_reversal is not None:
+        keep = ~samples.near_reversal.reshape(-1)
+        W, y, joint = W[keep], y[keep], joint[keep]
+    return least_squares(W, y, joint, names, weighted, friction)
+
+
+def predict(robot: RobotModel, base: BaseParameters, values: np.ndarray, q, v, a, friction: bool = False) -> np.ndarray:
+    """Torques (N x n, N m) the parameters ``values`` (base [+ friction]) predict at q, v, a."""
+    W = stacked_regressor(robot, base, q, v, a, friction)
+    return (W @ np.asarray(values, dtype=float)).reshape(-1, robot.n)

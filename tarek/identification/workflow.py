@@ -1,0 +1,361 @@
+"""One identification from a config: excitation, data, estimation, validation, consistent model.
+
+:func:`run_identification` does, in order:
+
+1. loads the robot (the nominal model: the URDF) and its identifiable base parameters;
+2. designs the exciting trajectory (:mod:`~tarek.identification.excitation`) — unless the
+   data come from a file, which has its own motion;
+3. obtains the data: reads the CSV (fitting part, and validation part or file), or
+   simulates the arm (:mod:`tarek.simulate` with the pipeline that :mod:`tarek.experiment`
+   builds from the config's controller) tracking the exciting trajectory, plus a validation
+   run on a random Fourier motion within the same limits; measured positions carry seeded
+   Gaussian noise (the simulator's), measured torques too (seed sequence [seed, 1]);
+4. filters and differentiates them (:mod:`~tarek.identification.data`);
+5. estimates OLS and WLS (:mod:`~tarek.identification.estimate`);
+6. predicts the validation torques, and with ``physically_consistent.enabled`` computes the
+   consistent standard parameters (:mod:`~tarek.identification.consistent`).
+
+:func:`write_report` writes ``identification.json``, ``identified.urdf``,
+``exciting_trajectory.yaml`` and the plots.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..config import validate as validate_experiment
+from ..errors import ConfigError, ModelError
+from ..model import RobotModel
+from ..simulate import Plant, simulate
+from ..trajectories import Difficult, JointTrajectory
+from .config import IdentificationConfig
+from .consistent import ConsistentEstimate, consistent_estimate
+from .data import DataError, Recording, Samples, process, read_recording
+from ..base_parameters import base_parameters
+from .estimate import Estimate, friction_names, identify, predict
+from .excitation import (ExcitationResult, FourierExcitation, limits_from_model, optimize_excitation,
+                         random_excitation, trajectory_condition_number)
+from .urdf import source_urdf, write_identified_urdf
+
+__all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
+
+
+@dataclass
+class IdentificationRun:
+    """Everything an identification computed (arrays SI; see :func:`write_report` for the JSON)."""
+
+    config: IdentificationConfig
+    file: Path
+    robot: RobotModel
+    base: object
+    names: list[str]
+    true: np.ndarray | None
+    fit: Samples
+    validation: Samples
+    ols: Estimate
+    estimate: Estimate
+    validation_predicted: np.ndarray
+    validation_predicted_true: np.ndarray | None
+    consistent: ConsistentEstimate | None
+    consistent_predicted: np.ndarray | None
+    excitation: ExcitationResult | None
+    difficult_condition_number: float | None
+    limits: object
+    source: str
+    timings: dict = field(default_factory=dict)
+
+
+def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
+    if values is None:
+        return None
+    if len(values) == 1:
+        return np.full(n, float(values[0]))
+    if len(values) != n:
+        raise ConfigError(f"{file}: {key}: {len(values)} values given, the robot has {n} joints; "
+                          f"allowed: one number for all joints or a list of {n}")
+    return np.asarray(values, dtype=float)
+
+
+def _limits(c: IdentificationConfig, robot: RobotModel, file: Path):
+    lim, n, rad = c.excitation.limits, robot.n, np.deg2rad
+    lower = _per_joint(lim.lower_deg, n, "excitation.limits.lower_deg", file)
+    upper = _per_joint(lim.upper_deg, n, "excitation.limits.upper_deg", file)
+    velocity = _per_joint(lim.velocity_deg_s, n, "excitation.limits.velocity_deg_s", file)
+    acceleration = _per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file)
+    try:
+        limits = limits_from_model(robot, rad(acceleration), None if lower is None else rad(lower),
+                                   None if upper is None else rad(upper), None if velocity is None else rad(velocity),
+                                   rad(lim.margin_deg))
+    except DataError as exc:
+        raise ConfigError(f"{file}: excitation.limits: {exc}") from None
+    return type(limits)(limits.lower, limits.upper, limits.velocity * lim.velocity_fraction, limits.acceleration)
+
+
+def _true_model(c: IdentificationConfig, robot: RobotModel, file: Path) -> RobotModel:
+    s = c.simulation
+    n = robot.n
+    viscous = _per_joint(s.friction.viscous, n, "simulation.friction.viscous", file)
+    coulomb = _per_joint(s.friction.coulomb, n, "simulation.friction.coulomb", file)
+    if np.any(viscous < 0) or np.any(coulomb < 0):
+        raise ConfigError(f"{file}: simulation.friction: coefficients must be >= 0")
+    model = robot.with_friction(viscous, coulomb)
+    if s.payload is not None:
+        link = int(s.payload.link) if isinstance(s.payload.link, str) and s.payload.link.isdigit() else s.payload.link
+        try:
+            model = model.with_payload(link, s.payload.mass_kg, None if s.payload.position_m is None else tuple(s.payload.position_m))
+        except ModelError as exc:
+            raise ConfigError(f"{file}: simulation.payload: {exc}") from None
+    return model
+
+
+def simulate_recording(c: IdentificationConfig, file: Path, robot: RobotModel, true_model: RobotModel,
+                       excitation: FourierExcitation, duration: float, seed: int, label: str) -> Recording:
+    """Closed-loop run of ``true_model`` tracking ``excitation`` with the config's controller
+    (built by :mod:`tarek.experiment` on the nominal ``robot``); returns the measured samples:
+    noisy positions and noisy torques at the control rate."""
+    from ..experiment import build
+
+    s = c.simulation
+    data = {
+        "description": f"identification {label} run",
+        "robot": c.robot, "locked_joints": c.locked_joints, "gravity": c.gravity,
+        "duration": duration, "control_rate_hz": s.control_rate_hz, "plant_step_s": s.plant_step_s, "seed": seed,
+        "trajectory": excitation.profile_specs(),
+        "controller": s.controller.model_dump(mode="json", by_alias=True),
+        "controller_model": s.controller_model.model_dump(mode="json"),
+        "plant": {"friction": s.friction.model_dump(mode="json")},
+        "measurement": {"position_noise_deg": s.position_noise_deg},
+    }
+    try:
+        experiment = build(validate_experiment(data, file), file)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace(f"{file}: ", f"{file}: simulation: ", 1)) from None
+    n = robot.n
+    position_noise = np.deg2rad(_per_joint(s.position_noise_deg, n, "simulation.position_noise_deg", file))
+    torque_noise = _per_joint(s.torque_noise_nm, n, "simulation.torque_noise_nm", file)
+    if np.any(position_noise < 0) or np.any(torque_noise < 0):
+        raise ConfigError(f"{file}: simulation: noise standard deviations must be >= 0")
+    plant = Plant(true_model, s.plant_step_s)  # the true arm (payload, friction), unknown to the controller
+    result = simulate(plant, experiment.pipeline, duration, position_noise=position_noise, seed=seed,
+                      max_position_error=np.deg2rad(45.0))
+    if result.status != "ok":
+        raise DataError(f"{file}: the simulated {label} run stopped: {result.status}; use gentler limits or other gains")
+    # tau_k is held on [t_k, t_k + T): at t_k the arm's acceleration jumps from the value of
+    # tau_(k-1) to that of tau_k, and a zero-phase fit of q sees their mean. The torque reading
+    # at t_k is taken as that mean (the held torque delayed by half a sample), so that torque
+    # and positions refer to the same instants.
+    held = result.tau
+    tau = np.vstack([held[:1], 0.5 * (held[1:] + held[:-1])])
+    rng = np.random.default_rng([seed, 1])
+    tau = tau + torque_noise * rng.standard_normal(tau.shape)
+    return Recording(result.t, result.q_meas, tau, None, None, f"simulated {label} run")
+
+
+def run_identification(c: IdentificationConfig, file: Path, data_file: str | Path | None = None) -> IdentificationRun:
+    """Run the identification described by ``c`` (see the module docstring)."""
+    timings = {}
+    start = time.perf_counter()
+    try:
+        robot = RobotModel.load(c.robot, locked_joints=c.locked_joints, gravity=c.gravity, base_dir=file.parent)
+    except ModelError as exc:
+        raise ConfigError(f"{file}: robot: {exc}") from None
+    base = base_parameters(robot)
+    friction = c.estimation.friction
+    names = list(base.names) + (friction_names(robot.n) if friction else [])
+    limits = _limits(c, robot, file)
+    d = c.data
+    data_file = data_file if data_file is not None else (None if d.file is None else file.parent / d.file)
+    excitation = difficult = None
+    true = None
+    ex = c.excitation
+    center = _per_joint(ex.center_deg, robot.n, "excitation.center_deg", file)
+    center = None if center is None else np.deg2rad(center)
+    try:
+        if data_file is None:
+            t0 = time.perf_counter()
+            if ex.optimize:
+                excitation = optimize_excitation(robot, base, limits, ex.harmonics, ex.frequency_hz, ex.samples, center,
+                                                 friction, ex.seed, ex.max_iterations, ex.restarts, ex.start_at_rest)
+            else:
+                motion = random_excitation(robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center,
+                                           start_at_rest=ex.start_at_rest)
+                cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, friction)
+                excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
+            timings["excitation_s"] = time.perf_counter() - t0
+            difficult = trajectory_condition_number(robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi,
+                                                    ex.samples, friction)
+            true_model = _true_model(c, robot, file)
+            true = base.from_standard(true_model.standard_parameters())
+            if friction:
+                true = np.concatenate([true, true_model.viscous, true_model.coulomb])
+            t0 = time.perf_counter()
+            s, v = c.simulation, c.validation
+            duration = s.duration_s or ex.periods / ex.frequency_hz
+            fit_rec = simulate_recording(c, file, robot, true_model, excitation.excitation, duration, s.seed, "fitting")
+            val_motion = random_excitation(robot.n, limits, ex.harmonics, v.frequency_hz or ex.frequency_hz, v.seed,
+                                           center, v.fill, ex.start_at_rest)
+            val_rec = simulate_recording(c, file, robot, true_model, val_motion, v.duration_s, s.seed + v.seed + 1,
+                                         "validation")
+            timings["simulation_s"] = time.perf_counter() - t0
+            source = "simulation"
+        else:
+            columns = dict(position=d.position_column, torque=d.torque_column, velocity=d.velocity_column,
+                           acceleration=d.acceleration_column)
+            recording = read_recording(data_file, robot.n, **columns)
+            if d.validation_file is not None:
+                fit_rec = recording
+                val_rec = read_recording(file.parent / d.validation_file, robot.n, **columns)
+            else:
+                fit_rec, val_rec = recording.split(d.validation_fraction)
+            source = str(data_file)
+        der = d.derivatives
+        settings = dict(method=der.method, window_s=der.window_s, polyorder=der.polyorder, cutoff_hz=der.cutoff_hz,
+                        order=der.order, decimate=der.decimate)
+        fit = process(fit_rec, **settings)
+        # validation samples need not be independent: keep about 20 per filter window for the plots
+        val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
+        t0 = time.perf_counter()
+        ols = identify(robot, base, fit, friction, weighted=False)
+        estimate = identify(robot, base, fit, friction, weighted=True) if c.estimation.weighted else ols
+        timings["estimation_s"] = time.perf_counter() - t0
+        predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, friction)
+        predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, friction)
+    except DataError as exc:
+        raise DataError(f"{file}: {exc}") from None
+    consistent = consistent_predicted = None
+    if c.physically_consistent.enabled:
+        t0 = time.perf_counter()
+        prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
+        consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
+        consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, friction)
+        timings["consistent_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - start
+    return IdentificationRun(c, file, robot, base, names, true, fit, val, ols, estimate, predicted,
+                             predicted_true, consistent, consistent_predicted, excitation, difficult, limits, source,
+                             timings)
+
+
+def _floats(x) -> list | None:
+    if x is None:
+        return None
+    return [float(v) if np.isfinite(v) else None for v in np.asarray(x, dtype=float)]
+
+
+def _rms(x: np.ndarray) -> list[float]:
+    return [float(v) for v in np.sqrt(np.mean(x**2, axis=0))]
+
+
+def _rms_masked(x: np.ndarray, mask: np.ndarray | None) -> list[float | None]:
+    """RMS per joint of the samples not masked (None if all are)."""
+    keep = np.ones(x.shape, dtype=bool) if mask is None else ~mask
+    return [float(np.sqrt(np.mean(x[keep[:, j], j] ** 2))) if keep[:, j].any() else None for j in range(x.shape[1])]
+
+
+def report(run: IdentificationRun) -> dict:
+    """The content of ``identification.json`` (lists per parameter or per joint, SI units)."""
+    e, c = run.estimate, run.config
+    out = {
+        "config": run.file.name,
+        "description": c.description,
+        "robot": c.robot,
+        "joints": run.robot.joint_names,
+        "source": run.source,
+        "names": run.names,
+        "expressions": list(run.base.expressions) + run.names[run.base.count:],
+        "true": _floats(run.true),
+        "estimate": _floats(e.values),
+        "std": _floats(e.std),
+        "relative_std": _floats(e.relative_std),
+        "method": "wls" if e.weighted else "ols",
+        "ols_estimate": _floats(run.ols.values),
+        "ols_relative_std": _floats(run.ols.relative_std),
+        "condition_number": float(e.condition_number),
+        "fit_samples": int(run.fit.count),
+        "fit_equations": int(e.rows),
+        "fit_torque_rms_nm": _floats(e.residual_rms),
+        "sigma_joint_nm": _floats(e.sigma_joint),
+        "validation_samples": int(run.validation.count),
+        "validation_torque_rms_nm": _rms(run.validation.tau - run.validation_predicted),
+        "validation_torque_rms_true_nm": None if run.validation_predicted_true is None
+        else _rms(run.validation.tau - run.validation_predicted_true),
+        "validation_torque_rms_away_from_reversals_nm": _rms_masked(run.validation.tau - run.validation_predicted,
+                                                                    run.validation.near_reversal),
+        "validation_torque_rms_measured_nm": _rms(run.validation.tau),
+        "derivatives": {"method": run.fit.method, "decimate": run.fit.decimate,
+                        **c.data.derivatives.model_dump(mode="json", exclude={"decimate"})},
+        "timings_s": {k: round(v, 3) for k, v in run.timings.items()},
+    }
+    if run.true is not None:
+        error = e.values - run.true
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.abs(error) / e.std
+            relative = np.abs(error) / np.abs(run.true)
+        out["error"] = _floats(error)
+        out["relative_error"] = _floats(relative)
+        out["error_over_std"] = _floats(z)
+        out["fraction_within_3_std"] = float(np.mean(z <= 3))
+        out["simulation"] = {"position_noise_deg": c.simulation.position_noise_deg,
+                             "torque_noise_nm": c.simulation.torque_noise_nm, "seed": c.simulation.seed,
+                             "payload": None if c.simulation.payload is None else c.simulation.payload.model_dump(mode="json"),
+                             "controller": c.simulation.controller.type}
+    if run.excitation is not None:
+        x = run.excitation
+        peaks = x.excitation.peaks()
+        deg = np.rad2deg
+        out["excitation"] = {
+            "condition_number": float(x.condition_number),
+            "initial_condition_number": float(x.initial_condition_number),
+            "difficult_trajectory_condition_number": run.difficult_condition_number,
+            "iterations": x.iterations, "evaluations": x.evaluations, "optimizer": x.message,
+            "frequency_hz": float(x.excitation.frequency), "harmonics": x.excitation.harmonics,
+            "limits": run.limits.as_dict(),
+            "q_min_deg": deg(peaks["q_min"]).tolist(), "q_max_deg": deg(peaks["q_max"]).tolist(),
+            "v_max_deg_s": deg(peaks["v_max"]).tolist(), "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
+            "trajectory": x.excitation.profile_specs(),
+        }
+    if run.consistent is not None:
+        k = run.consistent
+        out["physically_consistent"] = {
+            "urdf": "identified.urdf",
+            "estimate": _floats(k.values),
+            "deviation_over_std": _floats(k.deviation_sigma),
+            "consistent": k.consistent,
+            "optimizer": k.message,
+            "validation_torque_rms_nm": _rms(run.validation.tau - run.consistent_predicted),
+            "bodies": k.checks,
+            "standard_parameter_names": run.robot.standard_parameter_names(),
+            "standard_parameters": _floats(k.standard),
+        }
+        if run.true is not None:
+            out["physically_consistent"]["error"] = _floats(k.values - run.true)
+    return out
+
+
+def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
+    """Write identification.json, identified.urdf (consistent estimate), exciting_trajectory.yaml
+    (the designed motion as experiment-config ``trajectory:`` entries) and the plots into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    content = report(run)
+    if run.consistent is not None:
+        c = run.config
+        write_identified_urdf(source_urdf(c.robot, run.file.parent), run.robot, run.consistent.standard,
+                              out / "identified.urdf", c.locked_joints, run.consistent.friction,
+                              comment=f"identified by tarek identify {run.file.name} from {run.source}; "
+                                      f"load with locked_joints {list(c.locked_joints)}")
+    if run.excitation is not None:
+        (out / "exciting_trajectory.yaml").write_text(
+            "# the exciting trajectory as `trajectory:` of an experiment config (starts at rest)\n"
+            + yaml.safe_dump({"trajectory": run.excitation.excitation.profile_specs()}, sort_keys=False))
+    if plots:
+        from .plots import plot_excitation, plot_validation
+
+        plot_validation(run, out / "validation_torques.png")
+        plot_excitation(run, out / "excitation.png")
+    (out / "identification.json").write_text(json.dumps(content, indent=2) + "\n")
+    return content
