@@ -66,10 +66,9 @@ def main() -> None:
     q = plant.getReal([q_refs[x] for x in names("q")])
     print(f"{args.config}: {steps} steps of {period:g} s; final q = {[round(x, 6) for x in q]} rad, tau = {[round(x, 4) for x in tau]} N m")
     for slave, folder in ((pipeline, p_dir), (plant, q_dir)):
+        # a non-Python master would also call slave.freeInstance(); in a Python master, freeing a
+        # pythonfmu FMU corrupts this interpreter's memory (see tarek.fmu.cosim.release)
         slave.terminate()
-        # free the instance but keep the library loaded: a pythonfmu FMU leaves objects in this
-        # Python interpreter that point into it (see tarek.fmu.cosim.release)
-        slave.fmi2FreeInstance(slave.component)
         shutil.rmtree(folder, ignore_errors=True)
 
 

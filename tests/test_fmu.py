@@ -136,7 +136,7 @@ def test_bad_inputs_give_fmi_status_and_log(fmus, capfd):
         slave.setReal([10_000], [1.0])  # no such variable (pythonfmu: fmi2Fatal, the importer lives on)
     log = capfd.readouterr().out + capfd.readouterr().err
     assert "doStep before initialization" in log and "non-finite input q_meas" in log and "positive number of seconds" in log
-    slave.fmi2FreeInstance(slave.component)  # a fatal status ends the instance; keep the library loaded (see release)
+    # a fatal status ends the instance; it is neither freed nor unloaded (see tarek.fmu.cosim.release)
 
 
 def test_tunable_parameter_acts_like_a_config_override(tmp_path):

@@ -56,11 +56,12 @@ class FMUInstance:
 
 
 def release(slave) -> None:
-    """Terminate and free an fmpy FMU2Slave of a pythonfmu FMU *without* unloading its library:
-    the FMU leaves Python objects in this interpreter that point into the library (its logger),
-    and a later garbage collection would touch unloaded code (a segmentation fault)."""
+    """Terminate an fmpy FMU2Slave of a pythonfmu FMU, but neither free the instance nor unload
+    its library. pythonfmu runs the slave in *this* interpreter: unloading leaves objects that
+    point into the library, and freeing corrupts memory that a later garbage collection touches
+    (segmentation faults seen in the test suite with pythonfmu 0.7). The instance lives until the
+    process exits, a few hundred kB per co-simulation."""
     slave.terminate()
-    slave.fmi2FreeInstance(slave.component)
 
 
 class _PlantAdapter:
