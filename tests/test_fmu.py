@@ -183,7 +183,9 @@ def _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt):
 
 
 LIBCOSIM_MASTER = """
-import json, sys
+import gc, json, sys
+
+gc.disable()  # libcosim steps the Python FMUs from its worker threads; a collection there crashes
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
