@@ -8,6 +8,8 @@ plant FMU sub-steps internally. The pipeline FMU receives the references as inpu
 
 from __future__ import annotations
 
+import concurrent.futures
+import multiprocessing
 import shutil
 import sys
 import tempfile
@@ -108,8 +110,21 @@ class _PipelineAdapter:
 
 
 def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
-    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
+    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment).
+
+    The FMUs run in a spawned child process: pythonfmu executes their Python inside the
+    importing interpreter and leaves it damaged (later garbage collections crash), so this
+    process only receives the result."""
     experiment = load_experiment(config, list(overrides))
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
+        result = pool.submit(_cosimulate_here, str(experiment.file), list(overrides),
+                             None if fmu_folder is None else str(fmu_folder), progress).result()
+    return result, experiment
+
+
+def _cosimulate_here(config: str, overrides: list[str], fmu_folder: str | None, progress: bool):
+    experiment = load_experiment(config, overrides)
     c = experiment.config
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
@@ -118,9 +133,8 @@ def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path |
         pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
         plant = FMUInstance(plant_fmu)
         try:
-            result = experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
-                                    pipeline=_PipelineAdapter(pipe, experiment.pipeline))
+            return experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
+                                  pipeline=_PipelineAdapter(pipe, experiment.pipeline))
         finally:
             pipe.close()
             plant.close()
-    return result, experiment
