@@ -1,7 +1,6 @@
 """The tarek command: every shipped config runs, outputs agree with each other, errors are clean."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -15,7 +15,6 @@ from tarek.base_parameters import base_parameters
 from tarek.estimation import ExtendedKalmanFilter, Parametrization
 from tarek.experiment import load_experiment
 
-from conftest import PANDA_FINGERS
 
 
 def _ekf(robot, param, **kw):

@@ -9,7 +9,6 @@ import pytest
 from tarek import ModelError, RobotModel
 from tarek.closed_form import PointMassArm
 
-from conftest import PANDA_FINGERS
 
 
 def _scale_close(a, b, rtol=1e-9):

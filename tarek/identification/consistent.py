@@ -128,7 +128,7 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
     ``prior`` (default: ``robot``) gives the starting point and the regularization target."""
     prior = robot if prior is None else prior
     bodies = robot.model.njoints - 1
-    n, p_b = robot.n, base.count
+    p_b = base.count
     theta_prior = prior.standard_parameters()
     scale = np.repeat(np.maximum(np.abs(theta_prior.reshape(bodies, 10)).max(axis=1), 1e-3), 10)
     xi0 = np.concatenate([log_cholesky(theta_prior[10 * b:10 * b + 10]) for b in range(bodies)])

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..base_parameters import BaseParameters, base_parameters
+from ..base_parameters import BaseParameters
 from ..model import RobotModel
 from .data import DataError, Samples
 
