@@ -2,9 +2,9 @@
 
 Usage: python benchmarks/bench_fmu.py [CONFIG] [--steps N]
 
-Both run the same measurement sequence (a recorded ch9_tarek run by default). "FMU" is
-setReal(q_meas) + doStep + getReal(tau and the estimates), the traffic of a co-simulation
-master; "in process" is Pipeline.step. The difference is what the FMU adds per step.
+Both run the same measurement sequence (a recorded ch9_tarek run by default). "FMU" is one
+setReal (q_meas, and v_meas without an estimator) + doStep + one getReal (tau and the
+estimates), the traffic of a co-simulation master; "in process" is Pipeline.step. The difference is what the FMU adds per step.
 """
 
 from __future__ import annotations
@@ -13,6 +13,8 @@ import argparse
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 from tarek.experiment import load_experiment
 from tarek.fmu import build_fmu
@@ -38,15 +40,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         fmu = FMUInstance(build_fmu(args.config, Path(tmp)))
         n = experiment.plant_model.n
-        q_meas, tau = fmu.refs("q_meas", n), fmu.refs("tau", n)
+        tau = fmu.refs("tau", n)
         outputs = tau + (fmu.refs("q_hat", n) + fmu.refs("v_hat", n) if pipeline.estimator is not None else [])
-        v_meas = fmu.refs("v_meas", n) if pipeline.estimator is None else None
+        # one setReal for all inputs, one getReal for all outputs: what an efficient master does
+        inputs = fmu.refs("q_meas", n) + (fmu.refs("v_meas", n) if pipeline.estimator is None else [])
+        values = z if pipeline.estimator is not None else np.hstack([z, record.v_meas])
         s = fmu.slave
         start = time.perf_counter()
         for k in range(record.steps):
-            s.setReal(q_meas, z[k].tolist())
-            if v_meas is not None:
-                s.setReal(v_meas, record.v_meas[k].tolist())
+            s.setReal(inputs, values[k].tolist())
             s.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
             s.getReal(outputs)
         through_fmu = (time.perf_counter() - start) / record.steps
