@@ -5,9 +5,11 @@
     measure (given) -> estimate -> reference -> control -> saturate
 
 and the caller holds the torque (zero-order hold) while it advances the plant.
-Without an estimator the controller sees the measured positions and velocities.
-The running state (controller integrators, later the estimator's mean and
-covariance) is one object, :class:`PipelineState`, that can be copied and restored.
+Without an estimator the controller sees the measured positions and velocities; with
+one it sees the estimates, and its model is set from the estimated parameters at
+every step. The running state (controller integrators, the estimator's mean and
+covariance, the held torque) is one object, :class:`PipelineState`, that can be
+copied and restored.
 """
 
 from __future__ import annotations

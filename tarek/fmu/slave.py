@@ -269,10 +269,7 @@ class PipelineSlave(_TarekSlave):
                 "signals": {k: v.copy() for k, v in self._signal_values.items()}}
 
     def _restore(self, state):
-        self.pipeline.set_state(state["pipeline"])
-        ekf_state = state["pipeline"].estimator
-        if ekf_state is not None:  # the controller's model follows the restored estimate
-            self.pipeline.estimator.param.apply(self.pipeline.controller.model, ekf_state.x[2 * self.n :])
+        self.pipeline.set_state(state["pipeline"])  # the next step sets the controller's model from it
         self.tau[:] = state["tau"]
         self.time = state["time"]
         for k, v in state["signals"].items():
