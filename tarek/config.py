@@ -26,7 +26,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from .errors import ConfigError
 
-__all__ = ["ExperimentConfig", "load_config", "apply_override", "CONFIG_DIR"]
+__all__ = ["ExperimentConfig", "RobotFields", "load_config", "apply_override", "CONFIG_DIR"]
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -291,13 +291,18 @@ class DivergenceSpec(Strict):
     max_position_error_deg: float = _field(45.0, "deg", "largest allowed |q - q_ref| on any joint", gt=0)
 
 
-class ExperimentConfig(Strict):
-    """One closed-loop experiment."""
+class RobotFields(Strict):
+    """The arm a config is about (shared by experiments and identifications)."""
 
-    description: str = _field("", "", "what the experiment shows")
+    description: str = _field("", "", "what the config is for")
     robot: str = _field(..., "", "URDF path (relative to the working directory, the config or the repository) or example-robot-data name")
     locked_joints: list[str] = _field([], "", "joints frozen at the neutral configuration (e.g. the Panda's fingers)")
     gravity: list[float] | None = _field(None, "m/s^2", "gravity vector in the base frame; null: (0, 0, -9.81)")
+
+
+class ExperimentConfig(RobotFields):
+    """One closed-loop experiment."""
+
     duration: float = _field(..., "s", "simulated time", gt=0)
     control_rate_hz: float = _field(1000.0, "Hz", "controller sampling rate (zero-order hold between samples)", gt=0)
     plant_step_s: float = _field(1e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)

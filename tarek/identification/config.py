@@ -15,7 +15,7 @@ from typing import Literal
 
 from pydantic import model_validator
 
-from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, PerJoint, PIDSpec, Strict, _field, load_config
+from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, PerJoint, PIDSpec, RobotFields, Strict, _field, load_config
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
 
@@ -123,13 +123,9 @@ class ConsistentSpec(Strict):
     prior_mass_scale: float = _field(1.0, "", "the prior is the URDF with masses and inertias times this", gt=0)
 
 
-class IdentificationConfig(Strict):
+class IdentificationConfig(RobotFields):
     """One identification: robot, exciting trajectory, data (simulated or recorded), estimation."""
 
-    description: str = _field("", "", "what is identified")
-    robot: str = _field(..., "", "URDF path (relative to the working directory, the config or the repository) or example-robot-data name")
-    locked_joints: list[str] = _field([], "", "joints frozen at the neutral configuration")
-    gravity: list[float] | None = _field(None, "m/s^2", "gravity in the base frame; null: (0, 0, -9.81)")
     excitation: ExcitationSpec
     data: DataSpec = _field(DataSpec(), "", "recorded data; without data.file (or --data) the arm is simulated")
     simulation: SimulationSpec = _field(SimulationSpec(), "", "the simulated recording")
