@@ -185,8 +185,9 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
     smallest_std = np.sqrt(np.diag(estimate.covariance)).min()
     for relative_floor in (1e-2, 1e-4, 1e-6, 1e-8):
         floor = relative_floor * top_scale
-        result = least_squares(residual, x, jac=jacobian, bounds=(lower, upper), method="trf", x_scale="jac",
-                               max_nfev=max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12, args=(whitening(floor),))
+        with np.errstate(over="ignore"):  # far trial steps overflow exp(log-Cholesky); trf rejects them
+            result = least_squares(residual, x, jac=jacobian, bounds=(lower, upper), method="trf", x_scale="jac",
+                                   max_nfev=max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12, args=(whitening(floor),))
         x = result.x
         if floor < smallest_std:
             break
