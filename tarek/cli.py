@@ -74,6 +74,12 @@ def _cosim(args: argparse.Namespace) -> int:
     return 0 if result.status == "ok" else 1
 
 
+def _identify(args: argparse.Namespace) -> int:
+    from .identification.cli import run  # imported on use: identification pulls in scipy.optimize
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -105,9 +111,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
     rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
     rep.set_defaults(func=_reproduce)
-    from .identification.cli import add_parser as add_identify
-
-    add_identify(commands)  # tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR]
+    ident = commands.add_parser("identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data")
+    ident.add_argument("config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)")
+    ident.add_argument("--data", help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate")
+    ident.add_argument("--out", help="output folder (default: results/<config name>)")
+    ident.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)")
+    ident.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ident.set_defaults(func=_identify)
     return parser
 
 

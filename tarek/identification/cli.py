@@ -1,4 +1,5 @@
-"""``tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR] [--set KEY=VALUE ...] [--no-plots]``."""
+"""``tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR] [--set KEY=VALUE ...] [--no-plots]``
+(the arguments are declared in :mod:`tarek.cli`)."""
 
 from __future__ import annotations
 
@@ -6,20 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-__all__ = ["add_parser", "run", "format_report"]
-
-
-def add_parser(commands) -> argparse.ArgumentParser:
-    """Add the ``identify`` subcommand to the ``tarek`` parser's subparsers."""
-    p = commands.add_parser("identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data")
-    p.add_argument("config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)")
-    p.add_argument("--data", help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate")
-    p.add_argument("--out", help="output folder (default: results/<config name>)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.set_defaults(func=run)
-    return p
+__all__ = ["run", "format_report"]
 
 
 def format_report(content: dict) -> str:
