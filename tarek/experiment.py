@@ -104,7 +104,7 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
         if spec.parameters == "planar":
             param = Parametrization.planar(reference)
         elif spec.parameters == "link":
-            param = Parametrization.link(reference, int(spec.link) if spec.link.isdigit() else spec.link)
+            param = Parametrization.link(reference, _link(spec.link))
         else:
             param = Parametrization.base_parameters(reference)
     except ModelError as exc:
@@ -222,8 +222,13 @@ def _smfc(spec, model, lam, n_layer, K, G, dt, joint_values, details):
     return SlidingModeFuzzyController(model, lam, n_layer, phi, K, G, dt, table, u_max, {**details, "u_N_max": u_max})
 
 
+def _link(key):
+    """A link given in a config: a name, or a 1-based joint index (YAML keys are strings)."""
+    return int(key) if isinstance(key, str) and key.isdigit() else key
+
+
 def _link_keys(mapping: dict) -> dict:
-    return {int(k) if k.isdigit() else k: v for k, v in mapping.items()}
+    return {_link(k): v for k, v in mapping.items()}
 
 
 def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
@@ -233,7 +238,7 @@ def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
         if e.end_s is not None and e.end_s <= e.start_s:
             raise ConfigError(f"{file}: {key}.end_s: must be after start_s = {e.start_s} s, got {e.end_s}")
         if e.type == "payload":
-            link = int(e.link) if isinstance(e.link, str) and e.link.isdigit() else e.link
+            link = _link(e.link)
             position = None if e.position_m is None else tuple(e.position_m)
             try:
                 robot.with_payload(link, e.mass_kg, position)
