@@ -74,18 +74,13 @@ class _TarekSlave(Fmi2Slave):
         self.time = 0.0
 
     # ------------------------------------------------------------ variables
-    def _vector(self, name, array, causality, unit, description, variability=None, count=None):
-        """Register ``name[1..count]`` bound to the entries of a NumPy array (or a getter)."""
+    def _vector(self, name, array, causality, unit, description, count=None):
+        """Register ``name[1..count]`` bound to the entries of a NumPy array."""
         count = self.n if count is None else count
         for i in range(count):
-            if callable(array):
-                getter, setter = (lambda i=i: float(array()[i])), None
-            else:
-                getter = lambda a=array, i=i: float(a[i])  # noqa: E731
-                setter = lambda value, a=array, i=i: a.__setitem__(i, value)  # noqa: E731
+            getter = lambda a=array, i=i: float(a[i])  # noqa: E731
+            setter = lambda value, a=array, i=i: a.__setitem__(i, value)  # noqa: E731
             kwargs = dict(causality=causality, description=f"{description} ({i + 1})", getter=getter, setter=setter)
-            if variability is not None:
-                kwargs["variability"] = variability
             if causality == Fmi2Causality.output:
                 kwargs["variability"] = Fmi2Variability.discrete if self.kind == "pipeline" else Fmi2Variability.continuous
             variable = Real(f"{name}[{i + 1}]", **kwargs)
@@ -148,13 +143,10 @@ class _TarekSlave(Fmi2Slave):
     def to_xml(self, model_options=dict()) -> Element:
         """pythonfmu's description plus units, output dependencies and initial unknowns."""
         root = super().to_xml(model_options)
-        units = SubElement(root, "UnitDefinitions")
+        units = Element("UnitDefinitions")
         for name in sorted(set(self._units.values())):
-            unit = SubElement(units, "Unit", name=name)
-            SubElement(unit, "BaseUnit", **UNITS[name])
-        # UnitDefinitions must come right after CoSimulation
-        root.remove(units)
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
+            SubElement(SubElement(units, "Unit", name=name), "BaseUnit", **UNITS[name])
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, units)  # right after CoSimulation
         for node in root.find("ModelVariables"):
             real = node.find("Real")
             if real is not None and node.get("name") in self._units:
@@ -165,11 +157,11 @@ class _TarekSlave(Fmi2Slave):
         dependencies = " ".join(str(i + 1) for i in self._inputs)
         outputs = SubElement(structure, "Outputs")
         initial = SubElement(structure, "InitialUnknowns")
+        depends = self._output_dependencies(dependencies)
         for index in self._outputs:
-            attrib = {"index": str(index + 1), "dependencies": self._output_dependencies(dependencies)}
-            attrib["dependenciesKind"] = " ".join("dependent" for _ in attrib["dependencies"].split()) if attrib["dependencies"] else ""
-            if not attrib["dependencies"]:
-                del attrib["dependenciesKind"]
+            attrib = {"index": str(index + 1), "dependencies": depends}
+            if depends:
+                attrib["dependenciesKind"] = " ".join("dependent" for _ in depends.split())
             SubElement(outputs, "Unknown", attrib)
             SubElement(initial, "Unknown", {"index": str(index + 1), "dependencies": ""})
         return root
