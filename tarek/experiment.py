@@ -17,7 +17,7 @@ import numpy as np
 from . import trajectories as tr
 from .config import ExperimentConfig, load_config
 from .controllers import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
-from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains
+from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains, smfc_required_rate
 from .controllers.smfc import phase_plane_table
 from .errors import ConfigError, ModelError
 from .estimation import ExtendedKalmanFilter, Parametrization
@@ -209,7 +209,7 @@ def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajecto
         gains = smfc_gains(model, uncertainty, region, lam, n_layer, joint_values("eta", spec.eta))
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None
-    rate = gains.beta_max * gains.G * gains.K / n_layer
+    rate = smfc_required_rate(gains, n_layer)
     return _smfc(spec, model, lam, n_layer, gains.K, gains.G, dt, joint_values,
                  {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()})
 

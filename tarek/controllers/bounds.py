@@ -35,7 +35,7 @@ from ..model import RobotModel
 from ..trajectories import JointTrajectory
 
 __all__ = ["Uncertainty", "Region", "operating_region", "uncertainty_models", "smc_gains", "smc_required_rate",
-           "smfc_gains", "SMCGains", "SMFCGains"]
+           "smfc_gains", "smfc_required_rate", "SMCGains", "SMFCGains"]
 
 
 @dataclass(frozen=True)
@@ -172,6 +172,13 @@ def smc_required_rate(estimate: RobotModel, region: Region, gains: SMCGains, n_l
     qs, _ = region.samples()
     m_inv = np.max([np.diag(np.linalg.inv(estimate._mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
     return (gains.Q / np.asarray(n_layer, float) + gains.P) * m_inv
+
+
+def smfc_required_rate(gains: "SMFCGains", n_layer) -> np.ndarray:
+    """Rate (1/s) of the SMFC's surface dynamics inside the layer, at most
+    ``beta_max G K / n`` per joint (s_i' ~ -(A_ii G_i K_i / n_i) s_i); read like
+    :func:`smc_required_rate`."""
+    return gains.beta_max * gains.G * gains.K / np.asarray(n_layer, float)
 
 
 @dataclass
