@@ -93,12 +93,11 @@ def _per_joint(values, empty: bool) -> list:
 
 
 def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
-    n = result.q.shape[1] if result.q.ndim == 2 else 0
     signals = [("q_ref", result.q_ref), ("q", result.q), ("v_ref", result.v_ref), ("v", result.v), ("tau", result.tau),
                ("q_meas", result.q_meas), ("v_meas", result.v_meas), *result.signals.items()]
     columns = [("time", result.t)]
     for name, values in signals:
-        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1] if values.ndim == 2 else n)]
+        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1])]  # all (steps, width)
     return columns
 
 
