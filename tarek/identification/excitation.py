@@ -29,7 +29,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 from scipy.optimize import minimize
 
 from ..base_parameters import BaseParameters
@@ -296,23 +295,12 @@ def optimize_excitation(
     c0 = _center(limits, center)
     t = np.linspace(0.0, 1.0 / frequency, samples, endpoint=False)
     Bq, Bv, Ba = par.bases(t)
-    columns = base.independent
-    model, data = robot.model, robot.data
-    regressor = pin.computeJointTorqueRegressor
-    Y = np.zeros((samples, n, 10 * robot.model.njoints - 10))
     evaluations = [0]
 
     def objective(x):
         evaluations[0] += 1
         X = x.reshape(n, par.d).T
-        q, v, a = Bq @ X, Bv @ X, Ba @ X
-        for k in range(samples):
-            Y[k] = regressor(model, data, q[k], v[k], a[k])
-        W = Y[:, :, columns]
-        if friction:
-            eye = np.eye(n)
-            W = np.concatenate([W, v[:, :, None] * eye, np.sign(v)[:, :, None] * eye], axis=2)
-        W = W.reshape(samples * n, -1)
+        W = stacked_regressor(robot, base, Bq @ X, Bv @ X, Ba @ X, friction)
         eig = np.linalg.eigvalsh(W.T @ W)
         if eig[0] <= eig[-1] * 1e-30:
             return 35.0  # log of a condition number ~1e15: rank-deficient
