@@ -32,7 +32,6 @@ import yaml
 from ..config import validate as validate_experiment
 from ..errors import ConfigError, ModelError
 from ..model import RobotModel
-from ..simulate import Plant, simulate
 from ..trajectories import Difficult, JointTrajectory
 from .config import IdentificationConfig
 from .consistent import ConsistentEstimate, consistent_estimate
@@ -97,31 +96,16 @@ def _limits(c: IdentificationConfig, robot: RobotModel, file: Path):
     return type(limits)(limits.lower, limits.upper, limits.velocity * lim.velocity_fraction, limits.acceleration)
 
 
-def _true_model(c: IdentificationConfig, robot: RobotModel, file: Path) -> RobotModel:
-    s = c.simulation
-    n = robot.n
-    viscous = _per_joint(s.friction.viscous, n, "simulation.friction.viscous", file)
-    coulomb = _per_joint(s.friction.coulomb, n, "simulation.friction.coulomb", file)
-    if np.any(viscous < 0) or np.any(coulomb < 0):
-        raise ConfigError(f"{file}: simulation.friction: coefficients must be >= 0")
-    model = robot.with_friction(viscous, coulomb)
-    if s.payload is not None:
-        link = int(s.payload.link) if isinstance(s.payload.link, str) and s.payload.link.isdigit() else s.payload.link
-        try:
-            model = model.with_payload(link, s.payload.mass_kg, None if s.payload.position_m is None else tuple(s.payload.position_m))
-        except ModelError as exc:
-            raise ConfigError(f"{file}: simulation.payload: {exc}") from None
-    return model
-
-
-def simulate_recording(c: IdentificationConfig, file: Path, robot: RobotModel, true_model: RobotModel,
-                       excitation: FourierExcitation, duration: float, seed: int, label: str) -> Recording:
-    """Closed-loop run of ``true_model`` tracking ``excitation`` with the config's controller
-    (built by :mod:`tarek.experiment` on the nominal ``robot``); returns the measured samples:
-    noisy positions and noisy torques at the control rate."""
+def simulate_recording(c: IdentificationConfig, file: Path, excitation: FourierExcitation, duration: float, seed: int,
+                       label: str) -> tuple[Recording, RobotModel]:
+    """Closed-loop run of the true arm tracking ``excitation`` with the config's controller, built
+    by :mod:`tarek.experiment` like any experiment: the plant carries the config's friction and
+    payload (a payload event from t = 0), the controller only the nominal model. Returns the
+    measured samples (noisy positions and noisy torques at the control rate) and the true arm."""
     from ..experiment import build
 
     s = c.simulation
+    payload = [] if s.payload is None else [{"type": "payload", "start_s": 0.0, **s.payload.model_dump(mode="json")}]
     data = {
         "description": f"identification {label} run",
         "robot": c.robot, "locked_joints": c.locked_joints, "gravity": c.gravity,
@@ -131,19 +115,18 @@ def simulate_recording(c: IdentificationConfig, file: Path, robot: RobotModel, t
         "controller_model": s.controller_model.model_dump(mode="json"),
         "plant": {"friction": s.friction.model_dump(mode="json")},
         "measurement": {"position_noise_deg": s.position_noise_deg},
+        "events": payload,
     }
     try:
         experiment = build(validate_experiment(data, file), file)
     except ConfigError as exc:
         raise ConfigError(str(exc).replace(f"{file}: ", f"{file}: simulation: ", 1)) from None
-    n = robot.n
-    position_noise = np.deg2rad(_per_joint(s.position_noise_deg, n, "simulation.position_noise_deg", file))
+    n = experiment.plant_model.n
+    position_noise = _per_joint(s.position_noise_deg, n, "simulation.position_noise_deg", file)
     torque_noise = _per_joint(s.torque_noise_nm, n, "simulation.torque_noise_nm", file)
     if np.any(position_noise < 0) or np.any(torque_noise < 0):
         raise ConfigError(f"{file}: simulation: noise standard deviations must be >= 0")
-    plant = Plant(true_model, s.plant_step_s)  # the true arm (payload, friction), unknown to the controller
-    result = simulate(plant, experiment.pipeline, duration, position_noise=position_noise, seed=seed,
-                      max_position_error=np.deg2rad(45.0))
+    result = experiment.run()
     if result.status != "ok":
         raise DataError(f"{file}: the simulated {label} run stopped: {result.status}; use gentler limits or other gains")
     # tau_k is held on [t_k, t_k + T): at t_k the arm's acceleration jumps from the value of
@@ -154,7 +137,8 @@ def simulate_recording(c: IdentificationConfig, file: Path, robot: RobotModel, t
     tau = np.vstack([held[:1], 0.5 * (held[1:] + held[:-1])])
     rng = np.random.default_rng([seed, 1])
     tau = tau + torque_noise * rng.standard_normal(tau.shape)
-    return Recording(result.t, result.q_meas, tau, None, None, f"simulated {label} run")
+    true_arm, _ = experiment.plant.segment(0)  # the plant's model with the payload and friction
+    return Recording(result.t, result.q_meas, tau, None, None, f"simulated {label} run"), true_arm
 
 
 def run_identification(c: IdentificationConfig, file: Path, data_file: str | Path | None = None) -> IdentificationRun:
@@ -190,18 +174,16 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             timings["excitation_s"] = time.perf_counter() - t0
             difficult = trajectory_condition_number(robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi,
                                                     ex.samples, friction)
-            true_model = _true_model(c, robot, file)
-            true = base.from_standard(true_model.standard_parameters())
-            if friction:
-                true = np.concatenate([true, true_model.viscous, true_model.coulomb])
             t0 = time.perf_counter()
             s, v = c.simulation, c.validation
             duration = s.duration_s or ex.periods / ex.frequency_hz
-            fit_rec = simulate_recording(c, file, robot, true_model, excitation.excitation, duration, s.seed, "fitting")
+            fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
+            true = base.from_standard(true_model.standard_parameters())
+            if friction:
+                true = np.concatenate([true, true_model.viscous, true_model.coulomb])
             val_motion = random_excitation(robot.n, limits, ex.harmonics, v.frequency_hz or ex.frequency_hz, v.seed,
                                            center, v.fill, ex.start_at_rest)
-            val_rec = simulate_recording(c, file, robot, true_model, val_motion, v.duration_s, s.seed + v.seed + 1,
-                                         "validation")
+            val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
             timings["simulation_s"] = time.perf_counter() - t0
             source = "simulation"
         else:
