@@ -22,6 +22,7 @@ discretized transition of
 ``P' = F P + P F^T + G Q G^T`` over the sample period T with F, G frozen at the start,
 ``Phi = I + F T + (F T)^2 / 2``, ``P- = Phi P Phi^T + G Q G^T T``; the update uses the Joseph
 form ``P+ = (I - K H) P- (I - K H)^T + K R K^T``, which keeps P symmetric positive definite.
+The matrix algebra of each stage runs as one compiled kernel (:mod:`tarek.estimation.kalman`).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 from ..model import RobotModel
+from . import kalman
 from .parametrization import Parametrization
 
 __all__ = ["ExtendedKalmanFilter", "EKFState"]
@@ -83,20 +85,13 @@ class ExtendedKalmanFilter:
         if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
             raise ModelError("EKF theta_min must be below theta_max")
         self.alpha = float(alpha)
-        self._I = np.eye(2 * n + p)
         self._theta_set = b""
         self._zeros_p = np.zeros(p)
-        self._F = np.zeros((2 * n + p, 2 * n + p))
-        self._F[:n, n : 2 * n] = np.eye(n)
         self.refresh()
 
     def refresh(self) -> None:
         """Re-derive the cached noise matrices after Q1, Q2 or R changed (e.g. FMU tunable parameters)."""
-        n, p = self.n, self.p
-        self._Q1T = (self.Q1 * self.dt)[None, :]
-        self._GQG = np.zeros((2 * n + p, 2 * n + p))
-        self._GQG[2 * n :, 2 * n :] = np.diag(self.Q2 * self.dt)
-        self._Rm = np.diag(self.R)
+        self._Q1T, self._Q2T = self.Q1 * self.dt, self.Q2 * self.dt
 
     # ------------------------------------------------------------ model
     def initial_state(self, z0: np.ndarray) -> EKFState:
@@ -133,26 +128,23 @@ class ExtendedKalmanFilter:
         return np.concatenate([v, self.model._forward_dynamics(q, v, u), self.sigma(theta)[0]])
 
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F = df/dx ((2n+p) x (2n+p), a copy) and M^-1 at x."""
+        """F = df/dx ((2n+p) x (2n+p)) and M^-1 at x."""
         F, Minv, _ = self._linearize(x, u)
-        return F.copy(), Minv
+        return F, Minv
 
     def _linearize(self, x: np.ndarray, u: np.ndarray):
-        """F (overwritten by the next call), M^-1 and f at x, from one computeABADerivatives."""
+        """F, M^-1 and f at x, from one computeABADerivatives and one regressor call."""
         n = self.n
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
         self._set(theta)
         m = self.model
         tau = u - m.viscous * v - m.coulomb * np.sign(v) if m.has_friction else u
         da_dq, da_dv, Minv = pin.computeABADerivatives(m.model, m.data, q, v, tau)
-        F = self._F  # the constant blocks (the identity, zeros) are set once
-        F[n : 2 * n, :n] = da_dq
-        F[n : 2 * n, n : 2 * n] = da_dv - Minv * m.viscous[None, :] if m.has_friction else da_dv
-        F[n : 2 * n, 2 * n :] = -Minv @ self.param.regressor(m, q, v, m.data.ddq)
+        ddq = m.data.ddq
+        Y = pin.computeJointTorqueRegressor(m.model, m.data, q, v, ddq)
         sigma, dsigma = self.sigma(theta)
-        if self.alpha > 0:
-            F[2 * n :, 2 * n :] = np.diag(dsigma)
-        return F, Minv, np.concatenate([v, m.data.ddq, sigma])
+        F, f = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, self.param.linear, m.viscous)
+        return F, Minv, f
 
     # ------------------------------------------------------------ filter
     def predict(self, state: EKFState, u: np.ndarray) -> None:
@@ -161,30 +153,13 @@ class ExtendedKalmanFilter:
         Mean: the second-order Taylor step x + T f + T^2/2 F f of x' = f(x, u), with f and F
         from the same Pinocchio call (local error O(T^3)). Covariance: the discretized
         transition Phi P Phi^T + G Q G^T T with Phi = I + F T + (F T)^2 / 2."""
-        n, T = self.n, self.dt
         F, Minv, f = self._linearize(state.x, u)
-        state.x = state.x + T * f + (0.5 * T * T) * (F @ f)
-        FT = F * T
-        Phi = self._I + FT @ (self._I + 0.5 * FT)
-        noise = self._GQG  # G Q G^T T; its theta block is constant
-        noise[n : 2 * n, n : 2 * n] = (Minv * self._Q1T) @ Minv.T
-        state.P = Phi @ state.P @ Phi.T + noise  # symmetric up to round-off; update() symmetrizes
+        state.x, state.P = kalman.propagate(state.x, state.P, F, f, Minv, self._Q1T, self._Q2T, self.dt)
 
     def update(self, state: EKFState, z: np.ndarray) -> None:
         """Measurement update with z = q + noise (Joseph form)."""
-        n = self.n
-        P = state.P
-        S = P[:n, :n] + self._Rm
-        S_inv = _inverse(S)
-        K = P[:, :n] @ S_inv
-        innovation = z - state.x[:n]
-        state.x = state.x + K @ innovation
-        # Joseph form (I - K H) P (I - K H)^T + K R K^T with H = [I 0 0], expanded:
-        # P - K P_top - (K P_top)^T + K S K^T, a sum that stays positive semi-definite
-        KP = K @ P[:n, :]
-        P = P - KP - KP.T + (K @ S) @ K.T
-        state.P = 0.5 * (P + P.T)
-        state.nis = float(innovation @ S_inv @ innovation)
+        state.x, state.P, nis = kalman.correct(state.x, state.P, np.asarray(z, float), self.R)
+        state.nis = float(nis)
         state.updates += 1
 
     def step(self, state: EKFState, z: np.ndarray, u_previous: np.ndarray) -> None:
@@ -192,11 +167,3 @@ class ExtendedKalmanFilter:
         self.predict(state, u_previous)
         self.update(state, z)
 
-
-def _inverse(S: np.ndarray) -> np.ndarray:
-    """Inverse of the innovation covariance; explicit for 2 x 2 (LAPACK's call overhead is ~3 us)."""
-    if S.shape == (2, 2):
-        a, b, c, d = S.ravel().tolist()
-        det = a * d - b * c
-        return np.array([[d / det, -b / det], [-c / det, a / det]])
-    return np.linalg.inv(S)

@@ -95,18 +95,18 @@ class Parametrization:
         base_ref = self.base.from_standard(self.reference)
         fixed[self.base.independent] = base_ref - self.W @ self.theta0 - self.base.projection[:, dependent] @ self.reference[dependent]
         self._fixed = fixed
-        self._linear = np.zeros((self.reference.size, self.p))
-        self._linear[self.base.independent] = self.W
+        self.linear = np.zeros((self.reference.size, self.p))  # d theta_std / d theta
+        self.linear[self.base.independent] = self.W
 
     def standard(self, theta: np.ndarray) -> np.ndarray:
         """Standard parameters (10 N) with base parameters ``to_base(theta)``."""
-        return self._fixed + self._linear @ np.asarray(theta, float)
+        return self._fixed + self.linear @ np.asarray(theta, float)
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
         """Set ``robot``'s link inertias so that its base parameters are ``to_base(theta)``."""
         inertias = robot.model.inertias
         from_parameters = pin.Inertia.FromDynamicParameters
-        for j, body in enumerate((self._fixed + self._linear @ theta).reshape(-1, 10), start=1):
+        for j, body in enumerate((self._fixed + self.linear @ theta).reshape(-1, 10), start=1):
             inertias[j] = from_parameters(body)
 
     def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
@@ -117,4 +117,4 @@ class Parametrization:
 
     def regressor(self, robot: RobotModel, q, v, a) -> np.ndarray:
         """d tau / d theta = Y_b(q, v, a) W (n x p)."""
-        return pin.computeJointTorqueRegressor(robot.model, robot.data, q, v, a) @ self._linear
+        return pin.computeJointTorqueRegressor(robot.model, robot.data, q, v, a) @ self.linear
