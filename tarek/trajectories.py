@@ -3,11 +3,15 @@
 A :class:`Profile` is one joint's scalar trajectory (radians); a
 :class:`JointTrajectory` stacks one profile per joint, each with an offset.
 Calling either with a scalar time returns arrays of shape ``(n,)``; with an array
-of times ``(len(t), n)`` (a profile: ``(len(t),)``).
+of times ``(len(t), n)`` (a profile: ``(len(t),)``). Each profile's formulas are written once,
+in ``_evaluate(t, xp)``, for NumPy arrays (``xp = numpy``) and for one float time (``xp`` =
+:class:`_Scalar`, the same few functions from :mod:`math`: NumPy's per-call overhead made a
+single sample of the difficult trajectory cost 18 us).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -24,11 +28,41 @@ __all__ = [
 ]
 
 
-class Profile:
-    """One joint's trajectory. Subclasses implement :meth:`evaluate`."""
+class _Scalar:
+    """The NumPy functions the profiles use, for a float argument."""
 
-    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
+
+    @staticmethod
+    def clip(x, low, high):
+        return min(max(x, low), high)
+
+    @staticmethod
+    def where(condition, x, y):
+        return x if condition else y
+
+    @staticmethod
+    def full_like(t, value):
+        return value
+
+    @staticmethod
+    def zeros_like(t):
+        return 0.0
+
+
+class Profile:
+    """One joint's trajectory. Subclasses implement ``_evaluate(t, xp)`` (see the module docstring)."""
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s)."""
+        return self._evaluate(np.asarray(t, dtype=float), np)
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        """Position, velocity and acceleration at one time ``t`` (s), as floats."""
+        return self._evaluate(float(t), _Scalar)
+
+    def _evaluate(self, t, xp):
         raise NotImplementedError
 
 
@@ -42,13 +76,13 @@ class Difficult(Profile):
     center: float = np.deg2rad(15.0)
     amplitude: float = np.deg2rad(5.0)
 
-    def evaluate(self, t):
-        t = np.asarray(t, dtype=float)
+    def _evaluate(self, t, xp):
         A = self.amplitude
+        c1, c3 = xp.cos(t), xp.cos(3 * t)
         return (
-            self.center + A * (np.cos(t) + np.cos(3 * t)),
-            -A * (np.sin(t) + 3 * np.sin(3 * t)),
-            -A * (np.cos(t) + 9 * np.cos(3 * t)),
+            self.center + A * (c1 + c3),
+            -A * (xp.sin(t) + 3 * xp.sin(3 * t)),
+            -A * (c1 + 9 * c3),
         )
 
 
@@ -67,15 +101,14 @@ class Quintic(Profile):
         if not self.duration > 0:
             raise ValueError(f"quintic duration must be > 0 s, got {self.duration}")
 
-    def evaluate(self, t):
-        t = np.asarray(t, dtype=float)
+    def _evaluate(self, t, xp):
         T = self.duration
-        s = np.clip((t - self.t0) / T, 0.0, 1.0)
+        s = xp.clip((t - self.t0) / T, 0.0, 1.0)
         inside = ((t - self.t0) > 0) & ((t - self.t0) < T)
         d = self.end - self.start
         q = self.start + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
-        v = np.where(inside, d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
-        a = np.where(inside, d * (60 * s - 180 * s**2 + 120 * s**3) / T**2, 0.0)
+        v = xp.where(inside, d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
+        a = xp.where(inside, d * (60 * s - 180 * s**2 + 120 * s**3) / T**2, 0.0)
         return q, v, a
 
 
@@ -93,17 +126,16 @@ class Fourier(Profile):
     cos: tuple[float, ...] = ()
     offset: float = 0.0
 
-    def evaluate(self, t):
-        t = np.asarray(t, dtype=float)
-        q = np.full_like(t, self.offset)
-        v = np.zeros_like(t)
-        a = np.zeros_like(t)
+    def _evaluate(self, t, xp):
+        q = xp.full_like(t, self.offset)
+        v = xp.zeros_like(t)
+        a = xp.zeros_like(t)
         w = 2 * np.pi * self.frequency
         for k in range(1, max(len(self.sin), len(self.cos)) + 1):
             ak = self.sin[k - 1] if k <= len(self.sin) else 0.0
             bk = self.cos[k - 1] if k <= len(self.cos) else 0.0
             wk = k * w
-            s, c = np.sin(wk * t), np.cos(wk * t)
+            s, c = xp.sin(wk * t), xp.cos(wk * t)
             q = q + ak * s + bk * c
             v = v + wk * (ak * c - bk * s)
             a = a - wk**2 * (ak * s + bk * c)
@@ -116,9 +148,8 @@ class Constant(Profile):
 
     value: float
 
-    def evaluate(self, t):
-        t = np.asarray(t, dtype=float)
-        return np.full_like(t, self.value), np.zeros_like(t), np.zeros_like(t)
+    def _evaluate(self, t, xp):
+        return xp.full_like(t, self.value), xp.zeros_like(t), xp.zeros_like(t)
 
 
 class JointTrajectory:
@@ -133,6 +164,9 @@ class JointTrajectory:
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_ref, v_ref, a_ref) at ``t``: shape (n,) for a scalar, (len(t), n) for an array."""
+        if isinstance(t, (float, int)):  # one sample (a pipeline stepping on its own, the FMU)
+            q, v, a = (np.array(x) for x in zip(*(p.at(t) for p in self.profiles)))
+            return q + self.offsets, v, a
         parts = [p.evaluate(t) for p in self.profiles]
         q, v, a = (np.stack([part[i] for part in parts], axis=-1) for i in range(3))
         return q + self.offsets, v, a

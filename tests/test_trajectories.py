@@ -51,3 +51,20 @@ def test_joint_trajectory_shapes_and_offsets():
     assert q.shape == (2,) and np.allclose(q, [np.deg2rad(25) + 0.5, 0.0])
     q, v, a = traj(np.linspace(0, 1, 11))
     assert q.shape == v.shape == a.shape == (11, 2)
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: type(p).__name__)
+def test_one_float_time_gives_the_vectorized_values(profile):
+    """The float path (math) and the array path (NumPy) share one formula; libm and NumPy round
+    cos, sin and powers differently in the last bit, which the quintic's terms (up to 180 times
+    the result) scale: 1e-14 of max(1, |value|)."""
+    t = np.concatenate([np.linspace(-0.5, 5.0, 157), [0.5, 2.0, 3.0]])  # includes the quintic knots
+    expected = np.array(profile.evaluate(t)).T
+    got = np.array([profile.at(float(x)) for x in t])
+    assert all(isinstance(value, float) for value in profile.at(1.3))
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * max(1.0, np.abs(expected).max()))
+    traj = tr.JointTrajectory([profile, tr.Difficult()], offsets=[0.2, 0.0])
+    rows = traj(t)
+    for k in (0, 40, 157):
+        for one, many in zip(traj(float(t[k])), rows):
+            np.testing.assert_allclose(one, many[k], rtol=0, atol=1e-14)
