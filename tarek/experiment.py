@@ -89,7 +89,8 @@ def build(config: ExperimentConfig, file: Path) -> Experiment:
     estimator = None
     if c.estimator is not None:
         estimator = _estimator(c.estimator, controller_model, dt, file)
-        controller_model = estimator.param.model(controller_model, estimator.theta0)
+        estimator.set_parameters(estimator.theta0)
+        controller_model = estimator.model  # shared: theta_hat is applied once per step, for both
     controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
     limit = c.controller.torque_limit_nm
     pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file), estimator)

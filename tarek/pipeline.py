@@ -75,7 +75,7 @@ class Pipeline:
     def reset(self) -> None:
         self.state = PipelineState(self.controller.initial_state(), None, np.zeros(self.n))
         if self.estimator is not None:
-            self.estimator.param.apply(self.controller.model, self.estimator.theta0)
+            self._set_parameters(self.estimator.theta0)
 
     def get_state(self) -> PipelineState:
         """A deep copy of the running state."""
@@ -103,6 +103,15 @@ class Pipeline:
         state.last_tau = tau
         return tau
 
+    def _set_parameters(self, theta: np.ndarray) -> None:
+        """The controller's model takes theta; when it is the estimator's own model (as an
+        experiment builds it), the estimator's next prediction then needs no update of its own."""
+        ekf = self.estimator
+        if self.controller.model is ekf.model:
+            ekf.set_parameters(theta)
+        else:
+            ekf.param.apply(self.controller.model, theta)
+
     def _estimate(self, state: PipelineState, z: np.ndarray):
         ekf = self.estimator
         if state.estimator is None:
@@ -112,7 +121,7 @@ class Pipeline:
         x = state.estimator.x
         n = self.n
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        ekf.param.apply(self.controller.model, theta)
+        self._set_parameters(theta)
         signals = self.signals
         signals["q_hat"], signals["v_hat"], signals["theta_hat"] = q, v, theta
         signals["nis"] = np.array([state.estimator.nis])

@@ -55,7 +55,7 @@ def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda)
         x, u = np.concatenate([q, v, theta]), rng.normal(0, 2, n)
         F, Minv = ekf.jacobian(x, u)
         _assert_blocks_close(F, _fd_jacobian(ekf, x, u), n)
-        ekf._set(theta)
+        ekf.set_parameters(theta)
         assert np.allclose(Minv, np.linalg.inv(ekf.model.mass_matrix(q)), rtol=1e-9)
 
 
@@ -147,6 +147,22 @@ def test_pipeline_state_with_estimator_replays_bit_for_bit():
     second = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
     assert all(np.array_equal(a, b) for a, b in zip(first, second))
     assert np.array_equal(theta_first, pipeline.state.estimator.x)
+
+
+def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_run():
+    """An experiment shares one model between EKF and controller (theta applied once per step);
+    a pipeline whose controller keeps its own copy must give the very same torques."""
+    from tarek.pipeline import Pipeline
+
+    shared = load_experiment("ch9_tarek", ["duration=0.05"])
+    assert shared.pipeline.controller.model is shared.pipeline.estimator.model
+    separate = load_experiment("ch9_tarek", ["duration=0.05"])
+    old = separate.pipeline
+    old.controller.model = old.controller.model.copy()
+    pipeline = Pipeline(old.controller, old.trajectory, old.torque_limit, old.estimator)
+    a, b = shared.run(), separate.run(pipeline=pipeline)
+    assert np.array_equal(a.tau, b.tau) and np.array_equal(a.signals["theta_hat"], b.signals["theta_hat"])
+    assert not np.array_equal(a.signals["theta_hat"][0], a.signals["theta_hat"][-1])  # theta_hat moved
 
 
 def test_bad_estimator_configs(tmp_path):

@@ -98,7 +98,11 @@ class ExtendedKalmanFilter:
         """Section 9.3.1: x0 = [z(t0), 0, theta0], P0 = diag(P_q, P_v, P_theta)."""
         return EKFState(np.concatenate([np.asarray(z0, float), np.zeros(self.n), self.theta0]), self.P0.copy())
 
-    def _set(self, theta: np.ndarray) -> None:
+    def set_parameters(self, theta: np.ndarray) -> None:
+        """Set the model's inertias from theta (nothing to do when theta is the last one set).
+
+        The model may be shared with a controller (:class:`~tarek.pipeline.Pipeline` does so),
+        which then sees the estimated parameters; it must not be changed by other means."""
         key = theta.tobytes()
         if key != self._theta_set:
             self.param.apply(self.model, theta)
@@ -124,7 +128,7 @@ class ExtendedKalmanFilter:
         """x' = f(x, u) with the sigma-modification."""
         n = self.n
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        self._set(theta)
+        self.set_parameters(theta)
         return np.concatenate([v, self.model._forward_dynamics(q, v, u), self.sigma(theta)[0]])
 
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -136,7 +140,7 @@ class ExtendedKalmanFilter:
         """F, M^-1 and f at x, from one computeABADerivatives and one regressor call."""
         n = self.n
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        self._set(theta)
+        self.set_parameters(theta)
         m = self.model
         tau = u - m.viscous * v - m.coulomb * np.sign(v) if m.has_friction else u
         da_dq, da_dv, Minv = pin.computeABADerivatives(m.model, m.data, q, v, tau)
