@@ -51,6 +51,12 @@ UNITS = {
 }
 
 
+def _finite(array: np.ndarray) -> bool:
+    """Whether every entry is finite: a sum of floats is finite exactly when every (moderate) entry
+    is, and summing the list is ~4x faster than any NumPy test on a vector this small."""
+    return math.isfinite(sum(array.tolist()))
+
+
 class _TarekSlave(Fmi2Slave):
     """Shared machinery: loading the experiment, indexed variables, units, FMI metadata."""
 
@@ -70,48 +76,66 @@ class _TarekSlave(Fmi2Slave):
         self._units: dict[str, str] = {}
         self._inputs: list[int] = []
         self._outputs: list[int] = []
+        self._input_slots: dict[int, tuple[np.ndarray, int]] = {}  # value reference -> (array, index)
+        self._output_slots: dict[int, tuple[str, int]] = {}  # value reference -> (name in self.now, index)
+        self.now: dict[str, np.ndarray] = {}  # the outputs' arrays after the last step (fresh each step, never mutated)
+        self._step_checked = None  # the last step size that passed _check_step
         self.initialized = False
         self.time = 0.0
 
     # ------------------------------------------------------------ variables
-    def _vector(self, name, array, causality, unit, description, count=None):
-        """Register ``name[1..count]`` bound to the entries of a NumPy array."""
-        count = self.n if count is None else count
-        for i in range(count):
-            getter = lambda a=array, i=i: float(a[i])  # noqa: E731
-            setter = lambda value, a=array, i=i: a.__setitem__(i, value)  # noqa: E731
-            kwargs = dict(causality=causality, description=f"{description} ({i + 1})", getter=getter, setter=setter)
-            if causality == Fmi2Causality.output:
-                kwargs["variability"] = Fmi2Variability.discrete if self.kind == "pipeline" else Fmi2Variability.continuous
-            variable = Real(f"{name}[{i + 1}]", **kwargs)
-            self.register_variable(variable, nested=False)
-            self._units[variable.name] = unit
-            index = variable.value_reference
-            if causality == Fmi2Causality.input:
-                self._inputs.append(index)
-            elif causality == Fmi2Causality.output:
-                self._outputs.append(index)
+    def _register(self, name, index, causality, unit, description, getter, setter=None, **kwargs):
+        variable = Real(f"{name}[{index + 1}]", causality=causality, description=f"{description} ({index + 1})",
+                        getter=getter, setter=setter, **kwargs)
+        self.register_variable(variable, nested=False)
+        self._units[variable.name] = unit
+        return variable.value_reference
+
+    def _input(self, name, array, unit, description):
+        """Register the input ``name[1..n]`` written into the entries of a NumPy array."""
+        for i in range(self.n):
+            reference = self._register(name, i, Fmi2Causality.input, unit, description, lambda a=array, i=i: float(a[i]),
+                                       lambda value, a=array, i=i: a.__setitem__(i, value))
+            self._inputs.append(reference)
+            self._input_slots[reference] = (array, i)
+
+    def _output(self, name, unit, description, count=None):
+        """Register the output ``name[1..count]`` read from ``self.now[name]`` (the last step's arrays)."""
+        variability = Fmi2Variability.discrete if self.kind == "pipeline" else Fmi2Variability.continuous
+        for i in range(self.n if count is None else count):
+            reference = self._register(name, i, Fmi2Causality.output, unit, description,
+                                       lambda name=name, i=i: float(self.now[name][i]), variability=variability)
+            self._outputs.append(reference)
+            self._output_slots[reference] = (name, i)
+
+    def set_real(self, vrs, values):
+        """Inputs go straight into their arrays; anything else through pythonfmu's per-variable setters."""
+        slots = self._input_slots
+        try:
+            targets = [slots[vr] for vr in vrs]
+        except KeyError:
+            return super().set_real(vrs, values)
+        for (array, i), value in zip(targets, values):
+            array[i] = value
+
+    def get_real(self, vrs):
+        """Outputs straight from the last step's arrays; anything else through pythonfmu's getters."""
+        slots, now = self._output_slots, self.now
+        try:
+            return [float(now[name][i]) for name, i in map(slots.__getitem__, vrs)]
+        except KeyError:
+            return super().get_real(vrs)
 
     def _parameter(self, name, array, unit, description, tunable=True, on_change=None, count=None):
-        def setter_factory(i):
-            def setter(value):
-                array[i] = value
-                if on_change is not None:
-                    on_change()
-            return setter
+        def setter(value, i):
+            array[i] = value
+            if on_change is not None:
+                on_change()
 
-        count = self.n if count is None else count
-        for i in range(count):
-            variable = Real(
-                f"{name}[{i + 1}]",
-                causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
-                description=f"{description} ({i + 1})",
-                getter=lambda a=array, i=i: float(a[i]),
-                setter=setter_factory(i),
-            )
-            self.register_variable(variable, nested=False)
-            self._units[variable.name] = unit
+        variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        for i in range(self.n if count is None else count):
+            self._register(name, i, Fmi2Causality.parameter, unit, description, lambda i=i: float(array[i]),
+                           lambda value, i=i: setter(value, i), variability=variability)
 
     # ------------------------------------------------------------ FMI life cycle
     def exit_initialization_mode(self):
@@ -122,6 +146,8 @@ class _TarekSlave(Fmi2Slave):
         return False
 
     def _check_step(self, current_time: float, step_size: float, period: float) -> str | None:
+        if step_size == self._step_checked:  # passed before (so initialized): the common case, skip the arithmetic
+            return None
         if not self.initialized:
             return "doStep before initialization: call enterInitializationMode/exitInitializationMode first"
         if not (step_size > 0 and math.isfinite(step_size)):
@@ -130,6 +156,7 @@ class _TarekSlave(Fmi2Slave):
         whole = round(ratio)
         if whole < 1 or abs(ratio - whole) > 1e-9 * ratio:
             return f"step size {step_size} s is not a whole number of periods of {period} s"
+        self._step_checked = step_size
         return None
 
     # ------------------------------------------------------------ state
@@ -180,36 +207,32 @@ class PipelineSlave(_TarekSlave):
         pipeline = self.experiment.pipeline
         self.pipeline = pipeline
         n = self.n
-        self.q_meas = np.array(pipeline.trajectory(0.0)[0], float)
-        self.q_ref, self.v_ref, self.a_ref = (np.array(x, float) for x in pipeline.trajectory(0.0))
-        self.tau = np.zeros(n)
+        # the measurement (q_meas, v_meas) and the reference inputs, each one buffer checked as a whole
+        self._measurement = np.concatenate([pipeline.trajectory(0.0)[0], np.zeros(n)])
+        self.q_meas, self.v_meas = self._measurement[:n], self._measurement[n:]
+        self._reference = np.concatenate(pipeline.trajectory(0.0))
+        self.q_ref, self.v_ref, self.a_ref = self._reference[:n], self._reference[n : 2 * n], self._reference[2 * n :]
         self.use_reference_inputs = False
-        self._vector("q_meas", self.q_meas, Fmi2Causality.input, "rad", "measured joint position")
-        self.v_meas = np.zeros(n)
+        self._input("q_meas", self.q_meas, "rad", "measured joint position")
         if pipeline.estimator is None:  # without an estimator the controller uses measured velocities
-            self._vector("v_meas", self.v_meas, Fmi2Causality.input, "rad/s", "measured joint velocity")
+            self._input("v_meas", self.v_meas, "rad/s", "measured joint velocity")
         for name, array, unit, what in (("q_ref", self.q_ref, "rad", "desired position"), ("v_ref", self.v_ref, "rad/s", "desired velocity"),
                                         ("a_ref", self.a_ref, "rad/s2", "desired acceleration")):
-            self._vector(name, array, Fmi2Causality.input, unit, f"{what}, used when use_reference_inputs is true")
+            self._input(name, array, unit, f"{what}, used when use_reference_inputs is true")
         self.register_variable(Boolean("use_reference_inputs", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                        description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's trajectory at the FMU time"))
-        self._vector("tau", self.tau, Fmi2Causality.output, "N.m", "joint torque to hold until the next step")
-        self._outputs_signals()
-        self._tunables()
-
-    def _outputs_signals(self):
-        pipeline, n = self.pipeline, self.n
-        self._signal_values = {}
+        self.now = {"tau": np.zeros(n)}
+        self._output("tau", "N.m", "joint torque to hold until the next step")
         ekf = pipeline.estimator
         if ekf is not None:
-            for name, unit, what, count in (("q_hat", "rad", "estimated joint position", n), ("v_hat", "rad/s", "estimated joint velocity", n),
-                                            ("theta_hat", "1", f"estimated inertial parameter ({', '.join(ekf.param.names)})", ekf.p)):
-                values = np.array(ekf.theta0 if name == "theta_hat" else np.zeros(n), float)
-                self._signal_values[name] = values
-                self._vector(name, values, Fmi2Causality.output, unit, what, count=count)
+            self.now.update(q_hat=np.zeros(n), v_hat=np.zeros(n), theta_hat=ekf.theta0.copy())
+            self._output("q_hat", "rad", "estimated joint position")
+            self._output("v_hat", "rad/s", "estimated joint velocity")
+            self._output("theta_hat", "1", f"estimated inertial parameter ({', '.join(ekf.param.names)})", count=ekf.p)
         if "s" in pipeline.signal_names:
-            self._signal_values["s"] = np.zeros(n)
-            self._vector("s", self._signal_values["s"], Fmi2Causality.output, "rad/s", "sliding surface s = lambda e + e_dot")
+            self.now["s"] = np.zeros(n)
+            self._output("s", "rad/s", "sliding surface s = lambda e + e_dot")
+        self._tunables()
 
     def _tunables(self):
         controller = self.pipeline.controller
@@ -238,34 +261,27 @@ class PipelineSlave(_TarekSlave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self._check_step(current_time, step_size, self.pipeline.dt)
-        # a sum is finite exactly when every (moderate) entry is: one cheap test per vector
-        if problem is None and not math.isfinite(float(self.q_meas.sum() + self.v_meas.sum())):
+        if problem is None and not _finite(self._measurement):
             problem = f"non-finite input q_meas = {self.q_meas.tolist()} or v_meas = {self.v_meas.tolist()}"
-        if problem is None and self.use_reference_inputs and not math.isfinite(float(self.q_ref.sum() + self.v_ref.sum() + self.a_ref.sum())):
-            problem = "non-finite reference input"
+        if problem is None and self.use_reference_inputs and not _finite(self._reference):
+            problem = f"non-finite reference input q_ref, v_ref, a_ref = {self._reference.tolist()}"
         if problem is not None:
             return self._error(problem)
         reference = (self.q_ref.copy(), self.v_ref.copy(), self.a_ref.copy()) if self.use_reference_inputs else None
         tau = self.pipeline.step(current_time, self.q_meas.copy(), self.v_meas.copy(), reference)
-        if not math.isfinite(float(tau.sum())):
+        if not _finite(tau):
             return self._error(f"the pipeline produced a non-finite torque at t = {current_time} s")
-        self.tau[:] = tau
-        signals = self.pipeline.signals
-        for name, values in self._signal_values.items():
-            values[:] = signals[name]
+        self.now = {**self.pipeline.signals, "tau": tau}  # the pipeline's fresh arrays of this step
         self.time = current_time + step_size
         return True
 
     def _state(self):
-        return {"pipeline": self.pipeline.get_state(), "tau": self.tau.copy(), "time": self.time,
-                "signals": {k: v.copy() for k, v in self._signal_values.items()}}
+        return {"pipeline": self.pipeline.get_state(), "now": self.now, "time": self.time}
 
     def _restore(self, state):
         self.pipeline.set_state(state["pipeline"])  # the next step sets the controller's model from it
-        self.tau[:] = state["tau"]
+        self.now = dict(state["now"])
         self.time = state["time"]
-        for k, v in state["signals"].items():
-            self._signal_values[k][:] = v
 
 
 class PlantSlave(_TarekSlave):
@@ -279,33 +295,34 @@ class PlantSlave(_TarekSlave):
         q0, v0 = self.experiment.initial_state()  # None: on the trajectory at rest, as the simulator starts
         q0 = self.experiment.pipeline.trajectory(0.0)[0] if q0 is None else q0
         v0 = np.zeros(self.n) if v0 is None else v0
-        self.q, self.v = np.array(q0, float), np.array(v0, float)
+        self.now = {"q": np.array(q0, float), "v": np.array(v0, float)}
         self.tau = np.zeros(self.n)
-        self._vector("tau", self.tau, Fmi2Causality.input, "N.m", "applied joint torque")
-        self._vector("q", self.q, Fmi2Causality.output, "rad", "joint position")
-        self._vector("v", self.v, Fmi2Causality.output, "rad/s", "joint velocity")
+        self._input("tau", self.tau, "N.m", "applied joint torque")
+        self._output("q", "rad", "joint position")
+        self._output("v", "rad/s", "joint velocity")
 
     def _output_dependencies(self, inputs: str) -> str:
         return ""  # q and v are states: no direct feedthrough from tau
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self._check_step(current_time, step_size, self.plant.h)
-        if problem is None and not np.all(np.isfinite(self.tau)):
+        if problem is None and not _finite(self.tau):
             problem = f"non-finite input tau = {self.tau.tolist()}"
         if problem is not None:
             return self._error(problem)
         first = int(round(current_time / self.plant.h))
         steps = int(round(step_size / self.plant.h))
-        q, v = self.plant.advance(self.q.copy(), self.v.copy(), self.tau.copy(), first, steps)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        q, v = self.plant.advance(self.now["q"], self.now["v"], self.tau.copy(), first, steps)
+        if not (_finite(q) and _finite(v)):
             return self._error(f"the plant state became non-finite during the step from t = {current_time} s")
-        self.q[:], self.v[:] = q, v
+        self.now = {"q": q, "v": v}
         self.time = current_time + step_size
         return True
 
     def _state(self):
-        return {"q": self.q.copy(), "v": self.v.copy(), "tau": self.tau.copy(), "time": self.time}
+        return {"now": self.now, "tau": self.tau.copy(), "time": self.time}
 
     def _restore(self, state):
-        self.q[:], self.v[:], self.tau[:] = state["q"], state["v"], state["tau"]
+        self.now = dict(state["now"])
+        self.tau[:] = state["tau"]
         self.time = state["time"]
