@@ -2,21 +2,26 @@
 
 Usage: python benchmarks/bench_fmu.py [CONFIG] [--steps N] [--warmup N] [--repeat N]
 
-Both run the same measurement sequence (a recorded run of the config, ch9_tarek by default);
-"in process" is Pipeline.step. Through the FMU one step is one setReal (q_meas, and v_meas
+In process, a step is Pipeline.step. Through the FMU it is one setReal (q_meas, and v_meas
 without an estimator) + doStep + one getReal (tau and the estimates), the traffic of a
-co-simulation master, timed two ways:
+co-simulation master, made two ways:
 
-* fmpy's methods ``setReal`` / ``doStep`` / ``getReal`` (they build ctypes arrays from Python
-  lists at every call);
-* fmpy's FMI functions ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` on ctypes buffers
-  made once, as a master written for speed (or any C master) calls an FMU; the doStep calls
-  alone are also timed here ("doStep").
+* "methods": fmpy's ``setReal`` / ``doStep`` / ``getReal``, which build ctypes arrays from Python
+  lists at every call;
+* "buffers": fmpy's FMI functions ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` on ctypes
+  arrays made once, as a master written for speed (or any C master) calls an FMU; the doStep
+  calls alone are timed too.
 
-The difference to in process is what the FMU adds per step. Each is timed over the steps after
-the first WARMUP (loading compiled kernels, first-call caches), replayed REPEAT times from the
-same state (the in-process pipeline by set_state, the FMU by fmi2SetFMUstate); the best repeat
-is reported.
+Two settings (ch9_tarek by default):
+
+* "open loop": the pipeline alone on a recorded measurement sequence, step after step;
+* "closed loop": the config's plant (in process, RK4) between the steps, as in a co-simulation:
+  both loops then do the same work besides the pipeline, which also keeps the comparison from
+  crediting the in-process pipeline with caches that nothing else touches.
+
+The difference to in process is what the FMU adds per step. Each loop is timed over the steps
+after the first WARMUP (loading compiled kernels, first-call caches), replayed REPEAT times from
+the same state (the pipeline by set_state, the FMU by fmi2SetFMUstate); the best repeat counts.
 """
 
 from __future__ import annotations
@@ -44,6 +49,35 @@ def best_of(repeat: int, restore, run) -> float:
     return best
 
 
+class Exchange:
+    """One step through the FMU: set the measurement, doStep, get the outputs; ``buffered`` picks
+    fmpy's FMI functions on preallocated ctypes arrays over its list-taking methods."""
+
+    def __init__(self, fmu: FMUInstance, inputs: list[int], outputs: list[int], dt: float):
+        self.s, self.inputs, self.outputs, self.dt = fmu.slave, inputs, outputs, dt
+        self.in_refs = (fmi2ValueReference * len(inputs))(*inputs)
+        self.in_values = (fmi2Real * len(inputs))()
+        self.out_refs = (fmi2ValueReference * len(outputs))(*outputs)
+        self.out_values = (fmi2Real * len(outputs))()
+        self.do_step_s = 0.0
+
+    def methods(self, k: int, values: list[float]) -> list[float]:
+        s = self.s
+        s.setReal(self.inputs, values)
+        s.doStep(currentCommunicationPoint=k * self.dt, communicationStepSize=self.dt)
+        return s.getReal(self.outputs)
+
+    def buffered(self, k: int, values: list[float]) -> list[float]:
+        s = self.s
+        self.in_values[:] = values
+        s.fmi2SetReal(s.component, self.in_refs, len(self.inputs), self.in_values)
+        start = time.perf_counter()
+        s.fmi2DoStep(s.component, k * self.dt, self.dt, fmi2True)
+        self.do_step_s += time.perf_counter() - start
+        s.fmi2GetReal(s.component, self.out_refs, len(self.outputs), self.out_values)
+        return self.out_values[:]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("config", nargs="?", default="ch9_tarek")
@@ -54,71 +88,82 @@ def main() -> None:
     dt = load_experiment(args.config).pipeline.dt
     experiment = load_experiment(args.config, [f"duration={(args.warmup + args.steps) * dt}"])
     record = experiment.run()
-    pipeline = experiment.pipeline
+    pipeline, plant = experiment.pipeline, experiment.plant
     n, estimated = experiment.plant_model.n, pipeline.estimator is not None
+    substeps = int(round(dt / plant.h))
     timed = range(args.warmup, record.steps)
     z, v = record.q_meas, record.v_meas
+    q0, v0 = record.q[args.warmup], record.v[args.warmup]
+    measurement = (lambda q, v: q.tolist()) if estimated else (lambda q, v: q.tolist() + v.tolist())
+    recorded = [measurement(z[k], v[k]) for k in range(record.steps)]
 
     pipeline.reset()
     for k in range(args.warmup):
         pipeline.step(k * dt, z[k], v[k])
     saved = pipeline.get_state()
+    restore_pipeline = lambda: pipeline.set_state(saved)  # noqa: E731
 
-    def in_process():
-        step = pipeline.step
+    def open_in_process():
         for k in timed:
-            step(k * dt, z[k], v[k])
+            pipeline.step(k * dt, z[k], v[k])
 
-    in_process_s = best_of(args.repeat, lambda: pipeline.set_state(saved), in_process)
+    def closed_in_process():
+        q, w = q0, v0
+        for k in timed:
+            tau = pipeline.step(k * dt, q, w)
+            q, w = plant.advance(q, w, tau, k * substeps, substeps)
+
+    results = {"open loop": [best_of(args.repeat, restore_pipeline, open_in_process)],
+               "closed loop": [best_of(args.repeat, restore_pipeline, closed_in_process)]}
 
     with tempfile.TemporaryDirectory() as tmp:
         fmu = FMUInstance(build_fmu(args.config, Path(tmp)))
-        s = fmu.slave
-        # one setReal for all inputs, one getReal for all outputs: what an efficient master does
         inputs = fmu.refs("q_meas", n) + ([] if estimated else fmu.refs("v_meas", n))
         outputs = fmu.refs("tau", n) + (fmu.refs("q_hat", n) + fmu.refs("v_hat", n) if estimated else [])
-        values = (z if estimated else np.hstack([z, v])).tolist()
-
-        def exchange(k):
-            s.setReal(inputs, values[k])
-            s.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
-            s.getReal(outputs)
-
+        exchange = Exchange(fmu, inputs, outputs, dt)
         for k in range(args.warmup):
-            exchange(k)
-        fmu_state = s.getFMUstate()
-        restore = lambda: s.setFMUstate(fmu_state)  # noqa: E731
-        methods = best_of(args.repeat, restore, lambda: [exchange(k) for k in timed])
+            exchange.methods(k, recorded[k])
+        fmu_state = fmu.slave.getFMUstate()
+        restore = lambda: fmu.slave.setFMUstate(fmu_state)  # noqa: E731
 
-        in_refs = (fmi2ValueReference * len(inputs))(*inputs)
-        in_values = (fmi2Real * len(inputs))()
-        out_refs = (fmi2ValueReference * len(outputs))(*outputs)
-        out_values = (fmi2Real * len(outputs))()
-        component, set_real, do_step, get_real = s.component, s.fmi2SetReal, s.fmi2DoStep, s.fmi2GetReal
-        clock = time.perf_counter
-        do_step_s = [float("inf")]
+        for kind in ("methods", "buffered"):
+            call = getattr(exchange, kind)
 
-        def buffered():
-            spent = 0.0
-            for k in timed:
-                in_values[:] = values[k]
-                set_real(component, in_refs, len(inputs), in_values)
-                start = clock()
-                do_step(component, k * dt, dt, fmi2True)
-                spent += clock() - start
-                get_real(component, out_refs, len(outputs), out_values)
-                out_values[:]  # the outputs as a list, as the master would read them
-            do_step_s[0] = min(do_step_s[0], spent)
+            def open_loop():
+                for k in timed:
+                    call(k, recorded[k])
 
-        functions = best_of(args.repeat, restore, buffered)
+            def closed_loop():
+                q, w = q0, v0
+                for k in timed:
+                    tau = np.array(call(k, measurement(q, w))[:n])
+                    q, w = plant.advance(q, w, tau, k * substeps, substeps)
+
+            exchange.do_step_s = float("inf")
+            for setting, loop in (("open loop", open_loop), ("closed loop", closed_loop)):
+                spent = []
+
+                def timed_loop():
+                    exchange.do_step_s = 0.0
+                    loop()
+                    spent.append(exchange.do_step_s)
+
+                results[setting].append(best_of(args.repeat, restore, timed_loop))
+                if kind == "buffered":
+                    results[setting].append(min(spent))
         fmu.close()
+
     steps = len(timed)
-    base = 1e6 * in_process_s / steps
-    print(f"{args.config}: in process {base:.1f} us/step")
-    for label, seconds in (("fmpy methods (set + doStep + get)", methods), ("fmpy FMI functions, buffers (set + doStep + get)", functions),
-                           ("fmpy FMI functions, buffers (doStep)", do_step_s[0])):
-        us = 1e6 * seconds / steps
-        print(f"  {label:<50} {us:6.1f} us/step, the FMU adds {us - base:5.1f} us/step")
+    labels = ["in process (Pipeline.step)", "FMU, fmpy methods (set + doStep + get)", "FMU, fmpy FMI functions on buffers (set + doStep + get)",
+              "  of which doStep"]
+    print(f"{args.config}, {steps} steps, best of {args.repeat}")
+    for setting, seconds in results.items():
+        base = 1e6 * seconds[0] / steps
+        print(f"{setting}:")
+        for i, (label, s) in enumerate(zip(labels, seconds)):
+            us = 1e6 * s / steps
+            extra = f"   the FMU adds {us - base:5.1f}" if i in (1, 2) else ""
+            print(f"  {label:<58} {us:6.1f} us/step{extra}")
 
 
 if __name__ == "__main__":

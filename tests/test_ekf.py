@@ -165,6 +165,55 @@ def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_ru
     assert not np.array_equal(a.signals["theta_hat"][0], a.signals["theta_hat"][-1])  # theta_hat moved
 
 
+@pytest.mark.parametrize("n, p", [(2, 4), (7, 43)])  # loops (8 states) and BLAS (57 states)
+def test_compiled_kernels_equal_the_numpy_formulas(n, p):
+    """kalman.propagate / correct / linearization against the textbook NumPy expressions
+    (np.linalg.inv, full Joseph form), to 1e-12 relative to each result's scale."""
+    from tarek.estimation import kalman
+
+    rng = np.random.default_rng(7)
+    N, T = 2 * n + p, 1e-3
+    A = rng.standard_normal((N, N))
+    P = A @ A.T / N + np.eye(N)
+    x, f, F = rng.standard_normal(N), rng.standard_normal(N), rng.standard_normal((N, N))
+    Minv = np.linalg.inv(np.eye(n) + 0.1 * rng.standard_normal((n, n)))
+    q1T, q2T = rng.random(n), rng.random(p)
+
+    def close(a, b):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))
+
+    x1, P1 = kalman.propagate(x, P, F, f, Minv, q1T, q2T, T)
+    Phi = np.eye(N) + F * T + (F * T) @ (F * T) / 2
+    GQG = np.zeros((N, N))
+    GQG[n : 2 * n, n : 2 * n] = Minv @ np.diag(q1T) @ Minv.T
+    GQG[2 * n :, 2 * n :] = np.diag(q2T)
+    close(x1, x + T * f + T * T / 2 * F @ f)
+    close(P1, Phi @ P @ Phi.T + GQG)
+
+    z, R = rng.standard_normal(n), rng.random(n) + 0.1
+    x2, P2, nis = kalman.correct(x, P, z, R)
+    H = np.eye(N)[:n]
+    S = H @ P @ H.T + np.diag(R)
+    K = P @ H.T @ np.linalg.inv(S)
+    I_KH = np.eye(N) - K @ H
+    close(x2, x + K @ (z - x[:n]))
+    close(P2, I_KH @ P @ I_KH.T + K @ np.diag(R) @ K.T)
+    assert np.array_equal(P2, P2.T)
+    assert nis == pytest.approx((z - x[:n]) @ np.linalg.solve(S, z - x[:n]), rel=1e-12)
+
+    v, ddq, sigma, dsigma = (rng.standard_normal(k) for k in (n, n, p, p))
+    da_dq, da_dv, Y, L, viscous = rng.standard_normal((n, n)), rng.standard_normal((n, n)), rng.standard_normal((n, 10 * n)), rng.standard_normal((10 * n, p)), rng.random(n)
+    F3, f3 = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, L, viscous)
+    expected = np.zeros((N, N))
+    expected[:n, n : 2 * n] = np.eye(n)
+    expected[n : 2 * n, :n] = da_dq
+    expected[n : 2 * n, n : 2 * n] = da_dv - Minv @ np.diag(viscous)
+    expected[n : 2 * n, 2 * n :] = -Minv @ Y @ L
+    expected[2 * n :, 2 * n :] = np.diag(dsigma)
+    close(F3, expected)
+    close(f3, np.concatenate([v, ddq, sigma]))
+
+
 def test_bad_estimator_configs(tmp_path):
     from tarek.errors import ConfigError
 

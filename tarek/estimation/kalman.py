@@ -3,9 +3,12 @@
 The filter's matrices are small (8 x 8 for the two-link arm), so in NumPy each of the
 thirty-odd products and sums of a step costs its ~0.7 us call overhead rather than its
 arithmetic. These three kernels do a whole stage in one call; the equations are those of
-:mod:`tarek.estimation.ekf`, whose docstring derives them. Pinocchio's calls (ABA derivatives,
-regressor) stay in Python and hand their arrays in. ``cache=True`` keeps the machine code
-next to this file, so only the first import on a machine compiles.
+:mod:`tarek.estimation.ekf`, whose docstring derives them. Products of small matrices are
+plain loops (BLAS's call and dispatch cost more than the arithmetic below ~16 x 16), larger
+ones go to BLAS; the innovation covariance is inverted through its Cholesky factor.
+Pinocchio's calls (ABA derivatives, regressor) stay in Python and hand their arrays in.
+``cache=True`` keeps the machine code next to this file, so only the first import on a
+machine compiles.
 """
 
 from __future__ import annotations
@@ -13,7 +16,77 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["linearization", "propagate", "correct"]
+__all__ = ["correct", "linearization", "propagate"]
+
+#: Above this many multiply-adds a product goes to BLAS.
+_BLAS_FROM = 4096
+
+
+@njit(cache=True)
+def _product(A, B):
+    """A @ B for C-contiguous float arrays."""
+    rows, inner, cols = A.shape[0], A.shape[1], B.shape[1]
+    if rows * inner * cols > _BLAS_FROM:
+        return A @ B
+    out = np.zeros((rows, cols))
+    for i in range(rows):
+        for k in range(inner):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(cols):
+                    out[i, j] += a * B[k, j]
+    return out
+
+
+@njit(cache=True)
+def _product_transposed(A, B):
+    """A @ B.T for C-contiguous float arrays."""
+    rows, inner, cols = A.shape[0], A.shape[1], B.shape[0]
+    if rows * inner * cols > _BLAS_FROM:
+        return A @ B.T
+    out = np.empty((rows, cols))
+    for i in range(rows):
+        for j in range(cols):
+            s = 0.0
+            for k in range(inner):
+                s += A[i, k] * B[j, k]
+            out[i, j] = s
+    return out
+
+
+@njit(cache=True)
+def _spd_inverse(S):
+    """Inverse of a symmetric positive-definite matrix through its Cholesky factor L (S = L L^T)."""
+    n = S.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = S[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            raise np.linalg.LinAlgError("innovation covariance is not positive definite")
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            s = S[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    Linv = np.zeros((n, n))  # lower triangular
+    for j in range(n):
+        Linv[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * Linv[k, j]
+            Linv[i, j] = s / L[i, i]
+    out = np.empty((n, n))  # S^-1 = L^-T L^-1
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(max(i, j), n):
+                s += Linv[k, i] * Linv[k, j]
+            out[i, j] = s
+    return out
 
 
 @njit(cache=True)
@@ -30,7 +103,7 @@ def linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, L, viscous):
     N = 2 * n + p
     F = np.zeros((N, N))
     f = np.empty(N)
-    da_dtheta = -(Minv @ (Y @ L))
+    da_dtheta = _product(np.ascontiguousarray(Minv), _product(np.ascontiguousarray(Y), L))
     for i in range(n):
         f[i] = v[i]
         f[n + i] = ddq[i]
@@ -39,7 +112,7 @@ def linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, L, viscous):
             F[n + i, j] = da_dq[i, j]
             F[n + i, n + j] = da_dv[i, j] - Minv[i, j] * viscous[j]
         for j in range(p):
-            F[n + i, 2 * n + j] = da_dtheta[i, j]
+            F[n + i, 2 * n + j] = -da_dtheta[i, j]
     for i in range(p):
         f[2 * n + i] = sigma[i]
         F[2 * n + i, 2 * n + i] = dsigma[i]
@@ -53,13 +126,18 @@ def propagate(x, P, F, f, Minv, q1T, q2T, T):
     ``q2T`` = Q2 T (parameter random walk). Returns new arrays."""
     N = x.size
     n = Minv.shape[0]
-    x_new = x + T * f + (0.5 * T * T) * (F @ f)
+    x_new = np.empty(N)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += F[i, j] * f[j]
+        x_new[i] = x[i] + T * f[i] + (0.5 * T * T) * s
     FT = F * T
-    Phi = FT @ (0.5 * FT)
+    Phi = _product(FT, 0.5 * FT)
     for i in range(N):
         Phi[i, i] += 1.0
     Phi += FT
-    P_new = Phi @ (P @ Phi.T)
+    P_new = _product_transposed(_product(Phi, P), Phi)
     for i in range(n):
         for j in range(n):
             s = 0.0
@@ -77,14 +155,27 @@ def correct(x, P, z, R):
     (I - K H) P (I - K H)^T + K R K^T written out as P - K P_top - (K P_top)^T + K S K^T,
     symmetrized. Returns the new mean, covariance and the innovation's NIS."""
     n = z.size
+    N = x.size
     S = P[:n, :n].copy()
     for i in range(n):
         S[i, i] += R[i]
-    S_inv = np.linalg.inv(S)
-    K = np.ascontiguousarray(P[:, :n]) @ S_inv
+    S_inv = _spd_inverse(S)
+    K = _product(np.ascontiguousarray(P[:, :n]), S_inv)
     innovation = z - x[:n]
-    x_new = x + K @ innovation
-    KP = K @ np.ascontiguousarray(P[:n, :])
-    P_new = P - KP - KP.T + (K @ S) @ K.T
-    P_new = 0.5 * (P_new + P_new.T)
-    return x_new, P_new, innovation @ (S_inv @ innovation)
+    x_new = x.copy()
+    for i in range(N):
+        for j in range(n):
+            x_new[i] += K[i, j] * innovation[j]
+    KP = _product(K, np.ascontiguousarray(P[:n, :]))
+    KSK = _product_transposed(_product(K, S), K)
+    P_new = np.empty((N, N))
+    for i in range(N):
+        for j in range(i, N):
+            a = P[i, j] - KP[i, j] - KP[j, i] + KSK[i, j]
+            b = P[j, i] - KP[j, i] - KP[i, j] + KSK[j, i]
+            P_new[i, j] = P_new[j, i] = 0.5 * (a + b)
+    nis = 0.0
+    for i in range(n):
+        for j in range(n):
+            nis += innovation[i] * S_inv[i, j] * innovation[j]
+    return x_new, P_new, nis
