@@ -67,46 +67,49 @@ def release(slave) -> None:
 
 
 class _PlantAdapter:
-    """What :func:`simulate` needs of a plant, forwarded to the plant FMU."""
+    """What :func:`simulate` needs of a plant, forwarded to the plant FMU (one setReal, one doStep,
+    one getReal per control period)."""
 
     def __init__(self, fmu: FMUInstance, n: int, h: float):
         self.fmu, self.n, self.h = fmu, n, h
-        self._tau, self._q, self._v = fmu.refs("tau", n), fmu.refs("q", n), fmu.refs("v", n)
+        self._tau, self._state = fmu.refs("tau", n), fmu.refs("q", n) + fmu.refs("v", n)
 
     def advance(self, q, v, tau, first_step, steps):
         s = self.fmu.slave
         s.setReal(self._tau, tau.tolist())
         s.doStep(currentCommunicationPoint=first_step * self.h, communicationStepSize=steps * self.h)
-        return np.array(s.getReal(self._q)), np.array(s.getReal(self._v))
+        state = np.array(s.getReal(self._state))
+        return state[: self.n], state[self.n :]
 
 
 class _PipelineAdapter:
-    """What :func:`simulate` needs of a pipeline, forwarded to the pipeline FMU."""
+    """What :func:`simulate` needs of a pipeline, forwarded to the pipeline FMU (one setReal of
+    all inputs, one doStep, one getReal of all outputs per step)."""
 
     def __init__(self, fmu: FMUInstance, pipeline):
         self.fmu, self.n, self.dt = fmu, pipeline.n, pipeline.dt
         self.trajectory, self.signal_names = pipeline.trajectory, pipeline.signal_names
         n = self.n
-        self._in = {name: fmu.refs(name, n) for name in ("q_meas", "q_ref", "v_ref", "a_ref")}
-        self._v_meas = fmu.refs("v_meas", n) if pipeline.estimator is None else None
-        self._tau = fmu.refs("tau", n)
+        self._measured_velocity = pipeline.estimator is None
+        self._inputs = [r for name in ("q_meas", "v_meas", "q_ref", "v_ref", "a_ref") if name != "v_meas" or self._measured_velocity
+                        for r in fmu.refs(name, n)]
         counts = {"theta_hat": pipeline.estimator.p if pipeline.estimator is not None else 0}
-        self._signals = {name: fmu.refs(name, counts.get(name, n)) for name in self.signal_names if name != "nis"}
+        self._layout = [("tau", n)] + [(name, counts.get(name, n)) for name in self.signal_names if name != "nis"]
+        self._outputs = [r for name, count in self._layout for r in fmu.refs(name, count)]
         self.signals: dict[str, np.ndarray] = {}
         if "nis" in self.signal_names:
             self.signals["nis"] = np.array([np.nan])  # not an FMU output
 
     def step(self, t, q_meas, v_meas, reference):
         s = self.fmu.slave
-        s.setReal(self._in["q_meas"], q_meas.tolist())
-        if self._v_meas is not None:
-            s.setReal(self._v_meas, v_meas.tolist())
-        for name, values in zip(("q_ref", "v_ref", "a_ref"), reference):
-            s.setReal(self._in[name], values.tolist())
+        inputs = [q_meas, v_meas, *reference] if self._measured_velocity else [q_meas, *reference]
+        s.setReal(self._inputs, np.concatenate(inputs).tolist())
         s.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
-        for name, refs in self._signals.items():
-            self.signals[name] = np.array(s.getReal(refs))
-        return np.array(s.getReal(self._tau))
+        values, start = np.array(s.getReal(self._outputs)), 0
+        for name, count in self._layout:
+            self.signals[name] = values[start : start + count]
+            start += count
+        return self.signals.pop("tau")
 
 
 def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
