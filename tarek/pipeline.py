@@ -62,8 +62,10 @@ class Pipeline:
         self.dt = controller.dt
         self.torque_limit = None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
         self.estimator = estimator
-        if estimator is not None and estimator.dt != self.dt:
-            raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
+        if estimator is not None:
+            if estimator.dt != self.dt:
+                raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
+            estimator.warm_up()  # compile/load its kernels here, not in the first step (an FMU's first doStep)
         self.signals: dict[str, np.ndarray] = getattr(controller, "signals", {})
         self.reset()
 

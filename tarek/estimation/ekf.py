@@ -166,6 +166,13 @@ class ExtendedKalmanFilter:
         state.nis = float(nis)
         state.updates += 1
 
+    def warm_up(self) -> None:
+        """One predict and update on a throwaway state, so that the compiled kernels are loaded
+        (on a machine's first run: compiled, ~4 s) now rather than in the first real step."""
+        state = self.initial_state(np.zeros(self.n))
+        self.predict(state, np.zeros(self.n))
+        self.update(state, np.zeros(self.n))
+
     def step(self, state: EKFState, z: np.ndarray, u_previous: np.ndarray) -> None:
         """Predict over the last period with the torque held in it, then update with z."""
         self.predict(state, u_previous)
