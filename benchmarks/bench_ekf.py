@@ -14,8 +14,16 @@ import time
 from tarek.experiment import load_experiment
 
 
-def ekf_step_us(config: str, repeat: int, steps: int = 3000) -> tuple[float, int]:
-    experiment = load_experiment(config, [f"duration={steps * 1.0 / load_experiment(config).config.control_rate_hz}"])
+CASES = [
+    ("ch9_tarek", "ch9_tarek", []),
+    ("panda, base params", "panda_tarek", ["estimator.parameters=base", "estimator.P0_theta=1e-6"]),
+    ("panda_tarek", "panda_tarek", []),  # log-Cholesky parameters
+]
+
+
+def ekf_step_us(config: str, overrides: list[str], repeat: int, steps: int = 3000) -> tuple[float, int]:
+    rate = load_experiment(config, overrides).config.control_rate_hz
+    experiment = load_experiment(config, [*overrides, f"duration={steps / rate}"])
     result = experiment.run()
     ekf = experiment.pipeline.estimator
     best = float("inf")
@@ -28,10 +36,10 @@ def ekf_step_us(config: str, repeat: int, steps: int = 3000) -> tuple[float, int
     return 1e6 * best, state.x.size
 
 
-def rtf(config: str, repeat: int) -> float:
+def rtf(config: str, overrides: list[str], repeat: int) -> float:
     best = 0.0
     for _ in range(repeat):
-        experiment = load_experiment(config)
+        experiment = load_experiment(config, overrides)
         result = experiment.run()
         best = max(best, experiment.config.duration / result.wall_time_s)
     return best
@@ -41,9 +49,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-    for config in ("ch9_tarek", "panda_tarek"):
-        us, size = ekf_step_us(config, args.repeat)
-        print(f"{config:<12} EKF step ({size} states): {us:7.1f} us   closed loop RTF: {rtf(config, args.repeat):5.2f}")
+    for label, config, overrides in CASES:
+        us, size = ekf_step_us(config, overrides, args.repeat)
+        print(f"{label:<19} EKF step ({size} states): {us:7.1f} us   closed loop RTF: {rtf(config, overrides, args.repeat):5.2f}")
 
 
 if __name__ == "__main__":

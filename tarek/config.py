@@ -202,8 +202,9 @@ class EKFSpec(Strict):
     the controller then runs on its estimates (TAREK)."""
 
     type: Literal["ekf"]
-    parameters: Literal["base", "planar", "link"] = _field(
-        "base", "", "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), or one link's"
+    parameters: Literal["base", "planar", "link", "consistent"] = _field(
+        "base", "", "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
+        "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)"
     )
     link: str | None = _field(None, "", "the link for parameters: link (name or 1-based index)")
     initial_estimate: list[float] | None = _field(None, "", "theta_0 in the parametrization's units; null: the controller model's")

@@ -10,17 +10,19 @@ Checks that need the robot (list lengths, link names) raise
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from . import trajectories as tr
+from .base_parameters import BaseParameters, base_parameters
 from .config import ExperimentConfig, load_config
 from .controllers import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
 from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains, smfc_required_rate
 from .controllers.smfc import phase_plane_table
 from .errors import ConfigError, ModelError
-from .estimation import ExtendedKalmanFilter, Parametrization
+from .estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
 from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
@@ -42,6 +44,12 @@ class Experiment:
     @property
     def name(self) -> str:
         return self.file.stem
+
+    @cached_property
+    def plant_base(self) -> tuple[BaseParameters, np.ndarray]:
+        """The plant's base parameters: their definition and their true values (computed once)."""
+        base = base_parameters(self.plant_model)
+        return base, base.from_standard(self.plant_model.standard_parameters())
 
     def initial_state(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(q0, v0) in rad and rad/s from the config; ``None``: on the trajectory at rest."""
@@ -106,6 +114,8 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
             param = Parametrization.planar(reference)
         elif spec.parameters == "link":
             param = Parametrization.link(reference, _link(spec.link))
+        elif spec.parameters == "consistent":
+            param = LogCholeskyParametrization.of(reference)
         else:
             param = Parametrization.base_parameters(reference)
     except ModelError as exc:

@@ -14,7 +14,7 @@ import yaml
 
 from .simulate import SimulationResult
 
-__all__ = ["summarize", "write_csv", "read_csv", "write_plots", "write_outputs", "format_summary"]
+__all__ = ["summarize", "write_csv", "read_csv", "write_plots", "write_outputs", "format_summary", "parameter_error"]
 
 
 def summarize(result: SimulationResult, experiment) -> dict:
@@ -68,7 +68,23 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
         "max_abs_filter_position_error_after_1s_deg": worst(eq[late]),
         "max_abs_filter_velocity_error_after_1s_deg_s": worst(ev[late]),
         "filter_nis_mean": float(nis.mean()) if nis.size else None,
+        "base_parameter_relative_error_initial": _base_error(experiment, ekf.theta0),
+        "base_parameter_relative_error_final": _base_error(experiment, result.signals["theta_hat"][-1]),
     }
+
+
+def _base_error(experiment, theta: np.ndarray) -> float:
+    """|B theta_std(theta) - B theta_std,true| / |B theta_std,true|: the estimate's distance from the
+    plant in the identifiable (base) parameters, comparable across parametrizations."""
+    base, true = experiment.plant_base
+    return float(np.linalg.norm(base.from_standard(experiment.pipeline.estimator.param.standard(theta)) - true) / np.linalg.norm(true))
+
+
+def parameter_error(result: SimulationResult, experiment, points: int = 500) -> tuple[np.ndarray, np.ndarray]:
+    """Times and the relative base-parameter error of theta_hat at up to ``points`` of them."""
+    rows = np.unique(np.linspace(0, result.steps - 1, min(points, result.steps)).astype(int))
+    theta = result.signals["theta_hat"]
+    return result.t[rows], np.array([_base_error(experiment, theta[k]) for k in rows])
 
 
 def _surface_summary(result: SimulationResult, controller) -> dict:
@@ -141,9 +157,11 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=None, theta_names=None) -> list[Path]:
-    """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4 and the
-    parameter estimates against ``theta_true``."""
+def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=None, theta_names=None,
+                parameter_error=None) -> list[Path]:
+    """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4, the
+    parameter estimates against ``theta_true`` (up to 12 parameters; the CSV has them all) and,
+    given as ``(t, error)``, the relative base-parameter error over time."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -164,7 +182,8 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         figures["filter_velocity_errors.png"] = ("v_hat - v (deg/s)", [("filter error", deg(result.signals["v_hat"] - result.v), "-")])
         theta = result.signals["theta_hat"]
         truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
-        figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
+        if theta.shape[1] <= 12:
+            figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
     written = []
     for filename, (ylabel, curves) in figures.items():
         rows = curves[0][1].shape[1]
@@ -185,6 +204,18 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
+    if parameter_error is not None:
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        ax.semilogy(*parameter_error, linewidth=1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("relative error")
+        ax.grid(True, which="both", alpha=0.3)
+        fig.suptitle(f"{title}: base parameters of theta_hat, |theta_b - theta_b,true| / |theta_b,true|")
+        fig.tight_layout()
+        path = folder / "parameter_error.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
     return written
 
 
@@ -196,5 +227,6 @@ def write_outputs(result: SimulationResult, experiment, folder: Path, plots: boo
     write_csv(result, folder / "timeseries.csv")
     (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
-        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"))
+        error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None
+        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"), error)
     return summary

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tarek.base_parameters import base_parameters
-from tarek.estimation import ExtendedKalmanFilter, Parametrization
+from tarek.estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
 from tarek.experiment import load_experiment
 
 
@@ -35,7 +35,7 @@ def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
             assert np.abs(F[r, c] - F_fd[r, c]).max(initial=0.0) <= rtol * scale
 
 
-@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7"])
+@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7", "ur5_consistent"])
 def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda):
     rng = np.random.default_rng(3)
     if case == "planar_p":
@@ -45,13 +45,18 @@ def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda)
         param = Parametrization.base_parameters(robot)
     elif case == "ur5_base":
         robot, param = ur5, Parametrization.base_parameters(ur5)
-    else:
+    elif case == "panda_link7":
         robot, param = panda, Parametrization.link(panda, "panda_joint7")
+    else:
+        robot, param = ur5, LogCholeskyParametrization.of(ur5)
     ekf = _ekf(robot, param)
     n = robot.n
     for _ in range(3):
         q, v = rng.uniform(-1, 1, n), rng.normal(0, 1, n)
-        theta = param.theta0 * (1 + 0.05 * rng.normal(size=param.p))
+        if case == "ur5_consistent":  # log-Cholesky parameters: zero is an ordinary value
+            theta = param.theta0 + 0.05 * rng.normal(size=param.p)
+        else:
+            theta = param.theta0 * (1 + 0.05 * rng.normal(size=param.p))
         x, u = np.concatenate([q, v, theta]), rng.normal(0, 2, n)
         F, Minv = ekf.jacobian(x, u)
         _assert_blocks_close(F, _fd_jacobian(ekf, x, u), n)
@@ -82,6 +87,30 @@ def test_parametrized_model_has_the_asked_base_parameters(name, make, request):
     assert np.allclose(param.of_model(model), theta, atol=1e-12)
 
 
+def test_log_cholesky_parameters_always_give_a_physical_model(ur5, panda):
+    """Any theta of the consistent parametrization is a mass distribution: positive masses,
+    positive-definite inertias meeting the triangle inequalities, a positive-definite M(q); the
+    model's standard parameters are standard(theta) (1e-12); theta -> model -> theta is the
+    identity (1e-9) near a real arm (away from pseudo-inertias within log_cholesky's floor of
+    singular)."""
+    from tarek.identification.consistent import physical_checks
+
+    rng = np.random.default_rng(5)
+    for robot in (ur5, panda):
+        param = LogCholeskyParametrization.of(robot)
+        assert param.p == 10 * robot.n
+        assert np.allclose(param.standard(param.theta0), robot.standard_parameters(), atol=1e-9)
+        for _ in range(5):
+            theta = param.theta0 + rng.normal(0, 1.0, param.p)  # far from any real arm
+            model = param.model(robot, theta)
+            assert np.allclose(model.standard_parameters(), param.standard(theta), rtol=1e-12, atol=1e-12)
+            near = param.theta0 + rng.normal(0, 0.01, param.p)
+            assert np.allclose(param.of_model(param.model(robot, near)), near, atol=1e-9)
+            checks = physical_checks(model.standard_parameters())
+            assert all(c["positive_mass"] and c["positive_definite"] and c["triangle_inequalities"] for c in checks)
+            assert np.linalg.eigvalsh(model.mass_matrix(rng.uniform(-2, 2, robot.n))).min() > 0
+
+
 def test_planar_truth_in_the_p_convention(planar):
     assert np.allclose(Parametrization.planar(planar).of_model(planar), [0.24, 0.06, 0.09, 0.0], atol=1e-12)
 
@@ -105,6 +134,26 @@ def test_parameters_converge_on_an_exciting_trajectory():
     theta = result.signals["theta_hat"]
     assert np.abs(theta[-1] - [0.24, 0.06, 0.09, 0.0]).max() < 5e-3
     assert np.abs(theta[0] - [0.24, 0.06, 0.09, 0.0]).max() > 0.1  # it started far away
+
+
+def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
+    """panda_tarek: 70 log-Cholesky parameters from a model 30 % too heavy; the identifiable
+    (base) part of the estimate gets within 2 % of the plant in 8 s (measured: 0.5 %), while
+    tracking stays within 0.1 deg. The summary's relative base error is checked against the
+    base parametrization, where it is |theta - theta_true| / |theta_true| by definition."""
+    from tarek.results import summarize
+
+    experiment = load_experiment("panda_tarek")
+    result = experiment.run()
+    summary = summarize(result, experiment)
+    assert result.status == "ok"
+    assert summary["base_parameter_relative_error_initial"] == pytest.approx(0.3, rel=1e-6)
+    assert summary["base_parameter_relative_error_final"] < 0.02
+    assert max(summary["max_abs_position_error_deg"]) < 0.1
+    base = load_experiment("ch9_tarek", ["duration=0.2", "estimator.parameters=base", "estimator.P0_theta=1e-6"])
+    s = summarize(base.run(), base)
+    truth, final = np.array(s["theta_true"]), np.array(s["theta_hat_final"])
+    assert s["base_parameter_relative_error_final"] == pytest.approx(np.linalg.norm(final - truth) / np.linalg.norm(truth), rel=1e-9)
 
 
 def test_covariance_stays_symmetric_positive_definite():

@@ -1,6 +1,6 @@
 """State and parameter estimation: the extended Kalman filter of chapters VIII-IX."""
 
 from .ekf import EKFState, ExtendedKalmanFilter
-from .parametrization import Parametrization
+from .parametrization import LogCholeskyParametrization, Parametrization
 
-__all__ = ["EKFState", "ExtendedKalmanFilter", "Parametrization"]
+__all__ = ["EKFState", "ExtendedKalmanFilter", "LogCholeskyParametrization", "Parametrization"]

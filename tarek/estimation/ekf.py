@@ -147,7 +147,7 @@ class ExtendedKalmanFilter:
         ddq = m.data.ddq
         Y = pin.computeJointTorqueRegressor(m.model, m.data, q, v, ddq)
         sigma, dsigma = self.sigma(theta)
-        F, f = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, self.param.linear, m.viscous)
+        F, f = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, self.param.jacobian(theta), m.viscous)
         return F, Minv, f
 
     # ------------------------------------------------------------ filter

@@ -17,6 +17,13 @@ Three kinds:
   (``W = T^-1`` with ``p = T theta_b`` from :func:`~tarek.base_parameters.change_of_basis`);
 * :meth:`Parametrization.link` - the base parameters led by one link's standard parameters
   (e.g. to estimate a payload on that link), the others fixed.
+
+These three are affine in theta. :class:`LogCholeskyParametrization` is not: theta holds the
+log-Cholesky parameters of every body (``pin.LogCholeskyParameters``, Rucker & Wensing 2022),
+so that *every* theta is a physically consistent mass distribution and a model set from any
+estimate has a positive-definite mass matrix. Both kinds offer ``names``, ``p``, ``theta0``,
+``standard(theta)``, ``jacobian(theta)`` (d theta_std / d theta), ``apply``, ``model`` and
+``of_model``.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from ..closed_form import PlanarArm
 from ..errors import ModelError
 from ..model import RobotModel
 
-__all__ = ["Parametrization"]
+__all__ = ["LogCholeskyParametrization", "Parametrization"]
 
 
 @dataclass
@@ -115,6 +122,67 @@ class Parametrization:
         self.apply(out, theta)
         return out
 
+    def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """d theta_std / d theta (10 N x p), constant."""
+        return self.linear
+
     def regressor(self, robot: RobotModel, q, v, a) -> np.ndarray:
         """d tau / d theta = Y_b(q, v, a) W (n x p)."""
         return pin.computeJointTorqueRegressor(robot.model, robot.data, q, v, a) @ self.linear
+
+
+#: The log-Cholesky parameters of one body, in Pinocchio's order.
+LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2", "t3")
+
+
+@dataclass
+class LogCholeskyParametrization:
+    """``theta`` = the 10 log-Cholesky parameters of each of the N bodies (10 N values).
+
+    More states than base parameters: the non-identifiable combinations stay where the
+    initial estimate put them (the filter's covariance grows along them only by Q2)."""
+
+    names: list[str]
+    theta0: np.ndarray
+
+    @classmethod
+    def of(cls, robot: RobotModel) -> "LogCholeskyParametrization":
+        """Initial estimate: the log-Cholesky parameters of ``robot``'s inertias."""
+        names = [f"{k}_{j}" for j in range(1, robot.model.njoints) for k in LOG_CHOLESKY_NAMES]
+        return cls(names, cls._of_standard(robot.standard_parameters()))
+
+    @staticmethod
+    def _of_standard(standard: np.ndarray) -> np.ndarray:
+        from ..identification.consistent import log_cholesky
+
+        return np.concatenate([log_cholesky(body) for body in np.asarray(standard, float).reshape(-1, 10)])
+
+    @property
+    def p(self) -> int:
+        return len(self.names)
+
+    def _bodies(self, theta):
+        return [pin.LogCholeskyParameters(body) for body in np.asarray(theta, float).reshape(-1, 10)]
+
+    def standard(self, theta: np.ndarray) -> np.ndarray:
+        return np.concatenate([body.toDynamicParameters() for body in self._bodies(theta)])
+
+    def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """d theta_std / d theta: block diagonal, one 10 x 10 block per body (Pinocchio's)."""
+        out = np.zeros((self.p, self.p))
+        for j, body in enumerate(self._bodies(theta)):
+            out[10 * j : 10 * j + 10, 10 * j : 10 * j + 10] = body.calculateJacobian()
+        return out
+
+    def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
+        inertias = robot.model.inertias
+        for j, body in enumerate(self._bodies(theta), start=1):
+            inertias[j] = body.toInertia()
+
+    def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
+        out = reference.copy()
+        self.apply(out, theta)
+        return out
+
+    def of_model(self, robot: RobotModel) -> np.ndarray:
+        return self._of_standard(robot.standard_parameters())

@@ -36,24 +36,23 @@ __all__ = ["ConsistentEstimate", "consistent_estimate", "log_cholesky", "physica
 
 
 def log_cholesky(dynamic: np.ndarray, floor: float = 1e-6) -> np.ndarray:
-    """Log-Cholesky parameters of one body's 10 dynamic parameters (Pinocchio order).
+    """Log-Cholesky parameters of one body's 10 dynamic parameters (Pinocchio order), exact
+    when its pseudo-inertia is definite by a margin (smallest eigenvalue >= floor / 4).
 
-    A singular pseudo-inertia (a point mass, a massless body) is first made definite by
-    adding ``floor`` kg m^2 of isotropic rotational inertia (and 1e-3 kg to a zero mass)."""
+    A (nearly) singular one (a point mass, a massless body) is first made definite by adding
+    ``floor`` kg m^2 of isotropic rotational inertia, tenfold more until it is (and 1e-3 kg to a
+    zero mass)."""
     dynamic = np.asarray(dynamic, dtype=float).copy()
     if dynamic[0] <= 0:
         dynamic[:] = 0.0
         dynamic[0] = 1e-3
     J = pin.PseudoInertia.FromDynamicParameters(dynamic).toMatrix()
-    J[:3, :3] += 0.5 * floor * np.eye(3)  # Sigma + floor/2 I  <=>  rotational inertia + floor I
-    for _ in range(30):
-        try:
-            P = np.eye(4)[::-1]
-            U = P @ np.linalg.cholesky(P @ J @ P) @ P
+    for added in [0.0] + [floor * 10**k for k in range(30)]:
+        J[:3, :3] += 0.5 * added * np.eye(3)  # Sigma + added/2 I  <=>  rotational inertia + added I
+        if np.linalg.eigvalsh(J).min() >= 0.25 * floor:
             break
-        except np.linalg.LinAlgError:
-            J[:3, :3] += 0.5 * floor * np.eye(3)
-            floor *= 10
+    P = np.eye(4)[::-1]
+    U = P @ np.linalg.cholesky(P @ J @ P) @ P
     e = U[3, 3]
     Un = U / e
     return np.array([np.log(e), *np.log(np.diag(Un)[:3]), Un[0, 1], Un[1, 2], Un[0, 2], *Un[:3, 3]])
