@@ -72,6 +72,8 @@ def test_pipeline_variables_and_units(fmus):
     for name in ["lambda[1]", "n[2]", "phi[1]", "K_Fz_max[2]", "G[1]", "R[1]", "Q1[2]", "Q2[4]"]:
         assert v[name].causality == "parameter" and v[name].variability == "tunable" and v[name].description
     assert v["theta_0[3]"].variability == "fixed" and v["use_reference_inputs"].type == "Boolean"
+    assert v["theta_hat[3]"].description == "estimated inertial parameter (p3)" and v["Q2[4]"].description.endswith("(p4)")
+    assert v["tau[2]"].description.endswith("(2)")
     assert v["tau[1]"].unit == "N.m" and v["q_meas[1]"].unit == "rad" and v["a_ref[1]"].unit == "rad/s2"
     assert all(x.unit for x in v.values() if x.type == "Real")
     assert "v_meas[1]" in _variables(fmus["ch7_smfc", False])  # no estimator: measured velocities

@@ -84,8 +84,10 @@ class _TarekSlave(Fmi2Slave):
         self.time = 0.0
 
     # ------------------------------------------------------------ variables
-    def _register(self, name, index, causality, unit, description, getter, setter=None, **kwargs):
-        variable = Real(f"{name}[{index + 1}]", causality=causality, description=f"{description} ({index + 1})",
+    def _register(self, name, index, causality, unit, description, getter, setter=None, label=None, **kwargs):
+        """``name[index + 1]``, described as ``description (label)`` (label: the 1-based index by default)."""
+        label = index + 1 if label is None else label
+        variable = Real(f"{name}[{index + 1}]", causality=causality, description=f"{description} ({label})",
                         getter=getter, setter=setter, **kwargs)
         self.register_variable(variable, nested=False)
         self._units[variable.name] = unit
@@ -99,12 +101,14 @@ class _TarekSlave(Fmi2Slave):
             self._inputs.append(reference)
             self._input_slots[reference] = (array, i)
 
-    def _output(self, name, unit, description, count=None):
-        """Register the output ``name[1..count]`` read from ``self.now[name]`` (the last step's arrays)."""
+    def _output(self, name, unit, description, labels=None):
+        """Register the output ``name[1..]`` (one per joint, or one per label) read from
+        ``self.now[name]`` (the last step's arrays)."""
         variability = Fmi2Variability.discrete if self.kind == "pipeline" else Fmi2Variability.continuous
-        for i in range(self.n if count is None else count):
+        for i in range(self.n if labels is None else len(labels)):
             reference = self._register(name, i, Fmi2Causality.output, unit, description,
-                                       lambda name=name, i=i: float(self.now[name][i]), variability=variability)
+                                       lambda name=name, i=i: float(self.now[name][i]), variability=variability,
+                                       label=None if labels is None else labels[i])
             self._outputs.append(reference)
             self._output_slots[reference] = (name, i)
 
@@ -126,16 +130,16 @@ class _TarekSlave(Fmi2Slave):
         except KeyError:
             return super().get_real(vrs)
 
-    def _parameter(self, name, array, unit, description, tunable=True, on_change=None, count=None):
+    def _parameter(self, name, array, unit, description, tunable=True, on_change=None, labels=None):
         def setter(value, i):
             array[i] = value
             if on_change is not None:
                 on_change()
 
         variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
-        for i in range(self.n if count is None else count):
+        for i in range(self.n if labels is None else len(labels)):
             self._register(name, i, Fmi2Causality.parameter, unit, description, lambda i=i: float(array[i]),
-                           lambda value, i=i: setter(value, i), variability=variability)
+                           lambda value, i=i: setter(value, i), variability=variability, label=None if labels is None else labels[i])
 
     # ------------------------------------------------------------ FMI life cycle
     def exit_initialization_mode(self):
@@ -228,7 +232,7 @@ class PipelineSlave(_TarekSlave):
             self.now.update(q_hat=np.zeros(n), v_hat=np.zeros(n), theta_hat=ekf.theta0.copy())
             self._output("q_hat", "rad", "estimated joint position")
             self._output("v_hat", "rad/s", "estimated joint velocity")
-            self._output("theta_hat", "1", f"estimated inertial parameter ({', '.join(ekf.param.names)})", count=ekf.p)
+            self._output("theta_hat", "1", "estimated inertial parameter", labels=ekf.param.names)
         if "s" in pipeline.signal_names:
             self.now["s"] = np.zeros(n)
             self._output("s", "rad/s", "sliding surface s = lambda e + e_dot")
@@ -252,8 +256,8 @@ class PipelineSlave(_TarekSlave):
         if ekf is not None:
             self._parameter("R", ekf.R, "rad2", "EKF measurement noise variance", on_change=ekf.refresh)
             self._parameter("Q1", ekf.Q1, "N2.m2.s", "EKF torque noise spectral density", on_change=ekf.refresh)
-            self._parameter("Q2", ekf.Q2, "1", "EKF parameter random-walk spectral density", on_change=ekf.refresh, count=ekf.p)
-            self._parameter("theta_0", ekf.theta0, "1", f"EKF initial parameter estimate ({', '.join(ekf.param.names)})", tunable=False, count=ekf.p)
+            self._parameter("Q2", ekf.Q2, "1", "EKF parameter random-walk spectral density", on_change=ekf.refresh, labels=ekf.param.names)
+            self._parameter("theta_0", ekf.theta0, "1", "EKF initial parameter estimate", tunable=False, labels=ekf.param.names)
 
     def exit_initialization_mode(self):
         self.pipeline.reset()  # applies theta_0 to the controller's model
