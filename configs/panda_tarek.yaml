@@ -7,7 +7,9 @@
 # theta is every body's 10 log-Cholesky parameters (70 values, 84 filter states): every
 # estimate is then a physical mass distribution, so the controller's model stays positive
 # definite however far the filter moves. P0_theta = 0.1 is a prior standard deviation of
-# ~0.3 in log units, i.e. the +-30 % the initial model may be off. With the 43 base
+# 0.32 in log units (a body's mass is e^(2 alpha): about a factor 1.9 at one sigma), a loose
+# prior around the 30 % the initial model is off (P0_theta 1e-2 reaches 0.8 %, 1e-3 1.0 %,
+# 1e-4 1.7 %, 1e-6 17 % in 8 s). With the 43 base
 # parameters as theta instead (parameters: base) the filter had to stay cautious
 # (P0_theta <= 1e-6: larger ones made the model indefinite and the loop diverge) and the
 # relative base-parameter error only fell from 30 % to 29.6 % in 8 s; here it falls to ~0.5 %.
