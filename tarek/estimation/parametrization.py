@@ -126,10 +126,6 @@ class Parametrization:
         """d theta_std / d theta (10 N x p), constant."""
         return self.linear
 
-    def regressor(self, robot: RobotModel, q, v, a) -> np.ndarray:
-        """d tau / d theta = Y_b(q, v, a) W (n x p)."""
-        return pin.computeJointTorqueRegressor(robot.model, robot.data, q, v, a) @ self.linear
-
 
 #: The log-Cholesky parameters of one body, in Pinocchio's order.
 LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2", "t3")
