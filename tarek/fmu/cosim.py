@@ -117,7 +117,8 @@ def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path |
 
     The FMUs run in a spawned child process: pythonfmu executes their Python inside the
     importing interpreter and leaves it damaged (later garbage collections crash), so this
-    process only receives the result."""
+    process only receives the result. As with any spawned process, a script that calls this
+    must guard its entry point (``if __name__ == "__main__":``), or the child re-runs it."""
     experiment = load_experiment(config, list(overrides))
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
