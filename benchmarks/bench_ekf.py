@@ -16,8 +16,8 @@ from tarek.experiment import load_experiment
 
 CASES = [
     ("ch9_tarek", "ch9_tarek", []),
-    ("panda, base params", "panda_tarek", ["estimator.parameters=base", "estimator.P0_theta=1e-6"]),
-    ("panda_tarek", "panda_tarek", []),  # log-Cholesky parameters
+    ("panda_tarek", "panda_tarek", []),
+    ("panda_tarek_consistent", "panda_tarek_consistent", []),
 ]
 
 
@@ -51,7 +51,7 @@ def main() -> None:
     args = parser.parse_args()
     for label, config, overrides in CASES:
         us, size = ekf_step_us(config, overrides, args.repeat)
-        print(f"{label:<19} EKF step ({size} states): {us:7.1f} us   closed loop RTF: {rtf(config, overrides, args.repeat):5.2f}")
+        print(f"{label:<23} EKF step ({size} states): {us:7.1f} us   closed loop RTF: {rtf(config, overrides, args.repeat):5.2f}")
 
 
 if __name__ == "__main__":

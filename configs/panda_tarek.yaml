@@ -1,19 +1,16 @@
 # TAREK on the Franka Panda (example-robot-data, fingers locked): the filter estimates
-# q, v and the inertial parameters from position measurements only, starting from a
-# deliberately wrong model (every link 30 % heavier), while the controller tracks an
+# q, v and all 43 base inertial parameters from position measurements only, starting
+# from a deliberately wrong model (every link 30 % heavier), while the controller tracks an
 # exciting motion (different frequencies per joint, within the joint limits) on the
 # filter's estimates. The controller is the sliding mode controller (SMC), its P and Q
-# computed for +-30 % mass error around that initial model.
-# theta is every body's 10 log-Cholesky parameters (70 values, 84 filter states): every
-# estimate is then a physical mass distribution, so the controller's model stays positive
-# definite however far the filter moves. P0_theta = 0.1 is a prior standard deviation of
-# 0.32 in log units (a body's mass is e^(2 alpha): about a factor 1.9 at one sigma), a loose
-# prior around the 30 % the initial model is off (P0_theta 1e-2 reaches 0.8 %, 1e-3 1.0 %,
-# 1e-4 1.7 %, 1e-6 17 % in 8 s). With the 43 base
-# parameters as theta instead (parameters: base) the filter had to stay cautious
-# (P0_theta <= 1e-6: larger ones made the model indefinite and the loop diverge) and the
-# relative base-parameter error only fell from 30 % to 29.6 % in 8 s; here it falls to ~0.5 %.
-description: "Panda, EKF over every link's log-Cholesky inertial parameters + SMC, initial model 30 % heavier"
+# computed for +-30 % mass error around that initial model. With position measurements
+# only, 43 parameters converge slowly: the filter must stay cautious (small P0_theta and
+# Q2) or nonphysical intermediate estimates make the controller's model indefinite and
+# the loop diverges (seen with P0_theta = 1e-5 after 1.9 s, and with P0_theta = 3e-6,
+# Q2 = 3e-8 after 4.1 s). In 8 s the relative parameter error falls only from 30 % to 29.6 %.
+# panda_tarek_consistent.yaml estimates the same arm's parameters in a physically
+# consistent (log-Cholesky) form and gets to 0.5 %.
+description: "Panda, EKF over all 43 base parameters + SMC, initial model 30 % heavier"
 robot: panda
 locked_joints: [panda_finger_joint1, panda_finger_joint2]
 duration: 8.0
@@ -38,10 +35,10 @@ controller_model:
   mass_scale: 1.3
 estimator:
   type: ekf
-  parameters: consistent
+  parameters: base
   R: 1.0e-6
   Q1: 0.01
   Q2: 1.0e-7
   P0_q: 1.0e-6
   P0_v: 1.0e-4
-  P0_theta: 0.1
+  P0_theta: 1.0e-6

@@ -137,13 +137,13 @@ def test_parameters_converge_on_an_exciting_trajectory():
 
 
 def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
-    """panda_tarek: 70 log-Cholesky parameters from a model 30 % too heavy; the identifiable
+    """panda_tarek_consistent: 70 log-Cholesky parameters from a model 30 % too heavy; the identifiable
     (base) part of the estimate gets within 2 % of the plant in 8 s (measured: 0.5 %), while
     tracking stays within 0.1 deg. The summary's relative base error is checked against the
     base parametrization, where it is |theta - theta_true| / |theta_true| by definition."""
     from tarek.results import summarize
 
-    experiment = load_experiment("panda_tarek")
+    experiment = load_experiment("panda_tarek_consistent")
     result = experiment.run()
     summary = summarize(result, experiment)
     assert result.status == "ok"
