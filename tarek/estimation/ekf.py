@@ -12,8 +12,10 @@ third case reads "theta_i < theta_max"; it must be "theta_i > theta_max"), zero 
 
 Jacobian (eqs. 9.9-9.12; 9.12 is F23, not a second F21) from Pinocchio, not from formulas:
 ``da/dq``, ``da/dv`` and ``M^-1`` by ``computeABADerivatives`` (viscous friction adds
-``-M^-1 diag(viscous)`` to ``da/dv``), and ``da/dtheta = -M^-1 Y_b(q, v, a) W`` from the
-base regressor (:class:`~tarek.estimation.parametrization.Parametrization`).
+``-M^-1 diag(viscous)`` to ``da/dv``), and ``da/dtheta = -M^-1 Y(q, v, a) d theta_std / d theta``
+from the joint-torque regressor and the parametrization's Jacobian (constant for the affine
+:class:`~tarek.estimation.parametrization.Parametrization`, Pinocchio's for the log-Cholesky
+:class:`~tarek.estimation.parametrization.LogCholeskyParametrization`).
 
 Sampled measurements ``z_k = q(t_k) + v_k`` (H = [I 0 0], covariance R): between samples the
 mean follows the second-order Taylor step ``x + T f + T^2/2 F f`` (f and F from one Pinocchio
@@ -35,7 +37,7 @@ import pinocchio as pin
 from ..errors import ModelError
 from ..model import RobotModel
 from . import kalman
-from .parametrization import Parametrization
+from .parametrization import LogCholeskyParametrization, Parametrization
 
 __all__ = ["ExtendedKalmanFilter", "EKFState"]
 
@@ -59,7 +61,7 @@ class ExtendedKalmanFilter:
     ``theta_max`` and ``alpha`` (1/s) of the sigma-modification (``None``: no bounds).
     """
 
-    def __init__(self, model: RobotModel, parametrization: Parametrization, theta0, dt: float, Q1, Q2, R,
+    def __init__(self, model: RobotModel, parametrization: Parametrization | LogCholeskyParametrization, theta0, dt: float, Q1, Q2, R,
                  P0_q, P0_v, P0_theta, theta_min=None, theta_max=None, alpha: float = 0.0):
         self.model = model.copy()
         self.param = parametrization
