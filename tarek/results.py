@@ -139,6 +139,9 @@ def format_summary(summary: dict) -> str:
         ("max |v - v_ref| (deg/s)", "max_abs_velocity_error_deg_s"),
         ("max |tau| (N m)", "max_abs_torque_nm"),
     ]
+    if summary.get("max_abs_filter_position_error_after_1s_deg") is not None:  # an estimator, a run past 1 s
+        rows += [("max |q_hat - q| after 1 s (deg)", "max_abs_filter_position_error_after_1s_deg"),
+                 ("max |v_hat - v| after 1 s (deg/s)", "max_abs_filter_velocity_error_after_1s_deg_s")]
     joints = summary["joints"]
     width = max(len(label) for label, _ in rows)
     lines = [f"{summary['config']}: {summary['robot']}, {summary['controller']}, {summary['duration_s']:.4g} s at "
@@ -153,6 +156,9 @@ def format_summary(summary: dict) -> str:
             lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in parameters[key]))
     if "max_abs_s_after_reaching" in summary and summary["max_abs_s_after_reaching"] is not None:
         lines.append(f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in summary["max_abs_s_after_reaching"]))
+    if "base_parameter_relative_error_final" in summary:
+        lines.append(f"base parameters of theta_hat: relative error {summary['base_parameter_relative_error_initial']:.3g} "
+                     f"-> {summary['base_parameter_relative_error_final']:.3g}")
     lines.append(f"wall time {summary['wall_time_s']:.3g} s")
     return "\n".join(lines)
 
