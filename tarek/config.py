@@ -206,7 +206,8 @@ class EKFSpec(Strict):
         "base", "", "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
         "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)"
     )
-    link: str | None = _field(None, "", "the link for parameters: link (name or 1-based index)")
+    link: str | None = _field(None, "", "the link (name or 1-based index) for parameters: link, or for consistent "
+                              "to estimate only that link's log-Cholesky parameters (null: every link's)")
     initial_estimate: list[float] | None = _field(None, "", "theta_0 in the parametrization's units; null: the controller model's")
     R: PerJoint = _field(1e-4, "rad^2", "measurement noise variance (section 9.3.2)")
     Q1: PerJoint = _field(0.01, "N^2 m^2 s", "torque noise spectral density (model confidence)")

@@ -115,7 +115,7 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
         elif spec.parameters == "link":
             param = Parametrization.link(reference, _link(spec.link))
         elif spec.parameters == "consistent":
-            param = LogCholeskyParametrization.of(reference)
+            param = LogCholeskyParametrization.of(reference, None if spec.link is None else _link(spec.link))
         else:
             param = Parametrization.base_parameters(reference)
     except ModelError as exc:

@@ -35,7 +35,8 @@ def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
             assert np.abs(F[r, c] - F_fd[r, c]).max(initial=0.0) <= rtol * scale
 
 
-@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7", "ur5_consistent"])
+@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7", "ur5_consistent",
+                                  "panda_consistent_link6"])
 def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda):
     rng = np.random.default_rng(3)
     if case == "planar_p":
@@ -47,13 +48,15 @@ def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda)
         robot, param = ur5, Parametrization.base_parameters(ur5)
     elif case == "panda_link7":
         robot, param = panda, Parametrization.link(panda, "panda_joint7")
-    else:
+    elif case == "ur5_consistent":
         robot, param = ur5, LogCholeskyParametrization.of(ur5)
+    else:
+        robot, param = panda, LogCholeskyParametrization.of(panda, "panda_joint6")
     ekf = _ekf(robot, param)
     n = robot.n
     for _ in range(3):
         q, v = rng.uniform(-1, 1, n), rng.normal(0, 1, n)
-        if case == "ur5_consistent":  # log-Cholesky parameters: zero is an ordinary value
+        if "consistent" in case:  # log-Cholesky parameters: zero is an ordinary value
             theta = param.theta0 + 0.05 * rng.normal(size=param.p)
         else:
             theta = param.theta0 * (1 + 0.05 * rng.normal(size=param.p))
@@ -109,6 +112,12 @@ def test_log_cholesky_parameters_always_give_a_physical_model(ur5, panda):
             checks = physical_checks(model.standard_parameters())
             assert all(c["positive_mass"] and c["positive_definite"] and c["triangle_inequalities"] for c in checks)
             assert np.linalg.eigvalsh(model.mass_matrix(rng.uniform(-2, 2, robot.n))).min() > 0
+    # one link only (a payload): the other bodies keep the reference's parameters
+    one = LogCholeskyParametrization.of(panda, "panda_joint6")
+    theta = one.theta0 + rng.normal(0, 1.0, 10)
+    standard = one.standard(theta).reshape(-1, 10)
+    assert one.p == 10 and np.array_equal(np.delete(standard, 5, axis=0), np.delete(panda.standard_parameters().reshape(-1, 10), 5, axis=0))
+    assert np.allclose(one.model(panda, theta).standard_parameters(), one.standard(theta), rtol=1e-12, atol=1e-12)
 
 
 def test_planar_truth_in_the_p_convention(planar):

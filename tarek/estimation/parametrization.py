@@ -133,25 +133,31 @@ LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2"
 
 @dataclass
 class LogCholeskyParametrization:
-    """``theta`` = the 10 log-Cholesky parameters of each of the N bodies (10 N values).
+    """``theta`` = the 10 log-Cholesky parameters of each estimated body: all N bodies (10 N
+    values), or one link's (e.g. a payload); the other bodies keep the reference's inertias.
 
     More states than base parameters: the non-identifiable combinations stay where the
     initial estimate put them (the filter's covariance grows along them only by Q2)."""
 
     names: list[str]
     theta0: np.ndarray
+    bodies: list[int]  # the estimated bodies (1-based joint indices), in theta's order
+    reference: np.ndarray  # standard parameters of the reference model (10 N)
 
     @classmethod
-    def of(cls, robot: RobotModel) -> "LogCholeskyParametrization":
-        """Initial estimate: the log-Cholesky parameters of ``robot``'s inertias."""
-        names = [f"{k}_{j}" for j in range(1, robot.model.njoints) for k in LOG_CHOLESKY_NAMES]
-        return cls(names, cls._of_standard(robot.standard_parameters()))
+    def of(cls, robot: RobotModel, link: str | int | None = None) -> "LogCholeskyParametrization":
+        """Every body of ``robot``, or only ``link``'s; initial estimate: ``robot``'s inertias."""
+        bodies = list(range(1, robot.model.njoints)) if link is None else [robot.joint_id(link)]
+        names = [f"{k}_{j}" for j in bodies for k in LOG_CHOLESKY_NAMES]
+        reference = robot.standard_parameters()
+        return cls(names, cls._of_standard(reference, bodies), bodies, reference)
 
     @staticmethod
-    def _of_standard(standard: np.ndarray) -> np.ndarray:
+    def _of_standard(standard: np.ndarray, bodies: list[int]) -> np.ndarray:
         from ..identification.consistent import log_cholesky
 
-        return np.concatenate([log_cholesky(body) for body in np.asarray(standard, float).reshape(-1, 10)])
+        per_body = np.asarray(standard, float).reshape(-1, 10)
+        return np.concatenate([log_cholesky(per_body[j - 1]) for j in bodies])
 
     @property
     def p(self) -> int:
@@ -161,18 +167,22 @@ class LogCholeskyParametrization:
         return [pin.LogCholeskyParameters(body) for body in np.asarray(theta, float).reshape(-1, 10)]
 
     def standard(self, theta: np.ndarray) -> np.ndarray:
-        return np.concatenate([body.toDynamicParameters() for body in self._bodies(theta)])
+        out = self.reference.copy()
+        for j, body in zip(self.bodies, self._bodies(theta)):
+            out[10 * (j - 1) : 10 * j] = body.toDynamicParameters()
+        return out
 
     def jacobian(self, theta: np.ndarray) -> np.ndarray:
-        """d theta_std / d theta: block diagonal, one 10 x 10 block per body (Pinocchio's)."""
-        out = np.zeros((self.p, self.p))
-        for j, body in enumerate(self._bodies(theta)):
-            out[10 * j : 10 * j + 10, 10 * j : 10 * j + 10] = body.calculateJacobian()
+        """d theta_std / d theta (10 N x p): one 10 x 10 block (Pinocchio's) per estimated body."""
+        out = np.zeros((self.reference.size, self.p))
+        for i, (j, body) in enumerate(zip(self.bodies, self._bodies(theta))):
+            out[10 * (j - 1) : 10 * j, 10 * i : 10 * i + 10] = body.calculateJacobian()
         return out
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
+        """Set the estimated bodies' inertias (the others must be the reference's)."""
         inertias = robot.model.inertias
-        for j, body in enumerate(self._bodies(theta), start=1):
+        for j, body in zip(self.bodies, self._bodies(theta)):
             inertias[j] = body.toInertia()
 
     def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
@@ -181,4 +191,4 @@ class LogCholeskyParametrization:
         return out
 
     def of_model(self, robot: RobotModel) -> np.ndarray:
-        return self._of_standard(robot.standard_parameters())
+        return self._of_standard(robot.standard_parameters(), self.bodies)
