@@ -187,9 +187,17 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         figures["filter_position_errors.png"] = ("q_hat - q (deg)", [("filter error", deg(result.signals["q_hat"] - result.q), "-")])
         figures["filter_velocity_errors.png"] = ("v_hat - v (deg/s)", [("filter error", deg(result.signals["v_hat"] - result.v), "-")])
         theta = result.signals["theta_hat"]
-        truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
         if theta.shape[1] <= 12:
+            truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
             figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
+
+    def save(fig, filename):
+        fig.tight_layout()
+        path = folder / filename
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
     written = []
     for filename, (ylabel, curves) in figures.items():
         rows = curves[0][1].shape[1]
@@ -205,11 +213,7 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
             axes[0, 0].legend(loc="best", fontsize="small")
         axes[-1, 0].set_xlabel("time (s)")
         fig.suptitle(f"{title}: {ylabel.split(' (')[0]}")
-        fig.tight_layout()
-        path = folder / filename
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        save(fig, filename)
     if parameter_error is not None:
         fig, ax = plt.subplots(figsize=(8, 3.2))
         ax.semilogy(*parameter_error, linewidth=1)
@@ -217,11 +221,7 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         ax.set_ylabel("relative error")
         ax.grid(True, which="both", alpha=0.3)
         fig.suptitle(f"{title}: base parameters of theta_hat, |theta_b - theta_b,true| / |theta_b,true|")
-        fig.tight_layout()
-        path = folder / "parameter_error.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        save(fig, "parameter_error.png")
     return written
 
 

@@ -94,8 +94,8 @@ class _PipelineAdapter:
         self._inputs = [r for name in ("q_meas", "v_meas", "q_ref", "v_ref", "a_ref") if name != "v_meas" or self._measured_velocity
                         for r in fmu.refs(name, n)]
         counts = {"theta_hat": pipeline.estimator.p if pipeline.estimator is not None else 0}
-        self._layout = [("tau", n)] + [(name, counts.get(name, n)) for name in self.signal_names if name != "nis"]
-        self._outputs = [r for name, count in self._layout for r in fmu.refs(name, count)]
+        self._layout = [(name, counts.get(name, n)) for name in self.signal_names if name != "nis"]  # after tau
+        self._outputs = fmu.refs("tau", n) + [r for name, count in self._layout for r in fmu.refs(name, count)]
         self.signals: dict[str, np.ndarray] = {}
         if "nis" in self.signal_names:
             self.signals["nis"] = np.array([np.nan])  # not an FMU output
@@ -105,11 +105,11 @@ class _PipelineAdapter:
         inputs = [q_meas, v_meas, *reference] if self._measured_velocity else [q_meas, *reference]
         s.setReal(self._inputs, np.concatenate(inputs).tolist())
         s.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
-        values, start = np.array(s.getReal(self._outputs)), 0
+        values, start = np.array(s.getReal(self._outputs)), self.n
         for name, count in self._layout:
             self.signals[name] = values[start : start + count]
             start += count
-        return self.signals.pop("tau")
+        return values[: self.n]
 
 
 def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
