@@ -1,6 +1,6 @@
 """Exceptions of tarek: each message says what was wrong and what is allowed."""
 
-__all__ = ["TarekError", "ConfigError", "ModelError", "DivergenceError"]
+__all__ = ["TarekError", "ConfigError", "ModelError", "DivergenceError", "BuildError"]
 
 
 class TarekError(Exception):
@@ -17,3 +17,7 @@ class ModelError(TarekError, ValueError):
 
 class DivergenceError(TarekError, RuntimeError):
     """A simulation left the finite or allowed range (names the time and the signal)."""
+
+
+class BuildError(TarekError, RuntimeError):
+    """Generating or compiling code failed (no compiler, a compiler error)."""

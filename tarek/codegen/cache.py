@@ -1,0 +1,56 @@
+"""Where tarek keeps what it compiles: ``$TAREK_CACHE_DIR`` (default ``~/.cache/tarek``).
+
+Entries are folders named by a content hash of everything that went into them, written to a
+temporary folder and renamed into place, so a crashed or concurrent build never leaves a
+half-written entry behind.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+__all__ = ["cache_dir", "content_hash", "cached_entry"]
+
+
+def cache_dir() -> Path:
+    """The cache root, created on demand."""
+    root = Path(os.environ.get("TAREK_CACHE_DIR") or Path.home() / ".cache" / "tarek")
+    root.mkdir(parents=True, exist_ok=True)
+    return root
+
+
+def content_hash(parts: Iterable[bytes | str]) -> str:
+    """A short SHA-256 over the given parts (order matters)."""
+    digest = hashlib.sha256()
+    for part in parts:
+        data = part.encode() if isinstance(part, str) else part
+        digest.update(len(data).to_bytes(8, "little"))
+        digest.update(data)
+    return digest.hexdigest()[:20]
+
+
+def cached_entry(kind: str, key: str, build: Callable[[Path], None]) -> tuple[Path, bool]:
+    """The folder ``<cache>/<kind>/<key>``, built by ``build(tmp_folder)`` if absent.
+
+    Returns the folder and whether it was built now (False: it was cached).
+    """
+    final = cache_dir() / kind / key
+    if final.is_dir():
+        return final, False
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=final.parent))
+    try:
+        build(tmp)
+        try:
+            tmp.rename(final)
+        except OSError:  # another process finished the same entry first
+            if not final.is_dir():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return final, True

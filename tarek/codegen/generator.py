@@ -1,0 +1,130 @@
+"""The dynamics generator: Pinocchio's C++ algorithms on ``casadi::SX``, built once per environment.
+
+``generator_binary()`` compiles ``generator/*.cpp`` against the pip-installed wheels (Pinocchio's
+headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``, CasADi's from the ``casadi`` wheel) into
+``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with a progress message;
+the hash covers the sources, the compiler and the library versions, so an upgrade rebuilds it.
+``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
+joints, gravity and every inertia are exactly Python's) and writes one ``.casadi`` file per
+function: ``aba``, ``rnea``, ``nle``, ``crba`` and the same with the inertial parameters as a last
+argument (``*_pi``, 10 per body in Pinocchio's ``toDynamicParameters`` order).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+from importlib import metadata
+from pathlib import Path
+
+import pinocchio as pin
+
+from ..errors import BuildError
+from .cache import cached_entry, content_hash
+
+__all__ = ["generator_binary", "generate", "FUNCTION_NAMES", "cxx_compiler"]
+
+FUNCTION_NAMES = ("aba", "aba_pi", "rnea", "rnea_pi", "nle", "nle_pi", "crba", "crba_pi")
+_SOURCES = ("main.cpp", "aba.cpp", "rnea.cpp", "crba.cpp")
+_SOURCE_DIR = Path(__file__).parent / "generator"
+_DEFINES = (
+    "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+    "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+    "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+    "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+)
+_LIBS = ("pinocchio_default", "casadi", "boost_serialization", "boost_filesystem")
+
+
+def cxx_compiler() -> str | None:
+    """The C++ compiler: ``$CXX``, else ``c++``/``g++``/``clang++`` on PATH, else None."""
+    for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
+        if name and shutil.which(name):
+            return name
+    return None
+
+
+def _prefixes() -> tuple[Path, Path]:
+    site = Path(sysconfig.get_paths()["purelib"])
+    import casadi
+
+    return site / "cmeel.prefix", Path(casadi.__file__).parent
+
+
+def _versions() -> list[str]:
+    out = []
+    for dist in ("libpinocchio", "casadi", "cmeel-boost", "cmeel-eigen"):
+        try:
+            out.append(f"{dist}=={metadata.version(dist)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{dist}==missing")
+    return out
+
+
+@cache
+def generator_binary() -> Path:
+    """The generator executable, compiled now if this environment has none yet."""
+    cxx = cxx_compiler()
+    if cxx is None:
+        raise BuildError(
+            "no C++ compiler found (set CXX or install g++): tarek builds its dynamics "
+            "generator from Pinocchio's C++ once per environment"
+        )
+    cmeel, casadi_dir = _prefixes()
+    version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
+    sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
+    key = content_hash([*sources, version, *_versions(), sys.platform])
+    folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp))
+    return folder / "tarek-dyngen"
+
+
+def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
+    include = cmeel / "include"
+    flags = [
+        "-std=c++17", "-O1", "-fPIC", *_DEFINES,
+        f"-I{include}", f"-I{include / 'eigen3'}", f"-I{casadi_dir / 'include'}",
+    ]
+    print(
+        "tarek: building the dynamics generator from Pinocchio's C++ (once per environment, "
+        "about 3 min and 3-5 GB of memory) ...",
+        file=sys.stderr, flush=True,
+    )
+    start = time.perf_counter()
+
+    def compile_one(name: str) -> Path:
+        obj = out / (name + ".o")
+        _run([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)])
+        return obj
+
+    jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
+    with ThreadPoolExecutor(jobs) as pool:
+        objects = list(pool.map(compile_one, _SOURCES))
+    libdirs = [cmeel / "lib", casadi_dir]
+    link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
+    link += [f"-L{d}" for d in libdirs] + [f"-Wl,-rpath,{d}" for d in libdirs]
+    link += [f"-l{lib}" for lib in _LIBS]
+    _run(link)
+    for obj in objects:
+        obj.unlink()
+    print(f"tarek: dynamics generator built in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+
+
+def _run(cmd: list[str]) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"command failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-4000:]}")
+
+
+def generate(model: pin.Model, folder: Path) -> None:
+    """Write ``folder/<name>.casadi`` for every name in FUNCTION_NAMES from ``model``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    model_file = folder / "model.bin"
+    model.saveToBinary(str(model_file))
+    _run([str(generator_binary()), str(model_file), str(folder)])
+    model_file.unlink()
