@@ -79,17 +79,19 @@ def generator_binary() -> Path:
     cmeel, casadi_dir = _prefixes()
     version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
     sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
-    key = content_hash([*sources, version, *_versions(), sys.platform])
+    key = content_hash([*sources, version, *_versions(), *_flags(cmeel, casadi_dir), sys.platform])
     folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp))
     return folder / "tarek-dyngen"
 
 
-def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
+def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
     include = cmeel / "include"
-    flags = [
-        "-std=c++17", "-O1", "-fPIC", *_DEFINES,
-        f"-I{include}", f"-I{include / 'eigen3'}", f"-I{casadi_dir / 'include'}",
-    ]
+    return ["-std=c++17", "-O1", "-fPIC", *_DEFINES,
+            f"-I{include}", f"-I{include / 'eigen3'}", f"-I{casadi_dir / 'include'}"]
+
+
+def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
+    flags = _flags(cmeel, casadi_dir)
     print(
         "tarek: building the dynamics generator from Pinocchio's C++ (once per environment, "
         "about 3 min and 3-5 GB of memory) ...",
