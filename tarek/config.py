@@ -321,6 +321,11 @@ class ExperimentConfig(RobotFields):
     measurement: MeasurementSpec = _field(MeasurementSpec(), "", "sensor noise")
     events: list[EventSpec] = _field([], "", "payloads and disturbances during the run")
     divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
+    backend: Literal["compiled", "vm"] = _field(
+        "compiled", "", "compiled: the closed loop as generated C (needs a C compiler); vm: the same "
+        "functions in CasADi's virtual machine, much slower (a pipeline with an estimator still runs "
+        "from Python)"
+    )
 
     @model_validator(mode="before")
     @classmethod

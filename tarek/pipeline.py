@@ -74,6 +74,50 @@ class Pipeline:
         names = self.controller.signal_names
         return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
 
+    # ------------------------------------------------------------------ compiled form
+    def parameter_layout(self):
+        """The runtime parameters of :meth:`symbolic_function`: the controller's gains, the
+        controller model's inertial parameters ``pi_hat`` (10 per body) and friction, the
+        trajectory's numbers and the torque limit."""
+        from .codegen.parameters import ParameterLayout
+
+        model = self.controller.model
+        values = dict(self.controller.parameters())
+        values.update(pi_hat=model.standard_parameters(), viscous_hat=model.viscous, coulomb_hat=model.coulomb,
+                      trajectory=self.trajectory.parameters())
+        if self.torque_limit is not None:
+            values["torque_limit"] = self.torque_limit
+        return ParameterLayout(values)
+
+    def symbolic_function(self, layout):
+        """``control(t, q_meas, v_meas, x, p) -> (tau, x_next, record)`` as a CasADi Function:
+        reference, control law and saturation of one step; ``record`` is q_ref, v_ref, tau and
+        the controller's signals (``signal_names`` order, n values each)."""
+        import casadi as ca
+
+        from .codegen.dynamics import Dynamics
+
+        if self.estimator is not None:
+            raise ModelError("the compiled pipeline has no estimator yet: TAREK runs through Pipeline.step")
+        n, c = self.n, self.controller
+        dyn = Dynamics.of(c.model)
+        sym = c.symbol_type
+        t, q, v = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
+        x, p = sym.sym("x", c.state_size), sym.sym("p", layout.size)
+        P = layout.symbols(p)
+        q_ref, v_ref, a_ref = self.trajectory.symbolic(t, P["trajectory"])
+
+        def inverse_dynamics(q, v, a):
+            return dyn.rnea_pi(q, v, a, P["pi_hat"]) + P["viscous_hat"] * v + P["coulomb_hat"] * ca.sign(v)
+
+        tau, x_next, signals = c.symbolic(P, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics)
+        if self.torque_limit is not None:  # np.clip: NaN stays NaN
+            limit = P["torque_limit"]
+            tau = ca.if_else(tau > limit, limit, ca.if_else(tau < -limit, -limit, tau))
+        record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in c.signal_names))
+        return ca.Function("control", [t, q, v, x, p], [tau, x_next, record],
+                           ["t", "q_meas", "v_meas", "x", "p"], ["tau", "x_next", "record"])
+
     def reset(self) -> None:
         self.state = PipelineState(self.controller.initial_state(), None, np.zeros(self.n))
         if self.estimator is not None:

@@ -38,6 +38,8 @@ def summarize(result: SimulationResult, experiment) -> dict:
         "max_abs_torque_nm": _per_joint(np.abs(result.tau).max(axis=0), empty),
         "steps": result.steps,
         "wall_time_s": result.wall_time_s,
+        "backend": result.backend,
+        "build_time_s": result.build_time_s,
         "status": result.status,
         **_surface_summary(result, experiment.pipeline.controller),
         **_estimator_summary(result, experiment),

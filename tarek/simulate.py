@@ -92,6 +92,42 @@ class Plant:
                 disturbance = np.asarray(e.torque, float) + (0.0 if disturbance is None else disturbance)
         return model, disturbance
 
+    # ------------------------------------------------------------------ compiled form
+    def symbolic_function(self):
+        """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
+        the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
+        and ``fp`` = (viscous (n), coulomb (n), h)."""
+        import casadi as ca
+
+        from .codegen.dynamics import Dynamics
+
+        n, dyn = self.n, Dynamics.of(self.robot)
+        q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
+        pi, fp = ca.SX.sym("pi", dyn.n_parameters), ca.SX.sym("fp", 2 * n + 1)
+        viscous, coulomb, h = fp[:n], fp[n : 2 * n], fp[2 * n]
+
+        def acceleration(q, v, tau):
+            return dyn.aba_pi(q, v, tau - viscous * v - coulomb * ca.sign(v), pi)
+
+        coefficients = (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0)
+        q1, v1 = rk4(acceleration, q, v, tau, coefficients, 1)
+        return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
+
+    def symbolic_parameters(self) -> np.ndarray:
+        """``fp`` of :meth:`symbolic_function`: friction and the step size."""
+        return np.concatenate([self.robot.viscous, self.robot.coulomb, [self.h]])
+
+    def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The event segments: first plant step, inertial parameters (10 per body) and
+        disturbance torque of each (rows), in time order."""
+        starts = np.array(self.change_steps, dtype=np.int64)
+        pis, disturbances = [], []
+        for step in self.change_steps:
+            model, disturbance = self.segment(step)
+            pis.append(model.standard_parameters())
+            disturbances.append(np.zeros(self.n) if disturbance is None else disturbance)
+        return starts, np.array(pis), np.array(disturbances)
+
     def advance(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int):
         """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau``."""
         end = first_step + steps
@@ -151,6 +187,8 @@ class SimulationResult:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
     status: str = "ok"
     wall_time_s: float = 0.0
+    backend: str = "python"
+    build_time_s: float = 0.0
 
     @property
     def steps(self) -> int:
@@ -168,11 +206,17 @@ def simulate(
     seed: int = 0,
     max_position_error: float = np.inf,
     progress: bool = False,
+    backend: str = "compiled",
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s (see the module docstring for the step order).
 
     ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
     deviations are in rad and rad/s; ``max_position_error`` in rad.
+
+    A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` without estimator runs as
+    generated code (:class:`tarek.codegen.loop.ClosedLoop`, ``backend`` "compiled" or "vm");
+    a pipeline with an estimator, or objects with the same interface (the co-simulation's FMU
+    adapters), run step by step from Python.
     """
     n, T, h = plant.n, pipeline.dt, plant.h
     substeps = int(round(T / h))
@@ -184,6 +228,9 @@ def simulate(
     rng = np.random.default_rng(seed)
     noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
     noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
+    if isinstance(plant, Plant) and isinstance(pipeline, Pipeline) and pipeline.estimator is None:
+        return _simulate_generated(plant, pipeline, t, q, v, np.hstack([noise_q, noise_v]), max_position_error,
+                                   progress, backend)
     noisy = bool(np.any(noise_q) or np.any(noise_v))
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
@@ -233,6 +280,26 @@ def simulate(
     )
 
 
+def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress, backend) -> SimulationResult:
+    from .codegen.loop import ClosedLoop
+
+    loop = ClosedLoop(pipeline, plant, backend)
+    n = plant.n
+    done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress)
+    tau = records[:, 2 * n : 3 * n]
+    message = "ok"
+    if status:
+        k = done - 1
+        q_k, q_ref_k = states[k, :n], records[k, :n]
+        message = _divergence_message(t[k], ("q", "v", "tau", "error")[status - 1], joint, q_k, q_ref_k, limit)
+    signals = {name: records[:, (3 + i) * n : (4 + i) * n] for i, name in enumerate(pipeline.signal_names)}
+    return SimulationResult(
+        t=t[:done], q_ref=records[:, :n], q=states[:, :n], v_ref=records[:, n : 2 * n], v=states[:, n : 2 * n],
+        tau=tau, q_meas=states[:, 2 * n : 3 * n], v_meas=states[:, 3 * n :], signals=signals, status=message,
+        wall_time_s=wall, backend=loop.backend, build_time_s=loop.build_time_s,
+    )
+
+
 def _check(t, q, v, tau, q_ref, limit) -> str:
     d = q - q_ref
     # |d|^2 >= max |d_i|^2, and NaN fails the test; a non-finite v or tau reaches q one step later
@@ -240,16 +307,23 @@ def _check(t, q, v, tau, q_ref, limit) -> str:
         return "ok"
     for name, x in (("q", q), ("v", v), ("tau", tau)):
         if not np.all(np.isfinite(x)):
-            j = int(np.flatnonzero(~np.isfinite(x))[0]) + 1
-            return f"diverged at t = {t:.6g} s: {name}[{j}] is not finite"
+            return _divergence_message(t, name, int(np.flatnonzero(~np.isfinite(x))[0]), q, q_ref, limit)
     error = np.abs(q - q_ref)
     if np.any(error > limit):
-        j = int(np.argmax(error)) + 1
-        return (
-            f"diverged at t = {t:.6g} s: |q[{j}] - q_ref[{j}]| = {np.rad2deg(error[j - 1]):.4g} deg "
-            f"exceeds the limit of {np.rad2deg(limit):.4g} deg"
-        )
+        return _divergence_message(t, "error", int(np.argmax(error)), q, q_ref, limit)
     return "ok"
+
+
+def _divergence_message(t: float, signal: str, joint: int, q, q_ref, limit: float) -> str:
+    """Why a run stopped: ``signal`` ("q", "v", "tau": not finite; "error": the limit) at 0-based ``joint``."""
+    j = joint + 1
+    if signal != "error":
+        return f"diverged at t = {t:.6g} s: {signal}[{j}] is not finite"
+    error = abs(q[joint] - q_ref[joint])
+    return (
+        f"diverged at t = {t:.6g} s: |q[{j}] - q_ref[{j}]| = {np.rad2deg(error):.4g} deg "
+        f"exceeds the limit of {np.rad2deg(limit):.4g} deg"
+    )
 
 
 def _progress(total: int, enabled: bool):

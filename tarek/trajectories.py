@@ -11,10 +11,12 @@ single sample of the difficult trajectory cost 18 us).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Sequence
 
+import casadi as ca
 import numpy as np
 
 __all__ = [
@@ -43,6 +45,10 @@ class _Scalar:
         return x if condition else y
 
     @staticmethod
+    def logical_and(a, b):
+        return a and b
+
+    @staticmethod
     def full_like(t, value):
         return value
 
@@ -51,8 +57,40 @@ class _Scalar:
         return 0.0
 
 
+class _Symbolic:
+    """The same functions for CasADi expressions (the compiled pipeline)."""
+
+    cos = staticmethod(ca.cos)
+    sin = staticmethod(ca.sin)
+
+    @staticmethod
+    def clip(x, low, high):
+        return ca.fmin(ca.fmax(x, low), high)
+
+    @staticmethod
+    def where(condition, x, y):
+        return ca.if_else(condition, x, y)
+
+    @staticmethod
+    def logical_and(a, b):
+        return ca.logic_and(a, b)
+
+    @staticmethod
+    def full_like(t, value):
+        return value + 0 * t
+
+    @staticmethod
+    def zeros_like(t):
+        return 0 * t
+
+
 class Profile:
-    """One joint's trajectory. Subclasses implement ``_evaluate(t, xp)`` (see the module docstring)."""
+    """One joint's trajectory. Subclasses implement ``_evaluate(t, xp)`` (see the module docstring).
+
+    Every field of a profile is a number or a tuple of numbers: ``parameters()`` flattens them,
+    and ``symbolic(t, p)`` evaluates the same formulas on CasADi expressions with those numbers
+    replaced by the entries of ``p`` (runtime parameters of the compiled pipeline).
+    """
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s)."""
@@ -64,6 +102,26 @@ class Profile:
 
     def _evaluate(self, t, xp):
         raise NotImplementedError
+
+    def parameters(self) -> np.ndarray:
+        """Every number of the profile, in field order (tuples flattened)."""
+        values: list[float] = []
+        for f in dataclasses.fields(self):
+            x = getattr(self, f.name)
+            values.extend(x if isinstance(x, tuple) else (x,))
+        return np.array(values, dtype=float)
+
+    def symbolic(self, t, p):
+        """(q, v, a) as CasADi expressions of time ``t`` and parameters ``p`` (``parameters()`` order)."""
+        copy = object.__new__(type(self))  # skips __post_init__'s checks, which need numbers
+        k = 0
+        for f in dataclasses.fields(self):
+            x = getattr(self, f.name)
+            width = len(x) if isinstance(x, tuple) else 1
+            value = tuple(p[k + i] for i in range(width)) if isinstance(x, tuple) else p[k]
+            object.__setattr__(copy, f.name, value)
+            k += width
+        return copy._evaluate(t, _Symbolic)
 
 
 @dataclass(frozen=True)
@@ -104,7 +162,7 @@ class Quintic(Profile):
     def _evaluate(self, t, xp):
         T = self.duration
         s = xp.clip((t - self.t0) / T, 0.0, 1.0)
-        inside = ((t - self.t0) > 0) & ((t - self.t0) < T)
+        inside = xp.logical_and((t - self.t0) > 0, (t - self.t0) < T)
         d = self.end - self.start
         q = self.start + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
         v = xp.where(inside, d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
@@ -161,6 +219,29 @@ class JointTrajectory:
         self.offsets = np.zeros(self.n) if offsets is None else np.asarray(offsets, dtype=float)
         if self.offsets.shape != (self.n,):
             raise ValueError(f"need {self.n} offsets, got {self.offsets.shape}")
+
+    def _unique_profiles(self) -> list[Profile]:
+        """The distinct profile objects (one spec for every joint is one profile, one parameter set)."""
+        unique: list[Profile] = []
+        for profile in self.profiles:
+            if not any(profile is u for u in unique):
+                unique.append(profile)
+        return unique
+
+    def parameters(self) -> np.ndarray:
+        """The distinct profiles' parameters, then the offsets (the layout ``symbolic`` reads)."""
+        return np.concatenate([*(p.parameters() for p in self._unique_profiles()), self.offsets])
+
+    def symbolic(self, t, p):
+        """(q_ref, v_ref, a_ref) as CasADi column vectors of time ``t`` and parameters ``p``."""
+        values, k = [], 0
+        for profile in self._unique_profiles():
+            width = profile.parameters().size
+            values.append((profile, profile.symbolic(t, p[k : k + width])))
+            k += width
+        rows = [next(value for u, value in values if u is profile) for profile in self.profiles]
+        q, v, a = (ca.vertcat(*(row[i] for row in rows)) for i in range(3))
+        return q + p[k : k + self.n], v, a
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_ref, v_ref, a_ref) at ``t``: shape (n,) for a scalar, (len(t), n) for an array."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 __all__ = ["Controller"]
@@ -15,16 +16,41 @@ class Controller:
     ``torque`` may update ``state`` in place and returns the torque (N m, shape (n,));
     the extra outputs of the last call are in ``signals`` (name -> array of n). Both are
     new arrays at every call, never modified afterwards (the simulator keeps references).
+
+    The same law is written once more as CasADi expressions for the compiled pipeline:
+    :meth:`parameters` names the runtime tunables (gains), :attr:`state_size` and
+    :meth:`initial_state_vector` give the running state as a flat vector, and :meth:`symbolic`
+    returns the torque, the next state and the signals from symbolic inputs.
     """
 
     n: int
     dt: float
     signal_names: tuple[str, ...] = ()
+    state_size: int = 0
+    #: CasADi's scalar graph (SX, fastest code) or its matrix graph (MX: a law that reads a large
+    #: parameter such as a lookup table, which SX would copy element by element every step).
+    symbol_type = ca.SX
 
     def initial_state(self):
         raise NotImplementedError
 
     def torque(self, state, q: np.ndarray, v: np.ndarray, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """The runtime parameters of :meth:`symbolic` (name -> values), e.g. the gains."""
+        raise NotImplementedError
+
+    def initial_state_vector(self) -> np.ndarray:
+        return np.zeros(self.state_size)
+
+    def symbolic(self, p: dict, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+        """(tau, x_next, signals) as CasADi expressions.
+
+        ``p``: the slots of :meth:`parameters` as symbols; ``x``: the state vector (size
+        ``state_size``); ``inverse_dynamics(q, v, a)``: the controller model's M a + N (symbolic);
+        ``signals``: name -> expression of n values, one per name of ``signal_names``.
+        """
         raise NotImplementedError
 
     def describe(self) -> dict:

@@ -39,8 +39,21 @@ class PIDComputedTorque(Controller):
         self.dt = float(dt)
         self.kp, self.kd, self.ki = (np.broadcast_to(np.asarray(g, float), (self.n,)).copy() for g in (kp, kd, ki))
 
+    @property
+    def state_size(self) -> int:
+        return self.n
+
     def initial_state(self) -> PIDState:
         return PIDState(np.zeros(self.n))
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        return {"kp": self.kp, "kd": self.kd, "ki": self.ki}
+
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+        e = q_ref - q
+        integral = x + e * self.dt
+        u = a_ref + p["kd"] * (v_ref - v) + p["kp"] * e + p["ki"] * integral
+        return inverse_dynamics(q, v, u), integral, {}
 
     def torque(self, state: PIDState, q, v, q_ref, v_ref, a_ref):
         e = q_ref - q

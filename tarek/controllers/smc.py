@@ -13,12 +13,18 @@ Inside the boundary layer the surface obeys approximately
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from ..model import RobotModel
 from .base import Controller
 
-__all__ = ["SlidingModeController"]
+__all__ = ["SlidingModeController", "saturation"]
+
+
+def saturation(x):
+    """sat(x) = x clipped to [-1, 1], elementwise on a CasADi expression (NaN stays NaN)."""
+    return ca.if_else(x >= 1.0, 1.0, ca.if_else(x <= -1.0, -1.0, x))
 
 
 class SlidingModeController(Controller):
@@ -41,6 +47,16 @@ class SlidingModeController(Controller):
 
     def initial_state(self):
         return None
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        return {"lambda": self.lam, "n": self.n_layer, "P": self.P, "Q": self.Q}
+
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+        lam = p["lambda"]
+        de = v - v_ref
+        s = lam * (q - q_ref) + de
+        switching = p["Q"] * saturation(s / p["n"]) + p["P"] * s
+        return inverse_dynamics(q, v, a_ref - lam * de) - switching, x, {"s": s}
 
     def torque(self, state, q, v, q_ref, v_ref, a_ref):
         # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays

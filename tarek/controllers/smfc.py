@@ -25,11 +25,13 @@ K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from .. import fuzzy
 from ..model import RobotModel
 from .base import Controller
+from .smc import saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
 
@@ -86,6 +88,10 @@ class SlidingModeFuzzyController(Controller):
         self._details = details or {}
         self.signals = {"s": np.zeros(self.n)}
 
+    @property
+    def symbol_type(self):
+        return ca.SX
+
     def refresh(self) -> None:
         """Re-derive the normalization and cached per-joint values after a gain array changed."""
         self.N_e = (self.lam / self.n_layer).tolist()
@@ -94,6 +100,32 @@ class SlidingModeFuzzyController(Controller):
 
     def initial_state(self):
         return None
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        values = {"lambda": self.lam, "n": self.n_layer, "phi": self.phi, "K_Fz_max": self.K, "G": self.G}
+        return values
+
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+        lam, n_layer = p["lambda"], p["n"]
+        e, de = q - q_ref, v - v_ref
+        s = lam * e + de
+        if self.table is None:  # the boundary-layer law sat(s/n)
+            sigma = saturation(s / n_layer)
+        else:
+            eN, deN = e * (lam / n_layer), de * (1.0 / n_layer)
+            # the rule base is structure (a new table is a new build): CasADi's order, first axis fastest
+            lookup = ca.interpolant("u_N", "linear", [a.tolist() for a in self.table.axes],
+                                    self.table.values.ravel(order="F").tolist())
+            inv_u_max = self._inv_u_max
+            inside = lambda x: ca.logic_and(x >= -1.0, x <= 1.0)  # noqa: E731
+            magnitude = []
+            for i in range(self.n):
+                value = ca.fabs(lookup(ca.vertcat(eN[i], deN[i]))) * inv_u_max
+                # rule 4: outside the normalized plane, the largest output
+                magnitude.append(ca.if_else(ca.logic_and(inside(eN[i]), inside(deN[i])), value, 1.0))
+            sigma = saturation(ca.vertcat(*magnitude) * saturation(s / p["phi"]))
+        tau_tilde = p["G"] * (a_ref - lam * de - p["K_Fz_max"] * sigma)
+        return inverse_dynamics(q, v, tau_tilde), x, {"s": s}
 
     def torque(self, state, q, v, q_ref, v_ref, a_ref):
         # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays

@@ -1,0 +1,61 @@
+"""Compile generated C into a shared library, cached by content hash.
+
+``shared_library(sources, name)`` writes the given C sources into ``<cache>/lib/<hash>/`` and
+compiles them with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``) at ``-O3``; the
+hash covers the sources, the flags and the compiler's version, so the same code is compiled
+once per machine and found again in a later process.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from functools import cache
+from pathlib import Path
+
+from ..errors import BuildError
+from .cache import cached_entry, content_hash
+
+__all__ = ["c_compiler", "shared_library", "FLAGS"]
+
+FLAGS = ("-O3", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
+
+
+def c_compiler() -> str | None:
+    """The C compiler, or None when the machine has none."""
+    for name in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if name and shutil.which(name):
+            return name
+    return None
+
+
+@cache
+def _version(cc: str) -> str:
+    return subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+
+
+def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, float]:
+    """Compile ``sources`` (file name -> C text) into ``<name>.so``; returns its path and the
+    seconds spent compiling now (0.0 when it was cached)."""
+    cc = c_compiler()
+    if cc is None:
+        raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
+    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, _version(cc)])
+    spent = 0.0
+
+    def build(folder: Path) -> None:
+        nonlocal spent
+        start = time.perf_counter()
+        for file, text in sources.items():
+            (folder / file).write_text(text)
+        c_files = [str(folder / f) for f in sources if f.endswith(".c")]
+        cmd = [cc, *FLAGS, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"C compilation failed: {' '.join(cmd)}\n{proc.stderr[-4000:]}")
+        spent = time.perf_counter() - start
+
+    folder, _ = cached_entry("lib", key, build)
+    return folder / f"{name}.so", spent
