@@ -115,7 +115,7 @@ class SlidingModeFuzzyController(Controller):
             eN, deN = e * (lam / n_layer), de * (1.0 / n_layer)
             # the rule base is structure (a new table is a new build): CasADi's order, first axis fastest
             lookup = ca.interpolant("u_N", "linear", [a.tolist() for a in self.table.axes],
-                                    self.table.values.ravel(order="F").tolist())
+                                    self.table.values.ravel(order="F").tolist(), {"lookup_mode": ["exact", "exact"]})
             inv_u_max = self._inv_u_max
             inside = lambda x: ca.logic_and(x >= -1.0, x <= 1.0)  # noqa: E731
             magnitude = []

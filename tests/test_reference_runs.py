@@ -1,0 +1,76 @@
+"""Every shipped config against its reference run, recorded with the Python implementation the
+compiled loop replaced (``tests/reference/record.py``; at most 3 s per config, events moved into
+[1, 2] s). Tolerances: max |dq| <= 1e-9 rad over the recorded samples, every numeric summary
+metric within 1e-6 relative (absolute 1e-9 near zero). Configs with an estimator still run from
+Python (the EKF is not generated yet) and must match too. Both backends (compiled, vm) must give
+the same run.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tarek.config import load_config
+from tarek.experiment import build, load_experiment
+from tarek.results import summarize
+
+REFERENCE = Path(__file__).parent / "reference"
+SUMMARIES = json.loads((REFERENCE / "summaries.json").read_text())
+CONFIGS = Path(__file__).parents[1] / "configs"
+NOT_COMPARED = {"wall_time_s", "backend", "build_time_s"}
+SLOW = {"ch9_tarek", "ch9_tarek_exciting", "ch9_tarek_noise", "panda_tarek", "panda_tarek_consistent"}
+
+
+def _numbers_close(new, old, path=""):
+    if isinstance(old, dict):
+        for key, value in old.items():
+            if key not in NOT_COMPARED:
+                _numbers_close(new[key], value, f"{path}.{key}")
+    elif isinstance(old, list):
+        assert len(new) == len(old), path
+        for i, (a, b) in enumerate(zip(new, old)):
+            _numbers_close(a, b, f"{path}[{i}]")
+    elif isinstance(old, float):
+        assert abs(new - old) <= max(1e-6 * abs(old), 1e-9), f"{path}: {new} != {old}"
+    else:
+        assert new == old, path
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in sorted(SUMMARIES)]
+)
+def test_run_matches_the_recorded_reference(name):
+    entry = SUMMARIES[name]
+    config, file = load_config(CONFIGS / f"{name}.yaml", entry["overrides"])
+    experiment = build(config, file)
+    result = experiment.run()
+    reference = np.load(REFERENCE / f"{name}.npz")
+    assert result.steps == int(reference["steps"])
+    q = result.q[:: int(reference["step"])]
+    assert np.abs(q - reference["q"]).max() <= 1e-9
+    _numbers_close(summarize(result, experiment), entry["summary"])
+
+
+@pytest.mark.parametrize("name, sets", [
+    ("ch7_smfc_payload", ["duration=0.3", "events.0.start_s=0.1", "events.0.end_s=0.2"]),
+    ("ch7_pid_test1", ["duration=0.5", "measurement.position_noise_deg=0.01", "controller.torque_limit_nm=[20, 4]",
+                       "plant.friction.viscous=0.1", "plant.friction.coulomb=0.2",
+                       "events=[{type: disturbance, torque_nm: [1.0, -0.5], start_s: 0.1, end_s: 0.3}]"]),
+])
+def test_compiled_and_vm_backends_give_the_same_run(name, sets):
+    compiled = load_experiment(CONFIGS / f"{name}.yaml", sets).run()
+    vm = load_experiment(CONFIGS / f"{name}.yaml", [*sets, "backend=vm"]).run()
+    assert (compiled.backend, vm.backend) == ("compiled", "vm")
+    for key in ("q", "v", "tau", "q_ref", "q_meas"):
+        assert np.abs(getattr(compiled, key) - getattr(vm, key)).max() <= 1e-12, key
+
+
+def test_a_diverging_compiled_run_stops_with_the_message_and_keeps_its_rows():
+    experiment = load_experiment(CONFIGS / "ch7_pid_test1.yaml", ["duration=1.0", "controller.torque_limit_nm=0.1",
+                                                                   "divergence.max_position_error_deg=5"])
+    result = experiment.run()
+    assert result.status.startswith("diverged at t = ") and "exceeds the limit of 5 deg" in result.status
+    last = np.rad2deg(np.abs(result.q[-1] - result.q_ref[-1]))
+    assert last.max() > 5 and np.all(np.rad2deg(np.abs(result.q[:-1] - result.q_ref[:-1])) <= 5)
