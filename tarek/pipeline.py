@@ -75,47 +75,80 @@ class Pipeline:
         return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
 
     # ------------------------------------------------------------------ compiled form
+    @property
+    def signal_widths(self) -> dict[str, int]:
+        """Values per recorded signal (n per joint signal; theta_hat p, nis 1)."""
+        widths = {name: self.n for name in self.signal_names}
+        if self.estimator is not None:
+            widths.update(theta_hat=self.estimator.p, nis=1)
+        return widths
+
+    @property
+    def state_size(self) -> int:
+        """The flat running state of :meth:`symbolic_function`: the estimator's (with an estimator:
+        its state and the held torque) then the controller's."""
+        extra = 0 if self.estimator is None else self.estimator.state_size + self.n
+        return extra + self.controller.state_size
+
+    def initial_state_vector(self) -> np.ndarray:
+        extra = 0 if self.estimator is None else self.estimator.state_size + self.n
+        return np.concatenate([np.zeros(extra), self.controller.initial_state_vector()])
+
     def parameter_layout(self):
         """The runtime parameters of :meth:`symbolic_function`: the controller's gains, the
-        controller model's inertial parameters ``pi_hat`` (10 per body) and friction, the
-        trajectory's numbers and the torque limit."""
+        estimator's noise, prior and bounds, the controller model's inertial parameters
+        ``pi_hat`` (10 per body; with an estimator they follow from theta_hat instead) and
+        friction, the trajectory's numbers and the torque limit."""
         from .codegen.parameters import ParameterLayout
 
         model = self.controller.model
         values = dict(self.controller.parameters())
-        values.update(pi_hat=model.standard_parameters(), viscous_hat=model.viscous, coulomb_hat=model.coulomb,
-                      trajectory=self.trajectory.parameters())
+        if self.estimator is None:
+            values["pi_hat"] = model.standard_parameters()
+        else:
+            values.update(self.estimator.parameters())
+        values.update(viscous_hat=model.viscous, coulomb_hat=model.coulomb, trajectory=self.trajectory.parameters())
         if self.torque_limit is not None:
             values["torque_limit"] = self.torque_limit
         return ParameterLayout(values)
 
     def symbolic_function(self, layout):
         """``control(t, q_meas, v_meas, x, p) -> (tau, x_next, record)`` as a CasADi Function:
-        reference, control law and saturation of one step; ``record`` is q_ref, v_ref, tau and
-        the controller's signals (``signal_names`` order, n values each)."""
+        estimate, reference, control law and saturation of one step (the order of :meth:`step`);
+        ``record`` is q_ref, v_ref, tau and the signals (``signal_names`` order)."""
         import casadi as ca
 
         from .codegen.dynamics import Dynamics
 
-        if self.estimator is not None:
-            raise ModelError("the compiled pipeline has no estimator yet: TAREK runs through Pipeline.step")
-        n, c = self.n, self.controller
+        n, c, ekf = self.n, self.controller, self.estimator
         dyn = Dynamics.of(c.model)
-        sym = c.symbol_type
-        t, q, v = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
-        x, p = sym.sym("x", c.state_size), sym.sym("p", layout.size)
+        sym = c.symbol_type if ekf is None or ekf.symbol_type is ca.SX else ca.MX
+        t, q_meas, v_meas = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
+        x, p = sym.sym("x", self.state_size), sym.sym("p", layout.size)
         P = layout.symbols(p)
         q_ref, v_ref, a_ref = self.trajectory.symbolic(t, P["trajectory"])
+        viscous, coulomb = P["viscous_hat"], P["coulomb_hat"]
+        signals: dict = {}
+        if ekf is None:
+            q, v, pi, x_c, head = q_meas, v_meas, P["pi_hat"], x, []
+        else:
+            E = ekf.state_size
+            x_e, q, v, theta, nis = ekf.symbolic_step(P, x[:E], q_meas, x[E : E + n], dyn.aba_pi,
+                                                      ekf.param.symbolic_standard, viscous, coulomb)
+            pi, x_c = ekf.param.symbolic_standard(theta), x[E + n :]
+            signals.update(q_hat=q, v_hat=v, theta_hat=theta, nis=nis)
 
         def inverse_dynamics(q, v, a):
-            return dyn.rnea_pi(q, v, a, P["pi_hat"]) + P["viscous_hat"] * v + P["coulomb_hat"] * ca.sign(v)
+            return dyn.rnea_pi(q, v, a, pi) + viscous * v + coulomb * ca.sign(v)
 
-        tau, x_next, signals = c.symbolic(P, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics)
+        tau, x_c_next, law_signals = c.symbolic(P, x_c, q, v, q_ref, v_ref, a_ref, inverse_dynamics)
+        signals.update(law_signals)
         if self.torque_limit is not None:  # np.clip: NaN stays NaN
             limit = P["torque_limit"]
             tau = ca.if_else(tau > limit, limit, ca.if_else(tau < -limit, -limit, tau))
-        record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in c.signal_names))
-        return ca.Function("control", [t, q, v, x, p], [tau, x_next, record],
+        x_next = x_c_next if ekf is None else ca.vertcat(x_e, tau, x_c_next)
+        record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in self.signal_names))
+        return ca.Function("control", [t, q_meas, v_meas, x, p], [tau, x_next, record],
                            ["t", "q_meas", "v_meas", "x", "p"], ["tau", "x_next", "record"])
 
     def reset(self) -> None:

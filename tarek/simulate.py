@@ -228,7 +228,7 @@ def simulate(
     rng = np.random.default_rng(seed)
     noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
     noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
-    if isinstance(plant, Plant) and isinstance(pipeline, Pipeline) and pipeline.estimator is None:
+    if isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
         return _simulate_generated(plant, pipeline, t, q, v, np.hstack([noise_q, noise_v]), max_position_error,
                                    progress, backend)
     noisy = bool(np.any(noise_q) or np.any(noise_v))
@@ -292,7 +292,10 @@ def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress, backen
         k = done - 1
         q_k, q_ref_k = states[k, :n], records[k, :n]
         message = _divergence_message(t[k], ("q", "v", "tau", "error")[status - 1], joint, q_k, q_ref_k, limit)
-    signals = {name: records[:, (3 + i) * n : (4 + i) * n] for i, name in enumerate(pipeline.signal_names)}
+    signals, k = {}, 3 * n
+    for name, width in pipeline.signal_widths.items():
+        signals[name] = records[:, k : k + width]
+        k += width
     return SimulationResult(
         t=t[:done], q_ref=records[:, :n], q=states[:, :n], v_ref=records[:, n : 2 * n], v=states[:, n : 2 * n],
         tau=tau, q_meas=states[:, 2 * n : 3 * n], v_meas=states[:, 3 * n :], signals=signals, status=message,

@@ -159,7 +159,10 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
     assert summary["base_parameter_relative_error_initial"] == pytest.approx(0.3, rel=1e-6)
     assert summary["base_parameter_relative_error_final"] < 0.02
     assert max(summary["max_abs_position_error_deg"]) < 0.1
-    base = load_experiment("ch9_tarek", ["duration=0.2", "estimator.parameters=base", "estimator.P0_theta=1e-6"])
+    # ch9_tarek's initial_estimate is p1..p4; in base coordinates [Izz_1, mcx_2, mcy_2, Izz_2] it
+    # would set Izz_2 = 0, a singular mass matrix, so the base filter gets its own (wrong) estimate
+    base = load_experiment("ch9_tarek", ["duration=0.2", "estimator.parameters=base", "estimator.P0_theta=1e-6",
+                                         "estimator.initial_estimate=[0.3, 0.3, 0.01, 0.07]"])
     s = summarize(base.run(), base)
     truth, final = np.array(s["theta_true"]), np.array(s["theta_hat_final"])
     assert s["base_parameter_relative_error_final"] == pytest.approx(np.linalg.norm(final - truth) / np.linalg.norm(truth), rel=1e-9)

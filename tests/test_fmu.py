@@ -2,8 +2,8 @@
 
 Asserted: zero fmpy validation findings for pipeline and plant FMUs of ch7_smfc and
 ch9_tarek; the documented variables with SI units; co-simulation with fmpy equals the
-in-process run to 1e-9 relative on positions and torques (it is in fact bit-identical:
-same objects, same step order); rewinding to a saved (and to a serialized) FMU state
+in-process run to 1e-9 relative on positions, torques and estimates (the FMUs wrap the Python
+pipeline and plant while ``tarek run`` executes the generated loop: equal but for the last bits); rewinding to a saved (and to a serialized) FMU state
 replays bit for bit; bad inputs give a non-OK FMI status and a log message, never a crash
 (pythonfmu 0.7 reports a failed doStep as fmi2Discard and an exception as fmi2Fatal); a
 tunable parameter set through FMI acts like the same config override in process.
@@ -91,7 +91,8 @@ def test_cosimulation_equals_in_process_run(config):  # cosimulate runs the FMUs
     for a, b in ((cosim.q, run.q), (cosim.tau, run.tau)):
         assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
     if config == "ch9_tarek":
-        assert np.array_equal(cosim.signals["theta_hat"], run.signals["theta_hat"])
+        a, b = cosim.signals["theta_hat"], run.signals["theta_hat"]
+        assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
 
 
 def _drive(fmu: FMUInstance, steps, start, z):

@@ -54,7 +54,7 @@ class ClosedLoop:
         self.control = pipeline.symbolic_function(self.parameters)
         self.plant_step = plant.symbolic_function()
         self.n_record = self.control.size1_out(2)
-        self.state_size = pipeline.controller.state_size
+        self.state_size = pipeline.state_size
         self.backend = backend
         self.build_time_s = 0.0
         self._lib = None
@@ -81,7 +81,7 @@ class ClosedLoop:
         """
         n = self.n
         q, v = np.array(q0, float), np.array(v0, float)
-        x = self.pipeline.controller.initial_state_vector().astype(float)
+        x = self.pipeline.initial_state_vector().astype(float)
         noise = np.ascontiguousarray(noise, dtype=float)
         state_rows = np.empty((steps, 4 * n))
         control_rows = np.empty((steps, self.n_record))

@@ -180,3 +180,122 @@ class ExtendedKalmanFilter:
         self.predict(state, u_previous)
         self.update(state, z)
 
+    # ------------------------------------------------------------ compiled form
+    @property
+    def state_size(self) -> int:
+        """The flat running state of :meth:`symbolic_step`: started flag, mean, covariance, NIS."""
+        N = 2 * self.n + self.p
+        return 2 + N + N * N
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """Runtime parameters of :meth:`symbolic_step` (noise, prior, bounds)."""
+        values = {"R": self.R, "Q1": self.Q1, "Q2": self.Q2, "P0": np.diag(self.P0).copy(), "theta_0": self.theta0,
+                  "alpha": np.array([self.alpha])}
+        if self.theta_min is not None:
+            values["theta_min"] = self.theta_min
+        if self.theta_max is not None:
+            values["theta_max"] = self.theta_max
+        return values
+
+    def symbolic_sigma(self, P: dict, theta):
+        """sigma(theta) of the sigma-modification as a CasADi expression (its derivative by AD)."""
+        import casadi as ca
+
+        out = 0 * theta
+        if self.theta_max is not None:
+            out = ca.if_else(theta > P["theta_max"], -P["alpha"] * (theta - P["theta_max"]), out)
+        if self.theta_min is not None:
+            out = ca.if_else(theta < P["theta_min"], -P["alpha"] * (theta - P["theta_min"]), out)
+        return out
+
+    #: Above this many filter states the matrix algebra is a graph of matrix operations (CasADi MX,
+    #: loops in the generated C) instead of unrolled scalars (SX), whose code and compile time grow
+    #: with the cube of the state count.
+    MATRIX_GRAPH_FROM = 20
+
+    @property
+    def symbol_type(self):
+        import casadi as ca
+
+        return ca.MX if 2 * self.n + self.p >= self.MATRIX_GRAPH_FROM else ca.SX
+
+    def linearization_function(self, forward_dynamics, standard):
+        """``linearize(x, u, viscous, coulomb, bounds) -> (f, F, Minv)`` in CasADi scalars:
+        f = [v, a, sigma], F = df/dx by automatic differentiation and M^-1 = da/du, with
+        ``a = forward_dynamics(q, v, u - viscous v - coulomb sign(v), standard(theta))`` and
+        ``bounds`` = (alpha, theta_min, theta_max) as given."""
+        import casadi as ca
+
+        n, p = self.n, self.p
+        x, u = ca.SX.sym("x", 2 * n + p), ca.SX.sym("u", n)
+        viscous, coulomb = ca.SX.sym("viscous", n), ca.SX.sym("coulomb", n)
+        alpha, low, high = ca.SX.sym("alpha"), ca.SX.sym("theta_min", p), ca.SX.sym("theta_max", p)
+        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
+        a = forward_dynamics(q, v, u - viscous * v - coulomb * ca.sign(v), standard(theta))
+        f = ca.vertcat(v, a, self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta))
+        return ca.Function("linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)])
+
+    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+        """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
+
+        ``state``: the flat vector of :attr:`state_size` (first value 0 before the first
+        measurement: then the filter starts at [z, 0, theta_0], P0, as :meth:`initial_state`);
+        ``forward_dynamics(q, v, tau, pi)``: the model's ABA with inertial parameters ``pi =
+        standard(theta)``. Otherwise the predict and update of the module docstring, with F by
+        automatic differentiation and M^-1 as d a / d u.
+        """
+        import casadi as ca
+
+        n, p, T = self.n, self.p, self.dt
+        N = 2 * n + p
+        started, x, Pm = state[0], state[1 : 1 + N], ca.reshape(state[1 + N : 1 + N + N * N], N, N)
+        unset = ca.DM.zeros(p)
+        f, F, Minv = self.linearization_function(forward_dynamics, standard)(
+            x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset))
+        # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T
+        x_pred = x + T * f + (0.5 * T * T) * ca.mtimes(F, f)
+        FT = F * T
+        Phi = ca.mtimes(FT, 0.5 * FT) + ca.DM.eye(N) + FT
+        P_pred = ca.mtimes(ca.mtimes(Phi, Pm), Phi.T)
+        GQG = ca.mtimes(ca.mtimes(Minv, ca.diag(P["Q1"] * T)), Minv.T)
+        P_pred = P_pred + ca.diagcat(ca.DM.zeros(n, n), GQG, ca.diag(P["Q2"] * T))
+        # update with z = q + noise (Joseph form, symmetrized)
+        S = P_pred[:n, :n] + ca.diag(P["R"])
+        S_inv = _spd_inverse_function(n)(S)
+        K = ca.mtimes(P_pred[:, :n], S_inv)
+        innovation = z - x_pred[:n]
+        x_new = x_pred + ca.mtimes(K, innovation)
+        KP = ca.mtimes(K, P_pred[:n, :])
+        P_new = P_pred - KP - KP.T + ca.mtimes(ca.mtimes(K, S), K.T)
+        P_new = 0.5 * (P_new + P_new.T)
+        nis = ca.mtimes(ca.mtimes(innovation.T, S_inv), innovation)
+        x0 = ca.vertcat(z, ca.DM.zeros(n), P["theta_0"])
+        x_out = ca.if_else(started, x_new, x0)
+        P_out = ca.if_else(started, P_new, ca.diag(P["P0"]))
+        nis_out = ca.if_else(started, nis, 0.0)
+        state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)
+        return state_next, x_out[:n], x_out[n : 2 * n], x_out[2 * n :], nis_out
+
+
+def _spd_inverse_function(n: int):
+    """S^-1 of a symmetric positive-definite n x n matrix through its Cholesky factor, as a
+    CasADi scalar function (not finite when S is not positive definite)."""
+    import casadi as ca
+
+    S = ca.SX.sym("S", n, n)
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    for j in range(n):
+        d = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
+        L[j][j] = ca.sqrt(d)
+        for i in range(j + 1, n):
+            L[i][j] = (S[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+    Linv = [[ca.SX(0)] * n for _ in range(n)]
+    for j in range(n):
+        Linv[j][j] = 1.0 / L[j][j]
+        for i in range(j + 1, n):
+            Linv[i][j] = -sum((L[i][k] * Linv[k][j] for k in range(j, i)), ca.SX(0)) / L[i][i]
+    out = ca.SX(n, n)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = sum((Linv[k][i] * Linv[k][j] for k in range(max(i, j), n)), ca.SX(0))
+    return ca.Function("spd_inverse", [S], [out])

@@ -126,6 +126,13 @@ class Parametrization:
         """d theta_std / d theta (10 N x p), constant."""
         return self.linear
 
+    def symbolic_standard(self, theta):
+        """:meth:`standard` on a CasADi expression (the compiled pipeline)."""
+        import casadi as ca
+
+        linear = ca.sparsify(ca.DM(self.linear))  # mostly zeros: only the nonzeros become operations
+        return ca.DM(self._fixed) + ca.mtimes(linear, theta)
+
 
 #: The log-Cholesky parameters of one body, in Pinocchio's order.
 LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2", "t3")
@@ -178,6 +185,27 @@ class LogCholeskyParametrization:
         for i, (j, body) in enumerate(zip(self.bodies, self._bodies(theta))):
             out[10 * (j - 1) : 10 * j, 10 * i : 10 * i + 10] = body.calculateJacobian()
         return out
+
+    def symbolic_standard(self, theta):
+        """:meth:`standard` on a CasADi expression: each body's pseudo-inertia ``J = U U^T`` with
+        ``U = e^alpha [[e^d1, s12, s13, t1], [0, e^d2, s23, t2], [0, 0, e^d3, t3], [0, 0, 0, 1]]``
+        gives m = J_33, m c = J_{0:3,3} and I = tr(S) I_3 - S with S = J_{0:3,0:3}
+        (Pinocchio's ``LogCholeskyParameters.toDynamicParameters``; tested against it)."""
+        import casadi as ca
+
+        rows = [ca.DM(self.reference[10 * (j - 1) : 10 * j]) for j in range(1, self.reference.size // 10 + 1)]
+        for i, j in enumerate(self.bodies):
+            a, d1, d2, d3, s12, s23, s13, t1, t2, t3 = (theta[10 * i + k] for k in range(10))
+            U = ca.exp(a) * ca.vertcat(
+                ca.horzcat(ca.exp(d1), s12, s13, t1), ca.horzcat(0, ca.exp(d2), s23, t2),
+                ca.horzcat(0, 0, ca.exp(d3), t3), ca.horzcat(0, 0, 0, 1),
+            )
+            J = ca.mtimes(U, U.T)
+            S = J[:3, :3]
+            trace = S[0, 0] + S[1, 1] + S[2, 2]
+            rows[j - 1] = ca.vertcat(J[3, 3], J[0, 3], J[1, 3], J[2, 3], trace - S[0, 0], -S[0, 1], trace - S[1, 1],
+                                     -S[0, 2], -S[1, 2], trace - S[2, 2])
+        return ca.vertcat(*rows)
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
         """Set the estimated bodies' inertias (the others must be the reference's)."""
