@@ -2,7 +2,9 @@
 
 Usage: python benchmarks/bench_ekf.py [--repeat N]
 
-EKF step = predict over one control period + measurement update, timed on a recorded
+The Python filter (what Pipeline.step and the pythonfmu FMUs run; `tarek run` executes the
+generated one, see bench_sim.py). EKF step = predict over one control period + measurement
+update, timed on a recorded
 run (best of N); RTF = simulated seconds per wall second of the whole closed loop.
 """
 

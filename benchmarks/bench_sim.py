@@ -26,8 +26,9 @@ CASES = [
     ("ch7_smc", "10 kHz plant / 10 kHz control", []),
     ("ch7_smfc", "10 kHz plant / 10 kHz control", []),
     ("ur5_smfc", "5 kHz plant / 5 kHz control", []),
-    ("ch9_tarek", "10 kHz (EKF from Python)", []),
-    ("panda_tarek", "1 kHz (EKF from Python)", ["duration=2.0"]),
+    ("ch9_tarek", "10 kHz, EKF 8 states", []),
+    ("panda_tarek", "4 kHz plant / 1 kHz, EKF 57 states", []),
+    ("panda_tarek_consistent", "4 kHz plant / 1 kHz, EKF 84 states", []),
 ]
 
 
@@ -42,8 +43,7 @@ def measure(config: str, overrides: list[str], repeat: int) -> tuple[float, floa
     wall, duration, steps = best
     experiment = load_experiment(config, overrides)
     start = time.perf_counter()
-    if experiment.pipeline.estimator is None:
-        ClosedLoop(experiment.pipeline, experiment.plant, experiment.config.backend)
+    ClosedLoop(experiment.pipeline, experiment.plant, experiment.config.backend)
     return duration / wall, 1e6 * wall / steps, steps, build, time.perf_counter() - start
 
 
@@ -52,10 +52,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--backend", choices=["compiled", "vm"], default="compiled")
     args = parser.parse_args()
-    print(f"{'config':<16} {'rates':<32} {'RTF':>8} {'us/step':>9} {'steps':>7} {'build s':>8} {'start s':>8}")
+    print(f"{'config':<23} {'rates':<36} {'RTF':>8} {'us/step':>9} {'steps':>7} {'build s':>8} {'start s':>8}")
     for config, label, overrides in CASES:
         rtf, us, steps, build, start = measure(config, [*overrides, f"backend={args.backend}"], args.repeat)
-        print(f"{config:<16} {label:<32} {rtf:>8.2f} {us:>9.3f} {steps:>7} {build:>8.2f} {start:>8.2f}", flush=True)
+        print(f"{config:<23} {label:<36} {rtf:>8.2f} {us:>9.3f} {steps:>7} {build:>8.2f} {start:>8.2f}", flush=True)
 
 
 if __name__ == "__main__":

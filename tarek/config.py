@@ -323,8 +323,7 @@ class ExperimentConfig(RobotFields):
     divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
     backend: Literal["compiled", "vm"] = _field(
         "compiled", "", "compiled: the closed loop as generated C (needs a C compiler); vm: the same "
-        "functions in CasADi's virtual machine, much slower (a pipeline with an estimator still runs "
-        "from Python)"
+        "functions in CasADi's virtual machine, much slower"
     )
 
     @model_validator(mode="before")

@@ -213,10 +213,9 @@ def simulate(
     ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
     deviations are in rad and rad/s; ``max_position_error`` in rad.
 
-    A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` without estimator runs as
-    generated code (:class:`tarek.codegen.loop.ClosedLoop`, ``backend`` "compiled" or "vm");
-    a pipeline with an estimator, or objects with the same interface (the co-simulation's FMU
-    adapters), run step by step from Python.
+    A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` runs as generated code
+    (:class:`tarek.codegen.loop.ClosedLoop`, ``backend`` "compiled" or "vm"); objects with the
+    same interface (the co-simulation's FMU adapters) run step by step from Python.
     """
     n, T, h = plant.n, pipeline.dt, plant.h
     substeps = int(round(T / h))
