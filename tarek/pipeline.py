@@ -66,7 +66,8 @@ class Pipeline:
             if estimator.dt != self.dt:
                 raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
             estimator.warm_up()  # compile/load its kernels here, not in the first step (an FMU's first doStep)
-        self.signals: dict[str, np.ndarray] = getattr(controller, "signals", {})
+        # the controller's own dict of its signals (filled by its torque()), or a new one
+        self.signals: dict[str, np.ndarray] = controller.signals if controller.signal_names else {}
         self.reset()
 
     @property

@@ -91,10 +91,9 @@ def parameter_error(result: SimulationResult, experiment, points: int = 500) -> 
 
 def _surface_summary(result: SimulationResult, controller) -> dict:
     """For sliding controllers: when every |s_i| <= n_i first held, and the largest |s_i| after."""
-    s = result.signals.get("s")
-    layer = getattr(controller, "n_layer", None)
-    if s is None or layer is None or result.steps == 0:
+    if "s" not in controller.signal_names or result.steps == 0:
         return {}
+    s, layer = result.signals["s"], controller.parameters()["n"]
     inside = np.all(np.abs(s) <= layer, axis=1)
     if not inside.any():
         return {"surface_reached_time_s": None, "max_abs_s_after_reaching": None}

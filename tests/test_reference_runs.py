@@ -77,6 +77,8 @@ def test_run_matches_the_recorded_reference(name):
     ("ch7_pid_test1", ["duration=0.5", "measurement.position_noise_deg=0.01", "controller.torque_limit_nm=[20, 4]",
                        "plant.friction.viscous=0.1", "plant.friction.coulomb=0.2",
                        "events=[{type: disturbance, torque_nm: [1.0, -0.5], start_s: 0.1, end_s: 0.3}]"]),
+    ("ch9_tarek_noise", ["duration=0.05"]),  # the filter unrolled (SX)
+    pytest.param("panda_tarek", ["duration=0.01"], marks=pytest.mark.slow),  # the filter as matrix graph (MX)
 ])
 def test_compiled_and_vm_backends_give_the_same_run(name, sets):
     compiled = load_experiment(CONFIGS / f"{name}.yaml", sets).run()

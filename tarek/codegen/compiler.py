@@ -1,14 +1,17 @@
 """Compile generated C into a shared library, cached by content hash.
 
 ``shared_library(sources, name)`` writes the given C sources into ``<cache>/lib/<hash>/`` and
-compiles them with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``) at ``-O3``; the
-hash covers the sources, the flags and the compiler's version, so the same code is compiled
-once per machine and found again in a later process.
+compiles them with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``) at ``-O3`` for
+this processor (``-march=native``: AVX made the Panda filters' products 1.4x faster); the hash
+covers the sources, the flags, the compiler's version and the processor, so the same code is
+compiled once per machine and found again in a later process, and a cache folder shared with
+another kind of processor never hands it a library it cannot run.
 """
 
 from __future__ import annotations
 
 import os
+import platform
 import shutil
 import subprocess
 import time
@@ -20,7 +23,7 @@ from .cache import cached_entry, content_hash
 
 __all__ = ["c_compiler", "shared_library", "FLAGS"]
 
-FLAGS = ("-O3", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
+FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
 
 
 def c_compiler() -> str | None:
@@ -36,13 +39,23 @@ def _version(cc: str) -> str:
     return subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
 
 
+@cache
+def _processor() -> str:
+    """What -march=native compiles for: the machine, CPU model and feature flags."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+        return platform.machine() + "".join(sorted({line for line in lines if line.startswith(("model name", "flags"))}))
+    except OSError:
+        return platform.machine() + platform.processor()
+
+
 def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, float]:
     """Compile ``sources`` (file name -> C text) into ``<name>.so``; returns its path and the
     seconds spent compiling now (0.0 when it was cached)."""
     cc = c_compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
-    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, _version(cc)])
+    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, _version(cc), _processor()])
     spent = 0.0
 
     def build(folder: Path) -> None:

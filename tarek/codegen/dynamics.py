@@ -47,8 +47,8 @@ class Dynamics:
 
     @classmethod
     def of(cls, robot) -> "Dynamics":
-        """The functions of ``robot`` (a RobotModel or pin.Model), generated on first use."""
-        model = getattr(robot, "model", robot)
+        """The functions of a :class:`~tarek.model.RobotModel`, generated on first use."""
+        model = robot.model
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "model.bin"
             model.saveToBinary(str(path))

@@ -68,7 +68,7 @@ class ClosedLoop:
         gen = ca.CodeGenerator("loop.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
         gen.add(self.control)
         gen.add(self.plant_step)
-        return {"loop.c": gen.dump(), "loop.h": _header(gen), "driver.c": _DRIVER.read_text()}
+        return {"loop.c": _faster_dense_products(gen.dump()), "loop.h": _header(gen), "driver.c": _DRIVER.read_text()}
 
     # ------------------------------------------------------------------ running
     def run(self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False):
@@ -156,6 +156,35 @@ class ClosedLoop:
                                    np.ascontiguousarray(x, float) if self.state_size else x1, p, tau, x1, record):
             raise BuildError("the compiled control step failed")
         return tau, x1[: self.state_size], record
+
+
+_DENSE_PRODUCT = """void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
+    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
+  casadi_int i, j, k;
+  if (tr) {"""
+_DENSE_PRODUCT_FAST = """void casadi_mtimes_dense(const casadi_real* restrict x, casadi_int nrow_x, casadi_int ncol_x,
+    const casadi_real* restrict y, casadi_int ncol_y, casadi_real* restrict z, casadi_int tr) {
+  casadi_int i, j, k;
+  if (!tr) { /* tarek: column order (i, k, j), the same sum order for every entry of z */
+    for (i=0; i<ncol_y; ++i) {
+      for (k=0; k<ncol_x; ++k) {
+        casadi_real yk = y[k + i*ncol_x];
+        for (j=0; j<nrow_x; ++j) z[j + i*nrow_x] += x[j + k*nrow_x] * yk;
+      }
+    }
+    return;
+  }
+  if (tr) {"""
+
+
+def _faster_dense_products(code: str) -> str:
+    """CasADi's dense product runs its inner loop along a row of x with z re-stored at every
+    step (z may alias x and y for the compiler); for the Panda filters' 57 x 57 products that
+    loop was 80 % of a step. The same products in column order with ``restrict``: every entry
+    of z sums the same terms in the same order, so results are unchanged."""
+    if _DENSE_PRODUCT not in code:
+        return code
+    return code.replace(_DENSE_PRODUCT, _DENSE_PRODUCT_FAST)
 
 
 def _header(gen: ca.CodeGenerator) -> str:

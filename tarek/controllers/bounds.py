@@ -150,12 +150,12 @@ def smc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, la
     dm_max = np.zeros((n, n))
     dn_max = np.zeros(n)
     for q, v in zip(qs, vs):
-        M_hat = estimate._mass_matrix(q)
-        N_hat = estimate._inverse_dynamics(q, v, np.zeros(n))
+        M_hat = estimate.mass_matrix(q)
+        N_hat = estimate.nonlinear_effects(q, v)
         for m in models:
             mdot_max = np.maximum(mdot_max, np.abs(_mdot(m, q, v)))
-            dm_max = np.maximum(dm_max, np.abs(m._mass_matrix(q) - M_hat))
-            dn_max = np.maximum(dn_max, np.abs(m._inverse_dynamics(q, v, np.zeros(n)) - N_hat))
+            dm_max = np.maximum(dm_max, np.abs(m.mass_matrix(q) - M_hat))
+            dn_max = np.maximum(dn_max, np.abs(m.nonlinear_effects(q, v) - N_hat))
     dn_max = dn_max + _torque_bound(uncertainty, n)
     edot = 2.0 * n_layer
     w_max = dm_max @ region.a_max
@@ -170,7 +170,7 @@ def smc_required_rate(estimate: RobotModel, region: Region, gains: SMCGains, n_l
     ``rate T`` well below 2 (below 1: no overshoot of the zero-order-hold update), so the
     control rate in Hz should be at least this number."""
     qs, _ = region.samples()
-    m_inv = np.max([np.diag(np.linalg.inv(estimate._mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
+    m_inv = np.max([np.diag(np.linalg.inv(estimate.mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
     return (gains.Q / np.asarray(n_layer, float) + gains.P) * m_inv
 
 
@@ -239,15 +239,15 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
     F = np.zeros(n)
     D = _torque_bound(uncertainty, n)
     for q, v in zip(qs, vs):
-        M_hat = estimate._mass_matrix(q)
-        N_hat = estimate._inverse_dynamics(q, v, np.zeros(n))
+        M_hat = estimate.mass_matrix(q)
+        N_hat = estimate.nonlinear_effects(q, v)
         for m in models:
-            M_inv = np.linalg.inv(m._mass_matrix(q))
+            M_inv = np.linalg.inv(m.mass_matrix(q))
             A = M_inv @ M_hat
             d = np.diag(A)
             b_min, b_max = np.minimum(b_min, d), np.maximum(b_max, d)
             off = np.maximum(off, np.abs(A - np.diag(d)))
-            df = M_inv @ (m._inverse_dynamics(q, v, np.zeros(n)) - N_hat)
+            df = M_inv @ (m.nonlinear_effects(q, v) - N_hat)
             F = np.maximum(F, np.abs(df) + np.abs(M_inv) @ D)
     if np.any(b_min <= 0):
         raise ModelError("M^-1 M_hat has a non-positive diagonal entry: the uncertainty is too large for the SMFC")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import RobotModel
-from .base import Controller
+from .base import Controller, Tunable
 
 __all__ = ["PIDComputedTorque", "PIDState"]
 
@@ -33,6 +33,9 @@ class PIDState:
 class PIDComputedTorque(Controller):
     """PID computed torque on ``model`` with per-joint gains (1/s^2, 1/s, 1/s^3)."""
 
+    tunables = (Tunable("kp", "kp", "1/s2", "proportional gain"), Tunable("kd", "kd", "1/s", "derivative gain"),
+                Tunable("ki", "ki", "1/s3", "integral gain"))
+
     def __init__(self, model: RobotModel, kp, kd, ki, dt: float):
         self.model = model
         self.n = model.n
@@ -45,9 +48,6 @@ class PIDComputedTorque(Controller):
 
     def initial_state(self) -> PIDState:
         return PIDState(np.zeros(self.n))
-
-    def parameters(self) -> dict[str, np.ndarray]:
-        return {"kp": self.kp, "kd": self.kd, "ki": self.ki}
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         e = q_ref - q

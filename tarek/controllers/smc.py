@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..model import RobotModel
-from .base import Controller
+from .base import Controller, Tunable
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -31,6 +31,10 @@ class SlidingModeController(Controller):
     """SMC with boundary layer on ``model``; per-joint ``lam`` (1/s), ``n`` (rad/s), ``P`` (N m s/rad), ``Q`` (N m)."""
 
     signal_names = ("s",)
+    tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
+                Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),
+                Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
+                Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"))
 
     def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
         self.model = model
@@ -47,9 +51,6 @@ class SlidingModeController(Controller):
 
     def initial_state(self):
         return None
-
-    def parameters(self) -> dict[str, np.ndarray]:
-        return {"lambda": self.lam, "n": self.n_layer, "P": self.P, "Q": self.Q}
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         lam = p["lambda"]

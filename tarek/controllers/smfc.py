@@ -30,7 +30,7 @@ import numpy as np
 
 from .. import fuzzy
 from ..model import RobotModel
-from .base import Controller
+from .base import Controller, Tunable
 from .smc import saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
@@ -72,6 +72,11 @@ class SlidingModeFuzzyController(Controller):
     """SMFC on ``model``: per-joint ``lam`` (1/s), ``n`` and ``phi`` (rad/s), ``K`` (rad/s^2), ``G`` (1)."""
 
     signal_names = ("s",)
+    tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
+                Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),
+                Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)"),
+                Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
+                Tunable("G", "G", "1", "gain factor G (eq. 6.47)"))
 
     def __init__(self, model: RobotModel, lam, n_layer, phi, K, G, dt: float, table=None, u_max: float = 1.0, details: dict | None = None):
         self.model = model
@@ -100,10 +105,6 @@ class SlidingModeFuzzyController(Controller):
 
     def initial_state(self):
         return None
-
-    def parameters(self) -> dict[str, np.ndarray]:
-        values = {"lambda": self.lam, "n": self.n_layer, "phi": self.phi, "K_Fz_max": self.K, "G": self.G}
-        return values
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         lam, n_layer = p["lambda"], p["n"]

@@ -254,9 +254,15 @@ class ExtendedKalmanFilter:
             x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset))
         # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T
         x_pred = x + T * f + (0.5 * T * T) * ca.mtimes(F, f)
+        # Phi = I + E with E = FT (FT / 2) + FT, nonzero only in the 2n rows of q and v (dense)
+        # and on the diagonal of theta's rows (the sigma-modification's slope): Phi P Phi^T is
+        # computed as B = P + E P, B + B E^T, two products with a 2n x N dense block
         FT = F * T
-        Phi = ca.mtimes(FT, 0.5 * FT) + ca.DM.eye(N) + FT
-        P_pred = ca.mtimes(ca.mtimes(Phi, Pm), Phi.T)
+        E = ca.mtimes(FT, 0.5 * FT) + FT
+        top = ca.densify(E[: 2 * n, :])
+        bottom = E[2 * n :, :]
+        B = Pm + ca.vertcat(ca.mtimes(top, Pm), ca.mtimes(bottom, Pm))
+        P_pred = B + ca.horzcat(ca.mtimes(B, top.T), ca.mtimes(B, bottom.T))
         GQG = ca.mtimes(ca.mtimes(Minv, ca.diag(P["Q1"] * T)), Minv.T)
         P_pred = P_pred + ca.diagcat(ca.DM.zeros(n, n), GQG, ca.diag(P["Q2"] * T))
         # update with z = q + noise (Joseph form, symmetrized)

@@ -240,18 +240,8 @@ class PipelineSlave(_TarekSlave):
 
     def _tunables(self):
         controller = self.pipeline.controller
-        refresh = getattr(controller, "refresh", None)
-        specs = {
-            "PIDComputedTorque": [("kp", "1/s2", "proportional gain"), ("kd", "1/s", "derivative gain"), ("ki", "1/s3", "integral gain")],
-            "SlidingModeController": [("lam", "1/s", "sliding surface slope lambda"), ("n_layer", "rad/s", "boundary layer half-width n"),
-                                      ("P", "N.m.s/rad", "proportional gain P (eq. 4.49)"), ("Q", "N.m", "switching gain Q (eq. 4.51)")],
-            "SlidingModeFuzzyController": [("lam", "1/s", "sliding surface slope lambda"), ("n_layer", "rad/s", "phase-plane half-width n"),
-                                           ("phi", "rad/s", "boundary layer phi (eq. 6.31)"), ("K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
-                                           ("G", "1", "gain factor G (eq. 6.47)")],
-        }[type(controller).__name__]
-        names = {"lam": "lambda", "n_layer": "n", "K": "K_Fz_max"}
-        for attribute, unit, what in specs:
-            self._parameter(names.get(attribute, attribute), getattr(controller, attribute), unit, what, on_change=refresh)
+        for t in controller.tunables:
+            self._parameter(t.name, getattr(controller, t.attribute), t.unit, t.description, on_change=controller.refresh)
         ekf = self.pipeline.estimator
         if ekf is not None:
             self._parameter("R", ekf.R, "rad2", "EKF measurement noise variance", on_change=ekf.refresh)
