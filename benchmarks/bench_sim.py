@@ -5,7 +5,7 @@ Usage: python benchmarks/bench_sim.py [--repeat N] [--backend compiled|vm]
 RTF = simulated seconds / wall seconds of the control loop (building the experiment,
 writing outputs and start-up are excluded); us/step = loop wall time / control steps
 (each step: measurement, pipeline step, and all plant RK4 sub-steps of one period).
-The best of N repeats is reported. build s = code generation plus C compilation of the
+The best of N (default 5) repeats is reported. build s = code generation plus C compilation of the
 first repeat (0 when the library was cached: clear ``$TAREK_CACHE_DIR/lib`` to measure a new
 build); start s = generating the loop's CasADi functions again and loading the cached library
 (what a run adds to building the experiment once the library exists).
@@ -49,7 +49,7 @@ def measure(config: str, overrides: list[str], repeat: int) -> tuple[float, floa
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--backend", choices=["compiled", "vm"], default="compiled")
     args = parser.parse_args()
     print(f"{'config':<23} {'rates':<36} {'RTF':>8} {'us/step':>9} {'steps':>7} {'build s':>8} {'start s':>8}")
