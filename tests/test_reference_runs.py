@@ -95,3 +95,25 @@ def test_a_diverging_compiled_run_stops_with_the_message_and_keeps_its_rows():
     assert result.status.startswith("diverged at t = ") and "exceeds the limit of 5 deg" in result.status
     last = np.rad2deg(np.abs(result.q[-1] - result.q_ref[-1]))
     assert last.max() > 5 and np.all(np.rad2deg(np.abs(result.q[:-1] - result.q_ref[:-1])) <= 5)
+
+
+def test_without_a_c_compiler_the_run_falls_back_to_the_vm_with_a_notice(monkeypatch, capsys):
+    import tarek.codegen.loop as loop
+
+    monkeypatch.setattr(loop, "c_compiler", lambda: None)
+    result = load_experiment(CONFIGS / "ch7_pid_test1.yaml", ["duration=0.05"]).run()
+    assert result.backend == "vm" and result.status == "ok"
+    assert "no C compiler found" in capsys.readouterr().err
+
+
+def test_values_a_sweep_varies_are_runtime_parameters_of_one_build():
+    """Gains, the controller model's masses, the plant's payload, the trajectory's numbers, the
+    torque limit and the noise seed change the run but not the generated code (no new build)."""
+    base = ["duration=0.2", "controller.torque_limit_nm=30", "measurement.position_noise_deg=0.001",
+            "events=[{type: payload, link: link2, mass_kg: 1.0, start_s: 0.05}]"]
+    first = load_experiment(CONFIGS / "ch7_pid_test1.yaml", base).run()
+    varied = load_experiment(CONFIGS / "ch7_pid_test1.yaml", [
+        *base, "controller.kp=150", "controller_model.link_masses_kg={link2: 2.2}", "events.0.mass_kg=2.0",
+        "trajectory.center_deg=10", "controller.torque_limit_nm=25", "seed=3"]).run()
+    assert varied.build_time_s == 0.0
+    assert np.abs(varied.q - first.q).max() > 1e-3

@@ -14,6 +14,7 @@ import os
 import platform
 import shutil
 import subprocess
+import sys
 import time
 from functools import cache
 from pathlib import Path
@@ -60,6 +61,8 @@ def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, f
 
     def build(folder: Path) -> None:
         nonlocal spent
+        print(f"tarek: compiling the generated {name} ({sum(map(len, sources.values())) // 1024} KB of C; "
+              "cached afterwards) ...", file=sys.stderr, flush=True)
         start = time.perf_counter()
         for file, text in sources.items():
             (folder / file).write_text(text)
