@@ -1,11 +1,11 @@
-"""Speed of the extended Kalman filter and of the TAREK loop.
+"""Speed of the TAREK pipeline stepped from Python: one ``Pipeline.step`` call per sample.
 
 Usage: python benchmarks/bench_ekf.py [--repeat N]
 
-The Python filter (what Pipeline.step and the pythonfmu FMUs run; `tarek run` executes the
-generated one, see bench_sim.py). EKF step = predict over one control period + measurement
-update, timed on a recorded
-run (best of N); RTF = simulated seconds per wall second of the whole closed loop.
+``Pipeline.step`` is one call of the generated step (filter predict + update, controller,
+saturation), as the FMU and a user's own loop make it; timed over the measurements of a
+recorded run (best of N), against the same step inside the compiled closed loop
+(``tarek run``; its µs per control step include the plant's RK4 sub-steps).
 """
 
 from __future__ import annotations
@@ -15,45 +15,33 @@ import time
 
 from tarek.experiment import load_experiment
 
-
-CASES = [
-    ("ch9_tarek", "ch9_tarek", []),
-    ("panda_tarek", "panda_tarek", []),
-    ("panda_tarek_consistent", "panda_tarek_consistent", []),
-]
+CASES = ["ch9_tarek", "panda_tarek", "panda_tarek_consistent"]
 
 
-def ekf_step_us(config: str, overrides: list[str], repeat: int, steps: int = 3000) -> tuple[float, int]:
-    rate = load_experiment(config, overrides).config.control_rate_hz
-    experiment = load_experiment(config, [*overrides, f"duration={steps / rate}"])
+def step_us(config: str, repeat: int, steps: int = 3000) -> tuple[float, float, int]:
+    rate = load_experiment(config).config.control_rate_hz
+    experiment = load_experiment(config, [f"duration={steps / rate}"])
     result = experiment.run()
-    ekf = experiment.pipeline.estimator
+    pipeline = experiment.pipeline
     best = float("inf")
     for _ in range(repeat):
-        state = ekf.initial_state(result.q_meas[0])
+        pipeline.reset()
         start = time.perf_counter()
-        for k in range(1, result.steps):
-            ekf.step(state, result.q_meas[k], result.tau[k - 1])
-        best = min(best, (time.perf_counter() - start) / (result.steps - 1))
-    return 1e6 * best, state.x.size
-
-
-def rtf(config: str, overrides: list[str], repeat: int) -> float:
-    best = 0.0
-    for _ in range(repeat):
-        experiment = load_experiment(config, overrides)
-        result = experiment.run()
-        best = max(best, experiment.config.duration / result.wall_time_s)
-    return best
+        for k in range(result.steps):
+            pipeline.step(result.t[k], result.q_meas[k], None)
+        best = min(best, (time.perf_counter() - start) / result.steps)
+    loop = result.wall_time_s / result.steps
+    return 1e6 * best, 1e6 * loop, pipeline.estimator.state_size
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-    for label, config, overrides in CASES:
-        us, size = ekf_step_us(config, overrides, args.repeat)
-        print(f"{label:<23} EKF step ({size} states): {us:7.1f} us   closed loop RTF: {rtf(config, overrides, args.repeat):5.2f}")
+    print(f"{'config':<23} {'Pipeline.step us':>17} {'in the loop us':>15}")
+    for config in CASES:
+        step, loop, _ = step_us(config, args.repeat)
+        print(f"{config:<23} {step:>17.1f} {loop:>15.1f}", flush=True)
 
 
 if __name__ == "__main__":

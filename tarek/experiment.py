@@ -98,12 +98,12 @@ def build(config: ExperimentConfig, file: Path) -> Experiment:
     estimator = None
     if c.estimator is not None:
         estimator = _estimator(c.estimator, controller_model, dt, file)
-        estimator.set_parameters(estimator.theta0)
-        controller_model = estimator.model  # shared: theta_hat is applied once per step, for both
+        controller_model = estimator.model  # the filter's model, at theta_0: the controller's gains are designed on it
     controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
     limit = c.controller.torque_limit_nm
-    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file), estimator)
-    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file))
+    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file),
+                        estimator, c.backend)
+    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file), backend=c.backend)
     return Experiment(c, file, plant_model, controller_model, pipeline, plant)
 
 

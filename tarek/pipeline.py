@@ -1,22 +1,21 @@
 """The pipeline: everything between a measurement and a torque, in one fixed step order.
 
-``Pipeline.step`` is the unit the simulator runs and the FMU exports:
-
     measure (given) -> estimate -> reference -> control -> saturate
 
-and the caller holds the torque (zero-order hold) while it advances the plant.
-Without an estimator the controller sees the measured positions and velocities; with
-one it sees the estimates, and its model is set from the estimated parameters at
-every step. The running state (controller integrators, the estimator's mean and
-covariance, the held torque) is one object, :class:`PipelineState`, that can be
-copied and restored.
+and the caller holds the torque (zero-order hold) while it advances the plant. Without an
+estimator the controller sees the measured positions and velocities; with one it sees the
+estimates, and its model's inertias follow the estimated parameters (TAREK, eq. 9.14 and
+Figure 9.1). The step is written once, as CasADi expressions (:attr:`Pipeline.control_function`,
+assembled from the blocks' own symbolic laws), and runs as generated code: the whole closed
+loop of :func:`tarek.simulate.simulate` in one call, or one :meth:`Pipeline.step` per call for a
+caller that steps it from Python (the FMU). The running state (controller integrators, the
+filter's mean and covariance, the held torque) is one flat vector, :attr:`Pipeline.state`, that
+can be copied and restored; the numbers a user may tune are :attr:`Pipeline.parameters`.
 """
 
 from __future__ import annotations
 
-import copy
-from dataclasses import dataclass
-from typing import Any
+from functools import cached_property
 
 import numpy as np
 
@@ -24,20 +23,10 @@ from .controllers.base import Controller
 from .errors import ModelError
 from .trajectories import JointTrajectory
 
-__all__ = ["Pipeline", "PipelineState", "ESTIMATOR_SIGNALS"]
+__all__ = ["Pipeline", "ESTIMATOR_SIGNALS"]
 
 #: Extra signals of a pipeline with an estimator (theta_hat has p values, nis one).
 ESTIMATOR_SIGNALS = ("q_hat", "v_hat", "theta_hat", "nis")
-
-
-@dataclass
-class PipelineState:
-    """The whole running state: controller state, estimator state (EKF mean and covariance,
-    ``None`` before the first measurement) and the torque held since the last step."""
-
-    controller: Any
-    estimator: Any = None
-    last_tau: np.ndarray | None = None
 
 
 class Pipeline:
@@ -49,11 +38,13 @@ class Pipeline:
     trajectory: the desired motion, used when ``step`` is not given a reference.
     torque_limit: symmetric limits per joint (N m) or ``None``.
     estimator: an :class:`~tarek.estimation.ExtendedKalmanFilter`; the controller then sees its
-        estimates q_hat, v_hat, and its model is rebuilt from theta_hat at every step (TAREK,
-        eq. 9.14 and Figure 9.1). The measured velocity is not used.
+        estimates q_hat, v_hat and a model with the estimated inertial parameters. The measured
+        velocity is not used.
+    backend: ``compiled`` (generated C) or ``vm`` (CasADi's virtual machine) for :meth:`step`.
     """
 
-    def __init__(self, controller: Controller, trajectory: JointTrajectory, torque_limit=None, estimator=None):
+    def __init__(self, controller: Controller, trajectory: JointTrajectory, torque_limit=None, estimator=None,
+                 backend: str = "compiled"):
         if trajectory.n != controller.n:
             raise ModelError(f"trajectory has {trajectory.n} joints, controller {controller.n}")
         self.controller = controller
@@ -62,20 +53,20 @@ class Pipeline:
         self.dt = controller.dt
         self.torque_limit = None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
         self.estimator = estimator
-        if estimator is not None:
-            if estimator.dt != self.dt:
-                raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
-            estimator.warm_up()  # compile/load its kernels here, not in the first step (an FMU's first doStep)
-        # the controller's own dict of its signals (filled by its torque()), or a new one
-        self.signals: dict[str, np.ndarray] = controller.signals if controller.signal_names else {}
+        if estimator is not None and estimator.dt != self.dt:
+            raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
+        self.backend = backend
+        self.parameters = self.parameter_layout()
+        self.signals: dict[str, np.ndarray] = {}
+        self._step = None
         self.reset()
 
+    # ------------------------------------------------------------------ layout
     @property
     def signal_names(self) -> tuple[str, ...]:
         names = self.controller.signal_names
         return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
 
-    # ------------------------------------------------------------------ compiled form
     @property
     def signal_widths(self) -> dict[str, int]:
         """Values per recorded signal (n per joint signal; theta_hat p, nis 1)."""
@@ -86,8 +77,8 @@ class Pipeline:
 
     @property
     def state_size(self) -> int:
-        """The flat running state of :meth:`symbolic_function`: the estimator's (with an estimator:
-        its state and the held torque) then the controller's."""
+        """The flat running state: the estimator's (with an estimator: its state and the held
+        torque) then the controller's."""
         extra = 0 if self.estimator is None else self.estimator.state_size + self.n
         return extra + self.controller.state_size
 
@@ -96,10 +87,10 @@ class Pipeline:
         return np.concatenate([np.zeros(extra), self.controller.initial_state_vector()])
 
     def parameter_layout(self):
-        """The runtime parameters of :meth:`symbolic_function`: the controller's gains, the
-        estimator's noise, prior and bounds, the controller model's inertial parameters
-        ``pi_hat`` (10 per body; with an estimator they follow from theta_hat instead) and
-        friction, the trajectory's numbers and the torque limit."""
+        """The runtime parameters of :attr:`control_function`, from the blocks' current values:
+        the controller's tunables, the estimator's noise, prior and bounds, the controller
+        model's inertial parameters ``pi_hat`` (10 per body; with an estimator they follow from
+        theta_hat instead) and friction, the trajectory's numbers and the torque limit."""
         from .codegen.parameters import ParameterLayout
 
         model = self.controller.model
@@ -113,25 +104,34 @@ class Pipeline:
             values["torque_limit"] = self.torque_limit
         return ParameterLayout(values)
 
-    def symbolic_function(self, layout):
-        """``control(t, q_meas, v_meas, x, p) -> (tau, x_next, record)`` as a CasADi Function:
-        estimate, reference, control law and saturation of one step (the order of :meth:`step`);
+    def set_parameter(self, name: str, values) -> None:
+        """Change one runtime parameter (a gain, the filter's noise, ...) for the next steps and runs."""
+        self.parameters.set(name, values)
+
+    # ------------------------------------------------------------------ the law
+    @cached_property
+    def control_function(self):
+        """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)`` as a CasADi
+        Function: estimate, reference, control law and saturation of one step. ``reference`` =
+        (use, q_ref, v_ref, a_ref): ``use`` nonzero takes it instead of the trajectory at t;
         ``record`` is q_ref, v_ref, tau and the signals (``signal_names`` order)."""
         import casadi as ca
 
         from .codegen.dynamics import Dynamics
 
-        n, c, ekf = self.n, self.controller, self.estimator
+        n, c, ekf, layout = self.n, self.controller, self.estimator, self.parameters
         dyn = Dynamics.of(c.model)
         sym = c.symbol_type if ekf is None or ekf.symbol_type is ca.SX else ca.MX
         t, q_meas, v_meas = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
-        x, p = sym.sym("x", self.state_size), sym.sym("p", layout.size)
+        x, p, given = sym.sym("x", self.state_size), sym.sym("p", layout.size), sym.sym("reference", 3 * n + 1)
         P = layout.symbols(p)
-        q_ref, v_ref, a_ref = self.trajectory.symbolic(t, P["trajectory"])
+        use = given[0]
+        q_ref, v_ref, a_ref = (ca.if_else(use, given[1 + k * n : 1 + (k + 1) * n], value)
+                               for k, value in enumerate(self.trajectory.symbolic(t, P["trajectory"])))
         viscous, coulomb = P["viscous_hat"], P["coulomb_hat"]
         signals: dict = {}
         if ekf is None:
-            q, v, pi, x_c, head = q_meas, v_meas, P["pi_hat"], x, []
+            q, v, pi, x_c = q_meas, v_meas, P["pi_hat"], x
         else:
             E = ekf.state_size
             x_e, q, v, theta, nis = ekf.symbolic_step(P, x[:E], q_meas, x[E : E + n], dyn.aba_pi,
@@ -144,65 +144,49 @@ class Pipeline:
 
         tau, x_c_next, law_signals = c.symbolic(P, x_c, q, v, q_ref, v_ref, a_ref, inverse_dynamics)
         signals.update(law_signals)
-        if self.torque_limit is not None:  # np.clip: NaN stays NaN
+        if self.torque_limit is not None:  # as np.clip: NaN stays NaN
             limit = P["torque_limit"]
             tau = ca.if_else(tau > limit, limit, ca.if_else(tau < -limit, -limit, tau))
         x_next = x_c_next if ekf is None else ca.vertcat(x_e, tau, x_c_next)
         record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in self.signal_names))
-        return ca.Function("control", [t, q_meas, v_meas, x, p], [tau, x_next, record],
-                           ["t", "q_meas", "v_meas", "x", "p"], ["tau", "x_next", "record"])
+        return ca.Function("control", [t, q_meas, v_meas, x, p, given], [tau, x_next, record],
+                           ["t", "q_meas", "v_meas", "x", "p", "reference"], ["tau", "x_next", "record"])
 
+    # ------------------------------------------------------------------ stepping from Python
     def reset(self) -> None:
-        self.state = PipelineState(self.controller.initial_state(), None, np.zeros(self.n))
-        if self.estimator is not None:
-            self._set_parameters(self.estimator.theta0)
+        self.state = self.initial_state_vector()
 
-    def get_state(self) -> PipelineState:
-        """A deep copy of the running state."""
-        return copy.deepcopy(self.state)
+    def get_state(self) -> np.ndarray:
+        """A copy of the running state (flat vector)."""
+        return self.state.copy()
 
-    def set_state(self, state: PipelineState) -> None:
+    def set_state(self, state: np.ndarray) -> None:
         """Restore a state from :meth:`get_state` (copied, so it can be restored again)."""
-        self.state = copy.deepcopy(state)
+        state = np.asarray(state, dtype=float)
+        if state.shape != (self.state_size,):
+            raise ModelError(f"a pipeline state has {self.state_size} values, got {state.size}")
+        self.state = state.copy()
 
-    def step(self, t: float, q_meas: np.ndarray, v_meas: np.ndarray, reference=None) -> np.ndarray:
-        """One control sample at time ``t`` (s): the torque to hold until the next sample.
+    def step(self, t: float, q_meas: np.ndarray, v_meas: np.ndarray | None, reference=None) -> np.ndarray:
+        """One control sample at time ``t`` (s): the torque to hold until the next sample, by one
+        call of the generated step. ``reference`` is ``(q_ref, v_ref, a_ref)``; when ``None`` the
+        pipeline's own trajectory is evaluated at ``t``. ``v_meas`` is not used with an estimator
+        (may be ``None``). The signals of the step are in :attr:`signals` afterwards."""
+        if self._step is None:
+            from .codegen.loop import PipelineStep
 
-        ``reference`` is ``(q_ref, v_ref, a_ref)``; when ``None`` the pipeline's own
-        trajectory is evaluated at ``t``.
-        """
-        state = self.state
-        if self.estimator is None:
-            q, v = q_meas, v_meas
-        else:
-            q, v = self._estimate(state, q_meas)
-        q_ref, v_ref, a_ref = self.trajectory(t) if reference is None else reference
-        tau = self.controller.torque(state.controller, q, v, q_ref, v_ref, a_ref)
-        if self.torque_limit is not None:
-            tau = np.clip(tau, -self.torque_limit, self.torque_limit)
-        state.last_tau = tau
-        return tau
-
-    def _set_parameters(self, theta: np.ndarray) -> None:
-        """The controller's model takes theta; when it is the estimator's own model (as an
-        experiment builds it), the estimator's next prediction then needs no update of its own."""
-        ekf = self.estimator
-        if self.controller.model is ekf.model:
-            ekf.set_parameters(theta)
-        else:
-            ekf.param.apply(self.controller.model, theta)
-
-    def _estimate(self, state: PipelineState, z: np.ndarray):
-        ekf = self.estimator
-        if state.estimator is None:
-            state.estimator = ekf.initial_state(z)
-        else:
-            ekf.step(state.estimator, z, state.last_tau)
-        x = state.estimator.x
+            self._step = PipelineStep(self.control_function, self.backend)
         n = self.n
-        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        self._set_parameters(theta)
-        signals = self.signals
-        signals["q_hat"], signals["v_hat"], signals["theta_hat"] = q, v, theta
-        signals["nis"] = np.array([state.estimator.nis])
-        return q, v
+        given = np.zeros(3 * n + 1)
+        if reference is not None:
+            given[0] = 1.0
+            given[1:] = np.concatenate([np.asarray(r, float).ravel() for r in reference])
+        q_meas = np.ascontiguousarray(q_meas, dtype=float)
+        v_meas = np.zeros(n) if v_meas is None else np.ascontiguousarray(v_meas, dtype=float)
+        tau, self.state, record = self._step(float(t), q_meas, v_meas, self.state, self.parameters.vector(), given)
+        k, signals = 3 * n, {}
+        for name, width in self.signal_widths.items():
+            signals[name] = record[k : k + width]
+            k += width
+        self.signals = signals
+        return tau

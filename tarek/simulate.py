@@ -25,7 +25,7 @@ import numpy as np
 from .model import RobotModel
 from .pipeline import Pipeline
 
-__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4", "rk4_coefficients"]
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4"]
 
 
 @dataclass(frozen=True)
@@ -51,13 +51,17 @@ class DisturbanceEvent:
 class Plant:
     """The exact model integrated by fixed-step RK4 (``h`` s), with payload and disturbance events.
 
-    Event times are rounded to the nearest plant step.
+    Event times are rounded to the nearest plant step. The step is written once, as CasADi
+    expressions (:meth:`step_function`), and runs as generated code: inside the closed loop, or
+    over an interval by :meth:`advance` (the plant FMU).
     """
 
-    def __init__(self, robot: RobotModel, h: float, payloads: Sequence[PayloadEvent] = (), disturbances: Sequence[DisturbanceEvent] = ()):
+    def __init__(self, robot: RobotModel, h: float, payloads: Sequence[PayloadEvent] = (), disturbances: Sequence[DisturbanceEvent] = (),
+                 backend: str = "compiled"):
         self.robot = robot
         self.h = float(h)
         self.n = robot.n
+        self.backend = backend
         self._payloads = list(payloads)
         self._disturbances = list(disturbances)
         # every time the plant changes, as a plant-step index
@@ -67,8 +71,7 @@ class Plant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
-        self._coefficients = rk4_coefficients(self.h, self.n)
-        self._variants: dict[tuple, RobotModel] = {}
+        self._advance = None
 
     def _index(self, t: float) -> int:
         return int(round(t / self.h))
@@ -78,22 +81,17 @@ class Plant:
 
     def segment(self, step: int) -> tuple[RobotModel, np.ndarray | None]:
         """The model and disturbance torque in force at plant step ``step``."""
-        active = tuple(i for i, e in enumerate(self._payloads) if self._active(e, step))
-        model = self._variants.get(active)
-        if model is None:
-            model = self.robot
-            for i in active:
-                e = self._payloads[i]
+        model = self.robot
+        for e in self._payloads:
+            if self._active(e, step):
                 model = model.with_payload(e.link, e.mass, e.position)
-            self._variants[active] = model
         disturbance = None
         for e in self._disturbances:
             if self._active(e, step):
                 disturbance = np.asarray(e.torque, float) + (0.0 if disturbance is None else disturbance)
         return model, disturbance
 
-    # ------------------------------------------------------------------ compiled form
-    def symbolic_function(self):
+    def step_function(self):
         """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
         the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
         and ``fp`` = (viscous (n), coulomb (n), h)."""
@@ -113,8 +111,8 @@ class Plant:
         q1, v1 = rk4(acceleration, q, v, tau, coefficients, 1)
         return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
 
-    def symbolic_parameters(self) -> np.ndarray:
-        """``fp`` of :meth:`symbolic_function`: friction and the step size."""
+    def step_parameters(self) -> np.ndarray:
+        """``fp`` of :meth:`step_function`: friction and the step size."""
         return np.concatenate([self.robot.viscous, self.robot.coulomb, [self.h]])
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -129,35 +127,22 @@ class Plant:
         return starts, np.array(pis), np.array(disturbances)
 
     def advance(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int):
-        """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau``."""
-        end = first_step + steps
-        if not self._payloads and not self._disturbances:  # one model, no disturbance
-            return rk4(self.robot._forward_dynamics, q, v, tau, self._coefficients, steps)
-        step = first_step
-        while step < end:
-            following = [c for c in self.change_steps if c > step]
-            stop = min(end, following[0]) if following else end
-            model, disturbance = self.segment(step)
-            applied = tau if disturbance is None else tau + disturbance
-            q, v = rk4(model._forward_dynamics, q, v, applied, self._coefficients, stop - step)
-            step = stop
-        return q, v
+        """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau`` (new arrays)."""
+        if self._advance is None:
+            from .codegen.loop import PlantStep
 
-
-def rk4_coefficients(h: float, n: int) -> tuple[np.ndarray, ...]:
-    """The step-size factors of :func:`rk4` as length-``n`` vectors (NumPy multiplies two small
-    arrays about twice as fast as an array by a Python float)."""
-    return tuple(np.full(n, x) for x in (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0))
+            self._advance = PlantStep(self, self.backend)
+        return self._advance(q, v, tau, first_step, steps)
 
 
 def rk4(acceleration, q, v, tau, coefficients, steps):
     """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau).
 
-    ``coefficients`` come from :func:`rk4_coefficients`. The textbook stages with the
+    ``coefficients`` = (h/2, h, h/6, h^2/4, h^2/2, h^2/6). The textbook stages with the
     position stages written out for q' = v: q + h/2 v,  q + h/2 v + h^2/4 a1,
     q + h v + h^2/2 a2, and the update q + h v + h^2/6 (a1 + a2 + a3),
-    v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme with fewer array operations
-    (this loop is the simulator's hot path)."""
+    v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme with fewer operations. Works on NumPy
+    arrays and on CasADi expressions (the plant's generated step)."""
     h2, h1, h6, hh4, hh2, hh6 = coefficients
     for _ in range(steps):
         qa = q + h2 * v
@@ -234,7 +219,6 @@ def simulate(
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
     rows_q, rows_v, rows_tau, rows_qm, rows_vm = rows.values()
-    live = pipeline.signals
     recorded = [(name, []) for name in pipeline.signal_names]
     references = list(zip(q_ref, v_ref, a_ref))  # row views made once, not per step
     times = t.tolist()
@@ -250,6 +234,7 @@ def simulate(
         rows_tau.append(tau)
         rows_qm.append(q_meas)
         rows_vm.append(v_meas)
+        live = pipeline.signals
         for name, values in recorded:
             values.append(live[name])
         status = _check(times[k], q, v, tau, references[k][0], max_position_error)

@@ -1,7 +1,9 @@
 """Extended Kalman filter and the TAREK pipeline (chapters VIII-IX).
 
-Tolerances: Jacobians against central differences (h = 1e-6) to 1e-6 relative to the
-block's scale; parametrized models reproduce their base parameters to 1e-12; with the
+The filter runs as generated code (CasADi): its Jacobian (automatic differentiation of the
+generated ABA) is checked against central differences (h = 1e-6, 1e-6 relative to the block's
+scale) and against Pinocchio's own derivatives (ABA derivatives, regressor; 1e-9); parametrized
+models reproduce their base parameters to 1e-12; with the
 true parameters the TAREK loop matches the SMFC on true states to 2e-3 deg; on the
 exciting trajectory p1..p4 converge to within 5e-3 kg m^2; P stays symmetric positive
 definite; the sigma-modification pulls theta back to its bounds; save/restore replays
@@ -11,10 +13,12 @@ bit for bit.
 import numpy as np
 import pytest
 
+import pinocchio as pin
+
 from tarek.base_parameters import base_parameters
+from tarek.codegen.dynamics import Dynamics
 from tarek.estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
 from tarek.experiment import load_experiment
-
 
 
 def _ekf(robot, param, **kw):
@@ -23,8 +27,22 @@ def _ekf(robot, param, **kw):
     return ExtendedKalmanFilter(robot, param, param.theta0, **args)
 
 
-def _fd_jacobian(ekf, x, u, h=1e-6):
-    return np.column_stack([(ekf.f(x + h * e, u) - ekf.f(x - h * e, u)) / (2 * h) for e in np.eye(x.size)])
+def _linearization(ekf):
+    """(x, u) -> (f, F, M^-1) of the filter's generated linearization, evaluated numerically."""
+    function = ekf.linearization_function(Dynamics.of(ekf.model).aba_pi, ekf.param.symbolic_standard)
+    zeros = np.zeros(ekf.p)
+    low = zeros if ekf.theta_min is None else ekf.theta_min
+    high = zeros if ekf.theta_max is None else ekf.theta_max
+
+    def evaluate(x, u):
+        f, F, Minv = function(x, u, ekf.model.viscous, ekf.model.coulomb, ekf.alpha, low, high)
+        return np.array(f).ravel(), np.array(F), np.array(Minv)
+
+    return evaluate
+
+
+def _fd_jacobian(linearize, x, u, h=1e-6):
+    return np.column_stack([(linearize(x + h * e, u)[0] - linearize(x - h * e, u)[0]) / (2 * h) for e in np.eye(x.size)])
 
 
 def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
@@ -53,6 +71,7 @@ def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda)
     else:
         robot, param = panda, LogCholeskyParametrization.of(panda, "panda_joint6")
     ekf = _ekf(robot, param)
+    linearize = _linearization(ekf)
     n = robot.n
     for _ in range(3):
         q, v = rng.uniform(-1, 1, n), rng.normal(0, 1, n)
@@ -61,21 +80,30 @@ def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda)
         else:
             theta = param.theta0 * (1 + 0.05 * rng.normal(size=param.p))
         x, u = np.concatenate([q, v, theta]), rng.normal(0, 2, n)
-        F, Minv = ekf.jacobian(x, u)
-        _assert_blocks_close(F, _fd_jacobian(ekf, x, u), n)
-        ekf.set_parameters(theta)
-        assert np.allclose(Minv, np.linalg.inv(ekf.model.mass_matrix(q)), rtol=1e-9)
+        f, F, Minv = linearize(x, u)
+        _assert_blocks_close(F, _fd_jacobian(linearize, x, u), n)
+        # Pinocchio's own derivatives on the model set to theta (independent of CasADi's AD)
+        model = param.model(robot, theta)
+        tau = u - model.viscous * v - model.coulomb * np.sign(v)
+        da_dq, da_dv, M_inv = pin.computeABADerivatives(model.model, model.data, q, v, tau)
+        a = model.data.ddq.copy()
+        Y = pin.computeJointTorqueRegressor(model.model, model.data, q, v, a)
+        expected = np.hstack([da_dq, da_dv - M_inv * model.viscous, -M_inv @ Y @ param.jacobian(theta)])
+        np.testing.assert_allclose(F[n : 2 * n], expected, rtol=0, atol=1e-9 * max(1.0, np.abs(expected).max()))
+        np.testing.assert_allclose(f[n : 2 * n], a, rtol=0, atol=1e-9 * max(1.0, np.abs(a).max()))
+        assert np.allclose(Minv, np.linalg.inv(model.mass_matrix(q)), rtol=1e-9)
 
 
 def test_sigma_modification_and_its_jacobian(planar):
     param = Parametrization.planar(planar)
     ekf = _ekf(planar, param, theta_min=[0.2, 0.05, 0.05, -0.01], theta_max=[0.3, 0.1, 0.1, 0.01], alpha=50.0)
+    linearize = _linearization(ekf)
     theta = np.array([0.35, 0.02, 0.07, 0.0])  # above, below, inside, inside
-    s, d = ekf.sigma(theta)
-    assert np.allclose(s, [-50 * 0.05, -50 * (0.02 - 0.05), 0, 0]) and np.allclose(d, [-50, -50, 0, 0])
     x, u = np.concatenate([[0.2, 0.4], [0.1, -0.3], theta]), np.array([0.1, 0.05])
-    F, _ = ekf.jacobian(x, u)
-    _assert_blocks_close(F, _fd_jacobian(ekf, x, u), 2)
+    f, F, _ = linearize(x, u)
+    assert np.allclose(f[4:], [-50 * 0.05, -50 * (0.02 - 0.05), 0, 0])
+    assert np.allclose(np.diag(F[4:, 4:]), [-50, -50, 0, 0])
+    _assert_blocks_close(F, _fd_jacobian(linearize, x, u), 2)
 
 
 @pytest.mark.parametrize("name, make", [("planar", lambda r: Parametrization.planar(r)),
@@ -169,19 +197,23 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
 
 
 def test_covariance_stays_symmetric_positive_definite():
-    """Replay a noisy ch9 run (6.28 s, 62800 updates) through a fresh filter and check P."""
+    """Replay a noisy ch9 run (6.28 s, 62800 updates) through Pipeline.step (the same generated
+    step, one call each) and check P in its state; the replay equals the run bit for bit."""
     experiment = load_experiment("ch9_tarek_noise")
     result = experiment.run()
-    ekf = experiment.pipeline.estimator
-    state = ekf.initial_state(result.q_meas[0])
+    pipeline, ekf = experiment.pipeline, experiment.pipeline.estimator
+    N = 2 * ekf.n + ekf.p
     worst = np.inf
-    for k in range(1, result.steps):
-        ekf.step(state, result.q_meas[k], result.tau[k - 1])
+    for k in range(result.steps):
+        tau = pipeline.step(result.t[k], result.q_meas[k], None)
         if k % 2000 == 0 or k == result.steps - 1:
-            assert np.array_equal(state.P, state.P.T)
-            worst = min(worst, np.linalg.eigvalsh(state.P).min())
+            P = pipeline.state[1 + N : 1 + N + N * N].reshape(N, N, order="F")
+            assert np.array_equal(P, P.T)
+            worst = min(worst, np.linalg.eigvalsh(P).min())
     assert worst > 0
-    assert np.allclose(state.x, np.concatenate([result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]))
+    assert np.array_equal(tau, result.tau[-1])
+    assert np.array_equal(pipeline.state[1 : 1 + N], np.concatenate(
+        [result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]))
 
 
 def test_sigma_modification_pulls_parameters_to_their_bounds():
@@ -203,16 +235,17 @@ def test_pipeline_state_with_estimator_replays_bit_for_bit():
         pipeline.step(k * 1e-4, z[k], None)
     saved = pipeline.get_state()
     first = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
-    theta_first = pipeline.state.estimator.x.copy()
+    state_first = pipeline.get_state()
     pipeline.set_state(saved)
     second = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
     assert all(np.array_equal(a, b) for a, b in zip(first, second))
-    assert np.array_equal(theta_first, pipeline.state.estimator.x)
+    assert np.array_equal(state_first, pipeline.state)
 
 
 def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_run():
-    """An experiment shares one model between EKF and controller (theta applied once per step);
-    a pipeline whose controller keeps its own copy must give the very same torques."""
+    """An experiment shares one model between EKF and controller; a pipeline whose controller
+    keeps its own copy must give the very same torques (the generated law takes the inertias
+    from theta_hat either way)."""
     from tarek.pipeline import Pipeline
 
     shared = load_experiment("ch9_tarek", ["duration=0.05"])
@@ -224,55 +257,6 @@ def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_ru
     a, b = shared.run(), separate.run(pipeline=pipeline)
     assert np.array_equal(a.tau, b.tau) and np.array_equal(a.signals["theta_hat"], b.signals["theta_hat"])
     assert not np.array_equal(a.signals["theta_hat"][0], a.signals["theta_hat"][-1])  # theta_hat moved
-
-
-@pytest.mark.parametrize("n, p", [(2, 4), (7, 43)])  # loops (8 states) and BLAS (57 states)
-def test_compiled_kernels_equal_the_numpy_formulas(n, p):
-    """kalman.propagate / correct / linearization against the textbook NumPy expressions
-    (np.linalg.inv, full Joseph form), to 1e-12 relative to each result's scale."""
-    from tarek.estimation import kalman
-
-    rng = np.random.default_rng(7)
-    N, T = 2 * n + p, 1e-3
-    A = rng.standard_normal((N, N))
-    P = A @ A.T / N + np.eye(N)
-    x, f, F = rng.standard_normal(N), rng.standard_normal(N), rng.standard_normal((N, N))
-    Minv = np.linalg.inv(np.eye(n) + 0.1 * rng.standard_normal((n, n)))
-    q1T, q2T = rng.random(n), rng.random(p)
-
-    def close(a, b):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))
-
-    x1, P1 = kalman.propagate(x, P, F, f, Minv, q1T, q2T, T)
-    Phi = np.eye(N) + F * T + (F * T) @ (F * T) / 2
-    GQG = np.zeros((N, N))
-    GQG[n : 2 * n, n : 2 * n] = Minv @ np.diag(q1T) @ Minv.T
-    GQG[2 * n :, 2 * n :] = np.diag(q2T)
-    close(x1, x + T * f + T * T / 2 * F @ f)
-    close(P1, Phi @ P @ Phi.T + GQG)
-
-    z, R = rng.standard_normal(n), rng.random(n) + 0.1
-    x2, P2, nis = kalman.correct(x, P, z, R)
-    H = np.eye(N)[:n]
-    S = H @ P @ H.T + np.diag(R)
-    K = P @ H.T @ np.linalg.inv(S)
-    I_KH = np.eye(N) - K @ H
-    close(x2, x + K @ (z - x[:n]))
-    close(P2, I_KH @ P @ I_KH.T + K @ np.diag(R) @ K.T)
-    assert np.array_equal(P2, P2.T)
-    assert nis == pytest.approx((z - x[:n]) @ np.linalg.solve(S, z - x[:n]), rel=1e-12)
-
-    v, ddq, sigma, dsigma = (rng.standard_normal(k) for k in (n, n, p, p))
-    da_dq, da_dv, Y, L, viscous = rng.standard_normal((n, n)), rng.standard_normal((n, n)), rng.standard_normal((n, 10 * n)), rng.standard_normal((10 * n, p)), rng.random(n)
-    F3, f3 = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, L, viscous)
-    expected = np.zeros((N, N))
-    expected[:n, n : 2 * n] = np.eye(n)
-    expected[n : 2 * n, :n] = da_dq
-    expected[n : 2 * n, n : 2 * n] = da_dv - Minv @ np.diag(viscous)
-    expected[n : 2 * n, 2 * n :] = -Minv @ Y @ L
-    expected[2 * n :, 2 * n :] = np.diag(dsigma)
-    close(F3, expected)
-    close(f3, np.concatenate([v, ddq, sigma]))
 
 
 def test_bad_estimator_configs(tmp_path):

@@ -110,14 +110,14 @@ def test_rk4_is_fourth_order_against_scipy(two_link):
     """Against scipy's DOP853 at rtol = atol = 1e-12: halving h divides the error by 16 +- 10 %."""
     from scipy.integrate import solve_ivp
 
-    from tarek.simulate import rk4, rk4_coefficients
+    from tarek.simulate import rk4
 
     q, v, tau = np.array([0.4, 0.3]), np.array([0.5, -0.2]), np.array([10.0, 2.0])
     f = lambda t, x: np.concatenate((x[2:], two_link.forward_dynamics(x[:2], x[2:], tau)))  # noqa: E731
     exact = solve_ivp(f, (0, 0.2), np.concatenate((q, v)), method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
     errors = []
     for h in (2e-3, 1e-3):
-        qh, vh = rk4(two_link._forward_dynamics, q, v, tau, rk4_coefficients(h, 2), int(round(0.2 / h)))
+        qh, vh = rk4(two_link.forward_dynamics, q, v, tau, (h / 2, h, h / 6, h * h / 4, h * h / 2, h * h / 6), int(round(0.2 / h)))
         errors.append(np.abs(np.concatenate((qh, vh)) - exact).max())
     assert errors[1] < 1e-9 and 16 * 0.9 < errors[0] / errors[1] < 16 * 1.1
 

@@ -1,22 +1,27 @@
-"""The closed loop as generated code: one call into a small C driver runs a whole simulation.
+"""The pipeline, the plant and the closed loop as generated code.
 
-:class:`ClosedLoop` takes a pipeline and a plant (each declares its own symbolic law, see
-``Pipeline.symbolic_function`` and ``Plant.symbolic_function``), generates C for both with
-CasADi, compiles it with ``c/driver.c`` (cached by content hash, :mod:`tarek.codegen.compiler`)
-and runs the loop of :mod:`tarek.simulate`'s step order in C, writing every row into NumPy
-buffers. Every number a run may vary is a runtime parameter: the pipeline's slots
-(``ClosedLoop.parameters``: gains, the controller model's inertias and friction, the
-trajectory's numbers, the torque limit), the plant's inertias per event segment and friction,
-the initial state and the noise.
+Each block states its law once, as CasADi expressions (``Pipeline.control_function``,
+``Plant.step_function``). This module generates C for them with CasADi, compiles it with the
+small hand-written C files of ``c/`` (cached by content hash, :mod:`tarek.codegen.compiler`) and
+calls it:
 
-``backend="vm"`` evaluates the same CasADi functions in CasADi's virtual machine from a Python
-loop with the same step order (no compiler needed, much slower).
+* :class:`ClosedLoop` — a whole simulation in one call (``c/driver.c``: the step order of
+  :mod:`tarek.simulate`), every row written into NumPy buffers;
+* :class:`PipelineStep` — one pipeline step per call (``Pipeline.step``, the FMU);
+* :class:`PlantStep` — the plant's RK4 steps over one interval (``Plant.advance``, the FMU).
+
+Every number a run may vary is a runtime parameter: the pipeline's slots (gains, the controller
+model's inertias and friction, the filter's noise and prior, the trajectory's numbers, the
+torque limit), the plant's inertias per event segment and friction, the initial state and the
+noise. ``backend="vm"`` evaluates the same CasADi functions in CasADi's virtual machine instead
+(no compiler needed, much slower; the closed loop then runs the driver's loop from Python).
 """
 
 from __future__ import annotations
 
 import ctypes
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -26,13 +31,113 @@ import numpy as np
 from ..errors import BuildError
 from .compiler import c_compiler, shared_library
 
-__all__ = ["ClosedLoop", "BACKENDS"]
+__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS"]
 
 BACKENDS = ("compiled", "vm")
-_DRIVER = Path(__file__).parent / "c" / "driver.c"
+_C = Path(__file__).parent / "c"
 _dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _lp = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
+_i, _ll, _d, _vp = ctypes.c_int, ctypes.c_longlong, ctypes.c_double, ctypes.c_void_p
+_SIGNATURES = {
+    "tarek_run": [_i, _i, _i, _i, _ll, _i, _i, _d, _dp, _dp, _dp, _dp, _dp, _dp, _i, _lp, _dp, _dp, _d, _dp, _dp, _lp],
+    "tarek_control": [_vp, _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp],
+    "tarek_control_new": [],
+    "tarek_control_free": [_vp],
+    "tarek_advance": [_i, _i, _dp, _dp, _dp, _ll, _i, _i, _lp, _dp, _dp, _dp],
+}
 _libraries: dict[Path, ctypes.CDLL] = {}
+
+
+def resolve_backend(backend: str) -> str:
+    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked and no C compiler exists."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "compiled" and c_compiler() is None:
+        print("tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
+              file=sys.stderr)
+        return "vm"
+    return backend
+
+
+def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], name: str) -> tuple[ctypes.CDLL, float]:
+    """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and load it; returns the
+    library and the seconds spent generating and compiling (0.0 when it was cached)."""
+    start = time.perf_counter()
+    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
+    for f in functions:
+        gen.add(f)
+    sources = {"generated.c": _faster_dense_products(gen.dump()), "generated.h": _header(gen),
+               "workspace.h": (_C / "workspace.h").read_text()}
+    sources.update({file: (_C / file).read_text() for file in c_files})
+    path, compile_time = shared_library(sources, name)
+    lib = _libraries.get(path)
+    if lib is None:
+        lib = ctypes.CDLL(str(path))
+        for symbol, argtypes in _SIGNATURES.items():
+            if hasattr(lib, symbol):
+                function = getattr(lib, symbol)
+                function.argtypes = argtypes
+                function.restype = _vp if symbol == "tarek_control_new" else (None if symbol == "tarek_control_free" else _i)
+        _libraries[path] = lib
+    return lib, (time.perf_counter() - start) if compile_time else 0.0
+
+
+class PipelineStep:
+    """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)``, one call a step."""
+
+    def __init__(self, control: ca.Function, backend: str = "compiled"):
+        self.control = control
+        self.backend = resolve_backend(backend)
+        self.build_time_s = 0.0
+        self.n, self.state_size, self.n_record = control.size1_in(1), control.size1_in(3), control.size1_out(2)
+        self._lib = self._ws = None
+        if self.backend == "compiled":
+            self._lib, self.build_time_s = compile_functions([control], ("step.c",), "pipeline")
+            self._ws = self._lib.tarek_control_new()
+            if not self._ws:
+                raise BuildError("could not allocate the compiled pipeline's work memory")
+
+    def __call__(self, t: float, q_meas, v_meas, x, p, reference):
+        if self._lib is None:
+            return tuple(np.asarray(r, float).ravel() for r in self.control(t, q_meas, v_meas, x, p, reference))
+        tau, x_next, record = np.empty(self.n), np.empty(max(1, self.state_size)), np.empty(self.n_record)
+        if self._lib.tarek_control(self._ws, float(t), q_meas, v_meas, x if self.state_size else x_next, p, reference,
+                                   tau, x_next, record):
+            raise BuildError("the compiled pipeline step failed to evaluate")
+        return tau, x_next[: self.state_size], record
+
+    def __del__(self):
+        if self._lib is not None and self._ws:
+            self._lib.tarek_control_free(self._ws)
+            self._ws = None
+
+
+class PlantStep:
+    """The plant's RK4 steps over an interval, holding tau (``Plant.advance``)."""
+
+    def __init__(self, plant, backend: str = "compiled"):
+        self.plant = plant
+        self.step = plant.step_function()
+        self.backend = resolve_backend(backend)
+        self.starts, self.pis, self.disturbances = plant.segments()
+        self.plant_p = plant.step_parameters()
+        self._lib = None
+        if self.backend == "compiled":
+            self._lib, _ = compile_functions([self.step], ("advance.c",), "plant")
+
+    def __call__(self, q, v, tau, first_step: int, steps: int):
+        q, v = np.array(q, float), np.array(v, float)
+        tau = np.ascontiguousarray(tau, dtype=float)
+        if self._lib is not None:
+            if self._lib.tarek_advance(q.size, self.pis.shape[1], q, v, tau, first_step, steps, len(self.starts),
+                                       self.starts, self.pis, self.disturbances, self.plant_p):
+                raise BuildError("the compiled plant step failed to evaluate")
+            return q, v
+        for step in range(first_step, first_step + steps):
+            segment = int(np.searchsorted(self.starts, step, side="right")) - 1
+            q, v = (np.asarray(r, float).ravel()
+                    for r in self.step(q, v, tau + self.disturbances[segment], self.pis[segment], self.plant_p))
+        return q, v
 
 
 class ClosedLoop:
@@ -43,36 +148,21 @@ class ClosedLoop:
     """
 
     def __init__(self, pipeline, plant, backend: str = "compiled"):
-        if backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-        if backend == "compiled" and c_compiler() is None:
-            backend = _without_compiler()
+        self.backend = resolve_backend(backend)
         self.pipeline, self.plant = pipeline, plant
         self.n = pipeline.n
-        start = time.perf_counter()
-        self.parameters = pipeline.parameter_layout()
-        self.control = pipeline.symbolic_function(self.parameters)
-        self.plant_step = plant.symbolic_function()
+        self.control = pipeline.control_function
+        self.plant_step = plant.step_function()
         self.n_record = self.control.size1_out(2)
         self.state_size = pipeline.state_size
-        self.backend = backend
         self.build_time_s = 0.0
         self._lib = None
-        if backend == "compiled":
-            sources = self._generate()
-            path, compile_time = shared_library(sources)
-            self.build_time_s = (time.perf_counter() - start) if compile_time else 0.0
-            self._lib = _load(path)
+        if self.backend == "compiled":
+            self._lib, self.build_time_s = compile_functions([self.control, self.plant_step],
+                                                             ("step.c", "advance.c", "driver.c"), "loop")
 
-    def _generate(self) -> dict[str, str]:
-        gen = ca.CodeGenerator("loop.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
-        gen.add(self.control)
-        gen.add(self.plant_step)
-        return {"loop.c": _faster_dense_products(gen.dump()), "loop.h": _header(gen), "driver.c": _DRIVER.read_text()}
-
-    # ------------------------------------------------------------------ running
     def run(self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False):
-        """Run ``steps`` control steps from (q0, v0) with the initial controller state.
+        """Run ``steps`` control steps from (q0, v0) and the pipeline's initial state.
 
         ``noise``: (steps, 2n) measurement noise (q then v). Returns ``(rows, state_rows,
         control_rows, status, joint, wall_s)``: rows written, (rows, 4n) q, v, q_meas, v_meas,
@@ -81,12 +171,12 @@ class ClosedLoop:
         """
         n = self.n
         q, v = np.array(q0, float), np.array(v0, float)
-        x = self.pipeline.initial_state_vector().astype(float)
+        x = self.pipeline.initial_state_vector()
         noise = np.ascontiguousarray(noise, dtype=float)
         state_rows = np.empty((steps, 4 * n))
         control_rows = np.empty((steps, self.n_record))
-        p = self.parameters.vector()
-        plant_p = self.plant.symbolic_parameters()
+        p = self.pipeline.parameters.vector()
+        plant_p = self.plant.step_parameters()
         starts, pis, disturbances = self.plant.segments()
         T, substeps = self.pipeline.dt, int(round(self.pipeline.dt / self.plant.h))
         bar = _progress(steps, progress)
@@ -122,11 +212,12 @@ class ClosedLoop:
                 state_rows, control_rows):
         """The C driver's loop, written again over CasADi's virtual machine (same order)."""
         n = self.n
+        reference = np.zeros(3 * n + 1)
         segment, plant_step = 0, k0 * substeps
         for k in range(steps):
             t = (k0 + k) * T
             qm, vm = q + noise[k, :n], v + noise[k, n:]
-            tau, x1, record = (np.asarray(r, float).ravel() for r in self.control(t, qm, vm, x, p))
+            tau, x1, record = (np.asarray(r, float).ravel() for r in self.control(t, qm, vm, x, p, reference))
             state_rows[k] = np.concatenate([q, v, qm, vm])
             control_rows[k] = record
             d = q - record[:n]
@@ -142,20 +233,10 @@ class ClosedLoop:
             for _ in range(substeps):
                 while segment + 1 < len(starts) and starts[segment + 1] <= plant_step:
                     segment += 1
-                q, v = (np.asarray(r, float).ravel() for r in self.plant_step(q, v, tau + disturbances[segment], pis[segment], plant_p))
+                q, v = (np.asarray(r, float).ravel()
+                        for r in self.plant_step(q, v, tau + disturbances[segment], pis[segment], plant_p))
                 plant_step += 1
         return steps, 0, 0, q, v, x
-
-    def control_step(self, t: float, q_meas, v_meas, x, p=None):
-        """One pipeline step (tau, x_next, record) through the same generated function."""
-        p = self.parameters.vector() if p is None else p
-        if self._lib is None:
-            return tuple(np.asarray(r, float).ravel() for r in self.control(t, q_meas, v_meas, x, p))
-        tau, x1, record = np.empty(self.n), np.empty(max(1, self.state_size)), np.empty(self.n_record)
-        if self._lib.tarek_control(float(t), np.ascontiguousarray(q_meas, float), np.ascontiguousarray(v_meas, float),
-                                   np.ascontiguousarray(x, float) if self.state_size else x1, p, tau, x1, record):
-            raise BuildError("the compiled control step failed")
-        return tau, x1[: self.state_size], record
 
 
 _DENSE_PRODUCT = """void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
@@ -189,31 +270,9 @@ def _faster_dense_products(code: str) -> str:
 
 def _header(gen: ca.CodeGenerator) -> str:
     """The generated header (CasADi writes it next to the C file only through generate())."""
-    import tempfile
-
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + "/")
-        return Path(tmp, "loop.h").read_text()
-
-
-def _load(path: Path) -> ctypes.CDLL:
-    lib = _libraries.get(path)
-    if lib is None:
-        lib = ctypes.CDLL(str(path))
-        i, ll, d = ctypes.c_int, ctypes.c_longlong, ctypes.c_double
-        lib.tarek_run.restype = ctypes.c_int
-        lib.tarek_run.argtypes = [i, i, i, i, ll, i, i, d, _dp, _dp, _dp, _dp, _dp, _dp, i, _lp, _dp, _dp, d, _dp, _dp, _lp]
-        lib.tarek_control.restype = ctypes.c_int
-        lib.tarek_control.argtypes = [d, _dp, _dp, _dp, _dp, _dp, _dp, _dp]
-        _libraries[path] = lib
-    return lib
-
-
-def _without_compiler() -> str:
-    """The fallback when no C compiler is found: ``vm``, with a one-line notice."""
-    print("tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
-          file=sys.stderr)
-    return "vm"
+        return Path(tmp, "generated.h").read_text()
 
 
 def _progress(total: int, enabled: bool):

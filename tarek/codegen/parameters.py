@@ -28,6 +28,7 @@ class ParameterLayout:
             self.slices[name] = slice(k, k + v.size)
             k += v.size
         self.size = k
+        self._vector = None
 
     @property
     def names(self) -> list[str]:
@@ -45,9 +46,14 @@ class ParameterLayout:
         if new.shape != old.shape:
             raise ConfigError(f"runtime parameter {name!r} takes {old.size} values, got {new.size}")
         self._values[name] = new
+        self._vector = None
 
     def vector(self) -> np.ndarray:
-        return np.concatenate(list(self._values.values())) if self._values else np.zeros(0)
+        """All values in slot order (read-only; rebuilt after a ``set``)."""
+        if self._vector is None:
+            self._vector = np.concatenate(list(self._values.values())) if self._values else np.zeros(0)
+            self._vector.setflags(write=False)
+        return self._vector
 
     def symbols(self, p) -> dict:
         """The slots of a symbolic vector ``p`` (CasADi SX/MX column) by name."""

@@ -1,10 +1,10 @@
 """Trajectory-tracking controllers. Each is built once from an (estimated) robot model and
-keeps its running state in a separate object (``initial_state()``), so that a run can be
-saved, restored and replayed."""
+states its law as CasADi expressions; its running state is a flat vector held by the
+pipeline, so that a run can be saved, restored and replayed."""
 
 from .base import Controller
-from .pid import PIDComputedTorque, PIDState
+from .pid import PIDComputedTorque
 from .smc import SlidingModeController
 from .smfc import SlidingModeFuzzyController
 
-__all__ = ["Controller", "PIDComputedTorque", "PIDState", "SlidingModeController", "SlidingModeFuzzyController"]
+__all__ = ["Controller", "PIDComputedTorque", "SlidingModeController", "SlidingModeFuzzyController"]

@@ -22,18 +22,13 @@ class Tunable(NamedTuple):
 
 
 class Controller:
-    """A control law ``tau = law(state, q, v, q_ref, v_ref, a_ref)`` sampled every ``dt`` seconds.
+    """A control law ``tau = law(state, q, v, q_ref, v_ref, a_ref)`` sampled every ``dt`` seconds,
+    written once as CasADi expressions (:meth:`symbolic`) that run as generated code.
 
-    Subclasses set ``n`` (joints), ``dt`` (s) and ``signal_names`` (extra outputs, e.g.
-    ``("s",)`` for sliding surfaces) and implement :meth:`initial_state` and :meth:`torque`.
-    ``torque`` may update ``state`` in place and returns the torque (N m, shape (n,));
-    the extra outputs of the last call are in ``signals`` (name -> array of n). Both are
-    new arrays at every call, never modified afterwards (the simulator keeps references).
-
-    The same law is written once more as CasADi expressions for the compiled pipeline:
-    :attr:`tunables` declares the gains (:meth:`parameters` gives their values), :attr:`state_size` and
-    :meth:`initial_state_vector` give the running state as a flat vector, and :meth:`symbolic`
-    returns the torque, the next state and the signals from symbolic inputs.
+    Subclasses set ``n`` (joints), ``dt`` (s), ``signal_names`` (extra outputs, e.g. ``("s",)``
+    for sliding surfaces), :attr:`tunables` (the gains; :meth:`parameters` gives their values,
+    runtime parameters of the generated code) and :attr:`state_size` (the running state, a flat
+    vector starting at :meth:`initial_state_vector`), and implement :meth:`symbolic`.
     """
 
     n: int
@@ -44,15 +39,6 @@ class Controller:
     #: CasADi's scalar graph (SX, fastest code) or its matrix graph (MX: a law that reads a large
     #: parameter such as a lookup table, which SX would copy element by element every step).
     symbol_type = ca.SX
-
-    def initial_state(self):
-        raise NotImplementedError
-
-    def torque(self, state, q: np.ndarray, v: np.ndarray, q_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-    def refresh(self) -> None:
-        """Re-derive cached values after a tunable's array was changed in place (default: none)."""
 
     def parameters(self) -> dict[str, np.ndarray]:
         """The runtime parameters of :meth:`symbolic`: every tunable's name -> its values."""

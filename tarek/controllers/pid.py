@@ -13,21 +13,12 @@ Ki < Kd Kp (eq. 3.30).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..model import RobotModel
 from .base import Controller, Tunable
 
-__all__ = ["PIDComputedTorque", "PIDState"]
-
-
-@dataclass
-class PIDState:
-    """Running state: the error integral eps (rad s)."""
-
-    integral: np.ndarray
+__all__ = ["PIDComputedTorque"]
 
 
 class PIDComputedTorque(Controller):
@@ -44,22 +35,14 @@ class PIDComputedTorque(Controller):
 
     @property
     def state_size(self) -> int:
+        """The running state: the error integral eps (rad s)."""
         return self.n
-
-    def initial_state(self) -> PIDState:
-        return PIDState(np.zeros(self.n))
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         e = q_ref - q
         integral = x + e * self.dt
         u = a_ref + p["kd"] * (v_ref - v) + p["kp"] * e + p["ki"] * integral
         return inverse_dynamics(q, v, u), integral, {}
-
-    def torque(self, state: PIDState, q, v, q_ref, v_ref, a_ref):
-        e = q_ref - q
-        state.integral += e * self.dt
-        u = a_ref + self.kd * (v_ref - v) + self.kp * e + self.ki * state.integral
-        return self.model._inverse_dynamics(q, v, u)
 
     def describe(self) -> dict:
         return {"kp": self.kp.tolist(), "kd": self.kd.tolist(), "ki": self.ki.tolist()}

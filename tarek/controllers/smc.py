@@ -42,15 +42,6 @@ class SlidingModeController(Controller):
         self.dt = float(dt)
         self.lam, self.n_layer, self.P, self.Q = (np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, P, Q))
         self._details = details or {}
-        self.refresh()
-        self.signals = {"s": np.zeros(self.n)}
-
-    def refresh(self) -> None:
-        """Re-read the gain arrays after they were changed (e.g. an FMU's tunable parameters)."""
-        self._gains = [x.tolist() for x in (self.lam, self.n_layer, self.P, self.Q)]
-
-    def initial_state(self):
-        return None
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         lam = p["lambda"]
@@ -58,19 +49,6 @@ class SlidingModeController(Controller):
         s = lam * (q - q_ref) + de
         switching = p["Q"] * saturation(s / p["n"]) + p["P"] * s
         return inverse_dynamics(q, v, a_ref - lam * de) - switching, x, {"s": s}
-
-    def torque(self, state, q, v, q_ref, v_ref, a_ref):
-        # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
-        a, switching, surface = [], [], []
-        for qi, vi, qr, vr, ar, lam, n, P, Q in zip(q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), *self._gains):
-            de = vi - vr
-            s = lam * (qi - qr) + de
-            x = s / n
-            surface.append(s)
-            a.append(ar - lam * de)
-            switching.append(Q * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x) + P * s)
-        self.signals["s"] = np.array(surface)
-        return self.model._inverse_dynamics(q, v, np.array(a)) - np.array(switching)
 
     def describe(self) -> dict:
         return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "P": self.P.tolist(), "Q": self.Q.tolist(), **self._details}

@@ -87,24 +87,13 @@ class SlidingModeFuzzyController(Controller):
         )
         self.table = table
         self.u_max = float(u_max)
-        self._lookup = None if table is None else table.scalar
         self._inv_u_max = 1.0 / self.u_max
-        self.refresh()
         self._details = details or {}
-        self.signals = {"s": np.zeros(self.n)}
 
     @property
     def symbol_type(self):
         return ca.SX
 
-    def refresh(self) -> None:
-        """Re-derive the normalization and cached per-joint values after a gain array changed."""
-        self.N_e = (self.lam / self.n_layer).tolist()
-        self.N_de = (1.0 / self.n_layer).tolist()
-        self._per_joint = [x.tolist() for x in (self.lam, self.G, self.K, self.n_layer, self.phi)] + [self.N_e, self.N_de]
-
-    def initial_state(self):
-        return None
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         lam, n_layer = p["lambda"], p["n"]
@@ -128,30 +117,8 @@ class SlidingModeFuzzyController(Controller):
         tau_tilde = p["G"] * (a_ref - lam * de - p["K_Fz_max"] * sigma)
         return inverse_dynamics(q, v, tau_tilde), x, {"s": s}
 
-    def torque(self, state, q, v, q_ref, v_ref, a_ref):
-        # scalar arithmetic per joint: for a few joints this is faster than NumPy on tiny arrays
-        surface, tau_tilde = [], []
-        lookup, inv_u_max = self._lookup, self._inv_u_max
-        for qi, vi, qr, vr, ar, lam, G, K, n, phi, Ne, Nde in zip(
-            q.tolist(), v.tolist(), q_ref.tolist(), v_ref.tolist(), a_ref.tolist(), *self._per_joint
-        ):
-            e, de = qi - qr, vi - vr
-            s = lam * e + de
-            if lookup is None:  # the boundary-layer law sat(s/n)
-                x = s / n
-            else:
-                eN, deN = e * Ne, de * Nde
-                # rule 4: outside the normalized plane, the largest output
-                magnitude = abs(lookup(eN, deN)) * inv_u_max if -1.0 <= eN <= 1.0 and -1.0 <= deN <= 1.0 else 1.0
-                x = s / phi
-                x = magnitude * (1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x)
-            sigma = 1.0 if x >= 1.0 else -1.0 if x <= -1.0 else x
-            surface.append(s)
-            tau_tilde.append(G * (ar - lam * de - K * sigma))
-        self.signals["s"] = np.array(surface)
-        return self.model._inverse_dynamics(q, v, np.array(tau_tilde))
-
     def describe(self) -> dict:
         return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "phi": self.phi.tolist(),
-                "K_Fz_max": self.K.tolist(), "G": self.G.tolist(), "N_e": self.N_e, "N_edot": self.N_de,
+                "K_Fz_max": self.K.tolist(), "G": self.G.tolist(),
+                "N_e": (self.lam / self.n_layer).tolist(), "N_edot": (1.0 / self.n_layer).tolist(),
                 "switching": "sat" if self.table is None else "fuzzy", **self._details}

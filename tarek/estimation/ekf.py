@@ -10,50 +10,34 @@ sigma-modification of section 9.2 keeps theta within a priori bounds: ``sigma_i 
 -alpha (theta_i - theta_min_i)`` below, ``-alpha (theta_i - theta_max_i)`` above (the print's
 third case reads "theta_i < theta_max"; it must be "theta_i > theta_max"), zero between.
 
-Jacobian (eqs. 9.9-9.12; 9.12 is F23, not a second F21) from Pinocchio, not from formulas:
-``da/dq``, ``da/dv`` and ``M^-1`` by ``computeABADerivatives`` (viscous friction adds
-``-M^-1 diag(viscous)`` to ``da/dv``), and ``da/dtheta = -M^-1 Y(q, v, a) d theta_std / d theta``
-from the joint-torque regressor and the parametrization's Jacobian (constant for the affine
-:class:`~tarek.estimation.parametrization.Parametrization`, Pinocchio's for the log-Cholesky
-:class:`~tarek.estimation.parametrization.LogCholeskyParametrization`).
+The filter is written as CasADi expressions (:meth:`ExtendedKalmanFilter.symbolic_step`) and runs
+as generated code with the rest of the pipeline. The Jacobian F = df/dx (eqs. 9.9-9.12; 9.12 is
+F23, not a second F21) is CasADi's automatic derivative of Pinocchio's generated ABA with the
+inertial parameters as symbols (``Parametrization.symbolic_standard``), and ``M^-1 = da/du``.
 
 Sampled measurements ``z_k = q(t_k) + v_k`` (H = [I 0 0], covariance R): between samples the
-mean follows the second-order Taylor step ``x + T f + T^2/2 F f`` (f and F from one Pinocchio
-call; local error O(T^3), 1e-12 rad per 0.1 ms step on the two-link arm), and the covariance the
-discretized transition of
+mean follows the second-order Taylor step ``x + T f + T^2/2 F f`` (local error O(T^3), 1e-12 rad
+per 0.1 ms step on the two-link arm), and the covariance the discretized transition of
 ``P' = F P + P F^T + G Q G^T`` over the sample period T with F, G frozen at the start,
 ``Phi = I + F T + (F T)^2 / 2``, ``P- = Phi P Phi^T + G Q G^T T``; the update uses the Joseph
 form ``P+ = (I - K H) P- (I - K H)^T + K R K^T``, which keeps P symmetric positive definite.
-The matrix algebra of each stage runs as one compiled kernel (:mod:`tarek.estimation.kalman`).
+The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (section 9.3.1).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-import pinocchio as pin
 
 from ..errors import ModelError
 from ..model import RobotModel
-from . import kalman
 from .parametrization import LogCholeskyParametrization, Parametrization
 
-__all__ = ["ExtendedKalmanFilter", "EKFState"]
-
-
-@dataclass
-class EKFState:
-    """Mean ``x`` (2n + p), covariance ``P``, the last innovation's NIS and its count."""
-
-    x: np.ndarray
-    P: np.ndarray
-    nis: float = 0.0
-    updates: int = 0
+__all__ = ["ExtendedKalmanFilter"]
 
 
 class ExtendedKalmanFilter:
-    """EKF over ``model`` (its own copy; inertias are set from theta at every evaluation).
+    """EKF over ``model`` (its own copy: the structure, gravity and friction the filter assumes;
+    its inertias follow theta).
 
     Parameters (per-joint / per-parameter vectors or scalars): ``Q1`` torque noise density
     (N^2 m^2 s), ``Q2`` parameter random-walk density (unit of theta squared per s), ``R``
@@ -87,98 +71,7 @@ class ExtendedKalmanFilter:
         if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
             raise ModelError("EKF theta_min must be below theta_max")
         self.alpha = float(alpha)
-        self._theta_set = b""
-        self._zeros_p = np.zeros(p)
-        self.refresh()
-
-    def refresh(self) -> None:
-        """Re-derive the cached noise matrices after Q1, Q2 or R changed (e.g. FMU tunable parameters)."""
-        self._Q1T, self._Q2T = self.Q1 * self.dt, self.Q2 * self.dt
-
-    # ------------------------------------------------------------ model
-    def initial_state(self, z0: np.ndarray) -> EKFState:
-        """Section 9.3.1: x0 = [z(t0), 0, theta0], P0 = diag(P_q, P_v, P_theta)."""
-        return EKFState(np.concatenate([np.asarray(z0, float), np.zeros(self.n), self.theta0]), self.P0.copy())
-
-    def set_parameters(self, theta: np.ndarray) -> None:
-        """Set the model's inertias from theta (nothing to do when theta is the last one set).
-
-        The model may be shared with a controller (:class:`~tarek.pipeline.Pipeline` does so),
-        which then sees the estimated parameters; it must not be changed by other means."""
-        key = theta.tobytes()
-        if key != self._theta_set:
-            self.param.apply(self.model, theta)
-            self._theta_set = key
-
-    def sigma(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """sigma(theta) and the diagonal of d sigma / d theta."""
-        if self.alpha == 0:
-            return self._zeros_p, self._zeros_p
-        s, d = np.zeros(self.p), np.zeros(self.p)
-        if self.alpha > 0:
-            if self.theta_min is not None:
-                low = theta < self.theta_min
-                s[low] = -self.alpha * (theta[low] - self.theta_min[low])
-                d[low] = -self.alpha
-            if self.theta_max is not None:
-                high = theta > self.theta_max
-                s[high] = -self.alpha * (theta[high] - self.theta_max[high])
-                d[high] = -self.alpha
-        return s, d
-
-    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """x' = f(x, u) with the sigma-modification."""
-        n = self.n
-        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        self.set_parameters(theta)
-        return np.concatenate([v, self.model._forward_dynamics(q, v, u), self.sigma(theta)[0]])
-
-    def jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F = df/dx ((2n+p) x (2n+p)) and M^-1 at x."""
-        F, Minv, _ = self._linearize(x, u)
-        return F, Minv
-
-    def _linearize(self, x: np.ndarray, u: np.ndarray):
-        """F, M^-1 and f at x, from one computeABADerivatives and one regressor call."""
-        n = self.n
-        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        self.set_parameters(theta)
-        m = self.model
-        tau = u - m.viscous * v - m.coulomb * np.sign(v) if m.has_friction else u
-        da_dq, da_dv, Minv = pin.computeABADerivatives(m.model, m.data, q, v, tau)
-        ddq = m.data.ddq
-        Y = pin.computeJointTorqueRegressor(m.model, m.data, q, v, ddq)
-        sigma, dsigma = self.sigma(theta)
-        F, f = kalman.linearization(v, ddq, sigma, dsigma, da_dq, da_dv, Minv, Y, self.param.jacobian(theta), m.viscous)
-        return F, Minv, f
-
-    # ------------------------------------------------------------ filter
-    def predict(self, state: EKFState, u: np.ndarray) -> None:
-        """Propagate mean and covariance over one period T with the torque u held.
-
-        Mean: the second-order Taylor step x + T f + T^2/2 F f of x' = f(x, u), with f and F
-        from the same Pinocchio call (local error O(T^3)). Covariance: the discretized
-        transition Phi P Phi^T + G Q G^T T with Phi = I + F T + (F T)^2 / 2."""
-        F, Minv, f = self._linearize(state.x, u)
-        state.x, state.P = kalman.propagate(state.x, state.P, F, f, Minv, self._Q1T, self._Q2T, self.dt)
-
-    def update(self, state: EKFState, z: np.ndarray) -> None:
-        """Measurement update with z = q + noise (Joseph form)."""
-        state.x, state.P, nis = kalman.correct(state.x, state.P, np.asarray(z, float), self.R)
-        state.nis = float(nis)
-        state.updates += 1
-
-    def warm_up(self) -> None:
-        """One predict and update on a throwaway state, so that the compiled kernels are loaded
-        (on a machine's first run: compiled, ~4 s) now rather than in the first real step."""
-        state = self.initial_state(np.zeros(self.n))
-        self.predict(state, np.zeros(self.n))
-        self.update(state, np.zeros(self.n))
-
-    def step(self, state: EKFState, z: np.ndarray, u_previous: np.ndarray) -> None:
-        """Predict over the last period with the torque held in it, then update with z."""
-        self.predict(state, u_previous)
-        self.update(state, z)
+        self.param.apply(self.model, self.theta0)
 
     # ------------------------------------------------------------ compiled form
     @property

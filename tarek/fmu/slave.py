@@ -239,18 +239,24 @@ class PipelineSlave(_TarekSlave):
         self._tunables()
 
     def _tunables(self):
-        controller = self.pipeline.controller
-        for t in controller.tunables:
-            self._parameter(t.name, getattr(controller, t.attribute), t.unit, t.description, on_change=controller.refresh)
-        ekf = self.pipeline.estimator
+        """The controller's tunables, the filter's noise and its initial estimate: each an FMU
+        parameter whose array goes to the pipeline's runtime parameter of the same name."""
+        pipeline = self.pipeline
+        specs = [(t.name, t.unit, t.description, True, None) for t in pipeline.controller.tunables]
+        ekf = pipeline.estimator
         if ekf is not None:
-            self._parameter("R", ekf.R, "rad2", "EKF measurement noise variance", on_change=ekf.refresh)
-            self._parameter("Q1", ekf.Q1, "N2.m2.s", "EKF torque noise spectral density", on_change=ekf.refresh)
-            self._parameter("Q2", ekf.Q2, "1", "EKF parameter random-walk spectral density", on_change=ekf.refresh, labels=ekf.param.names)
-            self._parameter("theta_0", ekf.theta0, "1", "EKF initial parameter estimate", tunable=False, labels=ekf.param.names)
+            names = ekf.param.names
+            specs += [("R", "rad2", "EKF measurement noise variance", True, None),
+                      ("Q1", "N2.m2.s", "EKF torque noise spectral density", True, None),
+                      ("Q2", "1", "EKF parameter random-walk spectral density", True, names),
+                      ("theta_0", "1", "EKF initial parameter estimate", False, names)]
+        for name, unit, what, tunable, labels in specs:
+            array = pipeline.parameters[name]
+            self._parameter(name, array, unit, what, tunable=tunable, labels=labels,
+                            on_change=lambda name=name, array=array: pipeline.set_parameter(name, array))
 
     def exit_initialization_mode(self):
-        self.pipeline.reset()  # applies theta_0 to the controller's model
+        self.pipeline.reset()
         super().exit_initialization_mode()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
@@ -273,7 +279,7 @@ class PipelineSlave(_TarekSlave):
         return {"pipeline": self.pipeline.get_state(), "now": self.now, "time": self.time}
 
     def _restore(self, state):
-        self.pipeline.set_state(state["pipeline"])  # the next step sets the controller's model from it
+        self.pipeline.set_state(state["pipeline"])
         self.now = dict(state["now"])
         self.time = state["time"]
 
