@@ -3,7 +3,8 @@
 The FMU's ``resources/`` carry the tarek package itself, the resolved config
 (``fmu_config.yaml``: ``extends:`` and overrides applied, the robot pointing at the copied
 URDF) and ``fmu_spec.json``; the importing machine needs Python with tarek's dependencies
-(pin, example-robot-data for named robots, numpy, scipy, pyyaml, pydantic) — not tarek.
+(pin, casadi, example-robot-data for named robots, numpy, scipy, pyyaml, pydantic) and a C and a
+C++ compiler (the FMU generates and compiles its code on first instantiation, cached) — not tarek.
 """
 
 from __future__ import annotations
