@@ -17,7 +17,6 @@ inverse dynamics and subtracts it from the torque before ABA.
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -98,12 +97,6 @@ class RobotModel:
         if np.any(self.viscous < 0) or np.any(self.coulomb < 0):
             raise ModelError("friction coefficients must be >= 0")
         self.has_friction = bool(self.viscous.any() or self.coulomb.any())
-        # unchecked fast paths for inner loops (the simulator's RK4, controllers)
-        self._rnea = functools.partial(pin.rnea, self.model, self.data)
-        self._aba = functools.partial(pin.aba, self.model, self.data)
-        if not self.has_friction:
-            self._inverse_dynamics = self._rnea
-            self._forward_dynamics = self._aba
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -277,9 +270,6 @@ class RobotModel:
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia matrix M(q), symmetric (n x n)."""
         q = _vector(q, self.n, "q")
-        return self._mass_matrix(q)
-
-    def _mass_matrix(self, q: np.ndarray) -> np.ndarray:
         M = pin.crba(self.model, self.data, q)
         return np.triu(M) + np.triu(M, 1).T
 
@@ -301,24 +291,17 @@ class RobotModel:
 
     def nonlinear_effects(self, q, v) -> np.ndarray:
         """N(q, v) = C(q, v) v + g(q) + F(v) (N m), eq. (2.37)."""
-        q, v = _vector(q, self.n, "q"), _vector(v, self.n, "v")
-        return self._inverse_dynamics(q, v, np.zeros(self.n))
+        return self.inverse_dynamics(q, v, np.zeros(self.n))
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """tau = M(q) a + N(q, v) (RNEA plus friction), N m."""
         q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
-        return self._inverse_dynamics(q, v, a)
-
-    def _inverse_dynamics(self, q, v, a):
-        return self._rnea(q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
+        return pin.rnea(self.model, self.data, q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """a = M(q)^-1 (tau - N(q, v)) (ABA with friction), rad/s^2."""
         q, v, tau = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(tau, self.n, "tau")
-        return self._forward_dynamics(q, v, tau)
-
-    def _forward_dynamics(self, q, v, tau):
-        return self._aba(q, v, tau - self.viscous * v - self.coulomb * np.sign(v))
+        return pin.aba(self.model, self.data, q, v, tau - self.viscous * v - self.coulomb * np.sign(v)).copy()
 
     def regressor(self, q, v, a) -> np.ndarray:
         """Joint torque regressor Y (n x 10 n): rigid-body torque = Y @ standard_parameters()."""

@@ -45,6 +45,10 @@ _SIGNATURES = {
     "tarek_control_free": [_vp],
     "tarek_advance": [_i, _i, _dp, _dp, _dp, _ll, _i, _i, _lp, _dp, _dp, _dp],
 }
+#: the functions each C file of ``c/`` exports
+_EXPORTS = {"step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"), "advance.c": ("tarek_advance",),
+            "driver.c": ("tarek_run",)}
+_RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
 _libraries: dict[Path, ctypes.CDLL] = {}
 
 
@@ -73,11 +77,10 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
     lib = _libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
-        for symbol, argtypes in _SIGNATURES.items():
-            if hasattr(lib, symbol):
-                function = getattr(lib, symbol)
-                function.argtypes = argtypes
-                function.restype = _vp if symbol == "tarek_control_new" else (None if symbol == "tarek_control_free" else _i)
+        for symbol in (name for file in c_files for name in _EXPORTS[file]):
+            function = getattr(lib, symbol)  # cached on the library (lib[symbol] would be a new object)
+            function.argtypes = _SIGNATURES[symbol]
+            function.restype = _RESTYPES.get(symbol, _i)
         _libraries[path] = lib
     return lib, (time.perf_counter() - start) if compile_time else 0.0
 
