@@ -18,11 +18,9 @@ import numpy as np
 from . import trajectories as tr
 from .base_parameters import BaseParameters, base_parameters
 from .config import ExperimentConfig, load_config
-from .controllers import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
-from .controllers.bounds import Uncertainty, operating_region, smc_gains, smc_required_rate, smfc_gains, smfc_required_rate
-from .controllers.smfc import phase_plane_table
+from .controllers import CONTROLLERS, Design
 from .errors import ConfigError, ModelError
-from .estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
+from .estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
 from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
@@ -111,14 +109,7 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
     """The EKF on the controller's model: theta_0 is the initial estimate (section 9.3.1)."""
     key = "estimator"
     try:
-        if spec.parameters == "planar":
-            param = Parametrization.planar(reference)
-        elif spec.parameters == "link":
-            param = Parametrization.link(reference, _link(spec.link))
-        elif spec.parameters == "consistent":
-            param = LogCholeskyParametrization.of(reference, None if spec.link is None else _link(spec.link))
-        else:
-            param = Parametrization.base_parameters(reference)
+        param = PARAMETRIZATIONS[spec.parameters](reference, None if spec.link is None else _link(spec.link))
     except ModelError as exc:
         raise ConfigError(f"{file}: {key}.parameters: {exc}") from None
     p, n = param.p, reference.n
@@ -167,16 +158,7 @@ def _controller_model(plant_model: RobotModel, c: ExperimentConfig, file: Path) 
 
 
 def _profile(spec) -> tr.Profile:
-    d = np.deg2rad
-    if spec.type == "difficult":
-        return tr.Difficult(d(spec.center_deg), d(spec.amplitude_deg))
-    if spec.type == "simple":
-        return tr.simple_trajectory()
-    if spec.type == "quintic":
-        return tr.Quintic(d(spec.start_deg), d(spec.end_deg), spec.duration_s, spec.start_time_s)
-    if spec.type == "fourier":
-        return tr.Fourier(spec.frequency_hz, tuple(d(spec.sin_deg)), tuple(d(spec.cos_deg)))
-    return tr.Constant(d(spec.value_deg))
+    return tr.PROFILES[spec.type].from_spec(spec)
 
 
 def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
@@ -194,44 +176,13 @@ def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
 
 
 def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float):
-    def joint_values(key: str, values) -> np.ndarray:
+    def per_joint(key: str, values) -> np.ndarray:
         return _per_joint(values, n, f"controller.{key}", file)
 
-    if spec.type == "pid":
-        gains = {k: joint_values(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
-        return PIDComputedTorque(model, dt=dt, **gains)
-    lam, n_layer = joint_values("lambda", spec.lam), joint_values("n", spec.n)
-    if spec.type == "smfc" and spec.K_Fz_max is not None:
-        return _smfc(spec, model, lam, n_layer, joint_values("K_Fz_max", spec.K_Fz_max), joint_values("G", spec.G), dt,
-                     joint_values, {"gains": "given"})
-    b = spec.bounds
-    uncertainty = Uncertainty(
-        mass_error=_link_keys(b.mass_error_kg),
-        mass_error_fraction=b.mass_error_fraction,
-        payload=_link_keys(b.payload_kg),
-        torque_bound=joint_values("bounds.torque_bound_nm", b.torque_bound_nm),
-    )
-    region = operating_region(trajectory, duration, b.velocity_margin)
     try:
-        if spec.type == "smc":
-            gains = smc_gains(model, uncertainty, region, lam, n_layer, joint_values("k", spec.k))
-            rate = smc_required_rate(model, region, gains, n_layer)
-            details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
-            return SlidingModeController(model, lam, n_layer, gains.P, gains.Q, dt, details)
-        gains = smfc_gains(model, uncertainty, region, lam, n_layer, joint_values("eta", spec.eta))
+        return CONTROLLERS[spec.type].from_spec(spec, Design(model, dt, per_joint, _link, trajectory, duration))
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None
-    rate = smfc_required_rate(gains, n_layer)
-    return _smfc(spec, model, lam, n_layer, gains.K, gains.G, dt, joint_values,
-                 {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()})
-
-
-def _smfc(spec, model, lam, n_layer, K, G, dt, joint_values, details):
-    phi = n_layer / 3.0 if spec.phi is None else joint_values("phi", spec.phi)
-    table, u_max = None, 1.0
-    if spec.switching == "fuzzy":
-        table, u_max, _ = phase_plane_table(spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution, spec.rule3_gain)
-    return SlidingModeFuzzyController(model, lam, n_layer, phi, K, G, dt, table, u_max, {**details, "u_N_max": u_max})
 
 
 def _link(key):

@@ -14,10 +14,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import casadi as ca
 import numpy as np
+
+from . import config
 
 __all__ = [
     "Profile",
@@ -25,8 +27,10 @@ __all__ = [
     "Quintic",
     "Fourier",
     "Constant",
+    "Simple",
     "JointTrajectory",
     "simple_trajectory",
+    "PROFILES",
 ]
 
 
@@ -87,10 +91,19 @@ class _Symbolic:
 class Profile:
     """One joint's trajectory. Subclasses implement ``_evaluate(t, xp)`` (see the module docstring).
 
-    Every field of a profile is a number or a tuple of numbers: ``parameters()`` flattens them,
+    ``kind`` is the profile's ``type:`` in a config, ``spec`` its schema there (:mod:`tarek.config`)
+    and ``from_spec`` builds it from a validated entry (degrees converted); :data:`PROFILES`
+    registers every kind. Every field of a profile is a number or a tuple of numbers: ``parameters()`` flattens them,
     and ``symbolic(t, p)`` evaluates the same formulas on CasADi expressions with those numbers
     replaced by the entries of ``p`` (runtime parameters of the compiled pipeline).
     """
+
+    kind: ClassVar[str]
+    spec: ClassVar[type]
+
+    @classmethod
+    def from_spec(cls, spec) -> "Profile":
+        raise NotImplementedError
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s)."""
@@ -133,6 +146,12 @@ class Difficult(Profile):
 
     center: float = np.deg2rad(15.0)
     amplitude: float = np.deg2rad(5.0)
+    kind: ClassVar[str] = "difficult"
+    spec: ClassVar[type] = config.DifficultSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> "Difficult":
+        return cls(np.deg2rad(spec.center_deg), np.deg2rad(spec.amplitude_deg))
 
     def _evaluate(self, t, xp):
         A = self.amplitude
@@ -154,6 +173,12 @@ class Quintic(Profile):
     end: float
     duration: float
     t0: float = 0.0
+    kind: ClassVar[str] = "quintic"
+    spec: ClassVar[type] = config.QuinticSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> "Quintic":
+        return cls(np.deg2rad(spec.start_deg), np.deg2rad(spec.end_deg), spec.duration_s, spec.start_time_s)
 
     def __post_init__(self):
         if not self.duration > 0:
@@ -170,9 +195,24 @@ class Quintic(Profile):
         return q, v, a
 
 
-def simple_trajectory() -> Quintic:
+@dataclass(frozen=True)
+class Simple(Quintic):
     """The "simple trajectory" of section 7.2.1: 15 deg to 75 deg in 3 s, smoothly (quintic)."""
-    return Quintic(np.deg2rad(15.0), np.deg2rad(75.0), 3.0)
+
+    start: float = np.deg2rad(15.0)
+    end: float = np.deg2rad(75.0)
+    duration: float = 3.0
+    kind: ClassVar[str] = "simple"
+    spec: ClassVar[type] = config.SimpleSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> "Simple":
+        return cls()
+
+
+def simple_trajectory() -> Simple:
+    """The "simple trajectory" of section 7.2.1."""
+    return Simple()
 
 
 @dataclass(frozen=True)
@@ -183,6 +223,12 @@ class Fourier(Profile):
     sin: tuple[float, ...] = ()
     cos: tuple[float, ...] = ()
     offset: float = 0.0
+    kind: ClassVar[str] = "fourier"
+    spec: ClassVar[type] = config.FourierSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> "Fourier":
+        return cls(spec.frequency_hz, tuple(np.deg2rad(spec.sin_deg)), tuple(np.deg2rad(spec.cos_deg)))
 
     def _evaluate(self, t, xp):
         q = xp.full_like(t, self.offset)
@@ -205,9 +251,19 @@ class Constant(Profile):
     """A set-point."""
 
     value: float
+    kind: ClassVar[str] = "constant"
+    spec: ClassVar[type] = config.ConstantSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> "Constant":
+        return cls(np.deg2rad(spec.value_deg))
 
     def _evaluate(self, t, xp):
         return xp.full_like(t, self.value), xp.zeros_like(t), xp.zeros_like(t)
+
+
+#: Every profile kind by its config ``type:``.
+PROFILES: dict[str, type[Profile]] = {cls.kind: cls for cls in (Difficult, Simple, Quintic, Fourier, Constant)}
 
 
 class JointTrajectory:

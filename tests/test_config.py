@@ -91,3 +91,23 @@ def test_circular_extends(tmp_path):
 def test_configuration_docs_are_current():
     committed = (ROOT / "docs" / "configuration.md").read_text()
     assert committed == markdown(), "docs/configuration.md is stale: run python -m tarek.config_docs > docs/configuration.md"
+
+
+def test_every_config_type_has_exactly_one_registered_class():
+    """The registries (one class per controller and profile kind, one builder per
+    parametrization) cover exactly the kinds the config schema allows, and each class declares
+    the schema of its own kind."""
+    import typing
+
+    from tarek import config
+    from tarek.controllers import CONTROLLERS
+    from tarek.estimation import PARAMETRIZATIONS
+    from tarek.trajectories import PROFILES
+
+    for registry, union in ((PROFILES, config.ProfileSpec), (CONTROLLERS, config.ControllerSpec)):
+        specs = typing.get_args(typing.get_args(union)[0])
+        assert {cls.spec for cls in registry.values()} == set(specs)
+        for kind, cls in registry.items():
+            assert typing.get_args(cls.spec.model_fields["type"].annotation) == (kind,)
+    allowed = typing.get_args(config.EKFSpec.model_fields["parameters"].annotation)
+    assert set(PARAMETRIZATIONS) == set(allowed)

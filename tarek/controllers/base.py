@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["Controller", "Tunable"]
+from ..model import RobotModel
+from ..trajectories import JointTrajectory
+from .bounds import Region, Uncertainty, operating_region
+
+__all__ = ["Controller", "Design", "Tunable"]
 
 
 class Tunable(NamedTuple):
@@ -21,6 +27,33 @@ class Tunable(NamedTuple):
     description: str
 
 
+@dataclass
+class Design:
+    """What building a controller from its config entry needs besides the entry: the model it
+    controls, the control period (s), ``per_joint(key, values)`` (one value per joint, or a
+    ConfigError naming the key), ``link(key)`` (a config's link key as tarek reads it) and the
+    motion it will track (trajectory over ``duration`` s, for the operating region)."""
+
+    model: RobotModel
+    dt: float
+    per_joint: Callable[[str, list], np.ndarray]
+    link: Callable
+    trajectory: JointTrajectory
+    duration: float
+
+    def uncertainty(self, bounds) -> Uncertainty:
+        """The uncertainty set of a ``bounds:`` entry."""
+        return Uncertainty(
+            mass_error={self.link(k): v for k, v in bounds.mass_error_kg.items()},
+            mass_error_fraction=bounds.mass_error_fraction,
+            payload={self.link(k): v for k, v in bounds.payload_kg.items()},
+            torque_bound=self.per_joint("bounds.torque_bound_nm", bounds.torque_bound_nm),
+        )
+
+    def region(self, margin: float) -> Region:
+        return operating_region(self.trajectory, self.duration, margin)
+
+
 class Controller:
     """A control law ``tau = law(state, q, v, q_ref, v_ref, a_ref)`` sampled every ``dt`` seconds,
     written once as CasADi expressions (:meth:`symbolic`) that run as generated code.
@@ -28,8 +61,17 @@ class Controller:
     Subclasses set ``n`` (joints), ``dt`` (s), ``signal_names`` (extra outputs, e.g. ``("s",)``
     for sliding surfaces), :attr:`tunables` (the gains; :meth:`parameters` gives their values,
     runtime parameters of the generated code) and :attr:`state_size` (the running state, a flat
-    vector starting at :meth:`initial_state_vector`), and implement :meth:`symbolic`.
+    vector starting at :meth:`initial_state_vector`), and implement :meth:`symbolic`. ``kind``
+    is the controller's ``type:`` in a config and ``spec`` its schema there; ``from_spec`` builds
+    it from a validated entry (:data:`tarek.controllers.CONTROLLERS` registers every kind).
     """
+
+    kind: ClassVar[str]
+    spec: ClassVar[type]
+
+    @classmethod
+    def from_spec(cls, spec, design: Design) -> "Controller":
+        raise NotImplementedError
 
     n: int
     dt: float

@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import config
 from ..model import RobotModel
-from .base import Controller, Tunable
+from .base import Controller, Design, Tunable
 
 __all__ = ["PIDComputedTorque"]
 
@@ -24,8 +25,14 @@ __all__ = ["PIDComputedTorque"]
 class PIDComputedTorque(Controller):
     """PID computed torque on ``model`` with per-joint gains (1/s^2, 1/s, 1/s^3)."""
 
+    kind, spec = "pid", config.PIDSpec
     tunables = (Tunable("kp", "kp", "1/s2", "proportional gain"), Tunable("kd", "kd", "1/s", "derivative gain"),
                 Tunable("ki", "ki", "1/s3", "integral gain"))
+
+    @classmethod
+    def from_spec(cls, spec, design: Design) -> "PIDComputedTorque":
+        gains = {k: design.per_joint(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
+        return cls(design.model, dt=design.dt, **gains)
 
     def __init__(self, model: RobotModel, kp, kd, ki, dt: float):
         self.model = model

@@ -16,8 +16,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .. import config
 from ..model import RobotModel
-from .base import Controller, Tunable
+from .base import Controller, Design, Tunable
+from .bounds import smc_gains, smc_required_rate
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -30,11 +32,22 @@ def saturation(x):
 class SlidingModeController(Controller):
     """SMC with boundary layer on ``model``; per-joint ``lam`` (1/s), ``n`` (rad/s), ``P`` (N m s/rad), ``Q`` (N m)."""
 
+    kind, spec = "smc", config.SMCSpec
     signal_names = ("s",)
     tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
                 Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),
                 Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
                 Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"))
+
+    @classmethod
+    def from_spec(cls, spec, design: Design) -> "SlidingModeController":
+        """P and Q computed from the bounds (:func:`~tarek.controllers.bounds.smc_gains`)."""
+        lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
+        region = design.region(spec.bounds.velocity_margin)
+        gains = smc_gains(design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("k", spec.k))
+        rate = smc_required_rate(design.model, region, gains, n_layer)
+        details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
+        return cls(design.model, lam, n_layer, gains.P, gains.Q, design.dt, details)
 
     def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
         self.model = model

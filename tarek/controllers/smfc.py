@@ -28,9 +28,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import fuzzy
+from .. import config, fuzzy
 from ..model import RobotModel
-from .base import Controller, Tunable
+from .base import Controller, Design, Tunable
+from .bounds import smfc_gains, smfc_required_rate
 from .smc import saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
@@ -71,12 +72,33 @@ def _with_rule3(table, names, gain):
 class SlidingModeFuzzyController(Controller):
     """SMFC on ``model``: per-joint ``lam`` (1/s), ``n`` and ``phi`` (rad/s), ``K`` (rad/s^2), ``G`` (1)."""
 
+    kind, spec = "smfc", config.SMFCSpec
     signal_names = ("s",)
     tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
                 Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),
                 Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)"),
                 Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
                 Tunable("G", "G", "1", "gain factor G (eq. 6.47)"))
+
+    @classmethod
+    def from_spec(cls, spec, design: Design) -> "SlidingModeFuzzyController":
+        """K_Fz_max and G given, or computed from the bounds (:func:`~tarek.controllers.bounds.smfc_gains`)."""
+        lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
+        if spec.K_Fz_max is not None:
+            K, G, details = design.per_joint("K_Fz_max", spec.K_Fz_max), design.per_joint("G", spec.G), {"gains": "given"}
+        else:
+            region = design.region(spec.bounds.velocity_margin)
+            gains = smfc_gains(design.model, design.uncertainty(spec.bounds), region, lam, n_layer,
+                               design.per_joint("eta", spec.eta))
+            rate = smfc_required_rate(gains, n_layer)
+            K, G = gains.K, gains.G
+            details = {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
+        phi = n_layer / 3.0 if spec.phi is None else design.per_joint("phi", spec.phi)
+        table, u_max = None, 1.0
+        if spec.switching == "fuzzy":
+            table, u_max, _ = phase_plane_table(spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution,
+                                                spec.rule3_gain)
+        return cls(design.model, lam, n_layer, phi, K, G, design.dt, table, u_max, {**details, "u_N_max": u_max})
 
     def __init__(self, model: RobotModel, lam, n_layer, phi, K, G, dt: float, table=None, u_max: float = 1.0, details: dict | None = None):
         self.model = model

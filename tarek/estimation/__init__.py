@@ -1,6 +1,6 @@
 """State and parameter estimation: the extended Kalman filter of chapters VIII-IX."""
 
 from .ekf import ExtendedKalmanFilter
-from .parametrization import LogCholeskyParametrization, Parametrization
+from .parametrization import PARAMETRIZATIONS, LogCholeskyParametrization, Parametrization
 
-__all__ = ["ExtendedKalmanFilter", "LogCholeskyParametrization", "Parametrization"]
+__all__ = ["ExtendedKalmanFilter", "LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]

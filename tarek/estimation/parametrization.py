@@ -38,7 +38,7 @@ from ..closed_form import PlanarArm
 from ..errors import ModelError
 from ..model import RobotModel
 
-__all__ = ["LogCholeskyParametrization", "Parametrization"]
+__all__ = ["LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
 
 
 @dataclass
@@ -220,3 +220,12 @@ class LogCholeskyParametrization:
 
     def of_model(self, robot: RobotModel) -> np.ndarray:
         return self._of_standard(robot.standard_parameters(), self.bodies)
+
+
+#: Every parametrization by its config name (``estimator.parameters``): (robot, link or None) -> it.
+PARAMETRIZATIONS = {
+    "base": lambda robot, link: Parametrization.base_parameters(robot),
+    "planar": lambda robot, link: Parametrization.planar(robot),
+    "link": lambda robot, link: Parametrization.link(robot, link),
+    "consistent": lambda robot, link: LogCholeskyParametrization.of(robot, link),
+}
