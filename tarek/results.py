@@ -160,7 +160,8 @@ def format_summary(summary: dict) -> str:
     if "base_parameter_relative_error_final" in summary:
         lines.append(f"base parameters of theta_hat: relative error {summary['base_parameter_relative_error_initial']:.3g} "
                      f"-> {summary['base_parameter_relative_error_final']:.3g}")
-    lines.append(f"wall time {summary['wall_time_s']:.3g} s")
+    built = f", built in {summary['build_time_s']:.3g} s" if summary["build_time_s"] else ""
+    lines.append(f"wall time {summary['wall_time_s']:.3g} s ({summary['backend']}{built})")
     return "\n".join(lines)
 
 
