@@ -172,7 +172,7 @@ class SimulationResult:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
     status: str = "ok"
     wall_time_s: float = 0.0
-    backend: str = "python"
+    backend: str = "compiled"
     build_time_s: float = 0.0
 
     @property

@@ -137,8 +137,10 @@ def _cosimulate_here(config: str, overrides: list[str], fmu_folder: str | None, 
         pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
         plant = FMUInstance(plant_fmu)
         try:
-            return experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
-                                  pipeline=_PipelineAdapter(pipe, experiment.pipeline))
+            result = experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
+                                    pipeline=_PipelineAdapter(pipe, experiment.pipeline))
+            result.backend = c.backend  # what the FMUs' steps ran on (the master loop is this Python loop)
+            return result
         finally:
             pipe.close()
             plant.close()
