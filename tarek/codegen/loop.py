@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import BuildError
 from .compiler import c_compiler, shared_library
 
-__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS"]
+__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS", "generate_sources"]
 
 BACKENDS = ("compiled", "vm")
 _C = Path(__file__).parent / "c"
@@ -67,13 +67,7 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
     """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and load it; returns the
     library and the seconds spent generating and compiling (0.0 when it was cached)."""
     start = time.perf_counter()
-    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
-    for f in functions:
-        gen.add(f)
-    sources = {"generated.c": _faster_dense_products(gen.dump()), "generated.h": _header(gen),
-               "workspace.h": (_C / "workspace.h").read_text()}
-    sources.update({file: (_C / file).read_text() for file in c_files})
-    path, compile_time = shared_library(sources, name)
+    path, compile_time = shared_library(generate_sources(functions, c_files), name)
     lib = _libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
@@ -83,6 +77,17 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
             function.restype = _RESTYPES.get(symbol, _i)
         _libraries[path] = lib
     return lib, (time.perf_counter() - start) if compile_time else 0.0
+
+
+def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> dict[str, str]:
+    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h`` and ``c_files`` of ``c/``."""
+    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
+    for f in functions:
+        gen.add(f)
+    sources = {"generated.c": _faster_dense_products(gen.dump()), "generated.h": _header(gen),
+               "workspace.h": (_C / "workspace.h").read_text()}
+    sources.update({file: (_C / file).read_text() for file in c_files})
+    return sources
 
 
 class PipelineStep:

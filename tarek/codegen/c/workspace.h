@@ -41,6 +41,8 @@ static int tarek_allocate(tarek_workspace *ws, const tarek_work_fn *fns, int cou
   return 0;
 }
 
+#ifndef TAREK_EXPORT /* an FMU build defines it empty: only its FMI functions are exported */
 #define TAREK_EXPORT __attribute__((visibility("default")))
+#endif
 
 #endif
