@@ -190,3 +190,58 @@ def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
             i.fmu.setReal(meas, [0.43 + 1e-4 * k, 0.43, 0.01, -0.02])
             i.fmu.doStep(k * i.dt, i.dt)
         assert reference.fmu.getReal(reference.refs("tau", 2)) == rebuilt.fmu.getReal(rebuilt.refs("tau", 2))
+
+
+_PLAIN_LOOP = r'''
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def load(path):
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="plain")
+    fmu.instantiate(); fmu.setupExperiment(startTime=0.0); fmu.enterInitializationMode(); fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}, float(md.defaultExperiment.stepSize)
+
+pipeline, pvr, dt = load(sys.argv[1])
+plant, qvr, _ = load(sys.argv[2])
+n, steps = 2, int(sys.argv[3])
+state = [qvr["q[%d]" % i] for i in (1, 2)] + [qvr["v[%d]" % i] for i in (1, 2)]
+meas = [pvr["q_meas[%d]" % i] for i in (1, 2)] + [pvr["v_meas[%d]" % i] for i in (1, 2) if "v_meas[%d]" % i in pvr]
+q, tau = [], []
+for k in range(steps):
+    x = plant.getReal(state)
+    q.append(x[:n])
+    pipeline.setReal(meas, x[:len(meas)])
+    pipeline.doStep(k * dt, dt)
+    tau.append(pipeline.getReal([pvr["tau[1]"], pvr["tau[2]"]]))
+    plant.setReal([qvr["tau[1]"], qvr["tau[2]"]], tau[-1])
+    plant.doStep(k * dt, dt)
+print(json.dumps({"q": q, "tau": tau}))
+'''
+
+
+@pytest.mark.slow
+def test_the_fmus_run_where_only_fmpy_is_installed(fmus, tmp_path):
+    """A fresh virtual environment with fmpy alone (no tarek, Pinocchio or CasADi) couples the
+    pipeline and plant FMUs of both configs with a plain fmpy loop: equal to tarek run (1e-12)."""
+    import json
+    import sys
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = str(venv / "bin" / "python")
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "fmpy"], check=True)
+    for module in ("tarek", "pinocchio", "casadi"):
+        assert subprocess.run([python, "-c", f"import {module}"], capture_output=True).returncode != 0
+    script = tmp_path / "plain_loop.py"
+    script.write_text(_PLAIN_LOOP)
+    for config in CONFIGS:
+        pipeline, plant = fmus[config]
+        out = subprocess.run([python, str(script), str(pipeline), str(plant), str(STEPS)], capture_output=True, text=True,
+                             check=True, cwd=tmp_path)
+        result = json.loads(out.stdout)
+        run = load_experiment(config).run()
+        assert np.abs(np.array(result["q"]) - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
+        assert np.abs(np.array(result["tau"]) - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
