@@ -1,6 +1,6 @@
 """Native FMI 2.0 FMUs (tarek.fmu.native): generated pipeline/plant + the hand-written wrapper.
 
-Asserted: zero fmpy validation findings; the binary links only libc and libm and exports only
+Asserted: zero fmpy validation findings and fmutool's compliance; the binary links only libc and libm and exports only
 fmi2* functions; pipeline and plant FMUs coupled by a plain fmpy loop equal ``tarek run`` bit for
 bit (tolerance 1e-12 relative asked); FMU state get/set and serialize/deserialize replay bit for
 bit; two instances alive at once each give the run they give alone; 100 simulate_fmu calls with
@@ -84,6 +84,19 @@ def test_validation_and_a_binary_of_libc_and_libm_exporting_fmi_only(config, fmu
         assert all(line.split()[-1].startswith("fmi2") for line in exported if line.strip())
         description = read_model_description(str(fmu))
         assert float(description.defaultExperiment.stepSize) == load_experiment(config).pipeline.dt
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_fmutool_check_reports_compliance(config, fmus):
+    """fmu-manipulation-toolbox's conformity and semantic checks of the FMI 2.0 standard."""
+    import shutil
+
+    fmutool = shutil.which("fmutool")
+    assert fmutool is not None, "fmutool missing: install the test extra (pip install -e '.[test]')"
+    for fmu in fmus[config]:
+        out = subprocess.run([fmutool, "-input", str(fmu), "-check"], capture_output=True, text=True)
+        text = out.stdout + out.stderr
+        assert "compliant with FMI-2.0" in text and "No semantic error" in text, text[-2000:]
 
 
 @pytest.mark.parametrize("config", CONFIGS)
