@@ -117,7 +117,12 @@ def main() -> None:
                "closed loop": [best_of(args.repeat, restore_pipeline, closed_in_process)]}
 
     with tempfile.TemporaryDirectory() as tmp:
-        fmu = FMUInstance(build_fmu(args.config, Path(tmp)))
+        path = build_fmu(args.config, Path(tmp))
+        size = path.stat().st_size
+        start = time.perf_counter()
+        fmu = FMUInstance(path, initialize=False)
+        instantiate = time.perf_counter() - start
+        fmu.initialize()
         inputs = fmu.refs("q_meas", n) + ([] if estimated else fmu.refs("v_meas", n))
         outputs = fmu.refs("tau", n) + (fmu.refs("q_hat", n) + fmu.refs("v_hat", n) if estimated else [])
         exchange = Exchange(fmu, inputs, outputs, dt)
@@ -156,7 +161,8 @@ def main() -> None:
     steps = len(timed)
     labels = ["in process (Pipeline.step)", "FMU, fmpy methods (set + doStep + get)", "FMU, fmpy FMI functions on buffers (set + doStep + get)",
               "  of which doStep"]
-    print(f"{args.config}, {steps} steps, best of {args.repeat}")
+    print(f"{args.config}, {steps} steps, best of {args.repeat}; FMU {size // 1024} KB, "
+          f"unzip + fmi2Instantiate {1e3 * instantiate:.1f} ms")
     for setting, seconds in results.items():
         base = 1e6 * seconds[0] / steps
         print(f"{setting}:")

@@ -26,7 +26,6 @@ from tarek.fmu import build_fmu
 def open_fmu(path: Path):
     description = read_model_description(str(path))
     folder = extract(str(path))
-    sys.modules.pop(description.coSimulation.modelIdentifier, None)  # pythonfmu FMUs in a Python master
     slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
                       modelIdentifier=description.coSimulation.modelIdentifier, instanceName=path.stem)
     slave.instantiate()
@@ -66,9 +65,8 @@ def main() -> None:
     q = plant.getReal([q_refs[x] for x in names("q")])
     print(f"{args.config}: {steps} steps of {period:g} s; final q = {[round(x, 6) for x in q]} rad, tau = {[round(x, 4) for x in tau]} N m")
     for slave, folder in ((pipeline, p_dir), (plant, q_dir)):
-        # a non-Python master would also call slave.freeInstance(); in a Python master, freeing a
-        # pythonfmu FMU corrupts this interpreter's memory (see tarek.fmu.cosim.release)
         slave.terminate()
+        slave.freeInstance()
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
-    fmu = commands.add_parser("export-fmu", help="build an FMI 2.0 co-simulation FMU of a config's pipeline (or --plant)")
+    fmu = commands.add_parser("export-fmu", help="build a native FMI 2.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)")
     fmu.add_argument("config", help="config file or shipped config name")
     fmu.add_argument("-o", "--output", help="output folder or .fmu path (default: fmu/)")
     fmu.add_argument("--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead")

@@ -1,22 +1,24 @@
-"""FMU export and co-simulation.
+"""Native FMI 2.0 FMUs (``tarek export-fmu``): the generated pipeline or plant with the
+hand-written FMI wrapper.
 
-Asserted: zero fmpy validation findings for pipeline and plant FMUs of ch7_smfc and
-ch9_tarek; the documented variables with SI units; co-simulation with fmpy equals the
-in-process run to 1e-9 relative on positions, torques and estimates (the FMUs wrap the Python
-pipeline and plant while ``tarek run`` executes the generated loop: equal but for the last bits); rewinding to a saved (and to a serialized) FMU state
-replays bit for bit; bad inputs give a non-OK FMI status and a log message, never a crash
-(pythonfmu 0.7 reports a failed doStep as fmi2Discard and an exception as fmi2Fatal); a
-tunable parameter set through FMI acts like the same config override in process.
+Asserted: zero fmpy validation findings and fmutool's compliance; the binary links only libc and
+libm and exports only fmi2* functions; the documented variables with SI units; pipeline and plant
+FMUs coupled by a plain fmpy loop (also in a venv with only fmpy) equal ``tarek run`` bit for bit
+(1e-12 relative asked); ``tarek cosim`` equals ``tarek run``; FMU state get/set and
+serialize/deserialize replay bit for bit; two instances alive at once each give the run they give
+alone; 100 simulate_fmu calls with gc.collect() give identical results; bad calls return fmi2Error
+with a logged message and the instance is usable after fmi2Reset; the binary rebuilt from sources/
+gives the same run; a tunable parameter acts like the same config override; libcosim agrees with
+fmpy.
 """
 
-import concurrent.futures
-import functools
-import importlib
-import math
-import multiprocessing
+import gc
+import subprocess
+import zipfile
 
 import numpy as np
 import pytest
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -25,36 +27,221 @@ from tarek.fmu import build_fmu, cosimulate
 from tarek.fmu.cosim import FMUInstance
 
 CONFIGS = ["ch7_smfc", "ch9_tarek"]
-
-
-def isolated(test):
-    """Run a test that loads FMU binaries in a fresh (spawned) process. pythonfmu executes the
-    FMU's Python inside the importing interpreter and leaves it damaged: later garbage
-    collections in unrelated tests crashed (seen on clean CI runs only)."""
-
-    @functools.wraps(test)
-    def wrapper(*args, **kwargs):
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
-            pool.submit(_run_isolated, test.__module__, test.__name__, args, kwargs).result()
-
-    return wrapper
-
-
-def _run_isolated(module, name, args, kwargs):
-    getattr(importlib.import_module(module), name).__wrapped__(*args, **kwargs)
+STEPS = 1500
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmu")
-    return {(c, plant): build_fmu(c, folder, plant=plant) for c in CONFIGS for plant in (False, True)}
+    return {c: (build_fmu(c, folder), build_fmu(c, folder, plant=True)) for c in CONFIGS}
+
+
+def _cosimulate(pipeline, plant, steps, n=2):
+    q_v = plant.refs("q", n) + plant.refs("v", n)
+    meas = pipeline.refs("q_meas", n) + (pipeline.refs("v_meas", n) if "v_meas[1]" in pipeline.vr else [])
+    tau_out, tau_in = pipeline.refs("tau", n), plant.refs("tau", n)
+    q, tau = [], []
+    for k in range(steps):
+        x = plant.slave.getReal(q_v)
+        q.append(x[:n])
+        pipeline.slave.setReal(meas, x[: len(meas)])
+        pipeline.slave.doStep(k * pipeline.dt, pipeline.dt)
+        tau.append(pipeline.slave.getReal(tau_out))
+        plant.slave.setReal(tau_in, tau[-1])
+        plant.slave.doStep(k * pipeline.dt, pipeline.dt)
+    return np.array(q), np.array(tau)
 
 
 @pytest.mark.parametrize("config", CONFIGS)
-@pytest.mark.parametrize("plant", [False, True])
-def test_fmus_validate_without_findings(fmus, config, plant):
-    assert validate_fmu(str(fmus[config, plant])) == []
+def test_validation_and_a_binary_of_libc_and_libm_exporting_fmi_only(config, fmus, tmp_path):
+    for fmu in fmus[config]:
+        assert validate_fmu(str(fmu)) == []
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+            binary = next(n for n in names if n.startswith("binaries/linux64/") and n.endswith(".so"))
+            z.extract(binary, tmp_path)
+            assert any(n.startswith("sources/") and n.endswith("fmi2.c") for n in names)
+        so = tmp_path / binary
+        libraries = {line.split()[0] for line in subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout.splitlines()}
+        assert libraries <= {"linux-vdso.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}
+        exported = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True).stdout.split("\n")
+        assert all(line.split()[-1].startswith("fmi2") for line in exported if line.strip())
+        description = read_model_description(str(fmu))
+        assert float(description.defaultExperiment.stepSize) == load_experiment(config).pipeline.dt
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_fmutool_check_reports_compliance(config, fmus):
+    """fmu-manipulation-toolbox's conformity and semantic checks of the FMI 2.0 standard."""
+    import shutil
+
+    fmutool = shutil.which("fmutool")
+    assert fmutool is not None, "fmutool missing: install the test extra (pip install -e '.[test]')"
+    for fmu in fmus[config]:
+        out = subprocess.run([fmutool, "-input", str(fmu), "-check"], capture_output=True, text=True)
+        text = out.stdout + out.stderr
+        assert "compliant with FMI-2.0" in text and "No semantic error" in text, text[-2000:]
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_fmpy_loop_equals_tarek_run(config, fmus):
+    pipeline, plant = (FMUInstance(f) for f in fmus[config])
+    q, tau = _cosimulate(pipeline, plant, STEPS)
+    run = load_experiment(config).run()
+    assert np.abs(q - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
+    assert np.abs(tau - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
+
+
+def test_state_get_set_and_serialization_replay_bit_for_bit(fmus):
+    pipeline, plant = (FMUInstance(f) for f in fmus["ch9_tarek"])
+    _cosimulate(pipeline, plant, 200)
+    saved = [i.slave.getFMUstate() for i in (pipeline, plant)]
+    blobs = [i.slave.serializeFMUstate(s) for i, s in zip((pipeline, plant), saved)]
+    tail = lambda: _cosimulate_from(pipeline, plant, 200, 300)  # noqa: E731
+    first = tail()
+    for i, s in zip((pipeline, plant), saved):
+        i.slave.setFMUstate(s)
+    second = tail()
+    for i, b in zip((pipeline, plant), blobs):
+        i.slave.setFMUstate(i.slave.deSerializeFMUstate(b))
+    third = tail()
+    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, second, third))
+
+
+def _cosimulate_from(pipeline, plant, k0, k1, n=2):
+    q_v = plant.refs("q", n) + plant.refs("v", n)
+    meas = pipeline.refs("q_meas", n) + (pipeline.refs("v_meas", n) if "v_meas[1]" in pipeline.vr else [])
+    out = []
+    for k in range(k0, k1):
+        x = plant.slave.getReal(q_v)
+        pipeline.slave.setReal(meas, x[: len(meas)])
+        pipeline.slave.doStep(k * pipeline.dt, pipeline.dt)
+        tau = pipeline.slave.getReal(pipeline.refs("tau", n))
+        plant.slave.setReal(plant.refs("tau", n), tau)
+        plant.slave.doStep(k * pipeline.dt, pipeline.dt)
+        out.append(np.array(x + tau))
+    return out
+
+
+def test_two_instances_at_once_each_give_their_own_run(fmus):
+    alone = _cosimulate(*(FMUInstance(f) for f in fmus["ch7_smfc"]), 300)
+    a = [FMUInstance(f, name="a") for f in fmus["ch7_smfc"]]
+    b = [FMUInstance(f, name="b") for f in fmus["ch7_smfc"]]
+    b[1].slave.setReal(b[1].refs("tau", 2), [0.0, 0.0])
+    runs = {"a": [], "b": []}
+    for k in range(300):  # stepped alternately
+        for key, (pipeline, plant) in (("a", a), ("b", b)):
+            runs[key].append(_cosimulate_from(pipeline, plant, k, k + 1)[0])
+    assert np.array_equal(np.array(runs["a"])[:, :2], alone[0]) and np.array_equal(np.array(runs["b"])[:, :2], alone[0])
+
+
+def test_simulate_fmu_a_hundred_times_with_garbage_collection(fmus):
+    path = str(fmus["ch7_smfc"][0])
+    first = simulate_fmu(path, stop_time=0.01)
+    for _ in range(100):
+        again = simulate_fmu(path, stop_time=0.01)
+        gc.collect()
+        assert np.array_equal(again, first)
+    assert len(first) == 101  # every communication step of the default step size, and t = 0
+
+
+def test_bad_calls_are_errors_with_a_message_and_reset_recovers(fmus, capfd):
+    pipeline = FMUInstance(fmus["ch7_smfc"][0], initialize=False)
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, pipeline.dt)  # before initialization
+    pipeline.initialize()
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, 1.5 * pipeline.dt)  # not a whole number of periods
+    assert "is not a whole number of control periods" in capfd.readouterr().out  # through the logger
+    pipeline.slave.setReal(pipeline.refs("q_meas", 1), [float("nan")])
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, pipeline.dt)
+    with pytest.raises(FMICallException):
+        pipeline.slave.getReal([10_000])
+    pipeline.slave.reset()
+    pipeline.initialize()
+    pipeline.slave.doStep(0.0, pipeline.dt)
+    assert np.all(np.isfinite(pipeline.slave.getReal(pipeline.refs("tau", 2))))
+
+
+def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
+    pipeline_fmu = fmus["ch7_smfc"][0]
+    folder = tmp_path / "fmu"
+    with zipfile.ZipFile(pipeline_fmu) as z:
+        z.extractall(folder)
+    so = next((folder / "binaries" / "linux64").glob("*.so"))
+    reference = FMUInstance(pipeline_fmu)
+    so.unlink()
+    sources = sorted(str(p) for p in (folder / "sources").glob("*.c"))
+    subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-DTAREK_EXPORT=", f"-I{folder / 'sources'}", *sources,
+                    "-o", str(so), "-lm"], check=True)
+    rebuilt_fmu = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt_fmu, "w") as z:
+        for p in folder.rglob("*"):
+            if p.is_file():
+                z.write(p, p.relative_to(folder).as_posix())
+    rebuilt = FMUInstance(rebuilt_fmu)
+    meas = reference.refs("q_meas", 2) + reference.refs("v_meas", 2)
+    for k in range(100):
+        for i in (reference, rebuilt):
+            i.slave.setReal(meas, [0.43 + 1e-4 * k, 0.43, 0.01, -0.02])
+            i.slave.doStep(k * i.dt, i.dt)
+        assert reference.slave.getReal(reference.refs("tau", 2)) == rebuilt.slave.getReal(rebuilt.refs("tau", 2))
+
+
+_PLAIN_LOOP = r'''
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def load(path):
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="plain")
+    fmu.instantiate(); fmu.setupExperiment(startTime=0.0); fmu.enterInitializationMode(); fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}, float(md.defaultExperiment.stepSize)
+
+pipeline, pvr, dt = load(sys.argv[1])
+plant, qvr, _ = load(sys.argv[2])
+n, steps = 2, int(sys.argv[3])
+state = [qvr["q[%d]" % i] for i in (1, 2)] + [qvr["v[%d]" % i] for i in (1, 2)]
+meas = [pvr["q_meas[%d]" % i] for i in (1, 2)] + [pvr["v_meas[%d]" % i] for i in (1, 2) if "v_meas[%d]" % i in pvr]
+q, tau = [], []
+for k in range(steps):
+    x = plant.getReal(state)
+    q.append(x[:n])
+    pipeline.setReal(meas, x[:len(meas)])
+    pipeline.doStep(k * dt, dt)
+    tau.append(pipeline.getReal([pvr["tau[1]"], pvr["tau[2]"]]))
+    plant.setReal([qvr["tau[1]"], qvr["tau[2]"]], tau[-1])
+    plant.doStep(k * dt, dt)
+print(json.dumps({"q": q, "tau": tau}))
+'''
+
+
+@pytest.mark.slow
+def test_the_fmus_run_where_only_fmpy_is_installed(fmus, tmp_path):
+    """A fresh virtual environment with fmpy alone (no tarek, Pinocchio or CasADi) couples the
+    pipeline and plant FMUs of both configs with a plain fmpy loop: equal to tarek run (1e-12)."""
+    import json
+    import sys
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = str(venv / "bin" / "python")
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "fmpy"], check=True)
+    for module in ("tarek", "pinocchio", "casadi"):
+        assert subprocess.run([python, "-c", f"import {module}"], capture_output=True).returncode != 0
+    script = tmp_path / "plain_loop.py"
+    script.write_text(_PLAIN_LOOP)
+    for config in CONFIGS:
+        pipeline, plant = fmus[config]
+        out = subprocess.run([python, str(script), str(pipeline), str(plant), str(STEPS)], capture_output=True, text=True,
+                             check=True, cwd=tmp_path)
+        result = json.loads(out.stdout)
+        run = load_experiment(config).run()
+        assert np.abs(np.array(result["q"]) - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
+        assert np.abs(np.array(result["tau"]) - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
 
 
 def _variables(path):
@@ -64,7 +251,7 @@ def _variables(path):
 
 
 def test_pipeline_variables_and_units(fmus):
-    v = _variables(fmus["ch9_tarek", False])
+    v = _variables(fmus["ch9_tarek"][0])
     for name in ["q_meas[1]", "q_meas[2]", "q_ref[2]", "v_ref[1]", "a_ref[2]"]:
         assert v[name].causality == "input"
     for name in ["tau[1]", "tau[2]", "q_hat[1]", "v_hat[2]", "theta_hat[1]", "theta_hat[4]", "s[2]"]:
@@ -76,14 +263,14 @@ def test_pipeline_variables_and_units(fmus):
     assert v["tau[2]"].description.endswith("(2)")
     assert v["tau[1]"].unit == "N.m" and v["q_meas[1]"].unit == "rad" and v["a_ref[1]"].unit == "rad/s2"
     assert all(x.unit for x in v.values() if x.type == "Real")
-    assert "v_meas[1]" in _variables(fmus["ch7_smfc", False])  # no estimator: measured velocities
-    plant = _variables(fmus["ch7_smfc", True])
+    assert "v_meas[1]" in _variables(fmus["ch7_smfc"][0])  # no estimator: measured velocities
+    plant = _variables(fmus["ch7_smfc"][1])
     assert {n for n, x in plant.items() if x.causality == "input"} == {"tau[1]", "tau[2]"}
     assert {n for n, x in plant.items() if x.causality == "output"} == {"q[1]", "q[2]", "v[1]", "v[2]"}
 
 
 @pytest.mark.parametrize("config", CONFIGS)
-def test_cosimulation_equals_in_process_run(config):  # cosimulate runs the FMUs in a child process
+def test_cosimulation_equals_in_process_run(config):
     overrides = ["duration=0.6"]
     cosim, _ = cosimulate(config, overrides)
     run = load_experiment(config, overrides).run()
@@ -95,82 +282,6 @@ def test_cosimulation_equals_in_process_run(config):  # cosimulate runs the FMUs
         assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
 
 
-def _drive(fmu: FMUInstance, steps, start, z):
-    s = fmu.slave
-    q_meas, tau = fmu.refs("q_meas", 2), fmu.refs("tau", 2)
-    out = []
-    for k in range(start, start + steps):
-        s.setReal(q_meas, z[k].tolist())
-        s.doStep(currentCommunicationPoint=k * 1e-4, communicationStepSize=1e-4)
-        out.append(s.getReal(tau) + s.getReal(fmu.refs("theta_hat", 4)))
-    return out
-
-
-@isolated
-def test_state_save_restore_and_serialization_replay_bit_for_bit(fmus):
-    rng = np.random.default_rng(0)
-    z = np.deg2rad(25.0) + 1e-4 * rng.standard_normal((80, 2))
-    fmu = FMUInstance(fmus["ch9_tarek", False])
-    try:
-        _drive(fmu, 40, 0, z)
-        state = fmu.slave.getFMUstate()
-        blob = fmu.slave.serializeFMUstate(state)
-        first = _drive(fmu, 40, 40, z)
-        fmu.slave.setFMUstate(state)
-        second = _drive(fmu, 40, 40, z)
-        assert first == second
-        # the serialized bytes restore it too (into the same instance: a second live instance of one
-        # pythonfmu FMU in one process crashes in setReal, pythonfmu 0.7)
-        fmu.slave.setFMUstate(fmu.slave.deSerializeFMUstate(blob))
-        assert _drive(fmu, 40, 40, z) == first
-    finally:
-        fmu.close()
-
-
-@isolated
-def test_bad_inputs_give_fmi_status_and_log(fmus, tmp_path):
-    import os
-    import sys
-
-    log_file = tmp_path / "fmu.log"  # the FMU's log is printed by fmpy: send this process's output there
-    fd = os.open(log_file, os.O_WRONLY | os.O_CREAT)
-    os.dup2(fd, 1)
-    os.dup2(fd, 2)
-
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    path = fmus["ch9_tarek", False]
-    description = read_model_description(str(path))
-    sys.modules.pop(description.coSimulation.modelIdentifier, None)  # see FMUInstance
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path)),
-                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="bad")
-    slave.instantiate(loggingOn=True)
-    slave.setupExperiment(startTime=0.0)
-    vr = {v.name: v.valueReference for v in description.modelVariables}
-    with pytest.raises(FMICallException, match="status 2"):
-        slave.doStep(0.0, 1e-4)  # before initialization
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    slave.setReal([vr["q_meas[1]"]], [math.nan])
-    with pytest.raises(FMICallException, match="status 2"):
-        slave.doStep(0.0, 1e-4)
-    slave.setReal([vr["q_meas[1]"]], [0.4])
-    with pytest.raises(FMICallException, match="status 2"):
-        slave.doStep(0.0, -1e-4)
-    with pytest.raises(FMICallException, match="status 2"):
-        slave.doStep(0.0, 1.5e-4)  # not a whole number of control periods
-    slave.doStep(0.0, 1e-4)  # the instance still works
-    assert math.isfinite(slave.getReal([vr["tau[1]"]])[0])
-    with pytest.raises(FMICallException):
-        slave.setReal([10_000], [1.0])  # no such variable (pythonfmu: fmi2Fatal, the importer lives on)
-    sys.stdout.flush()
-    log = log_file.read_text()
-    assert "doStep before initialization" in log and "non-finite input q_meas" in log and "positive number of seconds" in log
-    # a fatal status ends the instance; it is neither freed nor unloaded (see tarek.fmu.cosim.release)
-
-
-@isolated
 def test_tunable_parameter_acts_like_a_config_override(tmp_path):
     path = build_fmu("ch7_pid_test1", tmp_path)
     fmu = FMUInstance(path, {"kp[1]": 150.0, "kp[2]": 150.0, "use_reference_inputs": False})
@@ -215,9 +326,8 @@ def _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt):
 
 
 LIBCOSIM_MASTER = """
-import gc, json, sys
+import json, sys
 
-gc.disable()  # libcosim steps the Python FMUs from its worker threads; a collection there crashes
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
@@ -244,19 +354,17 @@ print("ROWS " + json.dumps(rows), flush=True)
 """
 
 
-@isolated
 def test_independent_importer_libcosim_agrees_with_fmpy(fmus):
     """libcosim (the Open Simulation Platform's C++ master, via libcosimpy) against fmpy running the
     same fixed-step Jacobi algorithm: equal to 1e-9 relative over 0.2 s (libcosim counts time in
     integer nanoseconds, so the pipeline evaluates its trajectory at times that differ in the last
-    bits: seen 2e-12 relative). libcosim runs in its own process: it calls the Python FMUs from
-    worker threads and tears them down in ways that upset a long-lived host interpreter."""
+    bits: seen 2e-12 relative). libcosim runs in its own process (its own C++ runtime)."""
     import json
     import subprocess
     import sys
 
     pytest.importorskip("libcosimpy")
-    pipeline_fmu, plant_fmu = fmus["ch7_smfc", False], fmus["ch7_smfc", True]
+    pipeline_fmu, plant_fmu = fmus["ch7_smfc"]
     dt, steps = 1e-4, 2000
     expected = _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt)
     run = subprocess.run([sys.executable, "-c", LIBCOSIM_MASTER, str(pipeline_fmu.resolve()), str(plant_fmu.resolve()), str(dt), str(steps)],

@@ -1,4 +1,4 @@
-"""FMU export of a config's pipeline and plant (pythonfmu), and co-simulation with fmpy."""
+"""Native FMI 2.0 FMUs of a config's pipeline and plant, and co-simulation with fmpy."""
 
 from .build import build_fmu
 from .cosim import cosimulate

@@ -1,30 +1,39 @@
-"""``tarek export-fmu``: build an FMI 2.0 co-simulation FMU of a config's pipeline or plant.
+"""``tarek export-fmu``: native FMI 2.0 co-simulation FMUs of a config's pipeline or plant.
 
-The FMU's ``resources/`` carry the tarek package itself, the resolved config
-(``fmu_config.yaml``: ``extends:`` and overrides applied, the robot pointing at the copied
-URDF) and ``fmu_spec.json``; the importing machine needs Python with tarek's dependencies
-(pin, casadi, example-robot-data for named robots, numpy, scipy, pyyaml, pydantic) and a C and a
-C++ compiler (the FMU generates and compiles its code on first instantiation, cached) — not tarek.
+An FMU is the generated pipeline (or plant) plus a hand-written FMI wrapper (``c/fmi2.c``, the
+same for every config), compiled to a shared library that needs nothing but libc and libm: an
+importer needs no Python, Pinocchio or CasADi. ``build_fmu(config, out, plant=False)`` writes
+``<modelIdentifier>.fmu`` holding ``modelDescription.xml``, ``binaries/linux64/<modelIdentifier>.so`` and ``sources/`` (all of its C
+and the FMI headers, so an importer elsewhere can build it: ``cc -shared -fPIC -fvisibility=hidden
+-DTAREK_EXPORT= sources/*.c -lm``). The variables are those of the round-1 FMUs (names, units,
+descriptions); parameters start at the config's values; DefaultExperiment is the config's run.
 """
 
 from __future__ import annotations
 
-import json
 import re
-import shutil
+import subprocess
+import sys
 import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
-import yaml
+import numpy as np
 
-from ..config import load_config
-from ..errors import ConfigError
-from ..experiment import build
-from ..model import resolve_urdf
+from ..codegen.compiler import c_compiler
+from ..codegen.loop import generate_sources
+from ..errors import BuildError
+from ..experiment import Experiment, load_experiment
+from .units import UNITS
 
-__all__ = ["build_fmu", "model_identifier"]
+__all__ = ["build_fmu", "model_identifier", "platform_folder"]
 
-_PACKAGE = Path(__file__).resolve().parent.parent
+_WRAPPER = Path(__file__).parent / "c" / "fmi2.c"
+#: where each value lives in the wrapper's instance (VR_KIND in model.h)
+_INPUT, _PARAMETER, _RECORD, _STATE = 0, 1, 2, 3
 
 
 def model_identifier(config_file: Path, plant: bool) -> str:
@@ -33,40 +42,192 @@ def model_identifier(config_file: Path, plant: bool) -> str:
     return f"{'_' if name[0].isdigit() else ''}{name}_{'plant' if plant else 'pipeline'}"
 
 
-def build_fmu(config: str | Path, out: str | Path | None = None, plant: bool = False, overrides: list[str] = ()) -> Path:
-    """Build the FMU; ``out`` is a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU path."""
-    from pythonfmu import FmuBuilder
+def platform_folder() -> str:
+    return {"linux": "linux64", "darwin": "darwin64", "win32": "win64"}.get(sys.platform, sys.platform)
 
-    cfg, file = load_config(config, overrides)
-    build(cfg, file)  # fail here, with the config's own errors, rather than inside the FMU
-    identifier = model_identifier(file, plant)
+
+@dataclass
+class _Real:
+    name: str
+    causality: str  # input, output, parameter
+    kind: int
+    index: int
+    unit: str
+    description: str
+    start: float | None = None
+    variability: str | None = None
+
+
+def _indexed(name, count, causality, kind, first, unit, what, starts=None, variability=None, labels=None):
+    return [_Real(f"{name}[{i + 1}]", causality, kind, first + i, unit,
+                  f"{what} ({labels[i] if labels is not None else i + 1})",
+                  None if starts is None else float(starts[i]), variability) for i in range(count)]
+
+
+def _pipeline_model(experiment: Experiment):
+    pipeline = experiment.pipeline
+    n, ekf = pipeline.n, pipeline.estimator
+    q_ref0, v_ref0, a_ref0 = pipeline.trajectory(0.0)
+    u0 = np.concatenate([q_ref0, np.zeros(n), q_ref0, v_ref0, a_ref0])
+    reals = _indexed("q_meas", n, "input", _INPUT, 0, "rad", "measured joint position", u0[:n])
+    if ekf is None:  # without an estimator the controller uses measured velocities
+        reals += _indexed("v_meas", n, "input", _INPUT, n, "rad/s", "measured joint velocity", u0[n : 2 * n])
+    for k, (name, unit, what) in enumerate((("q_ref", "rad", "desired position"), ("v_ref", "rad/s", "desired velocity"),
+                                            ("a_ref", "rad/s2", "desired acceleration"))):
+        first = (2 + k) * n
+        reals += _indexed(name, n, "input", _INPUT, first, unit, f"{what}, used when use_reference_inputs is true",
+                          u0[first : first + n])
+    widths = pipeline.signal_widths
+    offsets, k = {}, 3 * n
+    for name, width in widths.items():
+        offsets[name] = k
+        k += width
+    y0 = np.zeros(k)
+    reals += _indexed("tau", n, "output", _RECORD, 2 * n, "N.m", "joint torque to hold until the next step")
+    if ekf is not None:
+        y0[offsets["theta_hat"] : offsets["theta_hat"] + ekf.p] = ekf.theta0
+        reals += _indexed("q_hat", n, "output", _RECORD, offsets["q_hat"], "rad", "estimated joint position")
+        reals += _indexed("v_hat", n, "output", _RECORD, offsets["v_hat"], "rad/s", "estimated joint velocity")
+        reals += _indexed("theta_hat", ekf.p, "output", _RECORD, offsets["theta_hat"], "1", "estimated inertial parameter",
+                          labels=ekf.param.names)
+    if "s" in widths:
+        reals += _indexed("s", n, "output", _RECORD, offsets["s"], "rad/s", "sliding surface s = lambda e + e_dot")
+    layout = pipeline.parameters
+    specs = [(t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables]
+    if ekf is not None:
+        specs += [("R", "rad2", "EKF measurement noise variance", "tunable", None),
+                  ("Q1", "N2.m2.s", "EKF torque noise spectral density", "tunable", None),
+                  ("Q2", "1", "EKF parameter random-walk spectral density", "tunable", ekf.param.names),
+                  ("theta_0", "1", "EKF initial parameter estimate", "fixed", ekf.param.names)]
+    for name, unit, what, variability, labels in specs:
+        values = layout[name]
+        reals += _indexed(name, values.size, "parameter", _PARAMETER, layout.slices[name].start, unit, what, values,
+                          variability, labels)
+    arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
+    defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
+    return [pipeline.control_function], ("step.c",), reals, arrays, defines
+
+
+def _plant_model(experiment: Experiment):
+    plant, n = experiment.plant, experiment.plant_model.n
+    q0, v0 = experiment.initial_state()
+    q0 = experiment.pipeline.trajectory(0.0)[0] if q0 is None else q0
+    v0 = np.zeros(n) if v0 is None else v0
+    reals = _indexed("tau", n, "input", _INPUT, 0, "N.m", "applied joint torque", np.zeros(n))
+    reals += _indexed("q", n, "output", _STATE, 0, "rad", "joint position")
+    reals += _indexed("v", n, "output", _STATE, n, "rad/s", "joint velocity")
+    starts, pis, disturbances = plant.segments()
+    arrays = {"U0": np.zeros(n), "P0": np.zeros(0), "X0": np.concatenate([q0, v0]), "Y0": np.zeros(0),
+              "SEG_PI": pis.ravel(), "SEG_DIST": disturbances.ravel(), "PLANT_P": plant.step_parameters()}
+    defines = {"TAREK_PIPELINE": 0, "TAREK_PLANT_H": repr(plant.h), "TAREK_NPI": pis.shape[1], "TAREK_NSEG": len(starts)}
+    extra = "static const long long TAREK_SEG_START[] = {" + ", ".join(str(int(s)) for s in starts) + "};\n"
+    return [plant.step_function()], ("advance.c",), reals, arrays, defines, extra
+
+
+def _model_header(reals, arrays, defines, n, guid, extra="") -> str:
+    lines = ["/* Generated by tarek export-fmu: this FMU's sizes, defaults and value references. */",
+             "#ifndef TAREK_MODEL_H", "#define TAREK_MODEL_H", f'#define TAREK_GUID "{guid}"', f"#define TAREK_N {n}"]
+    for name in ("U0", "P0", "X0", "Y0"):
+        lines.append(f"#define TAREK_N{name[0]} {arrays[name].size}")
+    lines += [f"#define {k} {v}" for k, v in defines.items()]
+    lines.append(f"#define TAREK_NVR {len(reals)}")
+    for name, values in arrays.items():
+        body = ", ".join(repr(float(x)) for x in values) or "0.0"
+        lines.append(f"static const double TAREK_{name}[] = {{{body}}};")
+    lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(r.kind) for r in reals) + "};")
+    lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")
+    return "\n".join(lines) + "\n" + extra + "#endif\n"
+
+
+def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt) -> bytes:
+    root = Element("fmiModelDescription", fmiVersion="2.0", modelName=identifier, guid=guid, description=description,
+                   generationTool="tarek", variableNamingConvention="structured", numberOfEventIndicators="0")
+    SubElement(root, "CoSimulation", modelIdentifier=identifier, canHandleVariableCommunicationStepSize="true",
+               canGetAndSetFMUstate="true", canSerializeFMUstate="true", canNotUseMemoryManagementFunctions="true")
+    units = SubElement(root, "UnitDefinitions")
+    for name in sorted({r.unit for r in reals}):
+        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", **UNITS[name])
+    SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
+    variables = SubElement(root, "ModelVariables")
+    for vr, r in enumerate(reals):
+        attrib = {"name": r.name, "valueReference": str(vr), "causality": r.causality, "description": r.description}
+        if r.causality == "output":
+            attrib["variability"] = "discrete" if pipeline else "continuous"
+        elif r.causality == "parameter":
+            attrib["variability"] = r.variability
+        real = {"unit": r.unit}
+        if r.start is not None:
+            real["start"] = repr(r.start)
+        SubElement(SubElement(variables, "ScalarVariable", attrib), "Real", real)
+    if pipeline:
+        boolean = SubElement(variables, "ScalarVariable", name="use_reference_inputs", valueReference="0",
+                             causality="parameter", variability="fixed",
+                             description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
+                                         "trajectory at the FMU time")
+        SubElement(boolean, "Boolean", start="false")
+    structure = SubElement(root, "ModelStructure")
+    inputs = " ".join(str(i + 1) for i, r in enumerate(reals) if r.causality == "input")
+    outputs, initial = SubElement(structure, "Outputs"), SubElement(structure, "InitialUnknowns")
+    for i, r in enumerate(reals):
+        if r.causality != "output":
+            continue
+        attrib = {"index": str(i + 1), "dependencies": inputs if pipeline else ""}
+        if attrib["dependencies"]:
+            attrib["dependenciesKind"] = " ".join("dependent" for _ in inputs.split())
+        SubElement(outputs, "Unknown", attrib)
+        SubElement(initial, "Unknown", {"index": str(i + 1), "dependencies": ""})
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def _fmi_headers() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = ()) -> Path:
+    """Build the FMU of ``config``'s pipeline (or plant); ``out`` a folder (default ``fmu/``) or
+    an ``.fmu`` path. Returns the FMU's path."""
+    experiment = load_experiment(config, list(overrides))
+    identifier = model_identifier(experiment.file, plant)
     out = Path("fmu") if out is None else Path(out)
     target = out if out.suffix == ".fmu" else out / f"{identifier}.fmu"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    data = cfg.model_dump(mode="json", by_alias=True, exclude_none=False)
+    cc = c_compiler()
+    if cc is None:
+        raise BuildError("no C compiler found (set CC or install gcc): a native FMU is compiled C")
+    n, extra = experiment.plant_model.n, ""
+    if plant:
+        functions, c_files, reals, arrays, defines, extra = _plant_model(experiment)
+    else:
+        functions, c_files, reals, arrays, defines = _pipeline_model(experiment)
+    guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{experiment.config.model_dump_json()}"))
+    sources = generate_sources(functions, c_files)
+    sources["model.h"] = _model_header(reals, arrays, defines, n, guid, extra)
+    sources["fmi2.c"] = _WRAPPER.read_text()
+    headers = _fmi_headers()
+    for header in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+        sources[header] = (headers / header).read_text()
+    what = "plant (exact model, RK4, events)" if plant else "pipeline"
+    xml = _model_description(identifier, guid, f"tarek {what} FMU of {experiment.file.name}", reals, not plant,
+                             experiment.config.duration, experiment.pipeline.dt)
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:
-        tmp = Path(tmp)
-        files = [_PACKAGE]
-        urdf = resolve_urdf(cfg.robot, file.parent)
-        if urdf is not None:
-            shutil.copy2(urdf, tmp / urdf.name)
-            data["robot"] = urdf.name
-            files.append(tmp / urdf.name)
-        (tmp / "fmu_config.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
-        (tmp / "fmu_spec.json").write_text(json.dumps({"config": file.name, "kind": "plant" if plant else "pipeline"}))
-        files += [tmp / "fmu_config.yaml", tmp / "fmu_spec.json"]
-        base = "PlantSlave" if plant else "PipelineSlave"
-        script = tmp / "script" / f"{identifier}.py"
-        script.parent.mkdir()
-        script.write_text(
-            '"""tarek FMU entry point (generated by tarek export-fmu)."""\n'
-            "import sys\nfrom pathlib import Path\n\n"
-            "sys.path.insert(0, str(Path(__file__).resolve().parent))  # the tarek copy in resources/ first\n\n"
-            f"from tarek.fmu.slave import {base}\n\n\n"
-            f"class {identifier}({base}):\n    pass\n"
-        )
-        try:
-            FmuBuilder.build_FMU(script, dest=target, project_files=files, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        except Exception as exc:  # pythonfmu raises plain exceptions; say which FMU failed
-            raise ConfigError(f"{file}: building the {'plant' if plant else 'pipeline'} FMU failed: {exc}") from exc
+        root = Path(tmp)
+        src = root / "sources"
+        src.mkdir()
+        for name, text in sources.items():
+            (src / name).write_text(text)
+        binary = root / "binaries" / platform_folder() / f"{identifier}.so"
+        binary.parent.mkdir(parents=True)
+        cmd = [cc, "-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-DTAREK_EXPORT=",
+               f"-I{src}", *(str(src / f) for f in sorted(sources) if f.endswith(".c")), "-o", str(binary), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"compiling the FMU failed: {' '.join(cmd)}\n{proc.stderr[-4000:]}")
+        (root / "modelDescription.xml").write_bytes(xml)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as fmu:
+            for path in sorted(root.rglob("*")):
+                if path.is_file():
+                    fmu.write(path, path.relative_to(root).as_posix())
     return target

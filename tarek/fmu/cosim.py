@@ -8,10 +8,7 @@ plant FMU sub-steps internally. The pipeline FMU receives the references as inpu
 
 from __future__ import annotations
 
-import concurrent.futures
-import multiprocessing
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -20,26 +17,31 @@ import numpy as np
 from ..experiment import load_experiment
 from .build import build_fmu
 
-__all__ = ["FMUInstance", "cosimulate", "release"]
+__all__ = ["FMUInstance", "cosimulate"]
 
 
 class FMUInstance:
-    """An fmpy FMU2Slave with variables by name (``q[1]`` ...), instantiated and initialized."""
+    """An fmpy FMU2Slave with variables by name (``q[1]`` ...), instantiated and, unless
+    ``initialize=False``, initialized with ``parameters`` (name -> value) set first. ``dt`` is the
+    FMU's DefaultExperiment step size."""
 
-    def __init__(self, path: Path, parameters: dict | None = None):
+    def __init__(self, path: Path, parameters: dict | None = None, initialize: bool = True, name: str | None = None):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
+        path = Path(path)
         self.description = read_model_description(str(path))
         self.folder = extract(str(path))
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.dt = float(self.description.defaultExperiment.stepSize)
         identifier = self.description.coSimulation.modelIdentifier
-        # pythonfmu imports the slave module into this (Python) process; a module cached from an
-        # earlier instance of the same FMU makes its class lookup fail, so import it afresh
-        sys.modules.pop(identifier, None)
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.folder,
-                               modelIdentifier=identifier, instanceName=path.stem)
+                               modelIdentifier=identifier, instanceName=name or path.stem)
         self.slave.instantiate()
+        if initialize:
+            self.initialize(parameters)
+
+    def initialize(self, parameters: dict | None = None) -> "FMUInstance":
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
         for name, value in (parameters or {}).items():
@@ -48,22 +50,15 @@ class FMUInstance:
             else:
                 self.slave.setReal([self.vr[name]], [float(value)])
         self.slave.exitInitializationMode()
+        return self
 
     def refs(self, name: str, count: int) -> list[int]:
         return [self.vr[f"{name}[{i + 1}]"] for i in range(count)]
 
     def close(self) -> None:
-        release(self.slave)
+        self.slave.terminate()
+        self.slave.freeInstance()
         shutil.rmtree(self.folder, ignore_errors=True)
-
-
-def release(slave) -> None:
-    """Terminate an fmpy FMU2Slave of a pythonfmu FMU, but neither free the instance nor unload
-    its library. pythonfmu runs the slave in *this* interpreter: unloading leaves objects that
-    point into the library, and freeing corrupts memory that a later garbage collection touches
-    (segmentation faults seen in the test suite with pythonfmu 0.7). The instance lives until the
-    process exits, a few hundred kB per co-simulation."""
-    slave.terminate()
 
 
 class _PlantAdapter:
@@ -113,22 +108,8 @@ class _PipelineAdapter:
 
 
 def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
-    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment).
-
-    The FMUs run in a spawned child process: pythonfmu executes their Python inside the
-    importing interpreter and leaves it damaged (later garbage collections crash), so this
-    process only receives the result. As with any spawned process, a script that calls this
-    must guard its entry point (``if __name__ == "__main__":``), or the child re-runs it."""
+    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
     experiment = load_experiment(config, list(overrides))
-    context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
-        result = pool.submit(_cosimulate_here, str(experiment.file), list(overrides),
-                             None if fmu_folder is None else str(fmu_folder), progress).result()
-    return result, experiment
-
-
-def _cosimulate_here(config: str, overrides: list[str], fmu_folder: str | None, progress: bool):
-    experiment = load_experiment(config, overrides)
     c = experiment.config
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
@@ -139,8 +120,7 @@ def _cosimulate_here(config: str, overrides: list[str], fmu_folder: str | None, 
         try:
             result = experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
                                     pipeline=_PipelineAdapter(pipe, experiment.pipeline))
-            result.backend = c.backend  # what the FMUs' steps ran on (the master loop is this Python loop)
-            return result
         finally:
             pipe.close()
             plant.close()
+    return result, experiment
