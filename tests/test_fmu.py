@@ -387,3 +387,17 @@ def test_example_master_loop_runs(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "ch7_smfc: 500 steps of 0.0001 s; final q" in run.stdout
+
+
+def test_fmpy_command_line_returns_every_communication_step(fmus, tmp_path):
+    """``fmpy simulate FMU --stop-time 0.02``: the DefaultExperiment step (the control period)
+    gives every communication step, 0 to 0.02 s."""
+    import shutil
+
+    out = tmp_path / "out.csv"
+    fmpy = shutil.which("fmpy")
+    assert fmpy is not None
+    subprocess.run([fmpy, "simulate", str(fmus["ch9_tarek"][0]), "--stop-time", "0.02", "--output-file", str(out)],
+                   check=True, capture_output=True)
+    time = np.loadtxt(out, delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(time, np.arange(201) * 1e-4)
