@@ -40,7 +40,7 @@ _lp = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
 _i, _ll, _d, _vp = ctypes.c_int, ctypes.c_longlong, ctypes.c_double, ctypes.c_void_p
 _SIGNATURES = {
     "tarek_run": [_i, _i, _i, _i, _ll, _i, _i, _d, _dp, _dp, _dp, _dp, _dp, _dp, _i, _lp, _dp, _dp, _d, _dp, _dp, _lp],
-    "tarek_control": [_vp, _d, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp],
+    "tarek_control": [_vp, _d, _vp, _vp, _vp, _vp, _vp, _vp, _vp, _vp],  # raw pointers (PipelineStep's buffers)
     "tarek_control_new": [],
     "tarek_control_free": [_vp],
     "tarek_advance": [_i, _i, _dp, _dp, _dp, _ll, _i, _i, _lp, _dp, _dp, _dp],
@@ -91,7 +91,10 @@ def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> 
 
 
 class PipelineStep:
-    """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)``, one call a step."""
+    """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)``, one call a step.
+
+    The compiled call goes through buffers made once (inputs copied in, results copied out), so
+    that a step costs one ctypes call with raw pointers rather than ten array conversions."""
 
     def __init__(self, control: ca.Function, backend: str = "compiled"):
         self.control = control
@@ -104,15 +107,25 @@ class PipelineStep:
             self._ws = self._lib.tarek_control_new()
             if not self._ws:
                 raise BuildError("could not allocate the compiled pipeline's work memory")
+            n, nx = self.n, max(1, self.state_size)
+            self._buffers = [np.zeros(size) for size in (n, n, nx, 3 * n + 1, n, nx, self.n_record)]
+            self._pointers = [b.ctypes.data for b in self._buffers]
+            self._p = self._p_pointer = None
 
     def __call__(self, t: float, q_meas, v_meas, x, p, reference):
         if self._lib is None:
             return tuple(np.asarray(r, float).ravel() for r in self.control(t, q_meas, v_meas, x, p, reference))
-        tau, x_next, record = np.empty(self.n), np.empty(max(1, self.state_size)), np.empty(self.n_record)
-        if self._lib.tarek_control(self._ws, float(t), q_meas, v_meas, x if self.state_size else x_next, p, reference,
-                                   tau, x_next, record):
+        q_buf, v_buf, x_buf, ref_buf, tau, x_next, record = self._buffers
+        q_buf[:] = q_meas
+        v_buf[:] = v_meas
+        x_buf[: self.state_size] = x
+        ref_buf[:] = reference
+        if p is not self._p:  # the layout's vector is rebuilt only when a parameter changes
+            self._p, self._p_pointer = p, np.ascontiguousarray(p, dtype=float).ctypes.data
+        pq, pv, px, pr, ptau, pxn, prec = self._pointers
+        if self._lib.tarek_control(self._ws, float(t), pq, pv, px, self._p_pointer, pr, ptau, pxn, prec):
             raise BuildError("the compiled pipeline step failed to evaluate")
-        return tau, x_next[: self.state_size], record
+        return tau.copy(), x_next[: self.state_size].copy(), record.copy()
 
     def __del__(self):
         if self._lib is not None and self._ws:
