@@ -31,7 +31,7 @@ from .units import UNITS
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 
-_WRAPPER = Path(__file__).parent / "c" / "fmi2.c"
+_C = Path(__file__).parent / "c"
 #: where each value lives in the wrapper's instance (VR_KIND in model.h)
 _INPUT, _PARAMETER, _RECORD, _STATE = 0, 1, 2, 3
 
@@ -204,7 +204,8 @@ def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = ()) 
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{experiment.config.model_dump_json()}"))
     sources = generate_sources(functions, c_files)
     sources["model.h"] = _model_header(reals, arrays, defines, n, guid, extra)
-    sources["fmi2.c"] = _WRAPPER.read_text()
+    sources["fmi2.c"] = (_C / "fmi2.c").read_text()
+    sources["fmu_core.h"] = (_C / "fmu_core.h").read_text()
     headers = _fmi_headers()
     for header in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
         sources[header] = (headers / header).read_text()

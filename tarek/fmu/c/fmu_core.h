@@ -1,0 +1,181 @@
+/* The core of tarek's FMI wrappers (fmi2.c, fmi3.c): the instance, its defaults, where each
+ * value reference lives and one doStep. Included by exactly one wrapper per FMU. */
+#ifndef TAREK_FMU_CORE_H
+#define TAREK_FMU_CORE_H
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "workspace.h"
+#include "model.h"
+
+#if TAREK_PIPELINE
+int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, const double *v_meas,
+                       const double *x, const double *p, const double *reference,
+                       double *tau, double *x_next, double *record);
+#else
+int tarek_advance_steps(tarek_workspace *ws, int n, int npi, double *q, double *v, const double *tau,
+                        long long first_step, int steps, int n_segments, const long long *segment_start,
+                        const double *segment_pi, const double *segment_disturbance, const double *plant_p,
+                        int *segment, double *buf);
+#endif
+
+/* The mutable state: what get/set/serialize FMU state copy. */
+typedef struct {
+  double time;
+  int initialized;
+  int use_reference;
+  double u[TAREK_NU + 1];  /* inputs */
+  double p[TAREK_NP + 1];  /* parameters (runtime parameters of the generated code) */
+  double x[TAREK_NX + 1];  /* pipeline: its state vector; plant: q, v */
+  double y[TAREK_NY + 1];  /* pipeline: the last step's record; plant: unused */
+} tarek_data;
+
+typedef struct tarek_instance tarek_instance;
+/* the FMI version's logger: error != 0 for an error message */
+typedef void (*tarek_log_fn)(tarek_instance *m, int error, const char *text);
+
+struct tarek_instance {
+  tarek_data d;
+  tarek_workspace ws;
+  tarek_log_fn log;
+  void *environment;        /* FMI 2: the importer's callbacks (a copy in storage); FMI 3: its instance environment */
+  void *logger;             /* FMI 3: the importer's log message callback */
+  void *storage[8];         /* FMI 2: the copy of fmi2CallbackFunctions */
+  char name[256];
+  int logging;
+  double scratch[3 * TAREK_N + 8 * TAREK_N + 8];
+};
+
+static void say(tarek_instance *m, int error, const char *fmt, ...) {
+  if (!m || !m->log) return;
+  char text[1024];
+  va_list args;
+  va_start(args, fmt);
+  vsnprintf(text, sizeof text, fmt, args);
+  va_end(args);
+  m->log(m, error, text);
+}
+
+static void set_defaults(tarek_instance *m) {
+  memset(&m->d, 0, sizeof m->d);
+  for (int i = 0; i < TAREK_NU; ++i) m->d.u[i] = TAREK_U0[i];
+  for (int i = 0; i < TAREK_NP; ++i) m->d.p[i] = TAREK_P0[i];
+  for (int i = 0; i < TAREK_NX; ++i) m->d.x[i] = TAREK_X0[i];
+  for (int i = 0; i < TAREK_NY; ++i) m->d.y[i] = TAREK_Y0[i];
+}
+
+static double *real_slot(tarek_instance *m, fmi2ValueReference vr, int *writable) {
+  if (vr >= TAREK_NVR) return NULL;
+  int k = TAREK_VR_KIND[vr], i = TAREK_VR_INDEX[vr];
+  *writable = k == 0 || k == 1;
+  switch (k) {
+    case 0: return &m->d.u[i];
+    case 1: return &m->d.p[i];
+    case 2: return &m->d.y[i];
+    case 3: return &m->d.x[i];
+    default: return NULL;
+  }
+}
+
+static int finite_all(const double *x, int n) {
+  for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
+  return 1;
+}
+
+/* steps = h / period when that is a whole number >= 1, else -1 */
+static long long whole_periods(double h, double period) {
+  if (!(h > 0) || !isfinite(h)) return -1;
+  double ratio = h / period;
+  long long k = llround(ratio);
+  if (k < 1 || fabs(ratio - (double)k) > 1e-9 * ratio) return -1;
+  return k;
+}
+
+/* One doStep(t, h) of the FMU (0: done; 1: an error, already logged). */
+static int tarek_step(tarek_instance *m, double t, double h) {
+  if (!m->d.initialized) {
+    say(m, 1, "doStep before initialization: call fmi2EnterInitializationMode/fmi2ExitInitializationMode first");
+    return 1;
+  }
+#if TAREK_PIPELINE
+  if (whole_periods(h, TAREK_DT) < 0) {
+    say(m, 1, "step size %.17g s is not a whole number of control periods of %.17g s", h, TAREK_DT);
+    return 1;
+  }
+  const int n = TAREK_N;
+  double *q_meas = m->d.u, *v_meas = m->d.u + n, *given = m->scratch, *tau = given + 3 * n + 1;
+  if (!finite_all(q_meas, n) || (TAREK_USES_V_MEAS && !finite_all(v_meas, n))) {
+    say(m, 1, "non-finite measurement input at t = %.17g s", t);
+    return 1;
+  }
+  given[0] = m->d.use_reference;
+  for (int i = 0; i < 3 * n; ++i) given[1 + i] = m->d.u[2 * n + i];
+  if (m->d.use_reference && !finite_all(given + 1, 3 * n)) {
+    say(m, 1, "non-finite reference input at t = %.17g s", t);
+    return 1;
+  }
+  double x_next[TAREK_NX + 1], record[TAREK_NY + 1];
+  if (tarek_control_step(&m->ws, t, q_meas, v_meas, m->d.x, m->d.p, given, tau, x_next, record)) {
+    say(m, 1, "the generated pipeline step failed at t = %.17g s", t);
+    return 1;
+  }
+  if (!finite_all(tau, n)) {
+    say(m, 1, "the pipeline produced a non-finite torque at t = %.17g s", t);
+    return 1;
+  }
+  memcpy(m->d.x, x_next, sizeof(double) * TAREK_NX);
+  memcpy(m->d.y, record, sizeof(double) * TAREK_NY);
+#else
+  long long steps = whole_periods(h, TAREK_PLANT_H);
+  if (steps < 0) {
+    say(m, 1, "step size %.17g s is not a whole number of plant steps of %.17g s", h, TAREK_PLANT_H);
+    return 1;
+  }
+  const int n = TAREK_N;
+  if (!finite_all(m->d.u, n)) { say(m, 1, "non-finite input tau at t = %.17g s", t); return 1; }
+  double q[TAREK_N], v[TAREK_N];
+  memcpy(q, m->d.x, sizeof q);
+  memcpy(v, m->d.x + n, sizeof v);
+  int segment = 0;
+  if (tarek_advance_steps(&m->ws, n, TAREK_NPI, q, v, m->d.u, llround(t / TAREK_PLANT_H), (int)steps, TAREK_NSEG,
+                          TAREK_SEG_START, TAREK_SEG_PI, TAREK_SEG_DIST, TAREK_PLANT_P, &segment, m->scratch)) {
+    say(m, 1, "the generated plant step failed at t = %.17g s", t);
+    return 1;
+  }
+  if (!finite_all(q, n) || !finite_all(v, n)) {
+    say(m, 1, "the plant state became non-finite during the step from t = %.17g s", t);
+    return 1;
+  }
+  memcpy(m->d.x, q, sizeof q);
+  memcpy(m->d.x + n, v, sizeof v);
+#endif
+  m->d.time = t + h;
+  return 0;
+}
+
+
+static tarek_instance *tarek_new(const char *name) {
+  tarek_instance *m = calloc(1, sizeof(tarek_instance));
+  if (!m) return NULL;
+  snprintf(m->name, sizeof m->name, "%s", name ? name : "tarek");
+#if TAREK_PIPELINE
+  tarek_work_fn fns[1] = {control_work};
+#else
+  tarek_work_fn fns[1] = {plant_work};
+#endif
+  if (tarek_allocate(&m->ws, fns, 1)) { free(m); return NULL; }
+  set_defaults(m);
+  return m;
+}
+
+static void tarek_free(tarek_instance *m) {
+  if (!m) return;
+  tarek_release(&m->ws);
+  free(m);
+}
+
+#endif
