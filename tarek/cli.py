@@ -55,7 +55,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _export_fmu(args: argparse.Namespace) -> int:
     from .fmu import build_fmu
 
-    path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set)
+    path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set, fmi_version=args.fmi_version)
     print(f"wrote {path}")
     return 0
 
@@ -95,11 +95,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
-    fmu = commands.add_parser("export-fmu", help="build a native FMI 2.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)")
+    fmu = commands.add_parser("export-fmu", help="build a native FMI 2.0 or 3.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)")
     fmu.add_argument("config", help="config file or shipped config name")
     fmu.add_argument("-o", "--output", help="output folder or .fmu path (default: fmu/)")
     fmu.add_argument("--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead")
     fmu.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    fmu.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, help="FMI 2.0 (default) or FMI 3.0")
     fmu.set_defaults(func=_export_fmu)
     cosim = commands.add_parser("cosim", help="export pipeline and plant FMUs and co-simulate them with fmpy")
     cosim.add_argument("config", help="config file or shipped config name")

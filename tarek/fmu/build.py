@@ -1,12 +1,14 @@
-"""``tarek export-fmu``: native FMI 2.0 co-simulation FMUs of a config's pipeline or plant.
+"""``tarek export-fmu``: native FMI 2.0 / 3.0 co-simulation FMUs of a config's pipeline or plant.
 
-An FMU is the generated pipeline (or plant) plus a hand-written FMI wrapper (``c/fmi2.c``, the
-same for every config), compiled to a shared library that needs nothing but libc and libm: an
-importer needs no Python, Pinocchio or CasADi. ``build_fmu(config, out, plant=False)`` writes
-``<modelIdentifier>.fmu`` holding ``modelDescription.xml``, ``binaries/linux64/<modelIdentifier>.so`` and ``sources/`` (all of its C
-and the FMI headers, so an importer elsewhere can build it: ``cc -shared -fPIC -fvisibility=hidden
--DTAREK_EXPORT= sources/*.c -lm``). The variables are those of the round-1 FMUs (names, units,
-descriptions); parameters start at the config's values; DefaultExperiment is the config's run.
+An FMU is the generated pipeline (or plant) plus a hand-written FMI wrapper (``c/fmi2.c`` or
+``c/fmi3.c`` on ``c/fmu_core.h``, the same for every config), compiled to a shared library that
+needs nothing but libc and libm: an importer needs no Python, Pinocchio or CasADi.
+``build_fmu(config, out, plant=False, fmi_version=2)`` writes ``<modelIdentifier>.fmu`` holding
+``modelDescription.xml``, ``binaries/<platform>/<modelIdentifier>.so`` and ``sources/`` (all of its
+C and the FMI headers, FMI 3 also ``buildDescription.xml``), so an importer elsewhere can build it:
+``cc -shared -fPIC -fvisibility=hidden -DTAREK_EXPORT= sources/*.c -lm``. The variables are those
+of the round-1 FMUs (names, units, descriptions); parameters start at the config's values;
+DefaultExperiment is the config's run.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import numpy as np
 
 from ..codegen.compiler import c_compiler
 from ..codegen.loop import generate_sources
-from ..errors import BuildError
+from ..errors import BuildError, ConfigError
 from ..experiment import Experiment, load_experiment
 from .units import UNITS
 
@@ -42,7 +44,12 @@ def model_identifier(config_file: Path, plant: bool) -> str:
     return f"{'_' if name[0].isdigit() else ''}{name}_{'plant' if plant else 'pipeline'}"
 
 
-def platform_folder() -> str:
+def platform_folder(fmi_version: int = 2) -> str:
+    """The binaries/ folder of this platform in an FMI 2 or FMI 3 FMU."""
+    if fmi_version == 3:
+        import platform
+
+        return f"{platform.machine().lower().replace('amd64', 'x86_64')}-{ {'win32': 'windows'}.get(sys.platform, sys.platform)}"
     return {"linux": "linux64", "darwin": "darwin64", "win32": "win64"}.get(sys.platform, sys.platform)
 
 
@@ -139,22 +146,33 @@ def _model_header(reals, arrays, defines, n, guid, extra="") -> str:
     return "\n".join(lines) + "\n" + extra + "#endif\n"
 
 
+def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
+    """UnitDefinitions and DefaultExperiment (both versions); returns the ModelVariables element."""
+    units = SubElement(root, "UnitDefinitions")
+    for name in sorted({r.unit for r in reals} | set(extra_units)):
+        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", **UNITS[name])
+    SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
+    return SubElement(root, "ModelVariables")
+
+
+def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
+    """A variable's attributes common to both versions (name, reference, causality, variability)."""
+    attrib = {"name": r.name, "valueReference": str(vr), "causality": r.causality, "description": r.description}
+    if r.causality == "output":
+        attrib["variability"] = "discrete" if pipeline else "continuous"
+    elif r.causality == "parameter":
+        attrib["variability"] = r.variability
+    return attrib
+
+
 def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt) -> bytes:
     root = Element("fmiModelDescription", fmiVersion="2.0", modelName=identifier, guid=guid, description=description,
                    generationTool="tarek", variableNamingConvention="structured", numberOfEventIndicators="0")
     SubElement(root, "CoSimulation", modelIdentifier=identifier, canHandleVariableCommunicationStepSize="true",
                canGetAndSetFMUstate="true", canSerializeFMUstate="true", canNotUseMemoryManagementFunctions="true")
-    units = SubElement(root, "UnitDefinitions")
-    for name in sorted({r.unit for r in reals}):
-        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", **UNITS[name])
-    SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
-    variables = SubElement(root, "ModelVariables")
+    variables = _header_elements(root, reals, duration, dt)
     for vr, r in enumerate(reals):
-        attrib = {"name": r.name, "valueReference": str(vr), "causality": r.causality, "description": r.description}
-        if r.causality == "output":
-            attrib["variability"] = "discrete" if pipeline else "continuous"
-        elif r.causality == "parameter":
-            attrib["variability"] = r.variability
+        attrib = _variable_attributes(vr, r, pipeline)
         real = {"unit": r.unit}
         if r.start is not None:
             real["start"] = repr(r.start)
@@ -180,15 +198,68 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
+def _model_description_3(identifier, token, description, reals, pipeline: bool, duration, dt) -> bytes:
+    """The FMI 3.0 modelDescription: the same variables (Float64 scalars; use_reference_inputs a
+    Boolean with the next value reference, FMI 3 references being unique across types)."""
+    root = Element("fmiModelDescription", fmiVersion="3.0", modelName=identifier, instantiationToken=token,
+                   description=description, generationTool="tarek", variableNamingConvention="structured")
+    SubElement(root, "CoSimulation", modelIdentifier=identifier, canHandleVariableCommunicationStepSize="true",
+               canGetAndSetFMUState="true", canSerializeFMUState="true")
+    variables = _header_elements(root, reals, duration, dt, extra_units=("s",))
+    SubElement(variables, "Float64", name="time", valueReference=str(len(reals) + int(pipeline)), causality="independent",
+               variability="continuous", unit="s", description="simulation time")
+    for vr, r in enumerate(reals):
+        attrib = _variable_attributes(vr, r, pipeline)
+        attrib["unit"] = r.unit
+        if r.start is not None:
+            attrib["start"] = repr(r.start)
+        SubElement(variables, "Float64", attrib)
+    if pipeline:
+        SubElement(variables, "Boolean", name="use_reference_inputs", valueReference=str(len(reals)),
+                   causality="parameter", variability="fixed", start="false",
+                   description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
+                               "trajectory at the FMU time")
+    structure = SubElement(root, "ModelStructure")
+    inputs = " ".join(str(i) for i, r in enumerate(reals) if r.causality == "input")
+    for kind in ("Output", "InitialUnknown"):
+        for i, r in enumerate(reals):
+            if r.causality != "output":
+                continue
+            attrib = {"valueReference": str(i)}
+            if kind == "Output" and pipeline:
+                attrib.update(dependencies=inputs, dependenciesKind=" ".join("dependent" for _ in inputs.split()))
+            else:
+                attrib["dependencies"] = ""
+            SubElement(structure, kind, attrib)
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def _build_description(identifier: str, sources: list[str]) -> bytes:
+    """FMI 3.0 sources/buildDescription.xml: how to compile the C in sources/."""
+    root = Element("fmiBuildDescription", fmiVersion="3.0")
+    configuration = SubElement(root, "BuildConfiguration", modelIdentifier=identifier)
+    files = SubElement(configuration, "SourceFileSet", language="C99")
+    for name in sources:
+        SubElement(files, "SourceFile", name=name)
+    SubElement(files, "PreprocessorDefinition", name="TAREK_EXPORT", value="")
+    SubElement(files, "IncludeDirectory", name=".")
+    SubElement(configuration, "Library", name="m")
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
 def _fmi_headers() -> Path:
     import fmpy
 
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = ()) -> Path:
-    """Build the FMU of ``config``'s pipeline (or plant); ``out`` a folder (default ``fmu/``) or
-    an ``.fmu`` path. Returns the FMU's path."""
+def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = (), fmi_version: int = 2) -> Path:
+    """Build the FMI 2.0 (or, with ``fmi_version=3``, FMI 3.0) FMU of ``config``'s pipeline (or
+    plant); ``out`` a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU's path."""
+    if fmi_version not in (2, 3):
+        raise ConfigError(f"--fmi-version must be 2 or 3, got {fmi_version}")
     experiment = load_experiment(config, list(overrides))
     identifier = model_identifier(experiment.file, plant)
     out = Path("fmu") if out is None else Path(out)
@@ -204,21 +275,26 @@ def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = ()) 
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{experiment.config.model_dump_json()}"))
     sources = generate_sources(functions, c_files)
     sources["model.h"] = _model_header(reals, arrays, defines, n, guid, extra)
-    sources["fmi2.c"] = (_C / "fmi2.c").read_text()
+    wrapper = f"fmi{fmi_version}.c"
+    sources[wrapper] = (_C / wrapper).read_text()
     sources["fmu_core.h"] = (_C / "fmu_core.h").read_text()
     headers = _fmi_headers()
-    for header in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+    names = ("Functions.h", "FunctionTypes.h", "TypesPlatform.h" if fmi_version == 2 else "PlatformTypes.h")
+    for header in (f"fmi{fmi_version}{name}" for name in names):
         sources[header] = (headers / header).read_text()
     what = "plant (exact model, RK4, events)" if plant else "pipeline"
-    xml = _model_description(identifier, guid, f"tarek {what} FMU of {experiment.file.name}", reals, not plant,
-                             experiment.config.duration, experiment.pipeline.dt)
+    describe = _model_description if fmi_version == 2 else _model_description_3
+    xml = describe(identifier, guid, f"tarek {what} FMU of {experiment.file.name}", reals, not plant,
+                   experiment.config.duration, experiment.pipeline.dt)
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:
         root = Path(tmp)
         src = root / "sources"
         src.mkdir()
         for name, text in sources.items():
             (src / name).write_text(text)
-        binary = root / "binaries" / platform_folder() / f"{identifier}.so"
+        if fmi_version == 3:
+            (src / "buildDescription.xml").write_bytes(_build_description(identifier, sorted(f for f in sources if f.endswith(".c"))))
+        binary = root / "binaries" / platform_folder(fmi_version) / f"{identifier}.so"
         binary.parent.mkdir(parents=True)
         cmd = [cc, "-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-DTAREK_EXPORT=",
                f"-I{src}", *(str(src / f) for f in sorted(sources) if f.endswith(".c")), "-o", str(binary), "-lm"]

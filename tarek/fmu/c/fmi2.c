@@ -189,19 +189,13 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 /* ---------------------------------------------------------------- FMU state */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-  tarek_instance *m = c;
-  if (!m || !state) return fmi2Error;
-  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
-  if (!copy) { say(m, 1, "out of memory"); return fmi2Error; }
-  *copy = m->d;
-  *state = copy;
-  return fmi2OK;
+  if (!c || !state) return fmi2Error;
+  return tarek_state_get(c, state) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-  tarek_instance *m = c;
-  if (!m || !state) return fmi2Error;
-  m->d = *(tarek_data *)state;
+  if (!c || !state) return fmi2Error;
+  ((tarek_instance *)c)->d = *(tarek_data *)state;
   return fmi2OK;
 }
 
@@ -215,27 +209,17 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
   (void)state;
   if (!c) return fmi2Error;
-  *size = sizeof(tarek_data) + sizeof(TAREK_GUID);
+  *size = tarek_state_size();
   return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-  if (!c || !state || size < sizeof(tarek_data) + sizeof(TAREK_GUID)) return fmi2Error;
-  memcpy(bytes, TAREK_GUID, sizeof(TAREK_GUID));
-  memcpy(bytes + sizeof(TAREK_GUID), state, sizeof(tarek_data));
-  return fmi2OK;
+  if (!c) return fmi2Error;
+  return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-  tarek_instance *m = c;
-  if (!m || !state) return fmi2Error;
-  if (size != sizeof(tarek_data) + sizeof(TAREK_GUID) || memcmp(bytes, TAREK_GUID, sizeof(TAREK_GUID)) != 0) {
-    say(m, 1, "serialized state is not one of this FMU's");
-    return fmi2Error;
-  }
-  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
-  if (!copy) return fmi2Error;
-  memcpy(copy, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
-  *state = copy;
-  return fmi2OK;
+  if (!c || !state) return fmi2Error;
+  return tarek_state_deserialize(c, (const unsigned char *)bytes, size, state) ? fmi2Error : fmi2OK;
 }
+

@@ -68,7 +68,7 @@ static void set_defaults(tarek_instance *m) {
   for (int i = 0; i < TAREK_NY; ++i) m->d.y[i] = TAREK_Y0[i];
 }
 
-static double *real_slot(tarek_instance *m, fmi2ValueReference vr, int *writable) {
+static double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
   if (vr >= TAREK_NVR) return NULL;
   int k = TAREK_VR_KIND[vr], i = TAREK_VR_INDEX[vr];
   *writable = k == 0 || k == 1;
@@ -98,7 +98,7 @@ static long long whole_periods(double h, double period) {
 /* One doStep(t, h) of the FMU (0: done; 1: an error, already logged). */
 static int tarek_step(tarek_instance *m, double t, double h) {
   if (!m->d.initialized) {
-    say(m, 1, "doStep before initialization: call fmi2EnterInitializationMode/fmi2ExitInitializationMode first");
+    say(m, 1, "doStep before initialization: enter and exit initialization mode first");
     return 1;
   }
 #if TAREK_PIPELINE
@@ -157,6 +157,37 @@ static int tarek_step(tarek_instance *m, double t, double h) {
   return 0;
 }
 
+
+/* ---------------------------------------------------------------- FMU state (0: done) */
+static int tarek_state_get(tarek_instance *m, void **state) {
+  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
+  if (!copy) { say(m, 1, "out of memory"); return 1; }
+  *copy = m->d;
+  *state = copy;
+  return 0;
+}
+
+static size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
+
+/* the FMU's identity first, so that a state of another FMU is refused */
+static int tarek_state_serialize(const void *state, unsigned char *bytes, size_t size) {
+  if (!state || size < tarek_state_size()) return 1;
+  memcpy(bytes, TAREK_GUID, sizeof(TAREK_GUID));
+  memcpy(bytes + sizeof(TAREK_GUID), state, sizeof(tarek_data));
+  return 0;
+}
+
+static int tarek_state_deserialize(tarek_instance *m, const unsigned char *bytes, size_t size, void **state) {
+  if (size != tarek_state_size() || memcmp(bytes, TAREK_GUID, sizeof(TAREK_GUID)) != 0) {
+    say(m, 1, "serialized state is not one of this FMU's");
+    return 1;
+  }
+  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
+  if (!copy) return 1;
+  memcpy(copy, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
+  *state = copy;
+  return 0;
+}
 
 static tarek_instance *tarek_new(const char *name) {
   tarek_instance *m = calloc(1, sizeof(tarek_instance));

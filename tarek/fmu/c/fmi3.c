@@ -1,0 +1,401 @@
+/* tarek's FMI 3.0 co-simulation wrapper: the FMI 3 API on the shared core (fmu_core.h), the
+ * same for every FMU, written against the standard headers. Semantics as fmi2.c: a pipeline
+ * doStep(t, h) takes the measurement at t and gives the outputs to hold on [t, t + h]; a plant
+ * doStep integrates to t + h. Failures return fmi3Error with a message through logMessage.
+ * The Boolean use_reference_inputs has value reference TAREK_NVR and the independent variable
+ * time the next one (FMI 3 value references are unique across types). Functions of other interfaces and types return fmi3Error. */
+#include "fmi3Functions.h"
+#include "fmu_core.h"
+
+/* the independent variable time: after the Reals and (pipeline) the Boolean */
+#define TAREK_TIME_VR (TAREK_NVR + TAREK_PIPELINE)
+
+static void fmi3_log(tarek_instance *m, int error, const char *text) {
+  fmi3LogMessageCallback log = (fmi3LogMessageCallback)m->logger;
+  if (log) log(m->environment, error ? fmi3Error : fmi3OK, error ? "logStatusError" : "logAll", text);
+}
+
+static fmi3Status unsupported(fmi3Instance instance, const char *what) {
+  if (instance) say(instance, 1, "%s is not provided by this co-simulation FMU", what);
+  return fmi3Error;
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n, const fmi3String categories[]) {
+  (void)n; (void)categories;
+  if (!instance) return fmi3Error;
+  ((tarek_instance *)instance)->logging = on;
+  return fmi3OK;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                         fmi3Boolean logging, fmi3Boolean event_mode, fmi3Boolean early_return,
+                                         const fmi3ValueReference required[], size_t n_required,
+                                         fmi3InstanceEnvironment environment, fmi3LogMessageCallback log,
+                                         fmi3IntermediateUpdateCallback update) {
+  (void)resources; (void)visible; (void)early_return; (void)required; (void)n_required; (void)update;
+  tarek_instance *m = tarek_new(name);
+  if (!m) return NULL;
+  m->environment = environment;
+  m->logger = (void *)log;
+  m->log = fmi3_log;
+  m->logging = logging;
+  if (event_mode) { say(m, 1, "tarek FMUs do not use event mode"); tarek_free(m); return NULL; }
+  if (!token || strcmp(token, TAREK_GUID) != 0) {
+    say(m, 1, "wrong instantiation token %s (this FMU is %s)", token ? token : "(null)", TAREK_GUID);
+    tarek_free(m);
+    return NULL;
+  }
+  return m;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                          fmi3Boolean logging, fmi3InstanceEnvironment environment, fmi3LogMessageCallback log) {
+  (void)name; (void)token; (void)resources; (void)visible; (void)logging;
+  if (log) log(environment, fmi3Error, "logStatusError", "tarek FMUs are co-simulation FMUs only");
+  return NULL;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                               fmi3Boolean logging, fmi3InstanceEnvironment environment,
+                                               fmi3LogMessageCallback log, fmi3ClockUpdateCallback clock,
+                                               fmi3LockPreemptionCallback lock, fmi3UnlockPreemptionCallback unlock) {
+  (void)name; (void)token; (void)resources; (void)visible; (void)logging; (void)clock; (void)lock; (void)unlock;
+  if (log) log(environment, fmi3Error, "logStatusError", "tarek FMUs are co-simulation FMUs only");
+  return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) { tarek_free(instance); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolerance_defined, fmi3Float64 tolerance,
+                                       fmi3Float64 start, fmi3Boolean stop_defined, fmi3Float64 stop) {
+  (void)tolerance_defined; (void)tolerance; (void)stop_defined; (void)stop;
+  if (!instance) return fmi3Error;
+  ((tarek_instance *)instance)->d.time = start;
+  return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+  if (!instance) return fmi3Error;
+  ((tarek_instance *)instance)->d.initialized = 1;
+  return fmi3OK;
+}
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) { return instance ? fmi3OK : fmi3Error; }
+fmi3Status fmi3Terminate(fmi3Instance instance) { return instance ? fmi3OK : fmi3Error; }
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+  if (!instance) return fmi3Error;
+  set_defaults(instance);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
+                          size_t n_values) {
+  tarek_instance *m = instance;
+  if (!m || n_values != nvr) return fmi3Error;
+  for (size_t j = 0; j < nvr; ++j) {
+    int writable;
+    double *slot = vr[j] == TAREK_TIME_VR ? &m->d.time : real_slot(m, vr[j], &writable);
+    if (!slot) { say(m, 1, "fmi3GetFloat64: no Float64 variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
+    values[j] = *slot;
+  }
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
+                          size_t n_values) {
+  tarek_instance *m = instance;
+  if (!m || n_values != nvr) return fmi3Error;
+  for (size_t j = 0; j < nvr; ++j) {
+    int writable;
+    double *slot = real_slot(m, vr[j], &writable);
+    if (!slot || !writable) {
+      say(m, 1, "fmi3SetFloat64: value reference %u is not an input or parameter", (unsigned)vr[j]);
+      return fmi3Error;
+    }
+    *slot = values[j];
+  }
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
+                          size_t n_values) {
+  tarek_instance *m = instance;
+  if (!m || n_values != nvr) return fmi3Error;
+  for (size_t j = 0; j < nvr; ++j) {
+    if (!TAREK_PIPELINE || vr[j] != TAREK_NVR) { say(m, 1, "fmi3GetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
+    values[j] = m->d.use_reference != 0;
+  }
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
+                          size_t n_values) {
+  tarek_instance *m = instance;
+  if (!m || n_values != nvr) return fmi3Error;
+  for (size_t j = 0; j < nvr; ++j) {
+    if (!TAREK_PIPELINE || vr[j] != TAREK_NVR) { say(m, 1, "fmi3SetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
+    m->d.use_reference = values[j] ? 1 : 0;
+  }
+  return fmi3OK;
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3Boolean no_set_prior,
+                      fmi3Boolean *event_handling_needed, fmi3Boolean *terminate, fmi3Boolean *early_return,
+                      fmi3Float64 *last_successful_time) {
+  (void)no_set_prior;
+  tarek_instance *m = instance;
+  if (!m) return fmi3Error;
+  if (event_handling_needed) *event_handling_needed = fmi3False;
+  if (terminate) *terminate = fmi3False;
+  if (early_return) *early_return = fmi3False;
+  int failed = tarek_step(m, t, h);
+  if (last_successful_time) *last_successful_time = failed ? t : t + h;
+  return failed ? fmi3Error : fmi3OK;
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
+  if (!instance || !state) return fmi3Error;
+  return tarek_state_get(instance, state) ? fmi3Error : fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
+  if (!instance || !state) return fmi3Error;
+  ((tarek_instance *)instance)->d = *(tarek_data *)state;
+  return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
+  if (!instance || !state) return fmi3Error;
+  free(*state);
+  *state = NULL;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size) {
+  (void)state;
+  if (!instance) return fmi3Error;
+  *size = tarek_state_size();
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
+  if (!instance) return fmi3Error;
+  return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi3Error : fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
+  if (!instance || !state) return fmi3Error;
+  return tarek_state_deserialize(instance, (const unsigned char *)bytes, size, state) ? fmi3Error : fmi3OK;
+}
+
+/* ---------------------------------------------------------------- not provided */
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterEventMode");
+}
+fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Float32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetFloat32");
+}
+fmi3Status fmi3GetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int8 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetInt8");
+}
+fmi3Status fmi3GetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt8 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetUInt8");
+}
+fmi3Status fmi3GetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int16 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetInt16");
+}
+fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt16 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetUInt16");
+}
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetInt32");
+}
+fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetUInt32");
+}
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int64 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetInt64");
+}
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt64 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetUInt64");
+}
+fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3String values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetString");
+}
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)valueSizes; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetBinary");
+}
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Clock values[]) {
+  (void)valueReferences; (void)nValueReferences; (void)values;
+  return unsupported(instance, "fmi3GetClock");
+}
+fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Float32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetFloat32");
+}
+fmi3Status fmi3SetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int8 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetInt8");
+}
+fmi3Status fmi3SetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt8 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetUInt8");
+}
+fmi3Status fmi3SetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int16 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetInt16");
+}
+fmi3Status fmi3SetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt16 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetUInt16");
+}
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetInt32");
+}
+fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt32 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetUInt32");
+}
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int64 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetInt64");
+}
+fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt64 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetUInt64");
+}
+fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3String values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetString");
+}
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)valueSizes; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3SetBinary");
+}
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Clock values[]) {
+  (void)valueReferences; (void)nValueReferences; (void)values;
+  return unsupported(instance, "fmi3SetClock");
+}
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference, size_t* nDependencies) {
+  (void)valueReference; (void)nDependencies;
+  return unsupported(instance, "fmi3GetNumberOfVariableDependencies");
+}
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent, size_t elementIndicesOfDependent[], fmi3ValueReference independents[], size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[], size_t nDependencies) {
+  (void)dependent; (void)elementIndicesOfDependent; (void)independents; (void)elementIndicesOfIndependents; (void)dependencyKinds; (void)nDependencies;
+  return unsupported(instance, "fmi3GetVariableDependencies");
+}
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+  (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity; (void)nSensitivity;
+  return unsupported(instance, "fmi3GetDirectionalDerivative");
+}
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+  (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity; (void)nSensitivity;
+  return unsupported(instance, "fmi3GetAdjointDerivative");
+}
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterConfigurationMode");
+}
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3ExitConfigurationMode");
+}
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]) {
+  (void)valueReferences; (void)nValueReferences; (void)intervals; (void)qualifiers;
+  return unsupported(instance, "fmi3GetIntervalDecimal");
+}
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[]) {
+  (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions; (void)qualifiers;
+  return unsupported(instance, "fmi3GetIntervalFraction");
+}
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Float64 shifts[]) {
+  (void)valueReferences; (void)nValueReferences; (void)shifts;
+  return unsupported(instance, "fmi3GetShiftDecimal");
+}
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+  (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+  return unsupported(instance, "fmi3GetShiftFraction");
+}
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Float64 intervals[]) {
+  (void)valueReferences; (void)nValueReferences; (void)intervals;
+  return unsupported(instance, "fmi3SetIntervalDecimal");
+}
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+  (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+  return unsupported(instance, "fmi3SetIntervalFraction");
+}
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Float64 shifts[]) {
+  (void)valueReferences; (void)nValueReferences; (void)shifts;
+  return unsupported(instance, "fmi3SetShiftDecimal");
+}
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+  (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+  return unsupported(instance, "fmi3SetShiftFraction");
+}
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EvaluateDiscreteStates");
+}
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate, fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged, fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
+  (void)discreteStatesNeedUpdate; (void)terminateSimulation; (void)nominalsOfContinuousStatesChanged; (void)valuesOfContinuousStatesChanged; (void)nextEventTimeDefined; (void)nextEventTime;
+  return unsupported(instance, "fmi3UpdateDiscreteStates");
+}
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterContinuousTimeMode");
+}
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean* terminateSimulation) {
+  (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+  return unsupported(instance, "fmi3CompletedIntegratorStep");
+}
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+  (void)time;
+  return unsupported(instance, "fmi3SetTime");
+}
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[], size_t nContinuousStates) {
+  (void)continuousStates; (void)nContinuousStates;
+  return unsupported(instance, "fmi3SetContinuousStates");
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[], size_t nContinuousStates) {
+  (void)derivatives; (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetContinuousStateDerivatives");
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
+  (void)eventIndicators; (void)nEventIndicators;
+  return unsupported(instance, "fmi3GetEventIndicators");
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
+  (void)continuousStates; (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetContinuousStates");
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
+  (void)nominals; (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetNominalsOfContinuousStates");
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t* nEventIndicators) {
+  (void)nEventIndicators;
+  return unsupported(instance, "fmi3GetNumberOfEventIndicators");
+}
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t* nContinuousStates) {
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetNumberOfContinuousStates");
+}
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues) {
+  (void)valueReferences; (void)nValueReferences; (void)orders; (void)values; (void)nValues;
+  return unsupported(instance, "fmi3GetOutputDerivatives");
+}
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference, fmi3Float64 activationTime) {
+  (void)clockReference; (void)activationTime;
+  return unsupported(instance, "fmi3ActivateModelPartition");
+}
