@@ -4,7 +4,7 @@ hand-written FMI wrapper.
 Asserted: zero fmpy validation findings and fmutool's compliance; the binary links only libc and
 libm and exports only fmi2* functions; the documented variables with SI units; pipeline and plant
 FMUs coupled by a plain fmpy loop (also in a venv with only fmpy) equal ``tarek run`` bit for bit
-(1e-12 relative asked); ``tarek cosim`` equals ``tarek run``; FMU state get/set and
+(1e-12 relative asked); ``tarek cosim`` equals ``tarek run`` bit for bit; FMU state get/set and
 serialize/deserialize replay bit for bit; two instances alive at once each give the run they give
 alone; 100 simulate_fmu calls with gc.collect() give identical results; bad calls return fmi2Error
 with a logged message and the instance is usable after fmi2Reset; the binary rebuilt from sources/
@@ -275,11 +275,9 @@ def test_cosimulation_equals_in_process_run(config):
     cosim, _ = cosimulate(config, overrides)
     run = load_experiment(config, overrides).run()
     assert cosim.status == run.status == "ok" and cosim.steps == run.steps
-    for a, b in ((cosim.q, run.q), (cosim.tau, run.tau)):
-        assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
+    assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)  # bit for bit
     if config == "ch9_tarek":
-        a, b = cosim.signals["theta_hat"], run.signals["theta_hat"]
-        assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
+        assert np.array_equal(cosim.signals["theta_hat"], run.signals["theta_hat"])
 
 
 def test_tunable_parameter_acts_like_a_config_override(tmp_path):

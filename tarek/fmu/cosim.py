@@ -3,7 +3,7 @@
 The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given two adapters that forward to
 the FMUs: one step order, written once. The communication step is the control period; the
 plant FMU sub-steps internally. The pipeline FMU receives the references as inputs
-(``use_reference_inputs = true``), so the co-simulation equals ``tarek run`` to round-off.
+(``use_reference_inputs = true``); the co-simulation equals ``tarek run`` bit for bit (tested).
 """
 
 from __future__ import annotations
