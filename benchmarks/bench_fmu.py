@@ -156,6 +156,7 @@ def main() -> None:
                 results[setting].append(best_of(args.repeat, restore, timed_loop))
                 if kind == "buffered":
                     results[setting].append(min(spent))
+        c_master_us = _c_master(path, fmu, inputs, outputs, dt, Path(tmp))
         fmu.close()
 
     steps = len(timed)
@@ -170,6 +171,21 @@ def main() -> None:
             us = 1e6 * s / steps
             extra = f"   the FMU adds {us - base:5.1f}" if i in (1, 2) else ""
             print(f"  {label:<58} {us:6.1f} us/step{extra}")
+    print(f"a C master (benchmarks/fmu_master.c: dlopen, set + doStep + get):  {c_master_us:6.2f} us/step")
+
+
+def _c_master(path: Path, fmu: FMUInstance, inputs, outputs, dt: float, tmp: Path) -> float:
+    """µs per exchange from the C master of fmu_master.c, compiled here against the FMU's headers."""
+    import subprocess
+
+    master = tmp / "fmu_master"
+    headers = Path(fmu.folder) / "sources"
+    subprocess.run(["cc", "-O2", f"-I{headers}", str(Path(__file__).with_name("fmu_master.c")), "-o", str(master), "-ldl"],
+                   check=True)
+    binary = next((Path(fmu.folder) / "binaries").rglob("*.so"))
+    out = subprocess.run([str(master), str(binary), fmu.description.guid, repr(dt), str(len(inputs)), *map(str, inputs),
+                          str(len(outputs)), *map(str, outputs)], check=True, capture_output=True, text=True)
+    return float(out.stdout)
 
 
 if __name__ == "__main__":
