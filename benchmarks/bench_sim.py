@@ -43,7 +43,8 @@ def measure(config: str, overrides: list[str], repeat: int) -> tuple[float, floa
     wall, duration, steps = best
     experiment = load_experiment(config, overrides)
     start = time.perf_counter()
-    ClosedLoop(experiment.pipeline, experiment.plant, experiment.config.backend)
+    if experiment.config.backend == "compiled":
+        ClosedLoop(experiment.pipeline, experiment.plant)
     return duration / wall, 1e6 * wall / steps, steps, build, time.perf_counter() - start
 
 

@@ -72,7 +72,6 @@ class Experiment:
             seed=c.seed,
             max_position_error=np.deg2rad(c.divergence.max_position_error_deg),
             progress=progress,
-            backend=c.backend,
         )
 
 

@@ -68,12 +68,17 @@ class Pipeline:
         return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
 
     @property
-    def signal_widths(self) -> dict[str, int]:
-        """Values per recorded signal (n per joint signal; theta_hat p, nis 1)."""
+    def signal_slices(self) -> dict[str, slice]:
+        """Where each signal lies in the record of :attr:`control_function` (after q_ref, v_ref
+        and tau): n values per joint signal, theta_hat p, nis 1."""
         widths = {name: self.n for name in self.signal_names}
         if self.estimator is not None:
             widths.update(theta_hat=self.estimator.p, nis=1)
-        return widths
+        slices, k = {}, 3 * self.n
+        for name, width in widths.items():
+            slices[name] = slice(k, k + width)
+            k += width
+        return slices
 
     @property
     def state_size(self) -> int:
@@ -83,8 +88,9 @@ class Pipeline:
         return extra + self.controller.state_size
 
     def initial_state_vector(self) -> np.ndarray:
-        extra = 0 if self.estimator is None else self.estimator.state_size + self.n
-        return np.concatenate([np.zeros(extra), self.controller.initial_state_vector()])
+        """Zeros for the estimator's part (it starts at the first measurement), then the controller's."""
+        controller = self.controller.initial_state_vector()
+        return np.concatenate([np.zeros(self.state_size - controller.size), controller])
 
     def parameter_layout(self):
         """The runtime parameters of :attr:`control_function`, from the blocks' current values:
@@ -184,9 +190,5 @@ class Pipeline:
         q_meas = np.ascontiguousarray(q_meas, dtype=float)
         v_meas = np.zeros(n) if v_meas is None else np.ascontiguousarray(v_meas, dtype=float)
         tau, self.state, record = self._step(float(t), q_meas, v_meas, self.state, self.parameters.vector(), given)
-        k, signals = 3 * n, {}
-        for name, width in self.signal_widths.items():
-            signals[name] = record[k : k + width]
-            k += width
-        self.signals = signals
+        self.signals = {name: record[s] for name, s in self.signal_slices.items()}
         return tau

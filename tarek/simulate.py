@@ -191,30 +191,36 @@ def simulate(
     seed: int = 0,
     max_position_error: float = np.inf,
     progress: bool = False,
-    backend: str = "compiled",
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s (see the module docstring for the step order).
 
     ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
     deviations are in rad and rad/s; ``max_position_error`` in rad.
 
-    A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` runs as generated code
-    (:class:`tarek.codegen.loop.ClosedLoop`, ``backend`` "compiled" or "vm"); objects with the
-    same interface (the co-simulation's FMU adapters) run step by step from Python.
+    A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` of backend "compiled" runs as one
+    generated call (:class:`tarek.codegen.loop.ClosedLoop`). Otherwise the loop below steps from
+    Python: with backend "vm" (or no C compiler) ``Pipeline.step`` and ``Plant.advance`` evaluate the
+    same functions in CasADi's virtual machine; the co-simulation passes adapters to its FMUs.
     """
     n, T, h = plant.n, pipeline.dt, plant.h
     substeps = int(round(T / h))
     steps = int(np.ceil(duration / T - 1e-9))
     t = np.arange(steps) * T
-    q_ref, v_ref, a_ref = pipeline.trajectory(t)
-    q = q_ref[0].copy() if q0 is None else np.asarray(q0, float).copy()
+    q = pipeline.trajectory(t[:1])[0][0] if q0 is None else np.asarray(q0, float).copy()
     v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
     rng = np.random.default_rng(seed)
     noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
     noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
+    backend = "compiled"  # an FMU adapter's: the FMUs run the generated code
     if isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
-        return _simulate_generated(plant, pipeline, t, q, v, np.hstack([noise_q, noise_v]), max_position_error,
-                                   progress, backend)
+        from .codegen.loop import resolve_backend
+
+        backend = resolve_backend(pipeline.backend)
+        if backend == "compiled":
+            return _simulate_generated(plant, pipeline, t, q, v, np.hstack([noise_q, noise_v]), max_position_error,
+                                       progress)
+        pipeline.backend = plant.backend = backend  # no compiler: step the same functions in the VM
+    q_ref, v_ref, a_ref = pipeline.trajectory(t)
     noisy = bool(np.any(noise_q) or np.any(noise_v))
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
@@ -261,13 +267,14 @@ def simulate(
         signals={name: stack(values) for name, values in recorded},
         status=status,
         wall_time_s=wall,
+        backend=backend,
     )
 
 
-def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress, backend) -> SimulationResult:
+def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress) -> SimulationResult:
     from .codegen.loop import ClosedLoop
 
-    loop = ClosedLoop(pipeline, plant, backend)
+    loop = ClosedLoop(pipeline, plant)
     n = plant.n
     done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress)
     tau = records[:, 2 * n : 3 * n]
@@ -276,14 +283,11 @@ def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress, backen
         k = done - 1
         q_k, q_ref_k = states[k, :n], records[k, :n]
         message = _divergence_message(t[k], ("q", "v", "tau", "error")[status - 1], joint, q_k, q_ref_k, limit)
-    signals, k = {}, 3 * n
-    for name, width in pipeline.signal_widths.items():
-        signals[name] = records[:, k : k + width]
-        k += width
+    signals = {name: records[:, s] for name, s in pipeline.signal_slices.items()}
     return SimulationResult(
         t=t[:done], q_ref=records[:, :n], q=states[:, :n], v_ref=records[:, n : 2 * n], v=states[:, n : 2 * n],
         tau=tau, q_meas=states[:, 2 * n : 3 * n], v_meas=states[:, 3 * n :], signals=signals, status=message,
-        wall_time_s=wall, backend=loop.backend, build_time_s=loop.build_time_s,
+        wall_time_s=wall, backend="compiled", build_time_s=loop.build_time_s,
     )
 
 

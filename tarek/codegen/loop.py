@@ -14,7 +14,8 @@ Every number a run may vary is a runtime parameter: the pipeline's slots (gains,
 model's inertias and friction, the filter's noise and prior, the trajectory's numbers, the
 torque limit), the plant's inertias per event segment and friction, the initial state and the
 noise. ``backend="vm"`` evaluates the same CasADi functions in CasADi's virtual machine instead
-(no compiler needed, much slower; the closed loop then runs the driver's loop from Python).
+(no compiler needed, much slower): :class:`PipelineStep` and :class:`PlantStep` do, and the
+closed loop is then :func:`tarek.simulate.simulate`'s Python loop over them.
 """
 
 from __future__ import annotations
@@ -162,25 +163,22 @@ class PlantStep:
 
 
 class ClosedLoop:
-    """The generated closed loop of ``pipeline`` and ``plant``.
+    """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps
+    ``Pipeline.step`` and ``Plant.advance`` from :func:`tarek.simulate.simulate`'s Python loop).
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
     library was cached).
     """
 
-    def __init__(self, pipeline, plant, backend: str = "compiled"):
-        self.backend = resolve_backend(backend)
+    def __init__(self, pipeline, plant):
         self.pipeline, self.plant = pipeline, plant
         self.n = pipeline.n
         self.control = pipeline.control_function
         self.plant_step = plant.step_function()
         self.n_record = self.control.size1_out(2)
         self.state_size = pipeline.state_size
-        self.build_time_s = 0.0
-        self._lib = None
-        if self.backend == "compiled":
-            self._lib, self.build_time_s = compile_functions([self.control, self.plant_step],
-                                                             ("step.c", "advance.c", "driver.c"), "loop")
+        self._lib, self.build_time_s = compile_functions([self.control, self.plant_step],
+                                                         ("step.c", "advance.c", "driver.c"), "loop")
 
     def run(self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False):
         """Run ``steps`` control steps from (q0, v0) and the pipeline's initial state.
@@ -207,20 +205,15 @@ class ClosedLoop:
         while done < steps and status == 0:
             count = min(chunk, steps - done)
             sl = slice(done, done + count)
-            if self._lib is not None:
-                info = np.zeros(3, dtype=np.int64)
-                failed = self._lib.tarek_run(
-                    n, self.state_size, self.n_record, pis.shape[1], done, count, substeps, T, p, plant_p,
-                    q, v, x, noise[sl], len(starts), starts, pis, disturbances, max_error,
-                    state_rows[sl], control_rows[sl], info,
-                )
-                if failed:
-                    raise BuildError("the compiled loop failed to evaluate a generated function")
-                written, status, joint = int(info[0]), int(info[1]), int(info[2])
-            else:
-                written, status, joint, q, v, x = self._run_vm(done, count, substeps, T, p, plant_p, q, v, x,
-                                                               noise[sl], starts, pis, disturbances, max_error,
-                                                               state_rows[sl], control_rows[sl])
+            info = np.zeros(3, dtype=np.int64)
+            failed = self._lib.tarek_run(
+                n, self.state_size, self.n_record, pis.shape[1], done, count, substeps, T, p, plant_p,
+                q, v, x, noise[sl], len(starts), starts, pis, disturbances, max_error,
+                state_rows[sl], control_rows[sl], info,
+            )
+            if failed:
+                raise BuildError("the compiled loop failed to evaluate a generated function")
+            written, status, joint = int(info[0]), int(info[1]), int(info[2])
             done += written
             if bar is not None:
                 bar.update(written)
@@ -228,36 +221,6 @@ class ClosedLoop:
         if bar is not None:
             bar.close()
         return done, state_rows[:done], control_rows[:done], status, joint, wall
-
-    def _run_vm(self, k0, steps, substeps, T, p, plant_p, q, v, x, noise, starts, pis, disturbances, max_error,
-                state_rows, control_rows):
-        """The C driver's loop, written again over CasADi's virtual machine (same order)."""
-        n = self.n
-        reference = np.zeros(3 * n + 1)
-        segment, plant_step = 0, k0 * substeps
-        for k in range(steps):
-            t = (k0 + k) * T
-            qm, vm = q + noise[k, :n], v + noise[k, n:]
-            tau, x1, record = (np.asarray(r, float).ravel() for r in self.control(t, qm, vm, x, p, reference))
-            state_rows[k] = np.concatenate([q, v, qm, vm])
-            control_rows[k] = record
-            d = q - record[:n]
-            if not d @ d <= max_error * max_error:
-                for c, vec in enumerate((q, v, tau)):
-                    bad = np.flatnonzero(~np.isfinite(vec))
-                    if bad.size:
-                        return k + 1, c + 1, int(bad[0]), q, v, x
-                error = np.abs(d)
-                if np.any(error > max_error):
-                    return k + 1, 4, int(np.argmax(error)), q, v, x
-            x = x1
-            for _ in range(substeps):
-                while segment + 1 < len(starts) and starts[segment + 1] <= plant_step:
-                    segment += 1
-                q, v = (np.asarray(r, float).ravel()
-                        for r in self.plant_step(q, v, tau + disturbances[segment], pis[segment], plant_p))
-                plant_step += 1
-        return steps, 0, 0, q, v, x
 
 
 _DENSE_PRODUCT = """void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,

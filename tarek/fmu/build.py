@@ -84,12 +84,9 @@ def _pipeline_model(experiment: Experiment):
         first = (2 + k) * n
         reals += _indexed(name, n, "input", _INPUT, first, unit, f"{what}, used when use_reference_inputs is true",
                           u0[first : first + n])
-    widths = pipeline.signal_widths
-    offsets, k = {}, 3 * n
-    for name, width in widths.items():
-        offsets[name] = k
-        k += width
-    y0 = np.zeros(k)
+    slices = pipeline.signal_slices
+    offsets = {name: sl.start for name, sl in slices.items()}
+    y0 = np.zeros(max((sl.stop for sl in slices.values()), default=3 * n))
     reals += _indexed("tau", n, "output", _RECORD, 2 * n, "N.m", "joint torque to hold until the next step")
     if ekf is not None:
         y0[offsets["theta_hat"] : offsets["theta_hat"] + ekf.p] = ekf.theta0
@@ -97,7 +94,7 @@ def _pipeline_model(experiment: Experiment):
         reals += _indexed("v_hat", n, "output", _RECORD, offsets["v_hat"], "rad/s", "estimated joint velocity")
         reals += _indexed("theta_hat", ekf.p, "output", _RECORD, offsets["theta_hat"], "1", "estimated inertial parameter",
                           labels=ekf.param.names)
-    if "s" in widths:
+    if "s" in slices:
         reals += _indexed("s", n, "output", _RECORD, offsets["s"], "rad/s", "sliding surface s = lambda e + e_dot")
     layout = pipeline.parameters
     specs = [(t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables]
