@@ -22,22 +22,39 @@ from pathlib import Path
 from ..errors import BuildError
 from .cache import cached_entry, content_hash
 
-__all__ = ["c_compiler", "shared_library", "FLAGS"]
+__all__ = ["c_compiler", "cxx_compiler", "compiler_version", "run_build", "shared_library", "FLAGS"]
 
 FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
 
 
-def c_compiler() -> str | None:
-    """The C compiler, or None when the machine has none."""
-    for name in (os.environ.get("CC"), "cc", "gcc", "clang"):
+def _find(variable: str, names: tuple[str, ...]) -> str | None:
+    for name in (os.environ.get(variable), *names):
         if name and shutil.which(name):
             return name
     return None
 
 
+def c_compiler() -> str | None:
+    """The C compiler: ``$CC``, else ``cc``/``gcc``/``clang`` on PATH, else None."""
+    return _find("CC", ("cc", "gcc", "clang"))
+
+
+def cxx_compiler() -> str | None:
+    """The C++ compiler: ``$CXX``, else ``c++``/``g++``/``clang++`` on PATH, else None."""
+    return _find("CXX", ("c++", "g++", "clang++"))
+
+
 @cache
-def _version(cc: str) -> str:
-    return subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+def compiler_version(compiler: str) -> str:
+    """What ``compiler --version`` prints (part of every cache key)."""
+    return subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout
+
+
+def run_build(cmd: list[str], what: str) -> None:
+    """Run a compiler command; a failure is a BuildError with the command and its error output."""
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"{what} failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-4000:]}")
 
 
 @cache
@@ -56,7 +73,7 @@ def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, f
     cc = c_compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
-    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, _version(cc), _processor()])
+    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, compiler_version(cc), _processor()])
     spent = 0.0
 
     def build(folder: Path) -> None:
@@ -67,10 +84,7 @@ def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, f
         for file, text in sources.items():
             (folder / file).write_text(text)
         c_files = [str(folder / f) for f in sources if f.endswith(".c")]
-        cmd = [cc, *FLAGS, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"C compilation failed: {' '.join(cmd)}\n{proc.stderr[-4000:]}")
+        run_build([cc, *FLAGS, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"], "C compilation")
         spent = time.perf_counter() - start
 
     folder, _ = cached_entry("lib", key, build)

@@ -13,8 +13,6 @@ argument (``*_pi``, 10 per body in Pinocchio's ``toDynamicParameters`` order).
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
 import sys
 import sysconfig
 import time
@@ -27,8 +25,9 @@ import pinocchio as pin
 
 from ..errors import BuildError
 from .cache import cached_entry, content_hash
+from .compiler import compiler_version, cxx_compiler, run_build
 
-__all__ = ["generator_binary", "generate", "FUNCTION_NAMES", "cxx_compiler"]
+__all__ = ["generator_binary", "generate", "FUNCTION_NAMES"]
 
 FUNCTION_NAMES = ("aba", "aba_pi", "rnea", "rnea_pi", "nle", "nle_pi", "crba", "crba_pi")
 _SOURCES = ("main.cpp", "aba.cpp", "rnea.cpp", "crba.cpp")
@@ -40,14 +39,6 @@ _DEFINES = (
     "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
 )
 _LIBS = ("pinocchio_default", "casadi", "boost_serialization", "boost_filesystem")
-
-
-def cxx_compiler() -> str | None:
-    """The C++ compiler: ``$CXX``, else ``c++``/``g++``/``clang++`` on PATH, else None."""
-    for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
-        if name and shutil.which(name):
-            return name
-    return None
 
 
 def _prefixes() -> tuple[Path, Path]:
@@ -77,7 +68,7 @@ def generator_binary() -> Path:
             "generator from Pinocchio's C++ once per environment"
         )
     cmeel, casadi_dir = _prefixes()
-    version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
+    version = compiler_version(cxx)
     sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
     key = content_hash([*sources, version, *_versions(), *_flags(cmeel, casadi_dir), sys.platform])
     folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp))
@@ -94,14 +85,14 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     flags = _flags(cmeel, casadi_dir)
     print(
         "tarek: building the dynamics generator from Pinocchio's C++ (once per environment, "
-        "about 3 min and 3-5 GB of memory) ...",
+        "about 2 min and 3 GB of memory on 2 cores) ...",
         file=sys.stderr, flush=True,
     )
     start = time.perf_counter()
 
     def compile_one(name: str) -> Path:
         obj = out / (name + ".o")
-        _run([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)])
+        run_build([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)], f"compiling the generator's {name}")
         return obj
 
     jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
@@ -111,16 +102,10 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
     link += [f"-L{d}" for d in libdirs] + [f"-Wl,-rpath,{d}" for d in libdirs]
     link += [f"-l{lib}" for lib in _LIBS]
-    _run(link)
+    run_build(link, "linking the generator")
     for obj in objects:
         obj.unlink()
     print(f"tarek: dynamics generator built in {time.perf_counter() - start:.0f} s", file=sys.stderr)
-
-
-def _run(cmd: list[str]) -> None:
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise BuildError(f"command failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-4000:]}")
 
 
 def generate(model: pin.Model, folder: Path) -> None:
@@ -128,5 +113,5 @@ def generate(model: pin.Model, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     model_file = folder / "model.bin"
     model.saveToBinary(str(model_file))
-    _run([str(generator_binary()), str(model_file), str(folder)])
+    run_build([str(generator_binary()), str(model_file), str(folder)], "generating the dynamics")
     model_file.unlink()

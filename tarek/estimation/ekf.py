@@ -65,7 +65,7 @@ class ExtendedKalmanFilter:
         self.Q1, self.Q2, self.R = vec(Q1, n, "Q1"), vec(Q2, p, "Q2"), vec(R, n, "R")
         if np.any(self.R <= 0):
             raise ModelError("EKF R must be > 0 (position measurement variance)")
-        self.P0 = np.diag(np.concatenate([vec(P0_q, n, "P0 (q)"), vec(P0_v, n, "P0 (v)"), vec(P0_theta, p, "P0 (theta)")]))
+        self.P0 = np.concatenate([vec(P0_q, n, "P0 (q)"), vec(P0_v, n, "P0 (v)"), vec(P0_theta, p, "P0 (theta)")])  # diagonal
         self.theta_min = None if theta_min is None else np.broadcast_to(np.asarray(theta_min, float), (p,)).copy()
         self.theta_max = None if theta_max is None else np.broadcast_to(np.asarray(theta_max, float), (p,)).copy()
         if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
@@ -82,7 +82,7 @@ class ExtendedKalmanFilter:
 
     def parameters(self) -> dict[str, np.ndarray]:
         """Runtime parameters of :meth:`symbolic_step` (noise, prior, bounds)."""
-        values = {"R": self.R, "Q1": self.Q1, "Q2": self.Q2, "P0": np.diag(self.P0).copy(), "theta_0": self.theta0,
+        values = {"R": self.R, "Q1": self.Q1, "Q2": self.Q2, "P0": self.P0, "theta_0": self.theta0,
                   "alpha": np.array([self.alpha])}
         if self.theta_min is not None:
             values["theta_min"] = self.theta_min
@@ -132,7 +132,7 @@ class ExtendedKalmanFilter:
         """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
 
         ``state``: the flat vector of :attr:`state_size` (first value 0 before the first
-        measurement: then the filter starts at [z, 0, theta_0], P0, as :meth:`initial_state`);
+        measurement: then the filter starts at [z, 0, theta_0], diag(P0), section 9.3.1);
         ``forward_dynamics(q, v, tau, pi)``: the model's ABA with inertial parameters ``pi =
         standard(theta)``. Otherwise the predict and update of the module docstring, with F by
         automatic differentiation and M^-1 as d a / d u.

@@ -14,7 +14,6 @@ DefaultExperiment is the config's run.
 from __future__ import annotations
 
 import re
-import subprocess
 import sys
 import tempfile
 import uuid
@@ -25,7 +24,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import numpy as np
 
-from ..codegen.compiler import c_compiler
+from ..codegen.compiler import c_compiler, run_build
 from ..codegen.loop import generate_sources
 from ..errors import BuildError, ConfigError
 from ..experiment import Experiment, load_experiment
@@ -295,9 +294,7 @@ def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = (), 
         binary.parent.mkdir(parents=True)
         cmd = [cc, "-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-DTAREK_EXPORT=",
                f"-I{src}", *(str(src / f) for f in sorted(sources) if f.endswith(".c")), "-o", str(binary), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"compiling the FMU failed: {' '.join(cmd)}\n{proc.stderr[-4000:]}")
+        run_build(cmd, "compiling the FMU")
         (root / "modelDescription.xml").write_bytes(xml)
         target.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as fmu:
