@@ -36,20 +36,21 @@ def fmus(tmp_path_factory):
     return {c: (build_fmu(c, folder), build_fmu(c, folder, plant=True)) for c in CONFIGS}
 
 
-def _cosimulate(pipeline, plant, steps, n=2):
+def _cosimulate(pipeline, plant, k0, k1, n=2):
+    """A plain fmpy loop over steps k0..k1-1: rows of the plant's q, v and the pipeline's tau."""
     q_v = plant.refs("q", n) + plant.refs("v", n)
     meas = pipeline.refs("q_meas", n) + (pipeline.refs("v_meas", n) if "v_meas[1]" in pipeline.vr else [])
     tau_out, tau_in = pipeline.refs("tau", n), plant.refs("tau", n)
-    q, tau = [], []
-    for k in range(steps):
+    rows = []
+    for k in range(k0, k1):
         x = plant.slave.getReal(q_v)
-        q.append(x[:n])
         pipeline.slave.setReal(meas, x[: len(meas)])
         pipeline.slave.doStep(k * pipeline.dt, pipeline.dt)
-        tau.append(pipeline.slave.getReal(tau_out))
-        plant.slave.setReal(tau_in, tau[-1])
+        tau = pipeline.slave.getReal(tau_out)
+        plant.slave.setReal(tau_in, tau)
         plant.slave.doStep(k * pipeline.dt, pipeline.dt)
-    return np.array(q), np.array(tau)
+        rows.append(x + tau)
+    return np.array(rows)
 
 
 @pytest.mark.parametrize("config", CONFIGS)
@@ -86,7 +87,8 @@ def test_fmutool_check_reports_compliance(config, fmus):
 @pytest.mark.parametrize("config", CONFIGS)
 def test_fmpy_loop_equals_tarek_run(config, fmus):
     pipeline, plant = (FMUInstance(f) for f in fmus[config])
-    q, tau = _cosimulate(pipeline, plant, STEPS)
+    rows = _cosimulate(pipeline, plant, 0, STEPS)
+    q, tau = rows[:, :2], rows[:, 4:]
     run = load_experiment(config).run()
     assert np.abs(q - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
     assert np.abs(tau - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
@@ -94,10 +96,10 @@ def test_fmpy_loop_equals_tarek_run(config, fmus):
 
 def test_state_get_set_and_serialization_replay_bit_for_bit(fmus):
     pipeline, plant = (FMUInstance(f) for f in fmus["ch9_tarek"])
-    _cosimulate(pipeline, plant, 200)
+    _cosimulate(pipeline, plant, 0, 200)
     saved = [i.slave.getFMUstate() for i in (pipeline, plant)]
     blobs = [i.slave.serializeFMUstate(s) for i, s in zip((pipeline, plant), saved)]
-    tail = lambda: _cosimulate_from(pipeline, plant, 200, 300)  # noqa: E731
+    tail = lambda: _cosimulate(pipeline, plant, 200, 300)  # noqa: E731
     first = tail()
     for i, s in zip((pipeline, plant), saved):
         i.slave.setFMUstate(s)
@@ -108,31 +110,16 @@ def test_state_get_set_and_serialization_replay_bit_for_bit(fmus):
     assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, second, third))
 
 
-def _cosimulate_from(pipeline, plant, k0, k1, n=2):
-    q_v = plant.refs("q", n) + plant.refs("v", n)
-    meas = pipeline.refs("q_meas", n) + (pipeline.refs("v_meas", n) if "v_meas[1]" in pipeline.vr else [])
-    out = []
-    for k in range(k0, k1):
-        x = plant.slave.getReal(q_v)
-        pipeline.slave.setReal(meas, x[: len(meas)])
-        pipeline.slave.doStep(k * pipeline.dt, pipeline.dt)
-        tau = pipeline.slave.getReal(pipeline.refs("tau", n))
-        plant.slave.setReal(plant.refs("tau", n), tau)
-        plant.slave.doStep(k * pipeline.dt, pipeline.dt)
-        out.append(np.array(x + tau))
-    return out
-
-
 def test_two_instances_at_once_each_give_their_own_run(fmus):
-    alone = _cosimulate(*(FMUInstance(f) for f in fmus["ch7_smfc"]), 300)
+    alone = _cosimulate(*(FMUInstance(f) for f in fmus["ch7_smfc"]), 0, 300)
     a = [FMUInstance(f, name="a") for f in fmus["ch7_smfc"]]
     b = [FMUInstance(f, name="b") for f in fmus["ch7_smfc"]]
     b[1].slave.setReal(b[1].refs("tau", 2), [0.0, 0.0])
     runs = {"a": [], "b": []}
     for k in range(300):  # stepped alternately
         for key, (pipeline, plant) in (("a", a), ("b", b)):
-            runs[key].append(_cosimulate_from(pipeline, plant, k, k + 1)[0])
-    assert np.array_equal(np.array(runs["a"])[:, :2], alone[0]) and np.array_equal(np.array(runs["b"])[:, :2], alone[0])
+            runs[key].append(_cosimulate(pipeline, plant, k, k + 1)[0])
+    assert np.array_equal(np.array(runs["a"]), alone) and np.array_equal(np.array(runs["b"]), alone)
 
 
 def test_simulate_fmu_a_hundred_times_with_garbage_collection(fmus):
