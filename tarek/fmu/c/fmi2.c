@@ -78,37 +78,20 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 /* ---------------------------------------------------------------- variables */
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-  tarek_instance *m = c;
-  if (!m) return fmi2Error;
-  for (size_t j = 0; j < nvr; ++j) {
-    int writable;
-    double *slot = real_slot(m, vr[j], &writable);
-    if (!slot) { say(m, 1, "fmi2GetReal: no Real variable has value reference %u", (unsigned)vr[j]); return fmi2Error; }
-    value[j] = *slot;
-  }
-  return fmi2OK;
+  if (!c) return fmi2Error;
+  return tarek_get_reals(c, vr, nvr, value, -1, "fmi2GetReal") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-  tarek_instance *m = c;
-  if (!m) return fmi2Error;
-  for (size_t j = 0; j < nvr; ++j) {
-    int writable;
-    double *slot = real_slot(m, vr[j], &writable);
-    if (!slot || !writable) {
-      say(m, 1, "fmi2SetReal: value reference %u is not an input or parameter", (unsigned)vr[j]);
-      return fmi2Error;
-    }
-    *slot = value[j];
-  }
-  return fmi2OK;
+  if (!c) return fmi2Error;
+  return tarek_set_reals(c, vr, nvr, value, "fmi2SetReal") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
   tarek_instance *m = c;
   if (!m) return fmi2Error;
   for (size_t j = 0; j < nvr; ++j) {
-    if (!TAREK_PIPELINE || vr[j] != 0) { say(m, 1, "fmi2GetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi2Error; }
+    if (tarek_boolean(m, vr[j], 0, "fmi2GetBoolean")) return fmi2Error;
     value[j] = m->d.use_reference;
   }
   return fmi2OK;
@@ -118,7 +101,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
   tarek_instance *m = c;
   if (!m) return fmi2Error;
   for (size_t j = 0; j < nvr; ++j) {
-    if (!TAREK_PIPELINE || vr[j] != 0) { say(m, 1, "fmi2SetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi2Error; }
+    if (tarek_boolean(m, vr[j], 0, "fmi2SetBoolean")) return fmi2Error;
     m->d.use_reference = value[j] ? 1 : 0;
   }
   return fmi2OK;

@@ -93,31 +93,14 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t n_values) {
-  tarek_instance *m = instance;
-  if (!m || n_values != nvr) return fmi3Error;
-  for (size_t j = 0; j < nvr; ++j) {
-    int writable;
-    double *slot = vr[j] == TAREK_TIME_VR ? &m->d.time : real_slot(m, vr[j], &writable);
-    if (!slot) { say(m, 1, "fmi3GetFloat64: no Float64 variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
-    values[j] = *slot;
-  }
-  return fmi3OK;
+  if (!instance || n_values != nvr) return fmi3Error;
+  return tarek_get_reals(instance, vr, nvr, values, TAREK_TIME_VR, "fmi3GetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t n_values) {
-  tarek_instance *m = instance;
-  if (!m || n_values != nvr) return fmi3Error;
-  for (size_t j = 0; j < nvr; ++j) {
-    int writable;
-    double *slot = real_slot(m, vr[j], &writable);
-    if (!slot || !writable) {
-      say(m, 1, "fmi3SetFloat64: value reference %u is not an input or parameter", (unsigned)vr[j]);
-      return fmi3Error;
-    }
-    *slot = values[j];
-  }
-  return fmi3OK;
+  if (!instance || n_values != nvr) return fmi3Error;
+  return tarek_set_reals(instance, vr, nvr, values, "fmi3SetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
@@ -125,7 +108,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
   tarek_instance *m = instance;
   if (!m || n_values != nvr) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
-    if (!TAREK_PIPELINE || vr[j] != TAREK_NVR) { say(m, 1, "fmi3GetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
+    if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3GetBoolean")) return fmi3Error;
     values[j] = m->d.use_reference != 0;
   }
   return fmi3OK;
@@ -136,7 +119,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
   tarek_instance *m = instance;
   if (!m || n_values != nvr) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
-    if (!TAREK_PIPELINE || vr[j] != TAREK_NVR) { say(m, 1, "fmi3SetBoolean: no Boolean variable has value reference %u", (unsigned)vr[j]); return fmi3Error; }
+    if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3SetBoolean")) return fmi3Error;
     m->d.use_reference = values[j] ? 1 : 0;
   }
   return fmi3OK;

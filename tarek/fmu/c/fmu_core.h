@@ -158,6 +158,36 @@ static int tarek_step(tarek_instance *m, double t, double h) {
 }
 
 
+/* ---------------------------------------------------------------- values (0: done) */
+/* time_vr: the value reference of an independent variable time, or -1 for none */
+static int tarek_get_reals(tarek_instance *m, const unsigned int *vr, size_t n, double *values, long time_vr,
+                           const char *what) {
+  for (size_t j = 0; j < n; ++j) {
+    int writable;
+    double *slot = (long)vr[j] == time_vr ? &m->d.time : real_slot(m, vr[j], &writable);
+    if (!slot) { say(m, 1, "%s: no real variable has value reference %u", what, vr[j]); return 1; }
+    values[j] = *slot;
+  }
+  return 0;
+}
+
+static int tarek_set_reals(tarek_instance *m, const unsigned int *vr, size_t n, const double *values, const char *what) {
+  for (size_t j = 0; j < n; ++j) {
+    int writable;
+    double *slot = real_slot(m, vr[j], &writable);
+    if (!slot || !writable) { say(m, 1, "%s: value reference %u is not an input or parameter", what, vr[j]); return 1; }
+    *slot = values[j];
+  }
+  return 0;
+}
+
+/* the one Boolean, use_reference_inputs, of a pipeline FMU at value reference boolean_vr */
+static int tarek_boolean(tarek_instance *m, unsigned int vr, unsigned int boolean_vr, const char *what) {
+  if (TAREK_PIPELINE && vr == boolean_vr) return 0;
+  say(m, 1, "%s: no Boolean variable has value reference %u", what, vr);
+  return 1;
+}
+
 /* ---------------------------------------------------------------- FMU state (0: done) */
 static int tarek_state_get(tarek_instance *m, void **state) {
   tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
