@@ -239,18 +239,22 @@ class FrictionSpec(Strict):
     coulomb: PerJoint = _field(0.0, "N m", "Coulomb (dry) friction torque")
 
 
-class ControllerModelSpec(Strict):
-    """How the controller's model differs from the plant's exact model."""
-
+class _ArmSpec(Strict):
     link_masses_kg: dict[str, float] = _field(
         {}, "kg", "new mass per link (keys: link or joint name, or 1-based joint index); inertia scales with it"
     )
-    mass_scale: float = _field(1.0, "", "multiplies every link's mass and inertia", gt=0)
+    mass_scale: float = _field(1.0, "", "multiplies every link's mass and inertia (after link_masses_kg)", gt=0)
+
+
+class ControllerModelSpec(_ArmSpec):
+    """How the controller's model differs from the URDF (the robot as it is described)."""
+
     friction: FrictionSpec = _field(FrictionSpec(), "", "friction the controller assumes")
 
 
-class PlantSpec(Strict):
-    """The simulated arm: the exact model, integrated by fixed-step RK4."""
+class PlantSpec(_ArmSpec):
+    """The simulated arm: the URDF's model changed as given here (the true arm), integrated by
+    fixed-step RK4."""
 
     friction: FrictionSpec = _field(FrictionSpec(), "", "the plant's joint friction")
     initial_q_deg: list[float] | None = _field(None, "deg", "initial positions; null: on the trajectory at t = 0")

@@ -1,6 +1,6 @@
 """Exceptions of tarek: each message says what was wrong and what is allowed."""
 
-__all__ = ["TarekError", "ConfigError", "ModelError", "DivergenceError", "BuildError"]
+__all__ = ["TarekError", "ConfigError", "ModelError", "DivergenceError", "BuildError", "CodeNotProvided"]
 
 
 class TarekError(Exception):
@@ -21,3 +21,7 @@ class DivergenceError(TarekError, RuntimeError):
 
 class BuildError(TarekError, RuntimeError):
     """Generating or compiling code failed (no compiler, a compiler error)."""
+
+
+class CodeNotProvided(BuildError):
+    """A process that may not build code (a sweep's worker) needs code it was not given."""

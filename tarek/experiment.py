@@ -25,7 +25,7 @@ from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
 
-__all__ = ["Experiment", "build", "load_experiment"]
+__all__ = ["Experiment", "build", "build_pipeline", "load_experiment", "load_robot", "pipeline_key", "PLANT_KEYS"]
 
 
 @dataclass
@@ -81,15 +81,47 @@ def load_experiment(path: str | Path, overrides: list[str] = ()) -> Experiment:
     return build(config, file)
 
 
-def build(config: ExperimentConfig, file: Path) -> Experiment:
+def build(config: ExperimentConfig, file: Path, robot: RobotModel | None = None,
+          pipeline: tuple[Pipeline, RobotModel] | None = None) -> Experiment:
+    """The experiment of ``config`` (read from ``file``; relative paths are relative to it).
+
+    ``robot`` is the URDF's model when the caller has it already (else it is loaded), and
+    ``pipeline`` the result of :func:`build_pipeline` for the same config (a sweep reuses one for
+    every run whose :func:`pipeline_key` is the same)."""
     c = config
+    urdf = load_robot(c, file) if robot is None else robot
+    n = urdf.n
+    plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
+    pipeline, controller_model = build_pipeline(c, file, urdf) if pipeline is None else pipeline
+    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file), backend=c.backend)
+    if plant.n != n:
+        raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
+    return Experiment(c, file, plant_model, controller_model, pipeline, plant)
+
+
+def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
+    """The robot as its URDF (or example-robot-data name) describes it, with locked joints and gravity."""
     try:
-        plant_model = RobotModel.load(c.robot, locked_joints=c.locked_joints, gravity=c.gravity, base_dir=file.parent)
+        return RobotModel.load(config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=file.parent)
     except ModelError as exc:
         raise ConfigError(f"{file}: robot: {exc}") from None
-    n = plant_model.n
-    plant_model = _with_friction(plant_model, c.plant.friction, "plant.friction", file)
-    controller_model = _controller_model(plant_model, c, file)
+
+
+#: what only the plant's side of a run depends on (the pipeline does not)
+PLANT_KEYS = ("description", "plant", "plant_step_s", "seed", "measurement", "events", "divergence")
+
+
+def pipeline_key(config: ExperimentConfig) -> str:
+    """Equal for two configs whose pipelines are the same (everything but :data:`PLANT_KEYS`)."""
+    import json
+
+    return json.dumps(config.model_dump(mode="json", exclude=set(PLANT_KEYS)), sort_keys=True)
+
+
+def build_pipeline(config: ExperimentConfig, file: Path, robot: RobotModel) -> tuple[Pipeline, RobotModel]:
+    """The pipeline of ``config`` on the URDF's model ``robot``, and the controller's model."""
+    c, n = config, robot.n
+    controller_model = _controller_model(robot, c, file)
     trajectory = _trajectory(c.trajectory, n, file)
     dt = 1.0 / c.control_rate_hz
     estimator = None
@@ -100,8 +132,7 @@ def build(config: ExperimentConfig, file: Path) -> Experiment:
     limit = c.controller.torque_limit_nm
     pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file),
                         estimator, c.backend)
-    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file), backend=c.backend)
-    return Experiment(c, file, plant_model, controller_model, pipeline, plant)
+    return pipeline, controller_model
 
 
 def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKalmanFilter:
@@ -146,14 +177,17 @@ def _with_friction(robot: RobotModel, spec, key: str, file: Path) -> RobotModel:
     return robot.with_friction(viscous, coulomb)
 
 
-def _controller_model(plant_model: RobotModel, c: ExperimentConfig, file: Path) -> RobotModel:
-    spec = c.controller_model
-    masses = _link_keys(spec.link_masses_kg)
+def _changed(robot: RobotModel, spec, key: str, file: Path) -> RobotModel:
+    """``robot`` with the link masses and mass scale of a plant or controller-model spec."""
     try:
-        model = plant_model.with_link_masses(masses).with_mass_scale(spec.mass_scale)
+        return robot.with_link_masses(_link_keys(spec.link_masses_kg)).with_mass_scale(spec.mass_scale)
     except ModelError as exc:
-        raise ConfigError(f"{file}: controller_model: {exc}") from None
-    return _with_friction(model, spec.friction, "controller_model.friction", file)
+        raise ConfigError(f"{file}: {key}: {exc}") from None
+
+
+def _controller_model(robot: RobotModel, c: ExperimentConfig, file: Path) -> RobotModel:
+    model = _changed(robot, c.controller_model, "controller_model", file)
+    return _with_friction(model, c.controller_model.friction, "controller_model.friction", file)
 
 
 def _profile(spec) -> tr.Profile:

@@ -1,15 +1,15 @@
 """The generated dynamics (Pinocchio's C++ on casadi::SX) against the ``pin`` Python bindings.
 
 200 random states per arm; tolerance 1e-12 relative to the largest magnitude of the reference
-(floored at 1). The symbolic-inertia functions are evaluated with perturbed parameters and
-compared with ``pin`` on a model whose inertias were set to the same parameters.
+(floored at 1). The functions are evaluated with the arm's own inertial parameters and with
+perturbed ones, and compared with ``pin`` on a model whose inertias were set to the same parameters.
 """
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from tarek.codegen.dynamics import Dynamics
+from tarek.codegen.dynamics import Dynamics, structure
 
 ARMS = ["two_link", "planar", "ur5", "panda"]
 
@@ -36,15 +36,15 @@ def _perturbed(robot, seed):
 def test_generated_functions_equal_pinocchio(name, request):
     robot = request.getfixturevalue(name)
     dyn = Dynamics.of(robot)
-    model, data = robot.model, robot.model.createData()
+    model, data, pi = robot.model, robot.model.createData(), robot.standard_parameters()
     for q, v, a in zip(*robot.random_states(200, seed=11)):
         tau = pin.rnea(model, data, q, v, a)
-        _close(dyn.rnea(q, v, a), tau)
-        _close(dyn.nle(q, v), pin.nonLinearEffects(model, data, q, v))
+        _close(dyn.rnea_pi(q, v, a, pi), tau)
+        _close(dyn.nle_pi(q, v, pi), pin.nonLinearEffects(model, data, q, v))
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
-        _close(dyn.crba(q), M)
-        _close(dyn.aba(q, v, tau), pin.aba(model, data, q, v, tau))
+        _close(dyn.crba_pi(q, pi), M)
+        _close(dyn.aba_pi(q, v, tau, pi), pin.aba(model, data, q, v, tau))
 
 
 @pytest.mark.parametrize("name", ARMS)
@@ -67,5 +67,28 @@ def test_gravity_and_locked_joints_come_from_the_python_model(two_link, panda):
     tilted = two_link.copy()
     tilted.set_gravity([0.0, 0.0, -3.0])
     q = np.array([0.3, -0.2])
-    _close(Dynamics.of(tilted).nle(q, np.zeros(2)), tilted.gravity_torque(q))
-    assert not np.allclose(np.array(Dynamics.of(two_link).nle(q, np.zeros(2))).ravel(), tilted.gravity_torque(q))
+    pi = two_link.standard_parameters()
+    _close(Dynamics.of(tilted).nle_pi(q, np.zeros(2), pi), tilted.gravity_torque(q))
+    assert not np.allclose(np.array(Dynamics.of(two_link).nle_pi(q, np.zeros(2), pi)).ravel(), tilted.gravity_torque(q))
+
+
+def test_arms_that_differ_only_in_inertias_share_their_functions(two_link):
+    heavier = two_link.with_link_masses({2: 3.0}).with_payload(1, 0.5)
+    assert Dynamics.of(heavier) is Dynamics.of(two_link)
+    assert structure(heavier.model)[1] == structure(two_link.model)[1]
+    tilted = two_link.copy()
+    tilted.set_gravity([0.0, 0.0, -3.0])
+    assert structure(tilted.model)[1] != structure(two_link.model)[1]
+
+
+def test_exported_functions_install_in_a_process_without_the_generator(two_link):
+    """What a sweep's worker does: the functions arrive as data, and evaluate the same."""
+    import casadi as ca
+
+    dyn = Dynamics.of(two_link)
+    exported = dyn.export()
+    copy = {name: ca.Function.deserialize(exported[name]) for name in ("aba_pi", "crba_pi")}
+    q, v, tau = np.array([0.3, -0.2]), np.array([0.1, 0.4]), np.array([1.0, -2.0])
+    pi = two_link.standard_parameters()
+    assert np.array_equal(np.array(copy["aba_pi"](q, v, tau, pi)), np.array(dyn.aba_pi(q, v, tau, pi)))
+    assert np.array_equal(np.array(copy["crba_pi"](q, pi)), np.array(dyn.crba_pi(q, pi)))

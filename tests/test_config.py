@@ -73,6 +73,7 @@ def test_bad_configs_raise_one_clear_error(tmp_path, text, overrides, message):
         (GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 2, end_s: 1}]\n", r"events.0.end_s: must be after"),
         (GOOD + "events: [{type: payload, link: 2, mass_kg: -5, start_s: 1}]\n", r"events.0: payload of -5.0 kg .* non-physical"),
         (GOOD + "plant: {initial_q_deg: [1, 2, 3]}\n", r"plant.initial_q_deg: 3 values given, the robot has 2 joints"),
+        (GOOD + "plant: {link_masses_kg: {link3: 2.0}}\n", r"plant: .*no joint or link 'link3'"),
         (GOOD.replace("{type: difficult}", "[{type: difficult}, {type: simple}, {type: simple}]"), r"trajectory: 3 profiles given"),
     ],
 )
@@ -111,3 +112,20 @@ def test_every_config_type_has_exactly_one_registered_class():
             assert typing.get_args(cls.spec.model_fields["type"].annotation) == (kind,)
     allowed = typing.get_args(config.EKFSpec.model_fields["parameters"].annotation)
     assert set(PARAMETRIZATIONS) == set(allowed)
+
+
+def test_the_plant_and_the_controller_model_change_the_urdf_independently(tmp_path):
+    """plant.link_masses_kg / mass_scale make the true arm differ from the URDF; the controller's
+    model is the URDF changed by controller_model, not the plant's truth."""
+    from tarek.model import RobotModel
+
+    experiment = load_experiment(_write(tmp_path, GOOD), [
+        "plant.link_masses_kg={link2: 3.0}", "plant.mass_scale=1.1", "controller_model.link_masses_kg={link1: 2.0}"])
+
+    def masses(robot):
+        return [robot.model.inertias[j].mass for j in (1, 2)]
+
+    urdf = masses(RobotModel.load("urdf/two_link_arm.urdf"))
+    assert masses(experiment.plant_model) == pytest.approx([1.1 * urdf[0], 1.1 * 3.0], rel=1e-15)
+    assert masses(experiment.controller_model) == pytest.approx([2.0, urdf[1]], rel=1e-15)
+    assert masses(experiment.plant.segment(0)[0]) == masses(experiment.plant_model)

@@ -107,13 +107,15 @@ def test_without_a_c_compiler_the_run_falls_back_to_the_vm_with_a_notice(monkeyp
 
 
 def test_values_a_sweep_varies_are_runtime_parameters_of_one_build():
-    """Gains, the controller model's masses, the plant's payload, the trajectory's numbers, the
-    torque limit and the noise seed change the run but not the generated code (no new build)."""
+    """Gains, the controller model's masses, the plant's masses and payload, the trajectory's
+    numbers, the torque limit and the noise seed change the run but not the generated code (no
+    new build)."""
     base = ["duration=0.2", "controller.torque_limit_nm=30", "measurement.position_noise_deg=0.001",
             "events=[{type: payload, link: link2, mass_kg: 1.0, start_s: 0.05}]"]
     first = load_experiment(CONFIGS / "ch7_pid_test1.yaml", base).run()
     varied = load_experiment(CONFIGS / "ch7_pid_test1.yaml", [
         *base, "controller.kp=150", "controller_model.link_masses_kg={link2: 2.2}", "events.0.mass_kg=2.0",
+        "plant.link_masses_kg.link1=2.1", "plant.mass_scale=1.05",
         "trajectory.center_deg=10", "controller.torque_limit_nm=25", "seed=3"]).run()
     assert varied.build_time_s == 0.0
     assert np.abs(varied.q - first.q).max() > 1e-3

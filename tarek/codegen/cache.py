@@ -2,7 +2,9 @@
 
 Entries are folders named by a content hash of everything that went into them, written to a
 temporary folder and renamed into place, so a crashed or concurrent build never leaves a
-half-written entry behind.
+half-written entry behind. A process may forbid building (:func:`forbid_builds`: a sweep's
+worker, which runs what its client built); an entry it lacks is then a
+:class:`~tarek.errors.CodeNotProvided` error instead of a build.
 """
 
 from __future__ import annotations
@@ -14,7 +16,23 @@ import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-__all__ = ["cache_dir", "content_hash", "cached_entry"]
+from ..errors import CodeNotProvided
+
+__all__ = ["cache_dir", "content_hash", "cached_entry", "forbid_builds", "check_builds_allowed"]
+
+_forbidden: str | None = None
+
+
+def forbid_builds(reason: str) -> None:
+    """From now on, in this process, a missing cache entry raises CodeNotProvided (``reason`` says why)."""
+    global _forbidden
+    _forbidden = reason
+
+
+def check_builds_allowed(what: str) -> None:
+    """Raise CodeNotProvided if this process may not build ``what``."""
+    if _forbidden is not None:
+        raise CodeNotProvided(f"{what} is needed but was not provided, and {_forbidden}")
 
 
 def cache_dir() -> Path:
@@ -42,6 +60,7 @@ def cached_entry(kind: str, key: str, build: Callable[[Path], None]) -> tuple[Pa
     final = cache_dir() / kind / key
     if final.is_dir():
         return final, False
+    check_builds_allowed(f"{kind} {key}")
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=final.parent))
     try:

@@ -5,7 +5,11 @@ compiles them with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``
 this processor (``-march=native``: AVX made the Panda filters' products 1.4x faster); the hash
 covers the sources, the flags, the compiler's version and the processor, so the same code is
 compiled once per machine and found again in a later process, and a cache folder shared with
-another kind of processor never hands it a library it cannot run.
+another kind of processor never hands it a library it cannot run. ``portable=True`` leaves out
+``-march=native``, for a library that runs on other x86-64 processors (a sweep's remote workers).
+
+A library compiled elsewhere for the same sources can be handed in (:func:`provide_library`);
+``shared_library`` then returns it without a compiler.
 """
 
 from __future__ import annotations
@@ -20,11 +24,15 @@ from functools import cache
 from pathlib import Path
 
 from ..errors import BuildError
-from .cache import cached_entry, content_hash
+from .cache import cached_entry, check_builds_allowed, content_hash
 
-__all__ = ["c_compiler", "cxx_compiler", "compiler_version", "run_build", "shared_library", "FLAGS"]
+__all__ = ["c_compiler", "cxx_compiler", "compiler_version", "run_build", "shared_library", "sources_key",
+           "provide_library", "provided_libraries", "processor", "FLAGS", "PORTABLE_FLAGS"]
 
 FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
+PORTABLE_FLAGS = tuple(flag for flag in FLAGS if flag != "-march=native")
+
+_provided: dict[str, Path] = {}
 
 
 def _find(variable: str, names: tuple[str, ...]) -> str | None:
@@ -58,7 +66,7 @@ def run_build(cmd: list[str], what: str) -> None:
 
 
 @cache
-def _processor() -> str:
+def processor() -> str:
     """What -march=native compiles for: the machine, CPU model and feature flags."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
@@ -67,13 +75,33 @@ def _processor() -> str:
         return platform.machine() + platform.processor()
 
 
-def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, float]:
+def sources_key(sources: dict[str, str]) -> str:
+    """The content hash of a set of sources (file name -> text)."""
+    return content_hash([f"{k}\n{v}" for k, v in sorted(sources.items())])
+
+
+def provide_library(key: str, path: Path) -> None:
+    """``path`` is the library of the sources whose :func:`sources_key` is ``key``, compiled elsewhere."""
+    _provided[key] = Path(path)
+
+
+def provided_libraries() -> bool:
+    """Whether libraries compiled elsewhere were handed to this process."""
+    return bool(_provided)
+
+
+def shared_library(sources: dict[str, str], name: str = "loop", portable: bool = False) -> tuple[Path, float]:
     """Compile ``sources`` (file name -> C text) into ``<name>.so``; returns its path and the
-    seconds spent compiling now (0.0 when it was cached)."""
+    seconds spent compiling now (0.0 when it was cached or provided)."""
+    given = _provided.get(sources_key(sources))
+    if given is not None:
+        return given, 0.0
     cc = c_compiler()
     if cc is None:
+        check_builds_allowed(f"the compiled {name}")
         raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
-    key = content_hash([*(f"{k}\n{v}" for k, v in sorted(sources.items())), *FLAGS, compiler_version(cc), _processor()])
+    flags = PORTABLE_FLAGS if portable else FLAGS
+    key = content_hash([sources_key(sources), *flags, compiler_version(cc), "portable" if portable else processor()])
     spent = 0.0
 
     def build(folder: Path) -> None:
@@ -84,7 +112,7 @@ def shared_library(sources: dict[str, str], name: str = "loop") -> tuple[Path, f
         for file, text in sources.items():
             (folder / file).write_text(text)
         c_files = [str(folder / f) for f in sources if f.endswith(".c")]
-        run_build([cc, *FLAGS, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"], "C compilation")
+        run_build([cc, *flags, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"], "C compilation")
         spent = time.perf_counter() - start
 
     folder, _ = cached_entry("lib", key, build)

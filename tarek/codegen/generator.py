@@ -5,9 +5,10 @@ headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``
 ``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with a progress message;
 the hash covers the sources, the compiler and the library versions, so an upgrade rebuilds it.
 ``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
-joints, gravity and every inertia are exactly Python's) and writes one ``.casadi`` file per
-function: ``aba``, ``rnea``, ``nle``, ``crba`` and the same with the inertial parameters as a last
-argument (``*_pi``, 10 per body in Pinocchio's ``toDynamicParameters`` order).
+joints and gravity are exactly Python's) and writes one ``.casadi`` file per function:
+``aba_pi``, ``rnea_pi``, ``nle_pi`` and ``crba_pi``, with the inertial parameters as a last
+argument (10 per body in Pinocchio's ``toDynamicParameters`` order), so the model's own inertias
+do not enter.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from .compiler import compiler_version, cxx_compiler, run_build
 
 __all__ = ["generator_binary", "generate", "FUNCTION_NAMES"]
 
-FUNCTION_NAMES = ("aba", "aba_pi", "rnea", "rnea_pi", "nle", "nle_pi", "crba", "crba_pi")
+FUNCTION_NAMES = ("aba_pi", "rnea_pi", "nle_pi", "crba_pi")
 _SOURCES = ("main.cpp", "aba.cpp", "rnea.cpp", "crba.cpp")
 _SOURCE_DIR = Path(__file__).parent / "generator"
 _DEFINES = (

@@ -24,15 +24,16 @@ import ctypes
 import sys
 import tempfile
 import time
+import weakref
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ..errors import BuildError
-from .compiler import c_compiler, shared_library
+from .compiler import c_compiler, provided_libraries, shared_library
 
-__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS", "generate_sources"]
+__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS", "LOOP_FILES", "generate_sources", "loop_sources", "load_library"]
 
 BACKENDS = ("compiled", "vm")
 _C = Path(__file__).parent / "c"
@@ -50,14 +51,17 @@ _SIGNATURES = {
 _EXPORTS = {"step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"), "advance.c": ("tarek_advance",),
             "driver.c": ("tarek_run",)}
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
+LOOP_FILES = ("step.c", "advance.c", "driver.c")
 _libraries: dict[Path, ctypes.CDLL] = {}
+_loops: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # pipeline -> {plant structure: library}
 
 
 def resolve_backend(backend: str) -> str:
-    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked and no C compiler exists."""
+    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked and there is neither a
+    C compiler nor a library compiled elsewhere (a sweep's worker has those)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    if backend == "compiled" and c_compiler() is None:
+    if backend == "compiled" and c_compiler() is None and not provided_libraries():
         print("tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
               file=sys.stderr)
         return "vm"
@@ -68,7 +72,14 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
     """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and load it; returns the
     library and the seconds spent generating and compiling (0.0 when it was cached)."""
     start = time.perf_counter()
-    path, compile_time = shared_library(generate_sources(functions, c_files), name)
+    lib, built = load_library(generate_sources(functions, c_files), c_files, name)
+    return lib, (time.perf_counter() - start) if built else 0.0
+
+
+def load_library(sources: dict[str, str], c_files: tuple[str, ...], name: str) -> tuple[ctypes.CDLL, float]:
+    """Compile (or find) the library of ``sources`` and load it with the signatures of ``c_files``;
+    returns it and the seconds spent compiling (0.0 when it was cached or provided)."""
+    path, compile_time = shared_library(sources, name)
     lib = _libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
@@ -77,7 +88,12 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
             function.argtypes = _SIGNATURES[symbol]
             function.restype = _RESTYPES.get(symbol, _i)
         _libraries[path] = lib
-    return lib, (time.perf_counter() - start) if compile_time else 0.0
+    return lib, compile_time
+
+
+def loop_sources(pipeline, plant) -> dict[str, str]:
+    """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
+    return generate_sources([pipeline.control_function, plant.step_function()], LOOP_FILES)
 
 
 def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> dict[str, str]:
@@ -167,18 +183,26 @@ class ClosedLoop:
     ``Pipeline.step`` and ``Plant.advance`` from :func:`tarek.simulate.simulate`'s Python loop).
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
-    library was cached).
+    library was cached). A pipeline keeps its loop libraries per plant structure, so runs of
+    one pipeline on plants that differ only in their numbers (a sweep) generate no code again.
     """
 
     def __init__(self, pipeline, plant):
+        from .dynamics import Dynamics
+
         self.pipeline, self.plant = pipeline, plant
         self.n = pipeline.n
-        self.control = pipeline.control_function
-        self.plant_step = plant.step_function()
-        self.n_record = self.control.size1_out(2)
+        self.n_record = pipeline.control_function.size1_out(2)
         self.state_size = pipeline.state_size
-        self._lib, self.build_time_s = compile_functions([self.control, self.plant_step],
-                                                         ("step.c", "advance.c", "driver.c"), "loop")
+        loops = _loops.setdefault(pipeline, {})
+        structure = Dynamics.of(plant.robot).key
+        if structure in loops:
+            self._lib, self.build_time_s = loops[structure], 0.0
+        else:
+            start = time.perf_counter()
+            self._lib, built = load_library(loop_sources(pipeline, plant), LOOP_FILES, "loop")
+            self.build_time_s = (time.perf_counter() - start) if built else 0.0
+            loops[structure] = self._lib
 
     def run(self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False):
         """Run ``steps`` control steps from (q0, v0) and the pipeline's initial state.

@@ -25,6 +25,8 @@ K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -37,8 +39,11 @@ from .smc import saturation
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
 
 
+@lru_cache(maxsize=16)
 def phase_plane_table(terms: int = 7, implication: str = "min", defuzzifier: str = "centroid", resolution: int = 121, rule3_gain: float = 0.0):
-    """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2 and its largest |u_N|."""
+    """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2, its largest |u_N| and the rule
+    table (computed once per process for each set of arguments: a sweep builds many
+    controllers on the same table; treat the results as read-only)."""
     names = fuzzy.DEFAULT_TERMS if terms == 7 else tuple(f"T{i}" for i in range(terms))
     e_var = fuzzy.LinguisticVariable.evenly_spaced("e_N", -1.0, 1.0, names)
     de_var = fuzzy.LinguisticVariable.evenly_spaced("e_dot_N", -1.0, 1.0, names)

@@ -27,13 +27,11 @@ inline SX to_sx(const Eigen::Matrix<SX, Eigen::Dynamic, Eigen::Dynamic> & m) {
 }
 
 // The model cast to SX, with symbolic inertias when pi is given.
-inline ADModel symbolic_model(const Model & model, const Symbol * pi) {
+inline ADModel symbolic_model(const Model & model, const Symbol & pi) {
   ADModel ad = model.cast<SX>();
-  if (pi != nullptr) {
-    for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)model.njoints; ++j) {
-      Eigen::Matrix<SX, 10, 1> p = pi->eig.segment<10>(10 * (j - 1));
-      ad.inertias[j] = pinocchio::InertiaTpl<SX>::FromDynamicParameters(p);
-    }
+  for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)model.njoints; ++j) {
+    Eigen::Matrix<SX, 10, 1> p = pi.eig.segment<10>(10 * (j - 1));
+    ad.inertias[j] = pinocchio::InertiaTpl<SX>::FromDynamicParameters(p);
   }
   return ad;
 }

@@ -13,11 +13,11 @@ namespace tarek_gen {
 
 using Model = pinocchio::Model;
 
-// Functions of (q, v, tau) / (q, v, a) / (q) with the model's own inertias, and the same
-// with the inertial parameters pi (10 per joint body, Pinocchio's toDynamicParameters order)
-// as a last symbolic argument (suffix _pi).
-std::vector<casadi::Function> make_aba(const Model & model);   // aba, aba_pi
-std::vector<casadi::Function> make_rnea(const Model & model);  // rnea, rnea_pi, nle, nle_pi
-std::vector<casadi::Function> make_crba(const Model & model);  // crba, crba_pi
+// Functions of (q, v, tau, pi) / (q, v, a, pi) / (q, pi) with the inertial parameters pi
+// (10 per joint body, Pinocchio's toDynamicParameters order) as a last symbolic argument:
+// the model's own inertias do not enter, only its kinematics and gravity.
+std::vector<casadi::Function> make_aba(const Model & model);   // aba_pi
+std::vector<casadi::Function> make_rnea(const Model & model);  // rnea_pi, nle_pi
+std::vector<casadi::Function> make_crba(const Model & model);  // crba_pi
 
 }  // namespace tarek_gen
