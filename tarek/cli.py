@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import TarekError
+from .errors import ConfigError, TarekError
 
 __all__ = ["main"]
 
@@ -74,6 +74,20 @@ def _cosim(args: argparse.Namespace) -> int:
     return 0 if result.status == "ok" else 1
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+    from .sweep.report import format_report
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler is not None:
+        raise ConfigError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
+    summary, out = sweep(args.sweep, args.out, args.scheduler, args.workers, plots=not args.no_plots,
+                         progress=not args.quiet)
+    print(format_report(summary, out) + ("" if args.no_plots else " and plots/"))
+    return 0 if summary["complete"] else 130
+
+
 def _identify(args: argparse.Namespace) -> int:
     from .identification.cli import run  # imported on use: identification pulls in scipy.optimize
 
@@ -112,6 +126,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
     rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
     rep.set_defaults(func=_reproduce)
+    sw = commands.add_parser("sweep", help="run a parameter sweep or Monte Carlo study on Dask: runs.parquet, sweep.json, plots")
+    sw.add_argument("sweep", help="sweep file or shipped sweep name (e.g. configs/sweep_ch7_payload.yaml)")
+    sw.add_argument("--out", help="output folder (default: results/<sweep name>); an existing one is resumed")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:port)")
+    sw.add_argument("--workers", type=int, help="processes of the local cluster (default: one per core)")
+    sw.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_sweep)
     ident = commands.add_parser("identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data")
     ident.add_argument("config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)")
     ident.add_argument("--data", help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate")

@@ -26,7 +26,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from .errors import ConfigError
 
-__all__ = ["ExperimentConfig", "RobotFields", "load_config", "apply_override", "CONFIG_DIR"]
+__all__ = ["ExperimentConfig", "RobotFields", "load_config", "read_config_data", "validate", "apply_override", "set_key",
+           "format_override", "CONFIG_DIR"]
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -358,8 +359,7 @@ def load_config(path: str | Path, overrides: list[str] = (), schema: type[BaseMo
     name of a shipped config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``); ``shipped`` is the
     pattern listing them in the not-found message.
     """
-    file = _find(path, shipped)
-    data = _read_with_extends(file, ())
+    data, file = read_config_data(path, shipped)
     for override in overrides:
         apply_override(data, override, file)
     return validate(data, file, schema), file
@@ -375,7 +375,8 @@ def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None
 
 
 def apply_override(data: dict, override: str, file: Path | str = "<command line>") -> None:
-    """Set ``a.b.c=value`` in nested ``data`` (list items by index: ``events.0.mass_kg=1``)."""
+    """Set ``a.b.c=value`` in nested ``data`` (list items by index: ``events.0.mass_kg=1``);
+    the value is parsed as YAML."""
     key, sep, text = override.partition("=")
     if not sep or not key:
         raise ConfigError(f"{file}: --set {override!r}: expected KEY=VALUE, e.g. controller.kp=150")
@@ -383,6 +384,11 @@ def apply_override(data: dict, override: str, file: Path | str = "<command line>
         value = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{file}: --set {override!r}: the value is not valid YAML ({exc})") from None
+    set_key(data, key, value, file)
+
+
+def set_key(data: dict, key: str, value: Any, file: Path | str = "<command line>") -> None:
+    """Set the dotted ``key`` (as ``--set`` takes it) to ``value`` in nested ``data``."""
     parts = key.split(".")
     node: Any = data
     for i, part in enumerate(parts[:-1]):
@@ -395,6 +401,18 @@ def apply_override(data: dict, override: str, file: Path | str = "<command line>
         node[last] = value
     else:
         raise ConfigError(f"{file}: --set {key}: {'.'.join(parts[:-1])} is not a mapping or list")
+
+
+def format_override(key: str, value: Any) -> str:
+    """``KEY=VALUE`` that :func:`apply_override` reads back as exactly ``value`` (YAML text)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**9).strip()
+    return f"{key}={text.removesuffix('...').strip()}"
+
+
+def read_config_data(path: str | Path, shipped: str = "*.yaml") -> tuple[dict, Path]:
+    """The merged data (``extends:`` applied, not validated) of a config file or shipped name."""
+    file = _find(path, shipped)
+    return _read_with_extends(file, ()), file
 
 
 def _child(node, part, path, file, create):

@@ -13,7 +13,7 @@ from pydantic_core import PydanticUndefined
 
 from .config import ExperimentConfig
 
-__all__ = ["markdown"]
+__all__ = ["markdown", "unit_of"]
 
 
 def _models_in(annotation) -> list[type[BaseModel]]:
@@ -66,6 +66,22 @@ def _table(model: type[BaseModel], prefix: str, sections: list) -> list[str]:
                 sections.append((key, m))
         rows.append(f"| `{key}` | {kind} | {unit} | {_default(field)} | {field.description or ''} |")
     return rows
+
+
+def unit_of(key: str) -> str:
+    """The unit of a dotted ``--set`` key (``plant.link_masses_kg.link2`` -> ``kg``); '' when it has none."""
+    models: list[type[BaseModel]] = [ExperimentConfig]
+    unit = ""
+    for part in key.split("."):
+        if part.isdigit():  # a list index
+            continue
+        field = next((f for m in models for name, f in m.model_fields.items() if (f.alias or name) == part), None)
+        if field is None:  # a key of a mapping (a link name): the mapping's unit
+            return unit
+        extra = field.json_schema_extra
+        unit = extra.get("unit", "") if isinstance(extra, dict) else ""
+        models = _models_in(field.annotation)
+    return unit
 
 
 def markdown() -> str:

@@ -1,0 +1,225 @@
+"""What a sweep leaves beside ``runs.parquet``: ``sweep.json`` and plots.
+
+``sweep.json`` holds the resolved sweep, the run counts, the wall time, runs per second, and the
+percentiles (5, 50, 95, max) of the error and torque metrics over the runs that ended ok, for all
+of them and per value of every grid key (``experiment`` included). Plots: each of these metrics
+against each varied key (scatter, one colour per experiment; a heatmap of the median for a
+two-key grid) and their histograms.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .runner import SweepOutcome
+from .spec import Sweep
+from .table import columns_of
+
+__all__ = ["summary_of", "write_report", "key_metrics", "format_report"]
+
+_PERCENTILES = (5, 50, 95)
+
+
+def key_metrics(columns: list[str]) -> list[str]:
+    """The error and torque metrics among ``columns`` (the ones a sweep is usually about)."""
+    return [c for c in columns if re.match(r"(max_abs|rms)_(position|velocity)_error|max_abs_torque|base_parameter_relative_error", c)]
+
+
+def _stats(values: np.ndarray) -> dict:
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return {"n": 0}
+    p = np.percentile(values, _PERCENTILES)
+    return {"n": int(values.size), **{f"p{q}": float(x) for q, x in zip(_PERCENTILES, p)}, "max": float(values.max())}
+
+
+def summary_of(sweep: Sweep, outcome: SweepOutcome) -> dict:
+    rows = [outcome.rows[k] for k in sorted(outcome.rows)]
+    columns = columns_of(outcome.rows, sweep)
+    metrics = key_metrics(columns)
+    statuses: dict[str, int] = {}
+    for row in rows:
+        statuses[row["status"]] = statuses.get(row["status"], 0) + 1
+    ok = [row for row in rows if row["status"] == "ok"]
+
+    def column(subset, name):
+        return np.array([float(r.get(name, math.nan)) for r in subset], dtype=float)
+
+    percentiles = {name: {"all": _stats(column(ok, name))} for name in metrics}
+    for key in sweep.grid_keys:
+        values = list(dict.fromkeys(_label(r[key]) for r in rows if key in r))
+        for name in metrics:
+            percentiles[name][key] = {v: _stats(column([r for r in ok if _label(r.get(key)) == v], name)) for v in values}
+    run_times = column(rows, "run_time_s")
+    sim_times = column(rows, "wall_time_s")
+    new = outcome.new_runs
+    return {
+        "sweep": sweep.resolved(),
+        "runs": len(sweep.runs),
+        "finished": len(rows),
+        "complete": outcome.complete and len(rows) == len(sweep.runs),
+        "status": statuses,
+        "runs_this_session": new,
+        "kept_from_before": outcome.kept_runs,
+        "wall_time_s": outcome.wall_time_s,
+        "runs_per_s": new / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
+        "workers": outcome.workers,
+        "scheduler": outcome.scheduler,
+        "client_build_time_s": outcome.build_time_s,
+        "mean_run_time_s": _mean(run_times),
+        "mean_simulation_time_s": _mean(sim_times),
+        "percentiles": percentiles,
+    }
+
+
+def _mean(values: np.ndarray) -> float | None:
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if values.size else None
+
+
+def _label(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def format_report(summary: dict, out: Path) -> str:
+    """The terminal lines of a finished sweep."""
+    statuses = ", ".join(f"{n} {s}" for s, n in summary["status"].items())
+    lines = [f"{summary['finished']} of {summary['runs']} runs ({statuses})"]
+    if summary["runs_this_session"]:
+        lines.append(f"{summary['runs_this_session']} runs in {summary['wall_time_s']:.1f} s on {summary['workers']} "
+                     f"workers: {summary['runs_per_s']:.1f} runs/s")
+    for name, groups in summary["percentiles"].items():
+        if name.startswith("max_abs_position_error") or name.startswith("max_abs_torque"):
+            s = groups["all"]
+            if s["n"]:
+                lines.append(f"  {name:<32} p5 {s['p5']:.4g}  p50 {s['p50']:.4g}  p95 {s['p95']:.4g}  max {s['max']:.4g}")
+    lines.append(f"wrote {out}/runs.parquet, sweep.json")
+    return "\n".join(lines)
+
+
+def write_report(sweep: Sweep, outcome: SweepOutcome, out: Path, plots: bool = True) -> dict:
+    summary = summary_of(sweep, outcome)
+    (out / "sweep.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if plots and outcome.rows:
+        _plots(sweep, outcome.rows, out / "plots")
+    return summary
+
+
+def _unit(name: str) -> str:
+    for suffix, unit in (("_deg_s", "deg/s"), ("_deg", "deg"), ("_nm", "N m"), ("_s", "s")):
+        if re.sub(r"\[\d+\]$", "", name).endswith(suffix):
+            return unit
+    return "1"
+
+
+def _axis_label(name: str) -> str:
+    return f"{name} [{_unit(name)}]"
+
+
+def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    ok = [rows[k] for k in sorted(rows) if rows[k]["status"] == "ok"]
+    metrics = key_metrics(columns_of(rows, sweep))
+    if not ok or not metrics:
+        return
+    groups = list(sweep.experiments) if "experiment" in sweep.varied_keys else [None]
+
+    def subset(group):
+        return [r for r in ok if group is None or r["experiment"] == group]
+
+    def grid_of(count):
+        cols = min(3, count)
+        return math.ceil(count / cols), cols
+
+    for key in [k for k in sweep.varied_keys if k != "experiment"]:
+        r, c = grid_of(len(metrics))
+        fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
+        for ax, name in zip(axes.flat, metrics):
+            for group in groups:
+                values = [(x, row.get(name)) for row in subset(group) if isinstance(x := row.get(key), (int, float))]
+                if values:
+                    x, y = np.array(values, dtype=float).T
+                    ax.scatter(x, y, s=6, alpha=0.6, label=group)
+            ax.set_xlabel(f"{key} [{_key_unit(key)}]")
+            ax.set_ylabel(_axis_label(name))
+            ax.grid(alpha=0.3)
+        for ax in list(axes.flat)[len(metrics):]:
+            ax.axis("off")
+        if groups != [None]:
+            axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{sweep.name}: metrics against {key}")
+        fig.tight_layout()
+        fig.savefig(folder / f"vs_{_file_name(key)}.png", dpi=110)
+        plt.close(fig)
+
+    r, c = grid_of(len(metrics))
+    fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
+    for ax, name in zip(axes.flat, metrics):
+        for group in groups:
+            y = np.array([row.get(name, math.nan) for row in subset(group)], dtype=float)
+            y = y[np.isfinite(y)]
+            if y.size:
+                ax.hist(y, bins=40, alpha=0.5, label=group)
+        ax.set_xlabel(_axis_label(name))
+        ax.set_ylabel("runs [1]")
+    for ax in list(axes.flat)[len(metrics):]:
+        ax.axis("off")
+    if groups != [None]:
+        axes.flat[0].legend(fontsize=7)
+    fig.suptitle(f"{sweep.name}: histograms (runs that ended ok)")
+    fig.tight_layout()
+    fig.savefig(folder / "histograms.png", dpi=110)
+    plt.close(fig)
+
+    numeric_grid = [k for k in sweep.spec.grid if all(isinstance(v, (int, float)) for v in sweep.spec.grid[k])]
+    if len(numeric_grid) == 2:
+        _heatmaps(sweep, ok, metrics, numeric_grid, groups, folder, plt)
+
+
+def _heatmaps(sweep, ok, metrics, keys, groups, folder, plt) -> None:
+    """The median of each metric over the 2-D grid, one panel per experiment and metric."""
+    kx, ky = keys
+    xs, ys = sweep.spec.grid[kx], sweep.spec.grid[ky]
+    shown = [m for m in metrics if m.startswith(("max_abs_position_error", "max_abs_torque"))] or metrics[:2]
+    fig, axes = plt.subplots(len(groups), len(shown), figsize=(4.2 * len(shown), 3.4 * len(groups)), squeeze=False)
+    for i, group in enumerate(groups):
+        rows = [r for r in ok if group is None or r["experiment"] == group]
+        for j, name in enumerate(shown):
+            grid = np.full((len(ys), len(xs)), np.nan)
+            for a, x in enumerate(xs):
+                for b, y in enumerate(ys):
+                    v = [r.get(name, math.nan) for r in rows if r.get(kx) == x and r.get(ky) == y]
+                    if v:
+                        grid[b, a] = np.nanmedian(v)
+            ax = axes[i, j]
+            image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+            ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+            ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+            ax.set_xlabel(f"{kx} [{_key_unit(kx)}]")
+            ax.set_ylabel(f"{ky} [{_key_unit(ky)}]")
+            ax.set_title(f"{group + ': ' if group else ''}{name}", fontsize=8)
+            fig.colorbar(image, ax=ax, label=f"median [{_unit(name)}]")
+    fig.tight_layout()
+    fig.savefig(folder / "heatmap.png", dpi=110)
+    plt.close(fig)
+
+
+def _key_unit(key: str) -> str:
+    """The unit of a config key from the schema (``docs/configuration.md``), '1' when it has none."""
+    from ..config_docs import unit_of
+
+    return unit_of(key) or "1"
+
+
+def _file_name(key: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_]+", "_", key).strip("_")
