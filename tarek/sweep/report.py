@@ -71,6 +71,7 @@ def summary_of(sweep: Sweep, outcome: SweepOutcome) -> dict:
         "workers": outcome.workers,
         "scheduler": outcome.scheduler,
         "client_build_time_s": outcome.build_time_s,
+        "libraries_built": outcome.libraries,
         "mean_run_time_s": _mean(run_times),
         "mean_simulation_time_s": _mean(sim_times),
         "percentiles": percentiles,

@@ -38,6 +38,7 @@ class SweepOutcome:
     scheduler: str
     interrupted: bool
     build_time_s: float
+    libraries: int  # loop libraries the client built for the workers (one per structure)
 
     @property
     def complete(self) -> bool:
@@ -58,7 +59,7 @@ def run_sweep(sweep: Sweep, out: Path, scheduler: str | None = None, workers: in
         print(f"tarek: resuming: {kept} of {len(sweep.runs)} runs are in {out}/runs.parquet", file=sys.stderr)
     start = time.perf_counter()
     if not pending:
-        return SweepOutcome(rows, 0, kept, 0.0, 0, scheduler or "local", False, 0.0)
+        return SweepOutcome(rows, 0, kept, 0.0, 0, scheduler or "local", False, 0.0, 0)
     client, cluster = _connect(scheduler, workers)
     try:
         if not client.scheduler_info()["workers"]:
@@ -79,7 +80,7 @@ def run_sweep(sweep: Sweep, out: Path, scheduler: str | None = None, workers: in
         if cluster is not None:
             cluster.close()
     return SweepOutcome(rows, len(rows) - kept, kept, time.perf_counter() - start, n_workers,
-                        scheduler or "local", interrupted, builder.build_time_s)
+                        scheduler or "local", interrupted, builder.build_time_s, len(builder.bundle.libraries))
 
 
 def _connect(scheduler: str | None, workers: int | None):
