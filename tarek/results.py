@@ -20,8 +20,10 @@ __all__ = ["summarize", "write_csv", "read_csv", "write_plots", "write_outputs",
 def summarize(result: SimulationResult, experiment) -> dict:
     """The summary of a run (lists have one value per joint)."""
     c = experiment.config
-    e = np.rad2deg(result.q - result.q_ref)
-    de = np.rad2deg(result.v - result.v_ref)
+    # per joint rows (n, steps), contiguous: reductions along a run are then fast (a sweep summarizes
+    # thousands of runs)
+    e = np.rad2deg(_by_joint(result.q - result.q_ref))
+    de = np.rad2deg(_by_joint(result.v - result.v_ref))
     empty = result.steps == 0
     return {
         "config": str(experiment.file.name),
@@ -32,10 +34,10 @@ def summarize(result: SimulationResult, experiment) -> dict:
         "duration_s": float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
         "control_rate_hz": c.control_rate_hz,
         "plant_step_s": c.plant_step_s,
-        "max_abs_position_error_deg": _per_joint(np.abs(e).max(axis=0), empty),
-        "rms_position_error_deg": _per_joint(np.sqrt(np.mean(e**2, axis=0)), empty),
-        "max_abs_velocity_error_deg_s": _per_joint(np.abs(de).max(axis=0), empty),
-        "max_abs_torque_nm": _per_joint(np.abs(result.tau).max(axis=0), empty),
+        "max_abs_position_error_deg": _per_joint(_max_abs(e), empty),
+        "rms_position_error_deg": _per_joint(np.sqrt(np.mean(e**2, axis=1)), empty),
+        "max_abs_velocity_error_deg_s": _per_joint(_max_abs(de), empty),
+        "max_abs_torque_nm": _per_joint(_max_abs(_by_joint(result.tau)), empty),
         "steps": result.steps,
         "wall_time_s": result.wall_time_s,
         "backend": result.backend,
@@ -93,16 +95,31 @@ def _surface_summary(result: SimulationResult, controller) -> dict:
     """For sliding controllers: when every |s_i| <= n_i first held, and the largest |s_i| after."""
     if "s" not in controller.signal_names or result.steps == 0:
         return {}
-    s, layer = result.signals["s"], controller.parameters()["n"]
-    inside = np.all(np.abs(s) <= layer, axis=1)
-    if not inside.any():
-        return {"surface_reached_time_s": None, "max_abs_s_after_reaching": None}
-    k = int(np.argmax(inside))
+    s, layer = _by_joint(result.signals["s"]), controller.parameters()["n"]
+    outside = np.zeros(result.steps, dtype=bool)
+    for s_i, n_i in zip(s, layer):
+        outside |= np.abs(s_i) > n_i
+    layer_n = [float(x) for x in layer]
+    if outside.all():
+        return {"surface_reached_time_s": None, "max_abs_s_after_reaching": None, "boundary_layer_n": layer_n}
+    k = int(np.argmin(outside))
     return {
         "surface_reached_time_s": float(result.t[k]),
-        "max_abs_s_after_reaching": [float(x) for x in np.abs(s[k:]).max(axis=0)],
-        "boundary_layer_n": [float(x) for x in layer],
+        "max_abs_s_after_reaching": [float(x) for x in _max_abs(s[:, k:])],
+        "boundary_layer_n": layer_n,
     }
+
+
+def _by_joint(x: np.ndarray) -> np.ndarray:
+    """(steps, n) -> contiguous (n, steps)."""
+    return np.ascontiguousarray(np.asarray(x).T)
+
+
+def _max_abs(x: np.ndarray) -> np.ndarray:
+    """max |x| of each row (NaN if a row has one, as np.abs(x).max would)."""
+    if x.shape[1] == 0:
+        return np.full(x.shape[0], np.nan)
+    return np.maximum(x.max(axis=1), -x.min(axis=1))
 
 
 def _per_joint(values, empty: bool) -> list:

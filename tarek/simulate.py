@@ -208,17 +208,21 @@ def simulate(
     t = np.arange(steps) * T
     q = pipeline.trajectory(t[:1])[0][0] if q0 is None else np.asarray(q0, float).copy()
     v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
-    rng = np.random.default_rng(seed)
-    noise_q = np.broadcast_to(position_noise, (n,)) * rng.standard_normal((steps, n))
-    noise_v = np.broadcast_to(velocity_noise, (n,)) * rng.standard_normal((steps, n))
+    sigma_q, sigma_v = np.broadcast_to(position_noise, (n,)), np.broadcast_to(velocity_noise, (n,))
+    if np.any(sigma_q) or np.any(sigma_v):
+        rng = np.random.default_rng(seed)
+        noise_q = sigma_q * rng.standard_normal((steps, n))
+        noise_v = sigma_v * rng.standard_normal((steps, n))
+    else:  # the same zeros, without drawing them (a sweep runs thousands of noiseless runs)
+        noise_q = noise_v = np.zeros((steps, n))
     backend = "compiled"  # an FMU adapter's: the FMUs run the generated code
     if isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
         from .codegen.loop import resolve_backend
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled":
-            return _simulate_generated(plant, pipeline, t, q, v, np.hstack([noise_q, noise_v]), max_position_error,
-                                       progress)
+            noise = np.hstack([noise_q, noise_v]) if noise_q is not noise_v else np.zeros((steps, 2 * n))
+            return _simulate_generated(plant, pipeline, t, q, v, noise, max_position_error, progress)
         pipeline.backend = plant.backend = backend  # no compiler: step the same functions in the VM
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
     noisy = bool(np.any(noise_q) or np.any(noise_v))

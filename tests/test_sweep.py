@@ -107,6 +107,7 @@ def test_resume_skips_finished_runs_and_a_changed_sweep_is_refused(local_result,
         assert _same_run(row, again[row["run"]])
     summary, _ = sweep(folder / "sweep_test.yaml", copy, workers=1, plots=False, progress=False)
     assert summary["runs_this_session"] == 0 and summary["complete"]
+    assert [s["runs"] for s in summary["sessions"]] == [8, 3]  # the copied session, then the resumed one
     changed = _write(tmp_path, SMALL.replace("seed: 4", "seed: 5"), "sweep_test.yaml")
     with pytest.raises(Exception, match="holds the runs of another sweep"):
         sweep(changed, copy, workers=1, plots=False, progress=False)

@@ -2,7 +2,9 @@
 
 ``sweep.json`` holds the resolved sweep, the run counts, the wall time, runs per second, and the
 percentiles (5, 50, 95, max) of the error and torque metrics over the runs that ended ok, for all
-of them and per value of every grid key (``experiment`` included). Plots: each of these metrics
+of them and per value of every grid key (``experiment`` included), and for sliding controllers
+the share of runs whose surfaces, once reached, stayed inside the boundary layer |s_i| <= n_i
+(then |e_i| tends to at most n_i / lambda_i). Plots: each of these metrics
 against each varied key (scatter, one colour per experiment; a heatmap of the median for a
 two-key grid) and their histograms.
 """
@@ -38,7 +40,10 @@ def _stats(values: np.ndarray) -> dict:
     return {"n": int(values.size), **{f"p{q}": float(x) for q, x in zip(_PERCENTILES, p)}, "max": float(values.max())}
 
 
-def summary_of(sweep: Sweep, outcome: SweepOutcome) -> dict:
+def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: list[dict] = ()) -> dict:
+    """``sweep.json``: ``wall_time_s`` and ``runs_per_s`` are over every session that ran runs
+    (``sessions``: this call's after those of an earlier, resumed ``sweep.json``); ``workers``,
+    ``scheduler`` and ``libraries_built`` are the last session's."""
     rows = [outcome.rows[k] for k in sorted(outcome.rows)]
     columns = columns_of(outcome.rows, sweep)
     metrics = key_metrics(columns)
@@ -51,31 +56,54 @@ def summary_of(sweep: Sweep, outcome: SweepOutcome) -> dict:
         return np.array([float(r.get(name, math.nan)) for r in subset], dtype=float)
 
     percentiles = {name: {"all": _stats(column(ok, name))} for name in metrics}
+    layer = {"all": _inside_layer(ok)}
     for key in sweep.grid_keys:
         values = list(dict.fromkeys(_label(r[key]) for r in rows if key in r))
+        groups = {v: [r for r in ok if _label(r.get(key)) == v] for v in values}
         for name in metrics:
-            percentiles[name][key] = {v: _stats(column([r for r in ok if _label(r.get(key)) == v], name)) for v in values}
+            percentiles[name][key] = {v: _stats(column(group, name)) for v, group in groups.items()}
+        layer[key] = {v: _inside_layer(group) for v, group in groups.items()}
     run_times = column(rows, "run_time_s")
     sim_times = column(rows, "wall_time_s")
-    new = outcome.new_runs
+    sessions = list(previous_sessions)
+    if outcome.new_runs:
+        sessions.append({"runs": outcome.new_runs, "wall_time_s": outcome.wall_time_s,
+                         "runs_per_s": outcome.new_runs / outcome.wall_time_s, "workers": outcome.workers,
+                         "scheduler": outcome.scheduler, "client_build_time_s": outcome.build_time_s,
+                         "libraries_built": outcome.libraries, "interrupted": outcome.interrupted})
+    wall = sum(x["wall_time_s"] for x in sessions)
+    last = sessions[-1] if sessions else {}
     return {
         "sweep": sweep.resolved(),
+        "identity": sweep.identity(),
         "runs": len(sweep.runs),
         "finished": len(rows),
         "complete": outcome.complete and len(rows) == len(sweep.runs),
         "status": statuses,
-        "runs_this_session": new,
+        "runs_this_session": outcome.new_runs,
         "kept_from_before": outcome.kept_runs,
-        "wall_time_s": outcome.wall_time_s,
-        "runs_per_s": new / outcome.wall_time_s if outcome.wall_time_s > 0 else None,
-        "workers": outcome.workers,
-        "scheduler": outcome.scheduler,
-        "client_build_time_s": outcome.build_time_s,
-        "libraries_built": outcome.libraries,
+        "wall_time_s": wall,
+        "runs_per_s": sum(x["runs"] for x in sessions) / wall if wall > 0 else None,
+        "workers": last.get("workers"),
+        "scheduler": last.get("scheduler"),
+        "libraries_built": last.get("libraries_built"),
+        "sessions": sessions,
         "mean_run_time_s": _mean(run_times),
         "mean_simulation_time_s": _mean(sim_times),
         "percentiles": percentiles,
+        "inside_boundary_layer": layer,
     }
+
+
+def _inside_layer(rows: list[dict]) -> dict:
+    """Among ``rows`` of sliding controllers: how many reached their layers and stayed inside."""
+    sliding = [r for r in rows if "boundary_layer_n[1]" in r]
+    inside = 0
+    for r in sliding:
+        joints = [k.removeprefix("boundary_layer_n") for k in r if k.startswith("boundary_layer_n[")]
+        after = [r.get(f"max_abs_s_after_reaching{j}", math.nan) for j in joints]
+        inside += all(a <= r[f"boundary_layer_n{j}"] for a, j in zip(after, joints))  # NaN: never reached
+    return {"runs": len(sliding), "inside": inside, "share": inside / len(sliding) if sliding else None}
 
 
 def _mean(values: np.ndarray) -> float | None:
@@ -92,8 +120,9 @@ def format_report(summary: dict, out: Path) -> str:
     statuses = ", ".join(f"{n} {s}" for s, n in summary["status"].items())
     lines = [f"{summary['finished']} of {summary['runs']} runs ({statuses})"]
     if summary["runs_this_session"]:
-        lines.append(f"{summary['runs_this_session']} runs in {summary['wall_time_s']:.1f} s on {summary['workers']} "
-                     f"workers: {summary['runs_per_s']:.1f} runs/s")
+        this = summary["sessions"][-1]
+        lines.append(f"{this['runs']} runs in {this['wall_time_s']:.1f} s on {this['workers']} workers: "
+                     f"{this['runs_per_s']:.1f} runs/s")
     for name, groups in summary["percentiles"].items():
         if name.startswith("max_abs_position_error") or name.startswith("max_abs_torque"):
             s = groups["all"]
@@ -104,7 +133,15 @@ def format_report(summary: dict, out: Path) -> str:
 
 
 def write_report(sweep: Sweep, outcome: SweepOutcome, out: Path, plots: bool = True) -> dict:
-    summary = summary_of(sweep, outcome)
+    previous: list[dict] = []
+    path = out / "sweep.json"
+    if path.exists():
+        try:
+            before = json.loads(path.read_text())
+            previous = before.get("sessions", []) if before.get("identity") == sweep.identity() else []
+        except (OSError, ValueError):
+            previous = []
+    summary = summary_of(sweep, outcome, previous)
     (out / "sweep.json").write_text(json.dumps(summary, indent=2) + "\n")
     if plots and outcome.rows:
         _plots(sweep, outcome.rows, out / "plots")
