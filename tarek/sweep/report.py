@@ -190,6 +190,8 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
                     ax.scatter(x, y, s=6, alpha=0.6, label=group)
             ax.set_xlabel(f"{key} [{_key_unit(key)}]")
             ax.set_ylabel(_axis_label(name))
+            if _wide(np.array([row.get(name, math.nan) for row in ok], dtype=float)):
+                ax.set_yscale("log")
             ax.grid(alpha=0.3)
         for ax in list(axes.flat)[len(metrics):]:
             ax.axis("off")
@@ -203,11 +205,17 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
     r, c = grid_of(len(metrics))
     fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
     for ax, name in zip(axes.flat, metrics):
+        every = np.array([row.get(name, math.nan) for row in ok], dtype=float)
+        every = every[np.isfinite(every)]
+        wide = _wide(every)
+        bins = np.geomspace(every.min(), every.max(), 41) if wide else 40
         for group in groups:
             y = np.array([row.get(name, math.nan) for row in subset(group)], dtype=float)
             y = y[np.isfinite(y)]
             if y.size:
-                ax.hist(y, bins=40, alpha=0.5, label=group)
+                ax.hist(y, bins=bins, alpha=0.5, label=group)
+        if wide:
+            ax.set_xscale("log")
         ax.set_xlabel(_axis_label(name))
         ax.set_ylabel("runs [1]")
     for ax in list(axes.flat)[len(metrics):]:
@@ -222,6 +230,12 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
     numeric_grid = [k for k in sweep.spec.grid if all(isinstance(v, (int, float)) for v in sweep.spec.grid[k])]
     if len(numeric_grid) == 2:
         _heatmaps(sweep, ok, metrics, numeric_grid, groups, folder, plt)
+
+
+def _wide(values: np.ndarray) -> bool:
+    """Positive values spanning more than two decades: shown on a log scale."""
+    values = values[np.isfinite(values)]
+    return bool(values.size) and values.min() > 0 and values.max() > 100 * values.min()
 
 
 def _heatmaps(sweep, ok, metrics, keys, groups, folder, plt) -> None:
