@@ -27,7 +27,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from .errors import ConfigError
 
 __all__ = ["ExperimentConfig", "RobotFields", "load_config", "read_config_data", "validate", "apply_override", "set_key",
-           "format_override", "CONFIG_DIR"]
+           "format_override", "shipped_names", "CONFIG_DIR"]
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -434,12 +434,22 @@ def _list_index(node: list, part: str, key: str, file) -> int:
     return index
 
 
+#: prefixes of the shipped files that are not experiments (``tarek identify``, ``tarek sweep``)
+OTHER_KINDS = ("identify_", "sweep_")
+
+
+def shipped_names(pattern: str = "*.yaml") -> list[str]:
+    """Names of the shipped configs matching ``pattern``; the default lists the experiments."""
+    names = sorted(p.stem for p in CONFIG_DIR.glob(pattern))
+    return [n for n in names if not n.startswith(OTHER_KINDS)] if pattern == "*.yaml" else names
+
+
 def _find(path: str | Path, shipped: str = "*.yaml") -> Path:
     path = Path(path)
     for candidate in (path, CONFIG_DIR / path, CONFIG_DIR / f"{path}.yaml"):
         if candidate.is_file():
             return candidate.resolve()
-    names = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob(shipped)))
+    names = ", ".join(shipped_names(shipped))
     raise ConfigError(f"config file not found: {str(path)!r}; shipped configs: {names}")
 
 

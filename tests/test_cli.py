@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from tarek.cli import main
-from tarek.config import CONFIG_DIR
+from tarek.config import shipped_names
 from tarek.results import read_csv
 
-SHIPPED = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml") if not p.stem.startswith("identify_"))  # identification configs: tests/test_identification.py
+SHIPPED = shipped_names()  # identification configs: tests/test_identification.py; sweeps: tests/test_sweep.py
 
 
 @pytest.mark.parametrize("config", SHIPPED)

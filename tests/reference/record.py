@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tarek.config import load_config
+from tarek.config import load_config, shipped_names
 from tarek.experiment import build
 from tarek.results import summarize
 
@@ -37,7 +37,7 @@ def decimation(rate_hz: float) -> int:
 
 
 def experiment_configs() -> list[str]:
-    return sorted(p.stem for p in CONFIGS.glob("*.yaml") if not p.stem.startswith("identify_"))
+    return shipped_names()
 
 
 def main(names: list[str]) -> None:
