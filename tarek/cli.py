@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 
 from .errors import ConfigError, TarekError
 
@@ -27,14 +29,23 @@ def _info(args: argparse.Namespace) -> None:
 DEFAULT_EXPERIMENT = "ch9_tarek"
 
 
-def _run(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a folder to write into: an error (before any work) if it, or a parent, is a file."""
+    path = Path(path)
+    for p in (path, *path.parents):
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{option} {path}: {p} exists and is not a folder")
+    return path
 
+
+def _run(args: argparse.Namespace) -> int:
     from .experiment import load_experiment
     from .results import format_summary, write_outputs
 
+    if args.out:
+        output_folder(args.out)
     experiment = load_experiment(args.config or DEFAULT_EXPERIMENT, args.set)
-    out = Path(args.out) if args.out else Path("results") / experiment.name
+    out = output_folder(args.out or Path("results") / experiment.name)
     print(f"running {experiment.file.name} -> {out}", file=sys.stderr)
     result = experiment.run(progress=not args.quiet)
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
@@ -44,30 +55,36 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .reproduction import reproduce
 
-    reproduce(Path(args.out))
+    reproduce(output_folder(args.out))
     return 0
 
 
 def _export_fmu(args: argparse.Namespace) -> int:
     from .fmu import build_fmu
 
+    if args.output:
+        target = Path(args.output)
+        if target.suffix == ".fmu":
+            output_folder(target.parent, "-o")
+            if target.is_dir():
+                raise ConfigError(f"-o {target}: is a folder; give a folder to write into or a file name ending in .fmu")
+        else:
+            output_folder(target, "-o")
     path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set, fmi_version=args.fmi_version)
     print(f"wrote {path}")
     return 0
 
 
 def _cosim(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .fmu import cosimulate
     from .results import format_summary, write_outputs
 
+    if args.out:
+        output_folder(args.out)
     result, experiment = cosimulate(args.config, args.set, progress=not args.quiet)
-    out = Path(args.out) if args.out else Path("results") / f"{experiment.name}_cosim"
+    out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
     print(f"wrote {out}/summary.json, timeseries.csv, config.yaml" + ("" if args.no_plots else " and plots"))
@@ -78,6 +95,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep import sweep
     from .sweep.report import format_report
 
+    if args.out:
+        output_folder(args.out)
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
@@ -152,6 +171,11 @@ def main(argv: list[str] | None = None) -> int:
     except TarekError as exc:
         print(f"tarek: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader went away (tarek info ur5 | head -4): stop quietly, as Unix tools do; stdout is
+        # pointed at /dev/null so that Python's final flush does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a tool the pipe stopped
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Experiment configuration: a strict, typed schema for the YAML files in ``configs/``.
 
 Loading (:func:`load_config`) reads a YAML file, merges it onto the file it
-``extends:`` (recursively; mappings merge key by key unless their ``type`` differs,
+``extends:`` (a path relative to the file, or a shipped config's name; recursively; mappings merge key by key unless their ``type`` differs,
 everything else is replaced),
 applies command-line overrides (``--set controller.kp=150``; the value is parsed as
 YAML), and validates the result. Unknown keys, wrong types, missing required keys
@@ -469,10 +469,18 @@ def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
         return data
     if not isinstance(parent, str):
         raise ConfigError(f"{file}: extends: must be the path of another config file, got {parent!r}")
-    parent_file = (file.parent / parent).resolve()
-    if not parent_file.is_file():
-        raise ConfigError(f"{file}: extends: file not found: {parent} (paths are relative to this file)")
+    parent_file = _extended(file, parent)
     return _merge(_read_with_extends(parent_file, (*chain, file)), data)
+
+
+def _extended(file: Path, parent: str) -> Path:
+    """What ``extends: parent`` in ``file`` names: a path relative to the file, else a shipped
+    config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``), as ``tarek run`` finds them."""
+    for candidate in (file.parent / parent, CONFIG_DIR / parent, CONFIG_DIR / f"{parent}.yaml"):
+        if candidate.is_file():
+            return candidate.resolve()
+    raise ConfigError(f"{file}: extends: file not found: {parent} (a path relative to this file, or a shipped "
+                      f"config: {', '.join(shipped_names())})")
 
 
 def _merge(base: dict, update: dict) -> dict:

@@ -17,6 +17,10 @@ inverse dynamics and subtracts it from the torque before ABA.
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -64,6 +68,33 @@ def _example_robot_urdf(name: str) -> Path:
         raise ModelError(f"example-robot-data robot {name!r} has no URDF (only SDF); choose another robot")
     relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
     return Path(getModelPath(str(relative))) / relative
+
+
+@contextmanager
+def _stderr_captured():
+    """Collect what C++ code writes to file descriptor 2 (urdfdom prints its parser errors there)
+    instead of letting it reach the terminal; yields a function returning the text."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        text = ""
+        try:
+            yield lambda: text
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode(errors="replace")
+
+
+def _first_parser_message(text: str) -> str:
+    """urdfdom's first error line without its source-file decoration."""
+    for line in text.splitlines():
+        line = line.strip()
+        if line.startswith("Error:"):
+            return line.removeprefix("Error:").strip()
+    return ""
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:
@@ -131,10 +162,16 @@ class RobotModel:
             raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
         else:
             label = path.name
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
-            raise ModelError(f"cannot read URDF {path}: {exc}") from None
+        with _stderr_captured() as parser_messages:
+            try:
+                model = pin.buildModelFromUrdf(str(path))
+            except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
+                failure = exc
+            else:
+                failure = None
+        if failure is not None:
+            detail = _first_parser_message(parser_messages())
+            raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
         if locked_joints:
             model = _lock(model, locked_joints, label)
         result = cls(model, name=label)

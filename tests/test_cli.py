@@ -85,3 +85,40 @@ def test_run_without_argument_is_the_tarek_reproduction(tmp_path):
     assert summary["theta_true"] == pytest.approx([0.24, 0.06, 0.09, 0.0], abs=1e-12)
     columns = read_csv(tmp_path / "timeseries.csv")
     assert {"q_hat[1]", "v_hat[2]", "theta_hat[4]", "nis[1]"} <= set(columns)
+
+
+def test_a_closed_pipe_ends_tarek_info_quietly():
+    """``tarek info ur5 | head -4``: the reader goes away; no BrokenPipeError traceback."""
+    import subprocess
+    import sys
+
+    process = subprocess.Popen([sys.executable, "-m", "tarek.cli", "info", "ur5"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE)
+    process.stdout.close()  # before tarek writes its first line
+    err = process.stderr.read().decode()
+    assert process.wait(timeout=120) == 141
+    assert err == ""
+
+
+@pytest.mark.parametrize("args", [
+    ["run", "ch7_pid_test1", "--out", "{file}"],
+    ["run", "ch7_pid_test1", "--out", "{file}/below"],
+    ["cosim", "ch7_pid_test1", "--out", "{file}"],
+    ["export-fmu", "ch7_pid_test1", "-o", "{file}"],
+    ["export-fmu", "ch7_pid_test1", "-o", "{file}/x.fmu"],
+    ["identify", "identify_two_link", "--out", "{file}"],
+    ["sweep", "sweep_ch7_payload", "--out", "{file}"],
+    ["reproduce", "--out", "{file}"],
+])
+def test_an_output_that_is_a_file_is_one_error_before_any_work(tmp_path, capsys, monkeypatch, args):
+    import tarek.experiment
+
+    def no_work(*_, **__):
+        raise AssertionError("the output was not checked first")
+
+    monkeypatch.setattr(tarek.experiment, "build", no_work)
+    file = tmp_path / "a_file"
+    file.write_text("keep me")
+    assert main([a.format(file=file) for a in args]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+    assert file.read_text() == "keep me"

@@ -129,3 +129,23 @@ def test_the_plant_and_the_controller_model_change_the_urdf_independently(tmp_pa
     assert masses(experiment.plant_model) == pytest.approx([1.1 * urdf[0], 1.1 * 3.0], rel=1e-15)
     assert masses(experiment.controller_model) == pytest.approx([2.0, urdf[1]], rel=1e-15)
     assert masses(experiment.plant.segment(0)[0]) == masses(experiment.plant_model)
+
+
+def test_extends_resolves_like_the_cli_a_relative_path_then_a_shipped_name(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "base.yaml").write_text(GOOD)
+    own = _write(tmp_path, "extends: sub/base.yaml\nduration: 0.5\n")
+    assert load_config(own)[0].duration == 0.5
+    shipped = tmp_path / "mine.yaml"
+    shipped.write_text("extends: ch7_pid_test1\nduration: 0.25\n")
+    config, _ = load_config(shipped)
+    assert config.duration == 0.25 and config.controller.kp == [100.0]
+    beside = tmp_path / "beside.yaml"
+    beside.write_text("extends: ch7_pid_test1.yaml\n")
+    assert load_config(beside)[0].controller.kp == [100.0]  # the shipped file
+    (tmp_path / "ch7_pid_test1.yaml").write_text(GOOD.replace("kp: 100", "kp: 7"))
+    assert load_config(beside)[0].controller.kp == [7.0]  # a file of that name beside it comes first
+    missing = tmp_path / "missing.yaml"
+    missing.write_text("extends: ch7_pid_test99\n")
+    with pytest.raises(ConfigError, match=r"extends: file not found: ch7_pid_test99 .*shipped config: .*ch7_pid_test1"):
+        load_config(missing)

@@ -3,6 +3,8 @@
 Tolerances: identities 1e-9 relative to the torque scale (floored at 1 N m).
 """
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -102,11 +104,17 @@ def test_missing_urdf_file():
         RobotModel.load("nowhere/arm.urdf")
 
 
-def test_malformed_urdf(tmp_path):
+def test_malformed_urdf_is_one_error_without_the_parser_s_raw_messages(tmp_path, capfd):
+    """urdfdom prints its C++ errors to file descriptor 2; tarek keeps them out of the terminal and
+    says what the parser found in its own error."""
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'></robot>")
-    with pytest.raises(ModelError, match="cannot read URDF"):
+    with pytest.raises(ModelError, match=r"cannot read URDF .*bad.urdf.*\(Error=XML_ERROR"):
         RobotModel.load(bad)
+    assert capfd.readouterr().err == ""
+    assert RobotModel.load("urdf/two_link_arm.urdf").n == 2  # stderr is back in place afterwards
+    print("after", file=sys.stderr)
+    assert capfd.readouterr().err == "after\n"
 
 
 def test_unknown_robot_name_lists_valid_names():

@@ -37,8 +37,12 @@ def run(args: argparse.Namespace) -> int:
     from .config import load_identification_config
     from .workflow import run_identification, write_report
 
+    from ..cli import output_folder
+
+    if args.out:
+        output_folder(args.out)
     config, file = load_identification_config(args.config, args.set)
-    out = Path(args.out) if args.out else Path("results") / file.stem
+    out = output_folder(args.out or Path("results") / file.stem)
     print(f"identifying {file.name} -> {out}", file=sys.stderr)
     result = run_identification(config, file, args.data)
     content = write_report(result, out, plots=not args.no_plots)
