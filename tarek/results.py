@@ -25,7 +25,7 @@ def summarize(result: SimulationResult, experiment) -> dict:
     e = np.rad2deg(_by_joint(result.q - result.q_ref))
     de = np.rad2deg(_by_joint(result.v - result.v_ref))
     empty = result.steps == 0
-    return {
+    summary = {
         "config": str(experiment.file.name),
         "robot": c.robot,
         "joints": experiment.plant_model.joint_names,
@@ -46,6 +46,76 @@ def summarize(result: SimulationResult, experiment) -> dict:
         **_surface_summary(result, experiment.pipeline.controller),
         **_estimator_summary(result, experiment),
     }
+    summary["warnings"] = warnings(result, experiment, summary)
+    return summary
+
+
+#: NIS means outside [n / NIS_FACTOR, n NIS_FACTOR] (n measured joints) are warned about
+NIS_FACTOR = 3.0
+#: a shipped run that shows the planar arm's parameters converging on an exciting trajectory
+EXCITING_EXAMPLE = "ch9_tarek_exciting"
+
+
+def warnings(result: SimulationResult, experiment, summary: dict) -> list[str]:
+    """What a user should know about a run that the status does not say (empty when nothing)."""
+    out = []
+    c, pipeline = experiment.config, experiment.pipeline
+    required = summary["controller_parameters"].get("required_rate_hz")
+    if required and c.control_rate_hz < max(required):
+        out.append(f"the control rate {c.control_rate_hz:g} Hz is below the rate the {c.controller.type.upper()} needs, "
+                   f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
+                   "boundary layer and the torque rises; raise control_rate_hz")
+    if pipeline.torque_limit is not None and result.steps:
+        at_limit = np.abs(result.tau) >= pipeline.torque_limit * (1.0 - 1e-12)
+        for j in np.flatnonzero(at_limit.any(axis=0)):
+            share = at_limit[:, j].mean()
+            out.append(f"the torque limit {pipeline.torque_limit[j]:g} N m of joint {j + 1} was reached "
+                       f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)")
+    nis = summary.get("filter_nis_mean")
+    if nis is not None:
+        n = experiment.plant_model.n
+        if not n / NIS_FACTOR <= nis <= n * NIS_FACTOR:
+            where = "far above" if nis < n else "far below"
+            out.append(f"the filter's mean NIS is {nis:.3g}, expected about {n} (the measured joints) if estimator.R were "
+                       f"the variance of the measurement noise: estimator.R is {where} what the innovations show"
+                       + (" (the filter smooths more than the noise needs)" if nis < n else
+                          " (or Q1 understates the model's errors)"))
+    initial, final = summary.get("base_parameter_relative_error_initial"), summary.get("base_parameter_relative_error_final")
+    if initial is not None and final is not None and final > initial:
+        cond = summary["base_regressor_condition_number"]
+        text = (f"theta_hat ended farther from the truth than it started (base-parameter error {initial:.3g} -> "
+                f"{final:.3g}): the trajectory excites the parameters weakly (condition number of the base regressor "
+                f"along it: {cond:.3g})")
+        example = _exciting_example(experiment)
+        if example is not None:
+            text += f"; on an exciting trajectory they converge: tarek run {EXCITING_EXAMPLE} (condition number {example:.3g})"
+        else:
+            text += "; an exciting trajectory (tarek identify designs one) lets them converge"
+        out.append(text)
+    return out
+
+
+def _exciting_example(experiment) -> float | None:
+    """The condition number of :data:`EXCITING_EXAMPLE`'s trajectory if it is about the same arm."""
+    from .config import load_config
+    from .errors import ConfigError
+
+    try:
+        config, file = load_config(EXCITING_EXAMPLE)
+    except ConfigError:
+        return None
+    if Path(config.robot).name != Path(experiment.config.robot).name:
+        return None
+    from .experiment import _trajectory
+
+    return _condition_number(experiment, _trajectory(config.trajectory, experiment.plant_model.n, file), config.duration)
+
+
+def _condition_number(experiment, trajectory, duration: float) -> float:
+    from .identification.excitation import trajectory_condition_number
+
+    base, _ = experiment.plant_base
+    return trajectory_condition_number(experiment.plant_model, base, trajectory, duration)
 
 
 def _estimator_summary(result: SimulationResult, experiment) -> dict:
@@ -74,6 +144,8 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
         "filter_nis_mean": float(nis.mean()) if nis.size else None,
         "base_parameter_relative_error_initial": _base_error(experiment, ekf.theta0),
         "base_parameter_relative_error_final": _base_error(experiment, result.signals["theta_hat"][-1]),
+        "base_regressor_condition_number": _condition_number(experiment, experiment.pipeline.trajectory,
+                                                             float(result.t[-1]) + experiment.pipeline.dt),
     }
 
 
@@ -179,6 +251,7 @@ def format_summary(summary: dict) -> str:
                      f"-> {summary['base_parameter_relative_error_final']:.3g}")
     built = f", built in {summary['build_time_s']:.3g} s" if summary["build_time_s"] else ""
     lines.append(f"wall time {summary['wall_time_s']:.3g} s ({summary['backend']}{built})")
+    lines += [f"warning: {w}" for w in summary.get("warnings", [])]
     return "\n".join(lines)
 
 

@@ -1,7 +1,7 @@
 """``runs.parquet``: one row per finished run of a sweep (pyarrow).
 
 Columns: ``run``, one per varied key (named by the dotted key), ``status`` (ok, diverged,
-failed), ``message``, ``run_time_s`` (the run on its worker: build, simulation and summary)
+failed), ``message``, ``warnings`` (the run's summary warnings joined by `` | ``), ``run_time_s`` (the run on its worker: build, simulation and summary)
 and every summary metric (per joint as ``name[i]``). The sweep's identity is stored in the
 file's metadata, so that a resume never mixes runs of two different sweeps. The file is written
 to a temporary name and renamed, so an interrupted write never leaves half a table.
@@ -36,7 +36,7 @@ def read_runs(path: Path, identity: str) -> dict[int, dict]:
 
 def columns_of(rows: dict[int, dict], sweep) -> list[str]:
     """Column order: run, the varied keys, status, message, then the metrics in first-seen order."""
-    first = ["run", *sweep.varied_keys, "status", "message"]
+    first = ["run", *sweep.varied_keys, "status", "message", "warnings"]
     rest: dict[str, None] = {}
     for row in rows.values():
         rest.update(dict.fromkeys(k for k in row if k not in first))
@@ -52,7 +52,7 @@ def write_runs(path: Path, rows: dict[int, dict], sweep, identity: str) -> None:
     arrays = {}
     for name in columns_of(rows, sweep):
         values = [row.get(name) for row in ordered]
-        arrays[name] = pa.array(_typed(values, name in varied or name in ("status", "message")))
+        arrays[name] = pa.array(_typed(values, name in varied or name in ("status", "message", "warnings")))
     table = pa.table(arrays) if arrays else pa.table({"run": pa.array([], pa.int64())})
     table = table.replace_schema_metadata({_IDENTITY: identity.encode(),
                                            b"tarek.sweep": json.dumps(sweep.resolved()).encode()})

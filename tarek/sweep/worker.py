@@ -31,7 +31,8 @@ __all__ = ["Bundle", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
 NEEDS_CODE = "needs-code"
 #: summary entries that are not metrics (text, or the experiment's description)
-_NOT_METRICS = {"config", "robot", "joints", "controller", "controller_parameters", "backend", "status", "theta_names"}
+_NOT_METRICS = {"config", "robot", "joints", "controller", "controller_parameters", "backend", "status", "theta_names",
+                "warnings"}
 
 
 @dataclass
@@ -122,10 +123,12 @@ def _run_one(index: int, file: Path, config) -> dict:
 
 
 def row_of(summary: dict) -> dict:
-    """A run's summary as a row: ``status`` (ok, diverged), ``message`` and every metric, per joint
+    """A run's summary as a row: ``status`` (ok, diverged), ``message``, ``warnings`` (joined by
+    `` | ``) and every metric, per joint
     as ``name[i]`` (1-based, as the CSV names columns), scalars as their name; None is NaN."""
     text = summary["status"]
-    row = {"status": "ok" if text == "ok" else "diverged", "message": "" if text == "ok" else text}
+    row = {"status": "ok" if text == "ok" else "diverged", "message": "" if text == "ok" else text,
+           "warnings": " | ".join(summary.get("warnings", []))}
     for name, value in summary.items():
         if name in _NOT_METRICS:
             continue

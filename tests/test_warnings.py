@@ -1,0 +1,59 @@
+"""``summary.json``'s ``warnings``: what a run's status does not say, each from a computed number."""
+
+import pytest
+
+from tarek.experiment import load_experiment
+from tarek.results import NIS_FACTOR, format_summary, summarize, warnings
+
+
+def _summary(config, overrides):
+    experiment = load_experiment(config, overrides)
+    return summarize(experiment.run(), experiment)
+
+
+def test_a_control_rate_below_the_sliding_controller_s_required_rate_is_a_warning():
+    slow = _summary("ch7_smfc", ["duration=1.0", "control_rate_hz=500"])
+    assert slow["status"] == "ok"
+    rate = max(slow["controller_parameters"]["required_rate_hz"])
+    assert 500 < rate and any(f"below the rate the SMFC needs, {rate:.3g}" in w for w in slow["warnings"])
+    assert "warning: the control rate 500 Hz" in format_summary(slow)
+    assert _summary("ch7_smfc", ["duration=1.0"])["warnings"] == []  # 10 kHz is above it
+
+
+def test_reaching_the_torque_limit_is_a_warning_naming_the_joint():
+    limited = _summary("ch7_pid_test1", ["duration=1.0", "controller.torque_limit_nm=[15, 100]"])
+    assert max(limited["max_abs_torque_nm"]) == pytest.approx(15.0)
+    assert [w for w in limited["warnings"] if "torque limit" in w] == [
+        w for w in limited["warnings"] if w.startswith("the torque limit 15 N m of joint 1 was reached")]
+    assert len([w for w in limited["warnings"] if "torque limit" in w]) == 1
+    free = _summary("ch7_pid_test1", ["duration=1.0", "controller.torque_limit_nm=100"])
+    assert free["warnings"] == []
+
+
+def test_a_filter_nis_far_from_the_measured_joints_count_is_a_warning():
+    """ch9_tarek's R = 1e-4 rad^2 with no noise at all: NIS near 0, a warning. The bounds around
+    the 2 measured joints, checked on the same run's numbers moved inside and above them. (With R
+    set to the variance of simulated noise, TAREK diverges: its R is a smoothing knob.)"""
+    experiment = load_experiment("ch9_tarek", ["duration=1.0"])
+    result = experiment.run()
+    summary = summarize(result, experiment)
+    assert summary["filter_nis_mean"] < 2 / NIS_FACTOR
+    assert any("estimator.R is far above" in w for w in summary["warnings"])
+    for nis, warned in ((2.0, False), (2 / NIS_FACTOR * 1.01, False), (2 * NIS_FACTOR * 1.01, True)):
+        text = " ".join(warnings(result, experiment, {**summary, "filter_nis_mean": nis}))
+        assert ("NIS" in text) == warned
+    assert "far below" in " ".join(warnings(result, experiment, {**summary, "filter_nis_mean": 50.0}))
+
+
+def test_the_default_run_says_why_its_parameter_error_grows():
+    """On the difficult trajectory the base regressor is ill-conditioned; ch9_tarek_exciting's is not."""
+    summary = _summary("ch9_tarek", [])
+    assert summary["base_parameter_relative_error_final"] > summary["base_parameter_relative_error_initial"]
+    cond = summary["base_regressor_condition_number"]
+    (text,) = [w for w in summary["warnings"] if w.startswith("theta_hat ended farther")]
+    assert f"along it: {cond:.3g}" in text and "tarek run ch9_tarek_exciting" in text
+    exciting = _summary("ch9_tarek_exciting", [])
+    assert exciting["base_regressor_condition_number"] * 20 < cond
+    assert f"(condition number {exciting['base_regressor_condition_number']:.3g})" in text
+    assert exciting["base_parameter_relative_error_final"] < exciting["base_parameter_relative_error_initial"]
+    assert not any("farther" in w for w in exciting["warnings"])
