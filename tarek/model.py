@@ -29,10 +29,21 @@ import pinocchio as pin
 
 from .errors import ModelError
 
-__all__ = ["RobotModel", "PARAMETER_NAMES", "example_robot_names", "resolve_urdf"]
+__all__ = ["RobotModel", "PARAMETER_NAMES", "parameter_unit", "example_robot_names", "resolve_urdf"]
 
 #: Names of Pinocchio's ten dynamic parameters of one body (``Inertia.toDynamicParameters``).
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+_PARAMETER_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
+
+
+def parameter_unit(name: str) -> str:
+    """The unit of a standard (or base) inertial parameter named like ``mcx_2`` or ``Izz_1``: a
+    base parameter has the unit of the standard parameter that leads it."""
+    kind = name.split("_")[0]
+    for prefix in ("mc", "m", "I"):
+        if kind.startswith(prefix) and kind in PARAMETER_NAMES:
+            return _PARAMETER_UNITS[prefix]
+    raise ModelError(f"not an inertial parameter name: {name!r}")
 
 _REPO_ROOT = Path(__file__).resolve().parent.parent
 

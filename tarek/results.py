@@ -134,6 +134,7 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
 
     return {
         "theta_names": list(ekf.param.names),
+        "theta_units": list(ekf.param.units),
         "theta_true": [float(v) for v in ekf.param.of_model(experiment.plant_model)],
         "theta_initial": [float(v) for v in ekf.theta0],
         "theta_hat_final": [float(v) for v in result.signals["theta_hat"][-1]],
@@ -256,7 +257,7 @@ def format_summary(summary: dict) -> str:
 
 
 def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=None, theta_names=None,
-                parameter_error=None) -> list[Path]:
+                parameter_error=None, theta_units=None) -> list[Path]:
     """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4, the
     parameter estimates against ``theta_true`` (up to 12 parameters; the CSV has them all) and,
     given as ``(t, error)``, the relative base-parameter error over time."""
@@ -282,6 +283,7 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         if theta.shape[1] <= 12:
             truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
             figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
+    units = list(theta_units) if theta_units else ["1"] * result.signals.get("theta_hat", np.zeros((0, 0))).shape[1]
 
     def save(fig, filename):
         fig.tight_layout()
@@ -298,8 +300,11 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
             ax = axes[j, 0]
             for label, values, style in curves:
                 ax.plot(result.t, values[:, j], style, label=label, linewidth=1)
-            label_j = theta_names[j] if filename == "parameters.png" and theta_names else f"joint {j + 1}"
-            ax.set_ylabel(f"{label_j}\n{ylabel}")
+            if filename == "parameters.png":
+                name = theta_names[j] if theta_names else f"theta[{j + 1}]"
+                ax.set_ylabel(f"{name}\n({units[j]})")
+            else:
+                ax.set_ylabel(f"joint {j + 1}\n{ylabel}")
             ax.grid(True, alpha=0.3)
         if len(curves) > 1:
             axes[0, 0].legend(loc="best", fontsize="small")
@@ -310,7 +315,7 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
         fig, ax = plt.subplots(figsize=(8, 3.2))
         ax.semilogy(*parameter_error, linewidth=1)
         ax.set_xlabel("time (s)")
-        ax.set_ylabel("relative error")
+        ax.set_ylabel("relative error (1)")
         ax.grid(True, which="both", alpha=0.3)
         fig.suptitle(f"{title}: base parameters of theta_hat, |theta_b - theta_b,true| / |theta_b,true|")
         save(fig, "parameter_error.png")
@@ -326,5 +331,6 @@ def write_outputs(result: SimulationResult, experiment, folder: Path, plots: boo
     (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
         error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None
-        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"), error)
+        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"), error,
+                    summary.get("theta_units"))
     return summary

@@ -1,5 +1,7 @@
 """``summary.json``'s ``warnings``: what a run's status does not say, each from a computed number."""
 
+from pathlib import Path
+
 import pytest
 
 from tarek.experiment import load_experiment
@@ -57,3 +59,32 @@ def test_the_default_run_says_why_its_parameter_error_grows():
     assert f"(condition number {exciting['base_regressor_condition_number']:.3g})" in text
     assert exciting["base_parameter_relative_error_final"] < exciting["base_parameter_relative_error_initial"]
     assert not any("farther" in w for w in exciting["warnings"])
+
+
+@pytest.mark.parametrize("config", ["ch9_tarek", "panda_tarek_consistent", "ch7_smfc"])
+def test_every_axis_of_every_run_plot_carries_its_unit(config, tmp_path, monkeypatch):
+    """y labels end in '(unit)', and the shared time axis of each figure is in seconds."""
+    import re
+
+    from matplotlib.figure import Figure
+
+    from tarek.results import write_outputs
+
+    labels = {}
+    original = Figure.savefig
+
+    def record(fig, path, *args, **kwargs):
+        labels[Path(path).name] = [(ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes]
+        return original(fig, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", record)
+    experiment = load_experiment(config, ["duration=0.05"])
+    write_outputs(experiment.run(), experiment, tmp_path)
+    assert len(labels) >= 5
+    for name, axes in labels.items():
+        for _, ylabel in axes:
+            assert re.search(r"\([^()]+\)$", ylabel), (name, ylabel)
+        assert axes[-1][0] == "time (s)", name
+    if "parameters.png" in labels:
+        units = {ylabel.split("\n")[-1] for _, ylabel in labels["parameters.png"]}
+        assert units <= {"(kg m^2)", "(kg)", "(kg m)", "(ln sqrt(kg))", "(ln m)", "(m)"}

@@ -21,14 +21,14 @@ Three kinds:
 These three are affine in theta. :class:`LogCholeskyParametrization` is not: theta holds the
 log-Cholesky parameters of every body (``pin.LogCholeskyParameters``, Rucker & Wensing 2022),
 so that *every* theta is a physically consistent mass distribution and a model set from any
-estimate has a positive-definite mass matrix. Both kinds offer ``names``, ``p``, ``theta0``,
+estimate has a positive-definite mass matrix. Both kinds offer ``names``, ``units``, ``p``, ``theta0``,
 ``standard(theta)``, ``jacobian(theta)`` (d theta_std / d theta), ``apply``, ``model`` and
 ``of_model``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -36,7 +36,7 @@ import pinocchio as pin
 from ..base_parameters import BaseParameters, base_parameters, change_of_basis
 from ..closed_form import PlanarArm
 from ..errors import ModelError
-from ..model import RobotModel
+from ..model import RobotModel, parameter_unit
 
 __all__ = ["LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
 
@@ -50,6 +50,11 @@ class Parametrization:
     W: np.ndarray  # n_b x p
     theta0: np.ndarray  # p, the value at the reference
     reference: np.ndarray  # standard parameters of the reference model (10 N)
+    units: list[str] = field(default_factory=list)  # one per theta; default: those of the base parameters named
+
+    def __post_init__(self):
+        if not self.units:
+            self.units = [parameter_unit(name) for name in self.names]
 
     @property
     def p(self) -> int:
@@ -71,7 +76,7 @@ class Parametrization:
                              f"{robot.name} has {robot.n} joints and {base.count} base parameters")
         T = change_of_basis(robot, base, PlanarArm.regressor)
         theta = robot.standard_parameters()
-        return cls(["p1", "p2", "p3", "p4"], base, np.linalg.inv(T), T @ base.from_standard(theta), theta)
+        return cls(["p1", "p2", "p3", "p4"], base, np.linalg.inv(T), T @ base.from_standard(theta), theta, ["kg m^2"] * 4)
 
     @classmethod
     def link(cls, robot: RobotModel, link: str | int) -> "Parametrization":
@@ -136,6 +141,8 @@ class Parametrization:
 
 #: The log-Cholesky parameters of one body, in Pinocchio's order.
 LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2", "t3")
+#: m = exp(2 alpha) kg; the Cholesky factor's diagonal is exp(d) m, its other entries s, t in m
+LOG_CHOLESKY_UNITS = ("ln sqrt(kg)", "ln m", "ln m", "ln m", "m", "m", "m", "m", "m", "m")
 
 
 @dataclass
@@ -169,6 +176,10 @@ class LogCholeskyParametrization:
     @property
     def p(self) -> int:
         return len(self.names)
+
+    @property
+    def units(self) -> list[str]:
+        return list(LOG_CHOLESKY_UNITS) * len(self.bodies)
 
     def _bodies(self, theta):
         return [pin.LogCholeskyParameters(body) for body in np.asarray(theta, float).reshape(-1, 10)]

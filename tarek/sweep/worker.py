@@ -32,6 +32,7 @@ __all__ = ["Bundle", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 NEEDS_CODE = "needs-code"
 #: summary entries that are not metrics (text, or the experiment's description)
 _NOT_METRICS = {"config", "robot", "joints", "controller", "controller_parameters", "backend", "status", "theta_names",
+                "theta_units",
                 "warnings"}
 
 
