@@ -50,8 +50,15 @@ def _run(args: argparse.Namespace) -> int:
     result = experiment.run(progress=not args.quiet)
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
-    print(f"wrote {out}/summary.json, timeseries.csv, config.yaml" + ("" if args.no_plots else " and plots"))
+    print(_written(out, experiment, args.no_plots))
     return 0 if result.status == "ok" else 1
+
+
+def _written(out: Path, experiment, no_plots: bool) -> str:
+    from .results import TIMESERIES
+
+    return (f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml"
+            + ("" if no_plots else " and plots"))
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -87,7 +94,7 @@ def _cosim(args: argparse.Namespace) -> int:
     out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
-    print(f"wrote {out}/summary.json, timeseries.csv, config.yaml" + ("" if args.no_plots else " and plots"))
+    print(_written(out, experiment, args.no_plots))
     return 0 if result.status == "ok" else 1
 
 

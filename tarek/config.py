@@ -298,6 +298,15 @@ class DivergenceSpec(Strict):
     max_position_error_deg: float = _field(45.0, "deg", "largest allowed |q - q_ref| on any joint", gt=0)
 
 
+class OutputSpec(Strict):
+    """What a run writes besides summary.json (whose metrics always use every control sample)."""
+
+    record_rate_hz: float | None = _field(None, "Hz", "rate of the rows of the time series (every k-th control sample, "
+                                          "k = control_rate_hz / record_rate_hz rounded); null: every sample", gt=0)
+    format: Literal["csv", "parquet"] = _field("csv", "", "timeseries.csv (text) or timeseries.parquet (binary, "
+                                                "smaller and faster to write and read)")
+
+
 class RobotFields(Strict):
     """The arm a config is about (shared by experiments and identifications)."""
 
@@ -326,6 +335,7 @@ class ExperimentConfig(RobotFields):
     measurement: MeasurementSpec = _field(MeasurementSpec(), "", "sensor noise")
     events: list[EventSpec] = _field([], "", "payloads and disturbances during the run")
     divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
+    output: OutputSpec = _field(OutputSpec(), "", "the time series a run writes")
     backend: Literal["compiled", "vm"] = _field(
         "compiled", "", "compiled: the closed loop as generated C (needs a C compiler); vm: the same "
         "functions in CasADi's virtual machine, much slower"
@@ -337,6 +347,14 @@ class ExperimentConfig(RobotFields):
         if isinstance(data, dict) and isinstance(data.get("trajectory"), dict):
             data = {**data, "trajectory": [data["trajectory"]]}
         return data
+
+    @model_validator(mode="after")
+    def _record_rate_at_most_the_control_rate(self):
+        rate = self.output.record_rate_hz
+        if rate is not None and rate > self.control_rate_hz * (1 + 1e-9):
+            raise ValueError(f"output.record_rate_hz = {rate:g} is above control_rate_hz = {self.control_rate_hz:g}: "
+                             "rows are control samples")
+        return self
 
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):

@@ -107,8 +107,8 @@ def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
         raise ConfigError(f"{file}: robot: {exc}") from None
 
 
-#: what only the plant's side of a run depends on (the pipeline does not)
-PLANT_KEYS = ("description", "plant", "plant_step_s", "seed", "measurement", "events", "divergence")
+#: what only the plant's side of a run or its outputs depend on (the pipeline does not)
+PLANT_KEYS = ("description", "plant", "plant_step_s", "seed", "measurement", "events", "divergence", "output")
 
 
 def pipeline_key(config: ExperimentConfig) -> str:

@@ -38,7 +38,8 @@ def _run(config: str, overrides=(), plots_to: Path | None = None):
     if plots_to is not None:
         folder = plots_to / config
         folder.mkdir(parents=True, exist_ok=True)
-        write_plots(result, folder, config, summary.get("theta_true"), summary.get("theta_names"))
+        write_plots(result, folder, config, summary.get("theta_true"), summary.get("theta_names"),
+                    theta_units=summary.get("theta_units"))
     return experiment, result, summary
 
 

@@ -1,7 +1,9 @@
-"""What a run leaves behind: ``summary.json``, ``timeseries.csv``, ``config.yaml`` and PNG plots.
+"""What a run leaves behind: ``summary.json``, the time series, ``config.yaml`` and PNG plots.
 
-Errors are actual minus desired (``q - q_ref``), reported in degrees; the CSV is
-SI (s, rad, rad/s, N m) with one column per joint named ``signal[i]`` (1-based).
+Errors are actual minus desired (``q - q_ref``), reported in degrees; the time series
+(``timeseries.csv``, or ``timeseries.parquet`` with ``output.format: parquet``) is SI (s, rad,
+rad/s, N m) with one column per joint named ``signal[i]`` (1-based), one row per control sample
+or per ``output.record_rate_hz``. The summary and the plots use every control sample.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import yaml
 
 from .simulate import SimulationResult
 
-__all__ = ["summarize", "write_csv", "read_csv", "write_plots", "write_outputs", "format_summary", "parameter_error"]
+__all__ = ["summarize", "write_timeseries", "read_timeseries", "record_every", "write_plots", "write_outputs",
+           "format_summary", "parameter_error", "warnings", "TIMESERIES"]
 
 
 def summarize(result: SimulationResult, experiment) -> dict:
@@ -208,18 +211,45 @@ def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
     return columns
 
 
-def write_csv(result: SimulationResult, path: Path) -> None:
-    columns = _columns(result)
-    table = np.column_stack([c[1] for c in columns]) if result.steps else np.empty((0, len(columns)))
-    np.savetxt(path, table, delimiter=",", header=",".join(c[0] for c in columns), comments="", fmt="%.17g")
+TIMESERIES = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
 
 
-def read_csv(path: Path) -> dict[str, np.ndarray]:
-    """Columns of a CSV written by :func:`write_csv`, by header name."""
+def write_timeseries(result: SimulationResult, folder: Path, format: str = "csv", every: int = 1) -> Path:
+    """Every ``every``-th row of the run's time series as CSV (shortest round-trip numbers) or
+    Parquet, by pyarrow's writers; returns the file."""
+    import pyarrow as pa
+
+    table = pa.table({name: np.ascontiguousarray(values[::every]) for name, values in _columns(result)})
+    path = folder / TIMESERIES[format]
+    if format == "csv":
+        import pyarrow.csv as pcsv
+
+        pcsv.write_csv(table, path, pcsv.WriteOptions(quoting_style="none", quoting_header="none", batch_size=65536))
+    else:
+        import pyarrow.parquet as pq
+
+        pq.write_table(table, path)
+    return path
+
+
+def read_timeseries(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a time series file (CSV or Parquet, by its suffix) by header name."""
+    path = Path(path)
+    if path.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(path)
+        return {name: column.to_numpy() for name, column in zip(table.column_names, table.columns)}
     with open(path) as f:
         header = f.readline().strip().split(",")
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {name: table[:, i] for i, name in enumerate(header)}
+
+
+def record_every(config) -> int:
+    """Control samples per row of the time series (``output.record_rate_hz``)."""
+    rate = config.output.record_rate_hz
+    return 1 if rate is None else max(1, int(round(config.control_rate_hz / rate)))
 
 
 def format_summary(summary: dict) -> str:
@@ -323,11 +353,13 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
 
 
 def write_outputs(result: SimulationResult, experiment, folder: Path, plots: bool = True) -> dict:
-    """Write summary.json, timeseries.csv, config.yaml (the resolved config) and plots into ``folder``."""
+    """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, experiment)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    write_csv(result, folder / "timeseries.csv")
+    for stale in TIMESERIES.values():  # a rerun in another format leaves one time series
+        (folder / stale).unlink(missing_ok=True)
+    write_timeseries(result, folder, experiment.config.output.format, record_every(experiment.config))
     (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
         error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None

@@ -7,7 +7,7 @@ import pytest
 
 from tarek.cli import main
 from tarek.config import shipped_names
-from tarek.results import read_csv
+from tarek.results import read_timeseries
 
 SHIPPED = shipped_names()  # identification configs: tests/test_identification.py; sweeps: tests/test_sweep.py
 
@@ -25,7 +25,7 @@ def test_outputs_agree(tmp_path, capsys):
     for key in ("robot", "controller", "duration_s", "control_rate_hz", "plant_step_s", "max_abs_position_error_deg",
                 "rms_position_error_deg", "max_abs_velocity_error_deg_s", "max_abs_torque_nm", "wall_time_s", "status"):
         assert key in summary
-    columns = read_csv(tmp_path / "timeseries.csv")
+    columns = read_timeseries(tmp_path / "timeseries.csv")
     for j in (1, 2):
         e = np.rad2deg(columns[f"q[{j}]"] - columns[f"q_ref[{j}]"])
         assert np.abs(e).max() == pytest.approx(summary["max_abs_position_error_deg"][j - 1], rel=1e-12)
@@ -52,7 +52,7 @@ def test_diverged_run_writes_outputs_and_fails(tmp_path, capsys):
     assert code == 1
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"].startswith("diverged at t =")
-    assert len(read_csv(tmp_path / "timeseries.csv")["time"]) == summary["steps"]
+    assert len(read_timeseries(tmp_path / "timeseries.csv")["time"]) == summary["steps"]
 
 
 def test_bad_config_is_one_line_error_not_traceback(tmp_path, capsys):
@@ -83,7 +83,7 @@ def test_run_without_argument_is_the_tarek_reproduction(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["config"] == "ch9_tarek.yaml" and summary["theta_names"] == ["p1", "p2", "p3", "p4"]
     assert summary["theta_true"] == pytest.approx([0.24, 0.06, 0.09, 0.0], abs=1e-12)
-    columns = read_csv(tmp_path / "timeseries.csv")
+    columns = read_timeseries(tmp_path / "timeseries.csv")
     assert {"q_hat[1]", "v_hat[2]", "theta_hat[4]", "nis[1]"} <= set(columns)
 
 
@@ -122,3 +122,26 @@ def test_an_output_that_is_a_file_is_one_error_before_any_work(tmp_path, capsys,
     assert main([a.format(file=file) for a in args]) == 2
     assert "exists and is not a folder" in capsys.readouterr().err
     assert file.read_text() == "keep me"
+
+
+def test_record_rate_and_parquet_keep_the_summary_of_every_sample(tmp_path):
+    """output.record_rate_hz thins the time series, not the metrics; Parquet holds the same numbers as CSV."""
+    base = ["run", "ch7_smfc", "--set", "duration=0.5", "--no-plots", "--quiet"]
+    assert main([*base, "--out", str(tmp_path / "full")]) == 0
+    assert main([*base, "--out", str(tmp_path / "thin"), "--set", "output.record_rate_hz=1000",
+                 "--set", "output.format=parquet"]) == 0
+    full = json.loads((tmp_path / "full" / "summary.json").read_text())
+    thin = json.loads((tmp_path / "thin" / "summary.json").read_text())
+    for key in ("max_abs_position_error_deg", "rms_position_error_deg", "max_abs_torque_nm", "steps"):
+        assert thin[key] == full[key]
+    every = read_timeseries(tmp_path / "full" / "timeseries.csv")
+    rows = read_timeseries(tmp_path / "thin" / "timeseries.parquet")
+    assert not (tmp_path / "thin" / "timeseries.csv").exists()
+    assert len(every["time"]) == full["steps"] == 5000 and len(rows["time"]) == 500
+    for name, values in rows.items():
+        assert np.array_equal(values, every[name][::10]), name  # exact: CSV numbers round-trip
+    from tarek.config import load_config
+    from tarek.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="output.record_rate_hz = 20000 is above control_rate_hz = 10000"):
+        load_config("ch7_smfc", ["output.record_rate_hz=20000"])
