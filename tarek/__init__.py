@@ -5,8 +5,8 @@ dissertation "Design of Adaptive Sliding Mode Fuzzy Control for Robot Manipulato
 Based on Extended Kalman Filter" (2000), with its errata corrected.
 """
 
-from .errors import ConfigError, DivergenceError, ModelError, TarekError
+from .errors import BuildError, ConfigError, DataError, FuzzyError, ModelError, TarekError
 from .model import RobotModel
 
-__all__ = ["RobotModel", "TarekError", "ConfigError", "ModelError", "DivergenceError"]
+__all__ = ["RobotModel", "TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError"]
 __version__ = "0.1.0"

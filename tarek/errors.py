@@ -1,6 +1,18 @@
-"""Exceptions of tarek: each message says what was wrong and what is allowed."""
+"""Exceptions of tarek: one hierarchy, each message says what was wrong and what is allowed.
 
-__all__ = ["TarekError", "ConfigError", "ModelError", "DivergenceError", "BuildError", "CodeNotProvided"]
+    TarekError
+    ├── ConfigError      a configuration file or override (names the file and the key)
+    ├── ModelError       a robot model or a block (trajectory, controller, filter) built or used wrongly
+    ├── FuzzyError       a fuzzy set, variable, rule table or inference input
+    ├── DataError        identification data (names the file or signal)
+    └── BuildError       generating or compiling code
+        └── CodeNotProvided   a process that may not build needs code it was not given
+
+All but BuildError are also ``ValueError``; BuildError is a ``RuntimeError``. A run that
+diverges is not an exception: it ends with a status naming the time and the signal.
+"""
+
+__all__ = ["TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", "CodeNotProvided"]
 
 
 class TarekError(Exception):
@@ -8,15 +20,19 @@ class TarekError(Exception):
 
 
 class ConfigError(TarekError, ValueError):
-    """An experiment configuration is invalid (names the file, the key and what is allowed)."""
+    """An experiment, sweep or identification configuration is invalid (names the file, the key and what is allowed)."""
 
 
 class ModelError(TarekError, ValueError):
-    """A robot model cannot be built or used as asked (missing file, bad URDF, wrong sizes)."""
+    """A robot model or a block cannot be built or used as asked (missing file, bad URDF, wrong sizes)."""
 
 
-class DivergenceError(TarekError, RuntimeError):
-    """A simulation left the finite or allowed range (names the time and the signal)."""
+class FuzzyError(TarekError, ValueError):
+    """A fuzzy set, linguistic variable, rule table or inference call is invalid."""
+
+
+class DataError(TarekError, ValueError):
+    """Identification data are unusable (names the file or signal and what is wrong)."""
 
 
 class BuildError(TarekError, RuntimeError):

@@ -36,7 +36,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import FuzzyError
 
 __all__ = [
     "DEFAULT_TERMS", "triangular", "trapezoidal", "gaussian", "Triangular", "Trapezoidal",
@@ -106,7 +106,7 @@ class Trapezoidal:
         p = (self.a, self.b, self.c, self.d)
         if any(np.isnan(p)) or not self.a <= self.b <= self.c <= self.d or self.b == np.inf \
                 or self.c == -np.inf:
-            raise ConfigError(f"trapezoid needs a <= b <= c <= d with a finite core end, got {p}")
+            raise FuzzyError(f"trapezoid needs a <= b <= c <= d with a finite core end, got {p}")
 
     def __call__(self, x):
         """Membership of ``x`` (scalar or array, any shape), values in [0, 1]."""
@@ -142,7 +142,7 @@ class Triangular:
 
     def __post_init__(self):
         if not (np.isfinite([self.a, self.b, self.c]).all() and self.a <= self.b <= self.c):
-            raise ConfigError(f"triangle needs finite a <= b <= c, got {(self.a, self.b, self.c)}")
+            raise FuzzyError(f"triangle needs finite a <= b <= c, got {(self.a, self.b, self.c)}")
 
     def __call__(self, x):
         """Membership of ``x`` (scalar or array, any shape), values in [0, 1]."""
@@ -161,7 +161,7 @@ class Gaussian:
 
     def __post_init__(self):
         if not (np.isfinite(self.mean) and np.isfinite(self.sigma) and self.sigma > 0):
-            raise ConfigError(f"Gaussian needs a finite mean and sigma > 0, got {self.mean}, {self.sigma}")
+            raise FuzzyError(f"Gaussian needs a finite mean and sigma > 0, got {self.mean}, {self.sigma}")
 
     def __call__(self, x):
         """Membership of ``x`` (scalar or array, any shape), values in (0, 1]."""
@@ -183,13 +183,13 @@ class LinguisticVariable:
 
     def __post_init__(self):
         if not (np.isfinite(self.lo) and np.isfinite(self.hi) and self.lo < self.hi):
-            raise ConfigError(f"variable {self.name!r}: universe [{self.lo}, {self.hi}] is empty "
+            raise FuzzyError(f"variable {self.name!r}: universe [{self.lo}, {self.hi}] is empty "
                               "or not finite; need finite lo < hi")
         if not self.terms:
-            raise ConfigError(f"variable {self.name!r} has no terms; give at least one")
+            raise FuzzyError(f"variable {self.name!r} has no terms; give at least one")
         for k, mf in self.terms.items():
             if not isinstance(k, str) or not callable(mf):
-                raise ConfigError(f"variable {self.name!r}: term {k!r} must be a name -> fuzzy set")
+                raise FuzzyError(f"variable {self.name!r}: term {k!r} must be a name -> fuzzy set")
         object.__setattr__(self, "terms", MappingProxyType(dict(self.terms)))
 
     @classmethod
@@ -201,9 +201,9 @@ class LinguisticVariable:
         """
         terms = tuple(terms)
         if len(terms) < 2 or len(set(terms)) != len(terms):
-            raise ConfigError(f"variable {name!r}: need at least 2 distinct term names, got {terms}")
+            raise FuzzyError(f"variable {name!r}: need at least 2 distinct term names, got {terms}")
         if not (np.isfinite([lo, hi]).all() and lo < hi):
-            raise ConfigError(f"variable {name!r}: universe [{lo}, {hi}] is empty or not finite; "
+            raise FuzzyError(f"variable {name!r}: universe [{lo}, {hi}] is empty or not finite; "
                               "need finite lo < hi")
         p = [float(v) for v in np.linspace(lo, hi, len(terms))]
         sets = {terms[0]: Trapezoidal(-np.inf, -np.inf, p[0], p[1]),
@@ -216,11 +216,11 @@ class LinguisticVariable:
         return tuple(self.terms)
 
     def index(self, term: str) -> int:
-        """Position of ``term``; ConfigError naming the allowed terms otherwise."""
+        """Position of ``term``; FuzzyError naming the allowed terms otherwise."""
         try:
             return self.term_names.index(term)
         except ValueError:
-            raise ConfigError(f"unknown term {term!r} for variable {self.name!r}; "
+            raise FuzzyError(f"unknown term {term!r} for variable {self.name!r}; "
                               f"allowed: {', '.join(self.term_names)}") from None
 
     def fuzzify(self, x) -> np.ndarray:
@@ -256,7 +256,7 @@ def rules_from_table(table, inputs: Sequence[LinguisticVariable]) -> list[Rule]:
     except ValueError:  # ragged nesting
         arr = np.empty(0, dtype=object)
     if arr.shape != shape:
-        raise ConfigError(f"rule table must have shape {shape} (rows: terms of {inputs[0].name!r}"
+        raise FuzzyError(f"rule table must have shape {shape} (rows: terms of {inputs[0].name!r}"
                           f"{', columns: terms of ' + repr(inputs[1].name) if len(inputs) > 1 else ''}"
                           f"), got shape {arr.shape if arr.size else 'ragged/empty'}")
     return [Rule(tuple(v.term_names[i] for v, i in zip(inputs, idx)), arr[idx])
@@ -277,7 +277,7 @@ def diagonal_table(n: int | None = None, output_terms: Sequence[str] = DEFAULT_T
     m = len(output_terms)
     n = m if n is None else n
     if m % 2 == 0 or n < 1 or sign not in (1, -1):
-        raise ConfigError(f"diagonal_table needs an odd number of output terms (got {m}), "
+        raise FuzzyError(f"diagonal_table needs an odd number of output terms (got {m}), "
                           f"n >= 1 (got {n}) and sign +1 or -1 (got {sign})")
     mid = (m - 1) // 2
     return [[output_terms[min(max(mid + sign * (i + j - (n - 1)), 0), m - 1)]
@@ -293,7 +293,7 @@ def defuzzify(universe, membership, mode: str = "centroid"):
     """
     key = _DEFUZZIFIERS.get(str(mode).lower())
     if key is None:
-        raise ConfigError(f"unknown defuzzifier {mode!r}; allowed: {', '.join(_DEFUZZIFIERS)}")
+        raise FuzzyError(f"unknown defuzzifier {mode!r}; allowed: {', '.join(_DEFUZZIFIERS)}")
     u, m = np.asarray(universe, dtype=float), np.asarray(membership, dtype=float)
     if key == "centroid":
         dx, y1, y2 = np.diff(u), m[..., :-1], m[..., 1:]
@@ -321,7 +321,7 @@ class FuzzySystem:
     ``resolution``: points of the sampled output universe (1201: the peaks and crossovers of
     7 evenly spaced output terms are sample points, so e.g. a fully fired shoulder has its exact
     centroid; 1001 would not); ``default``: output where no rule fires (``None``: raise
-    ValueError); ``conjunction``: antecedent AND, "min" (default, the intersection of section
+    FuzzyError); ``conjunction``: antecedent AND, "min" (default, the intersection of section
     5.2.2) or "prod" (the product Cartesian product of 5.2.2(4)).
     """
 
@@ -330,24 +330,24 @@ class FuzzySystem:
                  conjunction: str = "min"):
         self.inputs = (inputs,) if isinstance(inputs, LinguisticVariable) else tuple(inputs)
         if not self.inputs or not all(isinstance(v, LinguisticVariable) for v in self.inputs + (output,)):
-            raise ConfigError("inputs and output must be LinguisticVariable (at least one input)")
+            raise FuzzyError("inputs and output must be LinguisticVariable (at least one input)")
         self.output = output
         self.implication = _IMPLICATIONS.get(str(implication).lower())
         if self.implication is None:
-            raise ConfigError(f"unknown implication {implication!r}; allowed: {', '.join(_IMPLICATIONS)}")
+            raise FuzzyError(f"unknown implication {implication!r}; allowed: {', '.join(_IMPLICATIONS)}")
         self.conjunction = {"min": "min", "prod": "prod", "product": "prod"}.get(str(conjunction).lower())
         if self.conjunction is None:
-            raise ConfigError(f"unknown conjunction {conjunction!r}; allowed: min, prod, product")
+            raise FuzzyError(f"unknown conjunction {conjunction!r}; allowed: min, prod, product")
         self.defuzzifier = _DEFUZZIFIERS.get(str(defuzzifier).lower())
         if self.defuzzifier is None:
-            raise ConfigError(f"unknown defuzzifier {defuzzifier!r}; allowed: {', '.join(_DEFUZZIFIERS)}")
+            raise FuzzyError(f"unknown defuzzifier {defuzzifier!r}; allowed: {', '.join(_DEFUZZIFIERS)}")
         if int(resolution) < 2:
-            raise ConfigError(f"resolution must be >= 2 output points, got {resolution}")
+            raise FuzzyError(f"resolution must be >= 2 output points, got {resolution}")
         self.default = default
         self.universe = np.linspace(output.lo, output.hi, int(resolution))
         self.rules = tuple(self._parse_rules(rules))
         if not self.rules:
-            raise ConfigError("the rule base is empty; give at least one rule")
+            raise FuzzyError("the rule base is empty; give at least one rule")
         # antecedent term index per input and rule (n_terms = don't care -> column of ones)
         self._ante = [np.array([len(v.terms) if r.antecedent[k] is None else v.index(r.antecedent[k])
                                 for r in self.rules]) for k, v in enumerate(self.inputs)]
@@ -364,7 +364,7 @@ class FuzzySystem:
         for r in rules:
             r = r if isinstance(r, Rule) else Rule(*r)
             if len(r.antecedent) != len(self.inputs):
-                raise ConfigError(f"rule {r} has {len(r.antecedent)} antecedent terms; "
+                raise FuzzyError(f"rule {r} has {len(r.antecedent)} antecedent terms; "
                                   f"need one per input ({len(self.inputs)})")
             yield r
 
@@ -397,7 +397,7 @@ class FuzzySystem:
         if np.isnan(out).any():
             if self.default is None:
                 bad = [float(v[np.isnan(out)][0]) for v in flat]
-                raise ValueError(f"no rule fires for input {bad} (or it is NaN); "
+                raise FuzzyError(f"no rule fires for input {bad} (or it is NaN); "
                                  "complete the rule base or set default=")
             out = np.where(np.isnan(out), self.default, out)
         out = out.reshape(xs[0].shape)
@@ -407,7 +407,7 @@ class FuzzySystem:
 
     def _check(self, x):
         if len(x) != len(self.inputs):
-            raise ValueError(f"expected {len(self.inputs)} inputs "
+            raise FuzzyError(f"expected {len(self.inputs)} inputs "
                              f"({', '.join(v.name for v in self.inputs)}), got {len(x)}")
         return x
 
@@ -423,7 +423,7 @@ class FuzzySystem:
         """
         res = [int(resolution)] * len(self.inputs) if np.ndim(resolution) == 0 else [int(r) for r in resolution]
         if len(res) != len(self.inputs) or min(res) < 2:
-            raise ConfigError(f"compile resolution needs >= 2 points for each of {len(self.inputs)} "
+            raise FuzzyError(f"compile resolution needs >= 2 points for each of {len(self.inputs)} "
                               f"inputs, got {resolution}")
         axes = [np.linspace(v.lo, v.hi, r) for v, r in zip(self.inputs, res)]
         return LookupTable(axes, self.evaluate(*np.meshgrid(*axes, indexing="ij")))
@@ -447,7 +447,7 @@ class LookupTable:
         self.axes = tuple(np.asarray(a, dtype=float) for a in axes)
         self.values = np.asarray(values, dtype=float)
         if self.values.shape != tuple(a.size for a in self.axes) or min(self.values.shape) < 2:
-            raise ConfigError(f"values shape {self.values.shape} must match the axes and have >= 2 "
+            raise FuzzyError(f"values shape {self.values.shape} must match the axes and have >= 2 "
                               "points per axis")
         self._lo = [float(a[0]) for a in self.axes]
         self._inv = [(a.size - 1) / float(a[-1] - a[0]) for a in self.axes]
@@ -458,7 +458,7 @@ class LookupTable:
 
     def __call__(self, *x):
         if len(x) != len(self.axes):
-            raise ValueError(f"expected {len(self.axes)} inputs, got {len(x)}")
+            raise FuzzyError(f"expected {len(self.axes)} inputs, got {len(x)}")
         if len(x) == 2 and isinstance(x[0], (float, int, np.floating)) and isinstance(
                 x[1], (float, int, np.floating)):
             return self.scalar(x[0], x[1])
@@ -477,7 +477,7 @@ class LookupTable:
         return float(out) if np.ndim(out) == 0 else out
 
     def scalar(self, x: float, y: float) -> float:
-        """Bilinear read of a two-input table at one point (NaN raises ValueError); ~0.5 us."""
+        """Bilinear read of a two-input table at one point (NaN raises FuzzyError); ~0.5 us."""
         fx = (float(x) - self._lo[0]) * self._inv[0]  # float(): NumPy scalars are slow here
         fy = (float(y) - self._lo[1]) * self._inv[1]
         tx, ty = self._top

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from . import config
+from .errors import ModelError
 
 __all__ = [
     "Profile",
@@ -182,7 +183,7 @@ class Quintic(Profile):
 
     def __post_init__(self):
         if not self.duration > 0:
-            raise ValueError(f"quintic duration must be > 0 s, got {self.duration}")
+            raise ModelError(f"quintic duration must be > 0 s, got {self.duration}")
 
     def _evaluate(self, t, xp):
         T = self.duration
@@ -274,7 +275,7 @@ class JointTrajectory:
         self.n = len(self.profiles)
         self.offsets = np.zeros(self.n) if offsets is None else np.asarray(offsets, dtype=float)
         if self.offsets.shape != (self.n,):
-            raise ValueError(f"need {self.n} offsets, got {self.offsets.shape}")
+            raise ModelError(f"need {self.n} offsets, got {self.offsets.shape}")
 
     def _unique_profiles(self) -> list[Profile]:
         """The distinct profile objects (one spec for every joint is one profile, one parameter set)."""

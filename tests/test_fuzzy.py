@@ -9,7 +9,7 @@ output universe.
 import numpy as np
 import pytest
 
-from tarek.errors import ConfigError
+from tarek.errors import FuzzyError
 from tarek.fuzzy import (DEFAULT_TERMS, FuzzySystem, Gaussian, LinguisticVariable, LookupTable, Rule,
                          Trapezoidal, Triangular, defuzzify, diagonal_table, rules_from_table)
 
@@ -209,7 +209,7 @@ def test_vectorized_evaluate_equals_scalar_calls():
 def test_no_rule_fires():
     e, u = seven("e", -1, 1), seven("u", -1, 1)
     fs = FuzzySystem([e], u, [(("PB",), "PB")])
-    with pytest.raises(ValueError, match="no rule fires"):
+    with pytest.raises(FuzzyError, match="no rule fires"):
         fs(0.0)
     assert FuzzySystem([e], u, [(("PB",), "PB")], default=0.25)(0.0) == 0.25
 
@@ -281,34 +281,34 @@ def test_lookup_table_three_inputs_multilinear():
 # --------------------------------------------------------------------------- bad inputs
 def test_invalid_definitions_raise_config_error():
     e, u = seven("e", -1, 1), seven("u", -1, 1)
-    assert issubclass(ConfigError, ValueError)
-    with pytest.raises(ConfigError, match="empty"):
+    assert issubclass(FuzzyError, ValueError)
+    with pytest.raises(FuzzyError, match="empty"):
         LinguisticVariable.evenly_spaced("e", 1, 1)
-    with pytest.raises(ConfigError, match="empty"):
+    with pytest.raises(FuzzyError, match="empty"):
         LinguisticVariable("e", 2, 1, {"A": Triangular(0, 1, 2)})
-    with pytest.raises(ConfigError, match="no terms"):
+    with pytest.raises(FuzzyError, match="no terms"):
         LinguisticVariable("e", 0, 1, {})
-    with pytest.raises(ConfigError, match="a <= b <= c"):
+    with pytest.raises(FuzzyError, match="a <= b <= c"):
         Triangular(1, 0, 2)
-    with pytest.raises(ConfigError, match="sigma > 0"):
+    with pytest.raises(FuzzyError, match="sigma > 0"):
         Gaussian(0, 0)
-    with pytest.raises(ConfigError, match="unknown term 'XX'.*allowed: NB, NM, NS, ZO, PS, PM, PB"):
+    with pytest.raises(FuzzyError, match="unknown term 'XX'.*allowed: NB, NM, NS, ZO, PS, PM, PB"):
         FuzzySystem([e, e], u, [(("NB", "XX"), "ZO")])
-    with pytest.raises(ConfigError, match="unknown term 'ZERO' for variable 'u'"):
+    with pytest.raises(FuzzyError, match="unknown term 'ZERO' for variable 'u'"):
         FuzzySystem([e], u, [(("NB",), "ZERO")])
-    with pytest.raises(ConfigError, match=r"shape \(7, 7\)"):
+    with pytest.raises(FuzzyError, match=r"shape \(7, 7\)"):
         FuzzySystem([e, e], u, [row[:6] for row in TABLE_5_1])
-    with pytest.raises(ConfigError, match=r"shape \(7, 7\)"):
+    with pytest.raises(FuzzyError, match=r"shape \(7, 7\)"):
         FuzzySystem([e, e], u, TABLE_5_1[:6] + [["ZO"]])
-    with pytest.raises(ConfigError, match="one per input"):
+    with pytest.raises(FuzzyError, match="one per input"):
         FuzzySystem([e, e], u, [(("NB",), "ZO")])
-    with pytest.raises(ConfigError, match="unknown defuzzifier 'bisector'; allowed: centroid"):
+    with pytest.raises(FuzzyError, match="unknown defuzzifier 'bisector'; allowed: centroid"):
         FuzzySystem([e], u, [(("NB",), "ZO")], defuzzifier="bisector")
-    with pytest.raises(ConfigError, match="unknown implication 'zadeh'; allowed: min"):
+    with pytest.raises(FuzzyError, match="unknown implication 'zadeh'; allowed: min"):
         FuzzySystem([e], u, [(("NB",), "ZO")], implication="zadeh")
-    with pytest.raises(ConfigError, match="odd number of output terms"):
+    with pytest.raises(FuzzyError, match="odd number of output terms"):
         diagonal_table(7, ("N", "P"))
-    with pytest.raises(ConfigError, match=">= 2 points"):
+    with pytest.raises(FuzzyError, match=">= 2 points"):
         FuzzySystem([e], u, [(("NB",), "ZO")]).compile(1)
     fs = FuzzySystem([e, e], u, diagonal_table())
     with pytest.raises(ValueError, match="expected 2 inputs"):

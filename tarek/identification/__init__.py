@@ -17,7 +17,8 @@ See ``docs/identification.md``.
 """
 
 from .consistent import ConsistentEstimate, consistent_estimate, physical_checks
-from .data import DataError, Recording, Samples, process, read_recording
+from ..errors import DataError
+from .data import Recording, Samples, process, read_recording
 from .estimate import Estimate, identify, least_squares, predict, stacked_regressor
 from .excitation import (ExcitationLimits, ExcitationResult, FourierExcitation, condition_number, limits_from_model,
                          optimize_excitation, random_excitation, trajectory_condition_number)

@@ -40,16 +40,12 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from ..errors import TarekError
+from ..errors import DataError
 
-__all__ = ["DataError", "Recording", "Samples", "read_recording", "process", "MIN_SAMPLES"]
+__all__ = ["Recording", "Samples", "read_recording", "process", "MIN_SAMPLES"]
 
 #: Fewest raw samples a recording must have (before filtering and decimation).
 MIN_SAMPLES = 20
-
-
-class DataError(TarekError, ValueError):
-    """Identification data are unusable (names the file or signal and what is wrong)."""
 
 
 @dataclass

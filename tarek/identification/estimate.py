@@ -31,7 +31,8 @@ import pinocchio as pin
 
 from ..base_parameters import BaseParameters
 from ..model import RobotModel
-from .data import DataError, Samples
+from ..errors import DataError
+from .data import Samples
 
 __all__ = [
     "Estimate",

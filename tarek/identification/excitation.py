@@ -34,7 +34,7 @@ from scipy.optimize import minimize
 from ..base_parameters import BaseParameters
 from ..model import RobotModel
 from ..trajectories import Fourier, JointTrajectory
-from .data import DataError
+from ..errors import DataError
 from .estimate import stacked_regressor
 
 __all__ = [

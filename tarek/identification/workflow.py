@@ -35,7 +35,8 @@ from ..model import RobotModel
 from ..trajectories import Difficult, JointTrajectory
 from .config import IdentificationConfig
 from .consistent import ConsistentEstimate, consistent_estimate
-from .data import DataError, Recording, Samples, process, read_recording
+from ..errors import DataError
+from .data import Recording, Samples, process, read_recording
 from ..base_parameters import base_parameters
 from .estimate import Estimate, friction_names, identify, predict
 from .excitation import (ExcitationResult, FourierExcitation, limits_from_model, optimize_excitation,
