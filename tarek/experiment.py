@@ -49,6 +49,23 @@ class Experiment:
         base = base_parameters(self.plant_model)
         return base, base.from_standard(self.plant_model.standard_parameters())
 
+    def theta_true(self) -> np.ndarray:
+        """The estimator's parameters of the plant (what theta_hat should reach)."""
+        return self.pipeline.estimator.param.of_model(self.plant_model)
+
+    def base_parameter_error(self, theta: np.ndarray) -> float:
+        """|B theta_std(theta) - B theta_std,true| / |B theta_std,true|: an estimate's distance from the
+        plant in the identifiable (base) parameters, comparable across parametrizations."""
+        base, true = self.plant_base
+        estimate = base.from_standard(self.pipeline.estimator.param.standard(theta))
+        return float(np.linalg.norm(estimate - true) / np.linalg.norm(true))
+
+    def excitation(self, trajectory: tr.JointTrajectory, duration: float) -> float:
+        """The condition number of the plant's base regressor along ``trajectory`` over ``duration`` s."""
+        from .identification.excitation import trajectory_condition_number
+
+        return trajectory_condition_number(self.plant_model, self.plant_base[0], trajectory, duration)
+
     def initial_state(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(q0, v0) in rad and rad/s from the config; ``None``: on the trajectory at rest."""
         c, n = self.config, self.plant_model.n

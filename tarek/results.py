@@ -111,14 +111,7 @@ def _exciting_example(experiment) -> float | None:
         return None
     from .experiment import _trajectory
 
-    return _condition_number(experiment, _trajectory(config.trajectory, experiment.plant_model.n, file), config.duration)
-
-
-def _condition_number(experiment, trajectory, duration: float) -> float:
-    from .identification.excitation import trajectory_condition_number
-
-    base, _ = experiment.plant_base
-    return trajectory_condition_number(experiment.plant_model, base, trajectory, duration)
+    return experiment.excitation(_trajectory(config.trajectory, experiment.plant_model.n, file), config.duration)
 
 
 def _estimator_summary(result: SimulationResult, experiment) -> dict:
@@ -138,7 +131,7 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
     return {
         "theta_names": list(ekf.param.names),
         "theta_units": list(ekf.param.units),
-        "theta_true": [float(v) for v in ekf.param.of_model(experiment.plant_model)],
+        "theta_true": [float(v) for v in experiment.theta_true()],
         "theta_initial": [float(v) for v in ekf.theta0],
         "theta_hat_final": [float(v) for v in result.signals["theta_hat"][-1]],
         "max_abs_filter_position_error_deg": worst(eq),
@@ -146,25 +139,18 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
         "max_abs_filter_position_error_after_1s_deg": worst(eq[late]),
         "max_abs_filter_velocity_error_after_1s_deg_s": worst(ev[late]),
         "filter_nis_mean": float(nis.mean()) if nis.size else None,
-        "base_parameter_relative_error_initial": _base_error(experiment, ekf.theta0),
-        "base_parameter_relative_error_final": _base_error(experiment, result.signals["theta_hat"][-1]),
-        "base_regressor_condition_number": _condition_number(experiment, experiment.pipeline.trajectory,
-                                                             float(result.t[-1]) + experiment.pipeline.dt),
+        "base_parameter_relative_error_initial": experiment.base_parameter_error(ekf.theta0),
+        "base_parameter_relative_error_final": experiment.base_parameter_error(result.signals["theta_hat"][-1]),
+        "base_regressor_condition_number": experiment.excitation(experiment.pipeline.trajectory,
+                                                                 float(result.t[-1]) + experiment.pipeline.dt),
     }
-
-
-def _base_error(experiment, theta: np.ndarray) -> float:
-    """|B theta_std(theta) - B theta_std,true| / |B theta_std,true|: the estimate's distance from the
-    plant in the identifiable (base) parameters, comparable across parametrizations."""
-    base, true = experiment.plant_base
-    return float(np.linalg.norm(base.from_standard(experiment.pipeline.estimator.param.standard(theta)) - true) / np.linalg.norm(true))
 
 
 def parameter_error(result: SimulationResult, experiment, points: int = 500) -> tuple[np.ndarray, np.ndarray]:
     """Times and the relative base-parameter error of theta_hat at up to ``points`` of them."""
     rows = np.unique(np.linspace(0, result.steps - 1, min(points, result.steps)).astype(int))
     theta = result.signals["theta_hat"]
-    return result.t[rows], np.array([_base_error(experiment, theta[k]) for k in rows])
+    return result.t[rows], np.array([experiment.base_parameter_error(theta[k]) for k in rows])
 
 
 def _surface_summary(result: SimulationResult, controller) -> dict:

@@ -124,7 +124,7 @@ def test_log_cholesky_parameters_always_give_a_physical_model(ur5, panda):
     model's standard parameters are standard(theta) (1e-12); theta -> model -> theta is the
     identity (1e-9) near a real arm (away from pseudo-inertias within log_cholesky's floor of
     singular)."""
-    from tarek.identification.consistent import physical_checks
+    from tarek.inertia import physical_checks
 
     rng = np.random.default_rng(5)
     for robot in (ur5, panda):

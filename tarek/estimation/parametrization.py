@@ -36,6 +36,7 @@ import pinocchio as pin
 from ..base_parameters import BaseParameters, base_parameters, change_of_basis
 from ..closed_form import PlanarArm
 from ..errors import ModelError
+from ..inertia import log_cholesky
 from ..model import RobotModel, parameter_unit
 
 __all__ = ["LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
@@ -168,8 +169,6 @@ class LogCholeskyParametrization:
 
     @staticmethod
     def _of_standard(standard: np.ndarray, bodies: list[int]) -> np.ndarray:
-        from ..identification.consistent import log_cholesky
-
         per_body = np.asarray(standard, float).reshape(-1, 10)
         return np.concatenate([log_cholesky(per_body[j - 1]) for j in bodies])
 

@@ -16,7 +16,8 @@ trajectory, stack the base regressor over the samples and solve by least squares
 See ``docs/identification.md``.
 """
 
-from .consistent import ConsistentEstimate, consistent_estimate, physical_checks
+from ..inertia import physical_checks
+from .consistent import ConsistentEstimate, consistent_estimate
 from ..errors import DataError
 from .data import Recording, Samples, process, read_recording
 from .estimate import Estimate, identify, least_squares, predict, stacked_regressor

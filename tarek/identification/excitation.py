@@ -34,6 +34,7 @@ from scipy.optimize import minimize
 from ..base_parameters import BaseParameters
 from ..model import RobotModel
 from ..trajectories import Fourier, JointTrajectory
+from ..config import FourierSpec
 from ..errors import DataError
 from .estimate import stacked_regressor
 
@@ -128,11 +129,12 @@ class FourierExcitation:
         return JointTrajectory([Fourier(self.frequency, tuple(map(float, self.sin[j])), tuple(map(float, self.cos[j])),
                                         float(self.offset[j])) for j in range(self.n)])
 
-    def profile_specs(self) -> list[dict]:
+    def profile_specs(self) -> list[FourierSpec]:
         """The motion as ``trajectory:`` entries of an experiment config (degrees)."""
         deg = np.rad2deg
-        return [{"type": "fourier", "frequency_hz": float(self.frequency), "sin_deg": deg(self.sin[j]).tolist(),
-                 "cos_deg": deg(self.cos[j]).tolist(), "offset_deg": float(deg(self.offset[j]))} for j in range(self.n)]
+        return [FourierSpec(type="fourier", frequency_hz=float(self.frequency), sin_deg=deg(self.sin[j]).tolist(),
+                            cos_deg=deg(self.cos[j]).tolist(), offset_deg=[float(deg(self.offset[j]))])
+                for j in range(self.n)]
 
     def peaks(self, points: int = 4000) -> dict:
         """Extremes over one period: min/max q (rad), max |v| (rad/s), max |a| (rad/s^2)."""

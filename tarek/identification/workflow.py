@@ -27,9 +27,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydantic import ValidationError
 import yaml
 
-from ..config import validate as validate_experiment
+from ..config import ExperimentConfig, MeasurementSpec, PlantSpec
+from ..config import PayloadSpec as PayloadEvent
 from ..errors import ConfigError, ModelError
 from ..model import RobotModel
 from ..trajectories import Difficult, JointTrajectory
@@ -106,20 +108,18 @@ def simulate_recording(c: IdentificationConfig, file: Path, excitation: FourierE
     from ..experiment import build
 
     s = c.simulation
-    payload = [] if s.payload is None else [{"type": "payload", "start_s": 0.0, **s.payload.model_dump(mode="json")}]
-    data = {
-        "description": f"identification {label} run",
-        "robot": c.robot, "locked_joints": c.locked_joints, "gravity": c.gravity,
-        "duration": duration, "control_rate_hz": s.control_rate_hz, "plant_step_s": s.plant_step_s, "seed": seed,
-        "trajectory": excitation.profile_specs(),
-        "controller": s.controller.model_dump(mode="json", by_alias=True),
-        "controller_model": s.controller_model.model_dump(mode="json"),
-        "plant": {"friction": s.friction.model_dump(mode="json")},
-        "measurement": {"position_noise_deg": s.position_noise_deg},
-        "events": payload,
-    }
+    events = [] if s.payload is None else [PayloadEvent(type="payload", start_s=0.0, **dict(s.payload))]
     try:
-        experiment = build(validate_experiment(data, file), file)
+        config = ExperimentConfig(
+            description=f"identification {label} run", robot=c.robot, locked_joints=c.locked_joints, gravity=c.gravity,
+            duration=duration, control_rate_hz=s.control_rate_hz, plant_step_s=s.plant_step_s, seed=seed,
+            trajectory=excitation.profile_specs(), controller=s.controller, controller_model=s.controller_model,
+            plant=PlantSpec(friction=s.friction), measurement=MeasurementSpec(position_noise_deg=s.position_noise_deg),
+            events=events,
+        )
+        experiment = build(config, file)
+    except ValidationError as exc:
+        raise ConfigError(f"{file}: simulation: {exc}") from None
     except ConfigError as exc:
         raise ConfigError(str(exc).replace(f"{file}: ", f"{file}: simulation: ", 1)) from None
     n = experiment.plant_model.n
@@ -300,7 +300,7 @@ def report(run: IdentificationRun) -> dict:
             "limits": run.limits.as_dict(),
             "q_min_deg": deg(peaks["q_min"]).tolist(), "q_max_deg": deg(peaks["q_max"]).tolist(),
             "v_max_deg_s": deg(peaks["v_max"]).tolist(), "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
-            "trajectory": x.excitation.profile_specs(),
+            "trajectory": [spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
         }
     if run.consistent is not None:
         k = run.consistent
@@ -334,7 +334,8 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
     if run.excitation is not None:
         (out / "exciting_trajectory.yaml").write_text(
             "# the exciting trajectory as `trajectory:` of an experiment config (starts at rest)\n"
-            + yaml.safe_dump({"trajectory": run.excitation.excitation.profile_specs()}, sort_keys=False))
+            + yaml.safe_dump({"trajectory": [spec.model_dump(mode="json") for spec in run.excitation.excitation.profile_specs()]},
+                             sort_keys=False))
     if plots:
         from .plots import plot_excitation, plot_validation
 
