@@ -113,8 +113,10 @@ def main() -> None:
             tau = pipeline.step(k * dt, q, w)
             q, w = plant.advance(q, w, tau, k * substeps, substeps)
 
-    results = {"open loop": [best_of(args.repeat, restore_pipeline, open_in_process)],
-               "closed loop": [best_of(args.repeat, restore_pipeline, closed_in_process)]}
+    results = {
+        "open loop": [best_of(args.repeat, restore_pipeline, open_in_process)],
+        "closed loop": [best_of(args.repeat, restore_pipeline, closed_in_process)],
+    }
 
     with tempfile.TemporaryDirectory() as tmp:
         path = build_fmu(args.config, Path(tmp))
@@ -134,11 +136,11 @@ def main() -> None:
         for kind in ("methods", "buffered"):
             call = getattr(exchange, kind)
 
-            def open_loop():
+            def open_loop(call=call):
                 for k in timed:
                     call(k, recorded[k])
 
-            def closed_loop():
+            def closed_loop(call=call):
                 q, w = q0, v0
                 for k in timed:
                     tau = np.array(call(k, measurement(q, w))[:n])
@@ -148,7 +150,7 @@ def main() -> None:
             for setting, loop in (("open loop", open_loop), ("closed loop", closed_loop)):
                 spent = []
 
-                def timed_loop():
+                def timed_loop(loop=loop, spent=spent):
                     exchange.do_step_s = 0.0
                     loop()
                     spent.append(exchange.do_step_s)
@@ -160,14 +162,20 @@ def main() -> None:
         fmu.close()
 
     steps = len(timed)
-    labels = ["in process (Pipeline.step)", "FMU, fmpy methods (set + doStep + get)", "FMU, fmpy FMI functions on buffers (set + doStep + get)",
-              "  of which doStep"]
-    print(f"{args.config}, {steps} steps, best of {args.repeat}; FMU {size // 1024} KB, "
-          f"unzip + fmi2Instantiate {1e3 * instantiate:.1f} ms")
+    labels = [
+        "in process (Pipeline.step)",
+        "FMU, fmpy methods (set + doStep + get)",
+        "FMU, fmpy FMI functions on buffers (set + doStep + get)",
+        "  of which doStep",
+    ]
+    print(
+        f"{args.config}, {steps} steps, best of {args.repeat}; FMU {size // 1024} KB, "
+        f"unzip + fmi2Instantiate {1e3 * instantiate:.1f} ms"
+    )
     for setting, seconds in results.items():
         base = 1e6 * seconds[0] / steps
         print(f"{setting}:")
-        for i, (label, s) in enumerate(zip(labels, seconds)):
+        for i, (label, s) in enumerate(zip(labels, seconds, strict=True)):
             us = 1e6 * s / steps
             extra = f"   the FMU adds {us - base:5.1f}" if i in (1, 2) else ""
             print(f"  {label:<58} {us:6.1f} us/step{extra}")
@@ -180,11 +188,26 @@ def _c_master(path: Path, fmu: FMUInstance, inputs, outputs, dt: float, tmp: Pat
 
     master = tmp / "fmu_master"
     headers = Path(fmu.folder) / "sources"
-    subprocess.run(["cc", "-O2", f"-I{headers}", str(Path(__file__).with_name("fmu_master.c")), "-o", str(master), "-ldl"],
-                   check=True)
+    subprocess.run(
+        ["cc", "-O2", f"-I{headers}", str(Path(__file__).with_name("fmu_master.c")), "-o", str(master), "-ldl"],
+        check=True,
+    )
     binary = next((Path(fmu.folder) / "binaries").rglob("*.so"))
-    out = subprocess.run([str(master), str(binary), fmu.description.guid, repr(dt), str(len(inputs)), *map(str, inputs),
-                          str(len(outputs)), *map(str, outputs)], check=True, capture_output=True, text=True)
+    out = subprocess.run(
+        [
+            str(master),
+            str(binary),
+            fmu.description.guid,
+            repr(dt),
+            str(len(inputs)),
+            *map(str, inputs),
+            str(len(outputs)),
+            *map(str, outputs),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return float(out.stdout)
 
 

@@ -29,7 +29,7 @@ def main() -> None:
     parser.add_argument("sweep", nargs="?", default="sweep_ch7_mass_mc")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = parser.parse_args()
-    print(f"| workers | runs | wall s | runs/s | speed-up | run ms | sim ms | run overhead ms | sweep overhead ms |")
+    print("| workers | runs | wall s | runs/s | speed-up | run ms | sim ms | run overhead ms | sweep overhead ms |")
     print("|---|---|---|---|---|---|---|---|---|")
     first = None
     for workers in args.workers:
@@ -40,9 +40,11 @@ def main() -> None:
         first = first or rate
         run, sim = summary["mean_run_time_s"], summary["mean_simulation_time_s"]
         outside = workers * session["wall_time_s"] / session["runs"] - run
-        print(f"| {workers} | {session['runs']} | {session['wall_time_s']:.1f} | {rate:.1f} | "
-              f"{rate / first:.2f} | {1e3 * run:.1f} | {1e3 * sim:.1f} | {1e3 * (run - sim):.1f} | {1e3 * outside:.1f} |",
-              flush=True)
+        print(
+            f"| {workers} | {session['runs']} | {session['wall_time_s']:.1f} | {rate:.1f} | "
+            f"{rate / first:.2f} | {1e3 * run:.1f} | {1e3 * sim:.1f} | {1e3 * (run - sim):.1f} | {1e3 * outside:.1f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

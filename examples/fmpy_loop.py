@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import shutil
-import sys
 from pathlib import Path
 
 from fmpy import extract, read_model_description
@@ -26,8 +25,12 @@ from tarek.fmu import build_fmu
 def open_fmu(path: Path):
     description = read_model_description(str(path))
     folder = extract(str(path))
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
-                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName=path.stem)
+    slave = FMU2Slave(
+        guid=description.guid,
+        unzipDirectory=folder,
+        modelIdentifier=description.coSimulation.modelIdentifier,
+        instanceName=path.stem,
+    )
     slave.instantiate()
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
@@ -63,7 +66,10 @@ def main() -> None:
         plant.setReal([q_refs[x] for x in names("tau")], tau)
         plant.doStep(currentCommunicationPoint=t, communicationStepSize=period)
     q = plant.getReal([q_refs[x] for x in names("q")])
-    print(f"{args.config}: {steps} steps of {period:g} s; final q = {[round(x, 6) for x in q]} rad, tau = {[round(x, 4) for x in tau]} N m")
+    print(
+        f"{args.config}: {steps} steps of {period:g} s; final q = {[round(x, 6) for x in q]} rad, tau = "
+        f"{[round(x, 4) for x in tau]} N m"
+    )
     for slave, folder in ((pipeline, p_dir), (plant, q_dir)):
         slave.terminate()
         slave.freeInstance()

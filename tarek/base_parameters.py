@@ -16,10 +16,11 @@ out the grouping (e.g. ``Izz_1 + 0.140625 m_2``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
+
 from .errors import ModelError
 from .model import RobotModel
 
@@ -95,8 +96,8 @@ def change_of_basis(
     Raises :class:`ModelError` when ``Y_p`` does not span the same dynamics.
     """
     q, v, a = robot.random_states(samples, seed)
-    Yb = np.vstack([base.regressor(robot, *s) for s in zip(q, v, a)])
-    Yp = np.vstack([np.asarray(other_regressor(*s), dtype=float) for s in zip(q, v, a)])
+    Yb = np.vstack([base.regressor(robot, *s) for s in zip(q, v, a, strict=True)])
+    Yp = np.vstack([np.asarray(other_regressor(*s), dtype=float) for s in zip(q, v, a, strict=True)])
     if Yp.shape[1] != base.count:
         raise ModelError(f"the other parametrization has {Yp.shape[1]} parameters, the base set {base.count}")
     T, *_ = np.linalg.lstsq(Yp, Yb, rcond=None)
@@ -138,12 +139,12 @@ def _independent_columns(W: np.ndarray, order: list[int], rtol: float) -> np.nda
 
 def _stacked_regressor(robot: RobotModel, samples: int, seed: int) -> np.ndarray:
     q, v, a = robot.random_states(samples, seed)
-    return np.vstack([robot.regressor(*s) for s in zip(q, v, a)])
+    return np.vstack([robot.regressor(*s) for s in zip(q, v, a, strict=True)])
 
 
 def _expression(row: np.ndarray, names: list[str]) -> str:
     terms = []
-    for coefficient, name in zip(row, names):
+    for coefficient, name in zip(row, names, strict=True):
         if coefficient == 0:
             continue
         text = f"{coefficient:.6g}"

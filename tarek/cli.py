@@ -22,7 +22,7 @@ def _info(args: argparse.Namespace) -> None:
     values = base.from_standard(robot.standard_parameters())
     print(f"base inertial parameters ({base.count} of {10 * robot.n} standard):")
     width = max(len(name) for name in base.names)
-    for name, value, expression in zip(base.names, values, base.expressions):
+    for name, value, expression in zip(base.names, values, base.expressions, strict=True):
         print(f"  {name:<{width}} = {value: .6g}    ({expression})")
 
 
@@ -57,8 +57,9 @@ def _run(args: argparse.Namespace) -> int:
 def _written(out: Path, experiment, no_plots: bool) -> str:
     from .results import TIMESERIES
 
-    return (f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml"
-            + ("" if no_plots else " and plots"))
+    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml" + (
+        "" if no_plots else " and plots"
+    )
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -76,7 +77,9 @@ def _export_fmu(args: argparse.Namespace) -> int:
         if target.suffix == ".fmu":
             output_folder(target.parent, "-o")
             if target.is_dir():
-                raise ConfigError(f"-o {target}: is a folder; give a folder to write into or a file name ending in .fmu")
+                raise ConfigError(
+                    f"-o {target}: is a folder; give a folder to write into or a file name ending in .fmu"
+                )
         else:
             output_folder(target, "-o")
     path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set, fmi_version=args.fmi_version)
@@ -108,8 +111,9 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ConfigError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
-    summary, out = sweep(args.sweep, args.out, args.scheduler, args.workers, plots=not args.no_plots,
-                         progress=not args.quiet)
+    summary, out = sweep(
+        args.sweep, args.out, args.scheduler, args.workers, plots=not args.no_plots, progress=not args.quiet
+    )
     print(format_report(summary, out) + ("" if args.no_plots else " and plots/"))
     return 0 if summary["complete"] else 130
 
@@ -130,29 +134,47 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="simulate an experiment config and write summary.json, CSV and plots")
     run.add_argument("config", nargs="?", help=f"config file or shipped config name (default: {DEFAULT_EXPERIMENT})")
     run.add_argument("--out", help="output folder (default: results/<config name>)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a config key, e.g. --set controller.kp=150 --set duration=1.0 (repeatable)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set controller.kp=150 --set duration=1.0 (repeatable)",
+    )
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_run)
-    fmu = commands.add_parser("export-fmu", help="build a native FMI 2.0 or 3.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)")
+    fmu = commands.add_parser(
+        "export-fmu",
+        help="build a native FMI 2.0 or 3.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)",
+    )
     fmu.add_argument("config", help="config file or shipped config name")
     fmu.add_argument("-o", "--output", help="output folder or .fmu path (default: fmu/)")
-    fmu.add_argument("--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead")
-    fmu.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    fmu.add_argument(
+        "--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead"
+    )
+    fmu.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
     fmu.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, help="FMI 2.0 (default) or FMI 3.0")
     fmu.set_defaults(func=_export_fmu)
     cosim = commands.add_parser("cosim", help="export pipeline and plant FMUs and co-simulate them with fmpy")
     cosim.add_argument("config", help="config file or shipped config name")
     cosim.add_argument("--out", help="output folder (default: results/<config name>_cosim)")
-    cosim.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    cosim.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
     cosim.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     cosim.add_argument("--quiet", action="store_true", help="no progress bar")
     cosim.set_defaults(func=_cosim)
-    rep = commands.add_parser("reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs")
+    rep = commands.add_parser(
+        "reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs"
+    )
     rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
     rep.set_defaults(func=_reproduce)
-    sw = commands.add_parser("sweep", help="run a parameter sweep or Monte Carlo study on Dask: runs.parquet, sweep.json, plots")
+    sw = commands.add_parser(
+        "sweep", help="run a parameter sweep or Monte Carlo study on Dask: runs.parquet, sweep.json, plots"
+    )
     sw.add_argument("sweep", help="sweep file or shipped sweep name (e.g. configs/sweep_ch7_payload.yaml)")
     sw.add_argument("--out", help="output folder (default: results/<sweep name>); an existing one is resumed")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:port)")
@@ -160,12 +182,24 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)
-    ident = commands.add_parser("identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data")
-    ident.add_argument("config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)")
-    ident.add_argument("--data", help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate")
+    ident = commands.add_parser(
+        "identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data"
+    )
+    ident.add_argument(
+        "config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)"
+    )
+    ident.add_argument(
+        "--data",
+        help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate",
+    )
     ident.add_argument("--out", help="output folder (default: results/<config name>)")
-    ident.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)")
+    ident.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)",
+    )
     ident.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     ident.set_defaults(func=_identify)
     return parser

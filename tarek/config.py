@@ -1,7 +1,8 @@
 """Experiment configuration: a strict, typed schema for the YAML files in ``configs/``.
 
 Loading (:func:`load_config`) reads a YAML file, merges it onto the file it
-``extends:`` (a path relative to the file, or a shipped config's name; recursively; mappings merge key by key unless their ``type`` differs,
+``extends:`` (a path relative to the file, or a shipped config's name; recursively; mappings merge key by key
+unless their ``type`` differs,
 everything else is replaced),
 applies command-line overrides (``--set controller.kp=150``; the value is parsed as
 YAML), and validates the result. Unknown keys, wrong types, missing required keys
@@ -19,17 +20,28 @@ from __future__ import annotations
 
 import typing
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import ConfigError
 
-__all__ = ["ExperimentConfig", "RobotFields", "load_config", "read_config_data", "validate", "apply_override", "set_key",
-           "format_override", "shipped_names", "CONFIG_DIR"]
+__all__ = [
+    "ExperimentConfig",
+    "RobotFields",
+    "load_config",
+    "read_config_data",
+    "validate",
+    "apply_override",
+    "set_key",
+    "format_override",
+    "shipped_names",
+    "CONFIG_DIR",
+]
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
 
 def _as_list(value):
     return value if isinstance(value, (list, tuple)) or value is None else [value]
@@ -94,7 +106,7 @@ class ConstantSpec(_ProfileBase):
 
 
 ProfileSpec = Annotated[
-    Union[DifficultSpec, SimpleSpec, QuinticSpec, FourierSpec, ConstantSpec], Field(discriminator="type")
+    DifficultSpec | SimpleSpec | QuinticSpec | FourierSpec | ConstantSpec, Field(discriminator="type")
 ]
 
 
@@ -132,7 +144,9 @@ class BoundsSpec(Strict):
     mass_error_fraction: float = _field(0.0, "", "largest relative mass error of every link", ge=0, lt=1)
     payload_kg: dict[str, float] = _field({}, "kg", "payload allowance per link (added to the upper mass bound)")
     torque_bound_nm: PerJoint = _field(0.0, "N m", "bound on unmodelled torques (friction, disturbances)")
-    velocity_margin: float = _field(0.1, "", "speeds and accelerations of the trajectory are grown by this fraction", ge=0)
+    velocity_margin: float = _field(
+        0.1, "", "speeds and accelerations of the trajectory are grown by this fraction", ge=0
+    )
 
     @model_validator(mode="after")
     def _nonnegative(self):
@@ -147,8 +161,12 @@ class BoundsSpec(Strict):
 class _SlidingSpec(Strict):
     model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True)
 
-    lam: PerJoint = Field(..., alias="lambda", description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
-                          json_schema_extra={"unit": "1/s"})
+    lam: PerJoint = Field(
+        ...,
+        alias="lambda",
+        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
+        json_schema_extra={"unit": "1/s"},
+    )
     n: PerJoint = _field(..., "rad/s", "boundary layer half-width of s (Table 7.3)")
     bounds: BoundsSpec = _field(BoundsSpec(), "", "the uncertainty the gains are computed for")
     torque_limit_nm: PerJoint | None = _field(None, "N m", "symmetric torque saturation; null: none")
@@ -174,16 +192,24 @@ class SMFCSpec(_SlidingSpec):
     unless given."""
 
     type: Literal["smfc"]
-    K_Fz_max: PerJoint | None = _field(None, "rad/s^2", "given maximum fuzzy gains (with G); null: computed from the bounds")
+    K_Fz_max: PerJoint | None = _field(
+        None, "rad/s^2", "given maximum fuzzy gains (with G); null: computed from the bounds"
+    )
     G: PerJoint | None = _field(None, "", "given gain factors G_i of eq. (6.47) (with K_Fz_max)")
     eta: PerJoint = _field(1.0, "rad/s^2", "reaching margin eta of the sliding condition")
     phi: PerJoint | None = _field(None, "rad/s", "boundary layer of eq. (6.31); null: n/3 (one term spacing)")
-    switching: Literal["fuzzy", "sat"] = _field("fuzzy", "", "fuzzy rule table, or sat(s/n) (the SMC with boundary layer of eq. 6.16)")
+    switching: Literal["fuzzy", "sat"] = _field(
+        "fuzzy", "", "fuzzy rule table, or sat(s/n) (the SMC with boundary layer of eq. 6.16)"
+    )
     terms: int = _field(7, "", "terms per phase-plane variable and of the output (odd)", ge=3)
     implication: Literal["min", "prod"] = _field("min", "", "Mamdani (min) or Larsen (product)")
-    defuzzifier: Literal["centroid", "mom", "som"] = _field("centroid", "", "centre of area, mean of maxima, max criterion")
+    defuzzifier: Literal["centroid", "mom", "som"] = _field(
+        "centroid", "", "centre of area, mean of maxima, max criterion"
+    )
     table_resolution: int = _field(121, "", "grid points per axis of the compiled rule table", ge=2)
-    rule3_gain: float = _field(0.0, "", "rule 3 of section 6.3: extra output terms per unit distance from the perpendicular line", ge=0)
+    rule3_gain: float = _field(
+        0.0, "", "rule 3 of section 6.3: extra output terms per unit distance from the perpendicular line", ge=0
+    )
 
     @model_validator(mode="after")
     def _odd_terms(self):
@@ -194,7 +220,7 @@ class SMFCSpec(_SlidingSpec):
         return self
 
 
-ControllerSpec = Annotated[Union[PIDSpec, SMCSpec, SMFCSpec], Field(discriminator="type")]
+ControllerSpec = Annotated[PIDSpec | SMCSpec | SMFCSpec, Field(discriminator="type")]
 
 
 # ---------------------------------------------------------------- estimator
@@ -204,12 +230,20 @@ class EKFSpec(Strict):
 
     type: Literal["ekf"]
     parameters: Literal["base", "planar", "link", "consistent"] = _field(
-        "base", "", "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
-        "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)"
+        "base",
+        "",
+        "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
+        "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)",
     )
-    link: str | None = _field(None, "", "the link (name or 1-based index) for parameters: link, or for consistent "
-                              "to estimate only that link's log-Cholesky parameters (null: every link's)")
-    initial_estimate: list[float] | None = _field(None, "", "theta_0 in the parametrization's units; null: the controller model's")
+    link: str | None = _field(
+        None,
+        "",
+        "the link (name or 1-based index) for parameters: link, or for consistent "
+        "to estimate only that link's log-Cholesky parameters (null: every link's)",
+    )
+    initial_estimate: list[float] | None = _field(
+        None, "", "theta_0 in the parametrization's units; null: the controller model's"
+    )
     R: PerJoint = _field(1e-4, "rad^2", "measurement noise variance (section 9.3.2)")
     Q1: PerJoint = _field(0.01, "N^2 m^2 s", "torque noise spectral density (model confidence)")
     Q2: PerJoint = _field(0.0025, "theta^2/s", "parameter random-walk spectral density")
@@ -277,7 +311,9 @@ class PayloadSpec(Strict):
     mass_kg: float = _field(..., "kg", "mass added (negative removes)")
     start_s: float = _field(..., "s", "when it is picked up", ge=0)
     end_s: float | None = _field(None, "s", "when it is put down; null: never")
-    position_m: list[float] | None = _field(None, "m", "position in the link's joint frame; null: the link's centre of mass")
+    position_m: list[float] | None = _field(
+        None, "m", "position in the link's joint frame; null: the link's centre of mass"
+    )
 
 
 class DisturbanceSpec(Strict):
@@ -289,7 +325,7 @@ class DisturbanceSpec(Strict):
     end_s: float | None = _field(None, "s", "when it ends; null: never")
 
 
-EventSpec = Annotated[Union[PayloadSpec, DisturbanceSpec], Field(discriminator="type")]
+EventSpec = Annotated[PayloadSpec | DisturbanceSpec, Field(discriminator="type")]
 
 
 class DivergenceSpec(Strict):
@@ -301,17 +337,27 @@ class DivergenceSpec(Strict):
 class OutputSpec(Strict):
     """What a run writes besides summary.json (whose metrics always use every control sample)."""
 
-    record_rate_hz: float | None = _field(None, "Hz", "rate of the rows of the time series (every k-th control sample, "
-                                          "k = control_rate_hz / record_rate_hz rounded); null: every sample", gt=0)
-    format: Literal["csv", "parquet"] = _field("csv", "", "timeseries.csv (text) or timeseries.parquet (binary, "
-                                                "smaller and faster to write and read)")
+    record_rate_hz: float | None = _field(
+        None,
+        "Hz",
+        "rate of the rows of the time series (every k-th control sample, "
+        "k = control_rate_hz / record_rate_hz rounded); null: every sample",
+        gt=0,
+    )
+    format: Literal["csv", "parquet"] = _field(
+        "csv", "", "timeseries.csv (text) or timeseries.parquet (binary, smaller and faster to write and read)"
+    )
 
 
 class RobotFields(Strict):
     """The arm a config is about (shared by experiments and identifications)."""
 
     description: str = _field("", "", "what the config is for")
-    robot: str = _field(..., "", "URDF path (relative to the working directory, the config or the repository) or example-robot-data name")
+    robot: str = _field(
+        ...,
+        "",
+        "URDF path (relative to the working directory, the config or the repository) or example-robot-data name",
+    )
     locked_joints: list[str] = _field([], "", "joints frozen at the neutral configuration (e.g. the Panda's fingers)")
     gravity: list[float] | None = _field(None, "m/s^2", "gravity vector in the base frame; null: (0, 0, -9.81)")
 
@@ -327,7 +373,7 @@ class ExperimentConfig(RobotFields):
         ..., "", "one profile for every joint, or a list of one profile per joint (a single mapping is a list of one)"
     )
     controller: ControllerSpec = _field(..., "", "the control law")
-    estimator: Annotated[Union[EKFSpec], Field(discriminator="type")] | None = _field(
+    estimator: Annotated[EKFSpec, Field(discriminator="type")] | None = _field(
         None, "", "state and parameter estimator; null: the controller sees the measured q and v"
     )
     controller_model: ControllerModelSpec = _field(ControllerModelSpec(), "", "the controller's estimated model")
@@ -337,8 +383,10 @@ class ExperimentConfig(RobotFields):
     divergence: DivergenceSpec = _field(DivergenceSpec(), "", "when to stop a run as diverged")
     output: OutputSpec = _field(OutputSpec(), "", "the time series a run writes")
     backend: Literal["compiled", "vm"] = _field(
-        "compiled", "", "compiled: the closed loop as generated C (needs a C compiler); vm: the same "
-        "functions in CasADi's virtual machine, much slower"
+        "compiled",
+        "",
+        "compiled: the closed loop as generated C (needs a C compiler); vm: the same "
+        "functions in CasADi's virtual machine, much slower",
     )
 
     @model_validator(mode="before")
@@ -352,8 +400,10 @@ class ExperimentConfig(RobotFields):
     def _record_rate_at_most_the_control_rate(self):
         rate = self.output.record_rate_hz
         if rate is not None and rate > self.control_rate_hz * (1 + 1e-9):
-            raise ValueError(f"output.record_rate_hz = {rate:g} is above control_rate_hz = {self.control_rate_hz:g}: "
-                             "rows are control samples")
+            raise ValueError(
+                f"output.record_rate_hz = {rate:g} is above control_rate_hz = {self.control_rate_hz:g}: "
+                "rows are control samples"
+            )
         return self
 
     @model_validator(mode="after")
@@ -368,8 +418,9 @@ class ExperimentConfig(RobotFields):
 
 
 # ---------------------------------------------------------------- loading
-def load_config(path: str | Path, overrides: list[str] = (), schema: type[BaseModel] | None = None,
-                shipped: str = "*.yaml") -> tuple[Any, Path]:
+def load_config(
+    path: str | Path, overrides: list[str] = (), schema: type[BaseModel] | None = None, shipped: str = "*.yaml"
+) -> tuple[Any, Path]:
     """Load, merge ``extends:``, apply ``KEY=VALUE`` overrides and validate against ``schema``
     (default :class:`ExperimentConfig`).
 
@@ -497,8 +548,10 @@ def _extended(file: Path, parent: str) -> Path:
     for candidate in (file.parent / parent, CONFIG_DIR / parent, CONFIG_DIR / f"{parent}.yaml"):
         if candidate.is_file():
             return candidate.resolve()
-    raise ConfigError(f"{file}: extends: file not found: {parent} (a path relative to this file, or a shipped "
-                      f"config: {', '.join(shipped_names())})")
+    raise ConfigError(
+        f"{file}: extends: file not found: {parent} (a path relative to this file, or a shipped "
+        f"config: {', '.join(shipped_names())})"
+    )
 
 
 def _merge(base: dict, update: dict) -> dict:

@@ -59,7 +59,9 @@ def _table(model: type[BaseModel], prefix: str, sections: list) -> list[str]:
         if nested:
             tagged = [m for m in nested if "type" in m.model_fields]
             if tagged:
-                kind = "one of: " + ", ".join(f"`{typing.get_args(m.model_fields['type'].annotation)[0]}`" for m in tagged)
+                kind = "one of: " + ", ".join(
+                    f"`{typing.get_args(m.model_fields['type'].annotation)[0]}`" for m in tagged
+                )
             else:
                 kind = "mapping"
             for m in nested:
@@ -91,7 +93,8 @@ def markdown() -> str:
         "Generated from the schema in `tarek/config.py` by `python -m tarek.config_docs`; do not edit by hand.",
         "",
         "An experiment is one YAML file. `extends: other.yaml` (relative to the file) merges the file onto",
-        "another: mappings merge key by key (unless their `type` differs), everything else is replaced. `tarek run --set KEY=VALUE`",
+        "another: mappings merge key by key (unless their `type` differs), everything else is replaced. `tarek "
+        "run --set KEY=VALUE`",
         "overrides any key after that (`--set controller.kp=150`, `--set events.0.mass_kg=1.0`). Unknown",
         "keys, wrong types, missing required keys and impossible values are errors naming the file and key.",
         "A per-joint value is a number (every joint) or a list with one number per joint.",

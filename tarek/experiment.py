@@ -69,8 +69,16 @@ class Experiment:
     def initial_state(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(q0, v0) in rad and rad/s from the config; ``None``: on the trajectory at rest."""
         c, n = self.config, self.plant_model.n
-        q0 = None if c.plant.initial_q_deg is None else np.deg2rad(_per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", self.file, broadcast=False))
-        v0 = None if c.plant.initial_v_deg_s is None else np.deg2rad(_per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", self.file, broadcast=False))
+        q0 = (
+            None
+            if c.plant.initial_q_deg is None
+            else np.deg2rad(_per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", self.file, broadcast=False))
+        )
+        v0 = (
+            None
+            if c.plant.initial_v_deg_s is None
+            else np.deg2rad(_per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", self.file, broadcast=False))
+        )
         return q0, v0
 
     def run(self, progress: bool = False, plant=None, pipeline=None) -> SimulationResult:
@@ -84,8 +92,12 @@ class Experiment:
             c.duration,
             q0=q0,
             v0=v0,
-            position_noise=np.deg2rad(_per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", self.file)),
-            velocity_noise=np.deg2rad(_per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", self.file)),
+            position_noise=np.deg2rad(
+                _per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", self.file)
+            ),
+            velocity_noise=np.deg2rad(
+                _per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", self.file)
+            ),
             seed=c.seed,
             max_position_error=np.deg2rad(c.divergence.max_position_error_deg),
             progress=progress,
@@ -98,8 +110,12 @@ def load_experiment(path: str | Path, overrides: list[str] = ()) -> Experiment:
     return build(config, file)
 
 
-def build(config: ExperimentConfig, file: Path, robot: RobotModel | None = None,
-          pipeline: tuple[Pipeline, RobotModel] | None = None) -> Experiment:
+def build(
+    config: ExperimentConfig,
+    file: Path,
+    robot: RobotModel | None = None,
+    pipeline: tuple[Pipeline, RobotModel] | None = None,
+) -> Experiment:
     """The experiment of ``config`` (read from ``file``; relative paths are relative to it).
 
     ``robot`` is the URDF's model when the caller has it already (else it is loaded), and
@@ -119,7 +135,9 @@ def build(config: ExperimentConfig, file: Path, robot: RobotModel | None = None,
 def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
     """The robot as its URDF (or example-robot-data name) describes it, with locked joints and gravity."""
     try:
-        return RobotModel.load(config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=file.parent)
+        return RobotModel.load(
+            config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=file.parent
+        )
     except ModelError as exc:
         raise ConfigError(f"{file}: robot: {exc}") from None
 
@@ -147,8 +165,13 @@ def build_pipeline(config: ExperimentConfig, file: Path, robot: RobotModel) -> t
         controller_model = estimator.model  # the filter's model, at theta_0: the controller's gains are designed on it
     controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
     limit = c.controller.torque_limit_nm
-    pipeline = Pipeline(controller, trajectory, None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file),
-                        estimator, c.backend)
+    pipeline = Pipeline(
+        controller,
+        trajectory,
+        None if limit is None else _per_joint(limit, n, "controller.torque_limit_nm", file),
+        estimator,
+        c.backend,
+    )
     return pipeline, controller_model
 
 
@@ -167,11 +190,19 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
     theta0 = param.theta0 if spec.initial_estimate is None else per_param(spec.initial_estimate, "initial_estimate")
     try:
         return ExtendedKalmanFilter(
-            reference, param, theta0, dt,
-            Q1=_per_joint(spec.Q1, n, f"{key}.Q1", file), Q2=per_param(spec.Q2, "Q2"), R=_per_joint(spec.R, n, f"{key}.R", file),
-            P0_q=_per_joint(spec.P0_q, n, f"{key}.P0_q", file), P0_v=_per_joint(spec.P0_v, n, f"{key}.P0_v", file),
-            P0_theta=per_param(spec.P0_theta, "P0_theta"), theta_min=per_param(spec.theta_min, "theta_min"),
-            theta_max=per_param(spec.theta_max, "theta_max"), alpha=spec.alpha,
+            reference,
+            param,
+            theta0,
+            dt,
+            Q1=_per_joint(spec.Q1, n, f"{key}.Q1", file),
+            Q2=per_param(spec.Q2, "Q2"),
+            R=_per_joint(spec.R, n, f"{key}.R", file),
+            P0_q=_per_joint(spec.P0_q, n, f"{key}.P0_q", file),
+            P0_v=_per_joint(spec.P0_v, n, f"{key}.P0_v", file),
+            P0_theta=per_param(spec.P0_theta, "P0_theta"),
+            theta_min=per_param(spec.theta_min, "theta_min"),
+            theta_max=per_param(spec.theta_max, "theta_max"),
+            alpha=spec.alpha,
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: {key}: {exc}") from None
@@ -216,16 +247,23 @@ def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
         offsets = np.deg2rad(_per_joint(specs[0].offset_deg, n, "trajectory.offset_deg", file))
         return tr.JointTrajectory([_profile(specs[0])] * n, offsets)
     if len(specs) != n:
-        raise ConfigError(f"{file}: trajectory: {len(specs)} profiles given, the robot has {n} joints; allowed: one profile for all joints or a list of {n}")
+        raise ConfigError(
+            f"{file}: trajectory: {len(specs)} profiles given, the robot has {n} joints; allowed: one profile "
+            f"for all joints or a list of {n}"
+        )
     offsets = []
     for i, spec in enumerate(specs):
         if len(spec.offset_deg) != 1:
-            raise ConfigError(f"{file}: trajectory.{i}.offset_deg: a per-joint profile takes one offset, got {len(spec.offset_deg)}")
+            raise ConfigError(
+                f"{file}: trajectory.{i}.offset_deg: a per-joint profile takes one offset, got {len(spec.offset_deg)}"
+            )
         offsets.append(np.deg2rad(spec.offset_deg[0]))
     return tr.JointTrajectory([_profile(s) for s in specs], offsets)
 
 
-def _controller(spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float):
+def _controller(
+    spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float
+):
     def per_joint(key: str, values) -> np.ndarray:
         return _per_joint(values, n, f"controller.{key}", file)
 

@@ -30,24 +30,34 @@ error derivative) table.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from .errors import FuzzyError
 
 __all__ = [
-    "DEFAULT_TERMS", "triangular", "trapezoidal", "gaussian", "Triangular", "Trapezoidal",
-    "Gaussian", "LinguisticVariable", "Rule", "rules_from_table", "diagonal_table",
-    "defuzzify", "FuzzySystem", "LookupTable",
+    "DEFAULT_TERMS",
+    "triangular",
+    "trapezoidal",
+    "gaussian",
+    "Triangular",
+    "Trapezoidal",
+    "Gaussian",
+    "LinguisticVariable",
+    "Rule",
+    "rules_from_table",
+    "diagonal_table",
+    "defuzzify",
+    "FuzzySystem",
+    "LookupTable",
 ]
 
 DEFAULT_TERMS = ("NB", "NM", "NS", "ZO", "PS", "PM", "PB")
 _IMPLICATIONS = {"min": "min", "mamdani": "min", "prod": "prod", "product": "prod", "larsen": "prod"}
-_DEFUZZIFIERS = {"centroid": "centroid", "coa": "centroid", "mom": "mom", "som": "som",
-                 "max": "som", "lom": "lom"}
+_DEFUZZIFIERS = {"centroid": "centroid", "coa": "centroid", "mom": "mom", "som": "som", "max": "som", "lom": "lom"}
 
 
 # ----------------------------------------------------------------------------- fuzzy sets
@@ -86,7 +96,7 @@ def triangular(x, a, b, c):
 def gaussian(x, mean, sigma):
     """``exp(-(x - mean)**2 / (2 sigma**2))`` (as ``skfuzzy.gaussmf``); same shape as ``x``."""
     x = np.asarray(x, dtype=float)
-    return np.exp(-((x - mean) ** 2.0) / (2.0 * sigma ** 2.0))
+    return np.exp(-((x - mean) ** 2.0) / (2.0 * sigma**2.0))
 
 
 def _scalarize(y):
@@ -104,8 +114,7 @@ class Trapezoidal:
 
     def __post_init__(self):
         p = (self.a, self.b, self.c, self.d)
-        if any(np.isnan(p)) or not self.a <= self.b <= self.c <= self.d or self.b == np.inf \
-                or self.c == -np.inf:
+        if any(np.isnan(p)) or not self.a <= self.b <= self.c <= self.d or self.b == np.inf or self.c == -np.inf:
             raise FuzzyError(f"trapezoid needs a <= b <= c <= d with a finite core end, got {p}")
 
     def __call__(self, x):
@@ -183,8 +192,9 @@ class LinguisticVariable:
 
     def __post_init__(self):
         if not (np.isfinite(self.lo) and np.isfinite(self.hi) and self.lo < self.hi):
-            raise FuzzyError(f"variable {self.name!r}: universe [{self.lo}, {self.hi}] is empty "
-                              "or not finite; need finite lo < hi")
+            raise FuzzyError(
+                f"variable {self.name!r}: universe [{self.lo}, {self.hi}] is empty or not finite; need finite lo < hi"
+            )
         if not self.terms:
             raise FuzzyError(f"variable {self.name!r} has no terms; give at least one")
         for k, mf in self.terms.items():
@@ -193,8 +203,7 @@ class LinguisticVariable:
         object.__setattr__(self, "terms", MappingProxyType(dict(self.terms)))
 
     @classmethod
-    def evenly_spaced(cls, name: str, lo: float, hi: float,
-                      terms: Sequence[str] = DEFAULT_TERMS) -> "LinguisticVariable":
+    def evenly_spaced(cls, name: str, lo: float, hi: float, terms: Sequence[str] = DEFAULT_TERMS) -> LinguisticVariable:
         """Triangles with peaks ``linspace(lo, hi, n)``, neighbours crossing at 0.5.
 
         The first term is a left shoulder (1 for x <= lo), the last a right shoulder.
@@ -203,12 +212,13 @@ class LinguisticVariable:
         if len(terms) < 2 or len(set(terms)) != len(terms):
             raise FuzzyError(f"variable {name!r}: need at least 2 distinct term names, got {terms}")
         if not (np.isfinite([lo, hi]).all() and lo < hi):
-            raise FuzzyError(f"variable {name!r}: universe [{lo}, {hi}] is empty or not finite; "
-                              "need finite lo < hi")
+            raise FuzzyError(f"variable {name!r}: universe [{lo}, {hi}] is empty or not finite; need finite lo < hi")
         p = [float(v) for v in np.linspace(lo, hi, len(terms))]
-        sets = {terms[0]: Trapezoidal(-np.inf, -np.inf, p[0], p[1]),
-                **{terms[k]: Triangular(p[k - 1], p[k], p[k + 1]) for k in range(1, len(p) - 1)},
-                terms[-1]: Trapezoidal(p[-2], p[-1], np.inf, np.inf)}
+        sets = {
+            terms[0]: Trapezoidal(-np.inf, -np.inf, p[0], p[1]),
+            **{terms[k]: Triangular(p[k - 1], p[k], p[k + 1]) for k in range(1, len(p) - 1)},
+            terms[-1]: Trapezoidal(p[-2], p[-1], np.inf, np.inf),
+        }
         return cls(name, float(lo), float(hi), sets)
 
     @property
@@ -220,8 +230,9 @@ class LinguisticVariable:
         try:
             return self.term_names.index(term)
         except ValueError:
-            raise FuzzyError(f"unknown term {term!r} for variable {self.name!r}; "
-                              f"allowed: {', '.join(self.term_names)}") from None
+            raise FuzzyError(
+                f"unknown term {term!r} for variable {self.name!r}; allowed: {', '.join(self.term_names)}"
+            ) from None
 
     def fuzzify(self, x) -> np.ndarray:
         """Memberships of ``clip(x, lo, hi)`` in every term: shape ``x.shape + (n_terms,)``."""
@@ -256,15 +267,19 @@ def rules_from_table(table, inputs: Sequence[LinguisticVariable]) -> list[Rule]:
     except ValueError:  # ragged nesting
         arr = np.empty(0, dtype=object)
     if arr.shape != shape:
-        raise FuzzyError(f"rule table must have shape {shape} (rows: terms of {inputs[0].name!r}"
-                          f"{', columns: terms of ' + repr(inputs[1].name) if len(inputs) > 1 else ''}"
-                          f"), got shape {arr.shape if arr.size else 'ragged/empty'}")
-    return [Rule(tuple(v.term_names[i] for v, i in zip(inputs, idx)), arr[idx])
-            for idx in np.ndindex(shape) if arr[idx] is not None]
+        raise FuzzyError(
+            f"rule table must have shape {shape} (rows: terms of {inputs[0].name!r}"
+            f"{', columns: terms of ' + repr(inputs[1].name) if len(inputs) > 1 else ''}"
+            f"), got shape {arr.shape if arr.size else 'ragged/empty'}"
+        )
+    return [
+        Rule(tuple(v.term_names[i] for v, i in zip(inputs, idx, strict=True)), arr[idx])
+        for idx in np.ndindex(shape)
+        if arr[idx] is not None
+    ]
 
 
-def diagonal_table(n: int | None = None, output_terms: Sequence[str] = DEFAULT_TERMS,
-                   sign: int = 1) -> list[list[str]]:
+def diagonal_table(n: int | None = None, output_terms: Sequence[str] = DEFAULT_TERMS, sign: int = 1) -> list[list[str]]:
     """Palm's diagonal-form table: ``n x n`` list of lists of output term names.
 
     With ``M = len(output_terms)`` (odd) and ``mid = (M - 1) // 2`` (the zero term),
@@ -277,11 +292,12 @@ def diagonal_table(n: int | None = None, output_terms: Sequence[str] = DEFAULT_T
     m = len(output_terms)
     n = m if n is None else n
     if m % 2 == 0 or n < 1 or sign not in (1, -1):
-        raise FuzzyError(f"diagonal_table needs an odd number of output terms (got {m}), "
-                          f"n >= 1 (got {n}) and sign +1 or -1 (got {sign})")
+        raise FuzzyError(
+            f"diagonal_table needs an odd number of output terms (got {m}), "
+            f"n >= 1 (got {n}) and sign +1 or -1 (got {sign})"
+        )
     mid = (m - 1) // 2
-    return [[output_terms[min(max(mid + sign * (i + j - (n - 1)), 0), m - 1)]
-             for j in range(n)] for i in range(n)]
+    return [[output_terms[min(max(mid + sign * (i + j - (n - 1)), 0), m - 1)] for j in range(n)] for i in range(n)]
 
 
 # --------------------------------------------------------------------- defuzzification
@@ -325,9 +341,17 @@ class FuzzySystem:
     5.2.2) or "prod" (the product Cartesian product of 5.2.2(4)).
     """
 
-    def __init__(self, inputs, output: LinguisticVariable, rules, implication: str = "min",
-                 defuzzifier: str = "centroid", resolution: int = 1201, default: float | None = None,
-                 conjunction: str = "min"):
+    def __init__(
+        self,
+        inputs,
+        output: LinguisticVariable,
+        rules,
+        implication: str = "min",
+        defuzzifier: str = "centroid",
+        resolution: int = 1201,
+        default: float | None = None,
+        conjunction: str = "min",
+    ):
         self.inputs = (inputs,) if isinstance(inputs, LinguisticVariable) else tuple(inputs)
         if not self.inputs or not all(isinstance(v, LinguisticVariable) for v in self.inputs + (output,)):
             raise FuzzyError("inputs and output must be LinguisticVariable (at least one input)")
@@ -349,30 +373,42 @@ class FuzzySystem:
         if not self.rules:
             raise FuzzyError("the rule base is empty; give at least one rule")
         # antecedent term index per input and rule (n_terms = don't care -> column of ones)
-        self._ante = [np.array([len(v.terms) if r.antecedent[k] is None else v.index(r.antecedent[k])
-                                for r in self.rules]) for k, v in enumerate(self.inputs)]
+        self._ante = [
+            np.array([len(v.terms) if r.antecedent[k] is None else v.index(r.antecedent[k]) for r in self.rules])
+            for k, v in enumerate(self.inputs)
+        ]
         cons = np.array([output.index(r.consequent) for r in self.rules])
-        self._groups = [(np.flatnonzero(cons == t), np.asarray(mf(self.universe), dtype=float))
-                        for t, mf in enumerate(output.terms.values()) if (cons == t).any()]
+        self._groups = [
+            (np.flatnonzero(cons == t), np.asarray(mf(self.universe), dtype=float))
+            for t, mf in enumerate(output.terms.values())
+            if (cons == t).any()
+        ]
 
     def _parse_rules(self, rules):
-        if isinstance(rules, Mapping) or (len(rules) and not all(
-                isinstance(r, Rule) or (isinstance(r, (tuple, list)) and len(r) == 2
-                                        and not isinstance(r[0], str) and isinstance(r[1], str))
-                for r in rules)):
+        if isinstance(rules, Mapping) or (
+            len(rules)
+            and not all(
+                isinstance(r, Rule)
+                or (
+                    isinstance(r, (tuple, list)) and len(r) == 2 and not isinstance(r[0], str) and isinstance(r[1], str)
+                )
+                for r in rules
+            )
+        ):
             rules = rules_from_table(rules, self.inputs)
         for r in rules:
             r = r if isinstance(r, Rule) else Rule(*r)
             if len(r.antecedent) != len(self.inputs):
-                raise FuzzyError(f"rule {r} has {len(r.antecedent)} antecedent terms; "
-                                  f"need one per input ({len(self.inputs)})")
+                raise FuzzyError(
+                    f"rule {r} has {len(r.antecedent)} antecedent terms; need one per input ({len(self.inputs)})"
+                )
             yield r
 
     def firing(self, *x) -> np.ndarray:
         """Rule strengths for inputs broadcast to shape S: shape ``S + (n_rules,)``."""
         xs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in self._check(x)])
         w = None
-        for var, idx, xk in zip(self.inputs, self._ante, xs):
+        for var, idx, xk in zip(self.inputs, self._ante, xs, strict=True):
             mu = var.fuzzify(xk)
             mu = np.concatenate([mu, np.ones(mu.shape[:-1] + (1,))], axis=-1)[..., idx]
             w = mu if w is None else (np.minimum(w, mu) if self.conjunction == "min" else w * mu)
@@ -391,14 +427,18 @@ class FuzzySystem:
         """Crisp output for inputs ``x_0, ..., x_{n-1}`` (scalars -> float, arrays broadcast -> array)."""
         xs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in self._check(x)])
         flat = [v.ravel() for v in xs]
-        out = np.concatenate([defuzzify(self.universe, self.aggregate(*[v[s:s + chunk] for v in flat]),
-                                        self.defuzzifier)
-                              for s in range(0, max(flat[0].size, 1), chunk)])[:flat[0].size]
+        out = np.concatenate(
+            [
+                defuzzify(self.universe, self.aggregate(*[v[s : s + chunk] for v in flat]), self.defuzzifier)
+                for s in range(0, max(flat[0].size, 1), chunk)
+            ]
+        )[: flat[0].size]
         if np.isnan(out).any():
             if self.default is None:
                 bad = [float(v[np.isnan(out)][0]) for v in flat]
-                raise FuzzyError(f"no rule fires for input {bad} (or it is NaN); "
-                                 "complete the rule base or set default=")
+                raise FuzzyError(
+                    f"no rule fires for input {bad} (or it is NaN); complete the rule base or set default="
+                )
             out = np.where(np.isnan(out), self.default, out)
         out = out.reshape(xs[0].shape)
         return float(out) if out.ndim == 0 else out
@@ -407,11 +447,12 @@ class FuzzySystem:
 
     def _check(self, x):
         if len(x) != len(self.inputs):
-            raise FuzzyError(f"expected {len(self.inputs)} inputs "
-                             f"({', '.join(v.name for v in self.inputs)}), got {len(x)}")
+            raise FuzzyError(
+                f"expected {len(self.inputs)} inputs ({', '.join(v.name for v in self.inputs)}), got {len(x)}"
+            )
         return x
 
-    def compile(self, resolution: int | Sequence[int] = 121) -> "LookupTable":
+    def compile(self, resolution: int | Sequence[int] = 121) -> LookupTable:
         """Evaluate on a grid of ``resolution`` points per input universe -> :class:`LookupTable`.
 
         The table equals :meth:`evaluate` at the grid nodes (to ~1e-15).  Between nodes the
@@ -423,15 +464,18 @@ class FuzzySystem:
         """
         res = [int(resolution)] * len(self.inputs) if np.ndim(resolution) == 0 else [int(r) for r in resolution]
         if len(res) != len(self.inputs) or min(res) < 2:
-            raise FuzzyError(f"compile resolution needs >= 2 points for each of {len(self.inputs)} "
-                              f"inputs, got {resolution}")
-        axes = [np.linspace(v.lo, v.hi, r) for v, r in zip(self.inputs, res)]
+            raise FuzzyError(
+                f"compile resolution needs >= 2 points for each of {len(self.inputs)} inputs, got {resolution}"
+            )
+        axes = [np.linspace(v.lo, v.hi, r) for v, r in zip(self.inputs, res, strict=True)]
         return LookupTable(axes, self.evaluate(*np.meshgrid(*axes, indexing="ij")))
 
     def __repr__(self):
-        return (f"FuzzySystem(inputs={[v.name for v in self.inputs]}, output={self.output.name!r}, "
-                f"{len(self.rules)} rules, implication={self.implication!r}, "
-                f"defuzzifier={self.defuzzifier!r}, resolution={self.universe.size})")
+        return (
+            f"FuzzySystem(inputs={[v.name for v in self.inputs]}, output={self.output.name!r}, "
+            f"{len(self.rules)} rules, implication={self.implication!r}, "
+            f"defuzzifier={self.defuzzifier!r}, resolution={self.universe.size})"
+        )
 
 
 class LookupTable:
@@ -447,8 +491,7 @@ class LookupTable:
         self.axes = tuple(np.asarray(a, dtype=float) for a in axes)
         self.values = np.asarray(values, dtype=float)
         if self.values.shape != tuple(a.size for a in self.axes) or min(self.values.shape) < 2:
-            raise FuzzyError(f"values shape {self.values.shape} must match the axes and have >= 2 "
-                              "points per axis")
+            raise FuzzyError(f"values shape {self.values.shape} must match the axes and have >= 2 points per axis")
         self._lo = [float(a[0]) for a in self.axes]
         self._inv = [(a.size - 1) / float(a[-1] - a[0]) for a in self.axes]
         self._top = [float(a.size - 1) for a in self.axes]
@@ -459,11 +502,12 @@ class LookupTable:
     def __call__(self, *x):
         if len(x) != len(self.axes):
             raise FuzzyError(f"expected {len(self.axes)} inputs, got {len(x)}")
-        if len(x) == 2 and isinstance(x[0], (float, int, np.floating)) and isinstance(
-                x[1], (float, int, np.floating)):
+        if len(x) == 2 and isinstance(x[0], (float, int, np.floating)) and isinstance(x[1], (float, int, np.floating)):
             return self.scalar(x[0], x[1])
         idx, frac = [], []
-        for lo, inv, top, v in zip(self._lo, self._inv, self._top, np.broadcast_arrays(*map(np.asarray, x))):
+        for lo, inv, top, v in zip(
+            self._lo, self._inv, self._top, np.broadcast_arrays(*map(np.asarray, x)), strict=True
+        ):
             f = np.clip((v - lo) * inv, 0.0, top)  # NaN stays NaN and gives NaN
             i = np.minimum(np.nan_to_num(f).astype(np.intp), int(top) - 1)
             idx.append(i)
@@ -471,9 +515,9 @@ class LookupTable:
         out = 0.0
         for corner in itertools.product((0, 1), repeat=len(x)):
             w = 1.0
-            for c, t in zip(corner, frac):
+            for c, t in zip(corner, frac, strict=True):
                 w = w * (t if c else 1.0 - t)
-            out = out + w * self.values[tuple(i + c for i, c in zip(idx, corner))]
+            out = out + w * self.values[tuple(i + c for i, c in zip(idx, corner, strict=True))]
         return float(out) if np.ndim(out) == 0 else out
 
     def scalar(self, x: float, y: float) -> float:

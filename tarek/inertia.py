@@ -52,13 +52,15 @@ def physical_checks(standard: np.ndarray, tol: float = 1e-9) -> list[dict]:
         inertia = pin.Inertia.FromDynamicParameters(dyn)
         moments = np.linalg.eigvalsh(inertia.inertia)
         scale = max(abs(moments).max(), 1e-300)
-        out.append({
-            "body": j,
-            "mass_kg": float(inertia.mass),
-            "com_m": [float(x) for x in inertia.lever],
-            "principal_moments_kg_m2": [float(x) for x in moments],
-            "positive_mass": bool(inertia.mass > 0),
-            "positive_definite": bool(moments[0] > -tol * scale),  # log-Cholesky: > 0 up to rounding
-            "triangle_inequalities": bool(moments[0] + moments[1] >= moments[2] - tol * scale),
-        })
+        out.append(
+            {
+                "body": j,
+                "mass_kg": float(inertia.mass),
+                "com_m": [float(x) for x in inertia.lever],
+                "principal_moments_kg_m2": [float(x) for x in moments],
+                "positive_mass": bool(inertia.mass > 0),
+                "positive_definite": bool(moments[0] > -tol * scale),  # log-Cholesky: > 0 up to rounding
+                "triangle_inequalities": bool(moments[0] + moments[1] >= moments[2] - tol * scale),
+            }
+        )
     return out

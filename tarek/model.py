@@ -20,9 +20,9 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+from collections.abc import Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -44,6 +44,7 @@ def parameter_unit(name: str) -> str:
         if kind.startswith(prefix) and kind in PARAMETER_NAMES:
             return _PARAMETER_UNITS[prefix]
     raise ModelError(f"not an inertial parameter name: {name!r}")
+
 
 _REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -149,7 +150,7 @@ class RobotModel:
         locked_joints: Sequence[str] = (),
         gravity: Sequence[float] | None = None,
         base_dir: str | Path | None = None,
-    ) -> "RobotModel":
+    ) -> RobotModel:
         """Build from a URDF path or an example-robot-data name.
 
         ``robot`` is tried first as a file (see :func:`resolve_urdf`); a string that
@@ -190,11 +191,11 @@ class RobotModel:
             result.set_gravity(gravity)
         return result
 
-    def copy(self) -> "RobotModel":
+    def copy(self) -> RobotModel:
         """An independent copy (own Model and Data)."""
         return RobotModel(self.model, self.name, self.viscous.copy(), self.coulomb.copy())
 
-    def with_link_masses(self, masses: Mapping[str | int, float]) -> "RobotModel":
+    def with_link_masses(self, masses: Mapping[str | int, float]) -> RobotModel:
         """Copy with other masses for some links.
 
         Keys are joint names, link names or 1-based joint indices; the body moved by
@@ -212,7 +213,7 @@ class RobotModel:
             out.model.inertias[j] = pin.Inertia(mass, old.lever.copy(), old.inertia * (mass / old.mass))
         return out
 
-    def with_mass_scale(self, scale: float) -> "RobotModel":
+    def with_mass_scale(self, scale: float) -> RobotModel:
         """Copy with every link's mass and rotational inertia multiplied by ``scale``."""
         if not np.isfinite(scale) or scale <= 0:
             raise ModelError(f"mass scale must be a positive number, got {scale}")
@@ -222,7 +223,7 @@ class RobotModel:
             out.model.inertias[j] = pin.Inertia(old.mass * scale, old.lever.copy(), old.inertia * scale)
         return out
 
-    def with_payload(self, link: str | int, mass: float, position: Sequence[float] | None = None) -> "RobotModel":
+    def with_payload(self, link: str | int, mass: float, position: Sequence[float] | None = None) -> RobotModel:
         """Copy with a point mass added to a link (a negative mass removes one).
 
         ``position`` is the payload's position in the frame of the joint moving the
@@ -239,7 +240,7 @@ class RobotModel:
         out.model.inertias[j] = new
         return out
 
-    def with_friction(self, viscous=None, coulomb=None) -> "RobotModel":
+    def with_friction(self, viscous=None, coulomb=None) -> RobotModel:
         """Copy with viscous (N m s/rad) and Coulomb (N m) friction per joint."""
         n = self.n
         return RobotModel(
@@ -307,9 +308,7 @@ class RobotModel:
 
     def standard_parameters(self) -> np.ndarray:
         """The 10 dynamic parameters of each body, stacked (``PARAMETER_NAMES`` order)."""
-        return np.concatenate(
-            [self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)]
-        )
+        return np.concatenate([self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)])
 
     def standard_parameter_names(self) -> list[str]:
         return [f"{p}_{j}" for j in range(1, self.model.njoints) for p in PARAMETER_NAMES]
@@ -378,7 +377,9 @@ class RobotModel:
 
 def _check_arm(model: pin.Model, name: str) -> None:
     if model.nv == 0:
-        raise ModelError(f"{name} has no moving joint; tarek controls arms with at least one revolute or prismatic joint")
+        raise ModelError(
+            f"{name} has no moving joint; tarek controls arms with at least one revolute or prismatic joint"
+        )
     bad = [
         f"{model.names[j]} ({model.joints[j].shortname()}, nq={model.joints[j].nq}, nv={model.joints[j].nv})"
         for j in range(1, model.njoints)

@@ -43,15 +43,23 @@ class Pipeline:
     backend: ``compiled`` (generated C) or ``vm`` (CasADi's virtual machine) for :meth:`step`.
     """
 
-    def __init__(self, controller: Controller, trajectory: JointTrajectory, torque_limit=None, estimator=None,
-                 backend: str = "compiled"):
+    def __init__(
+        self,
+        controller: Controller,
+        trajectory: JointTrajectory,
+        torque_limit=None,
+        estimator=None,
+        backend: str = "compiled",
+    ):
         if trajectory.n != controller.n:
             raise ModelError(f"trajectory has {trajectory.n} joints, controller {controller.n}")
         self.controller = controller
         self.trajectory = trajectory
         self.n = controller.n
         self.dt = controller.dt
-        self.torque_limit = None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
+        self.torque_limit = (
+            None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
+        )
         self.estimator = estimator
         if estimator is not None and estimator.dt != self.dt:
             raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
@@ -132,16 +140,19 @@ class Pipeline:
         x, p, given = sym.sym("x", self.state_size), sym.sym("p", layout.size), sym.sym("reference", 3 * n + 1)
         P = layout.symbols(p)
         use = given[0]
-        q_ref, v_ref, a_ref = (ca.if_else(use, given[1 + k * n : 1 + (k + 1) * n], value)
-                               for k, value in enumerate(self.trajectory.symbolic(t, P["trajectory"])))
+        q_ref, v_ref, a_ref = (
+            ca.if_else(use, given[1 + k * n : 1 + (k + 1) * n], value)
+            for k, value in enumerate(self.trajectory.symbolic(t, P["trajectory"]))
+        )
         viscous, coulomb = P["viscous_hat"], P["coulomb_hat"]
         signals: dict = {}
         if ekf is None:
             q, v, pi, x_c = q_meas, v_meas, P["pi_hat"], x
         else:
             E = ekf.state_size
-            x_e, q, v, theta, nis = ekf.symbolic_step(P, x[:E], q_meas, x[E : E + n], dyn.aba_pi,
-                                                      ekf.param.symbolic_standard, viscous, coulomb)
+            x_e, q, v, theta, nis = ekf.symbolic_step(
+                P, x[:E], q_meas, x[E : E + n], dyn.aba_pi, ekf.param.symbolic_standard, viscous, coulomb
+            )
             pi, x_c = ekf.param.symbolic_standard(theta), x[E + n :]
             signals.update(q_hat=q, v_hat=v, theta_hat=theta, nis=nis)
 
@@ -155,8 +166,13 @@ class Pipeline:
             tau = ca.if_else(tau > limit, limit, ca.if_else(tau < -limit, -limit, tau))
         x_next = x_c_next if ekf is None else ca.vertcat(x_e, tau, x_c_next)
         record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in self.signal_names))
-        return ca.Function("control", [t, q_meas, v_meas, x, p, given], [tau, x_next, record],
-                           ["t", "q_meas", "v_meas", "x", "p", "reference"], ["tau", "x_next", "record"])
+        return ca.Function(
+            "control",
+            [t, q_meas, v_meas, x, p, given],
+            [tau, x_next, record],
+            ["t", "q_meas", "v_meas", "x", "p", "reference"],
+            ["tau", "x_next", "record"],
+        )
 
     # ------------------------------------------------------------------ stepping from Python
     def reset(self) -> None:

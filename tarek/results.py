@@ -16,8 +16,18 @@ import yaml
 
 from .simulate import SimulationResult
 
-__all__ = ["summarize", "write_timeseries", "read_timeseries", "record_every", "write_plots", "write_outputs",
-           "format_summary", "parameter_error", "warnings", "TIMESERIES"]
+__all__ = [
+    "summarize",
+    "write_timeseries",
+    "read_timeseries",
+    "record_every",
+    "write_plots",
+    "write_outputs",
+    "format_summary",
+    "parameter_error",
+    "warnings",
+    "TIMESERIES",
+]
 
 
 def summarize(result: SimulationResult, experiment) -> dict:
@@ -65,33 +75,48 @@ def warnings(result: SimulationResult, experiment, summary: dict) -> list[str]:
     c, pipeline = experiment.config, experiment.pipeline
     required = summary["controller_parameters"].get("required_rate_hz")
     if required and c.control_rate_hz < max(required):
-        out.append(f"the control rate {c.control_rate_hz:g} Hz is below the rate the {c.controller.type.upper()} needs, "
-                   f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
-                   "boundary layer and the torque rises; raise control_rate_hz")
+        out.append(
+            f"the control rate {c.control_rate_hz:g} Hz is below the rate the {c.controller.type.upper()} needs, "
+            f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
+            "boundary layer and the torque rises; raise control_rate_hz"
+        )
     if pipeline.torque_limit is not None and result.steps:
         at_limit = np.abs(result.tau) >= pipeline.torque_limit * (1.0 - 1e-12)
         for j in np.flatnonzero(at_limit.any(axis=0)):
             share = at_limit[:, j].mean()
-            out.append(f"the torque limit {pipeline.torque_limit[j]:g} N m of joint {j + 1} was reached "
-                       f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)")
+            out.append(
+                f"the torque limit {pipeline.torque_limit[j]:g} N m of joint {j + 1} was reached "
+                f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)"
+            )
     nis = summary.get("filter_nis_mean")
     if nis is not None:
         n = experiment.plant_model.n
         if not n / NIS_FACTOR <= nis <= n * NIS_FACTOR:
             where = "far above" if nis < n else "far below"
-            out.append(f"the filter's mean NIS is {nis:.3g}, expected about {n} (the measured joints) if estimator.R were "
-                       f"the variance of the measurement noise: estimator.R is {where} what the innovations show"
-                       + (" (the filter smooths more than the noise needs)" if nis < n else
-                          " (or Q1 understates the model's errors)"))
-    initial, final = summary.get("base_parameter_relative_error_initial"), summary.get("base_parameter_relative_error_final")
+            out.append(
+                f"the filter's mean NIS is {nis:.3g}, expected about {n} (the measured joints) if estimator.R were "
+                f"the variance of the measurement noise: estimator.R is {where} what the innovations show"
+                + (
+                    " (the filter smooths more than the noise needs)"
+                    if nis < n
+                    else " (or Q1 understates the model's errors)"
+                )
+            )
+    initial, final = (
+        summary.get("base_parameter_relative_error_initial"),
+        summary.get("base_parameter_relative_error_final"),
+    )
     if initial is not None and final is not None and final > initial:
         cond = summary["base_regressor_condition_number"]
-        text = (f"theta_hat ended farther from the truth than it started (base-parameter error {initial:.3g} -> "
-                f"{final:.3g}): the trajectory excites the parameters weakly (condition number of the base regressor "
-                f"along it: {cond:.3g})")
+        text = (
+            f"theta_hat ended farther from the truth than it started (base-parameter error {initial:.3g} -> "
+            f"{final:.3g}): the trajectory excites the parameters weakly (condition number of the base regressor "
+            f"along it: {cond:.3g})"
+        )
         example = _exciting_example(experiment)
         if example is not None:
-            text += f"; on an exciting trajectory they converge: tarek run {EXCITING_EXAMPLE} (condition number {example:.3g})"
+            text += f"; on an exciting trajectory they converge: tarek run {EXCITING_EXAMPLE} (condition number "
+            f"{example:.3g})"
         else:
             text += "; an exciting trajectory (tarek identify designs one) lets them converge"
         out.append(text)
@@ -141,8 +166,9 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
         "filter_nis_mean": float(nis.mean()) if nis.size else None,
         "base_parameter_relative_error_initial": experiment.base_parameter_error(ekf.theta0),
         "base_parameter_relative_error_final": experiment.base_parameter_error(result.signals["theta_hat"][-1]),
-        "base_regressor_condition_number": experiment.excitation(experiment.pipeline.trajectory,
-                                                                 float(result.t[-1]) + experiment.pipeline.dt),
+        "base_regressor_condition_number": experiment.excitation(
+            experiment.pipeline.trajectory, float(result.t[-1]) + experiment.pipeline.dt
+        ),
     }
 
 
@@ -159,7 +185,7 @@ def _surface_summary(result: SimulationResult, controller) -> dict:
         return {}
     s, layer = _by_joint(result.signals["s"]), controller.parameters()["n"]
     outside = np.zeros(result.steps, dtype=bool)
-    for s_i, n_i in zip(s, layer):
+    for s_i, n_i in zip(s, layer, strict=True):
         outside |= np.abs(s_i) > n_i
     layer_n = [float(x) for x in layer]
     if outside.all():
@@ -189,8 +215,16 @@ def _per_joint(values, empty: bool) -> list:
 
 
 def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
-    signals = [("q_ref", result.q_ref), ("q", result.q), ("v_ref", result.v_ref), ("v", result.v), ("tau", result.tau),
-               ("q_meas", result.q_meas), ("v_meas", result.v_meas), *result.signals.items()]
+    signals = [
+        ("q_ref", result.q_ref),
+        ("q", result.q),
+        ("v_ref", result.v_ref),
+        ("v", result.v),
+        ("tau", result.tau),
+        ("q_meas", result.q_meas),
+        ("v_meas", result.v_meas),
+        *result.signals.items(),
+    ]
     columns = [("time", result.t)]
     for name, values in signals:
         columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1])]  # all (steps, width)
@@ -225,7 +259,7 @@ def read_timeseries(path: Path) -> dict[str, np.ndarray]:
         import pyarrow.parquet as pq
 
         table = pq.read_table(path)
-        return {name: column.to_numpy() for name, column in zip(table.column_names, table.columns)}
+        return {name: column.to_numpy() for name, column in zip(table.column_names, table.columns, strict=True)}
     with open(path) as f:
         header = f.readline().strip().split(",")
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
@@ -247,33 +281,52 @@ def format_summary(summary: dict) -> str:
         ("max |tau| (N m)", "max_abs_torque_nm"),
     ]
     if summary.get("max_abs_filter_position_error_after_1s_deg") is not None:  # an estimator, a run past 1 s
-        rows += [("max |q_hat - q| after 1 s (deg)", "max_abs_filter_position_error_after_1s_deg"),
-                 ("max |v_hat - v| after 1 s (deg/s)", "max_abs_filter_velocity_error_after_1s_deg_s")]
+        rows += [
+            ("max |q_hat - q| after 1 s (deg)", "max_abs_filter_position_error_after_1s_deg"),
+            ("max |v_hat - v| after 1 s (deg/s)", "max_abs_filter_velocity_error_after_1s_deg_s"),
+        ]
     joints = summary["joints"]
     width = max(len(label) for label, _ in rows)
-    lines = [f"{summary['config']}: {summary['robot']}, {summary['controller']}, {summary['duration_s']:.4g} s at "
-             f"{summary['control_rate_hz']:g} Hz (plant step {summary['plant_step_s']:g} s), status: {summary['status']}"]
+    lines = [
+        f"{summary['config']}: {summary['robot']}, {summary['controller']}, {summary['duration_s']:.4g} s at "
+        f"{summary['control_rate_hz']:g} Hz (plant step {summary['plant_step_s']:g} s), status: {summary['status']}"
+    ]
     lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in joints))
     for label, key in rows:
         lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in summary[key]))
     parameters = summary.get("controller_parameters", {})
-    for key, label in (("P", "P (N m s/rad)"), ("Q", "Q (N m)"), ("K_Fz_max", "K_Fz|max (rad/s^2)"),
-                       ("required_rate_hz", "required rate (1/s)")):
+    for key, label in (
+        ("P", "P (N m s/rad)"),
+        ("Q", "Q (N m)"),
+        ("K_Fz_max", "K_Fz|max (rad/s^2)"),
+        ("required_rate_hz", "required rate (1/s)"),
+    ):
         if key in parameters:
             lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in parameters[key]))
     if "max_abs_s_after_reaching" in summary and summary["max_abs_s_after_reaching"] is not None:
-        lines.append(f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in summary["max_abs_s_after_reaching"]))
+        lines.append(
+            f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in summary["max_abs_s_after_reaching"])
+        )
     if "base_parameter_relative_error_final" in summary:
-        lines.append(f"base parameters of theta_hat: relative error {summary['base_parameter_relative_error_initial']:.3g} "
-                     f"-> {summary['base_parameter_relative_error_final']:.3g}")
+        lines.append(
+            f"base parameters of theta_hat: relative error {summary['base_parameter_relative_error_initial']:.3g} "
+            f"-> {summary['base_parameter_relative_error_final']:.3g}"
+        )
     built = f", built in {summary['build_time_s']:.3g} s" if summary["build_time_s"] else ""
     lines.append(f"wall time {summary['wall_time_s']:.3g} s ({summary['backend']}{built})")
     lines += [f"warning: {w}" for w in summary.get("warnings", [])]
     return "\n".join(lines)
 
 
-def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=None, theta_names=None,
-                parameter_error=None, theta_units=None) -> list[Path]:
+def write_plots(
+    result: SimulationResult,
+    folder: Path,
+    title: str,
+    theta_true=None,
+    theta_names=None,
+    parameter_error=None,
+    theta_units=None,
+) -> list[Path]:
     """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4, the
     parameter estimates against ``theta_true`` (up to 12 parameters; the CSV has them all) and,
     given as ``(t, error)``, the relative base-parameter error over time."""
@@ -293,11 +346,19 @@ def write_plots(result: SimulationResult, folder: Path, title: str, theta_true=N
     if "s" in result.signals:
         figures["sliding_surfaces.png"] = ("s (rad/s)", [("s", result.signals["s"], "-")])
     if "q_hat" in result.signals:
-        figures["filter_position_errors.png"] = ("q_hat - q (deg)", [("filter error", deg(result.signals["q_hat"] - result.q), "-")])
-        figures["filter_velocity_errors.png"] = ("v_hat - v (deg/s)", [("filter error", deg(result.signals["v_hat"] - result.v), "-")])
+        figures["filter_position_errors.png"] = (
+            "q_hat - q (deg)",
+            [("filter error", deg(result.signals["q_hat"] - result.q), "-")],
+        )
+        figures["filter_velocity_errors.png"] = (
+            "v_hat - v (deg/s)",
+            [("filter error", deg(result.signals["v_hat"] - result.v), "-")],
+        )
         theta = result.signals["theta_hat"]
         if theta.shape[1] <= 12:
-            truth = np.broadcast_to(np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape)
+            truth = np.broadcast_to(
+                np.asarray(theta_true if theta_true is not None else np.full(theta.shape[1], np.nan)), theta.shape
+            )
             figures["parameters.png"] = ("theta", [("estimate", theta, "-"), ("true", truth, "--")])
     units = list(theta_units) if theta_units else ["1"] * result.signals.get("theta_hat", np.zeros((0, 0))).shape[1]
 
@@ -349,6 +410,13 @@ def write_outputs(result: SimulationResult, experiment, folder: Path, plots: boo
     (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
         error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None
-        write_plots(result, folder, experiment.name, summary.get("theta_true"), summary.get("theta_names"), error,
-                    summary.get("theta_units"))
+        write_plots(
+            result,
+            folder,
+            experiment.name,
+            summary.get("theta_true"),
+            summary.get("theta_names"),
+            error,
+            summary.get("theta_units"),
+        )
     return summary

@@ -17,8 +17,8 @@ applied on [t_k, t_k + T). A run that stops early keeps the rows computed so far
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -56,8 +56,14 @@ class Plant:
     over an interval by :meth:`advance` (the plant FMU).
     """
 
-    def __init__(self, robot: RobotModel, h: float, payloads: Sequence[PayloadEvent] = (), disturbances: Sequence[DisturbanceEvent] = (),
-                 backend: str = "compiled"):
+    def __init__(
+        self,
+        robot: RobotModel,
+        h: float,
+        payloads: Sequence[PayloadEvent] = (),
+        disturbances: Sequence[DisturbanceEvent] = (),
+        backend: str = "compiled",
+    ):
         self.robot = robot
         self.h = float(h)
         self.n = robot.n
@@ -230,7 +236,7 @@ def simulate(
     rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
     rows_q, rows_v, rows_tau, rows_qm, rows_vm = rows.values()
     recorded = [(name, []) for name in pipeline.signal_names]
-    references = list(zip(q_ref, v_ref, a_ref))  # row views made once, not per step
+    references = list(zip(q_ref, v_ref, a_ref, strict=True))  # row views made once, not per step
     times = t.tolist()
     step, advance = pipeline.step, plant.advance
     status = "ok"
@@ -289,9 +295,19 @@ def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress) -> Sim
         message = _divergence_message(t[k], ("q", "v", "tau", "error")[status - 1], joint, q_k, q_ref_k, limit)
     signals = {name: records[:, s] for name, s in pipeline.signal_slices.items()}
     return SimulationResult(
-        t=t[:done], q_ref=records[:, :n], q=states[:, :n], v_ref=records[:, n : 2 * n], v=states[:, n : 2 * n],
-        tau=tau, q_meas=states[:, 2 * n : 3 * n], v_meas=states[:, 3 * n :], signals=signals, status=message,
-        wall_time_s=wall, backend="compiled", build_time_s=loop.build_time_s,
+        t=t[:done],
+        q_ref=records[:, :n],
+        q=states[:, :n],
+        v_ref=records[:, n : 2 * n],
+        v=states[:, n : 2 * n],
+        tau=tau,
+        q_meas=states[:, 2 * n : 3 * n],
+        v_meas=states[:, 3 * n :],
+        signals=signals,
+        status=message,
+        wall_time_s=wall,
+        backend="compiled",
+        build_time_s=loop.build_time_s,
     )
 
 

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Sequence
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
@@ -103,7 +104,7 @@ class Profile:
     spec: ClassVar[type]
 
     @classmethod
-    def from_spec(cls, spec) -> "Profile":
+    def from_spec(cls, spec) -> Profile:
         raise NotImplementedError
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -151,7 +152,7 @@ class Difficult(Profile):
     spec: ClassVar[type] = config.DifficultSpec
 
     @classmethod
-    def from_spec(cls, spec) -> "Difficult":
+    def from_spec(cls, spec) -> Difficult:
         return cls(np.deg2rad(spec.center_deg), np.deg2rad(spec.amplitude_deg))
 
     def _evaluate(self, t, xp):
@@ -178,7 +179,7 @@ class Quintic(Profile):
     spec: ClassVar[type] = config.QuinticSpec
 
     @classmethod
-    def from_spec(cls, spec) -> "Quintic":
+    def from_spec(cls, spec) -> Quintic:
         return cls(np.deg2rad(spec.start_deg), np.deg2rad(spec.end_deg), spec.duration_s, spec.start_time_s)
 
     def __post_init__(self):
@@ -207,7 +208,7 @@ class Simple(Quintic):
     spec: ClassVar[type] = config.SimpleSpec
 
     @classmethod
-    def from_spec(cls, spec) -> "Simple":
+    def from_spec(cls, spec) -> Simple:
         return cls()
 
 
@@ -228,7 +229,7 @@ class Fourier(Profile):
     spec: ClassVar[type] = config.FourierSpec
 
     @classmethod
-    def from_spec(cls, spec) -> "Fourier":
+    def from_spec(cls, spec) -> Fourier:
         return cls(spec.frequency_hz, tuple(np.deg2rad(spec.sin_deg)), tuple(np.deg2rad(spec.cos_deg)))
 
     def _evaluate(self, t, xp):
@@ -256,7 +257,7 @@ class Constant(Profile):
     spec: ClassVar[type] = config.ConstantSpec
 
     @classmethod
-    def from_spec(cls, spec) -> "Constant":
+    def from_spec(cls, spec) -> Constant:
         return cls(np.deg2rad(spec.value_deg))
 
     def _evaluate(self, t, xp):
@@ -303,7 +304,7 @@ class JointTrajectory:
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_ref, v_ref, a_ref) at ``t``: shape (n,) for a scalar, (len(t), n) for an array."""
         if isinstance(t, (float, int)):  # one sample (a pipeline stepping on its own, the FMU)
-            q, v, a = (np.array(x) for x in zip(*(p.at(t) for p in self.profiles)))
+            q, v, a = (np.array(x) for x in zip(*(p.at(t) for p in self.profiles), strict=True))
             return q + self.offsets, v, a
         parts = [p.evaluate(t) for p in self.profiles]
         q, v, a = (np.stack([part[i] for part in parts], axis=-1) for i in range(3))

@@ -18,10 +18,10 @@ def test_base_regressor_reproduces_torques(name, count, request):
     if count is not None:
         assert base.count == count
     theta_b = base.from_standard(robot.standard_parameters())
-    for q, v, a in zip(*robot.random_states(40, seed=21)):  # states not used to find the base
+    for q, v, a in zip(*robot.random_states(40, seed=21), strict=True):  # states not used to find the base
         tau = robot.inverse_dynamics(q, v, a)
         assert np.abs(base.regressor(robot, q, v, a) @ theta_b - tau).max() <= 1e-9 * max(1, np.abs(tau).max())
-    W = np.vstack([base.regressor(robot, *s) for s in zip(*robot.random_states(60, seed=22))])
+    W = np.vstack([base.regressor(robot, *s) for s in zip(*robot.random_states(60, seed=22), strict=True)])
     W = W / np.linalg.norm(W, axis=0)  # columns differ by orders of magnitude (masses vs small inertias)
     assert np.linalg.matrix_rank(W) == base.count, "base columns must be independent"
     assert np.linalg.svd(W, compute_uv=False).min() > 1e-6, "no base column may be rounding noise (Panda's mcz_2 was)"
@@ -34,7 +34,7 @@ def test_base_parameters_are_invariant_under_regrouping(two_link):
     theta = two_link.standard_parameters()
     null = np.linalg.svd(base.projection)[2][base.count :]  # directions invisible to the base set
     other = theta + null.T @ np.random.default_rng(0).normal(size=null.shape[0])
-    for q, v, a in zip(*two_link.random_states(10, seed=23)):
+    for q, v, a in zip(*two_link.random_states(10, seed=23), strict=True):
         Y = two_link.regressor(q, v, a)
         assert np.allclose(Y @ theta, Y @ other, atol=1e-10)
 

@@ -22,8 +22,19 @@ def test_every_shipped_config_runs(config, tmp_path):
 def test_outputs_agree(tmp_path, capsys):
     assert main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--set", "duration=1.0", "--quiet"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    for key in ("robot", "controller", "duration_s", "control_rate_hz", "plant_step_s", "max_abs_position_error_deg",
-                "rms_position_error_deg", "max_abs_velocity_error_deg_s", "max_abs_torque_nm", "wall_time_s", "status"):
+    for key in (
+        "robot",
+        "controller",
+        "duration_s",
+        "control_rate_hz",
+        "plant_step_s",
+        "max_abs_position_error_deg",
+        "rms_position_error_deg",
+        "max_abs_velocity_error_deg_s",
+        "max_abs_torque_nm",
+        "wall_time_s",
+        "status",
+    ):
         assert key in summary
     columns = read_timeseries(tmp_path / "timeseries.csv")
     for j in (1, 2):
@@ -41,14 +52,41 @@ def test_outputs_agree(tmp_path, capsys):
 
 
 def test_robot_swap_by_one_override(tmp_path):
-    assert main(["run", "generic_pid", "--out", str(tmp_path), "--set", "robot=ur5", "--set", "duration=0.5", "--quiet", "--no-plots"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "generic_pid",
+                "--out",
+                str(tmp_path),
+                "--set",
+                "robot=ur5",
+                "--set",
+                "duration=0.5",
+                "--quiet",
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["robot"] == "ur5" and len(summary["max_abs_position_error_deg"]) == 6
     assert max(summary["max_abs_position_error_deg"]) < 2.0
 
 
 def test_diverged_run_writes_outputs_and_fails(tmp_path, capsys):
-    code = main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--set", "divergence.max_position_error_deg=0.5", "--quiet", "--no-plots"])
+    code = main(
+        [
+            "run",
+            "ch7_pid_test1",
+            "--out",
+            str(tmp_path),
+            "--set",
+            "divergence.max_position_error_deg=0.5",
+            "--quiet",
+            "--no-plots",
+        ]
+    )
     assert code == 1
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"].startswith("diverged at t =")
@@ -92,24 +130,28 @@ def test_a_closed_pipe_ends_tarek_info_quietly():
     import subprocess
     import sys
 
-    process = subprocess.Popen([sys.executable, "-m", "tarek.cli", "info", "ur5"], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "tarek.cli", "info", "ur5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
     process.stdout.close()  # before tarek writes its first line
     err = process.stderr.read().decode()
     assert process.wait(timeout=120) == 141
     assert err == ""
 
 
-@pytest.mark.parametrize("args", [
-    ["run", "ch7_pid_test1", "--out", "{file}"],
-    ["run", "ch7_pid_test1", "--out", "{file}/below"],
-    ["cosim", "ch7_pid_test1", "--out", "{file}"],
-    ["export-fmu", "ch7_pid_test1", "-o", "{file}"],
-    ["export-fmu", "ch7_pid_test1", "-o", "{file}/x.fmu"],
-    ["identify", "identify_two_link", "--out", "{file}"],
-    ["sweep", "sweep_ch7_payload", "--out", "{file}"],
-    ["reproduce", "--out", "{file}"],
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "ch7_pid_test1", "--out", "{file}"],
+        ["run", "ch7_pid_test1", "--out", "{file}/below"],
+        ["cosim", "ch7_pid_test1", "--out", "{file}"],
+        ["export-fmu", "ch7_pid_test1", "-o", "{file}"],
+        ["export-fmu", "ch7_pid_test1", "-o", "{file}/x.fmu"],
+        ["identify", "identify_two_link", "--out", "{file}"],
+        ["sweep", "sweep_ch7_payload", "--out", "{file}"],
+        ["reproduce", "--out", "{file}"],
+    ],
+)
 def test_an_output_that_is_a_file_is_one_error_before_any_work(tmp_path, capsys, monkeypatch, args):
     import tarek.experiment
 
@@ -128,8 +170,20 @@ def test_record_rate_and_parquet_keep_the_summary_of_every_sample(tmp_path):
     """output.record_rate_hz thins the time series, not the metrics; Parquet holds the same numbers as CSV."""
     base = ["run", "ch7_smfc", "--set", "duration=0.5", "--no-plots", "--quiet"]
     assert main([*base, "--out", str(tmp_path / "full")]) == 0
-    assert main([*base, "--out", str(tmp_path / "thin"), "--set", "output.record_rate_hz=1000",
-                 "--set", "output.format=parquet"]) == 0
+    assert (
+        main(
+            [
+                *base,
+                "--out",
+                str(tmp_path / "thin"),
+                "--set",
+                "output.record_rate_hz=1000",
+                "--set",
+                "output.format=parquet",
+            ]
+        )
+        == 0
+    )
     full = json.loads((tmp_path / "full" / "summary.json").read_text())
     thin = json.loads((tmp_path / "thin" / "summary.json").read_text())
     for key in ("max_abs_position_error_deg", "rms_position_error_deg", "max_abs_torque_nm", "steps"):

@@ -31,7 +31,7 @@ def test_pinocchio_matches_closed_form(which, request):
     robot = request.getfixturevalue(which)
     exact = PointMassArm() if which == "two_link" else PlanarArm()
     worst = 0.0
-    for q, v, a in zip(*_states(1)):
+    for q, v, a in zip(*_states(1), strict=True):
         worst = max(worst, _close(robot.mass_matrix(q), exact.mass_matrix(q)))
         worst = max(worst, _close(robot.coriolis(q, v), exact.coriolis(q, v)))
         worst = max(worst, _close(robot.gravity_torque(q), exact.gravity(q)))
@@ -47,7 +47,7 @@ def test_plain_pinocchio_default_gravity_matches_closed_form():
     data = model.createData()
     exact = PointMassArm()
     assert np.allclose(model.gravity.linear, [0, 0, -9.81])
-    for q, v, _ in zip(*_states(2, 50)):
+    for q, v, _ in zip(*_states(2, 50), strict=True):
         _close(pin.crba(model, data, q), exact.mass_matrix(q))
         _close(pin.nonLinearEffects(model, data, q, v), exact.coriolis(q, v) + exact.gravity(q))
         _close(pin.computeGeneralizedGravity(model, data, q), exact.gravity(q))
@@ -58,7 +58,7 @@ def test_closed_form_satisfies_lagrange(exact):
     """C(q, v) v = Mdot v - 1/2 d/dq (v' M v), with Mdot and d/dq by central differences;
     g = dP/dq for the potential energy of eq. (2.6)/(2.13)."""
     h = 1e-6
-    for q, v, _ in zip(*_states(3, 30)):
+    for q, v, _ in zip(*_states(3, 30), strict=True):
         dM = [(exact.mass_matrix(q + h * e) - exact.mass_matrix(q - h * e)) / (2 * h) for e in np.eye(2)]
         Mdot = dM[0] * v[0] + dM[1] * v[1]
         expected = Mdot @ v - 0.5 * np.array([v @ dM[i] @ v for i in range(2)])
@@ -69,14 +69,14 @@ def test_closed_form_satisfies_lagrange(exact):
         def potential(q):
             return m1 * g * l1 * np.sin(q[0]) + m2 * g * (l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1]))
 
-        for q, _, _ in zip(*_states(4, 30)):
+        for q, _, _ in zip(*_states(4, 30), strict=True):
             grad = [(potential(q + h * e) - potential(q - h * e)) / (2 * h) for e in np.eye(2)]
             assert np.allclose(exact.gravity(q), grad, atol=1e-7)
 
 
 def test_planar_regressor_is_linear_form_of_dynamics():
     arm = PlanarArm((0.3, 0.2, 0.1, 0.05))
-    for q, v, a in zip(*_states(5, 30)):
+    for q, v, a in zip(*_states(5, 30), strict=True):
         assert np.allclose(arm.regressor(q, v, a) @ np.array(arm.p), arm.inverse_dynamics(q, v, a), atol=1e-12)
 
 

@@ -24,10 +24,10 @@ def _perturbed(robot, seed):
     rng = np.random.default_rng(seed)
     model = pin.Model(robot.model)
     for j in range(1, model.njoints):
-        I = model.inertias[j]
+        body = model.inertias[j]
         scale = rng.uniform(0.7, 1.4)
-        lever = I.lever + rng.uniform(-0.02, 0.02, 3)
-        model.inertias[j] = pin.Inertia(I.mass * scale, lever, I.inertia * rng.uniform(0.7, 1.4))
+        lever = body.lever + rng.uniform(-0.02, 0.02, 3)
+        model.inertias[j] = pin.Inertia(body.mass * scale, lever, body.inertia * rng.uniform(0.7, 1.4))
     pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
     return model, pi
 
@@ -37,7 +37,7 @@ def test_generated_functions_equal_pinocchio(name, request):
     robot = request.getfixturevalue(name)
     dyn = Dynamics.of(robot)
     model, data, pi = robot.model, robot.model.createData(), robot.standard_parameters()
-    for q, v, a in zip(*robot.random_states(200, seed=11)):
+    for q, v, a in zip(*robot.random_states(200, seed=11), strict=True):
         tau = pin.rnea(model, data, q, v, a)
         _close(dyn.rnea_pi(q, v, a, pi), tau)
         _close(dyn.nle_pi(q, v, pi), pin.nonLinearEffects(model, data, q, v))
@@ -53,7 +53,7 @@ def test_symbolic_inertia_functions_equal_pinocchio_on_the_modified_model(name, 
     dyn = Dynamics.of(robot)
     model, pi = _perturbed(robot, seed=3)
     data = model.createData()
-    for q, v, a in zip(*robot.random_states(200, seed=12)):
+    for q, v, a in zip(*robot.random_states(200, seed=12), strict=True):
         tau = pin.rnea(model, data, q, v, a)
         _close(dyn.rnea_pi(q, v, a, pi), tau)
         _close(dyn.nle_pi(q, v, pi), pin.nonLinearEffects(model, data, q, v))

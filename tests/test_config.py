@@ -41,7 +41,11 @@ def test_shipped_config_by_name():
 @pytest.mark.parametrize(
     "text, overrides, message",
     [
-        (GOOD + "durration: 3\n", [], r"(?s)exp.yaml: invalid configuration:.*durration: unknown key; allowed keys here: .*duration"),
+        (
+            GOOD + "durration: 3\n",
+            [],
+            r"(?s)exp.yaml: invalid configuration:.*durration: unknown key; allowed keys here: .*duration",
+        ),
         (GOOD.replace("kd: 20", "kd: fast"), [], r"controller.kd: Input should be a valid number.*'fast'"),
         (GOOD.replace("duration: 0.1\n", ""), [], r"duration: required key is missing"),
         (GOOD + "plant_step_s: -1.0e-4\n", [], r"plant_step_s: Input should be greater than 0"),
@@ -49,8 +53,11 @@ def test_shipped_config_by_name():
         (GOOD + "control_rate_hz: 3000\n", [], r"plant_step_s = 0.0001 must divide the control period"),
         (GOOD, ["controller.kp=-5"], r"controller: kp must be >= 0"),
         (GOOD, ["controller.type=lqr"], r"controller: unknown type 'lqr'; allowed: 'pid'"),
-        (GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 1, when: 2}]\n", [],
-         r"events.0.when: unknown key; allowed keys here: end_s, link, mass_kg, position_m, start_s, type"),
+        (
+            GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 1, when: 2}]\n",
+            [],
+            r"events.0.when: unknown key; allowed keys here: end_s, link, mass_kg, position_m, start_s, type",
+        ),
         (GOOD, ["duration"], r"expected KEY=VALUE"),
         ("- just\n- a list\n", [], r"top level must be a mapping"),
         ("robot: [unclosed\n", [], r"not valid YAML"),
@@ -66,20 +73,34 @@ def test_bad_configs_raise_one_clear_error(tmp_path, text, overrides, message):
     "text, message",
     [
         (GOOD.replace("kp: 100", "kp: [100, 100, 100]"), r"controller.kp: 3 values given, the robot has 2 joints"),
-        (GOOD + "controller_model: {link_masses_kg: {link1: -2.5}}\n", r"controller_model: mass of link 'link1' must be a positive"),
+        (
+            GOOD + "controller_model: {link_masses_kg: {link1: -2.5}}\n",
+            r"controller_model: mass of link 'link1' must be a positive",
+        ),
         (GOOD + "controller_model: {link_masses_kg: {link9: 2.5}}\n", r"no joint or link 'link9'"),
         (GOOD.replace("urdf/two_link_arm.urdf", "nowhere.urdf"), r"robot: URDF file not found"),
         (GOOD.replace("urdf/two_link_arm.urdf", "ur55"), r"robot: unknown robot 'ur55'.*valid names"),
-        (GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 2, end_s: 1}]\n", r"events.0.end_s: must be after"),
-        (GOOD + "events: [{type: payload, link: 2, mass_kg: -5, start_s: 1}]\n", r"events.0: payload of -5.0 kg .* non-physical"),
+        (
+            GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 2, end_s: 1}]\n",
+            r"events.0.end_s: must be after",
+        ),
+        (
+            GOOD + "events: [{type: payload, link: 2, mass_kg: -5, start_s: 1}]\n",
+            r"events.0: payload of -5.0 kg .* non-physical",
+        ),
         (GOOD + "plant: {initial_q_deg: [1, 2, 3]}\n", r"plant.initial_q_deg: 3 values given, the robot has 2 joints"),
         (GOOD + "plant: {link_masses_kg: {link3: 2.0}}\n", r"plant: .*no joint or link 'link3'"),
-        (GOOD.replace("{type: difficult}", "[{type: difficult}, {type: simple}, {type: simple}]"), r"trajectory: 3 profiles given"),
+        (
+            GOOD.replace("{type: difficult}", "[{type: difficult}, {type: simple}, {type: simple}]"),
+            r"trajectory: 3 profiles given",
+        ),
     ],
 )
 def test_robot_dependent_errors(tmp_path, text, message):
     with pytest.raises(ConfigError, match=message):
-        load_experiment(_write(tmp_path, text)).run() if "initial_q" in text else load_experiment(_write(tmp_path, text))
+        load_experiment(_write(tmp_path, text)).run() if "initial_q" in text else load_experiment(
+            _write(tmp_path, text)
+        )
 
 
 def test_circular_extends(tmp_path):
@@ -91,7 +112,9 @@ def test_circular_extends(tmp_path):
 
 def test_configuration_docs_are_current():
     committed = (ROOT / "docs" / "configuration.md").read_text()
-    assert committed == markdown(), "docs/configuration.md is stale: run python -m tarek.config_docs > docs/configuration.md"
+    assert committed == markdown(), (
+        "docs/configuration.md is stale: run python -m tarek.config_docs > docs/configuration.md"
+    )
 
 
 def test_every_config_type_has_exactly_one_registered_class():
@@ -119,8 +142,10 @@ def test_the_plant_and_the_controller_model_change_the_urdf_independently(tmp_pa
     model is the URDF changed by controller_model, not the plant's truth."""
     from tarek.model import RobotModel
 
-    experiment = load_experiment(_write(tmp_path, GOOD), [
-        "plant.link_masses_kg={link2: 3.0}", "plant.mass_scale=1.1", "controller_model.link_masses_kg={link1: 2.0}"])
+    experiment = load_experiment(
+        _write(tmp_path, GOOD),
+        ["plant.link_masses_kg={link2: 3.0}", "plant.mass_scale=1.1", "controller_model.link_masses_kg={link1: 2.0}"],
+    )
 
     def masses(robot):
         return [robot.model.inertias[j].mass for j in (1, 2)]

@@ -11,9 +11,8 @@ bit for bit.
 """
 
 import numpy as np
-import pytest
-
 import pinocchio as pin
+import pytest
 
 from tarek.base_parameters import base_parameters
 from tarek.codegen.dynamics import Dynamics
@@ -42,7 +41,9 @@ def _linearization(ekf):
 
 
 def _fd_jacobian(linearize, x, u, h=1e-6):
-    return np.column_stack([(linearize(x + h * e, u)[0] - linearize(x - h * e, u)[0]) / (2 * h) for e in np.eye(x.size)])
+    return np.column_stack(
+        [(linearize(x + h * e, u)[0] - linearize(x - h * e, u)[0]) / (2 * h) for e in np.eye(x.size)]
+    )
 
 
 def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
@@ -53,8 +54,9 @@ def _assert_blocks_close(F, F_fd, n, rtol=1e-6):
             assert np.abs(F[r, c] - F_fd[r, c]).max(initial=0.0) <= rtol * scale
 
 
-@pytest.mark.parametrize("case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7", "ur5_consistent",
-                                  "panda_consistent_link6"])
+@pytest.mark.parametrize(
+    "case", ["planar_p", "two_link_friction", "ur5_base", "panda_link7", "ur5_consistent", "panda_consistent_link6"]
+)
 def test_jacobian_matches_finite_differences(case, planar, two_link, ur5, panda):
     rng = np.random.default_rng(3)
     if case == "planar_p":
@@ -106,8 +108,10 @@ def test_sigma_modification_and_its_jacobian(planar):
     _assert_blocks_close(F, _fd_jacobian(linearize, x, u), 2)
 
 
-@pytest.mark.parametrize("name, make", [("planar", lambda r: Parametrization.planar(r)),
-                                        ("two_link", lambda r: Parametrization.base_parameters(r))])
+@pytest.mark.parametrize(
+    "name, make",
+    [("planar", lambda r: Parametrization.planar(r)), ("two_link", lambda r: Parametrization.base_parameters(r))],
+)
 def test_parametrized_model_has_the_asked_base_parameters(name, make, request):
     robot = request.getfixturevalue(name)
     param = make(robot)
@@ -144,7 +148,9 @@ def test_log_cholesky_parameters_always_give_a_physical_model(ur5, panda):
     one = LogCholeskyParametrization.of(panda, "panda_joint6")
     theta = one.theta0 + rng.normal(0, 1.0, 10)
     standard = one.standard(theta).reshape(-1, 10)
-    assert one.p == 10 and np.array_equal(np.delete(standard, 5, axis=0), np.delete(panda.standard_parameters().reshape(-1, 10), 5, axis=0))
+    assert one.p == 10 and np.array_equal(
+        np.delete(standard, 5, axis=0), np.delete(panda.standard_parameters().reshape(-1, 10), 5, axis=0)
+    )
     assert np.allclose(one.model(panda, theta).standard_parameters(), one.standard(theta), rtol=1e-12, atol=1e-12)
 
 
@@ -189,11 +195,20 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
     assert max(summary["max_abs_position_error_deg"]) < 0.1
     # ch9_tarek's initial_estimate is p1..p4; in base coordinates [Izz_1, mcx_2, mcy_2, Izz_2] it
     # would set Izz_2 = 0, a singular mass matrix, so the base filter gets its own (wrong) estimate
-    base = load_experiment("ch9_tarek", ["duration=0.2", "estimator.parameters=base", "estimator.P0_theta=1e-6",
-                                         "estimator.initial_estimate=[0.3, 0.3, 0.01, 0.07]"])
+    base = load_experiment(
+        "ch9_tarek",
+        [
+            "duration=0.2",
+            "estimator.parameters=base",
+            "estimator.P0_theta=1e-6",
+            "estimator.initial_estimate=[0.3, 0.3, 0.01, 0.07]",
+        ],
+    )
     s = summarize(base.run(), base)
     truth, final = np.array(s["theta_true"]), np.array(s["theta_hat_final"])
-    assert s["base_parameter_relative_error_final"] == pytest.approx(np.linalg.norm(final - truth) / np.linalg.norm(truth), rel=1e-9)
+    assert s["base_parameter_relative_error_final"] == pytest.approx(
+        np.linalg.norm(final - truth) / np.linalg.norm(truth), rel=1e-9
+    )
 
 
 def test_covariance_stays_symmetric_positive_definite():
@@ -212,13 +227,19 @@ def test_covariance_stays_symmetric_positive_definite():
             worst = min(worst, np.linalg.eigvalsh(P).min())
     assert worst > 0
     assert np.array_equal(tau, result.tau[-1])
-    assert np.array_equal(pipeline.state[1 : 1 + N], np.concatenate(
-        [result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]))
+    assert np.array_equal(
+        pipeline.state[1 : 1 + N],
+        np.concatenate([result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]),
+    )
 
 
 def test_sigma_modification_pulls_parameters_to_their_bounds():
     """p2 starts at 0.2 above its bound 0.15: with alpha = 100 1/s it is back within 1e-3 after 0.1 s."""
-    bounded = ["duration=0.2", "estimator.theta_min=[0.1, 0.02, 0.0, -0.05]", "estimator.theta_max=[0.5, 0.15, 0.2, 0.05]"]
+    bounded = [
+        "duration=0.2",
+        "estimator.theta_min=[0.1, 0.02, 0.0, -0.05]",
+        "estimator.theta_max=[0.5, 0.15, 0.2, 0.05]",
+    ]
     on = load_experiment("ch9_tarek", bounded + ["estimator.alpha=100"]).run()
     off = load_experiment("ch9_tarek", bounded + ["estimator.alpha=0"]).run()
     after = on.t >= 0.1
@@ -238,7 +259,7 @@ def test_pipeline_state_with_estimator_replays_bit_for_bit():
     state_first = pipeline.get_state()
     pipeline.set_state(saved)
     second = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
-    assert all(np.array_equal(a, b) for a, b in zip(first, second))
+    assert all(np.array_equal(a, b) for a, b in zip(first, second, strict=True))
     assert np.array_equal(state_first, pipeline.state)
 
 
@@ -264,7 +285,9 @@ def test_bad_estimator_configs(tmp_path):
 
     with pytest.raises(ConfigError, match=r"estimator.initial_estimate: 3 values given"):
         load_experiment("ch9_tarek", ["estimator.initial_estimate=[0.3, 0.2, 0.1]"])
-    with pytest.raises(ConfigError, match=r"estimator.parameters: .*p1..p4 parametrization needs a horizontal two-link arm"):
+    with pytest.raises(
+        ConfigError, match=r"estimator.parameters: .*p1..p4 parametrization needs a horizontal two-link arm"
+    ):
         load_experiment("generic_pid", ["estimator={type: ekf, parameters: planar}", "robot=ur5"])
     with pytest.raises(ConfigError, match=r"estimator: R must be > 0"):
         load_experiment("ch9_tarek", ["estimator.R=0"])

@@ -63,9 +63,14 @@ def test_validation_and_a_binary_of_libc_and_libm_exporting_fmi_only(config, fmu
             z.extract(binary, tmp_path)
             assert any(n.startswith("sources/") and n.endswith("fmi2.c") for n in names)
         so = tmp_path / binary
-        libraries = {line.split()[0] for line in subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout.splitlines()}
+        libraries = {
+            line.split()[0]
+            for line in subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout.splitlines()
+        }
         assert libraries <= {"linux-vdso.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}
-        exported = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True).stdout.split("\n")
+        exported = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True).stdout.split(
+            "\n"
+        )
         assert all(line.split()[-1].startswith("fmi2") for line in exported if line.strip())
         description = read_model_description(str(fmu))
         assert float(description.defaultExperiment.stepSize) == load_experiment(config).pipeline.dt
@@ -98,16 +103,16 @@ def test_state_get_set_and_serialization_replay_bit_for_bit(fmus):
     pipeline, plant = (FMUInstance(f) for f in fmus["ch9_tarek"])
     _cosimulate(pipeline, plant, 0, 200)
     saved = [i.slave.getFMUstate() for i in (pipeline, plant)]
-    blobs = [i.slave.serializeFMUstate(s) for i, s in zip((pipeline, plant), saved)]
+    blobs = [i.slave.serializeFMUstate(s) for i, s in zip((pipeline, plant), saved, strict=True)]
     tail = lambda: _cosimulate(pipeline, plant, 200, 300)  # noqa: E731
     first = tail()
-    for i, s in zip((pipeline, plant), saved):
+    for i, s in zip((pipeline, plant), saved, strict=True):
         i.slave.setFMUstate(s)
     second = tail()
-    for i, b in zip((pipeline, plant), blobs):
+    for i, b in zip((pipeline, plant), blobs, strict=True):
         i.slave.setFMUstate(i.slave.deSerializeFMUstate(b))
     third = tail()
-    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, second, third))
+    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, second, third, strict=True))
 
 
 def test_two_instances_at_once_each_give_their_own_run(fmus):
@@ -160,8 +165,21 @@ def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
     reference = FMUInstance(pipeline_fmu)
     so.unlink()
     sources = sorted(str(p) for p in (folder / "sources").glob("*.c"))
-    subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-DTAREK_EXPORT=", f"-I{folder / 'sources'}", *sources,
-                    "-o", str(so), "-lm"], check=True)
+    subprocess.run(
+        [
+            "cc",
+            "-shared",
+            "-fPIC",
+            "-fvisibility=hidden",
+            "-DTAREK_EXPORT=",
+            f"-I{folder / 'sources'}",
+            *sources,
+            "-o",
+            str(so),
+            "-lm",
+        ],
+        check=True,
+    )
     rebuilt_fmu = tmp_path / "rebuilt.fmu"
     with zipfile.ZipFile(rebuilt_fmu, "w") as z:
         for p in folder.rglob("*"):
@@ -176,7 +194,7 @@ def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
         assert reference.slave.getReal(reference.refs("tau", 2)) == rebuilt.slave.getReal(rebuilt.refs("tau", 2))
 
 
-_PLAIN_LOOP = r'''
+_PLAIN_LOOP = r"""
 import json, sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
@@ -203,7 +221,7 @@ for k in range(steps):
     plant.setReal([qvr["tau[1]"], qvr["tau[2]"]], tau[-1])
     plant.doStep(k * dt, dt)
 print(json.dumps({"q": q, "tau": tau}))
-'''
+"""
 
 
 @pytest.mark.slow
@@ -223,8 +241,13 @@ def test_the_fmus_run_where_only_fmpy_is_installed(fmus, tmp_path):
     script.write_text(_PLAIN_LOOP)
     for config in CONFIGS:
         pipeline, plant = fmus[config]
-        out = subprocess.run([python, str(script), str(pipeline), str(plant), str(STEPS)], capture_output=True, text=True,
-                             check=True, cwd=tmp_path)
+        out = subprocess.run(
+            [python, str(script), str(pipeline), str(plant), str(STEPS)],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=tmp_path,
+        )
         result = json.loads(out.stdout)
         run = load_experiment(config).run()
         assert np.abs(np.array(result["q"]) - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
@@ -246,7 +269,9 @@ def test_pipeline_variables_and_units(fmus):
     for name in ["lambda[1]", "n[2]", "phi[1]", "K_Fz_max[2]", "G[1]", "R[1]", "Q1[2]", "Q2[4]"]:
         assert v[name].causality == "parameter" and v[name].variability == "tunable" and v[name].description
     assert v["theta_0[3]"].variability == "fixed" and v["use_reference_inputs"].type == "Boolean"
-    assert v["theta_hat[3]"].description == "estimated inertial parameter (p3)" and v["Q2[4]"].description.endswith("(p4)")
+    assert v["theta_hat[3]"].description == "estimated inertial parameter (p3)" and v["Q2[4]"].description.endswith(
+        "(p4)"
+    )
     assert v["tau[2]"].description.endswith("(2)")
     assert v["tau[1]"].unit == "N.m" and v["q_meas[1]"].unit == "rad" and v["a_ref[1]"].unit == "rad/s2"
     assert all(x.unit for x in v.values() if x.type == "Real")
@@ -334,7 +359,8 @@ execution.add_observer(observer)
 rows = []
 for _ in range(steps):
     assert execution.step(1)
-    rows.append(observer.last_real_values(iq, [vq["q[1]"], vq["q[2]"]]) + observer.last_real_values(ip, [vp["tau[1]"], vp["tau[2]"]]))
+    q = observer.last_real_values(iq, [vq["q[1]"], vq["q[2]"]])
+    rows.append(q + observer.last_real_values(ip, [vp["tau[1]"], vp["tau[2]"]]))
 print("ROWS " + json.dumps(rows), flush=True)
 """
 
@@ -352,8 +378,20 @@ def test_independent_importer_libcosim_agrees_with_fmpy(fmus):
     pipeline_fmu, plant_fmu = fmus["ch7_smfc"]
     dt, steps = 1e-4, 2000
     expected = _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt)
-    run = subprocess.run([sys.executable, "-c", LIBCOSIM_MASTER, str(pipeline_fmu.resolve()), str(plant_fmu.resolve()), str(dt), str(steps)],
-                         capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            LIBCOSIM_MASTER,
+            str(pipeline_fmu.resolve()),
+            str(plant_fmu.resolve()),
+            str(dt),
+            str(steps),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     lines = [line for line in run.stdout.splitlines() if line.startswith("ROWS ")]
     assert lines, run.stdout[-2000:] + run.stderr[-2000:]
     got = np.array(json.loads(lines[0][5:]))
@@ -368,8 +406,12 @@ def test_example_master_loop_runs(tmp_path):
     from pathlib import Path
 
     script = Path(__file__).resolve().parent.parent / "examples" / "fmpy_loop.py"
-    run = subprocess.run([sys.executable, str(script), "ch7_smfc", "--duration", "0.05", "--folder", str(tmp_path)],
-                         capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, str(script), "ch7_smfc", "--duration", "0.05", "--folder", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     assert "ch7_smfc: 500 steps of 0.0001 s; final q" in run.stdout
 
@@ -382,8 +424,11 @@ def test_fmpy_command_line_returns_every_communication_step(fmus, tmp_path):
     out = tmp_path / "out.csv"
     fmpy = shutil.which("fmpy")
     assert fmpy is not None
-    subprocess.run([fmpy, "simulate", str(fmus["ch9_tarek"][0]), "--stop-time", "0.02", "--output-file", str(out)],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [fmpy, "simulate", str(fmus["ch9_tarek"][0]), "--stop-time", "0.02", "--output-file", str(out)],
+        check=True,
+        capture_output=True,
+    )
     time = np.loadtxt(out, delimiter=",", skiprows=1, usecols=0)
     assert np.allclose(time, np.arange(201) * 1e-4)
 
@@ -403,8 +448,12 @@ class _FMI3:
         from fmpy.fmi3 import FMU3Slave
 
         description = read_model_description(str(path))
-        self.fmu = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=description.coSimulation.modelIdentifier, instanceName="fmi3")
+        self.fmu = FMU3Slave(
+            guid=description.guid,
+            unzipDirectory=extract(str(path)),
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName="fmi3",
+        )
         self.fmu.instantiate()
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
@@ -429,7 +478,9 @@ def test_fmi3_fmus_validate_check_and_link_only_libc_and_libm(config, fmus3, tmp
             binary = next(n for n in names if n.startswith("binaries/x86_64-linux/") and n.endswith(".so"))
             z.extract(binary, tmp_path)
         so = str(tmp_path / binary)
-        libraries = {line.split()[0] for line in subprocess.run(["ldd", so], capture_output=True, text=True).stdout.splitlines()}
+        libraries = {
+            line.split()[0] for line in subprocess.run(["ldd", so], capture_output=True, text=True).stdout.splitlines()
+        }
         assert libraries <= {"linux-vdso.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}
         exported = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True, text=True).stdout.split("\n")
         assert all(line.split()[-1].startswith("fmi3") for line in exported if line.strip())
@@ -458,12 +509,12 @@ def test_fmi3_loop_equals_tarek_run_and_state_replays(config, fmus3):
     assert np.abs(rows[:, :2] - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
     assert np.abs(rows[:, 2:] - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
     saved = [i.fmu.getFMUState() for i in (pipeline, plant)]
-    blobs = [i.fmu.serializeFMUState(s) for i, s in zip((pipeline, plant), saved)]
+    blobs = [i.fmu.serializeFMUState(s) for i, s in zip((pipeline, plant), saved, strict=True)]
     first = loop(STEPS, STEPS + 100)
-    for i, s in zip((pipeline, plant), saved):
+    for i, s in zip((pipeline, plant), saved, strict=True):
         i.fmu.setFMUState(s)
     second = loop(STEPS, STEPS + 100)
-    for i, b in zip((pipeline, plant), blobs):
+    for i, b in zip((pipeline, plant), blobs, strict=True):
         i.fmu.setFMUState(i.fmu.deserializeFMUState(b))
     assert np.array_equal(first, second) and np.array_equal(first, loop(STEPS, STEPS + 100))
 

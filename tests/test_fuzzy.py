@@ -10,20 +10,34 @@ import numpy as np
 import pytest
 
 from tarek.errors import FuzzyError
-from tarek.fuzzy import (DEFAULT_TERMS, FuzzySystem, Gaussian, LinguisticVariable, LookupTable, Rule,
-                         Trapezoidal, Triangular, defuzzify, diagonal_table, rules_from_table)
+from tarek.fuzzy import (
+    DEFAULT_TERMS,
+    FuzzySystem,
+    Gaussian,
+    LinguisticVariable,
+    LookupTable,
+    Rule,
+    Trapezoidal,
+    Triangular,
+    defuzzify,
+    diagonal_table,
+    rules_from_table,
+)
 
 fuzz = pytest.importorskip("skfuzzy")
 
 # Table 5.1 of the dissertation (MacVicar-Whelan's generalized PI rules), rows = error.
-TABLE_5_1 = [row.split() for row in """
+TABLE_5_1 = [
+    row.split()
+    for row in """
     PB PB PB PB PM PS ZO
     PB PB PM PM PS ZO NS
     PB PM PS PS ZO NS NM
     PM PM PS ZO NS NM NM
     PM PS ZO NS NS NM NB
     PS ZO NS NM NM NB NB
-    ZO NS NM NB NB NB NB""".strip().splitlines()]
+    ZO NS NM NB NB NB NB""".strip().splitlines()
+]
 
 
 def seven(name, lo, hi):
@@ -34,13 +48,11 @@ def seven(name, lo, hi):
 def test_triangle_trapezoid_gaussian_hand_values():
     """Exact to 1e-15 against values computed by hand."""
     tri = Triangular(-1.0, 0.0, 2.0)
-    np.testing.assert_allclose(tri([-2, -1, -0.5, 0, 1, 1.5, 2, 3]), [0, 0, 0.5, 1, 0.5, 0.25, 0, 0],
-                               atol=1e-15)
+    np.testing.assert_allclose(tri([-2, -1, -0.5, 0, 1, 1.5, 2, 3]), [0, 0, 0.5, 1, 0.5, 0.25, 0, 0], atol=1e-15)
     assert tri(0.5) == pytest.approx(0.75, abs=1e-15) and np.ndim(tri(0.5)) == 0
     assert tri.support == (-1.0, 2.0) and tri.peak == 0.0
     trap = Trapezoidal(0.0, 1.0, 2.0, 4.0)
-    np.testing.assert_allclose(trap([-1, 0.25, 1, 1.5, 2, 3, 4, 5]), [0, 0.25, 1, 1, 1, 0.5, 0, 0],
-                               atol=1e-15)
+    np.testing.assert_allclose(trap([-1, 0.25, 1, 1.5, 2, 3, 4, 5]), [0, 0.25, 1, 1, 1, 0.5, 0, 0], atol=1e-15)
     assert trap.core == (1.0, 2.0) and trap.peak == 1.5
     g = Gaussian(1.0, 0.5)
     np.testing.assert_allclose(g([1.0, 1.5, 0.0]), [1.0, np.exp(-0.5), np.exp(-2.0)], rtol=1e-15)
@@ -74,9 +86,16 @@ def test_evenly_spaced_terms_and_saturating_shoulders():
 
 
 def test_explicit_terms():
-    v = LinguisticVariable("t", 0, 50, {"Cold": Trapezoidal(-np.inf, -np.inf, 10, 25),
-                                         "Comfortable": Triangular(10, 25, 40),
-                                         "Hot": Trapezoidal(25, 40, np.inf, np.inf)})
+    v = LinguisticVariable(
+        "t",
+        0,
+        50,
+        {
+            "Cold": Trapezoidal(-np.inf, -np.inf, 10, 25),
+            "Comfortable": Triangular(10, 25, 40),
+            "Hot": Trapezoidal(25, 40, np.inf, np.inf),
+        },
+    )
     np.testing.assert_allclose(v.fuzzify(17.5), [0.5, 0.5, 0.0])
     assert v.index("Hot") == 2
 
@@ -126,7 +145,7 @@ def oracle(system, point, interp=True):
     agg = np.zeros_like(u)
     for rule in system.rules:
         w = 1.0
-        for var, term, xi in zip(system.inputs, rule.antecedent, point):
+        for var, term, xi in zip(system.inputs, rule.antecedent, point, strict=True):
             if term is None:
                 continue
             xi = float(np.clip(xi, var.lo, var.hi))
@@ -163,19 +182,38 @@ def test_two_input_tables_match_skfuzzy(table):
 
 def test_three_inputs_mixed_sets_dont_care_match_skfuzzy():
     """Trapezoids, Gaussians, triangles, 'don't care' antecedents; 40 random points."""
-    x0 = LinguisticVariable("x0", -1, 1, {"N": Trapezoidal(-np.inf, -np.inf, -0.5, 0.2),
-                                           "Z": Triangular(-0.6, 0.0, 0.6),
-                                           "P": Trapezoidal(-0.2, 0.5, np.inf, np.inf)})
+    x0 = LinguisticVariable(
+        "x0",
+        -1,
+        1,
+        {
+            "N": Trapezoidal(-np.inf, -np.inf, -0.5, 0.2),
+            "Z": Triangular(-0.6, 0.0, 0.6),
+            "P": Trapezoidal(-0.2, 0.5, np.inf, np.inf),
+        },
+    )
     x1 = LinguisticVariable("x1", 0, 10, {"L": Gaussian(0, 2), "M": Gaussian(5, 1.5), "H": Gaussian(10, 2)})
     x2 = LinguisticVariable.evenly_spaced("x2", -1, 1, ("N", "Z", "P"))
-    y = LinguisticVariable("y", 0, 5, {"A": Trapezoidal(0, 0, 0.5, 2), "B": Gaussian(2.5, 0.6),
-                                        "C": Triangular(2, 3.5, 4.5), "D": Trapezoidal(3.5, 4.5, 5, 5)})
+    y = LinguisticVariable(
+        "y",
+        0,
+        5,
+        {
+            "A": Trapezoidal(0, 0, 0.5, 2),
+            "B": Gaussian(2.5, 0.6),
+            "C": Triangular(2, 3.5, 4.5),
+            "D": Trapezoidal(3.5, 4.5, 5, 5),
+        },
+    )
     rng = np.random.default_rng(2)
-    rules = [(tuple(rng.choice([*v.term_names, None]) for v in (x0, x1, x2)), str(rng.choice(list("ABCD"))))
-             for _ in range(20)] + [((None, "M", None), "B")]
+    rules = [
+        (tuple(rng.choice([*v.term_names, None]) for v in (x0, x1, x2)), str(rng.choice(list("ABCD"))))
+        for _ in range(20)
+    ] + [((None, "M", None), "B")]
     points = np.column_stack([rng.uniform(-1.2, 1.2, 40), rng.uniform(-1, 11, 40), rng.uniform(-1, 1, 40)])
-    check_against_oracle(lambda imp, m: FuzzySystem([x0, x1, x2], y, rules, imp, m, resolution=501),
-                         points, interp=False)
+    check_against_oracle(
+        lambda imp, m: FuzzySystem([x0, x1, x2], y, rules, imp, m, resolution=501), points, interp=False
+    )
 
 
 def test_defuzzify_modes_by_hand_and_vectorized():
@@ -200,7 +238,9 @@ def test_vectorized_evaluate_equals_scalar_calls():
     X, Y = rng.uniform(-1.5, 1.5, (2, 4, 5))
     out = fs.evaluate(X, Y)
     assert out.shape == (4, 5)
-    np.testing.assert_allclose(out, [[fs(x, y) for x, y in zip(a, b)] for a, b in zip(X, Y)], atol=1e-15)
+    np.testing.assert_allclose(
+        out, [[fs(x, y) for x, y in zip(a, b, strict=True)] for a, b in zip(X, Y, strict=True)], atol=1e-15
+    )
     # PB fully fired is the half triangle (2/3, 1): centroid 1 - 1/9, exact as 2/3 is a node
     assert fs(5.0, 5.0) == fs(1.0, 1.0) == pytest.approx(1 - 1 / 9, abs=1e-12)
     assert isinstance(fs(0.1, 0.2), float)
@@ -228,9 +268,9 @@ def test_compiled_equals_direct_at_nodes(palm):
     rng = np.random.default_rng(4)
     i, j = rng.integers(0, 41, (2, 200))
     X, Y = lt.axes[0][i], lt.axes[1][j]
-    direct = np.array([fs(x, y) for x, y in zip(X, Y)])
+    direct = np.array([fs(x, y) for x, y in zip(X, Y, strict=True)])
     np.testing.assert_allclose(lt(X, Y), direct, atol=1e-12)
-    np.testing.assert_allclose([lt(float(x), float(y)) for x, y in zip(X, Y)], direct, atol=1e-12)
+    np.testing.assert_allclose([lt(float(x), float(y)) for x, y in zip(X, Y, strict=True)], direct, atol=1e-12)
     corners = [(-1, -2), (-1, 2), (1, -2), (1, 2)]
     np.testing.assert_allclose([lt.scalar(*c) for c in corners], [fs(*c) for c in corners], atol=1e-12)
 
@@ -250,12 +290,11 @@ def test_compiled_between_nodes(palm, implication, max_err):
     direct = fs.evaluate(X, Y)
     err = np.abs(lt(X, Y) - direct)
     assert err.max() < max_err and err.mean() < 3e-4
-    fast = np.array([lt.scalar(x, y) for x, y in zip(X[:3000], Y[:3000])])
+    fast = np.array([lt.scalar(x, y) for x, y in zip(X[:3000], Y[:3000], strict=True)])
     np.testing.assert_allclose(fast, lt(X[:3000], Y[:3000]), atol=1e-13)
     out = np.array([[-3.0, -7.0], [3.0, 7.0], [0.5, -9.0], [-9.0, 0.3]])
     np.testing.assert_allclose([lt(*p) for p in out], fs.evaluate(out[:, 0], out[:, 1]), atol=max_err)
-    np.testing.assert_allclose([lt(*p) for p in out], [lt(*np.clip(p, [-1, -2], [1, 2])) for p in out],
-                               atol=1e-15)
+    np.testing.assert_allclose([lt(*p) for p in out], [lt(*np.clip(p, [-1, -2], [1, 2])) for p in out], atol=1e-15)
 
 
 def test_compiled_one_input_smooth_is_second_order():

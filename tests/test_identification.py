@@ -22,11 +22,20 @@ import numpy as np
 import pytest
 
 from tarek import RobotModel
+from tarek.base_parameters import base_parameters
 from tarek.cli import main
 from tarek.errors import ConfigError, TarekError
-from tarek.base_parameters import base_parameters
-from tarek.identification import (DataError, Recording, Samples, consistent_estimate,
-                                  identify, limits_from_model, process, random_excitation, read_recording)
+from tarek.identification import (
+    DataError,
+    Recording,
+    Samples,
+    consistent_estimate,
+    identify,
+    limits_from_model,
+    process,
+    random_excitation,
+    read_recording,
+)
 from tarek.identification.config import load_identification_config
 from tarek.identification.workflow import run_identification
 
@@ -38,7 +47,7 @@ def _exact_samples(robot: RobotModel, truth: RobotModel, seed=0, duration=10.0, 
     motion = random_excitation(robot.n, limits, harmonics, 0.1, seed=seed)
     t = np.linspace(0.0, duration, count, endpoint=False)
     q, v, a = motion.trajectory()(t)
-    tau = np.array([truth.inverse_dynamics(*s) for s in zip(q, v, a)])
+    tau = np.array([truth.inverse_dynamics(*s) for s in zip(q, v, a, strict=True)])
     return Samples(t, q, v, a, tau)
 
 
@@ -100,7 +109,11 @@ def test_optimized_trajectory_is_much_better_conditioned_than_the_difficult_one(
     assert x["condition_number"] * factor < x["difficult_trajectory_condition_number"]
     assert x["condition_number"] < x["initial_condition_number"]
     limits = x["limits"]
-    for key, bound in (("q_max_deg", "upper_deg"), ("v_max_deg_s", "velocity_deg_s"), ("a_max_deg_s2", "acceleration_deg_s2")):
+    for key, bound in (
+        ("q_max_deg", "upper_deg"),
+        ("v_max_deg_s", "velocity_deg_s"),
+        ("a_max_deg_s2", "acceleration_deg_s2"),
+    ):
         assert np.all(np.array(x[key]) <= np.array(limits[bound]) * (1 + 1e-9))
     assert np.all(np.array(x["q_min_deg"]) >= np.array(limits["lower_deg"]) - 1e-9)
 
@@ -119,18 +132,34 @@ def test_report_keys_and_files(ur5_report):
 def test_identified_urdf_loads_and_has_the_estimated_base_parameters(ur5_report, tmp_path):
     report, out = ur5_report
     consistent = report["physically_consistent"]
-    assert consistent["consistent"] and all(b["positive_mass"] and b["positive_definite"] and b["triangle_inequalities"]
-                                            for b in consistent["bodies"])
+    assert consistent["consistent"] and all(
+        b["positive_mass"] and b["positive_definite"] and b["triangle_inequalities"] for b in consistent["bodies"]
+    )
     robot = RobotModel.load(out / "identified.urdf")
     base = base_parameters(RobotModel.load("ur5"))
     values = np.array(consistent["estimate"])
     loaded = base.from_standard(robot.standard_parameters())
-    assert np.allclose(loaded, values[:base.count], rtol=1e-9, atol=1e-12 * np.abs(values).max())
+    assert np.allclose(loaded, values[: base.count], rtol=1e-9, atol=1e-12 * np.abs(values).max())
     # the consistent model stays with the data: within 0.5 std of the least-squares estimate here
     assert np.nanmax(np.abs(np.array(consistent["deviation_over_std"], dtype=float))) < 0.5
     # and an experiment config can point robot: at it
-    assert main(["run", "generic_pid", "--set", f"robot={out / 'identified.urdf'}", "--set", "duration=0.1",
-                 "--out", str(tmp_path), "--quiet", "--no-plots"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "generic_pid",
+                "--set",
+                f"robot={out / 'identified.urdf'}",
+                "--set",
+                "duration=0.1",
+                "--out",
+                str(tmp_path),
+                "--quiet",
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
 
 
 def test_excitation_starts_at_rest_within_limits(ur5):
@@ -151,16 +180,40 @@ def test_identify_from_a_tarek_run_csv(two_link_report, tmp_path):
     import yaml
 
     trajectory = yaml.safe_load((out / "exciting_trajectory.yaml").read_text())["trajectory"]
-    experiment = {"robot": "urdf/two_link_arm.urdf", "duration": 20.0, "control_rate_hz": 1000, "plant_step_s": 2e-4,
-                  "trajectory": trajectory, "controller": {"type": "pid", "kp": 400, "kd": 40}}
+    experiment = {
+        "robot": "urdf/two_link_arm.urdf",
+        "duration": 20.0,
+        "control_rate_hz": 1000,
+        "plant_step_s": 2e-4,
+        "trajectory": trajectory,
+        "controller": {"type": "pid", "kp": 400, "kd": 40},
+    }
     (tmp_path / "exp.yaml").write_text(yaml.safe_dump(experiment))
     assert main(["run", str(tmp_path / "exp.yaml"), "--out", str(tmp_path / "run"), "--quiet", "--no-plots"]) == 0
     ident = tmp_path / "identify.yaml"
-    ident.write_text(yaml.safe_dump({"robot": "urdf/two_link_arm.urdf",
-                                     "excitation": {"limits": {"acceleration_deg_s2": 600}},
-                                     "physically_consistent": {"enabled": False}}))
-    assert main(["identify", str(ident), "--data", str(tmp_path / "run" / "timeseries.csv"), "--out",
-                 str(tmp_path / "id"), "--no-plots"]) == 0
+    ident.write_text(
+        yaml.safe_dump(
+            {
+                "robot": "urdf/two_link_arm.urdf",
+                "excitation": {"limits": {"acceleration_deg_s2": 600}},
+                "physically_consistent": {"enabled": False},
+            }
+        )
+    )
+    assert (
+        main(
+            [
+                "identify",
+                str(ident),
+                "--data",
+                str(tmp_path / "run" / "timeseries.csv"),
+                "--out",
+                str(tmp_path / "id"),
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
     report = json.loads((tmp_path / "id" / "identification.json").read_text())
     assert report["true"] is None and "excitation" not in report
     robot = RobotModel.load("urdf/two_link_arm.urdf")
@@ -194,8 +247,9 @@ def test_bad_data_give_clear_errors(tmp_path, two_link):
     # a motionless arm: only gravity is seen, the inertias are not excited
     base = base_parameters(two_link)
     q = np.tile([0.3, -0.2], (300, 1)) + 1e-3 * np.random.default_rng(0).standard_normal((300, 2))
-    still = Samples(np.arange(300) * 1e-3, q, np.zeros_like(q), np.zeros_like(q),
-                    np.array([two_link.gravity_torque(x) for x in q]))
+    still = Samples(
+        np.arange(300) * 1e-3, q, np.zeros_like(q), np.zeros_like(q), np.array([two_link.gravity_torque(x) for x in q])
+    )
     with pytest.raises(DataError, match="do not excite"):
         identify(two_link, base, still)
     assert issubclass(DataError, TarekError)
@@ -203,7 +257,9 @@ def test_bad_data_give_clear_errors(tmp_path, two_link):
 
 def test_bad_data_through_the_cli_is_one_line_error(tmp_path, capsys):
     _write_csv(tmp_path / "bad.csv", ["time", "q[1]", "tau[1]"], np.ones((50, 3)))
-    assert main(["identify", "identify_two_link", "--data", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "o")]) == 2
+    assert (
+        main(["identify", "identify_two_link", "--data", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "o")]) == 2
+    )
     err = capsys.readouterr().err
     assert "tarek: error:" in err and "missing columns q[2]" in err and "Traceback" not in err
 
@@ -213,8 +269,9 @@ def test_bad_identification_config_names_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"excitation.harmonic: unknown key; allowed keys here: center_deg"):
         load_identification_config(tmp_path / "c.yaml")
     with pytest.raises(ConfigError, match=r"simulation.torque_noise_nm: 3 values given, the robot has 2 joints"):
-        config, file = load_identification_config("identify_two_link", ["simulation.torque_noise_nm=[1, 2, 3]",
-                                                                        "excitation.max_iterations=2"])
+        config, file = load_identification_config(
+            "identify_two_link", ["simulation.torque_noise_nm=[1, 2, 3]", "excitation.max_iterations=2"]
+        )
         run_identification(config, file)
 
 

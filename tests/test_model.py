@@ -12,7 +12,6 @@ from tarek import ModelError, RobotModel
 from tarek.closed_form import PointMassArm
 
 
-
 def _scale_close(a, b, rtol=1e-9):
     assert np.abs(a - b).max() <= rtol * max(1.0, np.abs(b).max())
 
@@ -21,14 +20,14 @@ def _scale_close(a, b, rtol=1e-9):
 def test_regressor_times_parameters_is_rnea(name, request):
     robot = request.getfixturevalue(name)
     theta = robot.standard_parameters()
-    for q, v, a in zip(*robot.random_states(30, seed=7)):
+    for q, v, a in zip(*robot.random_states(30, seed=7), strict=True):
         _scale_close(robot.regressor(q, v, a) @ theta, robot.inverse_dynamics(q, v, a))
 
 
 @pytest.mark.parametrize("name", ["two_link", "ur5", "panda"])
 def test_nonlinear_effects_mass_matrix_and_aba_agree(name, request):
     robot = request.getfixturevalue(name)
-    for q, v, a in zip(*robot.random_states(20, seed=8)):
+    for q, v, a in zip(*robot.random_states(20, seed=8), strict=True):
         M = robot.mass_matrix(q)
         assert np.array_equal(M, M.T)
         h = robot.nonlinear_effects(q, v)
@@ -42,7 +41,7 @@ def test_estimated_model_of_table_7_1(two_link):
     exact_cf, est_cf = PointMassArm(), PointMassArm(m1=2.5, m2=2.5)
     assert np.allclose(two_link.link_masses, [3.0, 2.0]), "original must be untouched"
     assert np.allclose(estimated.link_masses, [2.5, 2.5])
-    for q, v, a in zip(*two_link.random_states(50, seed=9)):
+    for q, v, a in zip(*two_link.random_states(50, seed=9), strict=True):
         _scale_close(estimated.inverse_dynamics(q, v, a), est_cf.inverse_dynamics(q, v, a), 1e-10)
         _scale_close(
             estimated.inverse_dynamics(q, v, a) - two_link.inverse_dynamics(q, v, a),
@@ -55,7 +54,7 @@ def test_payload_of_section_7_2_3(two_link):
     loaded = two_link.with_payload("link2", 2.3)
     cf = PointMassArm(m2=4.3)
     assert np.allclose(loaded.link_masses, [3.0, 4.3])
-    for q, v, a in zip(*two_link.random_states(50, seed=10)):
+    for q, v, a in zip(*two_link.random_states(50, seed=10), strict=True):
         _scale_close(loaded.inverse_dynamics(q, v, a), cf.inverse_dynamics(q, v, a), 1e-10)
     unloaded = loaded.with_payload("joint2", -2.3)
     q, v, a = (x[0] for x in two_link.random_states(1, seed=11))
@@ -68,13 +67,13 @@ def test_payload_at_given_position_adds_point_mass_dynamics(planar):
     from tarek.closed_form import PlanarArm
 
     cf = PlanarArm((0.24 + 0.5 * 0.375**2, 0.06 + 0.5 * 0.25**2, 0.09 + 0.5 * 0.375 * 0.25, 0.0))
-    for q, v, a in zip(*planar.random_states(20, seed=12)):
+    for q, v, a in zip(*planar.random_states(20, seed=12), strict=True):
         _scale_close(loaded.inverse_dynamics(q, v, a), cf.inverse_dynamics(q, v, a), 1e-10)
 
 
 def test_friction_enters_inverse_and_forward_dynamics(two_link):
     rough = two_link.with_friction(viscous=[0.5, 0.2], coulomb=[0.3, 0.1])
-    for q, v, a in zip(*two_link.random_states(20, seed=13)):
+    for q, v, a in zip(*two_link.random_states(20, seed=13), strict=True):
         expected = two_link.inverse_dynamics(q, v, a) + np.array([0.5, 0.2]) * v + np.array([0.3, 0.1]) * np.sign(v)
         _scale_close(rough.inverse_dynamics(q, v, a), expected, 1e-12)
         _scale_close(rough.forward_dynamics(q, v, expected), a, 1e-9)
@@ -83,7 +82,7 @@ def test_friction_enters_inverse_and_forward_dynamics(two_link):
 
 def test_mass_scale_scales_inertial_torques(ur5):
     heavy = ur5.with_mass_scale(1.2)
-    for q, v, a in zip(*ur5.random_states(10, seed=14)):
+    for q, v, a in zip(*ur5.random_states(10, seed=14), strict=True):
         _scale_close(heavy.inverse_dynamics(q, v, a), 1.2 * ur5.inverse_dynamics(q, v, a))
 
 

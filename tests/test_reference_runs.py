@@ -39,7 +39,7 @@ def _numbers_close(new, old, path=""):
                 _numbers_close(new[key], value, f"{path}.{key}")
     elif isinstance(old, list):
         assert len(new) == len(old), path
-        for i, (a, b) in enumerate(zip(new, old)):
+        for i, (a, b) in enumerate(zip(new, old, strict=True)):
             _numbers_close(a, b, f"{path}[{i}]")
     elif isinstance(old, float):
         assert abs(new - old) <= max(1e-6 * abs(old), 1e-9), f"{path}: {new} != {old}"
@@ -63,23 +63,40 @@ def test_run_matches_the_recorded_reference(name):
         assert np.abs(q[:matched] - reference["q"][:matched]).max() <= 1e-9
         c = experiment.config
         q0 = experiment.pipeline.trajectory(0.0)[0] + 1e-15
-        perturbed = simulate(experiment.plant, experiment.pipeline, c.duration, q0=q0, seed=c.seed,
-                             position_noise=np.deg2rad(c.measurement.position_noise_deg),
-                             velocity_noise=np.deg2rad(c.measurement.velocity_noise_deg_s))
+        perturbed = simulate(
+            experiment.plant,
+            experiment.pipeline,
+            c.duration,
+            q0=q0,
+            seed=c.seed,
+            position_noise=np.deg2rad(c.measurement.position_noise_deg),
+            velocity_noise=np.deg2rad(c.measurement.velocity_noise_deg_s),
+        )
         assert np.abs(q - reference["q"]).max() <= 10 * np.abs(perturbed.q - result.q).max()
         return
     assert np.abs(q - reference["q"]).max() <= 1e-9
     _numbers_close(summarize(result, experiment), entry["summary"])
 
 
-@pytest.mark.parametrize("name, sets", [
-    ("ch7_smfc_payload", ["duration=0.3", "events.0.start_s=0.1", "events.0.end_s=0.2"]),
-    ("ch7_pid_test1", ["duration=0.5", "measurement.position_noise_deg=0.01", "controller.torque_limit_nm=[20, 4]",
-                       "plant.friction.viscous=0.1", "plant.friction.coulomb=0.2",
-                       "events=[{type: disturbance, torque_nm: [1.0, -0.5], start_s: 0.1, end_s: 0.3}]"]),
-    ("ch9_tarek_noise", ["duration=0.05"]),  # the filter unrolled (SX)
-    pytest.param("panda_tarek", ["duration=0.01"], marks=pytest.mark.slow),  # the filter as matrix graph (MX)
-])
+@pytest.mark.parametrize(
+    "name, sets",
+    [
+        ("ch7_smfc_payload", ["duration=0.3", "events.0.start_s=0.1", "events.0.end_s=0.2"]),
+        (
+            "ch7_pid_test1",
+            [
+                "duration=0.5",
+                "measurement.position_noise_deg=0.01",
+                "controller.torque_limit_nm=[20, 4]",
+                "plant.friction.viscous=0.1",
+                "plant.friction.coulomb=0.2",
+                "events=[{type: disturbance, torque_nm: [1.0, -0.5], start_s: 0.1, end_s: 0.3}]",
+            ],
+        ),
+        ("ch9_tarek_noise", ["duration=0.05"]),  # the filter unrolled (SX)
+        pytest.param("panda_tarek", ["duration=0.01"], marks=pytest.mark.slow),  # the filter as matrix graph (MX)
+    ],
+)
 def test_compiled_and_vm_backends_give_the_same_run(name, sets):
     compiled = load_experiment(CONFIGS / f"{name}.yaml", sets).run()
     vm = load_experiment(CONFIGS / f"{name}.yaml", [*sets, "backend=vm"]).run()
@@ -89,8 +106,10 @@ def test_compiled_and_vm_backends_give_the_same_run(name, sets):
 
 
 def test_a_diverging_compiled_run_stops_with_the_message_and_keeps_its_rows():
-    experiment = load_experiment(CONFIGS / "ch7_pid_test1.yaml", ["duration=1.0", "controller.torque_limit_nm=0.1",
-                                                                   "divergence.max_position_error_deg=5"])
+    experiment = load_experiment(
+        CONFIGS / "ch7_pid_test1.yaml",
+        ["duration=1.0", "controller.torque_limit_nm=0.1", "divergence.max_position_error_deg=5"],
+    )
     result = experiment.run()
     assert result.status.startswith("diverged at t = ") and "exceeds the limit of 5 deg" in result.status
     last = np.rad2deg(np.abs(result.q[-1] - result.q_ref[-1]))
@@ -110,12 +129,26 @@ def test_values_a_sweep_varies_are_runtime_parameters_of_one_build():
     """Gains, the controller model's masses, the plant's masses and payload, the trajectory's
     numbers, the torque limit and the noise seed change the run but not the generated code (no
     new build)."""
-    base = ["duration=0.2", "controller.torque_limit_nm=30", "measurement.position_noise_deg=0.001",
-            "events=[{type: payload, link: link2, mass_kg: 1.0, start_s: 0.05}]"]
+    base = [
+        "duration=0.2",
+        "controller.torque_limit_nm=30",
+        "measurement.position_noise_deg=0.001",
+        "events=[{type: payload, link: link2, mass_kg: 1.0, start_s: 0.05}]",
+    ]
     first = load_experiment(CONFIGS / "ch7_pid_test1.yaml", base).run()
-    varied = load_experiment(CONFIGS / "ch7_pid_test1.yaml", [
-        *base, "controller.kp=150", "controller_model.link_masses_kg={link2: 2.2}", "events.0.mass_kg=2.0",
-        "plant.link_masses_kg.link1=2.1", "plant.mass_scale=1.05",
-        "trajectory.center_deg=10", "controller.torque_limit_nm=25", "seed=3"]).run()
+    varied = load_experiment(
+        CONFIGS / "ch7_pid_test1.yaml",
+        [
+            *base,
+            "controller.kp=150",
+            "controller_model.link_masses_kg={link2: 2.2}",
+            "events.0.mass_kg=2.0",
+            "plant.link_masses_kg.link1=2.1",
+            "plant.mass_scale=1.05",
+            "trajectory.center_deg=10",
+            "controller.torque_limit_nm=25",
+            "seed=3",
+        ],
+    ).run()
     assert varied.build_time_s == 0.0
     assert np.abs(varied.q - first.q).max() > 1e-3

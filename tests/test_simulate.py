@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tarek.experiment import load_experiment
-from tarek.simulate import Plant, PayloadEvent, DisturbanceEvent
+from tarek.simulate import DisturbanceEvent, PayloadEvent, Plant
 
 EXACT = "controller_model.link_masses_kg={}"
 
@@ -51,7 +51,10 @@ def test_payload_and_disturbance_segments(two_link):
 
 
 def test_payload_run_disturbs_then_recovers():
-    result = load_experiment("ch7_pid_test1", [EXACT, "duration=4", "events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 1.0, end_s: 2.0}]"]).run()
+    result = load_experiment(
+        "ch7_pid_test1",
+        [EXACT, "duration=4", "events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 1.0, end_s: 2.0}]"],
+    ).run()
     error = np.rad2deg(np.abs(result.q - result.q_ref)).max(axis=1)
     assert error[result.t < 1.0].max() < 4e-3
     assert error[(result.t > 1.0) & (result.t < 2.0)].max() > 0.1
@@ -61,8 +64,15 @@ def test_integral_action_removes_constant_disturbance():
     """The slowest roots of s^3 + 20 s^2 + 100 s + 500 have real part -2.17 1/s: after 7.5 s the
     error has decayed by e^-16 ~ 1e-7 of its peak (a small disturbance keeps the loop linear)."""
     slowest = np.roots([1, 20, 100, 500]).real.max()
-    result = load_experiment("ch7_pid_test1", [EXACT, "trajectory={type: constant, value_deg: 20}", "duration=8",
-                                               "events=[{type: disturbance, torque_nm: [0.05, -0.02], start_s: 0.5}]"]).run()
+    result = load_experiment(
+        "ch7_pid_test1",
+        [
+            EXACT,
+            "trajectory={type: constant, value_deg: 20}",
+            "duration=8",
+            "events=[{type: disturbance, torque_nm: [0.05, -0.02], start_s: 0.5}]",
+        ],
+    ).run()
     error = np.rad2deg(np.abs(result.q - result.q_ref))
     assert error.max() > 0.05
     assert error[-1].max() < 20 * error.max() * np.exp(slowest * 7.5)
@@ -76,7 +86,9 @@ def test_divergence_stops_and_keeps_rows():
 
 
 def test_non_finite_state_stops_the_run():
-    result = load_experiment("ch7_pid_test1", ["controller.kp=1e12", "controller.kd=1e9", "divergence.max_position_error_deg=1e9"]).run()
+    result = load_experiment(
+        "ch7_pid_test1", ["controller.kp=1e12", "controller.kd=1e9", "divergence.max_position_error_deg=1e9"]
+    ).run()
     assert "is not finite" in result.status
 
 
@@ -98,7 +110,7 @@ def test_pipeline_state_restore_replays_bit_for_bit():
     first = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
     pipeline.set_state(saved)
     second = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
-    assert all(np.array_equal(x, y) for x, y in zip(first, second))
+    assert all(np.array_equal(x, y) for x, y in zip(first, second, strict=True))
 
 
 def test_torque_limit_saturates():
@@ -117,7 +129,14 @@ def test_rk4_is_fourth_order_against_scipy(two_link):
     exact = solve_ivp(f, (0, 0.2), np.concatenate((q, v)), method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
     errors = []
     for h in (2e-3, 1e-3):
-        qh, vh = rk4(two_link.forward_dynamics, q, v, tau, (h / 2, h, h / 6, h * h / 4, h * h / 2, h * h / 6), int(round(0.2 / h)))
+        qh, vh = rk4(
+            two_link.forward_dynamics,
+            q,
+            v,
+            tau,
+            (h / 2, h, h / 6, h * h / 4, h * h / 2, h * h / 6),
+            int(round(0.2 / h)),
+        )
         errors.append(np.abs(np.concatenate((qh, vh)) - exact).max())
     assert errors[1] < 1e-9 and 16 * 0.9 < errors[0] / errors[1] < 16 * 1.1
 

@@ -15,7 +15,8 @@ Asserted numbers:
 import numpy as np
 import pytest
 
-from tarek import RobotModel, trajectories as tr
+from tarek import RobotModel
+from tarek import trajectories as tr
 from tarek.closed_form import PointMassArm
 from tarek.controllers.bounds import Uncertainty, operating_region, smc_gains, smfc_gains
 from tarek.controllers.smfc import phase_plane_table
@@ -35,7 +36,10 @@ def _assert_boundary_layer_bound(experiment, result):
     k = int(np.argmax(inside))
     assert inside.any() and np.all(inside[k:]), "the surfaces must stay in the layer once reached"
     error = np.abs(result.q - result.q_ref)[k:].max(axis=0)
-    assert np.all(error <= controller.n_layer / controller.lam), (np.rad2deg(error), np.rad2deg(controller.n_layer / controller.lam))
+    assert np.all(error <= controller.n_layer / controller.lam), (
+        np.rad2deg(error),
+        np.rad2deg(controller.n_layer / controller.lam),
+    )
     return error
 
 
@@ -49,7 +53,9 @@ def test_boundary_layer_bound_holds(config):
 def test_bound_holds_at_vertices_of_the_uncertainty(config, vertex):
     """Plant = Table 7.1's exact arm; the controller's estimate is off by a vertex of the box."""
     m1, m2 = 3.0 - vertex[0], 2.0 - vertex[1]
-    _assert_boundary_layer_bound(*_run(config, ["duration=3", f"controller_model.link_masses_kg={{link1: {m1}, link2: {m2}}}"]))
+    _assert_boundary_layer_bound(
+        *_run(config, ["duration=3", f"controller_model.link_masses_kg={{link1: {m1}, link2: {m2}}}"])
+    )
 
 
 def test_smfc_torque_no_larger_than_smc():
@@ -86,7 +92,9 @@ def test_compiled_table_magnitude_is_monotone_in_distance_from_the_line():
     assert np.all(np.diff(magnitude) >= -1e-12) and magnitude[0] == pytest.approx(0, abs=1e-12)
     assert u_max == pytest.approx(1 - (1 / 3) / 3)  # the centroid of a fully fired shoulder term
     # at the nodes three anti-diagonals off the switching line (s_N = +-1) the output is saturated
-    assert abs(compiled.scalar(1 / 3, 2 / 3)) == pytest.approx(u_max) and abs(compiled.scalar(-1.0, 0.0)) == pytest.approx(u_max)
+    assert abs(compiled.scalar(1 / 3, 2 / 3)) == pytest.approx(u_max) and abs(
+        compiled.scalar(-1.0, 0.0)
+    ) == pytest.approx(u_max)
 
 
 # ------------------------------------------------------------------ bounds against closed form
@@ -105,21 +113,33 @@ def test_smc_bounds_match_closed_form(two_link_setup):
     l1, l2 = 0.375, 0.25
     c_min = np.cos(np.deg2rad(5.0))  # q2 visits [5, 25] deg: cos largest at 5 deg, sin largest at 25 deg
     s_max = np.sin(np.deg2rad(25.0))
-    dM = np.array([[0.88 * l1**2 + 0.76 * (l1**2 + l2**2 + 2 * l1 * l2 * c_min), 0.76 * (l2**2 + l1 * l2 * c_min)],
-                   [0.76 * (l2**2 + l1 * l2 * c_min), 0.76 * l2**2]])
+    dM = np.array(
+        [
+            [0.88 * l1**2 + 0.76 * (l1**2 + l2**2 + 2 * l1 * l2 * c_min), 0.76 * (l2**2 + l1 * l2 * c_min)],
+            [0.76 * (l2**2 + l1 * l2 * c_min), 0.76 * l2**2],
+        ]
+    )
     assert np.allclose(gains.delta_m_max, dM, rtol=1e-9)
     h = (2.5 + 0.76) * l1 * l2 * s_max * region.v_max[1]  # Mdot12 = -m2 l1 l2 sin q2 v2, Mdot11 = 2 Mdot12
     assert np.allclose(gains.mdot_max, [[2 * h, h], [h, 0.0]], rtol=1e-9, atol=1e-15)
     assert np.allclose(gains.P, 0.5 * gains.mdot_max.sum(axis=1) + [120, 70], rtol=1e-12)
     # dN by brute force on the closed form over a finer grid than the bound's
-    q1, q2, v1, v2 = np.meshgrid(*(np.linspace(np.deg2rad(5), np.deg2rad(25), 21),) * 2, *(np.linspace(-region.v_max[0], region.v_max[0], 9),) * 2, indexing="ij")
+    q1, q2, v1, v2 = np.meshgrid(
+        *(np.linspace(np.deg2rad(5), np.deg2rad(25), 21),) * 2,
+        *(np.linspace(-region.v_max[0], region.v_max[0], 9),) * 2,
+        indexing="ij",
+    )
     worst = np.zeros(2)
     est = PointMassArm(2.5, 2.5)
     for dm1 in (-0.88, 0.88):
         for dm2 in (-0.76, 0.76):
             true = PointMassArm(2.5 + dm1, 2.5 + dm2)
-            for q, v in zip(np.stack([q1, q2], -1).reshape(-1, 2)[::7], np.stack([v1, v2], -1).reshape(-1, 2)[::7]):
-                worst = np.maximum(worst, np.abs(true.coriolis(q, v) + true.gravity(q) - est.coriolis(q, v) - est.gravity(q)))
+            for q, v in zip(
+                np.stack([q1, q2], -1).reshape(-1, 2)[::7], np.stack([v1, v2], -1).reshape(-1, 2)[::7], strict=True
+            ):
+                worst = np.maximum(
+                    worst, np.abs(true.coriolis(q, v) + true.gravity(q) - est.coriolis(q, v) - est.gravity(q))
+                )
     assert np.allclose(gains.delta_n_max, worst, rtol=1e-3)
     edot = 2 * np.array([0.025, 0.03])
     assert np.allclose(gains.Q, (dM * 250.0) @ edot + dM @ region.a_max + gains.delta_n_max, rtol=1e-9)
@@ -128,7 +148,9 @@ def test_smc_bounds_match_closed_form(two_link_setup):
 def test_smfc_bound_solves_its_inequality(two_link_setup):
     estimate, region, uncertainty = two_link_setup
     g = smfc_gains(estimate, uncertainty, region, 250.0, [0.025, 0.03], 1.0)
-    assert np.allclose(g.G, 1 / np.sqrt(g.beta_min * g.beta_max)) and np.allclose(g.beta, np.sqrt(g.beta_max / g.beta_min))
+    assert np.allclose(g.G, 1 / np.sqrt(g.beta_min * g.beta_max)) and np.allclose(
+        g.beta, np.sqrt(g.beta_max / g.beta_min)
+    )
     rhs = g.beta * (g.F + (g.beta - 1) * g.U + g.M_off @ (g.G * (g.U + g.K)) + g.eta)
     assert np.allclose(g.K, rhs, rtol=1e-12)
     # beta range of A = M^-1 M_hat against the closed form at the box's vertices

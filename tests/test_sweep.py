@@ -129,17 +129,33 @@ grid:
         assert rows[k]["status"] == "failed" and "controller.kp: 3 values given" in rows[k]["message"]
 
 
-@pytest.mark.parametrize("text, message", [
-    (SMALL.replace("plant.link_masses_kg.link2", "plant.link_mases_kg.link2"),
-     r"sweep_test.yaml: random.keys.plant.link_mases_kg.link2: .*unknown key"),
-    (SMALL.replace("{uniform: [1.24, 2.76]}", "{uniform: [2.76, 1.24]}"), r"random.keys.plant.link_masses_kg.link2: .*low 2.76 is above"),
-    (SMALL.replace("{uniform: [1.24, 2.76]}", "{gauss: [1, 2]}"), r"random.keys.plant.link_masses_kg.link2.gauss: unknown key"),
-    (SMALL.replace("controller.torque_limit_nm: [null, 60]", "controller.torque_limit_nm: [null, -60]"),
-     r"(?s)run \d+ .* is not a valid experiment:\n.*torque_limit_nm must be > 0"),
-    (SMALL.replace("ch7_pid_test1", "ch7_pid_test0"), r"experiment: config file not found: 'ch7_pid_test0'"),
-    (SMALL.replace("set: {duration: 0.3}", "set: {seed: 1}"), r"random.keys.seed: also given in set"),
-    (SMALL + "workers: 3\n", r"workers: unknown key; allowed keys here: batch_size, description, experiment, grid, random, set"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (
+            SMALL.replace("plant.link_masses_kg.link2", "plant.link_mases_kg.link2"),
+            r"sweep_test.yaml: random.keys.plant.link_mases_kg.link2: .*unknown key",
+        ),
+        (
+            SMALL.replace("{uniform: [1.24, 2.76]}", "{uniform: [2.76, 1.24]}"),
+            r"random.keys.plant.link_masses_kg.link2: .*low 2.76 is above",
+        ),
+        (
+            SMALL.replace("{uniform: [1.24, 2.76]}", "{gauss: [1, 2]}"),
+            r"random.keys.plant.link_masses_kg.link2.gauss: unknown key",
+        ),
+        (
+            SMALL.replace("controller.torque_limit_nm: [null, 60]", "controller.torque_limit_nm: [null, -60]"),
+            r"(?s)run \d+ .* is not a valid experiment:\n.*torque_limit_nm must be > 0",
+        ),
+        (SMALL.replace("ch7_pid_test1", "ch7_pid_test0"), r"experiment: config file not found: 'ch7_pid_test0'"),
+        (SMALL.replace("set: {duration: 0.3}", "set: {seed: 1}"), r"random.keys.seed: also given in set"),
+        (
+            SMALL + "workers: 3\n",
+            r"workers: unknown key; allowed keys here: batch_size, description, experiment, grid, random, set",
+        ),
+    ],
+)
 def test_a_bad_sweep_is_one_clear_error_before_any_run(tmp_path, text, message):
     with pytest.raises(ConfigError, match=message):
         sweep(_write(tmp_path, text), tmp_path / "out", workers=1, progress=False)
@@ -162,11 +178,30 @@ def test_the_same_sweep_on_a_dask_scheduler_with_two_workers_without_a_compiler(
     bin_dir = Path(sys.executable).parent
     env = {k: v for k, v in os.environ.items() if k not in ("CC", "CXX")}
     env.update(PATH=str(bin_dir), TAREK_CACHE_DIR=str(tmp_path / "worker-cache"))
-    scheduler = subprocess.Popen([bin_dir / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                  "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    workers = [subprocess.Popen([bin_dir / "dask", "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1",
-                                 "--no-dashboard", "--name", f"w{i}"], env=env, cwd=tmp_path,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for i in range(2)]
+    scheduler = subprocess.Popen(
+        [bin_dir / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    workers = [
+        subprocess.Popen(
+            [
+                bin_dir / "dask",
+                "worker",
+                f"tcp://127.0.0.1:{port}",
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--name",
+                f"w{i}",
+            ],
+            env=env,
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for i in range(2)
+    ]
     try:
         from distributed import Client
 
@@ -181,8 +216,13 @@ def test_the_same_sweep_on_a_dask_scheduler_with_two_workers_without_a_compiler(
                 if time.time() > deadline:
                     raise
                 time.sleep(0.5)
-        summary, remote = sweep(folder / "sweep_test.yaml", tmp_path / "out", scheduler=f"tcp://127.0.0.1:{port}",
-                                plots=False, progress=False)
+        summary, remote = sweep(
+            folder / "sweep_test.yaml",
+            tmp_path / "out",
+            scheduler=f"tcp://127.0.0.1:{port}",
+            plots=False,
+            progress=False,
+        )
         assert summary["complete"] and summary["workers"] == 2 and summary["scheduler"].startswith("tcp://")
         # 2 experiments x with and without a torque limit (structure): the first of each experiment was built
         # before any task, the other two when a worker asked for them
@@ -214,8 +254,19 @@ random:
 batch_size: 4
 """
     path = _write(tmp_path, text)
-    command = [sys.executable, "-m", "tarek.cli", "sweep", str(path), "--out", str(tmp_path / "out"), "--no-plots",
-               "--quiet", "--workers", "2"]
+    command = [
+        sys.executable,
+        "-m",
+        "tarek.cli",
+        "sweep",
+        str(path),
+        "--out",
+        str(tmp_path / "out"),
+        "--no-plots",
+        "--quiet",
+        "--workers",
+        "2",
+    ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
     time.sleep(12)
     process.send_signal(signal.SIGINT)

@@ -66,7 +66,7 @@ def test_one_float_time_gives_the_vectorized_values(profile):
     traj = tr.JointTrajectory([profile, tr.Difficult()], offsets=[0.2, 0.0])
     rows = traj(t)
     for k in (0, 40, 157):
-        for one, many in zip(traj(float(t[k])), rows):
+        for one, many in zip(traj(float(t[k])), rows, strict=True):
             np.testing.assert_allclose(one, many[k], rtol=0, atol=1e-14)
 
 
@@ -77,11 +77,16 @@ def test_symbolic_profiles_equal_the_numpy_formulas():
     from tarek import trajectories as tr
 
     trajectory = tr.JointTrajectory(
-        [tr.Difficult(0.2, 0.1), tr.Quintic(0.1, 0.9, 1.5, 0.25), tr.Fourier(0.4, (0.1, -0.2), (0.05,), 0.3), tr.Constant(-0.4)],
+        [
+            tr.Difficult(0.2, 0.1),
+            tr.Quintic(0.1, 0.9, 1.5, 0.25),
+            tr.Fourier(0.4, (0.1, -0.2), (0.05,), 0.3),
+            tr.Constant(-0.4),
+        ],
         [0.01, 0.02, 0.03, 0.04],
     )
     t, p = ca.SX.sym("t"), ca.SX.sym("p", trajectory.parameters().size)
     f = ca.Function("ref", [t, p], list(trajectory.symbolic(t, p)))
     for time in np.linspace(-0.5, 3.0, 37):
-        for symbolic, numeric in zip(f(time, trajectory.parameters()), trajectory(float(time))):
+        for symbolic, numeric in zip(f(time, trajectory.parameters()), trajectory(float(time)), strict=True):
             assert np.abs(np.array(symbolic).ravel() - numeric).max() <= 1e-14

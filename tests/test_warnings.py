@@ -26,7 +26,8 @@ def test_reaching_the_torque_limit_is_a_warning_naming_the_joint():
     limited = _summary("ch7_pid_test1", ["duration=1.0", "controller.torque_limit_nm=[15, 100]"])
     assert max(limited["max_abs_torque_nm"]) == pytest.approx(15.0)
     assert [w for w in limited["warnings"] if "torque limit" in w] == [
-        w for w in limited["warnings"] if w.startswith("the torque limit 15 N m of joint 1 was reached")]
+        w for w in limited["warnings"] if w.startswith("the torque limit 15 N m of joint 1 was reached")
+    ]
     assert len([w for w in limited["warnings"] if "torque limit" in w]) == 1
     free = _summary("ch7_pid_test1", ["duration=1.0", "controller.torque_limit_nm=100"])
     assert free["warnings"] == []
@@ -61,8 +62,11 @@ def test_the_default_run_says_why_its_parameter_error_grows():
     assert not any("farther" in w for w in exciting["warnings"])
 
 
-@pytest.mark.parametrize("config", ["ch9_tarek", "panda_tarek_consistent", "ch7_smfc"])
-def test_every_axis_of_every_run_plot_carries_its_unit(config, tmp_path, monkeypatch):
+@pytest.mark.parametrize(
+    "config, overrides",
+    [("ch9_tarek", []), ("ch9_tarek", ["estimator.parameters=base"]), ("panda_tarek_consistent", []), ("ch7_smfc", [])],
+)
+def test_every_axis_of_every_run_plot_carries_its_unit(config, overrides, tmp_path, monkeypatch):
     """y labels end in '(unit)', and the shared time axis of each figure is in seconds."""
     import re
 
@@ -78,7 +82,7 @@ def test_every_axis_of_every_run_plot_carries_its_unit(config, tmp_path, monkeyp
         return original(fig, path, *args, **kwargs)
 
     monkeypatch.setattr(Figure, "savefig", record)
-    experiment = load_experiment(config, ["duration=0.05"])
+    experiment = load_experiment(config, ["duration=0.05", *overrides])
     write_outputs(experiment.run(), experiment, tmp_path)
     assert len(labels) >= 5
     for name, axes in labels.items():

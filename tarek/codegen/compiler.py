@@ -26,8 +26,19 @@ from pathlib import Path
 from ..errors import BuildError
 from .cache import cached_entry, check_builds_allowed, content_hash
 
-__all__ = ["c_compiler", "cxx_compiler", "compiler_version", "run_build", "shared_library", "sources_key",
-           "provide_library", "provided_libraries", "processor", "FLAGS", "PORTABLE_FLAGS"]
+__all__ = [
+    "c_compiler",
+    "cxx_compiler",
+    "compiler_version",
+    "run_build",
+    "shared_library",
+    "sources_key",
+    "provide_library",
+    "provided_libraries",
+    "processor",
+    "FLAGS",
+    "PORTABLE_FLAGS",
+]
 
 FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
 PORTABLE_FLAGS = tuple(flag for flag in FLAGS if flag != "-march=native")
@@ -70,7 +81,9 @@ def processor() -> str:
     """What -march=native compiles for: the machine, CPU model and feature flags."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
-        return platform.machine() + "".join(sorted({line for line in lines if line.startswith(("model name", "flags"))}))
+        return platform.machine() + "".join(
+            sorted({line for line in lines if line.startswith(("model name", "flags"))})
+        )
     except OSError:
         return platform.machine() + platform.processor()
 
@@ -106,8 +119,12 @@ def shared_library(sources: dict[str, str], name: str = "loop", portable: bool =
 
     def build(folder: Path) -> None:
         nonlocal spent
-        print(f"tarek: compiling the generated {name} ({sum(map(len, sources.values())) // 1024} KB of C; "
-              "cached afterwards) ...", file=sys.stderr, flush=True)
+        print(
+            f"tarek: compiling the generated {name} ({sum(map(len, sources.values())) // 1024} KB of C; "
+            "cached afterwards) ...",
+            file=sys.stderr,
+            flush=True,
+        )
         start = time.perf_counter()
         for file, text in sources.items():
             (folder / file).write_text(text)

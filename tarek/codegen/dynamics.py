@@ -32,7 +32,7 @@ from .generator import FUNCTION_NAMES, generate, generator_binary
 
 __all__ = ["Dynamics"]
 
-_loaded: dict[str, "Dynamics"] = {}
+_loaded: dict[str, Dynamics] = {}
 
 
 @dataclass(frozen=True)
@@ -48,12 +48,14 @@ class Dynamics:
     key: str
 
     @classmethod
-    def of(cls, robot) -> "Dynamics":
+    def of(cls, robot) -> Dynamics:
         """The functions of a :class:`~tarek.model.RobotModel`, generated on first use."""
         model, key = structure(robot.model)
         if key in _loaded:
             return _loaded[key]
-        folder, _ = cached_entry("dynamics", f"{key}-{generator_binary().parent.name}", lambda out: generate(model, out))
+        folder, _ = cached_entry(
+            "dynamics", f"{key}-{generator_binary().parent.name}", lambda out: generate(model, out)
+        )
         functions = {name: ca.Function.load(str(folder / f"{name}.casadi")) for name in FUNCTION_NAMES}
         dyn = cls(nq=model.nq, n_parameters=10 * (model.njoints - 1), key=key, **functions)
         _loaded[key] = dyn
@@ -61,16 +63,21 @@ class Dynamics:
 
     def export(self) -> dict:
         """Everything :meth:`install` needs, as plain data (serialized CasADi functions)."""
-        return {"nq": self.nq, "n_parameters": self.n_parameters, "key": self.key,
-                **{name: getattr(self, name).serialize() for name in FUNCTION_NAMES}}
+        return {
+            "nq": self.nq,
+            "n_parameters": self.n_parameters,
+            "key": self.key,
+            **{name: getattr(self, name).serialize() for name in FUNCTION_NAMES},
+        }
 
     @classmethod
     def install(cls, exported: dict) -> None:
         """Make :meth:`export`'s functions what :meth:`of` returns for that structure in this process."""
         if exported["key"] not in _loaded:
             functions = {name: ca.Function.deserialize(exported[name]) for name in FUNCTION_NAMES}
-            _loaded[exported["key"]] = cls(nq=exported["nq"], n_parameters=exported["n_parameters"], key=exported["key"],
-                                           **functions)
+            _loaded[exported["key"]] = cls(
+                nq=exported["nq"], n_parameters=exported["n_parameters"], key=exported["key"], **functions
+            )
 
 
 def structure(model: pin.Model) -> tuple[pin.Model, str]:

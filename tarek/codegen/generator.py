@@ -1,7 +1,8 @@
 """The dynamics generator: Pinocchio's C++ algorithms on ``casadi::SX``, built once per environment.
 
 ``generator_binary()`` compiles ``generator/*.cpp`` against the pip-installed wheels (Pinocchio's
-headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``, CasADi's from the ``casadi`` wheel) into
+headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``, CasADi's from the
+``casadi`` wheel) into
 ``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with a progress message;
 the hash covers the sources, the compiler and the library versions, so an upgrade rebuilds it.
 ``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
@@ -78,8 +79,15 @@ def generator_binary() -> Path:
 
 def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
     include = cmeel / "include"
-    return ["-std=c++17", "-O1", "-fPIC", *_DEFINES,
-            f"-I{include}", f"-I{include / 'eigen3'}", f"-I{casadi_dir / 'include'}"]
+    return [
+        "-std=c++17",
+        "-O1",
+        "-fPIC",
+        *_DEFINES,
+        f"-I{include}",
+        f"-I{include / 'eigen3'}",
+        f"-I{casadi_dir / 'include'}",
+    ]
 
 
 def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
@@ -87,7 +95,8 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     print(
         "tarek: building the dynamics generator from Pinocchio's C++ (once per environment, "
         "about 2 min and 3 GB of memory on 2 cores) ...",
-        file=sys.stderr, flush=True,
+        file=sys.stderr,
+        flush=True,
     )
     start = time.perf_counter()
 

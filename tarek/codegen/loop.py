@@ -33,7 +33,16 @@ import numpy as np
 from ..errors import BuildError
 from .compiler import c_compiler, provided_libraries, shared_library
 
-__all__ = ["ClosedLoop", "PipelineStep", "PlantStep", "BACKENDS", "LOOP_FILES", "generate_sources", "loop_sources", "load_library"]
+__all__ = [
+    "ClosedLoop",
+    "PipelineStep",
+    "PlantStep",
+    "BACKENDS",
+    "LOOP_FILES",
+    "generate_sources",
+    "loop_sources",
+    "load_library",
+]
 
 BACKENDS = ("compiled", "vm")
 _C = Path(__file__).parent / "c"
@@ -48,8 +57,11 @@ _SIGNATURES = {
     "tarek_advance": [_i, _i, _dp, _dp, _dp, _ll, _i, _i, _lp, _dp, _dp, _dp],
 }
 #: the functions each C file of ``c/`` exports
-_EXPORTS = {"step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"), "advance.c": ("tarek_advance",),
-            "driver.c": ("tarek_run",)}
+_EXPORTS = {
+    "step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"),
+    "advance.c": ("tarek_advance",),
+    "driver.c": ("tarek_run",),
+}
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
 LOOP_FILES = ("step.c", "advance.c", "driver.c")
 _libraries: dict[Path, ctypes.CDLL] = {}
@@ -62,8 +74,10 @@ def resolve_backend(backend: str) -> str:
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend == "compiled" and c_compiler() is None and not provided_libraries():
-        print("tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
-              file=sys.stderr)
+        print(
+            "tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
+            file=sys.stderr,
+        )
         return "vm"
     return backend
 
@@ -101,8 +115,11 @@ def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> 
     gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
     for f in functions:
         gen.add(f)
-    sources = {"generated.c": _faster_dense_products(gen.dump()), "generated.h": _header(gen),
-               "workspace.h": (_C / "workspace.h").read_text()}
+    sources = {
+        "generated.c": _faster_dense_products(gen.dump()),
+        "generated.h": _header(gen),
+        "workspace.h": (_C / "workspace.h").read_text(),
+    }
     sources.update({file: (_C / file).read_text() for file in c_files})
     return sources
 
@@ -167,14 +184,28 @@ class PlantStep:
         q, v = np.array(q, float), np.array(v, float)
         tau = np.ascontiguousarray(tau, dtype=float)
         if self._lib is not None:
-            if self._lib.tarek_advance(q.size, self.pis.shape[1], q, v, tau, first_step, steps, len(self.starts),
-                                       self.starts, self.pis, self.disturbances, self.plant_p):
+            if self._lib.tarek_advance(
+                q.size,
+                self.pis.shape[1],
+                q,
+                v,
+                tau,
+                first_step,
+                steps,
+                len(self.starts),
+                self.starts,
+                self.pis,
+                self.disturbances,
+                self.plant_p,
+            ):
                 raise BuildError("the compiled plant step failed to evaluate")
             return q, v
         for step in range(first_step, first_step + steps):
             segment = int(np.searchsorted(self.starts, step, side="right")) - 1
-            q, v = (np.asarray(r, float).ravel()
-                    for r in self.step(q, v, tau + self.disturbances[segment], self.pis[segment], self.plant_p))
+            q, v = (
+                np.asarray(r, float).ravel()
+                for r in self.step(q, v, tau + self.disturbances[segment], self.pis[segment], self.plant_p)
+            )
         return q, v
 
 
@@ -231,9 +262,28 @@ class ClosedLoop:
             sl = slice(done, done + count)
             info = np.zeros(3, dtype=np.int64)
             failed = self._lib.tarek_run(
-                n, self.state_size, self.n_record, pis.shape[1], done, count, substeps, T, p, plant_p,
-                q, v, x, noise[sl], len(starts), starts, pis, disturbances, max_error,
-                state_rows[sl], control_rows[sl], info,
+                n,
+                self.state_size,
+                self.n_record,
+                pis.shape[1],
+                done,
+                count,
+                substeps,
+                T,
+                p,
+                plant_p,
+                q,
+                v,
+                x,
+                noise[sl],
+                len(starts),
+                starts,
+                pis,
+                disturbances,
+                max_error,
+                state_rows[sl],
+                control_rows[sl],
+                info,
             )
             if failed:
                 raise BuildError("the compiled loop failed to evaluate a generated function")

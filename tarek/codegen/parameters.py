@@ -42,7 +42,11 @@ class ParameterLayout:
         if name not in self._values:
             raise ConfigError(f"no runtime parameter {name!r}; parameters: {', '.join(self._values)}")
         old = self._values[name]
-        new = np.broadcast_to(np.asarray(value, dtype=float), old.shape).copy() if np.ndim(value) == 0 else np.asarray(value, dtype=float).ravel()
+        new = (
+            np.broadcast_to(np.asarray(value, dtype=float), old.shape).copy()
+            if np.ndim(value) == 0
+            else np.asarray(value, dtype=float).ravel()
+        )
         if new.shape != old.shape:
             raise ConfigError(f"runtime parameter {name!r} takes {old.size} values, got {new.size}")
         self._values[name] = new

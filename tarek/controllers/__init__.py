@@ -8,6 +8,15 @@ from .smc import SlidingModeController
 from .smfc import SlidingModeFuzzyController
 
 #: Every controller by its config ``type:``.
-CONTROLLERS: dict[str, type[Controller]] = {c.kind: c for c in (PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController)}
+CONTROLLERS: dict[str, type[Controller]] = {
+    c.kind: c for c in (PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController)
+}
 
-__all__ = ["CONTROLLERS", "Controller", "Design", "PIDComputedTorque", "SlidingModeController", "SlidingModeFuzzyController"]
+__all__ = [
+    "CONTROLLERS",
+    "Controller",
+    "Design",
+    "PIDComputedTorque",
+    "SlidingModeController",
+    "SlidingModeFuzzyController",
+]

@@ -70,7 +70,7 @@ class Controller:
     spec: ClassVar[type]
 
     @classmethod
-    def from_spec(cls, spec, design: Design) -> "Controller":
+    def from_spec(cls, spec, design: Design) -> Controller:
         raise NotImplementedError
 
     n: int

@@ -23,9 +23,9 @@ docstring for where the dissertation's print is inconsistent).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from itertools import product
-from typing import Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -34,8 +34,18 @@ from ..errors import ModelError
 from ..model import RobotModel
 from ..trajectories import JointTrajectory
 
-__all__ = ["Uncertainty", "Region", "operating_region", "uncertainty_models", "smc_gains", "smc_required_rate",
-           "smfc_gains", "smfc_required_rate", "SMCGains", "SMFCGains"]
+__all__ = [
+    "Uncertainty",
+    "Region",
+    "operating_region",
+    "uncertainty_models",
+    "smc_gains",
+    "smc_required_rate",
+    "smfc_gains",
+    "smfc_required_rate",
+    "SMCGains",
+    "SMFCGains",
+]
 
 
 @dataclass(frozen=True)
@@ -63,7 +73,7 @@ class Region:
         """(q, v) samples: a full grid for n <= 3 joints, random states otherwise."""
         n = self.q_min.size
         if n <= 3:
-            qs = [np.linspace(lo, hi, points) for lo, hi in zip(self.q_min, self.q_max)]
+            qs = [np.linspace(lo, hi, points) for lo, hi in zip(self.q_min, self.q_max, strict=True)]
             vs = [np.linspace(-vm, vm, 5) for vm in self.v_max]
             q = np.array(list(product(*qs)))
             v = np.array(list(product(*vs)))
@@ -76,7 +86,9 @@ def operating_region(trajectory: JointTrajectory, duration: float, margin: float
     """The region the trajectory visits over [0, duration]; speeds and accelerations grown by ``margin``."""
     t = np.linspace(0.0, duration, samples)
     q, v, a = trajectory(t)
-    return Region(q.min(axis=0), q.max(axis=0), (1 + margin) * np.abs(v).max(axis=0), (1 + margin) * np.abs(a).max(axis=0))
+    return Region(
+        q.min(axis=0), q.max(axis=0), (1 + margin) * np.abs(v).max(axis=0), (1 + margin) * np.abs(a).max(axis=0)
+    )
 
 
 def uncertainty_models(estimate: RobotModel, uncertainty: Uncertainty) -> list[RobotModel]:
@@ -100,7 +112,7 @@ def uncertainty_models(estimate: RobotModel, uncertainty: Uncertainty) -> list[R
         raise ModelError(f"{len(varying)} uncertain links give {2 ** len(varying)} vertices; at most 12 are supported")
     models = []
     for corner in product(*[(low[j], high[j]) for j in varying]):
-        new = dict(zip([j + 1 for j in varying], corner))
+        new = dict(zip([j + 1 for j in varying], corner, strict=True))
         models.append(estimate.with_link_masses(new) if new else estimate.copy())
     return models
 
@@ -149,7 +161,7 @@ def smc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, la
     mdot_max = np.zeros((n, n))
     dm_max = np.zeros((n, n))
     dn_max = np.zeros(n)
-    for q, v in zip(qs, vs):
+    for q, v in zip(qs, vs, strict=True):
         M_hat = estimate.mass_matrix(q)
         N_hat = estimate.nonlinear_effects(q, v)
         for m in models:
@@ -174,7 +186,7 @@ def smc_required_rate(estimate: RobotModel, region: Region, gains: SMCGains, n_l
     return (gains.Q / np.asarray(n_layer, float) + gains.P) * m_inv
 
 
-def smfc_required_rate(gains: "SMFCGains", n_layer) -> np.ndarray:
+def smfc_required_rate(gains: SMFCGains, n_layer) -> np.ndarray:
     """Rate (1/s) of the SMFC's surface dynamics inside the layer, at most
     ``beta_max G K / n`` per joint (s_i' ~ -(A_ii G_i K_i / n_i) s_i); read like
     :func:`smc_required_rate`."""
@@ -238,7 +250,7 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
     off = np.zeros((n, n))
     F = np.zeros(n)
     D = _torque_bound(uncertainty, n)
-    for q, v in zip(qs, vs):
+    for q, v in zip(qs, vs, strict=True):
         M_hat = estimate.mass_matrix(q)
         N_hat = estimate.nonlinear_effects(q, v)
         for m in models:

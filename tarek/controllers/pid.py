@@ -26,11 +26,14 @@ class PIDComputedTorque(Controller):
     """PID computed torque on ``model`` with per-joint gains (1/s^2, 1/s, 1/s^3)."""
 
     kind, spec = "pid", config.PIDSpec
-    tunables = (Tunable("kp", "kp", "1/s2", "proportional gain"), Tunable("kd", "kd", "1/s", "derivative gain"),
-                Tunable("ki", "ki", "1/s3", "integral gain"))
+    tunables = (
+        Tunable("kp", "kp", "1/s2", "proportional gain"),
+        Tunable("kd", "kd", "1/s", "derivative gain"),
+        Tunable("ki", "ki", "1/s3", "integral gain"),
+    )
 
     @classmethod
-    def from_spec(cls, spec, design: Design) -> "PIDComputedTorque":
+    def from_spec(cls, spec, design: Design) -> PIDComputedTorque:
         gains = {k: design.per_joint(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
         return cls(design.model, dt=design.dt, **gains)
 

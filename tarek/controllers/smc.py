@@ -34,17 +34,21 @@ class SlidingModeController(Controller):
 
     kind, spec = "smc", config.SMCSpec
     signal_names = ("s",)
-    tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
-                Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),
-                Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
-                Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"))
+    tunables = (
+        Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
+        Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),
+        Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
+        Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"),
+    )
 
     @classmethod
-    def from_spec(cls, spec, design: Design) -> "SlidingModeController":
+    def from_spec(cls, spec, design: Design) -> SlidingModeController:
         """P and Q computed from the bounds (:func:`~tarek.controllers.bounds.smc_gains`)."""
         lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
         region = design.region(spec.bounds.velocity_margin)
-        gains = smc_gains(design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("k", spec.k))
+        gains = smc_gains(
+            design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("k", spec.k)
+        )
         rate = smc_required_rate(design.model, region, gains, n_layer)
         details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
         return cls(design.model, lam, n_layer, gains.P, gains.Q, design.dt, details)
@@ -53,7 +57,9 @@ class SlidingModeController(Controller):
         self.model = model
         self.n = model.n
         self.dt = float(dt)
-        self.lam, self.n_layer, self.P, self.Q = (np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, P, Q))
+        self.lam, self.n_layer, self.P, self.Q = (
+            np.broadcast_to(np.asarray(x, float), (self.n,)).copy() for x in (lam, n_layer, P, Q)
+        )
         self._details = details or {}
 
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
@@ -64,4 +70,10 @@ class SlidingModeController(Controller):
         return inverse_dynamics(q, v, a_ref - lam * de) - switching, x, {"s": s}
 
     def describe(self) -> dict:
-        return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "P": self.P.tolist(), "Q": self.Q.tolist(), **self._details}
+        return {
+            "lambda": self.lam.tolist(),
+            "n": self.n_layer.tolist(),
+            "P": self.P.tolist(),
+            "Q": self.Q.tolist(),
+            **self._details,
+        }

@@ -40,7 +40,13 @@ __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
 
 
 @lru_cache(maxsize=16)
-def phase_plane_table(terms: int = 7, implication: str = "min", defuzzifier: str = "centroid", resolution: int = 121, rule3_gain: float = 0.0):
+def phase_plane_table(
+    terms: int = 7,
+    implication: str = "min",
+    defuzzifier: str = "centroid",
+    resolution: int = 121,
+    rule3_gain: float = 0.0,
+):
     """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2, its largest |u_N| and the rule
     table (computed once per process for each set of arguments: a sweep builds many
     controllers on the same table; treat the results as read-only)."""
@@ -79,33 +85,53 @@ class SlidingModeFuzzyController(Controller):
 
     kind, spec = "smfc", config.SMFCSpec
     signal_names = ("s",)
-    tunables = (Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
-                Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),
-                Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)"),
-                Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
-                Tunable("G", "G", "1", "gain factor G (eq. 6.47)"))
+    tunables = (
+        Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
+        Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),
+        Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)"),
+        Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
+        Tunable("G", "G", "1", "gain factor G (eq. 6.47)"),
+    )
 
     @classmethod
-    def from_spec(cls, spec, design: Design) -> "SlidingModeFuzzyController":
+    def from_spec(cls, spec, design: Design) -> SlidingModeFuzzyController:
         """K_Fz_max and G given, or computed from the bounds (:func:`~tarek.controllers.bounds.smfc_gains`)."""
         lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
         if spec.K_Fz_max is not None:
-            K, G, details = design.per_joint("K_Fz_max", spec.K_Fz_max), design.per_joint("G", spec.G), {"gains": "given"}
+            K, G, details = (
+                design.per_joint("K_Fz_max", spec.K_Fz_max),
+                design.per_joint("G", spec.G),
+                {"gains": "given"},
+            )
         else:
             region = design.region(spec.bounds.velocity_margin)
-            gains = smfc_gains(design.model, design.uncertainty(spec.bounds), region, lam, n_layer,
-                               design.per_joint("eta", spec.eta))
+            gains = smfc_gains(
+                design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("eta", spec.eta)
+            )
             rate = smfc_required_rate(gains, n_layer)
             K, G = gains.K, gains.G
             details = {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
         phi = n_layer / 3.0 if spec.phi is None else design.per_joint("phi", spec.phi)
         table, u_max = None, 1.0
         if spec.switching == "fuzzy":
-            table, u_max, _ = phase_plane_table(spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution,
-                                                spec.rule3_gain)
+            table, u_max, _ = phase_plane_table(
+                spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution, spec.rule3_gain
+            )
         return cls(design.model, lam, n_layer, phi, K, G, design.dt, table, u_max, {**details, "u_N_max": u_max})
 
-    def __init__(self, model: RobotModel, lam, n_layer, phi, K, G, dt: float, table=None, u_max: float = 1.0, details: dict | None = None):
+    def __init__(
+        self,
+        model: RobotModel,
+        lam,
+        n_layer,
+        phi,
+        K,
+        G,
+        dt: float,
+        table=None,
+        u_max: float = 1.0,
+        details: dict | None = None,
+    ):
         self.model = model
         self.n = model.n
         self.dt = float(dt)
@@ -121,7 +147,6 @@ class SlidingModeFuzzyController(Controller):
     def symbol_type(self):
         return ca.SX
 
-
     def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         lam, n_layer = p["lambda"], p["n"]
         e, de = q - q_ref, v - v_ref
@@ -131,8 +156,13 @@ class SlidingModeFuzzyController(Controller):
         else:
             eN, deN = e * (lam / n_layer), de * (1.0 / n_layer)
             # the rule base is structure (a new table is a new build): CasADi's order, first axis fastest
-            lookup = ca.interpolant("u_N", "linear", [a.tolist() for a in self.table.axes],
-                                    self.table.values.ravel(order="F").tolist(), {"lookup_mode": ["exact", "exact"]})
+            lookup = ca.interpolant(
+                "u_N",
+                "linear",
+                [a.tolist() for a in self.table.axes],
+                self.table.values.ravel(order="F").tolist(),
+                {"lookup_mode": ["exact", "exact"]},
+            )
             inv_u_max = self._inv_u_max
             inside = lambda x: ca.logic_and(x >= -1.0, x <= 1.0)  # noqa: E731
             magnitude = []
@@ -145,7 +175,14 @@ class SlidingModeFuzzyController(Controller):
         return inverse_dynamics(q, v, tau_tilde), x, {"s": s}
 
     def describe(self) -> dict:
-        return {"lambda": self.lam.tolist(), "n": self.n_layer.tolist(), "phi": self.phi.tolist(),
-                "K_Fz_max": self.K.tolist(), "G": self.G.tolist(),
-                "N_e": (self.lam / self.n_layer).tolist(), "N_edot": (1.0 / self.n_layer).tolist(),
-                "switching": "sat" if self.table is None else "fuzzy", **self._details}
+        return {
+            "lambda": self.lam.tolist(),
+            "n": self.n_layer.tolist(),
+            "phi": self.phi.tolist(),
+            "K_Fz_max": self.K.tolist(),
+            "G": self.G.tolist(),
+            "N_e": (self.lam / self.n_layer).tolist(),
+            "N_edot": (1.0 / self.n_layer).tolist(),
+            "switching": "sat" if self.table is None else "fuzzy",
+            **self._details,
+        }

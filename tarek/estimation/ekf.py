@@ -45,8 +45,22 @@ class ExtendedKalmanFilter:
     ``theta_max`` and ``alpha`` (1/s) of the sigma-modification (``None``: no bounds).
     """
 
-    def __init__(self, model: RobotModel, parametrization: Parametrization | LogCholeskyParametrization, theta0, dt: float, Q1, Q2, R,
-                 P0_q, P0_v, P0_theta, theta_min=None, theta_max=None, alpha: float = 0.0):
+    def __init__(
+        self,
+        model: RobotModel,
+        parametrization: Parametrization | LogCholeskyParametrization,
+        theta0,
+        dt: float,
+        Q1,
+        Q2,
+        R,
+        P0_q,
+        P0_v,
+        P0_theta,
+        theta_min=None,
+        theta_max=None,
+        alpha: float = 0.0,
+    ):
         self.model = model.copy()
         self.param = parametrization
         self.n, self.p = model.n, parametrization.p
@@ -61,11 +75,15 @@ class ExtendedKalmanFilter:
 
         self.theta0 = np.asarray(theta0, float)
         if self.theta0.shape != (p,):
-            raise ModelError(f"EKF initial estimate needs {p} values ({', '.join(parametrization.names)}), got {self.theta0.size}")
+            raise ModelError(
+                f"EKF initial estimate needs {p} values ({', '.join(parametrization.names)}), got {self.theta0.size}"
+            )
         self.Q1, self.Q2, self.R = vec(Q1, n, "Q1"), vec(Q2, p, "Q2"), vec(R, n, "R")
         if np.any(self.R <= 0):
             raise ModelError("EKF R must be > 0 (position measurement variance)")
-        self.P0 = np.concatenate([vec(P0_q, n, "P0 (q)"), vec(P0_v, n, "P0 (v)"), vec(P0_theta, p, "P0 (theta)")])  # diagonal
+        self.P0 = np.concatenate(
+            [vec(P0_q, n, "P0 (q)"), vec(P0_v, n, "P0 (v)"), vec(P0_theta, p, "P0 (theta)")]
+        )  # diagonal
         self.theta_min = None if theta_min is None else np.broadcast_to(np.asarray(theta_min, float), (p,)).copy()
         self.theta_max = None if theta_max is None else np.broadcast_to(np.asarray(theta_max, float), (p,)).copy()
         if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
@@ -82,8 +100,14 @@ class ExtendedKalmanFilter:
 
     def parameters(self) -> dict[str, np.ndarray]:
         """Runtime parameters of :meth:`symbolic_step` (noise, prior, bounds)."""
-        values = {"R": self.R, "Q1": self.Q1, "Q2": self.Q2, "P0": self.P0, "theta_0": self.theta0,
-                  "alpha": np.array([self.alpha])}
+        values = {
+            "R": self.R,
+            "Q1": self.Q1,
+            "Q2": self.Q2,
+            "P0": self.P0,
+            "theta_0": self.theta0,
+            "alpha": np.array([self.alpha]),
+        }
         if self.theta_min is not None:
             values["theta_min"] = self.theta_min
         if self.theta_max is not None:
@@ -126,7 +150,9 @@ class ExtendedKalmanFilter:
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
         a = forward_dynamics(q, v, u - viscous * v - coulomb * ca.sign(v), standard(theta))
         f = ca.vertcat(v, a, self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta))
-        return ca.Function("linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)])
+        return ca.Function(
+            "linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)]
+        )
 
     def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
         """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
@@ -144,7 +170,8 @@ class ExtendedKalmanFilter:
         started, x, Pm = state[0], state[1 : 1 + N], ca.reshape(state[1 + N : 1 + N + N * N], N, N)
         unset = ca.DM.zeros(p)
         f, F, Minv = self.linearization_function(forward_dynamics, standard)(
-            x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset))
+            x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset)
+        )
         # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T
         x_pred = x + T * f + (0.5 * T * T) * ca.mtimes(F, f)
         # Phi = I + E with E = FT (FT / 2) + FT, nonzero only in the 2n rows of q and v (dense)

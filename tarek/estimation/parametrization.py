@@ -53,40 +53,42 @@ class Parametrization:
     reference: np.ndarray  # standard parameters of the reference model (10 N)
     units: list[str] = field(default_factory=list)  # one per theta; default: those of the base parameters named
 
-    def __post_init__(self):
-        if not self.units:
-            self.units = [parameter_unit(name) for name in self.names]
-
     @property
     def p(self) -> int:
         return len(self.names)
 
     # ------------------------------------------------------------ construction
     @classmethod
-    def base_parameters(cls, robot: RobotModel) -> "Parametrization":
+    def base_parameters(cls, robot: RobotModel) -> Parametrization:
         base = base_parameters(robot)
         theta = robot.standard_parameters()
         return cls(list(base.names), base, np.eye(base.count), base.from_standard(theta), theta)
 
     @classmethod
-    def planar(cls, robot: RobotModel) -> "Parametrization":
+    def planar(cls, robot: RobotModel) -> Parametrization:
         """p1..p4 of section 9.4 (kg m^2); the robot must be a horizontal two-link arm."""
         base = base_parameters(robot)
         if robot.n != 2 or base.count != 4:
-            raise ModelError(f"the p1..p4 parametrization needs a horizontal two-link arm with 4 base parameters; "
-                             f"{robot.name} has {robot.n} joints and {base.count} base parameters")
+            raise ModelError(
+                f"the p1..p4 parametrization needs a horizontal two-link arm with 4 base parameters; "
+                f"{robot.name} has {robot.n} joints and {base.count} base parameters"
+            )
         T = change_of_basis(robot, base, PlanarArm.regressor)
         theta = robot.standard_parameters()
-        return cls(["p1", "p2", "p3", "p4"], base, np.linalg.inv(T), T @ base.from_standard(theta), theta, ["kg m^2"] * 4)
+        return cls(
+            ["p1", "p2", "p3", "p4"], base, np.linalg.inv(T), T @ base.from_standard(theta), theta, ["kg m^2"] * 4
+        )
 
     @classmethod
-    def link(cls, robot: RobotModel, link: str | int) -> "Parametrization":
+    def link(cls, robot: RobotModel, link: str | int) -> Parametrization:
         """The base parameters whose leading standard parameter belongs to ``link``."""
         base = base_parameters(robot)
         j = robot.joint_id(link)
         chosen = [i for i, name in enumerate(base.names) if name.endswith(f"_{j}")]
         if not chosen:
-            raise ModelError(f"link {link!r} leads no base parameter of {robot.name}; base parameters: {', '.join(base.names)}")
+            raise ModelError(
+                f"link {link!r} leads no base parameter of {robot.name}; base parameters: {', '.join(base.names)}"
+            )
         W = np.eye(base.count)[:, chosen]
         theta = robot.standard_parameters()
         return cls([base.names[i] for i in chosen], base, W, base.from_standard(theta)[chosen], theta)
@@ -102,11 +104,15 @@ class Parametrization:
         return self.theta0 + np.linalg.lstsq(self.W, delta, rcond=None)[0]
 
     def __post_init__(self):
+        if not self.units:
+            self.units = [parameter_unit(name) for name in self.names]
         dependent = np.setdiff1d(np.arange(self.reference.size), self.base.independent)
         # standard = fixed + S (W theta): the affine map from theta to the standard parameters
         fixed = self.reference.copy()
         base_ref = self.base.from_standard(self.reference)
-        fixed[self.base.independent] = base_ref - self.W @ self.theta0 - self.base.projection[:, dependent] @ self.reference[dependent]
+        fixed[self.base.independent] = (
+            base_ref - self.W @ self.theta0 - self.base.projection[:, dependent] @ self.reference[dependent]
+        )
         self._fixed = fixed
         self.linear = np.zeros((self.reference.size, self.p))  # d theta_std / d theta
         self.linear[self.base.independent] = self.W
@@ -160,7 +166,7 @@ class LogCholeskyParametrization:
     reference: np.ndarray  # standard parameters of the reference model (10 N)
 
     @classmethod
-    def of(cls, robot: RobotModel, link: str | int | None = None) -> "LogCholeskyParametrization":
+    def of(cls, robot: RobotModel, link: str | int | None = None) -> LogCholeskyParametrization:
         """Every body of ``robot``, or only ``link``'s; initial estimate: ``robot``'s inertias."""
         bodies = list(range(1, robot.model.njoints)) if link is None else [robot.joint_id(link)]
         names = [f"{k}_{j}" for j in bodies for k in LOG_CHOLESKY_NAMES]
@@ -185,14 +191,14 @@ class LogCholeskyParametrization:
 
     def standard(self, theta: np.ndarray) -> np.ndarray:
         out = self.reference.copy()
-        for j, body in zip(self.bodies, self._bodies(theta)):
+        for j, body in zip(self.bodies, self._bodies(theta), strict=True):
             out[10 * (j - 1) : 10 * j] = body.toDynamicParameters()
         return out
 
     def jacobian(self, theta: np.ndarray) -> np.ndarray:
         """d theta_std / d theta (10 N x p): one 10 x 10 block (Pinocchio's) per estimated body."""
         out = np.zeros((self.reference.size, self.p))
-        for i, (j, body) in enumerate(zip(self.bodies, self._bodies(theta))):
+        for i, (j, body) in enumerate(zip(self.bodies, self._bodies(theta), strict=True)):
             out[10 * (j - 1) : 10 * j, 10 * i : 10 * i + 10] = body.calculateJacobian()
         return out
 
@@ -207,20 +213,32 @@ class LogCholeskyParametrization:
         for i, j in enumerate(self.bodies):
             a, d1, d2, d3, s12, s23, s13, t1, t2, t3 = (theta[10 * i + k] for k in range(10))
             U = ca.exp(a) * ca.vertcat(
-                ca.horzcat(ca.exp(d1), s12, s13, t1), ca.horzcat(0, ca.exp(d2), s23, t2),
-                ca.horzcat(0, 0, ca.exp(d3), t3), ca.horzcat(0, 0, 0, 1),
+                ca.horzcat(ca.exp(d1), s12, s13, t1),
+                ca.horzcat(0, ca.exp(d2), s23, t2),
+                ca.horzcat(0, 0, ca.exp(d3), t3),
+                ca.horzcat(0, 0, 0, 1),
             )
             J = ca.mtimes(U, U.T)
             S = J[:3, :3]
             trace = S[0, 0] + S[1, 1] + S[2, 2]
-            rows[j - 1] = ca.vertcat(J[3, 3], J[0, 3], J[1, 3], J[2, 3], trace - S[0, 0], -S[0, 1], trace - S[1, 1],
-                                     -S[0, 2], -S[1, 2], trace - S[2, 2])
+            rows[j - 1] = ca.vertcat(
+                J[3, 3],
+                J[0, 3],
+                J[1, 3],
+                J[2, 3],
+                trace - S[0, 0],
+                -S[0, 1],
+                trace - S[1, 1],
+                -S[0, 2],
+                -S[1, 2],
+                trace - S[2, 2],
+            )
         return ca.vertcat(*rows)
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
         """Set the estimated bodies' inertias (the others must be the reference's)."""
         inertias = robot.model.inertias
-        for j, body in zip(self.bodies, self._bodies(theta)):
+        for j, body in zip(self.bodies, self._bodies(theta), strict=True):
             inertias[j] = body.toInertia()
 
     def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:

@@ -48,7 +48,8 @@ def platform_folder(fmi_version: int = 2) -> str:
     if fmi_version == 3:
         import platform
 
-        return f"{platform.machine().lower().replace('amd64', 'x86_64')}-{ {'win32': 'windows'}.get(sys.platform, sys.platform)}"
+        machine = platform.machine().lower().replace("amd64", "x86_64")
+        return f"{machine}-{ {'win32': 'windows'}.get(sys.platform, sys.platform) }"
     return {"linux": "linux64", "darwin": "darwin64", "win32": "win64"}.get(sys.platform, sys.platform)
 
 
@@ -65,9 +66,19 @@ class _Real:
 
 
 def _indexed(name, count, causality, kind, first, unit, what, starts=None, variability=None, labels=None):
-    return [_Real(f"{name}[{i + 1}]", causality, kind, first + i, unit,
-                  f"{what} ({labels[i] if labels is not None else i + 1})",
-                  None if starts is None else float(starts[i]), variability) for i in range(count)]
+    return [
+        _Real(
+            f"{name}[{i + 1}]",
+            causality,
+            kind,
+            first + i,
+            unit,
+            f"{what} ({labels[i] if labels is not None else i + 1})",
+            None if starts is None else float(starts[i]),
+            variability,
+        )
+        for i in range(count)
+    ]
 
 
 def _pipeline_model(experiment: Experiment):
@@ -78,11 +89,24 @@ def _pipeline_model(experiment: Experiment):
     reals = _indexed("q_meas", n, "input", _INPUT, 0, "rad", "measured joint position", u0[:n])
     if ekf is None:  # without an estimator the controller uses measured velocities
         reals += _indexed("v_meas", n, "input", _INPUT, n, "rad/s", "measured joint velocity", u0[n : 2 * n])
-    for k, (name, unit, what) in enumerate((("q_ref", "rad", "desired position"), ("v_ref", "rad/s", "desired velocity"),
-                                            ("a_ref", "rad/s2", "desired acceleration"))):
+    for k, (name, unit, what) in enumerate(
+        (
+            ("q_ref", "rad", "desired position"),
+            ("v_ref", "rad/s", "desired velocity"),
+            ("a_ref", "rad/s2", "desired acceleration"),
+        )
+    ):
         first = (2 + k) * n
-        reals += _indexed(name, n, "input", _INPUT, first, unit, f"{what}, used when use_reference_inputs is true",
-                          u0[first : first + n])
+        reals += _indexed(
+            name,
+            n,
+            "input",
+            _INPUT,
+            first,
+            unit,
+            f"{what}, used when use_reference_inputs is true",
+            u0[first : first + n],
+        )
     slices = pipeline.signal_slices
     offsets = {name: sl.start for name, sl in slices.items()}
     y0 = np.zeros(max((sl.stop for sl in slices.values()), default=3 * n))
@@ -91,21 +115,41 @@ def _pipeline_model(experiment: Experiment):
         y0[offsets["theta_hat"] : offsets["theta_hat"] + ekf.p] = ekf.theta0
         reals += _indexed("q_hat", n, "output", _RECORD, offsets["q_hat"], "rad", "estimated joint position")
         reals += _indexed("v_hat", n, "output", _RECORD, offsets["v_hat"], "rad/s", "estimated joint velocity")
-        reals += _indexed("theta_hat", ekf.p, "output", _RECORD, offsets["theta_hat"], "1", "estimated inertial parameter",
-                          labels=ekf.param.names)
+        reals += _indexed(
+            "theta_hat",
+            ekf.p,
+            "output",
+            _RECORD,
+            offsets["theta_hat"],
+            "1",
+            "estimated inertial parameter",
+            labels=ekf.param.names,
+        )
     if "s" in slices:
         reals += _indexed("s", n, "output", _RECORD, offsets["s"], "rad/s", "sliding surface s = lambda e + e_dot")
     layout = pipeline.parameters
     specs = [(t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables]
     if ekf is not None:
-        specs += [("R", "rad2", "EKF measurement noise variance", "tunable", None),
-                  ("Q1", "N2.m2.s", "EKF torque noise spectral density", "tunable", None),
-                  ("Q2", "1", "EKF parameter random-walk spectral density", "tunable", ekf.param.names),
-                  ("theta_0", "1", "EKF initial parameter estimate", "fixed", ekf.param.names)]
+        specs += [
+            ("R", "rad2", "EKF measurement noise variance", "tunable", None),
+            ("Q1", "N2.m2.s", "EKF torque noise spectral density", "tunable", None),
+            ("Q2", "1", "EKF parameter random-walk spectral density", "tunable", ekf.param.names),
+            ("theta_0", "1", "EKF initial parameter estimate", "fixed", ekf.param.names),
+        ]
     for name, unit, what, variability, labels in specs:
         values = layout[name]
-        reals += _indexed(name, values.size, "parameter", _PARAMETER, layout.slices[name].start, unit, what, values,
-                          variability, labels)
+        reals += _indexed(
+            name,
+            values.size,
+            "parameter",
+            _PARAMETER,
+            layout.slices[name].start,
+            unit,
+            what,
+            values,
+            variability,
+            labels,
+        )
     arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
     return [pipeline.control_function], ("step.c",), reals, arrays, defines
@@ -120,16 +164,33 @@ def _plant_model(experiment: Experiment):
     reals += _indexed("q", n, "output", _STATE, 0, "rad", "joint position")
     reals += _indexed("v", n, "output", _STATE, n, "rad/s", "joint velocity")
     starts, pis, disturbances = plant.segments()
-    arrays = {"U0": np.zeros(n), "P0": np.zeros(0), "X0": np.concatenate([q0, v0]), "Y0": np.zeros(0),
-              "SEG_PI": pis.ravel(), "SEG_DIST": disturbances.ravel(), "PLANT_P": plant.step_parameters()}
-    defines = {"TAREK_PIPELINE": 0, "TAREK_PLANT_H": repr(plant.h), "TAREK_NPI": pis.shape[1], "TAREK_NSEG": len(starts)}
+    arrays = {
+        "U0": np.zeros(n),
+        "P0": np.zeros(0),
+        "X0": np.concatenate([q0, v0]),
+        "Y0": np.zeros(0),
+        "SEG_PI": pis.ravel(),
+        "SEG_DIST": disturbances.ravel(),
+        "PLANT_P": plant.step_parameters(),
+    }
+    defines = {
+        "TAREK_PIPELINE": 0,
+        "TAREK_PLANT_H": repr(plant.h),
+        "TAREK_NPI": pis.shape[1],
+        "TAREK_NSEG": len(starts),
+    }
     extra = "static const long long TAREK_SEG_START[] = {" + ", ".join(str(int(s)) for s in starts) + "};\n"
     return [plant.step_function()], ("advance.c",), reals, arrays, defines, extra
 
 
 def _model_header(reals, arrays, defines, n, guid, extra="") -> str:
-    lines = ["/* Generated by tarek export-fmu: this FMU's sizes, defaults and value references. */",
-             "#ifndef TAREK_MODEL_H", "#define TAREK_MODEL_H", f'#define TAREK_GUID "{guid}"', f"#define TAREK_N {n}"]
+    lines = [
+        "/* Generated by tarek export-fmu: this FMU's sizes, defaults and value references. */",
+        "#ifndef TAREK_MODEL_H",
+        "#define TAREK_MODEL_H",
+        f'#define TAREK_GUID "{guid}"',
+        f"#define TAREK_N {n}",
+    ]
     for name in ("U0", "P0", "X0", "Y0"):
         lines.append(f"#define TAREK_N{name[0]} {arrays[name].size}")
     lines += [f"#define {k} {v}" for k, v in defines.items()]
@@ -162,10 +223,25 @@ def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
 
 
 def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt) -> bytes:
-    root = Element("fmiModelDescription", fmiVersion="2.0", modelName=identifier, guid=guid, description=description,
-                   generationTool="tarek", variableNamingConvention="structured", numberOfEventIndicators="0")
-    SubElement(root, "CoSimulation", modelIdentifier=identifier, canHandleVariableCommunicationStepSize="true",
-               canGetAndSetFMUstate="true", canSerializeFMUstate="true", canNotUseMemoryManagementFunctions="true")
+    root = Element(
+        "fmiModelDescription",
+        fmiVersion="2.0",
+        modelName=identifier,
+        guid=guid,
+        description=description,
+        generationTool="tarek",
+        variableNamingConvention="structured",
+        numberOfEventIndicators="0",
+    )
+    SubElement(
+        root,
+        "CoSimulation",
+        modelIdentifier=identifier,
+        canHandleVariableCommunicationStepSize="true",
+        canGetAndSetFMUstate="true",
+        canSerializeFMUstate="true",
+        canNotUseMemoryManagementFunctions="true",
+    )
     variables = _header_elements(root, reals, duration, dt)
     for vr, r in enumerate(reals):
         attrib = _variable_attributes(vr, r, pipeline)
@@ -174,10 +250,16 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
             real["start"] = repr(r.start)
         SubElement(SubElement(variables, "ScalarVariable", attrib), "Real", real)
     if pipeline:
-        boolean = SubElement(variables, "ScalarVariable", name="use_reference_inputs", valueReference="0",
-                             causality="parameter", variability="fixed",
-                             description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
-                                         "trajectory at the FMU time")
+        boolean = SubElement(
+            variables,
+            "ScalarVariable",
+            name="use_reference_inputs",
+            valueReference="0",
+            causality="parameter",
+            variability="fixed",
+            description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
+            "trajectory at the FMU time",
+        )
         SubElement(boolean, "Boolean", start="false")
     structure = SubElement(root, "ModelStructure")
     inputs = " ".join(str(i + 1) for i, r in enumerate(reals) if r.causality == "input")
@@ -197,13 +279,34 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
 def _model_description_3(identifier, token, description, reals, pipeline: bool, duration, dt) -> bytes:
     """The FMI 3.0 modelDescription: the same variables (Float64 scalars; use_reference_inputs a
     Boolean with the next value reference, FMI 3 references being unique across types)."""
-    root = Element("fmiModelDescription", fmiVersion="3.0", modelName=identifier, instantiationToken=token,
-                   description=description, generationTool="tarek", variableNamingConvention="structured")
-    SubElement(root, "CoSimulation", modelIdentifier=identifier, canHandleVariableCommunicationStepSize="true",
-               canGetAndSetFMUState="true", canSerializeFMUState="true")
+    root = Element(
+        "fmiModelDescription",
+        fmiVersion="3.0",
+        modelName=identifier,
+        instantiationToken=token,
+        description=description,
+        generationTool="tarek",
+        variableNamingConvention="structured",
+    )
+    SubElement(
+        root,
+        "CoSimulation",
+        modelIdentifier=identifier,
+        canHandleVariableCommunicationStepSize="true",
+        canGetAndSetFMUState="true",
+        canSerializeFMUState="true",
+    )
     variables = _header_elements(root, reals, duration, dt, extra_units=("s",))
-    SubElement(variables, "Float64", name="time", valueReference=str(len(reals) + int(pipeline)), causality="independent",
-               variability="continuous", unit="s", description="simulation time")
+    SubElement(
+        variables,
+        "Float64",
+        name="time",
+        valueReference=str(len(reals) + int(pipeline)),
+        causality="independent",
+        variability="continuous",
+        unit="s",
+        description="simulation time",
+    )
     for vr, r in enumerate(reals):
         attrib = _variable_attributes(vr, r, pipeline)
         attrib["unit"] = r.unit
@@ -211,10 +314,17 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
             attrib["start"] = repr(r.start)
         SubElement(variables, "Float64", attrib)
     if pipeline:
-        SubElement(variables, "Boolean", name="use_reference_inputs", valueReference=str(len(reals)),
-                   causality="parameter", variability="fixed", start="false",
-                   description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
-                               "trajectory at the FMU time")
+        SubElement(
+            variables,
+            "Boolean",
+            name="use_reference_inputs",
+            valueReference=str(len(reals)),
+            causality="parameter",
+            variability="fixed",
+            start="false",
+            description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
+            "trajectory at the FMU time",
+        )
     structure = SubElement(root, "ModelStructure")
     inputs = " ".join(str(i) for i, r in enumerate(reals) if r.causality == "input")
     for kind in ("Output", "InitialUnknown"):
@@ -280,8 +390,15 @@ def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = (), 
         sources[header] = (headers / header).read_text()
     what = "plant (exact model, RK4, events)" if plant else "pipeline"
     describe = _model_description if fmi_version == 2 else _model_description_3
-    xml = describe(identifier, guid, f"tarek {what} FMU of {experiment.file.name}", reals, not plant,
-                   experiment.config.duration, experiment.pipeline.dt)
+    xml = describe(
+        identifier,
+        guid,
+        f"tarek {what} FMU of {experiment.file.name}",
+        reals,
+        not plant,
+        experiment.config.duration,
+        experiment.pipeline.dt,
+    )
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:
         root = Path(tmp)
         src = root / "sources"
@@ -289,11 +406,26 @@ def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = (), 
         for name, text in sources.items():
             (src / name).write_text(text)
         if fmi_version == 3:
-            (src / "buildDescription.xml").write_bytes(_build_description(identifier, sorted(f for f in sources if f.endswith(".c"))))
+            (src / "buildDescription.xml").write_bytes(
+                _build_description(identifier, sorted(f for f in sources if f.endswith(".c")))
+            )
         binary = root / "binaries" / platform_folder(fmi_version) / f"{identifier}.so"
         binary.parent.mkdir(parents=True)
-        cmd = [cc, "-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-DTAREK_EXPORT=",
-               f"-I{src}", *(str(src / f) for f in sorted(sources) if f.endswith(".c")), "-o", str(binary), "-lm"]
+        cmd = [
+            cc,
+            "-O2",
+            "-std=c99",
+            "-fPIC",
+            "-shared",
+            "-fvisibility=hidden",
+            "-fno-math-errno",
+            "-DTAREK_EXPORT=",
+            f"-I{src}",
+            *(str(src / f) for f in sorted(sources) if f.endswith(".c")),
+            "-o",
+            str(binary),
+            "-lm",
+        ]
         run_build(cmd, "compiling the FMU")
         (root / "modelDescription.xml").write_bytes(xml)
         target.parent.mkdir(parents=True, exist_ok=True)

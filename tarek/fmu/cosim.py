@@ -1,6 +1,7 @@
 """``tarek cosim``: co-simulate a config's pipeline FMU and plant FMU with fmpy.
 
-The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given two adapters that forward to
+The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given
+two adapters that forward to
 the FMUs: one step order, written once. The communication step is the control period; the
 plant FMU sub-steps internally. The pipeline FMU receives the references as inputs
 (``use_reference_inputs = true``); the co-simulation equals ``tarek run`` bit for bit (tested).
@@ -35,13 +36,17 @@ class FMUInstance:
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
         self.dt = float(self.description.defaultExperiment.stepSize)
         identifier = self.description.coSimulation.modelIdentifier
-        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.folder,
-                               modelIdentifier=identifier, instanceName=name or path.stem)
+        self.slave = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=self.folder,
+            modelIdentifier=identifier,
+            instanceName=name or path.stem,
+        )
         self.slave.instantiate()
         if initialize:
             self.initialize(parameters)
 
-    def initialize(self, parameters: dict | None = None) -> "FMUInstance":
+    def initialize(self, parameters: dict | None = None) -> FMUInstance:
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
         for name, value in (parameters or {}).items():
@@ -86,8 +91,12 @@ class _PipelineAdapter:
         self.trajectory, self.signal_names = pipeline.trajectory, pipeline.signal_names
         n = self.n
         self._measured_velocity = pipeline.estimator is None
-        self._inputs = [r for name in ("q_meas", "v_meas", "q_ref", "v_ref", "a_ref") if name != "v_meas" or self._measured_velocity
-                        for r in fmu.refs(name, n)]
+        self._inputs = [
+            r
+            for name in ("q_meas", "v_meas", "q_ref", "v_ref", "a_ref")
+            if name != "v_meas" or self._measured_velocity
+            for r in fmu.refs(name, n)
+        ]
         counts = {"theta_hat": pipeline.estimator.p if pipeline.estimator is not None else 0}
         self._layout = [(name, counts.get(name, n)) for name in self.signal_names if name != "nis"]  # after tau
         self._outputs = fmu.refs("tau", n) + [r for name, count in self._layout for r in fmu.refs(name, count)]
@@ -118,8 +127,11 @@ def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path |
         pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
         plant = FMUInstance(plant_fmu)
         try:
-            result = experiment.run(progress, plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
-                                    pipeline=_PipelineAdapter(pipe, experiment.pipeline))
+            result = experiment.run(
+                progress,
+                plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
+                pipeline=_PipelineAdapter(pipe, experiment.pipeline),
+            )
         finally:
             pipe.close()
             plant.close()

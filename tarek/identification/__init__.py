@@ -16,18 +16,42 @@ trajectory, stack the base regressor over the samples and solve by least squares
 See ``docs/identification.md``.
 """
 
+from ..errors import DataError
 from ..inertia import physical_checks
 from .consistent import ConsistentEstimate, consistent_estimate
-from ..errors import DataError
 from .data import Recording, Samples, process, read_recording
 from .estimate import Estimate, identify, least_squares, predict, stacked_regressor
-from .excitation import (ExcitationLimits, ExcitationResult, FourierExcitation, condition_number, limits_from_model,
-                         optimize_excitation, random_excitation, trajectory_condition_number)
+from .excitation import (
+    ExcitationLimits,
+    ExcitationResult,
+    FourierExcitation,
+    condition_number,
+    limits_from_model,
+    optimize_excitation,
+    random_excitation,
+    trajectory_condition_number,
+)
 
 __all__ = [
-    "ConsistentEstimate", "consistent_estimate", "physical_checks",
-    "DataError", "Recording", "Samples", "process", "read_recording",
-    "Estimate", "identify", "least_squares", "predict", "stacked_regressor",
-    "ExcitationLimits", "ExcitationResult", "FourierExcitation", "condition_number", "limits_from_model",
-    "optimize_excitation", "random_excitation", "trajectory_condition_number",
+    "ConsistentEstimate",
+    "consistent_estimate",
+    "physical_checks",
+    "DataError",
+    "Recording",
+    "Samples",
+    "process",
+    "read_recording",
+    "Estimate",
+    "identify",
+    "least_squares",
+    "predict",
+    "stacked_regressor",
+    "ExcitationLimits",
+    "ExcitationResult",
+    "FourierExcitation",
+    "condition_number",
+    "limits_from_model",
+    "optimize_excitation",
+    "random_excitation",
+    "trajectory_condition_number",
 ]

@@ -12,32 +12,41 @@ __all__ = ["run", "format_report"]
 
 def format_report(content: dict) -> str:
     """A short terminal summary of identification.json."""
-    lines = [f"{content['config']}: {content['robot']}, {len(content['names'])} parameters "
-             f"({content['method']}, {content['fit_samples']} samples from {content['source']})"]
+    lines = [
+        f"{content['config']}: {content['robot']}, {len(content['names'])} parameters "
+        f"({content['method']}, {content['fit_samples']} samples from {content['source']})"
+    ]
     if "excitation" in content:
         x = content["excitation"]
-        lines.append(f"exciting trajectory: condition number {x['condition_number']:.4g} (random start "
-                     f"{x['initial_condition_number']:.4g}, difficult trajectory {x['difficult_trajectory_condition_number']:.4g})")
+        lines.append(
+            f"exciting trajectory: condition number {x['condition_number']:.4g} (random start "
+            f"{x['initial_condition_number']:.4g}, difficult trajectory "
+            f"{x['difficult_trajectory_condition_number']:.4g})"
+        )
     lines.append(f"condition number of the fitting data: {content['condition_number']:.4g}")
     if content.get("true") is not None:
         rel = [r for r in content["relative_error"] if r is not None]
-        lines.append(f"errors: {100 * content['fraction_within_3_std']:.1f} % within 3 std; median relative error "
-                     f"{float(__import__('numpy').median(rel)):.3g}")
+        lines.append(
+            f"errors: {100 * content['fraction_within_3_std']:.1f} % within 3 std; median relative error "
+            f"{float(__import__('numpy').median(rel)):.3g}"
+        )
     fmt = lambda xs: ", ".join(f"{x:.4g}" for x in xs)  # noqa: E731
     lines.append(f"validation torque RMS (N m): {fmt(content['validation_torque_rms_nm'])}")
     if content.get("validation_torque_rms_true_nm") is not None:
         lines.append(f"  with the true parameters:  {fmt(content['validation_torque_rms_true_nm'])}")
     if "physically_consistent" in content:
         k = content["physically_consistent"]
-        lines.append(f"physically consistent: {k['consistent']}; validation torque RMS (N m): {fmt(k['validation_torque_rms_nm'])}")
+        lines.append(
+            f"physically consistent: {k['consistent']}; validation torque RMS (N m): "
+            f"{fmt(k['validation_torque_rms_nm'])}"
+        )
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cli import output_folder
     from .config import load_identification_config
     from .workflow import run_identification, write_report
-
-    from ..cli import output_folder
 
     if args.out:
         output_folder(args.out)

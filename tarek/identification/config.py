@@ -15,7 +15,17 @@ from typing import Literal
 
 from pydantic import model_validator
 
-from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, PerJoint, PIDSpec, RobotFields, Strict, _field, load_config
+from ..config import (
+    ControllerModelSpec,
+    ControllerSpec,
+    FrictionSpec,
+    PerJoint,
+    PIDSpec,
+    RobotFields,
+    Strict,
+    _field,
+    load_config,
+)
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
 
@@ -23,7 +33,9 @@ __all__ = ["IdentificationConfig", "load_identification_config"]
 class LimitsSpec(Strict):
     """Joint limits the exciting (and validation) motion must respect."""
 
-    lower_deg: PerJoint | None = _field(None, "deg", "lowest position per joint; null: the URDF's (+-180 deg if unbounded)")
+    lower_deg: PerJoint | None = _field(
+        None, "deg", "lowest position per joint; null: the URDF's (+-180 deg if unbounded)"
+    )
     upper_deg: PerJoint | None = _field(None, "deg", "highest position per joint; null: the URDF's")
     margin_deg: float = _field(0.0, "deg", "kept from both position limits", ge=0)
     velocity_deg_s: PerJoint | None = _field(None, "deg/s", "largest |v| per joint; null: the URDF's velocity limit")
@@ -38,11 +50,15 @@ class ExcitationSpec(Strict):
     harmonics: int = _field(5, "", "number of harmonics N per joint", ge=1, le=20)
     frequency_hz: float = _field(0.1, "Hz", "fundamental frequency f (period 1/f)", gt=0)
     periods: int = _field(2, "", "periods recorded for fitting", ge=1)
-    center_deg: PerJoint | None = _field(None, "deg", "offset q0 the optimizer starts from; null: the middle of the limits")
+    center_deg: PerJoint | None = _field(
+        None, "deg", "offset q0 the optimizer starts from; null: the middle of the limits"
+    )
     limits: LimitsSpec
     start_at_rest: bool = _field(True, "", "v(0) = a(0) = 0 (the first harmonic follows from the others)")
     optimize: bool = _field(True, "", "optimize the coefficients; false: a random feasible trajectory (seeded)")
-    samples: int = _field(100, "", "instants per period of the stacked regressor whose condition number is minimized", ge=5)
+    samples: int = _field(
+        100, "", "instants per period of the stacked regressor whose condition number is minimized", ge=5
+    )
     max_iterations: int = _field(50, "", "SLSQP iterations", ge=1)
     restarts: int = _field(1, "", "random starts optimized; the best is kept", ge=1)
     seed: int = _field(0, "", "seed of the random start")
@@ -52,24 +68,41 @@ class DerivativeSpec(Strict):
     """How velocities and accelerations are obtained from positions (zero phase)."""
 
     method: Literal["savgol", "butterworth"] = _field(
-        "savgol", "", "Savitzky-Golay polynomial fit, or Butterworth filtfilt plus central differences")
-    window_s: float = _field(0.2, "s", "Savitzky-Golay window (keep its cutoff, about (polyorder + 1) / (3 window_s) Hz, above the motion's highest harmonic)", gt=0)
+        "savgol", "", "Savitzky-Golay polynomial fit, or Butterworth filtfilt plus central differences"
+    )
+    window_s: float = _field(
+        0.2,
+        "s",
+        "Savitzky-Golay window (keep its cutoff, about (polyorder + 1) / (3 window_s) Hz, above the motion's "
+        "highest harmonic)",
+        gt=0,
+    )
     polyorder: int = _field(4, "", "Savitzky-Golay polynomial order", ge=2)
     cutoff_hz: float = _field(10.0, "Hz", "Butterworth cutoff", gt=0)
     order: int = _field(4, "", "Butterworth order", ge=1)
-    decimate: int | None = _field(None, "", "keep every k-th filtered sample; null: one per filter window (independent rows)", ge=1)
+    decimate: int | None = _field(
+        None, "", "keep every k-th filtered sample; null: one per filter window (independent rows)", ge=1
+    )
 
 
 class DataSpec(Strict):
     """Recorded data (instead of simulating): CSV with time, q[i], tau[i] (and optionally v[i], a[i])."""
 
-    file: str | None = _field(None, "", "CSV to identify from (relative to this config); null: simulate; --data overrides")
+    file: str | None = _field(
+        None, "", "CSV to identify from (relative to this config); null: simulate; --data overrides"
+    )
     validation_file: str | None = _field(None, "", "CSV to validate on; null: the last validation_fraction of file")
     validation_fraction: float = _field(0.25, "", "share of file kept for validation (not fitted)", gt=0, lt=1)
-    position_column: str = _field("q", "", "prefix of the position columns (tarek run: q, or q_meas for the measured ones)")
+    position_column: str = _field(
+        "q", "", "prefix of the position columns (tarek run: q, or q_meas for the measured ones)"
+    )
     torque_column: str = _field("tau", "", "prefix of the torque columns")
-    velocity_column: str | None = _field("v", "", "prefix of velocity columns, used when present; null: always differentiate q")
-    acceleration_column: str | None = _field("a", "", "prefix of acceleration columns, used when present; null: differentiate")
+    velocity_column: str | None = _field(
+        "v", "", "prefix of velocity columns, used when present; null: always differentiate q"
+    )
+    acceleration_column: str | None = _field(
+        "a", "", "prefix of acceleration columns, used when present; null: differentiate"
+    )
     derivatives: DerivativeSpec = _field(DerivativeSpec(), "", "filtering and differentiation")
 
 
@@ -78,7 +111,9 @@ class PayloadSpec(Strict):
 
     link: str | int = _field(..., "", "link or joint name, or 1-based joint index")
     mass_kg: float = _field(..., "kg", "its mass", gt=0)
-    position_m: list[float] | None = _field(None, "m", "position in the link's joint frame; null: the link's centre of mass")
+    position_m: list[float] | None = _field(
+        None, "m", "position in the link's joint frame; null: the link's centre of mass"
+    )
 
 
 class SimulationSpec(Strict):
@@ -88,8 +123,9 @@ class SimulationSpec(Strict):
     duration_s: float | None = _field(None, "s", "length of the fitting run; null: excitation.periods / frequency_hz")
     control_rate_hz: float = _field(1000.0, "Hz", "controller rate = sample rate of the recording", gt=0)
     plant_step_s: float = _field(2e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)
-    controller: ControllerSpec = _field(PIDSpec(type="pid", kp=[100.0], kd=[20.0], ki=[0.0]), "",
-                                        "the control law (as in an experiment config)")
+    controller: ControllerSpec = _field(
+        PIDSpec(type="pid", kp=[100.0], kd=[20.0], ki=[0.0]), "", "the control law (as in an experiment config)"
+    )
     controller_model: ControllerModelSpec = _field(ControllerModelSpec(), "", "the controller's model")
     friction: FrictionSpec = _field(FrictionSpec(), "", "friction of the simulated arm")
     payload: PayloadSpec | None = _field(None, "", "an unknown payload of the simulated arm")
@@ -119,7 +155,9 @@ class ConsistentSpec(Strict):
     the base estimate, written as a URDF."""
 
     enabled: bool = _field(True, "", "compute it and write identified.urdf")
-    regularization: float = _field(1e-2, "", "weight of the pull towards the prior in the null space of the base map", ge=0)
+    regularization: float = _field(
+        1e-2, "", "weight of the pull towards the prior in the null space of the base map", ge=0
+    )
     prior_mass_scale: float = _field(1.0, "", "the prior is the URDF with masses and inertias times this", gt=0)
 
 
@@ -138,8 +176,10 @@ class IdentificationConfig(RobotFields):
         s = self.simulation
         ratio = 1.0 / (s.control_rate_hz * s.plant_step_s)
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-            raise ValueError(f"simulation.plant_step_s = {s.plant_step_s} must divide the control period "
-                             f"1/control_rate_hz = {1.0 / s.control_rate_hz:.6g} s into a whole number of steps")
+            raise ValueError(
+                f"simulation.plant_step_s = {s.plant_step_s} must divide the control period "
+                f"1/control_rate_hz = {1.0 / s.control_rate_hz:.6g} s into a whole number of steps"
+            )
         return self
 
 

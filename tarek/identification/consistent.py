@@ -76,8 +76,14 @@ class ConsistentEstimate:
         return out
 
 
-def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estimate, prior: RobotModel | None = None,
-                        regularization: float = 1e-2, max_evaluations: int = 200) -> ConsistentEstimate:
+def consistent_estimate(
+    robot: RobotModel,
+    base: BaseParameters,
+    estimate: Estimate,
+    prior: RobotModel | None = None,
+    regularization: float = 1e-2,
+    max_evaluations: int = 200,
+) -> ConsistentEstimate:
     """The physically consistent standard parameters nearest to ``estimate`` (module docstring).
 
     ``prior`` (default: ``robot``) gives the starting point and the regularization target."""
@@ -86,7 +92,7 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
     p_b = base.count
     theta_prior = prior.standard_parameters()
     scale = np.repeat(np.maximum(np.abs(theta_prior.reshape(bodies, 10)).max(axis=1), 1e-3), 10)
-    xi0 = np.concatenate([log_cholesky(theta_prior[10 * b:10 * b + 10]) for b in range(bodies)])
+    xi0 = np.concatenate([log_cholesky(theta_prior[10 * b : 10 * b + 10]) for b in range(bodies)])
     friction = estimate.friction
     f0 = np.maximum(estimate.values[p_b:], 1e-9) if friction else np.zeros(0)
     B = base.projection
@@ -100,12 +106,12 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
         return np.linalg.cholesky(np.linalg.inv(C)).T
 
     def split(x):
-        return x[:10 * bodies], x[10 * bodies:]
+        return x[: 10 * bodies], x[10 * bodies :]
 
     def phi(xi):
         params, jac = [], []
         for b in range(bodies):
-            lc = pin.LogCholeskyParameters(xi[10 * b:10 * b + 10])
+            lc = pin.LogCholeskyParameters(xi[10 * b : 10 * b + 10])
             params.append(lc.toDynamicParameters())
             jac.append(lc.calculateJacobian())
         return np.concatenate(params), jac
@@ -116,20 +122,22 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
             theta, _ = phi(xi)
             values = np.concatenate([B @ theta, f])
             r = np.concatenate([Lt @ (values - estimate.values), lam * (theta - theta_prior) / scale])
-        return np.where(np.isfinite(r), np.clip(r, -1e100, 1e100), 1e100)  # a trial step that overflows exp() is rejected
+        return np.where(
+            np.isfinite(r), np.clip(r, -1e100, 1e100), 1e100
+        )  # a trial step that overflows exp() is rejected
 
     def jacobian(x, Lt):
         xi, f = split(x)
         _, jac = phi(xi)
         D = np.zeros((10 * bodies, 10 * bodies))
         for b, Jb in enumerate(jac):
-            D[10 * b:10 * b + 10, 10 * b:10 * b + 10] = Jb
+            D[10 * b : 10 * b + 10, 10 * b : 10 * b + 10] = Jb
         top = np.zeros((estimate.count, 10 * bodies + len(f)))
-        top[:, :10 * bodies] = Lt[:, :p_b] @ (B @ D)
+        top[:, : 10 * bodies] = Lt[:, :p_b] @ (B @ D)
         if len(f):
-            top[:, 10 * bodies:] = Lt[:, p_b:]
+            top[:, 10 * bodies :] = Lt[:, p_b:]
         bottom = np.zeros((10 * bodies, 10 * bodies + len(f)))
-        bottom[:, :10 * bodies] = lam * D / scale[:, None]
+        bottom[:, : 10 * bodies] = lam * D / scale[:, None]
         return np.vstack([top, bottom])
 
     x = np.concatenate([xi0, f0])
@@ -141,8 +149,19 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
     for relative_floor in (1e-2, 1e-4, 1e-6, 1e-8):
         floor = relative_floor * top_scale
         with np.errstate(over="ignore"):  # far trial steps overflow exp(log-Cholesky); trf rejects them
-            result = least_squares(residual, x, jac=jacobian, bounds=(lower, upper), method="trf", x_scale="jac",
-                                   max_nfev=max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12, args=(whitening(floor),))
+            result = least_squares(
+                residual,
+                x,
+                jac=jacobian,
+                bounds=(lower, upper),
+                method="trf",
+                x_scale="jac",
+                max_nfev=max_evaluations,
+                xtol=1e-12,
+                ftol=1e-12,
+                gtol=1e-12,
+                args=(whitening(floor),),
+            )
         x = result.x
         if floor < smallest_std:
             break
@@ -152,5 +171,14 @@ def consistent_estimate(robot: RobotModel, base: BaseParameters, estimate: Estim
     values = np.concatenate([base_values, f])
     with np.errstate(divide="ignore", invalid="ignore"):
         deviation = (values - estimate.values) / estimate.std
-    return ConsistentEstimate(theta, base_values, f.copy() if friction else None, values, deviation,
-                              physical_checks(theta), bool(result.success), str(result.message), float(result.cost))
+    return ConsistentEstimate(
+        theta,
+        base_values,
+        f.copy() if friction else None,
+        values,
+        deviation,
+        physical_checks(theta),
+        bool(result.success),
+        str(result.message),
+        float(result.cost),
+    )

@@ -80,7 +80,7 @@ class Recording:
     def dt(self) -> float:
         return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
 
-    def split(self, fraction: float) -> tuple["Recording", "Recording"]:
+    def split(self, fraction: float) -> tuple[Recording, Recording]:
         """(first 1 - fraction, last fraction) of the samples, e.g. for fitting and validation."""
         if not 0 < fraction < 1:
             raise DataError(f"validation fraction must be between 0 and 1, got {fraction}")
@@ -88,8 +88,11 @@ class Recording:
         pick = lambda x, s: None if x is None else x[s]  # noqa: E731
         parts = []
         for s, label in ((slice(0, k), "fitting part"), (slice(k, None), "validation part")):
-            parts.append(Recording(self.t[s], self.q[s], self.tau[s], pick(self.v, s), pick(self.a, s),
-                                   f"{self.source} ({label})"))
+            parts.append(
+                Recording(
+                    self.t[s], self.q[s], self.tau[s], pick(self.v, s), pick(self.a, s), f"{self.source} ({label})"
+                )
+            )
         return parts[0], parts[1]
 
 
@@ -119,27 +122,41 @@ def _check_finite(rec: Recording) -> None:
     if bad.any():
         rows = np.flatnonzero(bad)
         shown = ", ".join(str(r + 1) for r in rows[:5]) + (", ..." if len(rows) > 5 else "")
-        raise DataError(f"{rec.source}: {len(rows)} samples contain NaN or infinite values (sample {shown}; "
-                        "1-based, header not counted); remove or interpolate them")
+        raise DataError(
+            f"{rec.source}: {len(rows)} samples contain NaN or infinite values (sample {shown}; "
+            "1-based, header not counted); remove or interpolate them"
+        )
 
 
 def _check_time(rec: Recording) -> None:
     if len(rec.t) < MIN_SAMPLES:
-        raise DataError(f"{rec.source}: too short: {len(rec.t)} samples, at least {MIN_SAMPLES} are needed "
-                        "(and enough motion to excite every base parameter)")
+        raise DataError(
+            f"{rec.source}: too short: {len(rec.t)} samples, at least {MIN_SAMPLES} are needed "
+            "(and enough motion to excite every base parameter)"
+        )
     dt = np.diff(rec.t)
     if np.any(dt <= 0):
         k = int(np.flatnonzero(dt <= 0)[0])
-        raise DataError(f"{rec.source}: time must increase strictly; sample {k + 2} (t = {rec.t[k + 1]:.6g} s) "
-                        f"does not come after sample {k + 1} (t = {rec.t[k]:.6g} s)")
+        raise DataError(
+            f"{rec.source}: time must increase strictly; sample {k + 2} (t = {rec.t[k + 1]:.6g} s) "
+            f"does not come after sample {k + 1} (t = {rec.t[k]:.6g} s)"
+        )
     step = (rec.t[-1] - rec.t[0]) / (len(rec.t) - 1)
     if np.abs(dt - step).max() > 1e-3 * step:
-        raise DataError(f"{rec.source}: the samples must be uniformly spaced in time (step {step:.6g} s on average, "
-                        f"between {dt.min():.6g} and {dt.max():.6g} s); resample them first")
+        raise DataError(
+            f"{rec.source}: the samples must be uniformly spaced in time (step {step:.6g} s on average, "
+            f"between {dt.min():.6g} and {dt.max():.6g} s); resample them first"
+        )
 
 
-def read_recording(path: str | Path, n: int, position: str = "q", torque: str = "tau",
-                   velocity: str | None = "v", acceleration: str | None = "a") -> Recording:
+def read_recording(
+    path: str | Path,
+    n: int,
+    position: str = "q",
+    torque: str = "tau",
+    velocity: str | None = "v",
+    acceleration: str | None = "a",
+) -> Recording:
     """Read a CSV recording of an ``n``-joint arm (see the module docstring).
 
     ``position``/``torque`` name the required column prefixes, ``velocity``/``acceleration``
@@ -151,8 +168,10 @@ def read_recording(path: str | Path, n: int, position: str = "q", torque: str = 
     with open(path) as f:
         header = [h.strip() for h in f.readline().strip().split(",")]
     if "time" not in header:
-        raise DataError(f"{path}: no 'time' column; the header has {', '.join(header[:12])}"
-                        f"{', ...' if len(header) > 12 else ''}; expected time, {position}[1..{n}], {torque}[1..{n}]")
+        raise DataError(
+            f"{path}: no 'time' column; the header has {', '.join(header[:12])}"
+            f"{', ...' if len(header) > 12 else ''}; expected time, {position}[1..{n}], {torque}[1..{n}]"
+        )
     try:
         table = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2, invalid_raise=True)
     except ValueError as exc:
@@ -171,8 +190,10 @@ def read_recording(path: str | Path, n: int, position: str = "q", torque: str = 
         if missing:
             if not required and len(missing) == n:
                 return None
-            raise DataError(f"{path}: missing columns {', '.join(missing)} (need {prefix}[1]..{prefix}[{n}], one per "
-                            f"joint); the header has {', '.join(header[:12])}{', ...' if len(header) > 12 else ''}")
+            raise DataError(
+                f"{path}: missing columns {', '.join(missing)} (need {prefix}[1]..{prefix}[{n}], one per "
+                f"joint); the header has {', '.join(header[:12])}{', ...' if len(header) > 12 else ''}"
+            )
         return np.column_stack([columns[m] for m in names])
 
     q, tau = block(position, True), block(torque, True)
@@ -189,15 +210,24 @@ def _odd_window(window_s: float, dt: float, polyorder: int) -> int:
     return w
 
 
-def process(rec: Recording, method: str = "savgol", window_s: float = 0.2, polyorder: int = 4,
-            cutoff_hz: float = 10.0, order: int = 4, decimate: int | None = None) -> Samples:
+def process(
+    rec: Recording,
+    method: str = "savgol",
+    window_s: float = 0.2,
+    polyorder: int = 4,
+    cutoff_hz: float = 10.0,
+    order: int = 4,
+    decimate: int | None = None,
+) -> Samples:
     """Filter, differentiate, trim the edges and decimate a recording (module docstring)."""
     dt, N = rec.dt, len(rec.t)
     if method == "savgol":
         w = _odd_window(window_s, dt, polyorder)
         if w > N:
-            raise DataError(f"{rec.source}: too short: {N} samples ({N * dt:.3g} s) for a Savitzky-Golay window of "
-                            f"{w} samples ({w * dt:.3g} s)")
+            raise DataError(
+                f"{rec.source}: too short: {N} samples ({N * dt:.3g} s) for a Savitzky-Golay window of "
+                f"{w} samples ({w * dt:.3g} s)"
+            )
 
         def smooth(x, deriv=0):
             return signal.savgol_filter(x, w, polyorder, deriv=deriv, delta=dt, axis=0, mode="interp")
@@ -214,8 +244,9 @@ def process(rec: Recording, method: str = "savgol", window_s: float = 0.2, polyo
     elif method == "butterworth":
         nyquist = 0.5 / dt
         if not 0 < cutoff_hz < nyquist:
-            raise DataError(f"{rec.source}: cutoff_hz must be between 0 and the Nyquist frequency {nyquist:.6g} Hz, "
-                            f"got {cutoff_hz}")
+            raise DataError(
+                f"{rec.source}: cutoff_hz must be between 0 and the Nyquist frequency {nyquist:.6g} Hz, got {cutoff_hz}"
+            )
         b, a_coef = signal.butter(order, cutoff_hz / nyquist)
         edge = int(math.ceil(2.0 / (cutoff_hz * dt)))
         if N <= 3 * max(len(b), edge) + 2:
@@ -239,9 +270,11 @@ def process(rec: Recording, method: str = "savgol", window_s: float = 0.2, polyo
     flips = np.signbit(v[1:]) != np.signbit(v[:-1])
     for j in range(v.shape[1]):
         for k in np.flatnonzero(flips[:, j]):
-            reversal[max(0, k - edge):k + edge + 2, j] = True
+            reversal[max(0, k - edge) : k + edge + 2, j] = True
     t = rec.t[keep]
     if len(t) < 2:
-        raise DataError(f"{rec.source}: too short: {N} samples ({N * dt:.3g} s) leave nothing after removing the "
-                        f"filter's edges ({edge} samples at each end)")
+        raise DataError(
+            f"{rec.source}: too short: {N} samples ({N * dt:.3g} s) leave nothing after removing the "
+            f"filter's edges ({edge} samples at each end)"
+        )
     return Samples(t, q[keep], v[keep], a[keep], tau[keep], method, step, reversal[keep])

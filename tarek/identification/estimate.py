@@ -30,8 +30,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..base_parameters import BaseParameters
-from ..model import RobotModel
 from ..errors import DataError
+from ..model import RobotModel
 from .data import Samples
 
 __all__ = [
@@ -61,13 +61,15 @@ def stacked_regressor(robot: RobotModel, base: BaseParameters, q, v, a, friction
     q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
     N, n = q.shape
     if n != robot.n or v.shape != q.shape or a.shape != q.shape:
-        raise DataError(f"q, v, a must each be (samples x {robot.n}) for {robot.name}, got {q.shape}, {v.shape}, {a.shape}")
+        raise DataError(
+            f"q, v, a must each be (samples x {robot.n}) for {robot.name}, got {q.shape}, {v.shape}, {a.shape}"
+        )
     p_b = base.count
     W = np.zeros((N * n, p_b + (2 * n if friction else 0)))
     model, data, columns = robot.model, robot.data, base.independent
     regressor = pin.computeJointTorqueRegressor
     for k in range(N):
-        W[k * n:(k + 1) * n, :p_b] = regressor(model, data, q[k], v[k], a[k])[:, columns]
+        W[k * n : (k + 1) * n, :p_b] = regressor(model, data, q[k], v[k], a[k])[:, columns]
     if friction:
         rows = np.arange(N)[:, None] * n + np.arange(n)[None, :]
         W[rows, p_b + np.arange(n)] = v
@@ -122,8 +124,10 @@ def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") ->
     norms = np.linalg.norm(W, axis=0)
     zero = [names[i] for i in np.flatnonzero(norms == 0)]
     if zero:
-        raise DataError(f"{what} do not excite the parameters {', '.join(zero)} at all (their regressor columns are zero): "
-                        "the motion must move every joint, with varying speeds and accelerations")
+        raise DataError(
+            f"{what} do not excite the parameters {', '.join(zero)} at all (their regressor columns are zero): "
+            "the motion must move every joint, with varying speeds and accelerations"
+        )
     _, s, vt = np.linalg.svd(W / norms, full_matrices=False)
     if not np.isfinite(s).all():
         raise DataError(f"{what} give a non-finite regressor (check the samples for NaN or huge values)")
@@ -140,8 +144,14 @@ def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") ->
     return float(s_raw[0] / s_raw[-1])
 
 
-def least_squares(W: np.ndarray, y: np.ndarray, joint_of_row: np.ndarray, names: list[str], weighted: bool = True,
-                  friction: bool = False) -> Estimate:
+def least_squares(
+    W: np.ndarray,
+    y: np.ndarray,
+    joint_of_row: np.ndarray,
+    names: list[str],
+    weighted: bool = True,
+    friction: bool = False,
+) -> Estimate:
     """OLS or WLS estimate of ``y = W theta``; ``joint_of_row`` (rows,) gives each row's joint
     (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking."""
     rows, p = W.shape
@@ -172,11 +182,14 @@ def least_squares(W: np.ndarray, y: np.ndarray, joint_of_row: np.ndarray, names:
         relative = std / np.abs(theta)
     r = y - W @ theta
     rms = np.sqrt(np.bincount(joint_of_row, weights=r**2, minlength=n_joints) / np.maximum(counts, 1))
-    return Estimate(list(names), theta, covariance, std, relative, condition, rms, sigma_joint, weighted, rows, friction)
+    return Estimate(
+        list(names), theta, covariance, std, relative, condition, rms, sigma_joint, weighted, rows, friction
+    )
 
 
-def identify(robot: RobotModel, base: BaseParameters, samples: Samples, friction: bool = False,
-             weighted: bool = True) -> Estimate:
+def identify(
+    robot: RobotModel, base: BaseParameters, samples: Samples, friction: bool = False, weighted: bool = True
+) -> Estimate:
     """Estimate the base parameters (and friction) of ``robot`` from processed ``samples``.
 
     With ``friction``, the rows of a joint within half a filter window of one of its velocity

@@ -32,10 +32,10 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..base_parameters import BaseParameters
-from ..model import RobotModel
-from ..trajectories import Fourier, JointTrajectory
 from ..config import FourierSpec
 from ..errors import DataError
+from ..model import RobotModel
+from ..trajectories import Fourier, JointTrajectory
 from .estimate import stacked_regressor
 
 __all__ = [
@@ -69,21 +69,32 @@ class ExcitationLimits:
         for name in ("lower", "upper", "velocity", "acceleration"):
             object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
         if not (self.lower < self.upper).all():
-            raise DataError(f"excitation limits: every lower position limit must be below the upper one "
-                            f"(lower {np.rad2deg(self.lower).round(3).tolist()} deg, upper {np.rad2deg(self.upper).round(3).tolist()} deg)")
+            raise DataError(
+                f"excitation limits: every lower position limit must be below the upper one "
+                f"(lower {np.rad2deg(self.lower).round(3).tolist()} deg, upper "
+                f"{np.rad2deg(self.upper).round(3).tolist()} deg)"
+            )
         if not ((self.velocity > 0).all() and (self.acceleration > 0).all()) or not (
-                np.isfinite(self.velocity).all() and np.isfinite(self.acceleration).all()):
-            raise DataError("excitation limits: velocity and acceleration limits must be finite and > 0 "
-                            f"(velocity {self.velocity.tolist()} rad/s, acceleration {self.acceleration.tolist()} rad/s^2)")
+            np.isfinite(self.velocity).all() and np.isfinite(self.acceleration).all()
+        ):
+            raise DataError(
+                "excitation limits: velocity and acceleration limits must be finite and > 0 "
+                f"(velocity {self.velocity.tolist()} rad/s, acceleration {self.acceleration.tolist()} rad/s^2)"
+            )
 
     def as_dict(self) -> dict:
         deg = np.rad2deg
-        return {"lower_deg": deg(self.lower).tolist(), "upper_deg": deg(self.upper).tolist(),
-                "velocity_deg_s": deg(self.velocity).tolist(), "acceleration_deg_s2": deg(self.acceleration).tolist()}
+        return {
+            "lower_deg": deg(self.lower).tolist(),
+            "upper_deg": deg(self.upper).tolist(),
+            "velocity_deg_s": deg(self.velocity).tolist(),
+            "acceleration_deg_s2": deg(self.acceleration).tolist(),
+        }
 
 
-def limits_from_model(robot: RobotModel, acceleration, lower=None, upper=None, velocity=None,
-                      margin: float = 0.0) -> ExcitationLimits:
+def limits_from_model(
+    robot: RobotModel, acceleration, lower=None, upper=None, velocity=None, margin: float = 0.0
+) -> ExcitationLimits:
     """Limits from the URDF (``RobotModel.position_limits``, ``velocity_limit``) unless given.
 
     Unbounded or unset URDF position limits (|limit| > 1e10) become +-pi; ``margin`` (rad) is
@@ -97,8 +108,10 @@ def limits_from_model(robot: RobotModel, acceleration, lower=None, upper=None, v
     hi = urdf_upper if upper is None else np.broadcast_to(np.asarray(upper, float), (n,))
     vel = robot.velocity_limit if velocity is None else np.broadcast_to(np.asarray(velocity, float), (n,))
     if velocity is None and not ((vel > 0) & np.isfinite(vel)).all():
-        raise DataError(f"{robot.name}: the URDF gives no usable velocity limit ({vel.tolist()} rad/s); "
-                        "set excitation.limits.velocity_deg_s in the config")
+        raise DataError(
+            f"{robot.name}: the URDF gives no usable velocity limit ({vel.tolist()} rad/s); "
+            "set excitation.limits.velocity_deg_s in the config"
+        )
     acc = np.broadcast_to(np.asarray(acceleration, float), (n,))
     return ExcitationLimits(lo + margin, hi - margin, vel.copy(), acc.copy())
 
@@ -126,21 +139,41 @@ class FourierExcitation:
 
     def trajectory(self) -> JointTrajectory:
         """The :class:`~tarek.trajectories.JointTrajectory` of :class:`~tarek.trajectories.Fourier` profiles."""
-        return JointTrajectory([Fourier(self.frequency, tuple(map(float, self.sin[j])), tuple(map(float, self.cos[j])),
-                                        float(self.offset[j])) for j in range(self.n)])
+        return JointTrajectory(
+            [
+                Fourier(
+                    self.frequency,
+                    tuple(map(float, self.sin[j])),
+                    tuple(map(float, self.cos[j])),
+                    float(self.offset[j]),
+                )
+                for j in range(self.n)
+            ]
+        )
 
     def profile_specs(self) -> list[FourierSpec]:
         """The motion as ``trajectory:`` entries of an experiment config (degrees)."""
         deg = np.rad2deg
-        return [FourierSpec(type="fourier", frequency_hz=float(self.frequency), sin_deg=deg(self.sin[j]).tolist(),
-                            cos_deg=deg(self.cos[j]).tolist(), offset_deg=[float(deg(self.offset[j]))])
-                for j in range(self.n)]
+        return [
+            FourierSpec(
+                type="fourier",
+                frequency_hz=float(self.frequency),
+                sin_deg=deg(self.sin[j]).tolist(),
+                cos_deg=deg(self.cos[j]).tolist(),
+                offset_deg=[float(deg(self.offset[j]))],
+            )
+            for j in range(self.n)
+        ]
 
     def peaks(self, points: int = 4000) -> dict:
         """Extremes over one period: min/max q (rad), max |v| (rad/s), max |a| (rad/s^2)."""
         q, v, a = self.trajectory()(np.linspace(0.0, self.period, points, endpoint=False))
-        return {"q_min": q.min(axis=0), "q_max": q.max(axis=0), "v_max": np.abs(v).max(axis=0),
-                "a_max": np.abs(a).max(axis=0)}
+        return {
+            "q_min": q.min(axis=0),
+            "q_max": q.max(axis=0),
+            "v_max": np.abs(v).max(axis=0),
+            "a_max": np.abs(a).max(axis=0),
+        }
 
 
 @dataclass
@@ -162,8 +195,10 @@ class _Parametrization:
 
     def __init__(self, n: int, harmonics: int, frequency: float, start_at_rest: bool):
         if harmonics < (2 if start_at_rest else 1):
-            raise DataError(f"excitation needs at least {2 if start_at_rest else 1} harmonics"
-                            f"{' to start at rest' if start_at_rest else ''}, got {harmonics}")
+            raise DataError(
+                f"excitation needs at least {2 if start_at_rest else 1} harmonics"
+                f"{' to start at rest' if start_at_rest else ''}, got {harmonics}"
+            )
         self.n, self.N, self.f, self.rest = n, harmonics, frequency, start_at_rest
         N = harmonics
         k = np.arange(1, N + 1)
@@ -173,10 +208,10 @@ class _Parametrization:
             E = np.zeros((2 * N + 1, d))
             E[0, 0] = 1.0
             for i, kk in enumerate(k[1:]):
-                E[1 + kk - 1, 1 + i] = 1.0                  # a_k, k >= 2
-                E[1, 1 + i] = -kk                           # a_1 = -sum k a_k
-                E[1 + N + kk - 1, N + i] = 1.0              # b_k
-                E[1 + N, N + i] = -kk**2                    # b_1 = -sum k^2 b_k
+                E[1 + kk - 1, 1 + i] = 1.0  # a_k, k >= 2
+                E[1, 1 + i] = -kk  # a_1 = -sum k a_k
+                E[1 + N + kk - 1, N + i] = 1.0  # b_k
+                E[1 + N, N + i] = -(kk**2)  # b_1 = -sum k^2 b_k
         else:
             d = 2 * N + 1
             E = np.eye(d)
@@ -195,7 +230,7 @@ class _Parametrization:
 
     def excitation(self, x: np.ndarray) -> FourierExcitation:
         c = x.reshape(self.n, self.d) @ self.E.T
-        return FourierExcitation(self.f, c[:, 1:1 + self.N].copy(), c[:, 1 + self.N:].copy(), c[:, 0].copy())
+        return FourierExcitation(self.f, c[:, 1 : 1 + self.N].copy(), c[:, 1 + self.N :].copy(), c[:, 0].copy())
 
     def free(self, excitation: FourierExcitation) -> np.ndarray:
         c = np.hstack([excitation.offset[:, None], excitation.sin, excitation.cos])
@@ -211,10 +246,18 @@ def _constraints(par: _Parametrization, limits: ExcitationLimits, points: int):
     for j in range(n):
         rows = np.vstack([Gq, -Gq, Gv, -Gv, Ga, -Ga])
         A = np.zeros((rows.shape[0], n * d))
-        A[:, j * d:(j + 1) * d] = rows
+        A[:, j * d : (j + 1) * d] = rows
         blocks.append(A)
-        bounds.append(np.concatenate([np.full(points, limits.upper[j]), np.full(points, -limits.lower[j]),
-                                      np.full(2 * points, limits.velocity[j]), np.full(2 * points, limits.acceleration[j])]))
+        bounds.append(
+            np.concatenate(
+                [
+                    np.full(points, limits.upper[j]),
+                    np.full(points, -limits.lower[j]),
+                    np.full(2 * points, limits.velocity[j]),
+                    np.full(2 * points, limits.acceleration[j]),
+                ]
+            )
+        )
     return np.vstack(blocks), np.concatenate(bounds)
 
 
@@ -226,8 +269,9 @@ def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction:
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
-def trajectory_condition_number(robot: RobotModel, base: BaseParameters, trajectory, duration: float,
-                                samples: int = 200, friction: bool = False) -> float:
+def trajectory_condition_number(
+    robot: RobotModel, base: BaseParameters, trajectory, duration: float, samples: int = 200, friction: bool = False
+) -> float:
     """cond(W) of a trajectory (callable t -> q, v, a) sampled at ``samples`` instants of [0, duration)."""
     q, v, a = trajectory(np.linspace(0.0, duration, samples, endpoint=False))
     return condition_number(robot, base, q, v, a, friction)
@@ -237,8 +281,9 @@ def _center(limits: ExcitationLimits, center) -> np.ndarray:
     middle = 0.5 * (limits.lower + limits.upper)
     c = middle if center is None else np.broadcast_to(np.asarray(center, float), middle.shape).copy()
     if np.any(c <= limits.lower) or np.any(c >= limits.upper):
-        raise DataError(f"excitation center {np.rad2deg(c).round(3).tolist()} deg must lie strictly inside the "
-                        f"position limits")
+        raise DataError(
+            f"excitation center {np.rad2deg(c).round(3).tolist()} deg must lie strictly inside the position limits"
+        )
     return c
 
 
@@ -249,8 +294,16 @@ def _feasible_scale(A, b, x_center, direction) -> float:
     return float(np.min(slack[positive] / growth[positive])) if positive.any() else 1.0
 
 
-def random_excitation(n: int, limits: ExcitationLimits, harmonics: int, frequency: float, seed: int = 0,
-                      center=None, fill: float = 0.8, start_at_rest: bool = True) -> FourierExcitation:
+def random_excitation(
+    n: int,
+    limits: ExcitationLimits,
+    harmonics: int,
+    frequency: float,
+    seed: int = 0,
+    center=None,
+    fill: float = 0.8,
+    start_at_rest: bool = True,
+) -> FourierExcitation:
     """A random Fourier excitation about ``center`` (default: the middle of the position
     limits), scaled to use ``fill`` of the most restrictive limit (e.g. for validation)."""
     par = _Parametrization(n, harmonics, frequency, start_at_rest)
@@ -264,7 +317,11 @@ def _random_start(par, A, b, center, rng, fill):
     x_c = x_c.reshape(-1)
     k = np.arange(1, par.N + 1)
     # free amplitudes ~ N(0, 1/k^2) (smoother motions are more likely to stay feasible)
-    scale = np.concatenate([[0.0], 1.0 / k[1:] ** 2, 1.0 / k[1:] ** 2]) if par.rest else np.concatenate([[0.0], 1.0 / k**2, 1.0 / k**2])
+    scale = (
+        np.concatenate([[0.0], 1.0 / k[1:] ** 2, 1.0 / k[1:] ** 2])
+        if par.rest
+        else np.concatenate([[0.0], 1.0 / k**2, 1.0 / k**2])
+    )
     z = (rng.standard_normal((par.n, par.d)) * scale).reshape(-1)
     if not np.any(z):
         return x_c
@@ -314,9 +371,14 @@ def optimize_excitation(
         x0 = _random_start(par, A, b, c0, np.random.default_rng(seed + r), 0.8)
         f0 = objective(x0)
         history = []
-        result = minimize(objective, x0, method="SLSQP", constraints=[constraint],
-                          options={"maxiter": max_iterations, "ftol": 1e-6},
-                          callback=lambda xk: history.append(float(np.exp(objective(xk)))))
+        result = minimize(
+            objective,
+            x0,
+            method="SLSQP",
+            constraints=[constraint],
+            options={"maxiter": max_iterations, "ftol": 1e-6},
+            callback=lambda xk, history=history: history.append(float(np.exp(objective(xk)))),
+        )
         x = result.x  # may end marginally outside: _enforce_limits scales it back
         candidate = (objective(x), x, f0, result, history)
         if best is None or candidate[0] < best[0]:
@@ -325,11 +387,21 @@ def optimize_excitation(
     excitation = _enforce_limits(par.excitation(x), limits)
     X = par.free(excitation).reshape(n, par.d).T
     cond = condition_number(robot, base, Bq @ X, Bv @ X, Ba @ X, friction)
-    return ExcitationResult(excitation, cond, float(np.exp(f0)), int(result.nit), evaluations[0],
-                            time.perf_counter() - start_time, str(result.message), history)
+    return ExcitationResult(
+        excitation,
+        cond,
+        float(np.exp(f0)),
+        int(result.nit),
+        evaluations[0],
+        time.perf_counter() - start_time,
+        str(result.message),
+        history,
+    )
 
 
-def _enforce_limits(excitation: FourierExcitation, limits: ExcitationLimits, points: int | None = None) -> FourierExcitation:
+def _enforce_limits(
+    excitation: FourierExcitation, limits: ExcitationLimits, points: int | None = None
+) -> FourierExcitation:
     """Scale each joint's harmonic part (about its offset) so that the limits hold on a fine
     grid (400 points per period of the highest harmonic); offsets are clipped inside."""
     points = points or 400 * excitation.harmonics
@@ -338,8 +410,14 @@ def _enforce_limits(excitation: FourierExcitation, limits: ExcitationLimits, poi
     q, v, a = base.trajectory()(np.linspace(0.0, excitation.period, points, endpoint=False))
     scale = np.ones(excitation.n)
     with np.errstate(divide="ignore", invalid="ignore"):
-        for ratio in ((limits.upper - offset) / q.max(axis=0), (limits.lower - offset) / q.min(axis=0),
-                      limits.velocity / np.abs(v).max(axis=0), limits.acceleration / np.abs(a).max(axis=0)):
+        for ratio in (
+            (limits.upper - offset) / q.max(axis=0),
+            (limits.lower - offset) / q.min(axis=0),
+            limits.velocity / np.abs(v).max(axis=0),
+            limits.acceleration / np.abs(a).max(axis=0),
+        ):
             ratio = np.where(np.isfinite(ratio) & (ratio > 0), ratio, np.inf)
             scale = np.minimum(scale, ratio)
-    return FourierExcitation(excitation.frequency, excitation.sin * scale[:, None], excitation.cos * scale[:, None], offset)
+    return FourierExcitation(
+        excitation.frequency, excitation.sin * scale[:, None], excitation.cos * scale[:, None], offset
+    )

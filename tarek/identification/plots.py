@@ -57,10 +57,13 @@ def plot_excitation(run, path: Path) -> Path:
     fig, axes = plt.subplots(n, 3, sharex=True, figsize=(12, 1.4 + 1.5 * n), squeeze=False)
     limits = run.limits if run.excitation is not None else None
     for j in range(n):
-        for col, (x, label, lim) in enumerate((
+        for col, (x, label, lim) in enumerate(
+            (
                 (q, "q (deg)", None if limits is None else (limits.lower[j], limits.upper[j])),
                 (v, "v (deg/s)", None if limits is None else (-limits.velocity[j], limits.velocity[j])),
-                (a, "a (deg/s²)", None if limits is None else (-limits.acceleration[j], limits.acceleration[j])))):
+                (a, "a (deg/s²)", None if limits is None else (-limits.acceleration[j], limits.acceleration[j])),
+            )
+        ):
             ax = axes[j, col]
             ax.plot(t, deg(x[:, j]), linewidth=1)
             if lim is not None:

@@ -15,8 +15,8 @@ Mesh references are kept as they are (tarek does not load geometry).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -41,9 +41,15 @@ def _number(x: float) -> str:
     return repr(float(x)) if x != 0 else "0"
 
 
-def write_identified_urdf(source: Path, robot: RobotModel, standard: np.ndarray, path: Path,
-                          locked_joints: Sequence[str] = (), friction: np.ndarray | None = None,
-                          comment: str = "") -> Path:
+def write_identified_urdf(
+    source: Path,
+    robot: RobotModel,
+    standard: np.ndarray,
+    path: Path,
+    locked_joints: Sequence[str] = (),
+    friction: np.ndarray | None = None,
+    comment: str = "",
+) -> Path:
     """Copy ``source`` to ``path`` with the bodies' standard parameters ``standard`` (10 per
     body, Pinocchio order) and optional ``friction`` (viscous then Coulomb per joint)."""
     tree = ET.parse(source)
@@ -96,7 +102,15 @@ def _set_inertial(link: ET.Element, inertia: pin.Inertia) -> None:
     c = inertia.lever
     ET.SubElement(inertial, "origin", xyz=" ".join(_number(x) for x in c), rpy="0 0 0")
     ET.SubElement(inertial, "mass", value=_number(inertia.mass))
-    I = inertia.inertia
-    ET.SubElement(inertial, "inertia", ixx=_number(I[0, 0]), ixy=_number(I[0, 1]), ixz=_number(I[0, 2]),
-                  iyy=_number(I[1, 1]), iyz=_number(I[1, 2]), izz=_number(I[2, 2]))
+    rotational = inertia.inertia
+    ET.SubElement(
+        inertial,
+        "inertia",
+        ixx=_number(rotational[0, 0]),
+        ixy=_number(rotational[0, 1]),
+        ixz=_number(rotational[0, 2]),
+        iyy=_number(rotational[1, 1]),
+        iyz=_number(rotational[1, 2]),
+        izz=_number(rotational[2, 2]),
+    )
     link.insert(0, inertial)

@@ -27,22 +27,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydantic import ValidationError
 import yaml
+from pydantic import ValidationError
 
+from ..base_parameters import base_parameters
 from ..config import ExperimentConfig, MeasurementSpec, PlantSpec
 from ..config import PayloadSpec as PayloadEvent
-from ..errors import ConfigError, ModelError
+from ..errors import ConfigError, DataError, ModelError
 from ..model import RobotModel
 from ..trajectories import Difficult, JointTrajectory
 from .config import IdentificationConfig
 from .consistent import ConsistentEstimate, consistent_estimate
-from ..errors import DataError
 from .data import Recording, Samples, process, read_recording
-from ..base_parameters import base_parameters
 from .estimate import Estimate, friction_names, identify, predict
-from .excitation import (ExcitationResult, FourierExcitation, limits_from_model, optimize_excitation,
-                         random_excitation, trajectory_condition_number)
+from .excitation import (
+    ExcitationResult,
+    FourierExcitation,
+    limits_from_model,
+    optimize_excitation,
+    random_excitation,
+    trajectory_condition_number,
+)
 from .urdf import source_urdf, write_identified_urdf
 
 __all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
@@ -79,8 +84,10 @@ def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
     if len(values) == 1:
         return np.full(n, float(values[0]))
     if len(values) != n:
-        raise ConfigError(f"{file}: {key}: {len(values)} values given, the robot has {n} joints; "
-                          f"allowed: one number for all joints or a list of {n}")
+        raise ConfigError(
+            f"{file}: {key}: {len(values)} values given, the robot has {n} joints; "
+            f"allowed: one number for all joints or a list of {n}"
+        )
     return np.asarray(values, dtype=float)
 
 
@@ -91,16 +98,22 @@ def _limits(c: IdentificationConfig, robot: RobotModel, file: Path):
     velocity = _per_joint(lim.velocity_deg_s, n, "excitation.limits.velocity_deg_s", file)
     acceleration = _per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file)
     try:
-        limits = limits_from_model(robot, rad(acceleration), None if lower is None else rad(lower),
-                                   None if upper is None else rad(upper), None if velocity is None else rad(velocity),
-                                   rad(lim.margin_deg))
+        limits = limits_from_model(
+            robot,
+            rad(acceleration),
+            None if lower is None else rad(lower),
+            None if upper is None else rad(upper),
+            None if velocity is None else rad(velocity),
+            rad(lim.margin_deg),
+        )
     except DataError as exc:
         raise ConfigError(f"{file}: excitation.limits: {exc}") from None
     return type(limits)(limits.lower, limits.upper, limits.velocity * lim.velocity_fraction, limits.acceleration)
 
 
-def simulate_recording(c: IdentificationConfig, file: Path, excitation: FourierExcitation, duration: float, seed: int,
-                       label: str) -> tuple[Recording, RobotModel]:
+def simulate_recording(
+    c: IdentificationConfig, file: Path, excitation: FourierExcitation, duration: float, seed: int, label: str
+) -> tuple[Recording, RobotModel]:
     """Closed-loop run of the true arm tracking ``excitation`` with the config's controller, built
     by :mod:`tarek.experiment` like any experiment: the plant carries the config's friction and
     payload (a payload event from t = 0), the controller only the nominal model. Returns the
@@ -111,10 +124,19 @@ def simulate_recording(c: IdentificationConfig, file: Path, excitation: FourierE
     events = [] if s.payload is None else [PayloadEvent(type="payload", start_s=0.0, **dict(s.payload))]
     try:
         config = ExperimentConfig(
-            description=f"identification {label} run", robot=c.robot, locked_joints=c.locked_joints, gravity=c.gravity,
-            duration=duration, control_rate_hz=s.control_rate_hz, plant_step_s=s.plant_step_s, seed=seed,
-            trajectory=excitation.profile_specs(), controller=s.controller, controller_model=s.controller_model,
-            plant=PlantSpec(friction=s.friction), measurement=MeasurementSpec(position_noise_deg=s.position_noise_deg),
+            description=f"identification {label} run",
+            robot=c.robot,
+            locked_joints=c.locked_joints,
+            gravity=c.gravity,
+            duration=duration,
+            control_rate_hz=s.control_rate_hz,
+            plant_step_s=s.plant_step_s,
+            seed=seed,
+            trajectory=excitation.profile_specs(),
+            controller=s.controller,
+            controller_model=s.controller_model,
+            plant=PlantSpec(friction=s.friction),
+            measurement=MeasurementSpec(position_noise_deg=s.position_noise_deg),
             events=events,
         )
         experiment = build(config, file)
@@ -129,7 +151,9 @@ def simulate_recording(c: IdentificationConfig, file: Path, excitation: FourierE
         raise ConfigError(f"{file}: simulation: noise standard deviations must be >= 0")
     result = experiment.run()
     if result.status != "ok":
-        raise DataError(f"{file}: the simulated {label} run stopped: {result.status}; use gentler limits or other gains")
+        raise DataError(
+            f"{file}: the simulated {label} run stopped: {result.status}; use gentler limits or other gains"
+        )
     # tau_k is held on [t_k, t_k + T): at t_k the arm's acceleration jumps from the value of
     # tau_(k-1) to that of tau_k, and a zero-phase fit of q sees their mean. The torque reading
     # at t_k is taken as that mean (the held torque delayed by half a sample), so that torque
@@ -165,16 +189,32 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         if data_file is None:
             t0 = time.perf_counter()
             if ex.optimize:
-                excitation = optimize_excitation(robot, base, limits, ex.harmonics, ex.frequency_hz, ex.samples, center,
-                                                 friction, ex.seed, ex.max_iterations, ex.restarts, ex.start_at_rest)
+                excitation = optimize_excitation(
+                    robot,
+                    base,
+                    limits,
+                    ex.harmonics,
+                    ex.frequency_hz,
+                    ex.samples,
+                    center,
+                    friction,
+                    ex.seed,
+                    ex.max_iterations,
+                    ex.restarts,
+                    ex.start_at_rest,
+                )
             else:
-                motion = random_excitation(robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center,
-                                           start_at_rest=ex.start_at_rest)
-                cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, friction)
+                motion = random_excitation(
+                    robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
+                )
+                cond = trajectory_condition_number(
+                    robot, base, motion.trajectory(), motion.period, ex.samples, friction
+                )
                 excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
             timings["excitation_s"] = time.perf_counter() - t0
-            difficult = trajectory_condition_number(robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi,
-                                                    ex.samples, friction)
+            difficult = trajectory_condition_number(
+                robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, friction
+            )
             t0 = time.perf_counter()
             s, v = c.simulation, c.validation
             duration = s.duration_s or ex.periods / ex.frequency_hz
@@ -182,14 +222,26 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             true = base.from_standard(true_model.standard_parameters())
             if friction:
                 true = np.concatenate([true, true_model.viscous, true_model.coulomb])
-            val_motion = random_excitation(robot.n, limits, ex.harmonics, v.frequency_hz or ex.frequency_hz, v.seed,
-                                           center, v.fill, ex.start_at_rest)
+            val_motion = random_excitation(
+                robot.n,
+                limits,
+                ex.harmonics,
+                v.frequency_hz or ex.frequency_hz,
+                v.seed,
+                center,
+                v.fill,
+                ex.start_at_rest,
+            )
             val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
             timings["simulation_s"] = time.perf_counter() - t0
             source = "simulation"
         else:
-            columns = dict(position=d.position_column, torque=d.torque_column, velocity=d.velocity_column,
-                           acceleration=d.acceleration_column)
+            columns = dict(
+                position=d.position_column,
+                torque=d.torque_column,
+                velocity=d.velocity_column,
+                acceleration=d.acceleration_column,
+            )
             recording = read_recording(data_file, robot.n, **columns)
             if d.validation_file is not None:
                 fit_rec = recording
@@ -198,8 +250,14 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
                 fit_rec, val_rec = recording.split(d.validation_fraction)
             source = str(data_file)
         der = d.derivatives
-        settings = dict(method=der.method, window_s=der.window_s, polyorder=der.polyorder, cutoff_hz=der.cutoff_hz,
-                        order=der.order, decimate=der.decimate)
+        settings = dict(
+            method=der.method,
+            window_s=der.window_s,
+            polyorder=der.polyorder,
+            cutoff_hz=der.cutoff_hz,
+            order=der.order,
+            decimate=der.decimate,
+        )
         fit = process(fit_rec, **settings)
         # validation samples need not be independent: keep about 20 per filter window for the plots
         val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
@@ -219,9 +277,27 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, friction)
         timings["consistent_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
-    return IdentificationRun(c, file, robot, base, names, true, fit, val, ols, estimate, predicted,
-                             predicted_true, consistent, consistent_predicted, excitation, difficult, limits, source,
-                             timings)
+    return IdentificationRun(
+        c,
+        file,
+        robot,
+        base,
+        names,
+        true,
+        fit,
+        val,
+        ols,
+        estimate,
+        predicted,
+        predicted_true,
+        consistent,
+        consistent_predicted,
+        excitation,
+        difficult,
+        limits,
+        source,
+        timings,
+    )
 
 
 def _floats(x) -> list | None:
@@ -250,7 +326,7 @@ def report(run: IdentificationRun) -> dict:
         "joints": run.robot.joint_names,
         "source": run.source,
         "names": run.names,
-        "expressions": list(run.base.expressions) + run.names[run.base.count:],
+        "expressions": list(run.base.expressions) + run.names[run.base.count :],
         "true": _floats(run.true),
         "estimate": _floats(e.values),
         "std": _floats(e.std),
@@ -265,13 +341,18 @@ def report(run: IdentificationRun) -> dict:
         "sigma_joint_nm": _floats(e.sigma_joint),
         "validation_samples": int(run.validation.count),
         "validation_torque_rms_nm": _rms(run.validation.tau - run.validation_predicted),
-        "validation_torque_rms_true_nm": None if run.validation_predicted_true is None
+        "validation_torque_rms_true_nm": None
+        if run.validation_predicted_true is None
         else _rms(run.validation.tau - run.validation_predicted_true),
-        "validation_torque_rms_away_from_reversals_nm": _rms_masked(run.validation.tau - run.validation_predicted,
-                                                                    run.validation.near_reversal),
+        "validation_torque_rms_away_from_reversals_nm": _rms_masked(
+            run.validation.tau - run.validation_predicted, run.validation.near_reversal
+        ),
         "validation_torque_rms_measured_nm": _rms(run.validation.tau),
-        "derivatives": {"method": run.fit.method, "decimate": run.fit.decimate,
-                        **c.data.derivatives.model_dump(mode="json", exclude={"decimate"})},
+        "derivatives": {
+            "method": run.fit.method,
+            "decimate": run.fit.decimate,
+            **c.data.derivatives.model_dump(mode="json", exclude={"decimate"}),
+        },
         "timings_s": {k: round(v, 3) for k, v in run.timings.items()},
     }
     if run.true is not None:
@@ -283,10 +364,13 @@ def report(run: IdentificationRun) -> dict:
         out["relative_error"] = _floats(relative)
         out["error_over_std"] = _floats(z)
         out["fraction_within_3_std"] = float(np.mean(z <= 3))
-        out["simulation"] = {"position_noise_deg": c.simulation.position_noise_deg,
-                             "torque_noise_nm": c.simulation.torque_noise_nm, "seed": c.simulation.seed,
-                             "payload": None if c.simulation.payload is None else c.simulation.payload.model_dump(mode="json"),
-                             "controller": c.simulation.controller.type}
+        out["simulation"] = {
+            "position_noise_deg": c.simulation.position_noise_deg,
+            "torque_noise_nm": c.simulation.torque_noise_nm,
+            "seed": c.simulation.seed,
+            "payload": None if c.simulation.payload is None else c.simulation.payload.model_dump(mode="json"),
+            "controller": c.simulation.controller.type,
+        }
     if run.excitation is not None:
         x = run.excitation
         peaks = x.excitation.peaks()
@@ -295,11 +379,16 @@ def report(run: IdentificationRun) -> dict:
             "condition_number": float(x.condition_number),
             "initial_condition_number": float(x.initial_condition_number),
             "difficult_trajectory_condition_number": run.difficult_condition_number,
-            "iterations": x.iterations, "evaluations": x.evaluations, "optimizer": x.message,
-            "frequency_hz": float(x.excitation.frequency), "harmonics": x.excitation.harmonics,
+            "iterations": x.iterations,
+            "evaluations": x.evaluations,
+            "optimizer": x.message,
+            "frequency_hz": float(x.excitation.frequency),
+            "harmonics": x.excitation.harmonics,
             "limits": run.limits.as_dict(),
-            "q_min_deg": deg(peaks["q_min"]).tolist(), "q_max_deg": deg(peaks["q_max"]).tolist(),
-            "v_max_deg_s": deg(peaks["v_max"]).tolist(), "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
+            "q_min_deg": deg(peaks["q_min"]).tolist(),
+            "q_max_deg": deg(peaks["q_max"]).tolist(),
+            "v_max_deg_s": deg(peaks["v_max"]).tolist(),
+            "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
             "trajectory": [spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
         }
     if run.consistent is not None:
@@ -327,15 +416,24 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
     content = report(run)
     if run.consistent is not None:
         c = run.config
-        write_identified_urdf(source_urdf(c.robot, run.file.parent), run.robot, run.consistent.standard,
-                              out / "identified.urdf", c.locked_joints, run.consistent.friction,
-                              comment=f"identified by tarek identify {run.file.name} from {run.source}; "
-                                      f"load with locked_joints {list(c.locked_joints)}")
+        write_identified_urdf(
+            source_urdf(c.robot, run.file.parent),
+            run.robot,
+            run.consistent.standard,
+            out / "identified.urdf",
+            c.locked_joints,
+            run.consistent.friction,
+            comment=f"identified by tarek identify {run.file.name} from {run.source}; "
+            f"load with locked_joints {list(c.locked_joints)}",
+        )
     if run.excitation is not None:
         (out / "exciting_trajectory.yaml").write_text(
             "# the exciting trajectory as `trajectory:` of an experiment config (starts at rest)\n"
-            + yaml.safe_dump({"trajectory": [spec.model_dump(mode="json") for spec in run.excitation.excitation.profile_specs()]},
-                             sort_keys=False))
+            + yaml.safe_dump(
+                {"trajectory": [spec.model_dump(mode="json") for spec in run.excitation.excitation.profile_specs()]},
+                sort_keys=False,
+            )
+        )
     if plots:
         from .plots import plot_excitation, plot_validation
 

@@ -7,8 +7,9 @@ from .spec import Sweep, load_sweep
 __all__ = ["Sweep", "load_sweep", "sweep"]
 
 
-def sweep(path, out=None, scheduler: str | None = None, workers: int | None = None, plots: bool = True,
-          progress: bool = True) -> tuple[dict, "object"]:
+def sweep(
+    path, out=None, scheduler: str | None = None, workers: int | None = None, plots: bool = True, progress: bool = True
+) -> tuple[dict, "object"]:
     """Load, run (or resume) and report a sweep; returns ``sweep.json``'s content and the folder."""
     from pathlib import Path
 

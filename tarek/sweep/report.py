@@ -29,7 +29,11 @@ _PERCENTILES = (5, 50, 95)
 
 def key_metrics(columns: list[str]) -> list[str]:
     """The error and torque metrics among ``columns`` (the ones a sweep is usually about)."""
-    return [c for c in columns if re.match(r"(max_abs|rms)_(position|velocity)_error|max_abs_torque|base_parameter_relative_error", c)]
+    return [
+        c
+        for c in columns
+        if re.match(r"(max_abs|rms)_(position|velocity)_error|max_abs_torque|base_parameter_relative_error", c)
+    ]
 
 
 def _stats(values: np.ndarray) -> dict:
@@ -37,7 +41,11 @@ def _stats(values: np.ndarray) -> dict:
     if values.size == 0:
         return {"n": 0}
     p = np.percentile(values, _PERCENTILES)
-    return {"n": int(values.size), **{f"p{q}": float(x) for q, x in zip(_PERCENTILES, p)}, "max": float(values.max())}
+    return {
+        "n": int(values.size),
+        **{f"p{q}": float(x) for q, x in zip(_PERCENTILES, p, strict=True)},
+        "max": float(values.max()),
+    }
 
 
 def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: list[dict] = ()) -> dict:
@@ -67,10 +75,18 @@ def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: list[dict
     sim_times = column(rows, "wall_time_s")
     sessions = list(previous_sessions)
     if outcome.new_runs:
-        sessions.append({"runs": outcome.new_runs, "wall_time_s": outcome.wall_time_s,
-                         "runs_per_s": outcome.new_runs / outcome.wall_time_s, "workers": outcome.workers,
-                         "scheduler": outcome.scheduler, "client_build_time_s": outcome.build_time_s,
-                         "libraries_built": outcome.libraries, "interrupted": outcome.interrupted})
+        sessions.append(
+            {
+                "runs": outcome.new_runs,
+                "wall_time_s": outcome.wall_time_s,
+                "runs_per_s": outcome.new_runs / outcome.wall_time_s,
+                "workers": outcome.workers,
+                "scheduler": outcome.scheduler,
+                "client_build_time_s": outcome.build_time_s,
+                "libraries_built": outcome.libraries,
+                "interrupted": outcome.interrupted,
+            }
+        )
     wall = sum(x["wall_time_s"] for x in sessions)
     last = sessions[-1] if sessions else {}
     return {
@@ -102,7 +118,7 @@ def _inside_layer(rows: list[dict]) -> dict:
     for r in sliding:
         joints = [k.removeprefix("boundary_layer_n") for k in r if k.startswith("boundary_layer_n[")]
         after = [r.get(f"max_abs_s_after_reaching{j}", math.nan) for j in joints]
-        inside += all(a <= r[f"boundary_layer_n{j}"] for a, j in zip(after, joints))  # NaN: never reached
+        inside += all(a <= r[f"boundary_layer_n{j}"] for a, j in zip(after, joints, strict=True))  # NaN: never reached
     return {"runs": len(sliding), "inside": inside, "share": inside / len(sliding) if sliding else None}
 
 
@@ -121,13 +137,17 @@ def format_report(summary: dict, out: Path) -> str:
     lines = [f"{summary['finished']} of {summary['runs']} runs ({statuses})"]
     if summary["runs_this_session"]:
         this = summary["sessions"][-1]
-        lines.append(f"{this['runs']} runs in {this['wall_time_s']:.1f} s on {this['workers']} workers: "
-                     f"{this['runs_per_s']:.1f} runs/s")
+        lines.append(
+            f"{this['runs']} runs in {this['wall_time_s']:.1f} s on {this['workers']} workers: "
+            f"{this['runs_per_s']:.1f} runs/s"
+        )
     for name, groups in summary["percentiles"].items():
         if name.startswith("max_abs_position_error") or name.startswith("max_abs_torque"):
             s = groups["all"]
             if s["n"]:
-                lines.append(f"  {name:<32} p5 {s['p5']:.4g}  p50 {s['p50']:.4g}  p95 {s['p95']:.4g}  max {s['max']:.4g}")
+                lines.append(
+                    f"  {name:<32} p5 {s['p5']:.4g}  p50 {s['p50']:.4g}  p95 {s['p95']:.4g}  max {s['max']:.4g}"
+                )
     lines.append(f"wrote {out}/runs.parquet, sweep.json")
     return "\n".join(lines)
 
@@ -182,7 +202,7 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
     for key in [k for k in sweep.varied_keys if k != "experiment"]:
         r, c = grid_of(len(metrics))
         fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
-        for ax, name in zip(axes.flat, metrics):
+        for ax, name in zip(axes.flat, metrics, strict=False):  # more panels than metrics: the rest stay empty
             for group in groups:
                 values = [(x, row.get(name)) for row in subset(group) if isinstance(x := row.get(key), (int, float))]
                 if values:
@@ -193,7 +213,7 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
             if _wide(np.array([row.get(name, math.nan) for row in ok], dtype=float)):
                 ax.set_yscale("log")
             ax.grid(alpha=0.3)
-        for ax in list(axes.flat)[len(metrics):]:
+        for ax in list(axes.flat)[len(metrics) :]:
             ax.axis("off")
         if groups != [None]:
             axes.flat[0].legend(fontsize=7)
@@ -204,7 +224,7 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
 
     r, c = grid_of(len(metrics))
     fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
-    for ax, name in zip(axes.flat, metrics):
+    for ax, name in zip(axes.flat, metrics, strict=False):  # more panels than metrics: the rest stay empty
         every = np.array([row.get(name, math.nan) for row in ok], dtype=float)
         every = every[np.isfinite(every)]
         wide = _wide(every)
@@ -218,7 +238,7 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
             ax.set_xscale("log")
         ax.set_xlabel(_axis_label(name))
         ax.set_ylabel("runs [1]")
-    for ax in list(axes.flat)[len(metrics):]:
+    for ax in list(axes.flat)[len(metrics) :]:
         ax.axis("off")
     if groups != [None]:
         axes.flat[0].legend(fontsize=7)

@@ -45,8 +45,9 @@ class SweepOutcome:
         return not self.interrupted
 
 
-def run_sweep(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None,
-              progress: bool = True) -> SweepOutcome:
+def run_sweep(
+    sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None, progress: bool = True
+) -> SweepOutcome:
     """Run every run of ``sweep`` not yet in ``out/runs.parquet``; see the module docstring."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
@@ -72,15 +73,26 @@ def run_sweep(sweep: Sweep, out: Path, scheduler: str | None = None, workers: in
             _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress)
         except KeyboardInterrupt:
             interrupted = True
-            print(f"\ntarek: interrupted: keeping the {len(rows)} finished runs; run the same command to resume",
-                  file=sys.stderr)
+            print(
+                f"\ntarek: interrupted: keeping the {len(rows)} finished runs; run the same command to resume",
+                file=sys.stderr,
+            )
         write_runs(out / "runs.parquet", rows, sweep, identity)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return SweepOutcome(rows, len(rows) - kept, kept, time.perf_counter() - start, n_workers,
-                        scheduler or "local", interrupted, builder.build_time_s, len(builder.bundle.libraries))
+    return SweepOutcome(
+        rows,
+        len(rows) - kept,
+        kept,
+        time.perf_counter() - start,
+        n_workers,
+        scheduler or "local",
+        interrupted,
+        builder.build_time_s,
+        len(builder.bundle.libraries),
+    )
 
 
 def _connect(scheduler: str | None, workers: int | None):
@@ -193,10 +205,15 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
                 version = builder.bundle.version
                 for run in waiting:
                     if run.index in resent:  # it asked again for code the client built for it
-                        rows[run.index] = _with_values({
-                            "run": run.index, "status": "failed",
-                            "message": "the worker generated other code than the client for this run: are tarek, "
-                                       "casadi and pinocchio the same versions on every machine?"}, run)
+                        rows[run.index] = _with_values(
+                            {
+                                "run": run.index,
+                                "status": "failed",
+                                "message": "the worker generated other code than the client for this run: are tarek, "
+                                "casadi and pinocchio the same versions on every machine?",
+                            },
+                            run,
+                        )
                         continue
                     try:
                         builder.add(run)

@@ -182,8 +182,11 @@ class Sweep:
 
     def resolved(self) -> dict:
         """The sweep as run: its definition with the experiments' files."""
-        return {**self.spec.model_dump(mode="json"), "file": str(self.file),
-                "experiment_files": {name: str(file) for name, (_, file) in self.experiments.items()}}
+        return {
+            **self.spec.model_dump(mode="json"),
+            "file": str(self.file),
+            "experiment_files": {name: str(file) for name, (_, file) in self.experiments.items()},
+        }
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -228,7 +231,9 @@ def _no_key_twice(spec: SweepConfig, file: Path) -> None:
     for section, keys in sections:
         for key in keys:
             if key == "experiment":
-                raise ConfigError(f"{file}: {section}.experiment: the experiment is chosen by the top-level key experiment")
+                raise ConfigError(
+                    f"{file}: {section}.experiment: the experiment is chosen by the top-level key experiment"
+                )
             if key in seen:
                 raise ConfigError(f"{file}: {section}.{key}: also given in {seen[key]}; give a key once")
             seen[key] = section
@@ -252,8 +257,9 @@ def _check_keys(sweep: Sweep) -> None:
             validate(trial, file)
         except ConfigError as exc:
             message = str(exc).split("invalid configuration:", 1)[-1].strip()
-            raise ConfigError(f"{sweep.file}: {sections[key]}.{key}: not a valid override of {name} "
-                              f"(value {value!r}): {message}") from None
+            raise ConfigError(
+                f"{sweep.file}: {sections[key]}.{key}: not a valid override of {name} (value {value!r}): {message}"
+            ) from None
 
 
 def _draws(random: RandomSpec) -> dict[str, list]:
@@ -268,7 +274,7 @@ def _runs(spec: SweepConfig, experiments: list[str]) -> list[Run]:
     samples = spec.random.samples if spec.random else 1
     runs = []
     for point in itertools.product(*(values for _, values in grid)):
-        values = dict(zip((k for k, _ in grid), point))
+        values = dict(zip((k for k, _ in grid), point, strict=True))
         experiment = values.get("experiment", experiments[0])
         for i in range(samples):
             runs.append(Run(len(runs), experiment, {**values, **{k: v[i] for k, v in draws.items()}}))

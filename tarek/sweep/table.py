@@ -1,7 +1,8 @@
 """``runs.parquet``: one row per finished run of a sweep (pyarrow).
 
 Columns: ``run``, one per varied key (named by the dotted key), ``status`` (ok, diverged,
-failed), ``message``, ``warnings`` (the run's summary warnings joined by `` | ``), ``run_time_s`` (the run on its worker: build, simulation and summary)
+failed), ``message``, ``warnings`` (the run's summary warnings joined by `` | ``), ``run_time_s`` (the run on
+its worker: build, simulation and summary)
 and every summary metric (per joint as ``name[i]``). The sweep's identity is stored in the
 file's metadata, so that a resume never mixes runs of two different sweeps. The file is written
 to a temporary name and renamed, so an interrupted write never leaves half a table.
@@ -29,8 +30,10 @@ def read_runs(path: Path, identity: str) -> dict[int, dict]:
     table = pq.read_table(path)
     theirs = (table.schema.metadata or {}).get(_IDENTITY, b"").decode()
     if theirs != identity:
-        raise TarekError(f"{path} holds the runs of another sweep (its definition or its experiments changed): "
-                         "choose another --out, or delete the folder to start again")
+        raise TarekError(
+            f"{path} holds the runs of another sweep (its definition or its experiments changed): "
+            "choose another --out, or delete the folder to start again"
+        )
     return {row["run"]: {k: v for k, v in row.items() if v is not None} for row in table.to_pylist()}
 
 
@@ -54,8 +57,9 @@ def write_runs(path: Path, rows: dict[int, dict], sweep, identity: str) -> None:
         values = [row.get(name) for row in ordered]
         arrays[name] = pa.array(_typed(values, name in varied or name in ("status", "message", "warnings")))
     table = pa.table(arrays) if arrays else pa.table({"run": pa.array([], pa.int64())})
-    table = table.replace_schema_metadata({_IDENTITY: identity.encode(),
-                                           b"tarek.sweep": json.dumps(sweep.resolved()).encode()})
+    table = table.replace_schema_metadata(
+        {_IDENTITY: identity.encode(), b"tarek.sweep": json.dumps(sweep.resolved()).encode()}
+    )
     tmp = path.with_name(f".{path.name}.tmp")
     pq.write_table(table, tmp)
     tmp.replace(path)

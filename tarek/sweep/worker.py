@@ -31,9 +31,18 @@ __all__ = ["Bundle", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
 NEEDS_CODE = "needs-code"
 #: summary entries that are not metrics (text, or the experiment's description)
-_NOT_METRICS = {"config", "robot", "joints", "controller", "controller_parameters", "backend", "status", "theta_names",
-                "theta_units",
-                "warnings"}
+_NOT_METRICS = {
+    "config",
+    "robot",
+    "joints",
+    "controller",
+    "controller_parameters",
+    "backend",
+    "status",
+    "theta_names",
+    "theta_units",
+    "warnings",
+}
 
 
 @dataclass
@@ -48,8 +57,12 @@ class Bundle:
 
 def robot_key(config, file: Path) -> tuple:
     """What ``tarek.experiment.load_robot`` loads depends on."""
-    return (config.robot, tuple(config.locked_joints), None if config.gravity is None else tuple(config.gravity),
-            str(file.parent))
+    return (
+        config.robot,
+        tuple(config.locked_joints),
+        None if config.gravity is None else tuple(config.gravity),
+        str(file.parent),
+    )
 
 
 _installed = -1
@@ -128,8 +141,11 @@ def row_of(summary: dict) -> dict:
     `` | ``) and every metric, per joint
     as ``name[i]`` (1-based, as the CSV names columns), scalars as their name; None is NaN."""
     text = summary["status"]
-    row = {"status": "ok" if text == "ok" else "diverged", "message": "" if text == "ok" else text,
-           "warnings": " | ".join(summary.get("warnings", []))}
+    row = {
+        "status": "ok" if text == "ok" else "diverged",
+        "message": "" if text == "ok" else text,
+        "warnings": " | ".join(summary.get("warnings", [])),
+    }
     for name, value in summary.items():
         if name in _NOT_METRICS:
             continue
