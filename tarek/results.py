@@ -115,8 +115,10 @@ def warnings(result: SimulationResult, experiment, summary: dict) -> list[str]:
         )
         example = _exciting_example(experiment)
         if example is not None:
-            text += f"; on an exciting trajectory they converge: tarek run {EXCITING_EXAMPLE} (condition number "
-            f"{example:.3g})"
+            text += (
+                f"; on an exciting trajectory they converge: tarek run {EXCITING_EXAMPLE} (condition number "
+                f"{example:.3g})"
+            )
         else:
             text += "; an exciting trajectory (tarek identify designs one) lets them converge"
         out.append(text)
