@@ -101,7 +101,7 @@ def change_of_basis(
     if Yp.shape[1] != base.count:
         raise ModelError(f"the other parametrization has {Yp.shape[1]} parameters, the base set {base.count}")
     T, *_ = np.linalg.lstsq(Yp, Yb, rcond=None)
-    if np.linalg.norm(Yp @ T - Yb) > 1e-8 * max(1.0, np.linalg.norm(Yb)):
+    if np.linalg.norm(Yp @ T - Yb) > 1e-8 * max(1.0, float(np.linalg.norm(Yb))):
         raise ModelError("the other parametrization does not describe the same dynamics as the base parameters")
     return T
 

@@ -19,6 +19,7 @@ generated from this schema (``python -m tarek.config_docs``).
 from __future__ import annotations
 
 import typing
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -52,7 +53,7 @@ PerJoint = Annotated[list[float], BeforeValidator(_as_list)]
 
 
 def _field(default: Any = ..., unit: str = "", description: str = "", **constraints) -> Any:
-    extra = {"unit": unit} if unit else None
+    extra: dict[str, Any] | None = {"unit": unit} if unit else None
     return Field(default, description=description, json_schema_extra=extra, **constraints)
 
 
@@ -419,7 +420,7 @@ class ExperimentConfig(RobotFields):
 
 # ---------------------------------------------------------------- loading
 def load_config(
-    path: str | Path, overrides: list[str] = (), schema: type[BaseModel] | None = None, shipped: str = "*.yaml"
+    path: str | Path, overrides: Sequence[str] = (), schema: type[BaseModel] | None = None, shipped: str = "*.yaml"
 ) -> tuple[Any, Path]:
     """Load, merge ``extends:``, apply ``KEY=VALUE`` overrides and validate against ``schema``
     (default :class:`ExperimentConfig`).

@@ -81,7 +81,7 @@ def unit_of(key: str) -> str:
         if field is None:  # a key of a mapping (a link name): the mapping's unit
             return unit
         extra = field.json_schema_extra
-        unit = extra.get("unit", "") if isinstance(extra, dict) else ""
+        unit = str(extra.get("unit", "")) if isinstance(extra, dict) else ""
         models = _models_in(field.annotation)
     return unit
 

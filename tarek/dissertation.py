@@ -4,10 +4,12 @@ Only what the text prints, as printed (degrees and deg/s where it uses them). Wh
 the print is inconsistent the value is kept and the inconsistency noted.
 """
 
+from typing import Any
+
 __all__ = ["TABLE_7_1", "TABLE_7_2", "TABLE_7_3", "SECTION_7_1_3", "SECTION_7_2_2", "FIGURES"]
 
 #: Table 7.1: exact and estimated link masses (kg) and lengths (m), maximum mass errors (kg).
-TABLE_7_1 = {
+TABLE_7_1: dict[str, Any] = {
     "exact_masses_kg": [3.0, 2.0],
     "estimated_masses_kg": [2.5, 2.5],
     "max_mass_error_kg": [0.88, 0.76],
@@ -15,17 +17,17 @@ TABLE_7_1 = {
 }
 
 #: Table 7.2: PID gains of tests 1-5.
-TABLE_7_2 = {
+TABLE_7_2: dict[str, Any] = {
     "kp": [100, 150, 200, 250, 300],
     "kd": [20, 30, 40, 50, 60],
     "ki": [500, 750, 1000, 1250, 1500],
 }
 
 #: Table 7.3: sliding mode controller parameters, joints 1 and 2.
-TABLE_7_3 = {"lambda": [250.0, 250.0], "n": [0.025, 0.030], "k": [120.0, 70.0]}
+TABLE_7_3: dict[str, Any] = {"lambda": [250.0, 250.0], "n": [0.025, 0.030], "k": [120.0, 70.0]}
 
 #: Section 7.1.3: the SMFC bound computation as printed.
-SECTION_7_1_3 = {
+SECTION_7_1_3: dict[str, Any] = {
     "beta_min": [0.456, 0.456],
     "beta_max": [0.9012, 0.9012],
     "G": [1.56, 1.56],
@@ -41,14 +43,14 @@ SECTION_7_1_3 = {
 
 #: Section 7.2.2: maximum (signed) errors on the difficult trajectory. The SMC and SMFC
 #: rows are the same numbers twice in the print.
-SECTION_7_2_2 = {
+SECTION_7_2_2: dict[str, Any] = {
     "pid": {"position_deg": [-1.9e-2, -6.1e-2], "velocity_deg_s": [-0.179, 0.511]},
     "smc": {"position_deg": [-2.41e-2, -1.58e-2], "velocity_deg_s": [0.095, 0.215]},
     "smfc": {"position_deg": [-2.41e-2, -1.58e-2], "velocity_deg_s": [0.095, 0.215]},
 }
 
 #: Figures of chapters VII and IX: number -> (title, config, plot file).
-FIGURES = {
+FIGURES: dict[str, Any] = {
     "7.1": ("Desired position, difficult trajectory", "ch7_pid_test1", "positions.png"),
     "7.2": ("Actual position, PID", "ch7_pid_test1", "positions.png"),
     "7.3": ("Actual position, SMC", "ch7_smc", "positions.png"),

@@ -9,6 +9,7 @@ Checks that need the robot (list lengths, link names) raise
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -104,7 +105,7 @@ class Experiment:
         )
 
 
-def load_experiment(path: str | Path, overrides: list[str] = ()) -> Experiment:
+def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
     """Load a config file (with ``extends:`` and ``--set`` overrides) and build it."""
     config, file = load_config(path, overrides)
     return build(config, file)
@@ -125,11 +126,12 @@ def build(
     urdf = load_robot(c, file) if robot is None else robot
     n = urdf.n
     plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
-    pipeline, controller_model = build_pipeline(c, file, urdf) if pipeline is None else pipeline
-    plant = Plant(plant_model, c.plant_step_s, *_events(c, plant_model, file), backend=c.backend)
+    built, controller_model = build_pipeline(c, file, urdf) if pipeline is None else pipeline
+    payloads, disturbances = _events(c, plant_model, file)
+    plant = Plant(plant_model, c.plant_step_s, payloads, disturbances, backend=c.backend)
     if plant.n != n:
         raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
-    return Experiment(c, file, plant_model, controller_model, pipeline, plant)
+    return Experiment(c, file, plant_model, controller_model, built, plant)
 
 
 def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
@@ -290,7 +292,9 @@ def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
             raise ConfigError(f"{file}: {key}.end_s: must be after start_s = {e.start_s} s, got {e.end_s}")
         if e.type == "payload":
             link = _link(e.link)
-            position = None if e.position_m is None else tuple(e.position_m)
+            if e.position_m is not None and len(e.position_m) != 3:
+                raise ConfigError(f"{file}: {key}.position_m: give x, y, z (3 numbers in m), got {e.position_m}")
+            position = None if e.position_m is None else (e.position_m[0], e.position_m[1], e.position_m[2])
             try:
                 robot.with_payload(link, e.mass_kg, position)
             except ModelError as exc:

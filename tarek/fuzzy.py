@@ -33,6 +33,7 @@ import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -214,7 +215,7 @@ class LinguisticVariable:
         if not (np.isfinite([lo, hi]).all() and lo < hi):
             raise FuzzyError(f"variable {name!r}: universe [{lo}, {hi}] is empty or not finite; need finite lo < hi")
         p = [float(v) for v in np.linspace(lo, hi, len(terms))]
-        sets = {
+        sets: dict[str, Any] = {
             terms[0]: Trapezoidal(-np.inf, -np.inf, p[0], p[1]),
             **{terms[k]: Triangular(p[k - 1], p[k], p[k + 1]) for k in range(1, len(p) - 1)},
             terms[-1]: Trapezoidal(p[-2], p[-1], np.inf, np.inf),
@@ -362,9 +363,10 @@ class FuzzySystem:
         self.conjunction = {"min": "min", "prod": "prod", "product": "prod"}.get(str(conjunction).lower())
         if self.conjunction is None:
             raise FuzzyError(f"unknown conjunction {conjunction!r}; allowed: min, prod, product")
-        self.defuzzifier = _DEFUZZIFIERS.get(str(defuzzifier).lower())
-        if self.defuzzifier is None:
+        chosen = _DEFUZZIFIERS.get(str(defuzzifier).lower())
+        if chosen is None:
             raise FuzzyError(f"unknown defuzzifier {defuzzifier!r}; allowed: {', '.join(_DEFUZZIFIERS)}")
+        self.defuzzifier: str = chosen
         if int(resolution) < 2:
             raise FuzzyError(f"resolution must be >= 2 output points, got {resolution}")
         self.default = default
@@ -407,11 +409,12 @@ class FuzzySystem:
     def firing(self, *x) -> np.ndarray:
         """Rule strengths for inputs broadcast to shape S: shape ``S + (n_rules,)``."""
         xs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in self._check(x)])
-        w = None
+        w: np.ndarray | None = None
         for var, idx, xk in zip(self.inputs, self._ante, xs, strict=True):
             mu = var.fuzzify(xk)
             mu = np.concatenate([mu, np.ones(mu.shape[:-1] + (1,))], axis=-1)[..., idx]
             w = mu if w is None else (np.minimum(w, mu) if self.conjunction == "min" else w * mu)
+        assert w is not None  # a system has at least one input
         return w
 
     def aggregate(self, *x) -> np.ndarray:
@@ -462,7 +465,10 @@ class FuzzySystem:
         largest error of about 0.4 % (Mamdani) / 0.3 % (Larsen) of the output range, mean
         about 0.01 %; see tests/test_fuzzy.py.
         """
-        res = [int(resolution)] * len(self.inputs) if np.ndim(resolution) == 0 else [int(r) for r in resolution]
+        if isinstance(resolution, (int, np.integer)):
+            res = [int(resolution)] * len(self.inputs)
+        else:
+            res = [int(r) for r in resolution]
         if len(res) != len(self.inputs) or min(res) < 2:
             raise FuzzyError(
                 f"compile resolution needs >= 2 points for each of {len(self.inputs)} inputs, got {resolution}"

@@ -174,13 +174,12 @@ class RobotModel:
             raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
         else:
             label = path.name
+        failure: Exception | None = None
         with _stderr_captured() as parser_messages:
             try:
                 model = pin.buildModelFromUrdf(str(path))
             except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
                 failure = exc
-            else:
-                failure = None
         if failure is not None:
             detail = _first_parser_message(parser_messages())
             raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None

@@ -16,12 +16,16 @@ can be copied and restored; the numbers a user may tune are :attr:`Pipeline.para
 from __future__ import annotations
 
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .controllers.base import Controller
 from .errors import ModelError
 from .trajectories import JointTrajectory
+
+if TYPE_CHECKING:
+    from .codegen.loop import PipelineStep
 
 __all__ = ["Pipeline", "ESTIMATOR_SIGNALS"]
 
@@ -66,7 +70,7 @@ class Pipeline:
         self.backend = backend
         self.parameters = self.parameter_layout()
         self.signals: dict[str, np.ndarray] = {}
-        self._step = None
+        self._step: PipelineStep | None = None
         self.reset()
 
     # ------------------------------------------------------------------ layout

@@ -88,7 +88,7 @@ def _errors(run):
 
 
 def _report(runs, rate_study) -> str:
-    L = []
+    L: list[str] = []
     add = L.append
     add("# Reproduction of chapters VII and IX")
     add("")

@@ -371,7 +371,7 @@ def write_plots(
         plt.close(fig)
         written.append(path)
 
-    written = []
+    written: list[Path] = []
     for filename, (ylabel, curves) in figures.items():
         rows = curves[0][1].shape[1]
         fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(8, 1.6 + 1.7 * rows), squeeze=False)

@@ -19,11 +19,15 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .model import RobotModel
 from .pipeline import Pipeline
+
+if TYPE_CHECKING:
+    from .codegen.loop import PlantStep
 
 __all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4"]
 
@@ -72,12 +76,13 @@ class Plant:
         self._disturbances = list(disturbances)
         # every time the plant changes, as a plant-step index
         marks = {0}
-        for e in [*self._payloads, *self._disturbances]:
+        events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
+        for e in events:
             marks.add(self._index(e.start))
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
-        self._advance = None
+        self._advance: PlantStep | None = None
 
     def _index(self, t: float) -> int:
         return int(round(t / self.h))
@@ -91,10 +96,11 @@ class Plant:
         for e in self._payloads:
             if self._active(e, step):
                 model = model.with_payload(e.link, e.mass, e.position)
-        disturbance = None
-        for e in self._disturbances:
-            if self._active(e, step):
-                disturbance = np.asarray(e.torque, float) + (0.0 if disturbance is None else disturbance)
+        disturbance: np.ndarray | None = None
+        for d in self._disturbances:
+            if self._active(d, step):
+                torque = np.asarray(d.torque, dtype=float)
+                disturbance = torque if disturbance is None else torque + disturbance
         return model, disturbance
 
     def step_function(self):
@@ -233,9 +239,9 @@ def simulate(
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
     noisy = bool(np.any(noise_q) or np.any(noise_v))
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
-    rows = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
+    rows: dict[str, list[np.ndarray]] = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
     rows_q, rows_v, rows_tau, rows_qm, rows_vm = rows.values()
-    recorded = [(name, []) for name in pipeline.signal_names]
+    recorded: list[tuple[str, list[np.ndarray]]] = [(name, []) for name in pipeline.signal_names]
     references = list(zip(q_ref, v_ref, a_ref, strict=True))  # row views made once, not per step
     times = t.tolist()
     step, advance = pipeline.step, plant.advance

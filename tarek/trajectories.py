@@ -121,7 +121,7 @@ class Profile:
     def parameters(self) -> np.ndarray:
         """Every number of the profile, in field order (tuples flattened)."""
         values: list[float] = []
-        for f in dataclasses.fields(self):
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]  # every Profile subclass is a dataclass
             x = getattr(self, f.name)
             values.extend(x if isinstance(x, tuple) else (x,))
         return np.array(values, dtype=float)

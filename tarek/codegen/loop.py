@@ -144,7 +144,8 @@ class PipelineStep:
             n, nx = self.n, max(1, self.state_size)
             self._buffers = [np.zeros(size) for size in (n, n, nx, 3 * n + 1, n, nx, self.n_record)]
             self._pointers = [b.ctypes.data for b in self._buffers]
-            self._p = self._p_pointer = None
+            self._p: np.ndarray | None = None
+            self._p_pointer = 0
 
     def __call__(self, t: float, q_meas, v_meas, x, p, reference):
         if self._lib is None:

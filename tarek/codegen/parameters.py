@@ -28,7 +28,7 @@ class ParameterLayout:
             self.slices[name] = slice(k, k + v.size)
             k += v.size
         self.size = k
-        self._vector = None
+        self._vector: np.ndarray | None = None
 
     @property
     def names(self) -> list[str]:
@@ -55,8 +55,9 @@ class ParameterLayout:
     def vector(self) -> np.ndarray:
         """All values in slot order (read-only; rebuilt after a ``set``)."""
         if self._vector is None:
-            self._vector = np.concatenate(list(self._values.values())) if self._values else np.zeros(0)
-            self._vector.setflags(write=False)
+            vector = np.concatenate(list(self._values.values())) if self._values else np.zeros(0)
+            vector.setflags(write=False)
+            self._vector = vector
         return self._vector
 
     def symbols(self, p) -> dict:

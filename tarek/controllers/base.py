@@ -76,7 +76,6 @@ class Controller:
     n: int
     dt: float
     signal_names: tuple[str, ...] = ()
-    state_size: int = 0
     tunables: tuple[Tunable, ...] = ()
     #: CasADi's scalar graph (SX, fastest code) or its matrix graph (MX: a law that reads a large
     #: parameter such as a lookup table, which SX would copy element by element every step).
@@ -85,6 +84,11 @@ class Controller:
     def parameters(self) -> dict[str, np.ndarray]:
         """The runtime parameters of :meth:`symbolic`: every tunable's name -> its values."""
         return {t.name: getattr(self, t.attribute) for t in self.tunables}
+
+    @property
+    def state_size(self) -> int:
+        """Length of the running state (0: a law without memory)."""
+        return 0
 
     def initial_state_vector(self) -> np.ndarray:
         return np.zeros(self.state_size)

@@ -56,7 +56,7 @@ class Uncertainty:
     mass_error: Mapping[str | int, float] = field(default_factory=dict)
     mass_error_fraction: float = 0.0
     payload: Mapping[str | int, float] = field(default_factory=dict)
-    torque_bound: Sequence[float] | float = 0.0
+    torque_bound: Sequence[float] | np.ndarray | float = 0.0
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ def uncertainty_models(estimate: RobotModel, uncertainty: Uncertainty) -> list[R
         raise ModelError(f"{len(varying)} uncertain links give {2 ** len(varying)} vertices; at most 12 are supported")
     models = []
     for corner in product(*[(low[j], high[j]) for j in varying]):
-        new = dict(zip([j + 1 for j in varying], corner, strict=True))
+        new: dict[str | int, float] = dict(zip([j + 1 for j in varying], corner, strict=True))
         models.append(estimate.with_link_masses(new) if new else estimate.copy())
     return models
 

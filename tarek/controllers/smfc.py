@@ -26,6 +26,7 @@ K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -97,6 +98,7 @@ class SlidingModeFuzzyController(Controller):
     def from_spec(cls, spec, design: Design) -> SlidingModeFuzzyController:
         """K_Fz_max and G given, or computed from the bounds (:func:`~tarek.controllers.bounds.smfc_gains`)."""
         lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
+        details: dict[str, Any]
         if spec.K_Fz_max is not None:
             K, G, details = (
                 design.per_joint("K_Fz_max", spec.K_Fz_max),
@@ -110,7 +112,11 @@ class SlidingModeFuzzyController(Controller):
             )
             rate = smfc_required_rate(gains, n_layer)
             K, G = gains.K, gains.G
-            details = {"gains": "computed", "bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
+            details = {
+                "gains": "computed",
+                "bounds": gains.as_dict(),
+                "required_rate_hz": rate.tolist(),
+            }
         phi = n_layer / 3.0 if spec.phi is None else design.per_joint("phi", spec.phi)
         table, u_max = None, 1.0
         if spec.switching == "fuzzy":

@@ -1,6 +1,12 @@
 """State and parameter estimation: the extended Kalman filter of chapters VIII-IX."""
 
 from .ekf import ExtendedKalmanFilter
-from .parametrization import PARAMETRIZATIONS, LogCholeskyParametrization, Parametrization
+from .parametrization import PARAMETRIZATIONS, LogCholeskyParametrization, Parametrization, ThetaParametrization
 
-__all__ = ["ExtendedKalmanFilter", "LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
+__all__ = [
+    "ExtendedKalmanFilter",
+    "LogCholeskyParametrization",
+    "Parametrization",
+    "ThetaParametrization",
+    "PARAMETRIZATIONS",
+]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..model import RobotModel
-from .parametrization import LogCholeskyParametrization, Parametrization
+from .parametrization import ThetaParametrization
 
 __all__ = ["ExtendedKalmanFilter"]
 
@@ -48,7 +48,7 @@ class ExtendedKalmanFilter:
     def __init__(
         self,
         model: RobotModel,
-        parametrization: Parametrization | LogCholeskyParametrization,
+        parametrization: ThetaParametrization,
         theta0,
         dt: float,
         Q1,

@@ -21,14 +21,17 @@ Three kinds:
 These three are affine in theta. :class:`LogCholeskyParametrization` is not: theta holds the
 log-Cholesky parameters of every body (``pin.LogCholeskyParameters``, Rucker & Wensing 2022),
 so that *every* theta is a physically consistent mass distribution and a model set from any
-estimate has a positive-definite mass matrix. Both kinds offer ``names``, ``units``, ``p``, ``theta0``,
-``standard(theta)``, ``jacobian(theta)`` (d theta_std / d theta), ``apply``, ``model`` and
-``of_model``.
+estimate has a positive-definite mass matrix. Both kinds follow the contract
+:class:`ThetaParametrization` (``names``, ``units``, ``p``, ``theta0``, ``standard(theta)``,
+``jacobian(theta)`` = d theta_std / d theta, ``symbolic_standard``, ``apply``, ``model``,
+``of_model``), which is what the filter relies on; a test checks both against it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -39,7 +42,42 @@ from ..errors import ModelError
 from ..inertia import log_cholesky
 from ..model import RobotModel, parameter_unit
 
-__all__ = ["LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
+__all__ = ["ThetaParametrization", "LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
+
+
+class ThetaParametrization(Protocol):
+    """What the filter, the pipeline and the summary need of a parametrization theta of a model's
+    inertial parameters (:class:`Parametrization`, :class:`LogCholeskyParametrization`)."""
+
+    names: list[str]
+    theta0: np.ndarray
+    reference: np.ndarray
+
+    @property
+    def p(self) -> int:
+        """The number of parameters in theta."""
+
+    @property
+    def units(self) -> list[str]:
+        """The unit of each parameter."""
+
+    def standard(self, theta: np.ndarray) -> np.ndarray:
+        """The standard parameters (10 per body) that theta gives."""
+
+    def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """d standard / d theta at theta (10 N x p)."""
+
+    def symbolic_standard(self, theta):
+        """:meth:`standard` as CasADi expressions of a symbolic theta."""
+
+    def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
+        """Set ``robot``'s inertias to those theta gives."""
+
+    def model(self, reference: RobotModel, theta: np.ndarray) -> RobotModel:
+        """A copy of ``reference`` with the inertias theta gives."""
+
+    def of_model(self, robot: RobotModel) -> np.ndarray:
+        """The theta that describes ``robot`` (e.g. the true plant)."""
 
 
 @dataclass
@@ -251,7 +289,7 @@ class LogCholeskyParametrization:
 
 
 #: Every parametrization by its config name (``estimator.parameters``): (robot, link or None) -> it.
-PARAMETRIZATIONS = {
+PARAMETRIZATIONS: dict[str, Callable[..., ThetaParametrization]] = {
     "base": lambda robot, link: Parametrization.base_parameters(robot),
     "planar": lambda robot, link: Parametrization.planar(robot),
     "link": lambda robot, link: Parametrization.link(robot, link),

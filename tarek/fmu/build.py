@@ -18,6 +18,7 @@ import sys
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
@@ -207,18 +208,19 @@ def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
     """UnitDefinitions and DefaultExperiment (both versions); returns the ModelVariables element."""
     units = SubElement(root, "UnitDefinitions")
     for name in sorted({r.unit for r in reals} | set(extra_units)):
-        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", **UNITS[name])
+        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", UNITS[name])
     SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
     return SubElement(root, "ModelVariables")
 
 
 def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
     """A variable's attributes common to both versions (name, reference, causality, variability)."""
-    attrib = {"name": r.name, "valueReference": str(vr), "causality": r.causality, "description": r.description}
+    attrib: dict[str, str] = {"name": r.name, "valueReference": str(vr), "causality": r.causality}
+    attrib["description"] = r.description
     if r.causality == "output":
         attrib["variability"] = "discrete" if pipeline else "continuous"
     elif r.causality == "parameter":
-        attrib["variability"] = r.variability
+        attrib["variability"] = r.variability or "tunable"
     return attrib
 
 
@@ -361,7 +363,7 @@ def _fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def build_fmu(config, out=None, plant: bool = False, overrides: list[str] = (), fmi_version: int = 2) -> Path:
+def build_fmu(config, out=None, plant: bool = False, overrides: Sequence[str] = (), fmi_version: int = 2) -> Path:
     """Build the FMI 2.0 (or, with ``fmi_version=3``, FMI 3.0) FMU of ``config``'s pipeline (or
     plant); ``out`` a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU's path."""
     if fmi_version not in (2, 3):

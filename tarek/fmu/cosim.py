@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -116,7 +117,9 @@ class _PipelineAdapter:
         return values[: self.n]
 
 
-def cosimulate(config: str | Path, overrides: list[str] = (), fmu_folder: Path | None = None, progress: bool = False):
+def cosimulate(
+    config: str | Path, overrides: Sequence[str] = (), fmu_folder: Path | None = None, progress: bool = False
+):
     """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
     experiment = load_experiment(config, list(overrides))
     c = experiment.config

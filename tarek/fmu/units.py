@@ -3,7 +3,7 @@
 __all__ = ["UNITS"]
 
 #: SI unit definitions used in the modelDescription (name -> SI base-unit exponents).
-UNITS = {
+UNITS: dict[str, dict[str, str]] = {
     "rad": {"rad": "1"},
     "rad/s": {"rad": "1", "s": "-1"},
     "rad/s2": {"rad": "1", "s": "-2"},

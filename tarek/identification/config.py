@@ -10,6 +10,7 @@ the identification runs and raise the same error.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -183,7 +184,7 @@ class IdentificationConfig(RobotFields):
         return self
 
 
-def load_identification_config(path: str | Path, overrides: list[str] = ()) -> tuple[IdentificationConfig, Path]:
+def load_identification_config(path: str | Path, overrides: Sequence[str] = ()) -> tuple[IdentificationConfig, Path]:
     """Load (with ``extends:`` and ``KEY=VALUE`` overrides) and validate; returns the config
     and its resolved file. ``path`` may name a shipped config (``identify_ur5``)."""
     return load_config(path, overrides, schema=IdentificationConfig, shipped="identify_*.yaml")

@@ -252,7 +252,7 @@ def process(
         if N <= 3 * max(len(b), edge) + 2:
             raise DataError(f"{rec.source}: too short: {N} samples ({N * dt:.3g} s) for a {cutoff_hz:g} Hz filter")
 
-        def smooth(x):
+        def smooth(x, deriv=0):
             return signal.filtfilt(b, a_coef, x, axis=0)
 
         q = smooth(rec.q)

@@ -366,11 +366,11 @@ def optimize_excitation(
         return 0.5 * float(np.log(eig[-1] / eig[0]))
 
     constraint = {"type": "ineq", "fun": lambda x: b - A @ x, "jac": lambda x: -A}
-    best = None
+    best: tuple | None = None
     for r in range(max(1, restarts)):
         x0 = _random_start(par, A, b, c0, np.random.default_rng(seed + r), 0.8)
         f0 = objective(x0)
-        history = []
+        history: list[float] = []
         result = minimize(
             objective,
             x0,
@@ -383,6 +383,7 @@ def optimize_excitation(
         candidate = (objective(x), x, f0, result, history)
         if best is None or candidate[0] < best[0]:
             best = candidate
+    assert best is not None  # at least one restart
     _, x, f0, result, history = best
     excitation = _enforce_limits(par.excitation(x), limits)
     X = par.free(excitation).reshape(n, par.d).T

@@ -37,6 +37,15 @@ def source_urdf(robot: str, base_dir: str | Path | None = None) -> Path:
     raise ModelError(f"cannot find the URDF of {robot!r}")
 
 
+def _attribute(joint: ET.Element, tag: str, name: str, source) -> str:
+    """``joint``'s ``<tag name=...>`` value; a URDF without it is an error naming the joint."""
+    element = joint.find(tag)
+    value = None if element is None else element.get(name)
+    if value is None:
+        raise ModelError(f"{source}: joint {joint.get('name')!r} has no <{tag} {name}=...>")
+    return value
+
+
 def _number(x: float) -> str:
     return repr(float(x)) if x != 0 else "0"
 
@@ -58,15 +67,16 @@ def write_identified_urdf(
     joints = {joint.get("name"): joint for joint in root.findall("joint")}
     children: dict[str, list] = {}
     for joint in joints.values():
-        children.setdefault(joint.find("parent").get("link"), []).append(joint)
+        children.setdefault(_attribute(joint, "parent", "link", source), []).append(joint)
     locked = set(locked_joints)
     moving = set(robot.joint_names)
     standard = np.asarray(standard, dtype=float).reshape(-1, 10)
     for j, name in enumerate(robot.joint_names):
-        joint = joints.get(name)
-        if joint is None:
+        found = joints.get(name)
+        if found is None:
             raise ModelError(f"{source}: no joint {name!r} to write the identified body into")
-        child = joint.find("child").get("link")
+        joint = found
+        child = _attribute(joint, "child", "link", source)
         # links merged into this body: reached through fixed or locked joints
         merged, stack = [], [child]
         while stack:

@@ -25,13 +25,14 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..base_parameters import base_parameters
-from ..config import ExperimentConfig, MeasurementSpec, PlantSpec
+from ..base_parameters import BaseParameters, base_parameters
+from ..config import EventSpec, ExperimentConfig, MeasurementSpec, PlantSpec, ProfileSpec
 from ..config import PayloadSpec as PayloadEvent
 from ..errors import ConfigError, DataError, ModelError
 from ..model import RobotModel
@@ -41,6 +42,7 @@ from .consistent import ConsistentEstimate, consistent_estimate
 from .data import Recording, Samples, process, read_recording
 from .estimate import Estimate, friction_names, identify, predict
 from .excitation import (
+    ExcitationLimits,
     ExcitationResult,
     FourierExcitation,
     limits_from_model,
@@ -60,7 +62,7 @@ class IdentificationRun:
     config: IdentificationConfig
     file: Path
     robot: RobotModel
-    base: object
+    base: BaseParameters
     names: list[str]
     true: np.ndarray | None
     fit: Samples
@@ -73,14 +75,12 @@ class IdentificationRun:
     consistent_predicted: np.ndarray | None
     excitation: ExcitationResult | None
     difficult_condition_number: float | None
-    limits: object
+    limits: ExcitationLimits
     source: str
     timings: dict = field(default_factory=dict)
 
 
 def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
-    if values is None:
-        return None
     if len(values) == 1:
         return np.full(n, float(values[0]))
     if len(values) != n:
@@ -93,17 +93,18 @@ def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
 
 def _limits(c: IdentificationConfig, robot: RobotModel, file: Path):
     lim, n, rad = c.excitation.limits, robot.n, np.deg2rad
-    lower = _per_joint(lim.lower_deg, n, "excitation.limits.lower_deg", file)
-    upper = _per_joint(lim.upper_deg, n, "excitation.limits.upper_deg", file)
-    velocity = _per_joint(lim.velocity_deg_s, n, "excitation.limits.velocity_deg_s", file)
-    acceleration = _per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file)
+
+    def radians(values, key: str) -> np.ndarray | None:
+        return None if values is None else rad(_per_joint(values, n, f"excitation.limits.{key}", file))
+
+    acceleration = rad(_per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file))
     try:
         limits = limits_from_model(
             robot,
-            rad(acceleration),
-            None if lower is None else rad(lower),
-            None if upper is None else rad(upper),
-            None if velocity is None else rad(velocity),
+            acceleration,
+            radians(lim.lower_deg, "lower_deg"),
+            radians(lim.upper_deg, "upper_deg"),
+            radians(lim.velocity_deg_s, "velocity_deg_s"),
             rad(lim.margin_deg),
         )
     except DataError as exc:
@@ -121,7 +122,9 @@ def simulate_recording(
     from ..experiment import build
 
     s = c.simulation
-    events = [] if s.payload is None else [PayloadEvent(type="payload", start_s=0.0, **dict(s.payload))]
+    events: list[EventSpec] = (
+        [] if s.payload is None else [PayloadEvent(type="payload", start_s=0.0, **dict(s.payload))]
+    )
     try:
         config = ExperimentConfig(
             description=f"identification {label} run",
@@ -132,7 +135,7 @@ def simulate_recording(
             control_rate_hz=s.control_rate_hz,
             plant_step_s=s.plant_step_s,
             seed=seed,
-            trajectory=excitation.profile_specs(),
+            trajectory=list[ProfileSpec](excitation.profile_specs()),
             controller=s.controller,
             controller_model=s.controller_model,
             plant=PlantSpec(friction=s.friction),
@@ -183,8 +186,9 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
     excitation = difficult = None
     true = None
     ex = c.excitation
-    center = _per_joint(ex.center_deg, robot.n, "excitation.center_deg", file)
-    center = None if center is None else np.deg2rad(center)
+    center = (
+        None if ex.center_deg is None else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
+    )
     try:
         if data_file is None:
             t0 = time.perf_counter()
@@ -236,7 +240,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             timings["simulation_s"] = time.perf_counter() - t0
             source = "simulation"
         else:
-            columns = dict(
+            columns: dict[str, Any] = dict(
                 position=d.position_column,
                 torque=d.torque_column,
                 velocity=d.velocity_column,
@@ -250,7 +254,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
                 fit_rec, val_rec = recording.split(d.validation_fraction)
             source = str(data_file)
         der = d.derivatives
-        settings = dict(
+        settings: dict[str, Any] = dict(
             method=der.method,
             window_s=der.window_s,
             polyorder=der.polyorder,
@@ -393,7 +397,7 @@ def report(run: IdentificationRun) -> dict:
         }
     if run.consistent is not None:
         k = run.consistent
-        out["physically_consistent"] = {
+        consistent: dict[str, Any] = {
             "urdf": "identified.urdf",
             "estimate": _floats(k.values),
             "deviation_over_std": _floats(k.deviation_sigma),
@@ -405,7 +409,8 @@ def report(run: IdentificationRun) -> dict:
             "standard_parameters": _floats(k.standard),
         }
         if run.true is not None:
-            out["physically_consistent"]["error"] = _floats(k.values - run.true)
+            consistent["error"] = _floats(k.values - run.true)
+        out["physically_consistent"] = consistent
     return out
 
 

@@ -2,6 +2,8 @@
 its runs), :mod:`.runner` (the client), :mod:`.worker` (the tasks), :mod:`.table`
 (``runs.parquet``) and :mod:`.report` (``sweep.json`` and plots)."""
 
+from pathlib import Path
+
 from .spec import Sweep, load_sweep
 
 __all__ = ["Sweep", "load_sweep", "sweep"]
@@ -9,10 +11,8 @@ __all__ = ["Sweep", "load_sweep", "sweep"]
 
 def sweep(
     path, out=None, scheduler: str | None = None, workers: int | None = None, plots: bool = True, progress: bool = True
-) -> tuple[dict, "object"]:
+) -> tuple[dict, Path]:
     """Load, run (or resume) and report a sweep; returns ``sweep.json``'s content and the folder."""
-    from pathlib import Path
-
     from .report import write_report
     from .runner import run_sweep
 

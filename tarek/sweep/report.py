@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +49,7 @@ def _stats(values: np.ndarray) -> dict:
     }
 
 
-def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: list[dict] = ()) -> dict:
+def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: Sequence[dict] = ()) -> dict:
     """``sweep.json``: ``wall_time_s`` and ``runs_per_s`` are over every session that ran runs
     (``sessions``: this call's after those of an earlier, resumed ``sweep.json``); ``workers``,
     ``scheduler`` and ``libraries_built`` are the last session's."""

@@ -76,6 +76,7 @@ class Distribution(Strict):
     def draw(self, rng: np.random.Generator, samples: int) -> list:
         """``samples`` draws as plain Python values."""
         name, a = self.name, getattr(self, self.name)
+        values: np.ndarray
         if name == "uniform":
             values = rng.uniform(a[0], a[1], samples)
         elif name == "loguniform":
@@ -272,7 +273,7 @@ def _runs(spec: SweepConfig, experiments: list[str]) -> list[Run]:
     grid += list(spec.grid.items())
     draws = _draws(spec.random) if spec.random else {}
     samples = spec.random.samples if spec.random else 1
-    runs = []
+    runs: list[Run] = []
     for point in itertools.product(*(values for _, values in grid)):
         values = dict(zip((k for k, _ in grid), point, strict=True))
         experiment = values.get("experiment", experiments[0])

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CodeNotProvided, TarekError
+from ..model import RobotModel
 
 __all__ = ["Bundle", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
@@ -67,7 +68,7 @@ def robot_key(config, file: Path) -> tuple:
 
 _installed = -1
 _library_dir: Path | None = None
-_robots: dict[tuple, object] = {}
+_robots: dict[tuple, RobotModel] = {}
 _pipelines: OrderedDict = OrderedDict()
 _PIPELINES_KEPT = 8
 
@@ -86,11 +87,11 @@ def _install(bundle: Bundle) -> None:
     if _library_dir is None:
         _library_dir = Path(tempfile.mkdtemp(prefix=f"tarek-worker-{os.getpid()}-"))
         atexit.register(shutil.rmtree, _library_dir, True)
-    for key, data in bundle.libraries.items():
-        path = _library_dir / f"{key}.so"
+    for sources, data in bundle.libraries.items():
+        path = _library_dir / f"{sources}.so"
         if not path.exists():
             path.write_bytes(data)
-            provide_library(key, path)
+            provide_library(sources, path)
     for exported in bundle.dynamics.values():
         Dynamics.install(exported)
     for key, (model, name) in bundle.robots.items():
@@ -159,4 +160,4 @@ def row_of(summary: dict) -> dict:
 def _number(value) -> float | int:
     if value is None:
         return float("nan")
-    return value if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
+    return int(value) if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
