@@ -291,3 +291,29 @@ def test_bad_estimator_configs(tmp_path):
         load_experiment("generic_pid", ["estimator={type: ekf, parameters: planar}", "robot=ur5"])
     with pytest.raises(ConfigError, match=r"estimator: R must be > 0"):
         load_experiment("ch9_tarek", ["estimator.R=0"])
+
+
+@pytest.mark.parametrize("kind", ["base", "planar", "link", "consistent"])
+def test_every_parametrization_meets_the_contract_the_filter_relies_on(kind, planar):
+    """ThetaParametrization is the filter's contract: every member exists with the same signature,
+    and the values fit together (p names and units, standard parameters of theta0 = the reference)."""
+    import inspect
+
+    from tarek.estimation import PARAMETRIZATIONS, ThetaParametrization
+
+    param = PARAMETRIZATIONS[kind](planar, 2 if kind == "link" else None)
+    for name, member in vars(ThetaParametrization).items():
+        if name.startswith("_"):
+            continue
+        assert hasattr(param, name), name
+        if callable(member):
+            assert (
+                inspect.signature(getattr(type(param), name)).parameters.keys()
+                == inspect.signature(member).parameters.keys()
+            )
+    for name in ThetaParametrization.__annotations__:
+        assert hasattr(param, name), name
+    assert len(param.names) == len(param.units) == param.p == len(param.theta0)
+    assert np.allclose(param.standard(param.theta0), planar.standard_parameters(), atol=1e-9)
+    assert np.allclose(param.of_model(planar), param.theta0, atol=1e-9)
+    assert param.jacobian(param.theta0).shape == (planar.standard_parameters().size, param.p)
