@@ -112,6 +112,17 @@ def test_reproduce_regenerates_the_report(tmp_path):
     for heading in ("## Section 7.2.2", "## Table 7.3", "## Sample rate", "## Section 7.2.3", "## Figures"):
         assert heading in text
     assert "150.4" in text and "99.8" in text
+    # simulated numbers: the SMC and SMFC rows of section 7.2.2 are what tarek run gives for the configs
+    from tarek.experiment import load_experiment
+
+    for config, label in (("ch7_smc", "SMC"), ("ch7_smfc", "SMFC")):
+        result = load_experiment(config).run()
+        e = np.rad2deg(result.q - result.q_ref)
+        signed = e[np.argmax(np.abs(e), axis=0), [0, 1]]  # the largest error per joint, with its sign
+        errors = ", ".join(f"{v:.3g}" for v in signed)
+        torques = ", ".join(f"{v:.4g}" for v in np.abs(result.tau).max(axis=0))
+        row = next(line for line in text.splitlines() if line.startswith(f"| {label} (tarek) |"))
+        assert f"| {errors} |" in row and row.endswith(f"| {torques} |"), row
     for number, (_, config, png) in __import__("tarek.dissertation", fromlist=["FIGURES"]).FIGURES.items():
         assert (tmp_path / "figures" / config / png).is_file(), number
 

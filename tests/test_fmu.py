@@ -413,7 +413,17 @@ def test_example_master_loop_runs(tmp_path):
         timeout=300,
     )
     assert run.returncode == 0, run.stderr[-2000:]
-    assert "ch7_smfc: 500 steps of 0.0001 s; final q" in run.stdout
+    import ast
+    import re
+
+    found = re.search(r"ch7_smfc: 500 steps of 0.0001 s; final q = (\[.*?\]) rad, tau = (\[.*?\]) N m", run.stdout)
+    assert found, run.stdout
+    q, tau = (ast.literal_eval(group) for group in found.groups())
+    # the same loop in process: row 500 holds q after the 500th step, row 499 the last torque (the whole
+    # config's run: a shorter duration would design the SMFC's gains for a smaller region)
+    result = load_experiment("ch7_smfc").run()
+    assert q == [round(x, 6) for x in result.q[500]]
+    assert tau == [round(x, 4) for x in result.tau[499]]
 
 
 def test_fmpy_command_line_returns_every_communication_step(fmus, tmp_path):

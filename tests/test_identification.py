@@ -118,12 +118,21 @@ def test_optimized_trajectory_is_much_better_conditioned_than_the_difficult_one(
     assert np.all(np.array(x["q_min_deg"]) >= np.array(limits["lower_deg"]) - 1e-9)
 
 
-def test_report_keys_and_files(ur5_report):
+def test_report_numbers_fit_together_and_files(ur5_report):
+    """The report's numbers agree with each other: the errors and their standard deviations, and a
+    well-conditioned fit (within 10x the excitation's design value, which the filtering of measured
+    data loses, and far below the difficult trajectory's). Validation: see the test above."""
     report, out = ur5_report
-    for key in ("names", "true", "estimate", "relative_std", "condition_number", "validation_torque_rms_nm"):
-        assert key in report
     assert len(report["names"]) == 36 + 12 and len(report["validation_torque_rms_nm"]) == 6
-    assert report["condition_number"] > 1
+    estimate, true, std = (np.array(report[k], dtype=float) for k in ("estimate", "true", "std"))
+    assert np.array(report["error"]) == pytest.approx(estimate - true, rel=1e-12, abs=1e-15)
+    assert np.array(report["error_over_std"]) == pytest.approx(np.abs(estimate - true) / std, rel=1e-9)
+    nonzero = estimate != 0
+    assert np.array(report["relative_std"])[nonzero] == pytest.approx(
+        std[nonzero] / np.abs(estimate[nonzero]), rel=1e-9
+    )
+    x = report["excitation"]
+    assert 1 < report["condition_number"] < 10 * x["condition_number"] < x["difficult_trajectory_condition_number"]
     for png in ("validation_torques.png", "excitation.png"):
         assert (out / png).stat().st_size > 10_000
     assert (out / "identified.urdf").is_file() and (out / "exciting_trajectory.yaml").is_file()

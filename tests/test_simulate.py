@@ -51,13 +51,21 @@ def test_payload_and_disturbance_segments(two_link):
 
 
 def test_payload_run_disturbs_then_recovers():
+    """The exact-model PID tracks to the zero-order hold's error, the unmodelled 2.3 kg throws it
+    off by degrees, and once it is put down at 2 s the error decays at the rate of the loop's
+    slowest root (-2.17 1/s, see below): by a factor e^(-2.17 x 2) = 0.013 from [2.5, 3) s to
+    [4.5, 5) s (asserted: below 0.03), falling in every half second."""
     result = load_experiment(
         "ch7_pid_test1",
-        [EXACT, "duration=4", "events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 1.0, end_s: 2.0}]"],
+        [EXACT, "duration=5", "events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 1.0, end_s: 2.0}]"],
     ).run()
     error = np.rad2deg(np.abs(result.q - result.q_ref)).max(axis=1)
     assert error[result.t < 1.0].max() < 4e-3
-    assert error[(result.t > 1.0) & (result.t < 2.0)].max() > 0.1
+    carried = error[(result.t > 1.0) & (result.t < 2.0)].max()
+    assert carried > 1.0
+    windows = [error[(result.t >= a) & (result.t < a + 0.5)].max() for a in np.arange(2.5, 5.0, 0.5)]
+    assert all(later < earlier for earlier, later in zip(windows, windows[1:], strict=False))
+    assert windows[-1] < 0.03 * windows[0] and windows[-1] < 0.01 * carried
 
 
 def test_integral_action_removes_constant_disturbance():
@@ -114,8 +122,13 @@ def test_pipeline_state_restore_replays_bit_for_bit():
 
 
 def test_torque_limit_saturates():
+    """The limits bind (the free run needs more on both joints) and the torque sits exactly at them."""
+    free = load_experiment("ch7_pid_test1", ["duration=0.5"]).run()
+    assert np.abs(free.tau[:, 0]).max() > 15 and np.abs(free.tau[:, 1]).max() > 3
     result = load_experiment("ch7_pid_test1", ["duration=0.5", "controller.torque_limit_nm=[15, 3]"]).run()
-    assert np.abs(result.tau[:, 0]).max() <= 15 and np.abs(result.tau[:, 1]).max() <= 3
+    assert np.abs(result.tau[:, 0]).max() == 15.0 and np.abs(result.tau[:, 1]).max() == 3.0
+    at_limit = np.abs(result.tau) == np.array([15.0, 3.0])
+    assert at_limit[:, 0].mean() > 0.5 and at_limit[:, 1].any()
 
 
 def test_rk4_is_fourth_order_against_scipy(two_link):
