@@ -293,3 +293,36 @@ def test_consistent_estimate_is_physical_even_from_a_poor_prior(two_link):
     result = consistent_estimate(two_link, base, estimate, prior=two_link.with_mass_scale(0.5))
     assert result.consistent
     assert np.allclose(result.base, estimate.values, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("which", ["ur5_report", "two_link_report"])
+def test_every_well_determined_parameter_is_within_three_std(which, request):
+    """Relative std below 5 %: the data decide the parameter, so its error must be noise (UR5
+    joint 6 sticks; its slow samples are left out of the friction fit)."""
+    report, _ = request.getfixturevalue(which)
+    z, relative_std = np.array(report["error_over_std"]), np.array(report["relative_std"])
+    well = relative_std < 0.05
+    assert well.sum() >= 8
+    assert np.all(z[well] <= 3), [(n, s) for n, s, w in zip(report["names"], z, well, strict=True) if w and s > 3]
+
+
+def test_sticking_samples_biased_the_friction_fit(tmp_path):
+    """With the slow samples kept (friction_min_speed_deg_s: 0) UR5 joint 6's Coulomb coefficient
+    is off by more than 3 std, as before the fix."""
+    assert (
+        main(
+            [
+                "identify",
+                "identify_ur5",
+                "--out",
+                str(tmp_path),
+                "--no-plots",
+                "--set",
+                "estimation.friction_min_speed_deg_s=0",
+            ]
+        )
+        == 0
+    )
+    report = json.loads((tmp_path / "identification.json").read_text())
+    z = dict(zip(report["names"], report["error_over_std"], strict=True))
+    assert z["coulomb_6"] > 3

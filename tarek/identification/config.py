@@ -149,6 +149,13 @@ class EstimationSpec(Strict):
 
     weighted: bool = _field(True, "", "weighted least squares (per-joint noise from OLS residuals); false: OLS")
     friction: bool = _field(False, "", "identify viscous and Coulomb friction per joint too")
+    friction_min_speed_deg_s: float = _field(
+        1.0,
+        "deg/s",
+        "with friction: a joint's samples slower than this are left out of the fit (where it sticks or crawls, "
+        "the sign of the filtered velocity does not give the Coulomb torque's)",
+        ge=0,
+    )
 
 
 class ConsistentSpec(Strict):

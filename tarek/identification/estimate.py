@@ -188,19 +188,29 @@ def least_squares(
 
 
 def identify(
-    robot: RobotModel, base: BaseParameters, samples: Samples, friction: bool = False, weighted: bool = True
+    robot: RobotModel,
+    base: BaseParameters,
+    samples: Samples,
+    friction: bool = False,
+    weighted: bool = True,
+    min_speed: float = 0.0,
 ) -> Estimate:
     """Estimate the base parameters (and friction) of ``robot`` from processed ``samples``.
 
-    With ``friction``, the rows of a joint within half a filter window of one of its velocity
-    reversals (``samples.near_reversal``) are left out: there the filter smooths the jump of
-    the Coulomb torque, which ``sign(v)`` of the smoothed velocity does not."""
+    With ``friction``, a joint's rows are left out where the Coulomb term ``sign(v)`` of the
+    filtered velocity is not the Coulomb torque: within half a filter window of one of its
+    velocity reversals (``samples.near_reversal``: the filter smooths the torque's jump), and where
+    the joint is slower than ``min_speed`` (rad/s: it sticks or crawls, and the filtered velocity's
+    sign is noise while friction holds the joint with less than its Coulomb torque)."""
     W = stacked_regressor(robot, base, samples.q, samples.v, samples.a, friction)
     names = list(base.names) + (friction_names(robot.n) if friction else [])
     y = samples.tau.reshape(-1)
     joint = np.tile(np.arange(robot.n), samples.count)
-    if friction and samples.near_reversal is not None:
-        keep = ~samples.near_reversal.reshape(-1)
+    if friction:
+        unclear = np.abs(samples.v) < min_speed
+        if samples.near_reversal is not None:
+            unclear |= samples.near_reversal
+        keep = ~unclear.reshape(-1)
         W, y, joint = W[keep], y[keep], joint[keep]
     return least_squares(W, y, joint, names, weighted, friction)
 

@@ -266,8 +266,11 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         # validation samples need not be independent: keep about 20 per filter window for the plots
         val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
         t0 = time.perf_counter()
-        ols = identify(robot, base, fit, friction, weighted=False)
-        estimate = identify(robot, base, fit, friction, weighted=True) if c.estimation.weighted else ols
+        min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
+        ols = identify(robot, base, fit, friction, weighted=False, min_speed=min_speed)
+        estimate = (
+            identify(robot, base, fit, friction, weighted=True, min_speed=min_speed) if c.estimation.weighted else ols
+        )
         timings["estimation_s"] = time.perf_counter() - t0
         predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, friction)
         predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, friction)
