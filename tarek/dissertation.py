@@ -6,7 +6,7 @@ the print is inconsistent the value is kept and the inconsistency noted.
 
 from typing import Any
 
-__all__ = ["TABLE_7_1", "TABLE_7_2", "TABLE_7_3", "SECTION_7_1_3", "SECTION_7_2_2", "FIGURES"]
+__all__ = ["TABLE_7_1", "TABLE_7_2", "TABLE_7_3", "SECTION_7_1_3", "SECTION_7_2_2", "CONTROL_BANDWIDTH_HZ", "FIGURES"]
 
 #: Table 7.1: exact and estimated link masses (kg) and lengths (m), maximum mass errors (kg).
 TABLE_7_1: dict[str, Any] = {
@@ -48,6 +48,9 @@ SECTION_7_2_2: dict[str, Any] = {
     "smc": {"position_deg": [-2.41e-2, -1.58e-2], "velocity_deg_s": [0.095, 0.215]},
     "smfc": {"position_deg": [-2.41e-2, -1.58e-2], "velocity_deg_s": [0.095, 0.215]},
 }
+
+#: Chapter VII: the "control bandwidth" the text gives instead of a sample rate.
+CONTROL_BANDWIDTH_HZ = 400.0
 
 #: Figures of chapters VII and IX: number -> (title, config, plot file).
 FIGURES: dict[str, Any] = {

@@ -107,7 +107,10 @@ def test_info_prints_base_parameters(capsys):
 
 @pytest.mark.slow
 def test_reproduce_regenerates_the_report(tmp_path):
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "other.png").write_bytes(b"not reproduce's")  # e.g. docs/figures/robustness_*.png
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "figures" / "other.png").read_bytes() == b"not reproduce's"
     text = (tmp_path / "reproduction.md").read_text()
     for heading in ("## Section 7.2.2", "## Table 7.3", "## Sample rate", "## Section 7.2.3", "## Figures"):
         assert heading in text
