@@ -21,7 +21,7 @@ from .base_parameters import BaseParameters, base_parameters
 from .config import ExperimentConfig, load_config
 from .controllers import CONTROLLERS, Design
 from .errors import ConfigError, ModelError
-from .estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
+from .estimation import PARAMETRIZATIONS, Estimator, ExtendedKalmanFilter
 from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
@@ -50,15 +50,22 @@ class Experiment:
         base = base_parameters(self.plant_model)
         return base, base.from_standard(self.plant_model.standard_parameters())
 
+    @property
+    def estimator(self) -> Estimator:
+        """The pipeline's estimator (an error for an experiment without one)."""
+        if self.pipeline.estimator is None:
+            raise ConfigError(f"{self.file}: this experiment has no estimator")
+        return self.pipeline.estimator
+
     def theta_true(self) -> np.ndarray:
         """The estimator's parameters of the plant (what theta_hat should reach)."""
-        return self.pipeline.estimator.param.of_model(self.plant_model)
+        return self.estimator.param.of_model(self.plant_model)
 
     def base_parameter_error(self, theta: np.ndarray) -> float:
         """|B theta_std(theta) - B theta_std,true| / |B theta_std,true|: an estimate's distance from the
         plant in the identifiable (base) parameters, comparable across parametrizations."""
         base, true = self.plant_base
-        estimate = base.from_standard(self.pipeline.estimator.param.standard(theta))
+        estimate = base.from_standard(self.estimator.param.standard(theta))
         return float(np.linalg.norm(estimate - true) / np.linalg.norm(true))
 
     def excitation(self, trajectory: tr.JointTrajectory, duration: float) -> float:

@@ -26,6 +26,7 @@ from .trajectories import JointTrajectory
 
 if TYPE_CHECKING:
     from .codegen.loop import PipelineStep
+    from .estimation import Estimator
 
 __all__ = ["Pipeline", "ESTIMATOR_SIGNALS"]
 
@@ -52,7 +53,7 @@ class Pipeline:
         controller: Controller,
         trajectory: JointTrajectory,
         torque_limit=None,
-        estimator=None,
+        estimator: Estimator | None = None,
         backend: str = "compiled",
     ):
         if trajectory.n != controller.n:

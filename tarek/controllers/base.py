@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
@@ -54,7 +55,7 @@ class Design:
         return operating_region(self.trajectory, self.duration, margin)
 
 
-class Controller:
+class Controller(ABC):
     """A control law ``tau = law(state, q, v, q_ref, v_ref, a_ref)`` sampled every ``dt`` seconds,
     written once as CasADi expressions (:meth:`symbolic`) that run as generated code.
 
@@ -70,8 +71,9 @@ class Controller:
     spec: ClassVar[type]
 
     @classmethod
+    @abstractmethod
     def from_spec(cls, spec, design: Design) -> Controller:
-        raise NotImplementedError
+        """The controller of a validated config entry ``spec``, designed on ``design``."""
 
     n: int
     dt: float
@@ -93,6 +95,7 @@ class Controller:
     def initial_state_vector(self) -> np.ndarray:
         return np.zeros(self.state_size)
 
+    @abstractmethod
     def symbolic(self, p: dict, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
         """(tau, x_next, signals) as CasADi expressions.
 
@@ -100,7 +103,6 @@ class Controller:
         ``state_size``); ``inverse_dynamics(q, v, a)``: the controller model's M a + N (symbolic);
         ``signals``: name -> expression of n values, one per name of ``signal_names``.
         """
-        raise NotImplementedError
 
     def describe(self) -> dict:
         """Parameters worth reporting in summary.json (JSON-serializable)."""

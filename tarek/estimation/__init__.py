@@ -1,9 +1,10 @@
 """State and parameter estimation: the extended Kalman filter of chapters VIII-IX."""
 
-from .ekf import ExtendedKalmanFilter
+from .ekf import Estimator, ExtendedKalmanFilter
 from .parametrization import PARAMETRIZATIONS, LogCholeskyParametrization, Parametrization, ThetaParametrization
 
 __all__ = [
+    "Estimator",
     "ExtendedKalmanFilter",
     "LogCholeskyParametrization",
     "Parametrization",

@@ -26,13 +26,40 @@ The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (se
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from ..errors import ModelError
 from ..model import RobotModel
 from .parametrization import ThetaParametrization
 
-__all__ = ["ExtendedKalmanFilter"]
+__all__ = ["Estimator", "ExtendedKalmanFilter"]
+
+
+class Estimator(Protocol):
+    """What the pipeline needs of a state and parameter estimator (:class:`ExtendedKalmanFilter`):
+    its period, sizes, runtime parameters, parametrization, model and one symbolic step."""
+
+    dt: float
+    p: int
+    model: RobotModel
+    param: ThetaParametrization
+    theta0: np.ndarray
+
+    @property
+    def state_size(self) -> int:
+        """Length of the flat running state (mean and covariance)."""
+
+    @property
+    def symbol_type(self):
+        """``casadi.SX`` or ``casadi.MX``: the graph its step is built in."""
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """The runtime parameters of :meth:`symbolic_step`: name -> values."""
+
+    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+        """(state_next, q_hat, v_hat, theta_hat, nis) as CasADi expressions."""
 
 
 class ExtendedKalmanFilter:

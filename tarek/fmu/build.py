@@ -129,7 +129,9 @@ def _pipeline_model(experiment: Experiment):
     if "s" in slices:
         reals += _indexed("s", n, "output", _RECORD, offsets["s"], "rad/s", "sliding surface s = lambda e + e_dot")
     layout = pipeline.parameters
-    specs = [(t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables]
+    specs: list[tuple[str, str, str, str, list[str] | None]] = [
+        (t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables
+    ]
     if ekf is not None:
         specs += [
             ("R", "rad2", "EKF measurement noise variance", "tunable", None),
