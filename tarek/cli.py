@@ -51,7 +51,20 @@ def _run(args: argparse.Namespace) -> int:
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
+    if args.animate:
+        from .animation import write_animation
+
+        print(f"wrote {write_animation(out)}")
     return 0 if result.status == "ok" else 1
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from .animation import write_animation
+
+    if args.output:
+        output_folder(Path(args.output).parent, "-o")
+    print(f"wrote {write_animation(args.run_dir, args.output)}")
+    return 0
 
 
 def _written(out: Path, experiment, no_plots: bool) -> str:
@@ -143,7 +156,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--animate", action="store_true", help="also write animation.html (see tarek animate)")
     run.set_defaults(func=_run)
+    animate = commands.add_parser(
+        "animate", help="write a self-contained 3D replay of a run (animation.html) that opens offline in a browser"
+    )
+    animate.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by tarek run (config.yaml, time series)")
+    animate.add_argument("-o", "--output", help="the HTML file (default: RUN_DIR/animation.html)")
+    animate.set_defaults(func=_animate)
     fmu = commands.add_parser(
         "export-fmu",
         help="build a native FMI 2.0 or 3.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)",
