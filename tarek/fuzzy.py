@@ -80,7 +80,7 @@ def _ramp_down(x, c, d):
     return np.clip((d - x) / (d - c), 0.0, 1.0)
 
 
-def trapezoidal(x, a, b, c, d):
+def trapezoidal(x, a: float, b: float, c: float, d: float) -> np.ndarray:
     """Trapezoid with feet ``a <= d`` and core ``[b, c]``; ``x`` any shape -> same shape in [0, 1].
 
     ``a = b = -inf`` gives a left shoulder (1 for all ``x <= c``), ``c = d = +inf`` a right one.
@@ -89,12 +89,12 @@ def trapezoidal(x, a, b, c, d):
     return np.minimum(_ramp_up(x, a, b), _ramp_down(x, c, d))
 
 
-def triangular(x, a, b, c):
+def triangular(x, a: float, b: float, c: float) -> np.ndarray:
     """Triangle with feet ``a``, ``c`` and peak ``b`` (``a <= b <= c``); same shape as ``x``."""
     return trapezoidal(x, a, b, b, c)
 
 
-def gaussian(x, mean, sigma):
+def gaussian(x, mean: float, sigma: float) -> np.ndarray:
     """``exp(-(x - mean)**2 / (2 sigma**2))`` (as ``skfuzzy.gaussmf``); same shape as ``x``."""
     x = np.asarray(x, dtype=float)
     return np.exp(-((x - mean) ** 2.0) / (2.0 * sigma**2.0))
@@ -302,7 +302,7 @@ def diagonal_table(n: int | None = None, output_terms: Sequence[str] = DEFAULT_T
 
 
 # --------------------------------------------------------------------- defuzzification
-def defuzzify(universe, membership, mode: str = "centroid"):
+def defuzzify(universe: np.ndarray, membership: np.ndarray, mode: str = "centroid") -> np.ndarray:
     """Crisp value(s) of sampled fuzzy set(s) ``membership`` (shape ``(..., R)``) on ``universe`` (R,).
 
     Returns shape ``membership.shape[:-1]``; NaN where the set is empty (all zero).
@@ -426,7 +426,7 @@ class FuzzySystem:
             agg = np.maximum(agg, op(w[..., cols].max(axis=-1, keepdims=True), mu))
         return agg
 
-    def evaluate(self, *x, chunk: int = 2048):
+    def evaluate(self, *x, chunk: int = 2048) -> float | np.ndarray:
         """Crisp output for inputs ``x_0, ..., x_{n-1}`` (scalars -> float, arrays broadcast -> array)."""
         xs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in self._check(x)])
         flat = [v.ravel() for v in xs]
@@ -474,7 +474,7 @@ class FuzzySystem:
                 f"compile resolution needs >= 2 points for each of {len(self.inputs)} inputs, got {resolution}"
             )
         axes = [np.linspace(v.lo, v.hi, r) for v, r in zip(self.inputs, res, strict=True)]
-        return LookupTable(axes, self.evaluate(*np.meshgrid(*axes, indexing="ij")))
+        return LookupTable(axes, np.asarray(self.evaluate(*np.meshgrid(*axes, indexing="ij"))))
 
     def __repr__(self):
         return (

@@ -16,7 +16,7 @@ can be copied and restored; the numbers a user may tune are :attr:`Pipeline.para
 from __future__ import annotations
 
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,7 +25,10 @@ from .errors import ModelError
 from .trajectories import JointTrajectory
 
 if TYPE_CHECKING:
+    import casadi as ca
+
     from .codegen.loop import PipelineStep
+    from .codegen.parameters import ParameterLayout
     from .estimation import Estimator
 
 __all__ = ["Pipeline", "ESTIMATOR_SIGNALS"]
@@ -105,7 +108,7 @@ class Pipeline:
         controller = self.controller.initial_state_vector()
         return np.concatenate([np.zeros(self.state_size - controller.size), controller])
 
-    def parameter_layout(self):
+    def parameter_layout(self) -> ParameterLayout:
         """The runtime parameters of :attr:`control_function`, from the blocks' current values:
         the controller's tunables, the estimator's noise, prior and bounds, the controller
         model's inertial parameters ``pi_hat`` (10 per body; with an estimator they follow from
@@ -129,7 +132,7 @@ class Pipeline:
 
     # ------------------------------------------------------------------ the law
     @cached_property
-    def control_function(self):
+    def control_function(self) -> ca.Function:
         """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)`` as a CasADi
         Function: estimate, reference, control law and saturation of one step. ``reference`` =
         (use, q_ref, v_ref, a_ref): ``use`` nonzero takes it instead of the trajectory at t;
@@ -140,7 +143,7 @@ class Pipeline:
 
         n, c, ekf, layout = self.n, self.controller, self.estimator, self.parameters
         dyn = Dynamics.of(c.model)
-        sym = c.symbol_type if ekf is None or ekf.symbol_type is ca.SX else ca.MX
+        sym: Any = c.symbol_type if ekf is None or ekf.symbol_type is ca.SX else ca.MX
         t, q_meas, v_meas = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
         x, p, given = sym.sym("x", self.state_size), sym.sym("p", layout.size), sym.sym("reference", 3 * n + 1)
         P = layout.symbols(p)

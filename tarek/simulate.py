@@ -27,6 +27,8 @@ from .model import RobotModel
 from .pipeline import Pipeline
 
 if TYPE_CHECKING:
+    import casadi as ca
+
     from .codegen.loop import PlantStep
 
 __all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4"]
@@ -103,7 +105,7 @@ class Plant:
                 disturbance = torque if disturbance is None else torque + disturbance
         return model, disturbance
 
-    def step_function(self):
+    def step_function(self) -> ca.Function:
         """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
         the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
         and ``fp`` = (viscous (n), coulomb (n), h)."""
@@ -138,7 +140,9 @@ class Plant:
             disturbances.append(np.zeros(self.n) if disturbance is None else disturbance)
         return starts, np.array(pis), np.array(disturbances)
 
-    def advance(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int):
+    def advance(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau`` (new arrays)."""
         if self._advance is None:
             from .codegen.loop import PlantStep

@@ -236,7 +236,9 @@ class ClosedLoop:
             self.build_time_s = (time.perf_counter() - start) if built else 0.0
             loops[structure] = self._lib
 
-    def run(self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False):
+    def run(
+        self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False
+    ) -> tuple[int, np.ndarray, np.ndarray, int, int, float]:
         """Run ``steps`` control steps from (q0, v0) and the pipeline's initial state.
 
         ``noise``: (steps, 2n) measurement noise (q then v). Returns ``(rows, state_rows,

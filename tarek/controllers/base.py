@@ -75,6 +75,7 @@ class Controller(ABC):
     def from_spec(cls, spec, design: Design) -> Controller:
         """The controller of a validated config entry ``spec``, designed on ``design``."""
 
+    model: RobotModel  # the controller's model (its inertias are runtime parameters of the generated code)
     n: int
     dt: float
     signal_names: tuple[str, ...] = ()

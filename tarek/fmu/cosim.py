@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiment import load_experiment
+from ..experiment import Experiment, load_experiment
+from ..simulate import SimulationResult
 from .build import build_fmu
 
 __all__ = ["FMUInstance", "cosimulate"]
@@ -119,7 +120,7 @@ class _PipelineAdapter:
 
 def cosimulate(
     config: str | Path, overrides: Sequence[str] = (), fmu_folder: Path | None = None, progress: bool = False
-):
+) -> tuple[SimulationResult, Experiment]:
     """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
     experiment = load_experiment(config, list(overrides))
     c = experiment.config
