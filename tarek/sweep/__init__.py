@@ -12,7 +12,10 @@ __all__ = ["Sweep", "load_sweep", "sweep"]
 def sweep(
     path, out=None, scheduler: str | None = None, workers: int | None = None, plots: bool = True, progress: bool = True
 ) -> tuple[dict, Path]:
-    """Load, run (or resume) and report a sweep; returns ``sweep.json``'s content and the folder."""
+    """Load, run (or resume) and report a sweep; returns ``sweep.json``'s content and the folder.
+
+    The local cluster's workers are new processes that import the caller's main module: call this
+    from a script under ``if __name__ == "__main__":``."""
     from .report import write_report
     from .runner import run_sweep
 
