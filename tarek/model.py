@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .errors import ModelError
 
@@ -313,7 +314,7 @@ class RobotModel:
         return [f"{p}_{j}" for j in range(1, self.model.njoints) for p in PARAMETER_NAMES]
 
     # ------------------------------------------------------------------ dynamics
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Joint-space inertia matrix M(q), symmetric (n x n)."""
         q = _vector(q, self.n, "q")
         M = pin.crba(self.model, self.data, q)
@@ -331,25 +332,25 @@ class RobotModel:
             self.model, self.data, q
         )
 
-    def gravity_torque(self, q) -> np.ndarray:
+    def gravity_torque(self, q: ArrayLike) -> np.ndarray:
         """Gravity torques g(q) (N m)."""
         return pin.computeGeneralizedGravity(self.model, self.data, _vector(q, self.n, "q")).copy()
 
-    def nonlinear_effects(self, q, v) -> np.ndarray:
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """N(q, v) = C(q, v) v + g(q) + F(v) (N m), eq. (2.37)."""
         return self.inverse_dynamics(q, v, np.zeros(self.n))
 
-    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """tau = M(q) a + N(q, v) (RNEA plus friction), N m."""
         q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
         return pin.rnea(self.model, self.data, q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
 
-    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """a = M(q)^-1 (tau - N(q, v)) (ABA with friction), rad/s^2."""
         q, v, tau = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(tau, self.n, "tau")
         return pin.aba(self.model, self.data, q, v, tau - self.viscous * v - self.coulomb * np.sign(v)).copy()
 
-    def regressor(self, q, v, a) -> np.ndarray:
+    def regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Joint torque regressor Y (n x 10 n): rigid-body torque = Y @ standard_parameters()."""
         q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
         return pin.computeJointTorqueRegressor(self.model, self.data, q, v, a).copy()

@@ -9,12 +9,17 @@ or per ``output.record_rate_hz``. The summary and the plots use every control sa
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
 
 from .simulate import SimulationResult
+
+if TYPE_CHECKING:
+    from .experiment import Experiment
 
 __all__ = [
     "summarize",
@@ -30,7 +35,7 @@ __all__ = [
 ]
 
 
-def summarize(result: SimulationResult, experiment) -> dict:
+def summarize(result: SimulationResult, experiment: Experiment) -> dict:
     """The summary of a run (lists have one value per joint)."""
     c = experiment.config
     # per joint rows (n, steps), contiguous: reductions along a run are then fast (a sweep summarizes
@@ -69,7 +74,7 @@ NIS_FACTOR = 3.0
 EXCITING_EXAMPLE = "ch9_tarek_exciting"
 
 
-def warnings(result: SimulationResult, experiment, summary: dict) -> list[str]:
+def warnings(result: SimulationResult, experiment: Experiment, summary: dict) -> list[str]:
     """What a user should know about a run that the status does not say (empty when nothing)."""
     out = []
     c, pipeline = experiment.config, experiment.pipeline
@@ -125,7 +130,7 @@ def warnings(result: SimulationResult, experiment, summary: dict) -> list[str]:
     return out
 
 
-def _exciting_example(experiment) -> float | None:
+def _exciting_example(experiment: Experiment) -> float | None:
     """The condition number of :data:`EXCITING_EXAMPLE`'s trajectory if it is about the same arm."""
     from .config import load_config
     from .errors import ConfigError
@@ -141,7 +146,7 @@ def _exciting_example(experiment) -> float | None:
     return experiment.excitation(_trajectory(config.trajectory, experiment.plant_model.n, file), config.duration)
 
 
-def _estimator_summary(result: SimulationResult, experiment) -> dict:
+def _estimator_summary(result: SimulationResult, experiment: Experiment) -> dict:
     """Filter errors (estimate minus true), parameters and the normalized innovation squared."""
     ekf = experiment.pipeline.estimator
     if ekf is None or result.steps == 0:
@@ -174,7 +179,9 @@ def _estimator_summary(result: SimulationResult, experiment) -> dict:
     }
 
 
-def parameter_error(result: SimulationResult, experiment, points: int = 500) -> tuple[np.ndarray, np.ndarray]:
+def parameter_error(
+    result: SimulationResult, experiment: Experiment, points: int = 500
+) -> tuple[np.ndarray, np.ndarray]:
     """Times and the relative base-parameter error of theta_hat at up to ``points`` of them."""
     rows = np.unique(np.linspace(0, result.steps - 1, min(points, result.steps)).astype(int))
     theta = result.signals["theta_hat"]
@@ -324,10 +331,10 @@ def write_plots(
     result: SimulationResult,
     folder: Path,
     title: str,
-    theta_true=None,
-    theta_names=None,
-    parameter_error=None,
-    theta_units=None,
+    theta_true: Sequence[float] | None = None,
+    theta_names: Sequence[str] | None = None,
+    parameter_error: tuple[np.ndarray, np.ndarray] | None = None,
+    theta_units: Sequence[str] | None = None,
 ) -> list[Path]:
     """Figures like 7.1-7.17 (one subplot per joint) and, with an estimator, 9.3-9.4, the
     parameter estimates against ``theta_true`` (up to 12 parameters; the CSV has them all) and,
@@ -401,7 +408,7 @@ def write_plots(
     return written
 
 
-def write_outputs(result: SimulationResult, experiment, folder: Path, plots: bool = True) -> dict:
+def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True) -> dict:
     """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, experiment)
