@@ -41,7 +41,6 @@ __all__ = [
     "LOOP_FILES",
     "generate_sources",
     "loop_sources",
-    "load_library",
 ]
 
 BACKENDS = ("compiled", "vm")
@@ -86,14 +85,7 @@ def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], na
     """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and load it; returns the
     library and the seconds spent generating and compiling (0.0 when it was cached)."""
     start = time.perf_counter()
-    lib, built = load_library(generate_sources(functions, c_files), c_files, name)
-    return lib, (time.perf_counter() - start) if built else 0.0
-
-
-def load_library(sources: dict[str, str], c_files: tuple[str, ...], name: str) -> tuple[ctypes.CDLL, float]:
-    """Compile (or find) the library of ``sources`` and load it with the signatures of ``c_files``;
-    returns it and the seconds spent compiling (0.0 when it was cached or provided)."""
-    path, compile_time = shared_library(sources, name)
+    path, compile_time = shared_library(generate_sources(functions, c_files), name)
     lib = _libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
@@ -102,12 +94,16 @@ def load_library(sources: dict[str, str], c_files: tuple[str, ...], name: str) -
             function.argtypes = _SIGNATURES[symbol]
             function.restype = _RESTYPES.get(symbol, _i)
         _libraries[path] = lib
-    return lib, compile_time
+    return lib, (time.perf_counter() - start) if compile_time else 0.0
+
+
+def _loop_functions(pipeline, plant) -> list[ca.Function]:
+    return [pipeline.control_function, plant.step_function()]
 
 
 def loop_sources(pipeline, plant) -> dict[str, str]:
     """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
-    return generate_sources([pipeline.control_function, plant.step_function()], LOOP_FILES)
+    return generate_sources(_loop_functions(pipeline, plant), LOOP_FILES)
 
 
 def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> dict[str, str]:
@@ -231,9 +227,7 @@ class ClosedLoop:
         if structure in loops:
             self._lib, self.build_time_s = loops[structure], 0.0
         else:
-            start = time.perf_counter()
-            self._lib, built = load_library(loop_sources(pipeline, plant), LOOP_FILES, "loop")
-            self.build_time_s = (time.perf_counter() - start) if built else 0.0
+            self._lib, self.build_time_s = compile_functions(_loop_functions(pipeline, plant), LOOP_FILES, "loop")
             loops[structure] = self._lib
 
     def run(
