@@ -225,7 +225,8 @@ def simulate(
     q = pipeline.trajectory(t[:1])[0][0] if q0 is None else np.asarray(q0, float).copy()
     v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
     sigma_q, sigma_v = np.broadcast_to(position_noise, (n,)), np.broadcast_to(velocity_noise, (n,))
-    if np.any(sigma_q) or np.any(sigma_v):
+    noisy = bool(np.any(sigma_q) or np.any(sigma_v))
+    if noisy:
         rng = np.random.default_rng(seed)
         noise_q = sigma_q * rng.standard_normal((steps, n))
         noise_v = sigma_v * rng.standard_normal((steps, n))
@@ -237,11 +238,10 @@ def simulate(
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled":
-            noise = np.hstack([noise_q, noise_v]) if noise_q is not noise_v else np.zeros((steps, 2 * n))
+            noise = np.hstack([noise_q, noise_v]) if noisy else np.zeros((steps, 2 * n))
             return _simulate_generated(plant, pipeline, t, q, v, noise, max_position_error, progress)
         pipeline.backend = plant.backend = backend  # no compiler: step the same functions in the VM
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
-    noisy = bool(np.any(noise_q) or np.any(noise_v))
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows: dict[str, list[np.ndarray]] = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
     rows_q, rows_v, rows_tau, rows_qm, rows_vm = rows.values()
