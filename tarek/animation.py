@@ -27,6 +27,7 @@ import yaml
 
 from .config import ExperimentConfig, validate
 from .errors import ConfigError, ModelError
+from .experiment import link_key
 from .model import RobotModel, resolve_urdf
 from .results import TIMESERIES, read_timeseries
 
@@ -199,7 +200,7 @@ class _Scene:
         pin.forwardKinematics(model, data, q)
         out = []
         for e in self.payloads:
-            j = self.robot.joint_id(int(e.link) if isinstance(e.link, str) and e.link.isdigit() else e.link)
+            j = self.robot.joint_id(link_key(e.link))
             where = model.inertias[j].lever if e.position_m is None else np.asarray(e.position_m, float)
             out.append(_translation(data.oMi[j].act(where)))
         return out
@@ -260,6 +261,8 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
     if not objects:
         return None
     names = robot.joint_names
+    if any(not model.existJointName(name) for name in names):
+        raise ModelError(f"{urdf}: the visual model's joints differ from the robot's")
     full_index = {name: model.joints[model.getJointId(name)].idx_q for name in names}
     neutral = pin.neutral(model)
 
@@ -269,8 +272,6 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
             out[full_index[name]] = q[i]
         return out
 
-    if model.nq != len(neutral) or any(name not in [model.names[j] for j in range(model.njoints)] for name in names):
-        raise ModelError(f"{urdf}: the visual model's joints differ from the robot's")
     return {
         "objects": objects,
         "indices": indices,

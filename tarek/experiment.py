@@ -26,7 +26,16 @@ from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
 
-__all__ = ["Experiment", "build", "build_pipeline", "load_experiment", "load_robot", "pipeline_key", "PLANT_KEYS"]
+__all__ = [
+    "Experiment",
+    "build",
+    "build_pipeline",
+    "link_key",
+    "load_experiment",
+    "load_robot",
+    "pipeline_key",
+    "PLANT_KEYS",
+]
 
 
 @dataclass
@@ -188,7 +197,7 @@ def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKa
     """The EKF on the controller's model: theta_0 is the initial estimate (section 9.3.1)."""
     key = "estimator"
     try:
-        param = PARAMETRIZATIONS[spec.parameters](reference, None if spec.link is None else _link(spec.link))
+        param = PARAMETRIZATIONS[spec.parameters](reference, None if spec.link is None else link_key(spec.link))
     except ModelError as exc:
         raise ConfigError(f"{file}: {key}.parameters: {exc}") from None
     p, n = param.p, reference.n
@@ -277,18 +286,18 @@ def _controller(
         return _per_joint(values, n, f"controller.{key}", file)
 
     try:
-        return CONTROLLERS[spec.type].from_spec(spec, Design(model, dt, per_joint, _link, trajectory, duration))
+        return CONTROLLERS[spec.type].from_spec(spec, Design(model, dt, per_joint, link_key, trajectory, duration))
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None
 
 
-def _link(key):
+def link_key(key: str | int) -> str | int:
     """A link given in a config: a name, or a 1-based joint index (YAML keys are strings)."""
     return int(key) if isinstance(key, str) and key.isdigit() else key
 
 
 def _link_keys(mapping: dict) -> dict:
-    return {_link(k): v for k, v in mapping.items()}
+    return {link_key(k): v for k, v in mapping.items()}
 
 
 def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
@@ -298,7 +307,7 @@ def _events(c: ExperimentConfig, robot: RobotModel, file: Path):
         if e.end_s is not None and e.end_s <= e.start_s:
             raise ConfigError(f"{file}: {key}.end_s: must be after start_s = {e.start_s} s, got {e.end_s}")
         if e.type == "payload":
-            link = _link(e.link)
+            link = link_key(e.link)
             if e.position_m is not None and len(e.position_m) != 3:
                 raise ConfigError(f"{file}: {key}.position_m: give x, y, z (3 numbers in m), got {e.position_m}")
             position = None if e.position_m is None else (e.position_m[0], e.position_m[1], e.position_m[2])
