@@ -514,11 +514,18 @@ def shipped_names(pattern: str = "*.yaml") -> list[str]:
     return [n for n in names if not n.startswith(OTHER_KINDS)] if pattern == "*.yaml" else names
 
 
-def _find(path: str | Path, shipped: str = "*.yaml") -> Path:
-    path = Path(path)
-    for candidate in (path, CONFIG_DIR / path, CONFIG_DIR / f"{path}.yaml"):
+def _config_file(name: str | Path, first: Path) -> Path | None:
+    """``first`` if it is a file, else the shipped config ``name`` (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``)."""
+    for candidate in (first, CONFIG_DIR / name, CONFIG_DIR / f"{name}.yaml"):
         if candidate.is_file():
             return candidate.resolve()
+    return None
+
+
+def _find(path: str | Path, shipped: str = "*.yaml") -> Path:
+    found = _config_file(path, Path(path))
+    if found is not None:
+        return found
     names = ", ".join(shipped_names(shipped))
     raise ConfigError(f"config file not found: {str(path)!r}; shipped configs: {names}")
 
@@ -546,9 +553,9 @@ def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
 def _extended(file: Path, parent: str) -> Path:
     """What ``extends: parent`` in ``file`` names: a path relative to the file, else a shipped
     config (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``), as ``tarek run`` finds them."""
-    for candidate in (file.parent / parent, CONFIG_DIR / parent, CONFIG_DIR / f"{parent}.yaml"):
-        if candidate.is_file():
-            return candidate.resolve()
+    found = _config_file(parent, file.parent / parent)
+    if found is not None:
+        return found
     raise ConfigError(
         f"{file}: extends: file not found: {parent} (a path relative to this file, or a shipped "
         f"config: {', '.join(shipped_names())})"
