@@ -192,65 +192,69 @@ def _plots(sweep: Sweep, rows: dict[int, dict], folder: Path) -> None:
     if not ok or not metrics:
         return
     groups = list(sweep.experiments) if "experiment" in sweep.varied_keys else [None]
-
-    def subset(group):
-        return [r for r in ok if group is None or r["experiment"] == group]
-
-    def grid_of(count):
-        cols = min(3, count)
-        return math.ceil(count / cols), cols
+    by_group = {group: [r for r in ok if group is None or r["experiment"] == group] for group in groups}
+    every = {name: np.array([row.get(name, math.nan) for row in ok], dtype=float) for name in metrics}
+    wide = {name: _wide(values) for name, values in every.items()}
 
     for key in [k for k in sweep.varied_keys if k != "experiment"]:
-        r, c = grid_of(len(metrics))
-        fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
-        for ax, name in zip(axes.flat, metrics, strict=False):  # more panels than metrics: the rest stay empty
-            for group in groups:
-                values = [(x, row.get(name)) for row in subset(group) if isinstance(x := row.get(key), (int, float))]
+
+        def scatter(ax, name, key=key):
+            for group, rows_of_group in by_group.items():
+                values = [(x, row.get(name)) for row in rows_of_group if isinstance(x := row.get(key), (int, float))]
                 if values:
                     x, y = np.array(values, dtype=float).T
                     ax.scatter(x, y, s=6, alpha=0.6, label=group)
             ax.set_xlabel(f"{key} [{_key_unit(key)}]")
             ax.set_ylabel(_axis_label(name))
-            if _wide(np.array([row.get(name, math.nan) for row in ok], dtype=float)):
+            if wide[name]:
                 ax.set_yscale("log")
             ax.grid(alpha=0.3)
-        for ax in list(axes.flat)[len(metrics) :]:
-            ax.axis("off")
-        if groups != [None]:
-            axes.flat[0].legend(fontsize=7)
-        fig.suptitle(f"{sweep.name}: metrics against {key}")
-        fig.tight_layout()
-        fig.savefig(folder / f"vs_{_file_name(key)}.png", dpi=110)
-        plt.close(fig)
 
-    r, c = grid_of(len(metrics))
-    fig, axes = plt.subplots(r, c, figsize=(4.5 * c, 3.2 * r), squeeze=False)
-    for ax, name in zip(axes.flat, metrics, strict=False):  # more panels than metrics: the rest stay empty
-        every = np.array([row.get(name, math.nan) for row in ok], dtype=float)
-        every = every[np.isfinite(every)]
-        wide = _wide(every)
-        bins = np.geomspace(every.min(), every.max(), 41) if wide else 40
-        for group in groups:
-            y = np.array([row.get(name, math.nan) for row in subset(group)], dtype=float)
+        _panels(
+            plt, metrics, scatter, groups, f"{sweep.name}: metrics against {key}", folder / f"vs_{_file_name(key)}.png"
+        )
+
+    def histogram(ax, name):
+        finite = every[name][np.isfinite(every[name])]
+        bins = np.geomspace(finite.min(), finite.max(), 41) if wide[name] else 40
+        for group, rows_of_group in by_group.items():
+            y = np.array([row.get(name, math.nan) for row in rows_of_group], dtype=float)
             y = y[np.isfinite(y)]
             if y.size:
                 ax.hist(y, bins=bins, alpha=0.5, label=group)
-        if wide:
+        if wide[name]:
             ax.set_xscale("log")
         ax.set_xlabel(_axis_label(name))
         ax.set_ylabel("runs [1]")
-    for ax in list(axes.flat)[len(metrics) :]:
-        ax.axis("off")
-    if groups != [None]:
-        axes.flat[0].legend(fontsize=7)
-    fig.suptitle(f"{sweep.name}: histograms (runs that ended ok)")
-    fig.tight_layout()
-    fig.savefig(folder / "histograms.png", dpi=110)
-    plt.close(fig)
+
+    _panels(
+        plt, metrics, histogram, groups, f"{sweep.name}: histograms (runs that ended ok)", folder / "histograms.png"
+    )
 
     numeric_grid = [k for k in sweep.spec.grid if all(isinstance(v, (int, float)) for v in sweep.spec.grid[k])]
     if len(numeric_grid) == 2:
         _heatmaps(sweep, ok, metrics, numeric_grid, groups, folder, plt)
+
+
+def _panels(plt, metrics: list[str], draw, groups: list, title: str, path: Path) -> None:
+    """One panel per metric (``draw(ax, name)``), three to a row, saved to ``path``."""
+    cols = min(3, len(metrics))
+    rows = math.ceil(len(metrics) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.2 * rows), squeeze=False)
+    for ax, name in zip(axes.flat, metrics, strict=False):  # more panels than metrics: the rest stay empty
+        draw(ax, name)
+    for ax in list(axes.flat)[len(metrics) :]:
+        ax.axis("off")
+    if groups != [None]:
+        axes.flat[0].legend(fontsize=7)
+    fig.suptitle(title)
+    _save(plt, fig, path)
+
+
+def _save(plt, fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _wide(values: np.ndarray) -> bool:
@@ -282,9 +286,7 @@ def _heatmaps(sweep, ok, metrics, keys, groups, folder, plt) -> None:
             ax.set_ylabel(f"{ky} [{_key_unit(ky)}]")
             ax.set_title(f"{group + ': ' if group else ''}{name}", fontsize=8)
             fig.colorbar(image, ax=ax, label=f"median [{_unit(name)}]")
-    fig.tight_layout()
-    fig.savefig(folder / "heatmap.png", dpi=110)
-    plt.close(fig)
+    _save(plt, fig, folder / "heatmap.png")
 
 
 def _key_unit(key: str) -> str:
