@@ -130,20 +130,30 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: dict) ->
     return out
 
 
+_exciting: dict[tuple, float | None] = {}
+
+
 def _exciting_example(experiment: Experiment) -> float | None:
-    """The condition number of :data:`EXCITING_EXAMPLE`'s trajectory if it is about the same arm."""
-    from .config import load_config
-    from .errors import ConfigError
+    """The condition number of :data:`EXCITING_EXAMPLE`'s trajectory if it is about the same arm
+    (once per arm and process: it depends on the arm's kinematics and gravity only, and a sweep
+    summarizes thousands of runs of one arm)."""
+    c = experiment.config
+    key = (Path(c.robot).name, tuple(c.locked_joints), None if c.gravity is None else tuple(c.gravity))
+    if key not in _exciting:
+        from .config import load_config
+        from .errors import ConfigError
+        from .experiment import _trajectory
 
-    try:
-        config, file = load_config(EXCITING_EXAMPLE)
-    except ConfigError:
-        return None
-    if Path(config.robot).name != Path(experiment.config.robot).name:
-        return None
-    from .experiment import _trajectory
-
-    return experiment.excitation(_trajectory(config.trajectory, experiment.plant_model.n, file), config.duration)
+        try:
+            config, file = load_config(EXCITING_EXAMPLE)
+        except ConfigError:
+            config = None
+        if config is None or Path(config.robot).name != key[0]:
+            _exciting[key] = None
+        else:
+            trajectory = _trajectory(config.trajectory, experiment.plant_model.n, file)
+            _exciting[key] = experiment.excitation(trajectory, config.duration)
+    return _exciting[key]
 
 
 def _estimator_summary(result: SimulationResult, experiment: Experiment) -> dict:
