@@ -183,7 +183,7 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
     bundle = client.scatter(builder.bundle, broadcast=True, hash=False)
 
     def submit(batch):
-        items = [(run.index, *_config(sweep, run)) for run in batch]
+        items = [(run.index, *sweep.config(run)) for run in batch]
         return client.submit(run_batch, bundle, items, pure=False)
 
     futures = as_completed([submit(pending[i : i + size]) for i in range(0, len(pending), size)])
@@ -233,11 +233,6 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
     finally:
         if bar is not None:
             bar.close()
-
-
-def _config(sweep: Sweep, run):
-    config, file = sweep.config(run)
-    return file, config
 
 
 def _with_values(row: dict, run) -> dict:

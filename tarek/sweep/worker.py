@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import ExperimentConfig
 from ..errors import CodeNotProvided, TarekError
 from ..model import RobotModel
 
@@ -100,13 +101,14 @@ def _install(bundle: Bundle) -> None:
     _installed = bundle.version
 
 
-def run_batch(bundle: Bundle, runs: list[tuple[int, Path, object]]) -> list[dict]:
-    """Run ``(index, experiment file, validated config)`` items; one row each (see :func:`row_of`)."""
+def run_batch(bundle: Bundle, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
+    """Run ``(index, validated config, experiment file)`` items (``Sweep.config``); one row each
+    (see :func:`row_of`)."""
     _install(bundle)
-    return [_run_one(index, file, config) for index, file, config in runs]
+    return [_run_one(index, config, file) for index, config, file in runs]
 
 
-def _run_one(index: int, file: Path, config) -> dict:
+def _run_one(index: int, config: ExperimentConfig, file: Path) -> dict:
     from ..experiment import build, build_pipeline, load_robot, pipeline_key
     from ..results import summarize
 
