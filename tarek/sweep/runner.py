@@ -190,7 +190,15 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
     bar = _progress(len(pending), progress)
     last_flush = time.perf_counter()
     resent: set[int] = set()
-    resend: list = []
+
+    def finish(row: dict) -> None:
+        rows[row["run"]] = _with_values(row, runs[row["run"]])
+        if bar is not None:
+            bar.update(1)
+
+    def failed(run, message: str) -> None:
+        finish({"run": run.index, "status": "failed", "message": message})
+
     try:
         for future in futures:
             waiting = []
@@ -198,27 +206,22 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
                 if row["status"] == NEEDS_CODE:
                     waiting.append(runs[row["run"]])
                 else:
-                    rows[row["run"]] = _with_values(row, runs[row["run"]])
-                    if bar is not None:
-                        bar.update(1)
+                    finish(row)
             if waiting:
                 version = builder.bundle.version
+                resend = []
                 for run in waiting:
                     if run.index in resent:  # it asked again for code the client built for it
-                        rows[run.index] = _with_values(
-                            {
-                                "run": run.index,
-                                "status": "failed",
-                                "message": "the worker generated other code than the client for this run: are tarek, "
-                                "casadi and pinocchio the same versions on every machine?",
-                            },
+                        failed(
                             run,
+                            "the worker generated other code than the client for this run: are tarek, "
+                            "casadi and pinocchio the same versions on every machine?",
                         )
                         continue
                     try:
                         builder.add(run)
                     except TarekError as exc:
-                        rows[run.index] = _with_values({"run": run.index, "status": "failed", "message": str(exc)}, run)
+                        failed(run, str(exc))
                         continue
                     resent.add(run.index)
                     resend.append(run)
@@ -226,7 +229,6 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
                     bundle = client.scatter(builder.bundle, broadcast=True, hash=False)
                 if resend:
                     futures.add(submit(resend))
-                    resend = []
             if time.perf_counter() - last_flush > _FLUSH_S:
                 write_runs(out / "runs.parquet", rows, sweep, identity)
                 last_flush = time.perf_counter()
