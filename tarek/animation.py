@@ -301,7 +301,6 @@ def _page(scene: _Scene, t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, config
         record([f"tarek/ghost/{p}" for p in simple_paths], scene.simple_transforms(q_ref[k]))
         record([f"tarek/payload/{i}" for i in range(len(scene.payloads))], scene.payload_transforms(q[k]))
     carried = [[e.start_s, 1e300 if e.end_s is None else e.end_s] for e in scene.payloads]
-    # the camera looks at the motion's centre along the direction in which the joints move least
     # look at the motion: along the normal of its plane for a planar arm, obliquely otherwise
     points = np.vstack([scene._joint_origins(x) for x in q[:: max(1, len(q) // 60)]] + [np.zeros((1, 3))])
     center = points.mean(axis=0)
@@ -326,11 +325,12 @@ def _page(scene: _Scene, t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, config
     }
     commands = "\n".join(f'"{base64.b64encode(umsgpack.packb(c)).decode()}",' for c in scene.commands)
     viewer_js = _meshcat_viewer().read_text()
+    # the template's own fields first, the viewer bundle last: no field is looked for inside inserted text
     return (
-        _TEMPLATE.replace("{viewer_js}", viewer_js)
+        _TEMPLATE.replace("{title}", _escape(data["title"]))
         .replace("{commands}", commands)
         .replace("{data}", json.dumps(data, separators=(",", ":")))
-        .replace("{title}", _escape(data["title"]))
+        .replace("{viewer_js}", viewer_js)
     )
 
 
