@@ -25,10 +25,10 @@ def step_us(config: str, repeat: int, steps: int = 3000) -> tuple[float, float, 
     pipeline = experiment.pipeline
     best = float("inf")
     for _ in range(repeat):
-        pipeline.reset()
+        context = pipeline.new_context()
         start = time.perf_counter()
         for k in range(result.steps):
-            pipeline.step(result.t[k], result.q_meas[k], None)
+            pipeline.step(context, result.t[k], result.q_meas[k], None)
         best = min(best, (time.perf_counter() - start) / result.steps)
     loop = result.wall_time_s / result.steps
     return 1e6 * best, 1e6 * loop, pipeline.estimator.state_size

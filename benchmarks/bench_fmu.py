@@ -21,7 +21,7 @@ Two settings (ch9_tarek by default):
 
 The difference to in process is what the FMU adds per step. Each loop is timed over the steps
 after the first WARMUP (loading compiled kernels, first-call caches), replayed REPEAT times from
-the same state (the pipeline by set_state, the FMU by fmi2SetFMUstate); the best repeat counts.
+the same state (the pipeline from a copy of its context, the FMU by fmi2SetFMUstate); the best repeat counts.
 """
 
 from __future__ import annotations
@@ -97,20 +97,23 @@ def main() -> None:
     measurement = (lambda q, v: q.tolist()) if estimated else (lambda q, v: q.tolist() + v.tolist())
     recorded = [measurement(z[k], v[k]) for k in range(record.steps)]
 
-    pipeline.reset()
+    warm = pipeline.new_context()
     for k in range(args.warmup):
-        pipeline.step(k * dt, z[k], v[k])
-    saved = pipeline.get_state()
-    restore_pipeline = lambda: pipeline.set_state(saved)  # noqa: E731
+        pipeline.step(warm, k * dt, z[k], v[k])
+    context = warm.copy()
+
+    def restore_pipeline():
+        nonlocal context
+        context = warm.copy()
 
     def open_in_process():
         for k in timed:
-            pipeline.step(k * dt, z[k], v[k])
+            pipeline.step(context, k * dt, z[k], v[k])
 
     def closed_in_process():
         q, w = q0, v0
         for k in timed:
-            tau = pipeline.step(k * dt, q, w)
+            tau = pipeline.step(context, k * dt, q, w)
             q, w = plant.advance(q, w, tau, k * substeps, substeps)
 
     results = {

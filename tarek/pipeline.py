@@ -8,9 +8,13 @@ estimates, and its model's inertias follow the estimated parameters (TAREK, eq. 
 Figure 9.1). The step is written once, as CasADi expressions (:attr:`Pipeline.control_function`,
 assembled from the blocks' own symbolic laws), and runs as generated code: the whole closed
 loop of :func:`tarek.simulate.simulate` in one call, or one :meth:`Pipeline.step` per call for a
-caller that steps it from Python (the FMU). The running state (controller integrators, the
-filter's mean and covariance, the held torque) is one flat vector, :attr:`Pipeline.state`, that
-can be copied and restored; the numbers a user may tune are :attr:`Pipeline.parameters`.
+caller that steps it from Python.
+
+A pipeline is a definition and keeps no run state: a run's state vector, runtime parameters and
+last record live in a :class:`~tarek.context.Context` (:meth:`Pipeline.new_context`). Every
+vector that crosses into the generated code is a declared :class:`~tarek.layout.Layout`:
+:attr:`~Pipeline.state_layout`, :attr:`~Pipeline.record_layout`, the ``reference`` input
+(:func:`tarek.layout.reference_layout`) and the runtime parameters (:attr:`Pipeline.parameters`).
 """
 
 from __future__ import annotations
@@ -20,8 +24,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .context import Context
 from .controllers.base import Controller
 from .errors import ModelError
+from .layout import Layout, Slot, reference_layout
 from .trajectories import JointTrajectory
 
 if TYPE_CHECKING:
@@ -31,10 +37,7 @@ if TYPE_CHECKING:
     from .codegen.parameters import ParameterLayout
     from .estimation import Estimator
 
-__all__ = ["Pipeline", "ESTIMATOR_SIGNALS"]
-
-#: Extra signals of a pipeline with an estimator (theta_hat has p values, nis one).
-ESTIMATOR_SIGNALS = ("q_hat", "v_hat", "theta_hat", "nis")
+__all__ = ["Pipeline"]
 
 
 class Pipeline:
@@ -73,40 +76,56 @@ class Pipeline:
             raise ModelError(f"estimator period {estimator.dt} s differs from the control period {self.dt} s")
         self.backend = backend
         self.parameters = self.parameter_layout()
-        self.signals: dict[str, np.ndarray] = {}
-        self._step: PipelineStep | None = None
-        self.reset()
+        self._steppers: dict[str, PipelineStep] = {}  # built code per backend, not run state
 
     # ------------------------------------------------------------------ layout
     @property
     def signal_names(self) -> tuple[str, ...]:
-        names = self.controller.signal_names
-        return names + ESTIMATOR_SIGNALS if self.estimator is not None else names
+        """The blocks' signals in record order (after q_ref, v_ref and tau)."""
+        return self.record_layout.names[3:]
+
+    @cached_property
+    def record_layout(self) -> Layout:
+        """The ``record`` output of :attr:`control_function`: q_ref, v_ref, tau, the controller's
+        signals (n values each), then the estimator's (its :attr:`signal_layout`)."""
+        n = self.n
+        slots = [
+            Slot("q_ref", n, "rad", "desired position"),
+            Slot("v_ref", n, "rad/s", "desired velocity"),
+            Slot("tau", n, "N.m", "joint torque to hold until the next step"),
+        ]
+        slots += [Slot(s.name, n, s.unit, s.description) for s in self.controller.signals]
+        if self.estimator is not None:
+            slots += list(self.estimator.signal_layout)
+        return Layout("record", slots)
 
     @property
     def signal_slices(self) -> dict[str, slice]:
-        """Where each signal lies in the record of :attr:`control_function` (after q_ref, v_ref
-        and tau): n values per joint signal, theta_hat p, nis 1."""
-        widths = {name: self.n for name in self.signal_names}
+        """Where each signal lies in the record (after q_ref, v_ref and tau)."""
+        return {name: self.record_layout.slice(name) for name in self.signal_names}
+
+    @cached_property
+    def state_layout(self) -> Layout:
+        """The flat running state: with an estimator its state and the torque it holds (the
+        filter's input of the next step), then the controller's."""
+        slots = []
         if self.estimator is not None:
-            widths.update(theta_hat=self.estimator.p, nis=1)
-        slices, k = {}, 3 * self.n
-        for name, width in widths.items():
-            slices[name] = slice(k, k + width)
-            k += width
-        return slices
+            slots += [
+                Slot("estimator", self.estimator.state_size, "1", "the estimator's state"),
+                Slot("tau_held", self.n, "N.m", "the torque applied since the last step"),
+            ]
+        slots.append(Slot("controller", self.controller.state_size, "1", "the controller's state"))
+        return Layout("state", slots)
 
     @property
     def state_size(self) -> int:
-        """The flat running state: the estimator's (with an estimator: its state and the held
-        torque) then the controller's."""
-        extra = 0 if self.estimator is None else self.estimator.state_size + self.n
-        return extra + self.controller.state_size
+        return self.state_layout.size
 
     def initial_state_vector(self) -> np.ndarray:
         """Zeros for the estimator's part (it starts at the first measurement), then the controller's."""
-        controller = self.controller.initial_state_vector()
-        return np.concatenate([np.zeros(self.state_size - controller.size), controller])
+        x = np.zeros(self.state_size)
+        x[self.state_layout.slice("controller")] = self.controller.initial_state_vector()
+        return x
 
     def parameter_layout(self) -> ParameterLayout:
         """The runtime parameters of :attr:`control_function`, from the blocks' current values:
@@ -124,10 +143,20 @@ class Pipeline:
         values.update(viscous_hat=model.viscous, coulomb_hat=model.coulomb, trajectory=self.trajectory.parameters())
         if self.torque_limit is not None:
             values["torque_limit"] = self.torque_limit
-        return ParameterLayout(values)
+        tunables = list(self.controller.tunables) + ([] if self.estimator is None else list(self.estimator.tunables))
+        units = {t.name: (t.unit, t.description) for t in tunables}
+        units.update(
+            pi_hat=("1", "the controller model's inertial parameters (10 per body, SI)"),
+            viscous_hat=("N.m.s/rad", "the controller model's viscous friction"),
+            coulomb_hat=("N.m", "the controller model's Coulomb friction"),
+            trajectory=("1", "the trajectory's numbers"),
+            torque_limit=("N.m", "symmetric torque limit"),
+        )
+        return ParameterLayout(values, units)
 
     def set_parameter(self, name: str, values) -> None:
-        """Change one runtime parameter (a gain, the filter's noise, ...) for the next steps and runs."""
+        """Change one runtime parameter's default (a gain, the filter's noise, ...) for the runs
+        and contexts made after this; to change one run only, use ``Context.set_parameter``."""
         self.parameters.set(name, values)
 
     # ------------------------------------------------------------------ the law
@@ -145,24 +174,33 @@ class Pipeline:
         dyn = Dynamics.of(c.model)
         sym: Any = c.symbol_type if ekf is None or ekf.symbol_type is ca.SX else ca.MX
         t, q_meas, v_meas = sym.sym("t"), sym.sym("q_meas", n), sym.sym("v_meas", n)
-        x, p, given = sym.sym("x", self.state_size), sym.sym("p", layout.size), sym.sym("reference", 3 * n + 1)
+        R, X = reference_layout(n), self.state_layout
+        x, p, given = sym.sym("x", X.size), sym.sym("p", layout.size), sym.sym("reference", R.size)
         P = layout.symbols(p)
-        use = given[0]
+        use = given[R.offset("use")]
         q_ref, v_ref, a_ref = (
-            ca.if_else(use, given[1 + k * n : 1 + (k + 1) * n], value)
-            for k, value in enumerate(self.trajectory.symbolic(t, P["trajectory"]))
+            ca.if_else(use, given[R.slice(name)], value)
+            for name, value in zip(
+                ("q_ref", "v_ref", "a_ref"), self.trajectory.symbolic(t, P["trajectory"]), strict=True
+            )
         )
         viscous, coulomb = P["viscous_hat"], P["coulomb_hat"]
         signals: dict = {}
         if ekf is None:
             q, v, pi, x_c = q_meas, v_meas, P["pi_hat"], x
         else:
-            E = ekf.state_size
             x_e, q, v, theta, nis = ekf.symbolic_step(
-                P, x[:E], q_meas, x[E : E + n], dyn.aba_pi, ekf.param.symbolic_standard, viscous, coulomb
+                P,
+                x[X.slice("estimator")],
+                q_meas,
+                x[X.slice("tau_held")],
+                dyn.aba_pi,
+                ekf.param.symbolic_standard,
+                viscous,
+                coulomb,
             )
-            pi, x_c = ekf.param.symbolic_standard(theta), x[E + n :]
-            signals.update(q_hat=q, v_hat=v, theta_hat=theta, nis=nis)
+            pi, x_c = ekf.param.symbolic_standard(theta), x[X.slice("controller")]
+            signals.update(zip(ekf.signal_layout.names, (q, v, theta, nis), strict=True))
 
         def inverse_dynamics(q, v, a):
             return dyn.rnea_pi(q, v, a, pi) + viscous * v + coulomb * ca.sign(v)
@@ -172,8 +210,9 @@ class Pipeline:
         if self.torque_limit is not None:  # as np.clip: NaN stays NaN
             limit = P["torque_limit"]
             tau = ca.if_else(tau > limit, limit, ca.if_else(tau < -limit, -limit, tau))
-        x_next = x_c_next if ekf is None else ca.vertcat(x_e, tau, x_c_next)
-        record = ca.vertcat(q_ref, v_ref, tau, *(signals[name] for name in self.signal_names))
+        x_next = x_c_next if ekf is None else ca.vertcat(x_e, tau, x_c_next)  # the order of state_layout
+        signals.update(q_ref=q_ref, v_ref=v_ref, tau=tau)
+        record = ca.vertcat(*(signals[name] for name in self.record_layout.names))
         return ca.Function(
             "control",
             [t, q_meas, v_meas, x, p, given],
@@ -183,36 +222,37 @@ class Pipeline:
         )
 
     # ------------------------------------------------------------------ stepping from Python
-    def reset(self) -> None:
-        self.state = self.initial_state_vector()
+    def new_context(self) -> Context:
+        """A fresh run: the initial state, a copy of the default parameters, a zero record."""
+        return Context(
+            self.state_layout,
+            self.record_layout,
+            self.initial_state_vector(),
+            self.parameters.copy(),
+            np.zeros(self.record_layout.size),
+        )
 
-    def get_state(self) -> np.ndarray:
-        """A copy of the running state (flat vector)."""
-        return self.state.copy()
+    def stepper(self, backend: str | None = None) -> PipelineStep:
+        """The generated step for ``backend`` (default: the pipeline's), built once."""
+        from .codegen.loop import PipelineStep
 
-    def set_state(self, state: np.ndarray) -> None:
-        """Restore a state from :meth:`get_state` (copied, so it can be restored again)."""
-        state = np.asarray(state, dtype=float)
-        if state.shape != (self.state_size,):
-            raise ModelError(f"a pipeline state has {self.state_size} values, got {state.size}")
-        self.state = state.copy()
+        backend = self.backend if backend is None else backend
+        if backend not in self._steppers:
+            self._steppers[backend] = PipelineStep(self, backend)
+        return self._steppers[backend]
 
-    def step(self, t: float, q_meas: np.ndarray, v_meas: np.ndarray | None, reference=None) -> np.ndarray:
-        """One control sample at time ``t`` (s): the torque to hold until the next sample, by one
-        call of the generated step. ``reference`` is ``(q_ref, v_ref, a_ref)``; when ``None`` the
-        pipeline's own trajectory is evaluated at ``t``. ``v_meas`` is not used with an estimator
-        (may be ``None``). The signals of the step are in :attr:`signals` afterwards."""
-        if self._step is None:
-            from .codegen.loop import PipelineStep
-
-            self._step = PipelineStep(self.control_function, self.backend)
-        n = self.n
-        given = np.zeros(3 * n + 1)
-        if reference is not None:
-            given[0] = 1.0
-            given[1:] = np.concatenate([np.asarray(r, float).ravel() for r in reference])
-        q_meas = np.ascontiguousarray(q_meas, dtype=float)
-        v_meas = np.zeros(n) if v_meas is None else np.ascontiguousarray(v_meas, dtype=float)
-        tau, self.state, record = self._step(float(t), q_meas, v_meas, self.state, self.parameters.vector(), given)
-        self.signals = {name: record[s] for name, s in self.signal_slices.items()}
-        return tau
+    def step(
+        self,
+        context: Context,
+        t: float,
+        q_meas: np.ndarray,
+        v_meas: np.ndarray | None,
+        reference=None,
+        backend: str | None = None,
+    ) -> np.ndarray:
+        """One control sample at time ``t`` (s) of the run ``context`` (advanced in place): the
+        torque to hold until the next sample, by one call of the generated step. ``reference`` is
+        ``(q_ref, v_ref, a_ref)``; when ``None`` the pipeline's own trajectory is evaluated at
+        ``t``. ``v_meas`` is not used with an estimator (may be ``None``). The step's record
+        (q_ref, v_ref, tau and the signals) is ``context.signals`` afterwards."""
+        return self.stepper(backend).advance(context, t, q_meas, v_meas, reference)

@@ -11,7 +11,12 @@ instant t_k = k T:
 4. check divergence: non-finite state or |q - q_ref| above the limit stops the run.
 
 Row k of the result holds the state at t_k, the reference at t_k and the torque
-applied on [t_k, t_k + T). A run that stops early keeps the rows computed so far.
+applied on [t_k, t_k + T). A run that stops early keeps the rows computed so far; how it ended
+is a :class:`~tarek.layout.RunStatus` and a message.
+
+``simulate`` never changes its arguments: every run starts from a fresh
+:class:`~tarek.context.Context` of the pipeline (or a copy of the one passed), so running the same
+objects twice gives the same run on both backends.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .context import Context
+from .layout import RunStatus, loop_row_layout, noise_layout, plant_parameter_layout, plant_state_layout
 from .model import RobotModel
 from .pipeline import Pipeline
 
@@ -31,7 +38,7 @@ if TYPE_CHECKING:
 
     from .codegen.loop import PlantStep
 
-__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4"]
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "SimulationResult", "simulate", "rk4", "check_divergence"]
 
 
 @dataclass(frozen=True)
@@ -84,7 +91,9 @@ class Plant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
-        self._advance: PlantStep | None = None
+        self.state_layout = plant_state_layout(self.n)
+        self.parameter_layout = plant_parameter_layout(self.n)
+        self._steppers: dict[str, PlantStep] = {}  # built code per backend
 
     def _index(self, t: float) -> int:
         return int(round(t / self.h))
@@ -115,8 +124,9 @@ class Plant:
 
         n, dyn = self.n, Dynamics.of(self.robot)
         q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
-        pi, fp = ca.SX.sym("pi", dyn.n_parameters), ca.SX.sym("fp", 2 * n + 1)
-        viscous, coulomb, h = fp[:n], fp[n : 2 * n], fp[2 * n]
+        F = self.parameter_layout
+        pi, fp = ca.SX.sym("pi", dyn.n_parameters), ca.SX.sym("fp", F.size)
+        viscous, coulomb, h = fp[F.slice("viscous")], fp[F.slice("coulomb")], fp[F.offset("h")]
 
         def acceleration(q, v, tau):
             return dyn.aba_pi(q, v, tau - viscous * v - coulomb * ca.sign(v), pi)
@@ -126,8 +136,8 @@ class Plant:
         return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
 
     def step_parameters(self) -> np.ndarray:
-        """``fp`` of :meth:`step_function`: friction and the step size."""
-        return np.concatenate([self.robot.viscous, self.robot.coulomb, [self.h]])
+        """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction and the step size."""
+        return self.parameter_layout.pack({"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.h})
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, inertial parameters (10 per body) and
@@ -144,11 +154,16 @@ class Plant:
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int
     ) -> tuple[np.ndarray, np.ndarray]:
         """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau`` (new arrays)."""
-        if self._advance is None:
-            from .codegen.loop import PlantStep
+        return self.stepper()(q, v, tau, first_step, steps)
 
-            self._advance = PlantStep(self, self.backend)
-        return self._advance(q, v, tau, first_step, steps)
+    def stepper(self, backend: str | None = None) -> PlantStep:
+        """The generated plant steps for ``backend`` (default: the plant's), built once."""
+        from .codegen.loop import PlantStep
+
+        backend = self.backend if backend is None else backend
+        if backend not in self._steppers:
+            self._steppers[backend] = PlantStep(self, backend)
+        return self._steppers[backend]
 
 
 def rk4(acceleration, q, v, tau, coefficients, steps):
@@ -175,7 +190,8 @@ def rk4(acceleration, q, v, tau, coefficients, steps):
 
 @dataclass
 class SimulationResult:
-    """Time series at the control instants (SI units) and how the run ended."""
+    """Time series at the control instants (SI units) and how the run ended: ``run_status``
+    (:class:`~tarek.layout.RunStatus`) and ``status``, its message (``ok`` or why it stopped)."""
 
     t: np.ndarray
     q_ref: np.ndarray
@@ -190,6 +206,7 @@ class SimulationResult:
     wall_time_s: float = 0.0
     backend: str = "compiled"
     build_time_s: float = 0.0
+    run_status: RunStatus = RunStatus.OK
 
     @property
     def steps(self) -> int:
@@ -207,16 +224,18 @@ def simulate(
     seed: int = 0,
     max_position_error: float = np.inf,
     progress: bool = False,
+    context: Context | None = None,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s (see the module docstring for the step order).
 
     ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
-    deviations are in rad and rad/s; ``max_position_error`` in rad.
+    deviations are in rad and rad/s; ``max_position_error`` in rad. ``context``: the pipeline's
+    state and parameters to start from (copied, never changed; default a fresh one).
 
     A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` of backend "compiled" runs as one
     generated call (:class:`tarek.codegen.loop.ClosedLoop`). Otherwise the loop below steps from
-    Python: with backend "vm" (or no C compiler) ``Pipeline.step`` and ``Plant.advance`` evaluate the
-    same functions in CasADi's virtual machine; the co-simulation passes adapters to its FMUs.
+    Python: with backend "vm" (or no C compiler) the pipeline's and the plant's steppers evaluate
+    the same functions in CasADi's virtual machine; the co-simulation passes adapters to its FMUs.
     """
     n, T, h = plant.n, pipeline.dt, plant.h
     substeps = int(round(T / h))
@@ -232,15 +251,17 @@ def simulate(
         noise_v = sigma_v * rng.standard_normal((steps, n))
     else:  # the same zeros, without drawing them (a sweep runs thousands of noiseless runs)
         noise_q = noise_v = np.zeros((steps, n))
+    context = pipeline.new_context() if context is None else context.copy()
     backend = "compiled"  # an FMU adapter's: the FMUs run the generated code
     if isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
         from .codegen.loop import resolve_backend
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled":
-            noise = np.hstack([noise_q, noise_v]) if noisy else np.zeros((steps, 2 * n))
-            return _simulate_generated(plant, pipeline, t, q, v, noise, max_position_error, progress)
-        pipeline.backend = plant.backend = backend  # no compiler: step the same functions in the VM
+            noise = np.zeros((steps, noise_layout(n).size))
+            if noisy:
+                noise[:, noise_layout(n).slice("q")], noise[:, noise_layout(n).slice("v")] = noise_q, noise_v
+            return _simulate_generated(plant, pipeline, context, t, q, v, noise, max_position_error, progress)
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows: dict[str, list[np.ndarray]] = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
@@ -248,23 +269,23 @@ def simulate(
     recorded: list[tuple[str, list[np.ndarray]]] = [(name, []) for name in pipeline.signal_names]
     references = list(zip(q_ref, v_ref, a_ref, strict=True))  # row views made once, not per step
     times = t.tolist()
-    step, advance = pipeline.step, plant.advance
-    status = "ok"
+    step, advance = pipeline.stepper(backend).advance, plant.stepper(backend)
+    status, joint = RunStatus.OK, 0
     bar = _progress(steps, progress)
     start = time.perf_counter()
     for k in range(steps):
         q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
-        tau = step(times[k], q_meas, v_meas, references[k])
+        tau = step(context, times[k], q_meas, v_meas, references[k])
         rows_q.append(q)
         rows_v.append(v)
         rows_tau.append(tau)
         rows_qm.append(q_meas)
         rows_vm.append(v_meas)
-        live = pipeline.signals
+        live = context.signals
         for name, values in recorded:
             values.append(live[name])
-        status = _check(times[k], q, v, tau, references[k][0], max_position_error)
-        if status != "ok":
+        status, joint = check_divergence(q, v, tau, references[k][0], max_position_error)
+        if status:
             break
         q, v = advance(q, v, tau, k * substeps, substeps)
         if bar is not None and k % 100 == 99:
@@ -275,64 +296,70 @@ def simulate(
         bar.update(done - bar.n)
         bar.close()
     stack = lambda values: np.array(values).reshape(len(values), -1)  # noqa: E731
+    q_rows = stack(rows_q)
     return SimulationResult(
         t=t[:done],
         q_ref=q_ref[:done],
-        q=stack(rows_q),
+        q=q_rows,
         v_ref=v_ref[:done],
         v=stack(rows_v),
         tau=stack(rows_tau),
         q_meas=stack(rows_qm),
         v_meas=stack(rows_vm),
         signals={name: stack(values) for name, values in recorded},
-        status=status,
+        status=_message(status, t, q_rows, q_ref, joint, max_position_error),
         wall_time_s=wall,
         backend=backend,
+        run_status=status,
     )
 
 
-def _simulate_generated(plant, pipeline, t, q, v, noise, limit, progress) -> SimulationResult:
+def _simulate_generated(plant, pipeline, context, t, q, v, noise, limit, progress) -> SimulationResult:
     from .codegen.loop import ClosedLoop
 
     loop = ClosedLoop(pipeline, plant)
-    n = plant.n
-    done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress)
-    tau = records[:, 2 * n : 3 * n]
-    message = "ok"
-    if status:
-        k = done - 1
-        q_k, q_ref_k = states[k, :n], records[k, :n]
-        message = _divergence_message(t[k], ("q", "v", "tau", "error")[status - 1], joint, q_k, q_ref_k, limit)
-    signals = {name: records[:, s] for name, s in pipeline.signal_slices.items()}
+    done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress, context)
+    S, R = loop_row_layout(plant.n).split(states), pipeline.record_layout.split(records)
     return SimulationResult(
         t=t[:done],
-        q_ref=records[:, :n],
-        q=states[:, :n],
-        v_ref=records[:, n : 2 * n],
-        v=states[:, n : 2 * n],
-        tau=tau,
-        q_meas=states[:, 2 * n : 3 * n],
-        v_meas=states[:, 3 * n :],
-        signals=signals,
-        status=message,
+        q_ref=R["q_ref"],
+        q=S["q"],
+        v_ref=R["v_ref"],
+        v=S["v"],
+        tau=R["tau"],
+        q_meas=S["q_meas"],
+        v_meas=S["v_meas"],
+        signals={name: R[name] for name in pipeline.signal_names},
+        status=_message(status, t, S["q"], R["q_ref"], joint, limit),
         wall_time_s=wall,
         backend="compiled",
         build_time_s=loop.build_time_s,
+        run_status=status,
     )
 
 
-def _check(t, q, v, tau, q_ref, limit) -> str:
+def check_divergence(q, v, tau, q_ref, limit) -> tuple[RunStatus, int]:
+    """The divergence test of one step (``driver.c`` makes the same): non-finite q, v or tau, or
+    an |q - q_ref| above ``limit`` (rad); the status and the 0-based joint."""
     d = q - q_ref
     # |d|^2 >= max |d_i|^2, and NaN fails the test; a non-finite v or tau reaches q one step later
     if d @ d <= limit * limit:
-        return "ok"
-    for name, x in (("q", q), ("v", v), ("tau", tau)):
+        return RunStatus.OK, 0
+    for status, x in ((RunStatus.Q_NOT_FINITE, q), (RunStatus.V_NOT_FINITE, v), (RunStatus.TAU_NOT_FINITE, tau)):
         if not np.all(np.isfinite(x)):
-            return _divergence_message(t, name, int(np.flatnonzero(~np.isfinite(x))[0]), q, q_ref, limit)
+            return status, int(np.flatnonzero(~np.isfinite(x))[0])
     error = np.abs(q - q_ref)
     if np.any(error > limit):
-        return _divergence_message(t, "error", int(np.argmax(error)), q, q_ref, limit)
-    return "ok"
+        return RunStatus.ERROR_LIMIT, int(np.argmax(error))
+    return RunStatus.OK, 0
+
+
+def _message(status: RunStatus, t, q_rows, q_ref_rows, joint: int, limit: float) -> str:
+    """The status text of a run that ended with ``status`` at its last row."""
+    if status is RunStatus.OK:
+        return "ok"
+    k = len(q_rows) - 1
+    return _divergence_message(t[k], status.signal, joint, q_rows[k], q_ref_rows[k], limit)
 
 
 def _divergence_message(t: float, signal: str, joint: int, q, q_ref, limit: float) -> str:

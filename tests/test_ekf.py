@@ -218,17 +218,18 @@ def test_covariance_stays_symmetric_positive_definite():
     result = experiment.run()
     pipeline, ekf = experiment.pipeline, experiment.pipeline.estimator
     N = 2 * ekf.n + ekf.p
+    context, filter_state = pipeline.new_context(), ekf.state_layout
     worst = np.inf
     for k in range(result.steps):
-        tau = pipeline.step(result.t[k], result.q_meas[k], None)
+        tau = pipeline.step(context, result.t[k], result.q_meas[k], None)
         if k % 2000 == 0 or k == result.steps - 1:
-            P = pipeline.state[1 + N : 1 + N + N * N].reshape(N, N, order="F")
+            P = filter_state.split(context.part("estimator"))["covariance"].reshape(N, N, order="F")
             assert np.array_equal(P, P.T)
             worst = min(worst, np.linalg.eigvalsh(P).min())
     assert worst > 0
     assert np.array_equal(tau, result.tau[-1])
     assert np.array_equal(
-        pipeline.state[1 : 1 + N],
+        filter_state.split(context.part("estimator"))["mean"],
         np.concatenate([result.signals["q_hat"][-1], result.signals["v_hat"][-1], result.signals["theta_hat"][-1]]),
     )
 
@@ -252,15 +253,14 @@ def test_pipeline_state_with_estimator_replays_bit_for_bit():
     pipeline = experiment.pipeline
     rng = np.random.default_rng(0)
     z = np.deg2rad(25.0) + 1e-4 * rng.standard_normal((60, 2))
+    context = pipeline.new_context()
     for k in range(30):
-        pipeline.step(k * 1e-4, z[k], None)
-    saved = pipeline.get_state()
-    first = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
-    state_first = pipeline.get_state()
-    pipeline.set_state(saved)
-    second = [pipeline.step(k * 1e-4, z[k], None).copy() for k in range(30, 60)]
+        pipeline.step(context, k * 1e-4, z[k], None)
+    saved = context.copy()
+    first = [pipeline.step(context, k * 1e-4, z[k], None).copy() for k in range(30, 60)]
+    second = [pipeline.step(saved, k * 1e-4, z[k], None).copy() for k in range(30, 60)]
     assert all(np.array_equal(a, b) for a, b in zip(first, second, strict=True))
-    assert np.array_equal(state_first, pipeline.state)
+    assert np.array_equal(context.state, saved.state)
 
 
 def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_run():

@@ -297,6 +297,7 @@ def test_tunable_parameter_acts_like_a_config_override(tmp_path):
     fmu = FMUInstance(path, {"kp[1]": 150.0, "kp[2]": 150.0, "use_reference_inputs": False})
     try:
         pipeline = load_experiment("ch7_pid_test1", ["controller.kp=150"]).pipeline
+        context = pipeline.new_context()
         q = np.deg2rad([25.0, 24.0])
         s = fmu.slave
         for k in range(20):
@@ -304,7 +305,7 @@ def test_tunable_parameter_acts_like_a_config_override(tmp_path):
             s.setReal(fmu.refs("q_meas", 2), (q + 1e-3 * k).tolist())
             s.setReal(fmu.refs("v_meas", 2), [0.01, -0.02])
             s.doStep(t, 1e-3)
-            expected = pipeline.step(t, q + 1e-3 * k, np.array([0.01, -0.02]))
+            expected = pipeline.step(context, t, q + 1e-3 * k, np.array([0.01, -0.02]))
             assert s.getReal(fmu.refs("tau", 2)) == pytest.approx(expected.tolist(), rel=1e-12, abs=1e-12)
     finally:
         fmu.close()

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tarek.experiment import load_experiment
-from tarek.simulate import DisturbanceEvent, PayloadEvent, Plant
+from tarek.simulate import DisturbanceEvent, PayloadEvent, Plant, simulate
 
 EXACT = "controller_model.link_masses_kg={}"
 
@@ -108,17 +108,55 @@ def test_noise_is_seeded():
     assert np.std(np.rad2deg(a.q_meas - a.q)) == pytest.approx(0.01, rel=0.1)
 
 
-def test_pipeline_state_restore_replays_bit_for_bit():
+def test_pipeline_context_copy_replays_bit_for_bit():
     experiment = load_experiment("ch7_pid_test1", ["duration=0.1"])
     pipeline = experiment.pipeline
+    context = pipeline.new_context()
     q, v = np.array([0.4, 0.5]), np.zeros(2)
     for k in range(20):
-        pipeline.step(k * 1e-3, q + 1e-3 * k, v)
-    saved = pipeline.get_state()
-    first = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
-    pipeline.set_state(saved)
-    second = [pipeline.step(k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
+        pipeline.step(context, k * 1e-3, q + 1e-3 * k, v)
+    saved = context.copy()
+    first = [pipeline.step(context, k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
+    second = [pipeline.step(saved, k * 1e-3, q - 1e-3 * k, v) for k in range(20, 40)]
     assert all(np.array_equal(x, y) for x, y in zip(first, second, strict=True))
+    assert np.array_equal(context.state, saved.state) and np.any(context.part("controller") != 0)  # the integral
+
+
+@pytest.mark.parametrize("backend", ["compiled", "vm"])
+def test_running_the_same_experiment_twice_gives_equal_runs(backend):
+    """The bug of issue 19: on the vm backend the PID integral carried over from one run into the
+    next (tau[0] = [19.17, 3.48] N m, then [18.77, 3.08]). Runs start from a fresh context, and
+    simulate changes none of its arguments."""
+    experiment = load_experiment("ch7_pid_test1", ["duration=0.3", f"backend={backend}"])
+    parameters = experiment.pipeline.parameters.vector().copy()
+    first, second = experiment.run(), experiment.run()
+    assert first.backend == second.backend == backend
+    for name in ("q", "v", "tau"):
+        assert np.array_equal(getattr(first, name), getattr(second, name)), name
+    assert np.allclose(first.tau[0], [19.169, 3.483], atol=1e-3)
+    assert experiment.pipeline.backend == experiment.plant.backend == backend
+    assert np.array_equal(experiment.pipeline.parameters.vector(), parameters)
+
+
+def test_both_backends_give_the_same_run():
+    compiled = load_experiment("ch7_pid_test1", ["duration=0.3"]).run()
+    vm = load_experiment("ch7_pid_test1", ["duration=0.3", "backend=vm"]).run()
+    assert np.abs(compiled.q - vm.q).max() <= 1e-12 and np.abs(compiled.tau - vm.tau).max() <= 1e-9
+
+
+def test_a_context_passed_to_simulate_sets_the_start_and_is_not_changed():
+    """A run from a context with another gain equals a run configured with that gain; the context
+    and the pipeline keep their values."""
+    experiment = load_experiment("ch7_pid_test1", ["duration=0.2"])
+    context = experiment.pipeline.new_context()
+    context.set_parameter("kp", 150.0)
+    before = context.copy()
+    tuned = simulate(experiment.plant, experiment.pipeline, 0.2, context=context)
+    configured = load_experiment("ch7_pid_test1", ["duration=0.2", "controller.kp=150"]).run()
+    assert np.array_equal(tuned.q, configured.q)
+    assert np.array_equal(context.state, before.state)
+    assert np.array_equal(context.parameters.vector(), before.parameters.vector())
+    assert not np.array_equal(experiment.pipeline.parameters["kp"], context.parameters["kp"])
 
 
 def test_torque_limit_saturates():

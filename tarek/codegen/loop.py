@@ -31,7 +31,9 @@ import casadi as ca
 import numpy as np
 
 from ..errors import BuildError
+from ..layout import RunStatus, loop_row_layout, reference_layout
 from .compiler import c_compiler, provided_libraries, shared_library
+from .emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
 
 __all__ = [
     "ClosedLoop",
@@ -46,14 +48,15 @@ __all__ = [
 BACKENDS = ("compiled", "vm")
 _C = Path(__file__).parent / "c"
 _dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
-_lp = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
-_i, _ll, _d, _vp = ctypes.c_int, ctypes.c_longlong, ctypes.c_double, ctypes.c_void_p
+_d, _vp = ctypes.c_double, ctypes.c_void_p
+_RunArgs = RUN_ARGS.ctypes_structure()
+_PlantSegments = PLANT_SEGMENTS.ctypes_structure()
 _SIGNATURES = {
-    "tarek_run": [_i, _i, _i, _i, _ll, _i, _i, _d, _dp, _dp, _dp, _dp, _dp, _dp, _i, _lp, _dp, _dp, _d, _dp, _dp, _lp],
+    "tarek_run": [ctypes.POINTER(_RunArgs)],
     "tarek_control": [_vp, _d, _vp, _vp, _vp, _vp, _vp, _vp, _vp, _vp],  # raw pointers (PipelineStep's buffers)
     "tarek_control_new": [],
     "tarek_control_free": [_vp],
-    "tarek_advance": [_i, _i, _dp, _dp, _dp, _ll, _i, _i, _lp, _dp, _dp, _dp],
+    "tarek_advance": [_dp, _dp, _dp, ctypes.c_longlong, ctypes.c_int, ctypes.POINTER(_PlantSegments)],
 }
 #: the functions each C file of ``c/`` exports
 _EXPORTS = {
@@ -81,33 +84,54 @@ def resolve_backend(backend: str) -> str:
     return backend
 
 
-def compile_functions(functions: list[ca.Function], c_files: tuple[str, ...], name: str) -> tuple[ctypes.CDLL, float]:
-    """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and load it; returns the
-    library and the seconds spent generating and compiling (0.0 when it was cached)."""
+def compile_functions(
+    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str
+) -> tuple[ctypes.CDLL, float]:
+    """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and the layout header
+    ``header`` and load it; returns the library and the seconds spent generating and compiling
+    (0.0 when it was cached)."""
     start = time.perf_counter()
-    path, compile_time = shared_library(generate_sources(functions, c_files), name)
+    path, compile_time = shared_library(generate_sources(functions, c_files, header), name)
     lib = _libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
         for symbol in (name for file in c_files for name in _EXPORTS[file]):
             function = getattr(lib, symbol)  # cached on the library (lib[symbol] would be a new object)
             function.argtypes = _SIGNATURES[symbol]
-            function.restype = _RESTYPES.get(symbol, _i)
+            function.restype = _RESTYPES.get(symbol, ctypes.c_int)
         _libraries[path] = lib
     return lib, (time.perf_counter() - start) if compile_time else 0.0
 
 
+def pipeline_header(pipeline) -> str:
+    """``layout.h`` of a pipeline's generated step alone."""
+    return layout_header(pipeline.n, pipeline_layouts(pipeline), [pipeline.control_function])
+
+
+def plant_header(plant, step: ca.Function) -> str:
+    """``layout.h`` of a plant's generated step ``step`` alone."""
+    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step])
+
+
 def _loop_functions(pipeline, plant) -> list[ca.Function]:
-    return [pipeline.control_function, plant.step_function()]
+    return [pipeline.control_function, plant.step_function()]  # control first: _loop_header reads the plant second
+
+
+def _loop_header(pipeline, plant, functions: list[ca.Function]) -> str:
+    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, functions[1].size1_in(3))
+    return layout_header(pipeline.n, layouts, functions)
 
 
 def loop_sources(pipeline, plant) -> dict[str, str]:
     """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
-    return generate_sources(_loop_functions(pipeline, plant), LOOP_FILES)
+    functions = _loop_functions(pipeline, plant)
+    return generate_sources(functions, LOOP_FILES, _loop_header(pipeline, plant, functions))
 
 
-def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> dict[str, str]:
-    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h`` and ``c_files`` of ``c/``."""
+def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...], header: str) -> dict[str, str]:
+    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h``, ``loop.h``,
+    the layout header ``header`` (``layout.h``, :func:`tarek.codegen.emit.layout_header`) and
+    ``c_files`` of ``c/``."""
     gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
     for f in functions:
         gen.add(f)
@@ -115,6 +139,8 @@ def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...]) -> 
         "generated.c": _faster_dense_products(gen.dump()),
         "generated.h": _header(gen),
         "workspace.h": (_C / "workspace.h").read_text(),
+        "loop.h": (_C / "loop.h").read_text(),
+        "layout.h": header,
     }
     sources.update({file: (_C / file).read_text() for file in c_files})
     return sources
@@ -126,19 +152,23 @@ class PipelineStep:
     The compiled call goes through buffers made once (inputs copied in, results copied out), so
     that a step costs one ctypes call with raw pointers rather than ten array conversions."""
 
-    def __init__(self, control: ca.Function, backend: str = "compiled"):
-        self.control = control
+    def __init__(self, pipeline, backend: str = "compiled"):
+        self.control = control = pipeline.control_function
         self.backend = resolve_backend(backend)
         self.build_time_s = 0.0
         self.n, self.state_size, self.n_record = control.size1_in(1), control.size1_in(3), control.size1_out(2)
+        self.reference = reference_layout(self.n)
+        self._given = np.zeros(self.reference.size)
         self._lib = self._ws = None
         if self.backend == "compiled":
-            self._lib, self.build_time_s = compile_functions([control], ("step.c",), "pipeline")
+            self._lib, self.build_time_s = compile_functions(
+                [control], ("step.c",), "pipeline", pipeline_header(pipeline)
+            )
             self._ws = self._lib.tarek_control_new()
             if not self._ws:
                 raise BuildError("could not allocate the compiled pipeline's work memory")
             n, nx = self.n, max(1, self.state_size)
-            self._buffers = [np.zeros(size) for size in (n, n, nx, 3 * n + 1, n, nx, self.n_record)]
+            self._buffers = [np.zeros(size) for size in (n, n, nx, self.reference.size, n, nx, self.n_record)]
             self._pointers = [b.ctypes.data for b in self._buffers]
             self._p: np.ndarray | None = None
             self._p_pointer = 0
@@ -158,6 +188,23 @@ class PipelineStep:
             raise BuildError("the compiled pipeline step failed to evaluate")
         return tau.copy(), x_next[: self.state_size].copy(), record.copy()
 
+    def advance(self, context, t: float, q_meas, v_meas, reference=None) -> np.ndarray:
+        """One step of the run ``context`` (its state and record replaced): the torque.
+        ``reference``: ``(q_ref, v_ref, a_ref)`` or ``None`` for the trajectory at ``t``."""
+        given, R = self._given, self.reference
+        if reference is None:
+            given[:] = 0.0  # use = 0: the trajectory
+        else:
+            given[R.offset("use")] = 1.0
+            for name, values in zip(("q_ref", "v_ref", "a_ref"), reference, strict=True):
+                given[R.slice(name)] = np.asarray(values, float).ravel()
+        q_meas = np.ascontiguousarray(q_meas, dtype=float)
+        v_meas = np.zeros(self.n) if v_meas is None else np.ascontiguousarray(v_meas, dtype=float)
+        tau, context.state, context.record = self(
+            float(t), q_meas, v_meas, context.state, context.parameters.vector(), given
+        )
+        return tau
+
     def __del__(self):
         if self._lib is not None and self._ws:
             self._lib.tarek_control_free(self._ws)
@@ -175,26 +222,14 @@ class PlantStep:
         self.plant_p = plant.step_parameters()
         self._lib = None
         if self.backend == "compiled":
-            self._lib, _ = compile_functions([self.step], ("advance.c",), "plant")
+            self._lib, _ = compile_functions([self.step], ("advance.c",), "plant", plant_header(plant, self.step))
+            self._segments, self._segment_arrays = segments_struct(plant)
 
     def __call__(self, q, v, tau, first_step: int, steps: int):
         q, v = np.array(q, float), np.array(v, float)
         tau = np.ascontiguousarray(tau, dtype=float)
         if self._lib is not None:
-            if self._lib.tarek_advance(
-                q.size,
-                self.pis.shape[1],
-                q,
-                v,
-                tau,
-                first_step,
-                steps,
-                len(self.starts),
-                self.starts,
-                self.pis,
-                self.disturbances,
-                self.plant_p,
-            ):
+            if self._lib.tarek_advance(q, v, tau, first_step, steps, ctypes.byref(self._segments)):
                 raise BuildError("the compiled plant step failed to evaluate")
             return q, v
         for step in range(first_step, first_step + steps):
@@ -206,9 +241,20 @@ class PlantStep:
         return q, v
 
 
+def segments_struct(plant) -> tuple[ctypes.Structure, list[np.ndarray]]:
+    """The C ``tarek_plant_segments`` of a plant's event segments and step parameters, and the
+    arrays it points into (the caller keeps them alive while the struct is used)."""
+    starts, pis, disturbances = plant.segments()
+    arrays = [
+        np.ascontiguousarray(a, dtype=dtype)
+        for a, dtype in ((starts, np.int64), (pis, float), (disturbances, float), (plant.step_parameters(), float))
+    ]
+    return _PlantSegments(len(starts), *(a.ctypes.data for a in arrays)), arrays
+
+
 class ClosedLoop:
-    """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps
-    ``Pipeline.step`` and ``Plant.advance`` from :func:`tarek.simulate.simulate`'s Python loop).
+    """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps the
+    pipeline's and the plant's steppers from :func:`tarek.simulate.simulate`'s Python loop).
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
     library was cached). A pipeline keeps its loop libraries per plant structure, so runs of
@@ -220,75 +266,66 @@ class ClosedLoop:
 
         self.pipeline, self.plant = pipeline, plant
         self.n = pipeline.n
-        self.n_record = pipeline.control_function.size1_out(2)
-        self.state_size = pipeline.state_size
+        self.record = pipeline.record_layout
+        self.row = loop_row_layout(self.n)
         loops = _loops.setdefault(pipeline, {})
         structure = Dynamics.of(plant.robot).key
         if structure in loops:
             self._lib, self.build_time_s = loops[structure], 0.0
         else:
-            self._lib, self.build_time_s = compile_functions(_loop_functions(pipeline, plant), LOOP_FILES, "loop")
+            functions = _loop_functions(pipeline, plant)
+            self._lib, self.build_time_s = compile_functions(
+                functions, LOOP_FILES, "loop", _loop_header(pipeline, plant, functions)
+            )
             loops[structure] = self._lib
 
     def run(
-        self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False
-    ) -> tuple[int, np.ndarray, np.ndarray, int, int, float]:
-        """Run ``steps`` control steps from (q0, v0) and the pipeline's initial state.
+        self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False, context=None
+    ) -> tuple[int, np.ndarray, np.ndarray, RunStatus, int, float]:
+        """Run ``steps`` control steps from (q0, v0) and the pipeline state and parameters of
+        ``context`` (default a fresh one; it is not changed).
 
-        ``noise``: (steps, 2n) measurement noise (q then v). Returns ``(rows, state_rows,
-        control_rows, status, joint, wall_s)``: rows written, (rows, 4n) q, v, q_meas, v_meas,
-        (rows, n_record) q_ref, v_ref, tau, signals; status 0 ok, 1/2/3 q/v/tau not finite,
-        4 error limit, with the 0-based joint of a divergence.
+        ``noise``: (steps, noise layout) measurement noise. Returns ``(rows, state_rows,
+        control_rows, status, joint, wall_s)``: rows written, (rows, loop_row layout) and
+        (rows, record layout) arrays, how the run ended and the 0-based joint of a divergence.
         """
-        n = self.n
+        context = self.pipeline.new_context() if context is None else context
         q, v = np.array(q0, float), np.array(v0, float)
-        x = self.pipeline.initial_state_vector()
+        x = np.array(context.state, float)
         noise = np.ascontiguousarray(noise, dtype=float)
-        state_rows = np.empty((steps, 4 * n))
-        control_rows = np.empty((steps, self.n_record))
-        p = self.pipeline.parameters.vector()
-        plant_p = self.plant.step_parameters()
-        starts, pis, disturbances = self.plant.segments()
-        T, substeps = self.pipeline.dt, int(round(self.pipeline.dt / self.plant.h))
+        state_rows = np.empty((steps, self.row.size))
+        control_rows = np.empty((steps, self.record.size))
+        p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
+        segments, arrays = segments_struct(self.plant)  # arrays: alive until the run ends
+        args = _RunArgs(
+            k0=0,
+            steps=0,
+            substeps=int(round(self.pipeline.dt / self.plant.h)),
+            T=self.pipeline.dt,
+            max_error=max_error,
+            p=p.ctypes.data,
+            q=q.ctypes.data,
+            v=v.ctypes.data,
+            x=x.ctypes.data if x.size else None,
+            plant=segments,
+        )
         bar = _progress(steps, progress)
         chunk = steps if bar is None else max(1, steps // 50)
-        done, status, joint = 0, 0, 0
+        done, status, joint = 0, RunStatus.OK, 0
         start = time.perf_counter()
-        while done < steps and status == 0:
+        while done < steps and status is RunStatus.OK:
             count = min(chunk, steps - done)
-            sl = slice(done, done + count)
-            info = np.zeros(3, dtype=np.int64)
-            failed = self._lib.tarek_run(
-                n,
-                self.state_size,
-                self.n_record,
-                pis.shape[1],
-                done,
-                count,
-                substeps,
-                T,
-                p,
-                plant_p,
-                q,
-                v,
-                x,
-                noise[sl],
-                len(starts),
-                starts,
-                pis,
-                disturbances,
-                max_error,
-                state_rows[sl],
-                control_rows[sl],
-                info,
-            )
-            if failed:
+            args.k0, args.steps = done, count
+            args.noise = noise[done:].ctypes.data
+            args.rec_state, args.rec_control = state_rows[done:].ctypes.data, control_rows[done:].ctypes.data
+            if self._lib.tarek_run(ctypes.byref(args)):
                 raise BuildError("the compiled loop failed to evaluate a generated function")
-            written, status, joint = int(info[0]), int(info[1]), int(info[2])
-            done += written
+            status, joint = RunStatus(args.status), int(args.joint)
+            done += int(args.rows)
             if bar is not None:
-                bar.update(written)
+                bar.update(int(args.rows))
         wall = time.perf_counter() - start
+        del arrays
         if bar is not None:
             bar.close()
         return done, state_rows[:done], control_rows[:done], status, joint, wall

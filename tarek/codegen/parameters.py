@@ -13,15 +13,18 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..errors import ConfigError
+from ..layout import Layout, Slot
 
 __all__ = ["ParameterLayout"]
 
 
 class ParameterLayout:
-    """Named, fixed-size slots (in insertion order) with their current values."""
+    """Named, fixed-size slots (in insertion order) with their current values; ``units``: name ->
+    (unit, description) of the slots that declare one (FMI spelling; the rest are ``1``)."""
 
-    def __init__(self, values: Mapping[str, np.ndarray]):
+    def __init__(self, values: Mapping[str, np.ndarray], units: Mapping[str, tuple[str, str]] | None = None):
         self._values = {name: np.atleast_1d(np.asarray(v, dtype=float)).ravel().copy() for name, v in values.items()}
+        self._units = dict(units or {})
         self.slices: dict[str, slice] = {}
         k = 0
         for name, v in self._values.items():
@@ -33,6 +36,17 @@ class ParameterLayout:
     @property
     def names(self) -> list[str]:
         return list(self._values)
+
+    @property
+    def layout(self) -> Layout:
+        """The slots as a :class:`~tarek.layout.Layout` named ``parameters`` (with units)."""
+        return Layout(
+            "parameters", [Slot(name, v.size, *self._units.get(name, ("1", ""))) for name, v in self._values.items()]
+        )
+
+    def copy(self) -> ParameterLayout:
+        """The same slots with their own copy of the values."""
+        return ParameterLayout(self._values, self._units)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self._values[name].copy()

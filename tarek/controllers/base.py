@@ -5,27 +5,21 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 
+from ..layout import Signal, Tunable
 from ..model import RobotModel
 from ..trajectories import JointTrajectory
 from .bounds import Region, Uncertainty, operating_region
 
-__all__ = ["Controller", "Design", "Tunable"]
+__all__ = ["Controller", "Design", "Signal", "Tunable", "SLIDING_SURFACE"]
 
 
-class Tunable(NamedTuple):
-    """A gain a user may change between runs (a runtime parameter of the compiled law, a tunable
-    FMU parameter): its public name, the controller attribute holding it (one value per joint),
-    its unit (FMI spelling) and what it is."""
-
-    name: str
-    attribute: str
-    unit: str
-    description: str
+#: the sliding surfaces of the sliding-mode laws
+SLIDING_SURFACE = Signal("s", "rad/s", "sliding surface s = lambda e + e_dot")
 
 
 @dataclass
@@ -59,8 +53,8 @@ class Controller(ABC):
     """A control law ``tau = law(state, q, v, q_ref, v_ref, a_ref)`` sampled every ``dt`` seconds,
     written once as CasADi expressions (:meth:`symbolic`) that run as generated code.
 
-    Subclasses set ``n`` (joints), ``dt`` (s), ``signal_names`` (extra outputs, e.g. ``("s",)``
-    for sliding surfaces), :attr:`tunables` (the gains; :meth:`parameters` gives their values,
+    Subclasses set ``n`` (joints), ``dt`` (s), :attr:`signals` (extra outputs, one value per
+    joint, e.g. the sliding surfaces ``s``), :attr:`tunables` (the gains; :meth:`parameters` gives their values,
     runtime parameters of the generated code) and :attr:`state_size` (the running state, a flat
     vector starting at :meth:`initial_state_vector`), and implement :meth:`symbolic`. ``kind``
     is the controller's ``type:`` in a config and ``spec`` its schema there; ``from_spec`` builds
@@ -78,11 +72,17 @@ class Controller(ABC):
     model: RobotModel  # the controller's model (its inertias are runtime parameters of the generated code)
     n: int
     dt: float
-    signal_names: tuple[str, ...] = ()
+    signals: tuple[Signal, ...] = ()
+    #: the name of the signal holding the sliding surfaces s, or ``None`` (a law without one)
+    sliding_surface: ClassVar[str | None] = None
     tunables: tuple[Tunable, ...] = ()
     #: CasADi's scalar graph (SX, fastest code) or its matrix graph (MX: a law that reads a large
     #: parameter such as a lookup table, which SX would copy element by element every step).
     symbol_type = ca.SX
+
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.signals)
 
     def parameters(self) -> dict[str, np.ndarray]:
         """The runtime parameters of :meth:`symbolic`: every tunable's name -> its values."""
@@ -102,7 +102,7 @@ class Controller(ABC):
 
         ``p``: the slots of :meth:`parameters` as symbols; ``x``: the state vector (size
         ``state_size``); ``inverse_dynamics(q, v, a)``: the controller model's M a + N (symbolic);
-        ``signals``: name -> expression of n values, one per name of ``signal_names``.
+        ``signals``: name -> expression of n values, one per entry of :attr:`signals`.
         """
 
     def describe(self) -> dict:

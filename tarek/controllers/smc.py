@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import config
 from ..model import RobotModel
-from .base import Controller, Design, Tunable
+from .base import SLIDING_SURFACE, Controller, Design, Tunable
 from .bounds import smc_gains, smc_required_rate
 
 __all__ = ["SlidingModeController", "saturation"]
@@ -33,7 +33,8 @@ class SlidingModeController(Controller):
     """SMC with boundary layer on ``model``; per-joint ``lam`` (1/s), ``n`` (rad/s), ``P`` (N m s/rad), ``Q`` (N m)."""
 
     kind, spec = "smc", config.SMCSpec
-    signal_names = ("s",)
+    signals = (SLIDING_SURFACE,)
+    sliding_surface = "s"
     tunables = (
         Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
         Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import config, fuzzy
 from ..model import RobotModel
-from .base import Controller, Design, Tunable
+from .base import SLIDING_SURFACE, Controller, Design, Tunable
 from .bounds import smfc_gains, smfc_required_rate
 from .smc import saturation
 
@@ -85,7 +85,8 @@ class SlidingModeFuzzyController(Controller):
     """SMFC on ``model``: per-joint ``lam`` (1/s), ``n`` and ``phi`` (rad/s), ``K`` (rad/s^2), ``G`` (1)."""
 
     kind, spec = "smfc", config.SMFCSpec
-    signal_names = ("s",)
+    signals = (SLIDING_SURFACE,)
+    sliding_surface = "s"
     tunables = (
         Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
         Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),

@@ -31,6 +31,7 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import ModelError
+from ..layout import Layout, Signal, Slot, Tunable
 from ..model import RobotModel
 from .parametrization import ThetaParametrization
 
@@ -52,6 +53,22 @@ class Estimator(Protocol):
         """Length of the flat running state (mean and covariance)."""
 
     @property
+    def signal_layout(self) -> Layout:
+        """What it records every step, in order (its part of the pipeline's record)."""
+
+    @property
+    def fmu_signals(self) -> tuple[str, ...]:
+        """The signals of :attr:`signal_layout` a pipeline FMU exports, in its order."""
+
+    @property
+    def tunables(self) -> tuple[Tunable, ...]:
+        """Its FMU parameters (a subset of :meth:`parameters`) with units."""
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """theta's names (the parametrization's)."""
+
+    @property
     def symbol_type(self):
         """``casadi.SX`` or ``casadi.MX``: the graph its step is built in."""
 
@@ -60,6 +77,15 @@ class Estimator(Protocol):
 
     def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
         """(state_next, q_hat, v_hat, theta_hat, nis) as CasADi expressions."""
+
+
+#: the filter's signals: q_hat and v_hat (n each), theta_hat (p), nis (1)
+SIGNALS = (
+    Signal("q_hat", "rad", "estimated joint position"),
+    Signal("v_hat", "rad/s", "estimated joint velocity"),
+    Signal("theta_hat", "1", "estimated inertial parameter"),
+    Signal("nis", "1", "normalized innovation squared"),
+)
 
 
 class ExtendedKalmanFilter:
@@ -120,10 +146,52 @@ class ExtendedKalmanFilter:
 
     # ------------------------------------------------------------ compiled form
     @property
-    def state_size(self) -> int:
-        """The flat running state of :meth:`symbolic_step`: started flag, mean, covariance, NIS."""
+    def state_layout(self) -> Layout:
+        """The flat running state of :meth:`symbolic_step`: started flag, mean [q, v, theta],
+        covariance (column-major), the last NIS."""
         N = 2 * self.n + self.p
-        return 2 + N + N * N
+        return Layout(
+            "ekf_state",
+            [
+                Slot("started", 1, "1", "nonzero once the first measurement arrived"),
+                Slot("mean", N, "1", "state estimate [q_hat, v_hat, theta_hat]"),
+                Slot("covariance", N * N, "1", "state covariance P, column-major"),
+                Slot("nis", 1, "1", "normalized innovation squared of the last update"),
+            ],
+        )
+
+    @property
+    def state_size(self) -> int:
+        return self.state_layout.size
+
+    @property
+    def signal_layout(self) -> Layout:
+        return Layout(
+            "ekf_signals",
+            [
+                Slot(SIGNALS[0].name, self.n, SIGNALS[0].unit, SIGNALS[0].description),
+                Slot(SIGNALS[1].name, self.n, SIGNALS[1].unit, SIGNALS[1].description),
+                Slot(SIGNALS[2].name, self.p, SIGNALS[2].unit, SIGNALS[2].description),
+                Slot(SIGNALS[3].name, 1, SIGNALS[3].unit, SIGNALS[3].description),
+            ],
+        )
+
+    #: nis is not an output of the FMUs (their value references are a contract)
+    fmu_signals = ("q_hat", "v_hat", "theta_hat")
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return list(self.param.names)
+
+    @property
+    def tunables(self) -> tuple[Tunable, ...]:
+        labels = tuple(self.param.names)
+        return (
+            Tunable("R", "R", "rad2", "EKF measurement noise variance"),
+            Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density"),
+            Tunable("Q2", "Q2", "1", "EKF parameter random-walk spectral density", labels=labels),
+            Tunable("theta_0", "theta0", "1", "EKF initial parameter estimate", "fixed", labels),
+        )
 
     def parameters(self) -> dict[str, np.ndarray]:
         """Runtime parameters of :meth:`symbolic_step` (noise, prior, bounds)."""
@@ -194,7 +262,9 @@ class ExtendedKalmanFilter:
 
         n, p, T = self.n, self.p, self.dt
         N = 2 * n + p
-        started, x, Pm = state[0], state[1 : 1 + N], ca.reshape(state[1 + N : 1 + N + N * N], N, N)
+        slots = self.state_layout.slices
+        started, x = state[slots["started"].start], state[slots["mean"]]
+        Pm = ca.reshape(state[slots["covariance"]], N, N)
         unset = ca.DM.zeros(p)
         f, F, Minv = self.linearization_function(forward_dynamics, standard)(
             x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset)
@@ -226,7 +296,7 @@ class ExtendedKalmanFilter:
         x_out = ca.if_else(started, x_new, x0)
         P_out = ca.if_else(started, P_new, ca.diag(P["P0"]))
         nis_out = ca.if_else(started, nis, 0.0)
-        state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)
+        state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)  # the order of state_layout
         return state_next, x_out[:n], x_out[n : 2 * n], x_out[2 * n :], nis_out
 
 

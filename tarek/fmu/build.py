@@ -26,16 +26,16 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 import numpy as np
 
 from ..codegen.compiler import c_compiler, run_build
-from ..codegen.loop import generate_sources
+from ..codegen.emit import layout_header, pipeline_layouts
+from ..codegen.loop import generate_sources, plant_header
 from ..errors import BuildError, ConfigError
 from ..experiment import Experiment, load_experiment
+from ..layout import Layout, VariableKind, enum_defines, pipeline_input_layout, plant_input_layout, plant_state_layout
 from .units import UNITS
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 
 _C = Path(__file__).parent / "c"
-#: where each value lives in the wrapper's instance (VR_KIND in model.h)
-_INPUT, _PARAMETER, _RECORD, _STATE = 0, 1, 2, 3
 
 
 def model_identifier(config_file: Path, plant: bool) -> str:
@@ -58,7 +58,7 @@ def platform_folder(fmi_version: int = 2) -> str:
 class _Real:
     name: str
     causality: str  # input, output, parameter
-    kind: int
+    kind: VariableKind
     index: int
     unit: str
     description: str
@@ -82,80 +82,52 @@ def _indexed(name, count, causality, kind, first, unit, what, starts=None, varia
     ]
 
 
+def _slot_reals(layout: Layout, name: str, causality: str, kind: VariableKind, values=None, labels=None):
+    """The scalar variables of slot ``name`` of ``layout`` (its unit and description); ``values``:
+    the whole vector of the layout, whose slot gives the start values."""
+    slot, where = layout[name], layout.slice(name)
+    starts = None if values is None else values[where]
+    return _indexed(name, slot.size, causality, kind, where.start, slot.unit, slot.description, starts, None, labels)
+
+
 def _pipeline_model(experiment: Experiment):
     pipeline = experiment.pipeline
     n, ekf = pipeline.n, pipeline.estimator
+    U, R, layout = pipeline_input_layout(n), pipeline.record_layout, pipeline.parameters
     q_ref0, v_ref0, a_ref0 = pipeline.trajectory(0.0)
-    u0 = np.concatenate([q_ref0, np.zeros(n), q_ref0, v_ref0, a_ref0])
-    reals = _indexed("q_meas", n, "input", _INPUT, 0, "rad", "measured joint position", u0[:n])
-    if ekf is None:  # without an estimator the controller uses measured velocities
-        reals += _indexed("v_meas", n, "input", _INPUT, n, "rad/s", "measured joint velocity", u0[n : 2 * n])
-    for k, (name, unit, what) in enumerate(
-        (
-            ("q_ref", "rad", "desired position"),
-            ("v_ref", "rad/s", "desired velocity"),
-            ("a_ref", "rad/s2", "desired acceleration"),
-        )
-    ):
-        first = (2 + k) * n
-        reals += _indexed(
-            name,
-            n,
-            "input",
-            _INPUT,
-            first,
-            unit,
-            f"{what}, used when use_reference_inputs is true",
-            u0[first : first + n],
-        )
-    slices = pipeline.signal_slices
-    offsets = {name: sl.start for name, sl in slices.items()}
-    y0 = np.zeros(max((sl.stop for sl in slices.values()), default=3 * n))
-    reals += _indexed("tau", n, "output", _RECORD, 2 * n, "N.m", "joint torque to hold until the next step")
+    u0 = U.pack({"q_meas": q_ref0, "v_meas": 0.0, "q_ref": q_ref0, "v_ref": v_ref0, "a_ref": a_ref0})
+    reals: list[_Real] = []
+    for name in U.names:
+        if name != "v_meas" or ekf is None:  # with an estimator the measured velocity is not used
+            reals += _slot_reals(U, name, "input", VariableKind.INPUT, u0)
+    y0 = np.zeros(R.size)
+    outputs = ["tau"]
     if ekf is not None:
-        y0[offsets["theta_hat"] : offsets["theta_hat"] + ekf.p] = ekf.theta0
-        reals += _indexed("q_hat", n, "output", _RECORD, offsets["q_hat"], "rad", "estimated joint position")
-        reals += _indexed("v_hat", n, "output", _RECORD, offsets["v_hat"], "rad/s", "estimated joint velocity")
+        y0[R.slice("theta_hat")] = ekf.theta0
+        outputs += list(ekf.fmu_signals)
+    outputs += pipeline.controller.signal_names
+    labels = {} if ekf is None else {"theta_hat": ekf.parameter_names}
+    for name in outputs:
+        reals += _slot_reals(R, name, "output", VariableKind.RECORD, labels=labels.get(name))
+    tunables = list(pipeline.controller.tunables) + ([] if ekf is None else list(ekf.tunables))
+    for t in tunables:
+        values = layout[t.name]
         reals += _indexed(
-            "theta_hat",
-            ekf.p,
-            "output",
-            _RECORD,
-            offsets["theta_hat"],
-            "1",
-            "estimated inertial parameter",
-            labels=ekf.param.names,
-        )
-    if "s" in slices:
-        reals += _indexed("s", n, "output", _RECORD, offsets["s"], "rad/s", "sliding surface s = lambda e + e_dot")
-    layout = pipeline.parameters
-    specs: list[tuple[str, str, str, str, list[str] | None]] = [
-        (t.name, t.unit, t.description, "tunable", None) for t in pipeline.controller.tunables
-    ]
-    if ekf is not None:
-        specs += [
-            ("R", "rad2", "EKF measurement noise variance", "tunable", None),
-            ("Q1", "N2.m2.s", "EKF torque noise spectral density", "tunable", None),
-            ("Q2", "1", "EKF parameter random-walk spectral density", "tunable", ekf.param.names),
-            ("theta_0", "1", "EKF initial parameter estimate", "fixed", ekf.param.names),
-        ]
-    for name, unit, what, variability, labels in specs:
-        values = layout[name]
-        reals += _indexed(
-            name,
+            t.name,
             values.size,
             "parameter",
-            _PARAMETER,
-            layout.slices[name].start,
-            unit,
-            what,
+            VariableKind.PARAMETER,
+            layout.slices[t.name].start,
+            t.unit,
+            t.description,
             values,
-            variability,
-            labels,
+            t.variability,
+            t.labels,
         )
     arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
-    return [pipeline.control_function], ("step.c",), reals, arrays, defines
+    header = layout_header(n, [*pipeline_layouts(pipeline), U], [pipeline.control_function])
+    return [pipeline.control_function], ("step.c",), reals, arrays, defines, header
 
 
 def _plant_model(experiment: Experiment):
@@ -163,47 +135,49 @@ def _plant_model(experiment: Experiment):
     q0, v0 = experiment.initial_state()
     q0 = experiment.pipeline.trajectory(0.0)[0] if q0 is None else q0
     v0 = np.zeros(n) if v0 is None else v0
-    reals = _indexed("tau", n, "input", _INPUT, 0, "N.m", "applied joint torque", np.zeros(n))
-    reals += _indexed("q", n, "output", _STATE, 0, "rad", "joint position")
-    reals += _indexed("v", n, "output", _STATE, n, "rad/s", "joint velocity")
+    U, X = plant_input_layout(n), plant_state_layout(n)
+    u0, x0 = U.pack({"tau": 0.0}), X.pack({"q": q0, "v": v0})
+    reals = _slot_reals(U, "tau", "input", VariableKind.INPUT, u0)
+    reals += _slot_reals(X, "q", "output", VariableKind.STATE)
+    reals += _slot_reals(X, "v", "output", VariableKind.STATE)
     starts, pis, disturbances = plant.segments()
     arrays = {
-        "U0": np.zeros(n),
+        "U0": u0,
         "P0": np.zeros(0),
-        "X0": np.concatenate([q0, v0]),
+        "X0": x0,
         "Y0": np.zeros(0),
         "SEG_PI": pis.ravel(),
         "SEG_DIST": disturbances.ravel(),
         "PLANT_P": plant.step_parameters(),
     }
-    defines = {
-        "TAREK_PIPELINE": 0,
-        "TAREK_PLANT_H": repr(plant.h),
-        "TAREK_NPI": pis.shape[1],
-        "TAREK_NSEG": len(starts),
-    }
-    extra = "static const long long TAREK_SEG_START[] = {" + ", ".join(str(int(s)) for s in starts) + "};\n"
-    return [plant.step_function()], ("advance.c",), reals, arrays, defines, extra
+    defines = {"TAREK_PIPELINE": 0, "TAREK_PLANT_H": repr(plant.h), "TAREK_NSEG": len(starts)}
+    step = plant.step_function()
+    header = plant_header(plant, step)
+    header = header.replace(
+        "#endif\n",
+        "static const long long TAREK_SEG_START[] = {" + ", ".join(str(int(s)) for s in starts) + "};\n#endif\n",
+    )
+    return [step], ("advance.c",), reals, arrays, defines, header
 
 
-def _model_header(reals, arrays, defines, n, guid, extra="") -> str:
+def _model_header(reals, arrays, defines, guid) -> str:
     lines = [
         "/* Generated by tarek export-fmu: this FMU's sizes, defaults and value references. */",
         "#ifndef TAREK_MODEL_H",
         "#define TAREK_MODEL_H",
         f'#define TAREK_GUID "{guid}"',
-        f"#define TAREK_N {n}",
     ]
     for name in ("U0", "P0", "X0", "Y0"):
         lines.append(f"#define TAREK_N{name[0]} {arrays[name].size}")
     lines += [f"#define {k} {v}" for k, v in defines.items()]
+    lines += enum_defines(VariableKind, "TAREK_KIND")
     lines.append(f"#define TAREK_NVR {len(reals)}")
     for name, values in arrays.items():
         body = ", ".join(repr(float(x)) for x in values) or "0.0"
         lines.append(f"static const double TAREK_{name}[] = {{{body}}};")
-    lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(r.kind) for r in reals) + "};")
+    lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(int(r.kind)) for r in reals) + "};")
     lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")
-    return "\n".join(lines) + "\n" + extra + "#endif\n"
+    return "\n".join(lines) + "\n#endif\n"
 
 
 def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
@@ -377,14 +351,11 @@ def build_fmu(config, out=None, plant: bool = False, overrides: Sequence[str] = 
     cc = c_compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC or install gcc): a native FMU is compiled C")
-    n, extra = experiment.plant_model.n, ""
-    if plant:
-        functions, c_files, reals, arrays, defines, extra = _plant_model(experiment)
-    else:
-        functions, c_files, reals, arrays, defines = _pipeline_model(experiment)
+    model = _plant_model if plant else _pipeline_model
+    functions, c_files, reals, arrays, defines, header = model(experiment)
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{experiment.config.model_dump_json()}"))
-    sources = generate_sources(functions, c_files)
-    sources["model.h"] = _model_header(reals, arrays, defines, n, guid, extra)
+    sources = generate_sources(functions, c_files, header)
+    sources["model.h"] = _model_header(reals, arrays, defines, guid)
     wrapper = f"fmi{fmi_version}.c"
     sources[wrapper] = (_C / wrapper).read_text()
     sources["fmu_core.h"] = (_C / "fmu_core.h").read_text()

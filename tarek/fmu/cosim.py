@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..experiment import Experiment, load_experiment
+from ..layout import pipeline_input_layout
 from ..simulate import SimulationResult
 from .build import build_fmu
 
@@ -72,50 +73,67 @@ class _PlantAdapter:
     """What :func:`simulate` needs of a plant, forwarded to the plant FMU (one setReal, one doStep,
     one getReal per control period)."""
 
-    def __init__(self, fmu: FMUInstance, n: int, h: float):
-        self.fmu, self.n, self.h = fmu, n, h
-        self._tau, self._state = fmu.refs("tau", n), fmu.refs("q", n) + fmu.refs("v", n)
+    def __init__(self, fmu: FMUInstance, plant):
+        self.fmu, self.n, self.h = fmu, plant.n, plant.h
+        self.state = plant.state_layout
+        self._tau = fmu.refs("tau", self.n)
+        self._state = [r for slot in self.state for r in fmu.refs(slot.name, slot.size)]
+
+    def stepper(self, backend: str | None = None):
+        return self.advance
 
     def advance(self, q, v, tau, first_step, steps):
         s = self.fmu.slave
         s.setReal(self._tau, tau.tolist())
         s.doStep(currentCommunicationPoint=first_step * self.h, communicationStepSize=steps * self.h)
-        state = np.array(s.getReal(self._state))
-        return state[: self.n], state[self.n :]
+        state = self.state.split(np.array(s.getReal(self._state)))
+        return state["q"], state["v"]
+
+
+class _FMUContext:
+    """The run state of a pipeline FMU lives in the FMU: here only the last step's outputs."""
+
+    def __init__(self, signals: dict[str, np.ndarray]):
+        self.signals = signals
 
 
 class _PipelineAdapter:
     """What :func:`simulate` needs of a pipeline, forwarded to the pipeline FMU (one setReal of
-    all inputs, one doStep, one getReal of all outputs per step)."""
+    all inputs, one doStep, one getReal of all outputs per step). Its signals are the record's
+    slots the FMU exports (tau, the estimator's and the controller's); the others are NaN."""
 
     def __init__(self, fmu: FMUInstance, pipeline):
         self.fmu, self.n, self.dt = fmu, pipeline.n, pipeline.dt
         self.trajectory, self.signal_names = pipeline.trajectory, pipeline.signal_names
-        n = self.n
-        self._measured_velocity = pipeline.estimator is None
+        self.record = pipeline.record_layout
+        estimator = pipeline.estimator
+        self._measured_velocity = estimator is None
+        inputs = pipeline_input_layout(self.n)
         self._inputs = [
-            r
-            for name in ("q_meas", "v_meas", "q_ref", "v_ref", "a_ref")
-            if name != "v_meas" or self._measured_velocity
-            for r in fmu.refs(name, n)
-        ]
-        counts = {"theta_hat": pipeline.estimator.p if pipeline.estimator is not None else 0}
-        self._layout = [(name, counts.get(name, n)) for name in self.signal_names if name != "nis"]  # after tau
-        self._outputs = fmu.refs("tau", n) + [r for name, count in self._layout for r in fmu.refs(name, count)]
-        self.signals: dict[str, np.ndarray] = {}
-        if "nis" in self.signal_names:
-            self.signals["nis"] = np.array([np.nan])  # not an FMU output
+            r for slot in inputs if slot.name != "v_meas" or self._measured_velocity
+            for r in fmu.refs(slot.name, slot.size)
+        ]  # fmt: skip
+        exported = {"tau", *pipeline.controller.signal_names, *(() if estimator is None else estimator.fmu_signals)}
+        self._outputs = [(slot.name, fmu.refs(slot.name, slot.size)) for slot in self.record if slot.name in exported]
+        self._refs = [r for _, refs in self._outputs for r in refs]
+        self._missing = {slot.name: np.full(slot.size, np.nan) for slot in self.record if slot.name not in exported}
 
-    def step(self, t, q_meas, v_meas, reference):
+    def new_context(self) -> _FMUContext:
+        return _FMUContext(dict(self._missing))
+
+    def stepper(self, backend: str | None = None):
+        return self
+
+    def advance(self, context: _FMUContext, t, q_meas, v_meas, reference):
         s = self.fmu.slave
         inputs = [q_meas, v_meas, *reference] if self._measured_velocity else [q_meas, *reference]
         s.setReal(self._inputs, np.concatenate(inputs).tolist())
         s.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
-        values, start = np.array(s.getReal(self._outputs)), self.n
-        for name, count in self._layout:
-            self.signals[name] = values[start : start + count]
-            start += count
-        return values[: self.n]
+        values, start = np.array(s.getReal(self._refs)), 0
+        for name, refs in self._outputs:
+            context.signals[name] = values[start : start + len(refs)]
+            start += len(refs)
+        return context.signals["tau"]
 
 
 def cosimulate(
@@ -123,7 +141,6 @@ def cosimulate(
 ) -> tuple[SimulationResult, Experiment]:
     """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
     experiment = load_experiment(config, list(overrides))
-    c = experiment.config
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
         pipeline_fmu = build_fmu(experiment.file, folder, plant=False, overrides=list(overrides))
@@ -133,7 +150,7 @@ def cosimulate(
         try:
             result = experiment.run(
                 progress,
-                plant=_PlantAdapter(plant, experiment.plant_model.n, c.plant_step_s),
+                plant=_PlantAdapter(plant, experiment.plant),
                 pipeline=_PipelineAdapter(pipe, experiment.pipeline),
             )
         finally:

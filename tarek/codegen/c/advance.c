@@ -2,43 +2,40 @@
  * inertial parameters and disturbance of the event segment in force at that plant step. */
 #include <string.h>
 
-#include "workspace.h"
+#include "loop.h"
 
-/* segment: in/out index of the segment in force (search starts there). buf: 3n doubles. */
-int tarek_advance_steps(tarek_workspace *ws, int n, int npi, double *q, double *v, const double *tau,
-                        long long first_step, int steps, int n_segments, const long long *segment_start,
-                        const double *segment_pi, const double *segment_disturbance, const double *plant_p,
-                        int *segment, double *buf) {
-  double *applied = buf, *q1 = buf + n, *v1 = buf + 2 * n;
+int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
+                        const double *tau, long long first_step, int steps, int *segment, double *buf) {
+  double *applied = buf, *q1 = buf + TAREK_N, *v1 = buf + 2 * TAREK_N;
   long long plant_step = first_step;
   for (int j = 0; j < steps; ++j, ++plant_step) {
-    while (*segment + 1 < n_segments && segment_start[*segment + 1] <= plant_step) ++*segment;
-    while (*segment > 0 && segment_start[*segment] > plant_step) --*segment;
-    const double *d = segment_disturbance + (size_t)*segment * n;
-    for (int i = 0; i < n; ++i) applied[i] = tau[i] + d[i];
-    ws->arg[0] = q; ws->arg[1] = v; ws->arg[2] = applied;
-    ws->arg[3] = segment_pi + (size_t)*segment * npi; ws->arg[4] = plant_p;
-    ws->res[0] = q1; ws->res[1] = v1;
+    while (*segment + 1 < segs->n_segments && segs->segment_start[*segment + 1] <= plant_step) ++*segment;
+    while (*segment > 0 && segs->segment_start[*segment] > plant_step) --*segment;
+    const double *d = segs->segment_disturbance + (size_t)*segment * TAREK_N;
+    for (int i = 0; i < TAREK_N; ++i) applied[i] = tau[i] + d[i];
+    ws->arg[TAREK_PLANT_IN_Q] = q;
+    ws->arg[TAREK_PLANT_IN_V] = v;
+    ws->arg[TAREK_PLANT_IN_TAU] = applied;
+    ws->arg[TAREK_PLANT_IN_PI] = segs->segment_pi + (size_t)*segment * TAREK_NPI;
+    ws->arg[TAREK_PLANT_IN_FP] = segs->plant_p;
+    ws->res[TAREK_PLANT_OUT_Q_NEXT] = q1;
+    ws->res[TAREK_PLANT_OUT_V_NEXT] = v1;
     if (plant(ws->arg, ws->res, ws->iw, ws->w, 0)) return 1;
-    memcpy(q, q1, sizeof(double) * n);
-    memcpy(v, v1, sizeof(double) * n);
+    memcpy(q, q1, sizeof(double) * TAREK_N);
+    memcpy(v, v1, sizeof(double) * TAREK_N);
   }
   return 0;
 }
 
 /* Plant.advance: q, v in place. Returns 0 on success. */
-TAREK_EXPORT int tarek_advance(int n, int npi, double *q, double *v, const double *tau, long long first_step, int steps,
-                               int n_segments, const long long *segment_start, const double *segment_pi,
-                               const double *segment_disturbance, const double *plant_p) {
+TAREK_EXPORT int tarek_advance(double *q, double *v, const double *tau, long long first_step, int steps,
+                               const tarek_plant_segments *segs) {
   tarek_workspace ws = {0, 0, 0, 0};
   tarek_work_fn fns[1] = {plant_work};
   if (tarek_allocate(&ws, fns, 1)) return 1;
-  double *buf = malloc(sizeof(double) * 3 * n);
-  int segment = 0, failed = buf == 0;
-  if (!failed)
-    failed = tarek_advance_steps(&ws, n, npi, q, v, tau, first_step, steps, n_segments, segment_start, segment_pi,
-                                 segment_disturbance, plant_p, &segment, buf);
-  free(buf);
+  double buf[TAREK_ADVANCE_SCRATCH_SIZE];
+  int segment = 0;
+  int failed = tarek_advance_steps(&ws, segs, q, v, tau, first_step, steps, &segment, buf);
   tarek_release(&ws);
   return failed;
 }

@@ -2,83 +2,83 @@
  *
  * Step order at each control instant t_k = k T (as tarek.simulate documents it):
  *   1. measure: q_meas = q + noise_q[k], v_meas = v + noise_v[k];
- *   2. control(t_k, q_meas, v_meas, x, p) -> tau (saturated), x', record (q_ref, v_ref, tau, signals);
+ *   2. control(t_k, q_meas, v_meas, x, p) -> tau (saturated), x', record;
  *   3. record row k; check divergence (non-finite q, v, tau or |q - q_ref| above the limit);
  *   4. hold tau for `substeps` RK4 plant steps (advance.c).
+ * Every vector is laid out as layout.h says (generated from tarek/layout.py).
  */
 #include <math.h>
 #include <string.h>
 
-#include "workspace.h"
+#include "loop.h"
 
-int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, const double *v_meas,
-                       const double *x, const double *p, const double *reference,
-                       double *tau, double *x_next, double *record);
-int tarek_advance_steps(tarek_workspace *ws, int n, int npi, double *q, double *v, const double *tau,
-                        long long first_step, int steps, int n_segments, const long long *segment_start,
-                        const double *segment_pi, const double *segment_disturbance, const double *plant_p,
-                        int *segment, double *buf);
+/* what one run keeps between steps, sized by the layouts */
+typedef struct {
+  double q[TAREK_N], v[TAREK_N], qm[TAREK_N], vm[TAREK_N], tau[TAREK_N];
+  double scratch[TAREK_ADVANCE_SCRATCH_SIZE];
+  double x[TAREK_STATE_SIZE + 1], x1[TAREK_STATE_SIZE + 1];
+  double record[TAREK_RECORD_SIZE], reference[TAREK_REFERENCE_SIZE];
+} tarek_run_buffers;
 
-/* Runs control steps k0 .. k0 + steps - 1 from the state (q, v, x), which it leaves at the end.
- * Row j of rec_state (q, v, q_meas, v_meas) and rec_control (the control record) is step k0 + j;
+/* Runs control steps a->k0 .. a->k0 + a->steps - 1 from the state (q, v, x), which it leaves at
+ * the end. Row j of rec_state (layout loop_row) and rec_control (layout record) is step k0 + j;
  * noise row j is that step's (noise_q, noise_v).
- * Returns 0 when the steps ran or stopped on divergence (info says which), 1 on failure.
- * info[0] = rows written, info[1] = status (0 ok, 1/2/3: q/v/tau not finite, 4: error limit),
- * info[2] = joint index (0-based) of a divergence. */
-TAREK_EXPORT int tarek_run(int n, int nx, int n_record, int npi, long long k0, int steps, int substeps, double T,
-                           const double *p, const double *plant_p, double *q_io, double *v_io, double *x_io,
-                           const double *noise, int n_segments, const long long *segment_start,
-                           const double *segment_pi, const double *segment_disturbance, double max_error,
-                           double *rec_state, double *rec_control, long long *info) {
+ * Returns 0 when the steps ran or stopped on divergence (a->status says which), 1 on failure. */
+TAREK_EXPORT int tarek_run(tarek_run_args *a) {
   tarek_workspace ws = {0, 0, 0, 0};
   tarek_work_fn fns[2] = {control_work, plant_work};
   if (tarek_allocate(&ws, fns, 2)) return 1;
-  double *buf = malloc(sizeof(double) * (11 * n + 2 * nx + n_record + 2));  /* see the layout below */
-  if (!buf) { tarek_release(&ws); return 1; }
-  double *q = buf, *v = q + n, *qm = v + n, *vm = qm + n, *tau = vm + n, *scratch = tau + n;
-  double *x = scratch + 3 * n, *x1 = x + nx, *record = x1 + nx, *reference = record + n_record;
-  memset(reference, 0, sizeof(double) * (3 * n + 1));  /* use = 0: the trajectory */
-  memcpy(q, q_io, sizeof(double) * n);
-  memcpy(v, v_io, sizeof(double) * n);
-  if (nx) memcpy(x, x_io, sizeof(double) * nx);
-  info[0] = 0; info[1] = 0; info[2] = 0;
+  tarek_run_buffers *b = malloc(sizeof(tarek_run_buffers));
+  if (!b) { tarek_release(&ws); return 1; }
+  const int n = TAREK_N, nx = TAREK_STATE_SIZE;
+  memset(b->reference, 0, sizeof b->reference);  /* use = 0: the trajectory */
+  memcpy(b->q, a->q, sizeof b->q);
+  memcpy(b->v, a->v, sizeof b->v);
+  if (nx) memcpy(b->x, a->x, sizeof(double) * nx);
+  a->rows = 0; a->status = TAREK_STATUS_OK; a->joint = 0;
+  const double limit = a->max_error;
+  const double *q_ref = b->record + TAREK_RECORD_Q_REF;
   int segment = 0, failed = 0;
-  for (int k = 0; k < steps; ++k) {
-    double t = (double)(k0 + k) * T;
-    const double *nq = noise + (size_t)k * 2 * n, *nv = nq + n;
-    for (int i = 0; i < n; ++i) { qm[i] = q[i] + nq[i]; vm[i] = v[i] + nv[i]; }
-    if (tarek_control_step(&ws, t, qm, vm, x, p, reference, tau, x1, record)) { failed = 1; break; }
-    double *row = rec_state + (size_t)k * 4 * n;
-    memcpy(row, q, sizeof(double) * n);
-    memcpy(row + n, v, sizeof(double) * n);
-    memcpy(row + 2 * n, qm, sizeof(double) * n);
-    memcpy(row + 3 * n, vm, sizeof(double) * n);
-    memcpy(rec_control + (size_t)k * n_record, record, sizeof(double) * n_record);
-    info[0] = k + 1;
-    /* divergence: record starts with q_ref */
+  for (int k = 0; k < a->steps; ++k) {
+    double t = (double)(a->k0 + k) * a->T;
+    const double *nq = a->noise + (size_t)k * TAREK_NOISE_SIZE + TAREK_NOISE_Q;
+    const double *nv = a->noise + (size_t)k * TAREK_NOISE_SIZE + TAREK_NOISE_V;
+    for (int i = 0; i < n; ++i) { b->qm[i] = b->q[i] + nq[i]; b->vm[i] = b->v[i] + nv[i]; }
+    if (tarek_control_step(&ws, t, b->qm, b->vm, b->x, a->p, b->reference, b->tau, b->x1, b->record)) {
+      failed = 1;
+      break;
+    }
+    double *row = a->rec_state + (size_t)k * TAREK_LOOP_ROW_SIZE;
+    memcpy(row + TAREK_LOOP_ROW_Q, b->q, sizeof b->q);
+    memcpy(row + TAREK_LOOP_ROW_V, b->v, sizeof b->v);
+    memcpy(row + TAREK_LOOP_ROW_Q_MEAS, b->qm, sizeof b->qm);
+    memcpy(row + TAREK_LOOP_ROW_V_MEAS, b->vm, sizeof b->vm);
+    memcpy(a->rec_control + (size_t)k * TAREK_RECORD_SIZE, b->record, sizeof b->record);
+    a->rows = k + 1;
     double dd = 0.0;
-    for (int i = 0; i < n; ++i) { double d = q[i] - record[i]; dd += d * d; }
-    if (!(dd <= max_error * max_error)) {
-      const double *vecs[3] = {q, v, tau};
+    for (int i = 0; i < n; ++i) { double d = b->q[i] - q_ref[i]; dd += d * d; }
+    if (!(dd <= limit * limit)) {
+      const double *vecs[3] = {b->q, b->v, b->tau};
+      const int codes[3] = {TAREK_STATUS_Q_NOT_FINITE, TAREK_STATUS_V_NOT_FINITE, TAREK_STATUS_TAU_NOT_FINITE};
       for (int c = 0; c < 3; ++c)
         for (int i = 0; i < n; ++i)
-          if (!isfinite(vecs[c][i])) { info[1] = c + 1; info[2] = i; goto done; }
+          if (!isfinite(vecs[c][i])) { a->status = codes[c]; a->joint = i; goto done; }
       int worst = -1; double largest = -1.0;
       for (int i = 0; i < n; ++i) {
-        double e = fabs(q[i] - record[i]);
-        if (e > max_error && e > largest) { largest = e; worst = i; }
+        double e = fabs(b->q[i] - q_ref[i]);
+        if (e > limit && e > largest) { largest = e; worst = i; }
       }
-      if (worst >= 0) { info[1] = 4; info[2] = worst; goto done; }
+      if (worst >= 0) { a->status = TAREK_STATUS_ERROR_LIMIT; a->joint = worst; goto done; }
     }
-    if (nx) memcpy(x, x1, sizeof(double) * nx);
-    if (tarek_advance_steps(&ws, n, npi, q, v, tau, (k0 + k) * substeps, substeps, n_segments, segment_start,
-                            segment_pi, segment_disturbance, plant_p, &segment, scratch)) { failed = 1; break; }
+    if (nx) memcpy(b->x, b->x1, sizeof(double) * nx);
+    if (tarek_advance_steps(&ws, &a->plant, b->q, b->v, b->tau, (a->k0 + k) * a->substeps, a->substeps, &segment,
+                            b->scratch)) { failed = 1; break; }
   }
 done:
-  memcpy(q_io, q, sizeof(double) * n);
-  memcpy(v_io, v, sizeof(double) * n);
-  if (nx) memcpy(x_io, x, sizeof(double) * nx);
+  memcpy(a->q, b->q, sizeof b->q);
+  memcpy(a->v, b->v, sizeof b->v);
+  if (nx) memcpy(a->x, b->x, sizeof(double) * nx);
   tarek_release(&ws);
-  free(buf);
+  free(b);
   return failed;
 }

@@ -1,14 +1,20 @@
 /* One pipeline step: the generated `control` function (Pipeline.step, and each step of driver.c).
- * control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record); reference =
- * (use, q_ref, v_ref, a_ref): use != 0 takes the given reference instead of the trajectory. */
-#include "workspace.h"
+ * control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record), its inputs and outputs at
+ * the positions layout.h names (TAREK_CONTROL_IN_*, TAREK_CONTROL_OUT_*). */
+#include "loop.h"
 
 int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, const double *v_meas,
                        const double *x, const double *p, const double *reference,
                        double *tau, double *x_next, double *record) {
-  ws->arg[0] = &t; ws->arg[1] = q_meas; ws->arg[2] = v_meas; ws->arg[3] = x; ws->arg[4] = p;
-  ws->arg[5] = reference;
-  ws->res[0] = tau; ws->res[1] = x_next; ws->res[2] = record;
+  ws->arg[TAREK_CONTROL_IN_T] = &t;
+  ws->arg[TAREK_CONTROL_IN_Q_MEAS] = q_meas;
+  ws->arg[TAREK_CONTROL_IN_V_MEAS] = v_meas;
+  ws->arg[TAREK_CONTROL_IN_X] = x;
+  ws->arg[TAREK_CONTROL_IN_P] = p;
+  ws->arg[TAREK_CONTROL_IN_REFERENCE] = reference;
+  ws->res[TAREK_CONTROL_OUT_TAU] = tau;
+  ws->res[TAREK_CONTROL_OUT_X_NEXT] = x_next;
+  ws->res[TAREK_CONTROL_OUT_RECORD] = record;
   return control(ws->arg, ws->res, ws->iw, ws->w, 0);
 }
 

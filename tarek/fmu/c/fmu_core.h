@@ -9,19 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "workspace.h"
+#include "loop.h"
 #include "model.h"
-
-#if TAREK_PIPELINE
-int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, const double *v_meas,
-                       const double *x, const double *p, const double *reference,
-                       double *tau, double *x_next, double *record);
-#else
-int tarek_advance_steps(tarek_workspace *ws, int n, int npi, double *q, double *v, const double *tau,
-                        long long first_step, int steps, int n_segments, const long long *segment_start,
-                        const double *segment_pi, const double *segment_disturbance, const double *plant_p,
-                        int *segment, double *buf);
-#endif
 
 /* The mutable state: what get/set/serialize FMU state copy. */
 typedef struct {
@@ -47,7 +36,12 @@ struct tarek_instance {
   void *storage[8];         /* FMI 2: the copy of fmi2CallbackFunctions */
   char name[256];
   int logging;
-  double scratch[3 * TAREK_N + 8 * TAREK_N + 8];
+#if TAREK_PIPELINE
+  double given[TAREK_REFERENCE_SIZE];  /* the step's reference input */
+  double tau[TAREK_N];
+#else
+  double scratch[TAREK_ADVANCE_SCRATCH_SIZE];
+#endif
 };
 
 static void say(tarek_instance *m, int error, const char *fmt, ...) {
@@ -71,12 +65,12 @@ static void set_defaults(tarek_instance *m) {
 static double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
   if (vr >= TAREK_NVR) return NULL;
   int k = TAREK_VR_KIND[vr], i = TAREK_VR_INDEX[vr];
-  *writable = k == 0 || k == 1;
+  *writable = k == TAREK_KIND_INPUT || k == TAREK_KIND_PARAMETER;
   switch (k) {
-    case 0: return &m->d.u[i];
-    case 1: return &m->d.p[i];
-    case 2: return &m->d.y[i];
-    case 3: return &m->d.x[i];
+    case TAREK_KIND_INPUT: return &m->d.u[i];
+    case TAREK_KIND_PARAMETER: return &m->d.p[i];
+    case TAREK_KIND_RECORD: return &m->d.y[i];
+    case TAREK_KIND_STATE: return &m->d.x[i];
     default: return NULL;
   }
 }
@@ -107,14 +101,19 @@ static int tarek_step(tarek_instance *m, double t, double h) {
     return 1;
   }
   const int n = TAREK_N;
-  double *q_meas = m->d.u, *v_meas = m->d.u + n, *given = m->scratch, *tau = given + 3 * n + 1;
+  double *q_meas = m->d.u + TAREK_INPUT_Q_MEAS, *v_meas = m->d.u + TAREK_INPUT_V_MEAS;
+  double *given = m->given, *tau = m->tau;
   if (!finite_all(q_meas, n) || (TAREK_USES_V_MEAS && !finite_all(v_meas, n))) {
     say(m, 1, "non-finite measurement input at t = %.17g s", t);
     return 1;
   }
-  given[0] = m->d.use_reference;
-  for (int i = 0; i < 3 * n; ++i) given[1 + i] = m->d.u[2 * n + i];
-  if (m->d.use_reference && !finite_all(given + 1, 3 * n)) {
+  given[TAREK_REFERENCE_USE] = m->d.use_reference;
+  memcpy(given + TAREK_REFERENCE_Q_REF, m->d.u + TAREK_INPUT_Q_REF, sizeof(double) * TAREK_REFERENCE_Q_REF_SIZE);
+  memcpy(given + TAREK_REFERENCE_V_REF, m->d.u + TAREK_INPUT_V_REF, sizeof(double) * TAREK_REFERENCE_V_REF_SIZE);
+  memcpy(given + TAREK_REFERENCE_A_REF, m->d.u + TAREK_INPUT_A_REF, sizeof(double) * TAREK_REFERENCE_A_REF_SIZE);
+  if (m->d.use_reference &&
+      !(finite_all(given + TAREK_REFERENCE_Q_REF, n) && finite_all(given + TAREK_REFERENCE_V_REF, n) &&
+        finite_all(given + TAREK_REFERENCE_A_REF, n))) {
     say(m, 1, "non-finite reference input at t = %.17g s", t);
     return 1;
   }
@@ -136,13 +135,16 @@ static int tarek_step(tarek_instance *m, double t, double h) {
     return 1;
   }
   const int n = TAREK_N;
-  if (!finite_all(m->d.u, n)) { say(m, 1, "non-finite input tau at t = %.17g s", t); return 1; }
+  const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU;
+  if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", t); return 1; }
   double q[TAREK_N], v[TAREK_N];
-  memcpy(q, m->d.x, sizeof q);
-  memcpy(v, m->d.x + n, sizeof v);
+  memcpy(q, m->d.x + TAREK_PLANT_STATE_Q, sizeof q);
+  memcpy(v, m->d.x + TAREK_PLANT_STATE_V, sizeof v);
   int segment = 0;
-  if (tarek_advance_steps(&m->ws, n, TAREK_NPI, q, v, m->d.u, llround(t / TAREK_PLANT_H), (int)steps, TAREK_NSEG,
-                          TAREK_SEG_START, TAREK_SEG_PI, TAREK_SEG_DIST, TAREK_PLANT_P, &segment, m->scratch)) {
+  const tarek_plant_segments segs = {.n_segments = TAREK_NSEG, .segment_start = TAREK_SEG_START,
+                                     .segment_pi = TAREK_SEG_PI, .segment_disturbance = TAREK_SEG_DIST,
+                                     .plant_p = TAREK_PLANT_P};
+  if (tarek_advance_steps(&m->ws, &segs, q, v, tau, llround(t / TAREK_PLANT_H), (int)steps, &segment, m->scratch)) {
     say(m, 1, "the generated plant step failed at t = %.17g s", t);
     return 1;
   }
@@ -150,8 +152,8 @@ static int tarek_step(tarek_instance *m, double t, double h) {
     say(m, 1, "the plant state became non-finite during the step from t = %.17g s", t);
     return 1;
   }
-  memcpy(m->d.x, q, sizeof q);
-  memcpy(m->d.x + n, v, sizeof v);
+  memcpy(m->d.x + TAREK_PLANT_STATE_Q, q, sizeof q);
+  memcpy(m->d.x + TAREK_PLANT_STATE_V, v, sizeof v);
 #endif
   m->d.time = t + h;
   return 0;
