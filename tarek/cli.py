@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import ConfigError, TarekError
+from .layout import RunStatus
 
 __all__ = ["main"]
 
@@ -46,7 +47,7 @@ def _run(args: argparse.Namespace) -> int:
         output_folder(args.out)
     experiment = load_experiment(args.config or DEFAULT_EXPERIMENT, args.set)
     out = output_folder(args.out or Path("results") / experiment.name)
-    print(f"running {experiment.file.name} -> {out}", file=sys.stderr)
+    print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
     result = experiment.run(progress=not args.quiet)
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
@@ -55,7 +56,7 @@ def _run(args: argparse.Namespace) -> int:
         from .animation import write_animation
 
         print(f"wrote {write_animation(out)}")
-    return 0 if result.status == "ok" else 1
+    return 0 if result.run_status is RunStatus.OK else 1
 
 
 def _animate(args: argparse.Namespace) -> int:
@@ -111,7 +112,7 @@ def _cosim(args: argparse.Namespace) -> int:
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
-    return 0 if result.status == "ok" else 1
+    return 0 if result.run_status is RunStatus.OK else 1
 
 
 def _sweep(args: argparse.Namespace) -> int:

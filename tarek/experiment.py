@@ -1,9 +1,10 @@
-"""Build an experiment from its configuration and run it.
+"""An experiment: a plant, a pipeline and how to run them; built from Python objects or a config.
 
-This is the only place that turns config values (degrees, per-joint lists) into
-the objects of :mod:`tarek.model`, :mod:`tarek.trajectories`,
-:mod:`tarek.controllers`, :mod:`tarek.pipeline` and :mod:`tarek.simulate`.
-Checks that need the robot (list lengths, link names) raise
+``Experiment(plant, pipeline, duration, ...)`` is the whole experiment as objects (the Python
+API: no YAML involved). :func:`load_experiment` and :func:`build` make one from a config: this
+is the only place that turns config values (degrees, per-joint lists) into the objects of
+:mod:`tarek.model`, :mod:`tarek.trajectories`, :mod:`tarek.controllers`, :mod:`tarek.pipeline`
+and :mod:`tarek.simulate`. Checks that need the robot (list lengths, link names) raise
 :class:`~tarek.errors.ConfigError` naming the file and the key.
 """
 
@@ -38,20 +39,51 @@ __all__ = [
 ]
 
 
-@dataclass
+@dataclass(eq=False)
 class Experiment:
-    """Everything one run needs, built from a config."""
+    """Everything one run needs: the plant (the true arm and its events), the pipeline, the
+    duration (s), the initial state (``None``: on the trajectory at rest), the measurement noise
+    standard deviations (rad, rad/s; one value or one per joint), the noise seed and the
+    divergence limit on |q - q_ref| (rad). ``config`` and ``file`` are set when it was built from
+    a config (``tarek run`` writes them back); an experiment made from objects has neither."""
 
-    config: ExperimentConfig
-    file: Path
-    plant_model: RobotModel
-    controller_model: RobotModel
-    pipeline: Pipeline
     plant: Plant
+    pipeline: Pipeline
+    duration: float
+    q0: np.ndarray | None = None
+    v0: np.ndarray | None = None
+    position_noise: np.ndarray | float = 0.0
+    velocity_noise: np.ndarray | float = 0.0
+    seed: int = 0
+    max_position_error: float = np.inf
+    name: str = "experiment"
+    config: ExperimentConfig | None = None
+    file: Path | None = None
+
+    def __post_init__(self):
+        if self.plant.n != self.pipeline.n:
+            raise ModelError(f"the plant has {self.plant.n} joints, the pipeline {self.pipeline.n}")
+        if not np.isfinite(self.duration) or self.duration <= 0:
+            raise ModelError(f"duration must be a positive number of seconds, got {self.duration}")
 
     @property
-    def name(self) -> str:
-        return self.file.stem
+    def plant_model(self) -> RobotModel:
+        """The true arm (without its payloads)."""
+        return self.plant.robot
+
+    @property
+    def controller_model(self) -> RobotModel:
+        """The controller's model (the filter's, at theta_0, when there is an estimator)."""
+        return self.pipeline.controller.model
+
+    @property
+    def robot(self) -> str:
+        """What the arm was loaded from: the config's ``robot:`` or the model's name."""
+        return self.config.robot if self.config is not None else self.plant_model.name
+
+    @property
+    def control_rate_hz(self) -> float:
+        return self.config.control_rate_hz if self.config is not None else 1.0 / self.pipeline.dt
 
     @cached_property
     def plant_base(self) -> tuple[BaseParameters, np.ndarray]:
@@ -63,7 +95,7 @@ class Experiment:
     def estimator(self) -> Estimator:
         """The pipeline's estimator (an error for an experiment without one)."""
         if self.pipeline.estimator is None:
-            raise ConfigError(f"{self.file}: this experiment has no estimator")
+            raise ConfigError(f"{self.file or self.name}: this experiment has no estimator")
         return self.pipeline.estimator
 
     def theta_true(self) -> np.ndarray:
@@ -84,41 +116,30 @@ class Experiment:
         return trajectory_condition_number(self.plant_model, self.plant_base[0], trajectory, duration)
 
     def initial_state(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """(q0, v0) in rad and rad/s from the config; ``None``: on the trajectory at rest."""
-        c, n = self.config, self.plant_model.n
-        q0 = (
-            None
-            if c.plant.initial_q_deg is None
-            else np.deg2rad(_per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", self.file, broadcast=False))
-        )
-        v0 = (
-            None
-            if c.plant.initial_v_deg_s is None
-            else np.deg2rad(_per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", self.file, broadcast=False))
-        )
-        return q0, v0
+        """(q0, v0) in rad and rad/s; ``None``: on the trajectory at rest."""
+        return self.q0, self.v0
 
     def run(self, progress: bool = False, plant=None, pipeline=None) -> SimulationResult:
-        """Simulate the closed loop; ``plant`` and ``pipeline`` may be replaced by objects with the
-        same interface (the co-simulation passes adapters to the FMUs)."""
-        c, n = self.config, self.plant_model.n
-        q0, v0 = self.initial_state()
+        """Simulate the closed loop (a fresh run every call); ``plant`` and ``pipeline`` may be
+        replaced by objects with the same interface (the co-simulation passes adapters to the FMUs)."""
         return simulate(
             self.plant if plant is None else plant,
             self.pipeline if pipeline is None else pipeline,
-            c.duration,
-            q0=q0,
-            v0=v0,
-            position_noise=np.deg2rad(
-                _per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", self.file)
-            ),
-            velocity_noise=np.deg2rad(
-                _per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", self.file)
-            ),
-            seed=c.seed,
-            max_position_error=np.deg2rad(c.divergence.max_position_error_deg),
+            self.duration,
+            q0=self.q0,
+            v0=self.v0,
+            position_noise=self.position_noise,
+            velocity_noise=self.velocity_noise,
+            seed=self.seed,
+            max_position_error=self.max_position_error,
             progress=progress,
         )
+
+    def summary(self, result: SimulationResult) -> dict:
+        """The summary of ``result``, a run of this experiment (what ``summary.json`` holds)."""
+        from .results import summarize
+
+        return summarize(result, self)
 
 
 def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
@@ -147,7 +168,36 @@ def build(
     plant = Plant(plant_model, c.plant_step_s, payloads, disturbances, backend=c.backend)
     if plant.n != n:
         raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
-    return Experiment(c, file, plant_model, controller_model, built, plant)
+    if controller_model is not built.controller.model:
+        raise ModelError("the pipeline's controller is not designed on the controller model")  # a bug, not a config
+    q0 = (
+        None
+        if c.plant.initial_q_deg is None
+        else _per_joint(c.plant.initial_q_deg, n, "plant.initial_q_deg", file, False)
+    )
+    v0 = (
+        None
+        if c.plant.initial_v_deg_s is None
+        else _per_joint(c.plant.initial_v_deg_s, n, "plant.initial_v_deg_s", file, broadcast=False)
+    )
+    return Experiment(
+        plant,
+        built,
+        c.duration,
+        q0=None if q0 is None else np.deg2rad(q0),
+        v0=None if v0 is None else np.deg2rad(v0),
+        position_noise=np.deg2rad(
+            _per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", file)
+        ),
+        velocity_noise=np.deg2rad(
+            _per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", file)
+        ),
+        seed=c.seed,
+        max_position_error=np.deg2rad(c.divergence.max_position_error_deg),
+        name=file.stem,
+        config=c,
+        file=file,
+    )
 
 
 def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:

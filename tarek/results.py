@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "summarize",
+    "timeseries_table",
     "write_timeseries",
     "read_timeseries",
     "record_every",
@@ -37,21 +38,20 @@ __all__ = [
 
 def summarize(result: SimulationResult, experiment: Experiment) -> dict:
     """The summary of a run (lists have one value per joint)."""
-    c = experiment.config
     # per joint rows (n, steps), contiguous: reductions along a run are then fast (a sweep summarizes
     # thousands of runs)
     e = np.rad2deg(_by_joint(result.q - result.q_ref))
     de = np.rad2deg(_by_joint(result.v - result.v_ref))
     empty = result.steps == 0
     summary = {
-        "config": str(experiment.file.name),
-        "robot": c.robot,
+        "config": experiment.file.name if experiment.file is not None else experiment.name,
+        "robot": experiment.robot,
         "joints": experiment.plant_model.joint_names,
-        "controller": c.controller.type,
+        "controller": experiment.pipeline.controller.kind,
         "controller_parameters": experiment.pipeline.controller.describe(),
         "duration_s": float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
-        "control_rate_hz": c.control_rate_hz,
-        "plant_step_s": c.plant_step_s,
+        "control_rate_hz": experiment.control_rate_hz,
+        "plant_step_s": experiment.plant.h,
         "max_abs_position_error_deg": _per_joint(_max_abs(e), empty),
         "rms_position_error_deg": _per_joint(np.sqrt(np.mean(e**2, axis=1)), empty),
         "max_abs_velocity_error_deg_s": _per_joint(_max_abs(de), empty),
@@ -77,11 +77,11 @@ EXCITING_EXAMPLE = "ch9_tarek_exciting"
 def warnings(result: SimulationResult, experiment: Experiment, summary: dict) -> list[str]:
     """What a user should know about a run that the status does not say (empty when nothing)."""
     out = []
-    c, pipeline = experiment.config, experiment.pipeline
+    pipeline, rate = experiment.pipeline, experiment.control_rate_hz
     required = summary["controller_parameters"].get("required_rate_hz")
-    if required and c.control_rate_hz < max(required):
+    if required and rate < max(required):
         out.append(
-            f"the control rate {c.control_rate_hz:g} Hz is below the rate the {c.controller.type.upper()} needs, "
+            f"the control rate {rate:g} Hz is below the rate the {pipeline.controller.kind.upper()} needs, "
             f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
             "boundary layer and the torque rises; raise control_rate_hz"
         )
@@ -138,6 +138,8 @@ def _exciting_example(experiment: Experiment) -> float | None:
     (once per arm and process: it depends on the arm's kinematics and gravity only, and a sweep
     summarizes thousands of runs of one arm)."""
     c = experiment.config
+    if c is None:  # an experiment made from objects: no config to compare arms by
+        return None
     key = (Path(c.robot).name, tuple(c.locked_joints), None if c.gravity is None else tuple(c.gravity))
     if key not in _exciting:
         from .config import load_config
@@ -253,12 +255,19 @@ def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
 TIMESERIES = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
 
 
+def timeseries_table(result: SimulationResult, every: int = 1):
+    """Every ``every``-th row of the run's time series as a ``pyarrow.Table`` (``time``, then one
+    column per joint and signal, ``q[1]`` ..., as in ``timeseries.csv``; ``.to_pandas()`` makes a
+    DataFrame)."""
+    import pyarrow as pa
+
+    return pa.table({name: np.ascontiguousarray(values[::every]) for name, values in _columns(result)})
+
+
 def write_timeseries(result: SimulationResult, folder: Path, format: str = "csv", every: int = 1) -> Path:
     """Every ``every``-th row of the run's time series as CSV (shortest round-trip numbers) or
     Parquet, by pyarrow's writers; returns the file."""
-    import pyarrow as pa
-
-    table = pa.table({name: np.ascontiguousarray(values[::every]) for name, values in _columns(result)})
+    table = timeseries_table(result, every)
     path = folder / TIMESERIES[format]
     if format == "csv":
         import pyarrow.csv as pcsv
@@ -425,8 +434,12 @@ def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     for stale in TIMESERIES.values():  # a rerun in another format leaves one time series
         (folder / stale).unlink(missing_ok=True)
-    write_timeseries(result, folder, experiment.config.output.format, record_every(experiment.config))
-    (folder / "config.yaml").write_text(yaml.safe_dump(experiment.config.model_dump(mode="json"), sort_keys=False))
+    c = experiment.config
+    if c is None:  # made from objects: every sample as CSV, and no config to write back
+        write_timeseries(result, folder)
+    else:
+        write_timeseries(result, folder, c.output.format, record_every(c))
+        (folder / "config.yaml").write_text(yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
         error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None
         write_plots(

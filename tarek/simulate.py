@@ -212,6 +212,12 @@ class SimulationResult:
     def steps(self) -> int:
         return len(self.t)
 
+    def table(self):
+        """The time series as a ``pyarrow.Table`` (the columns of ``timeseries.csv``)."""
+        from .results import timeseries_table
+
+        return timeseries_table(self)
+
 
 def simulate(
     plant: Plant,

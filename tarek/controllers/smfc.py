@@ -32,9 +32,10 @@ import casadi as ca
 import numpy as np
 
 from .. import config, fuzzy
+from ..errors import ModelError
 from ..model import RobotModel
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
-from .bounds import smfc_gains, smfc_required_rate
+from .bounds import Region, Uncertainty, smfc_gains, smfc_required_rate
 from .smc import saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
@@ -98,33 +99,69 @@ class SlidingModeFuzzyController(Controller):
     @classmethod
     def from_spec(cls, spec, design: Design) -> SlidingModeFuzzyController:
         """K_Fz_max and G given, or computed from the bounds (:func:`~tarek.controllers.bounds.smfc_gains`)."""
-        lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
+        per_joint = design.per_joint
+        given = None if spec.K_Fz_max is None else (per_joint("K_Fz_max", spec.K_Fz_max), per_joint("G", spec.G))
+        return cls.designed(
+            design.model,
+            design.dt,
+            per_joint("lambda", spec.lam),
+            per_joint("n", spec.n),
+            uncertainty=None if given else design.uncertainty(spec.bounds),
+            region=None if given else design.region(spec.bounds.velocity_margin),
+            eta=per_joint("eta", spec.eta),
+            gains=given,
+            phi=None if spec.phi is None else per_joint("phi", spec.phi),
+            switching=spec.switching,
+            terms=spec.terms,
+            implication=spec.implication,
+            defuzzifier=spec.defuzzifier,
+            table_resolution=spec.table_resolution,
+            rule3_gain=spec.rule3_gain,
+        )
+
+    @classmethod
+    def designed(
+        cls,
+        model: RobotModel,
+        dt: float,
+        lam,
+        n_layer,
+        *,
+        uncertainty: Uncertainty | None = None,
+        region: Region | None = None,
+        eta=1.0,
+        gains: tuple | None = None,
+        phi=None,
+        switching: str = "fuzzy",
+        terms: int = 7,
+        implication: str = "min",
+        defuzzifier: str = "centroid",
+        table_resolution: int = 121,
+        rule3_gain: float = 0.0,
+    ) -> SlidingModeFuzzyController:
+        """The SMFC on ``model`` sampled every ``dt`` s with slope ``lam`` (1/s) and layers
+        ``n_layer`` (rad/s): ``gains = (K_Fz_max, G)`` given, or computed for ``uncertainty`` over
+        the operating ``region`` with reaching margin ``eta`` (rad/s^2); ``phi`` defaults to n/3;
+        ``switching`` "fuzzy" (the rule table of ``terms``, ``implication``, ``defuzzifier``,
+        ``table_resolution``, ``rule3_gain``) or "sat" (eq. 6.16)."""
+        lam = np.broadcast_to(np.asarray(lam, float), (model.n,)).copy()
+        n_layer = np.broadcast_to(np.asarray(n_layer, float), (model.n,)).copy()
         details: dict[str, Any]
-        if spec.K_Fz_max is not None:
-            K, G, details = (
-                design.per_joint("K_Fz_max", spec.K_Fz_max),
-                design.per_joint("G", spec.G),
-                {"gains": "given"},
-            )
+        if gains is not None:
+            K, G = gains
+            details = {"gains": "given"}
         else:
-            region = design.region(spec.bounds.velocity_margin)
-            gains = smfc_gains(
-                design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("eta", spec.eta)
-            )
-            rate = smfc_required_rate(gains, n_layer)
-            K, G = gains.K, gains.G
-            details = {
-                "gains": "computed",
-                "bounds": gains.as_dict(),
-                "required_rate_hz": rate.tolist(),
-            }
-        phi = n_layer / 3.0 if spec.phi is None else design.per_joint("phi", spec.phi)
+            if uncertainty is None or region is None:
+                raise ModelError("give the gains (K_Fz_max, G), or the uncertainty and region to compute them")
+            computed = smfc_gains(model, uncertainty, region, lam, n_layer, np.broadcast_to(eta, (model.n,)))
+            rate = smfc_required_rate(computed, n_layer)
+            K, G = computed.K, computed.G
+            details = {"gains": "computed", "bounds": computed.as_dict(), "required_rate_hz": rate.tolist()}
+        phi = n_layer / 3.0 if phi is None else phi
         table, u_max = None, 1.0
-        if spec.switching == "fuzzy":
-            table, u_max, _ = phase_plane_table(
-                spec.terms, spec.implication, spec.defuzzifier, spec.table_resolution, spec.rule3_gain
-            )
-        return cls(design.model, lam, n_layer, phi, K, G, design.dt, table, u_max, {**details, "u_N_max": u_max})
+        if switching == "fuzzy":
+            table, u_max, _ = phase_plane_table(terms, implication, defuzzifier, table_resolution, rule3_gain)
+        return cls(model, lam, n_layer, phi, K, G, dt, table, u_max, {**details, "u_N_max": u_max})
 
     def __init__(
         self,

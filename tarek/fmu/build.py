@@ -25,6 +25,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import numpy as np
 
+from ..codegen.cache import content_hash
 from ..codegen.compiler import c_compiler, run_build
 from ..codegen.emit import layout_header, pipeline_layouts
 from ..codegen.loop import generate_sources, plant_header
@@ -38,9 +39,10 @@ __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 _C = Path(__file__).parent / "c"
 
 
-def model_identifier(config_file: Path, plant: bool) -> str:
-    """FMI model identifier (also the slave class name): ``<config>_pipeline`` or ``<config>_plant``."""
-    name = re.sub(r"\W", "_", config_file.stem)
+def model_identifier(name: str | Path, plant: bool) -> str:
+    """FMI model identifier (also the slave class name): ``<config>_pipeline`` or ``<config>_plant``
+    (``name``: the config file, or an experiment's name)."""
+    name = re.sub(r"\W", "_", name.stem if isinstance(name, Path) else name)
     return f"{'_' if name[0].isdigit() else ''}{name}_{'plant' if plant else 'pipeline'}"
 
 
@@ -333,19 +335,43 @@ def _build_description(identifier: str, sources: list[str]) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
+def _guid(identifier: str, experiment: Experiment, sources: dict[str, str], arrays: dict) -> str:
+    """The FMU's GUID: from the config (stable across builds of one config), else from the code
+    and the defaults it was built with."""
+    if experiment.config is not None:
+        content = experiment.config.model_dump_json()
+    else:
+        content = content_hash(
+            [*(sources[k] for k in sorted(sources)), *(repr(arrays[k].tolist()) for k in sorted(arrays))]
+        )
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{content}"))
+
+
 def _fmi_headers() -> Path:
     import fmpy
 
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def build_fmu(config, out=None, plant: bool = False, overrides: Sequence[str] = (), fmi_version: int = 2) -> Path:
+def build_fmu(
+    config: str | Path | Experiment,
+    out=None,
+    plant: bool = False,
+    overrides: Sequence[str] = (),
+    fmi_version: int = 2,
+) -> Path:
     """Build the FMI 2.0 (or, with ``fmi_version=3``, FMI 3.0) FMU of ``config``'s pipeline (or
-    plant); ``out`` a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU's path."""
+    plant); ``config`` a config file or name (with ``overrides``) or an :class:`Experiment`;
+    ``out`` a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU's path."""
     if fmi_version not in (2, 3):
         raise ConfigError(f"--fmi-version must be 2 or 3, got {fmi_version}")
-    experiment = load_experiment(config, list(overrides))
-    identifier = model_identifier(experiment.file, plant)
+    if isinstance(config, Experiment):
+        if overrides:
+            raise ConfigError("overrides apply to a config file, not to an experiment made from objects")
+        experiment = config
+    else:
+        experiment = load_experiment(config, list(overrides))
+    identifier = model_identifier(experiment.file if experiment.file is not None else experiment.name, plant)
     out = Path("fmu") if out is None else Path(out)
     target = out if out.suffix == ".fmu" else out / f"{identifier}.fmu"
     cc = c_compiler()
@@ -353,8 +379,8 @@ def build_fmu(config, out=None, plant: bool = False, overrides: Sequence[str] = 
         raise BuildError("no C compiler found (set CC or install gcc): a native FMU is compiled C")
     model = _plant_model if plant else _pipeline_model
     functions, c_files, reals, arrays, defines, header = model(experiment)
-    guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"tarek:{identifier}:{experiment.config.model_dump_json()}"))
     sources = generate_sources(functions, c_files, header)
+    guid = _guid(identifier, experiment, sources, arrays)
     sources["model.h"] = _model_header(reals, arrays, defines, guid)
     wrapper = f"fmi{fmi_version}.c"
     sources[wrapper] = (_C / wrapper).read_text()
@@ -368,10 +394,10 @@ def build_fmu(config, out=None, plant: bool = False, overrides: Sequence[str] = 
     xml = describe(
         identifier,
         guid,
-        f"tarek {what} FMU of {experiment.file.name}",
+        f"tarek {what} FMU of {experiment.file.name if experiment.file is not None else experiment.name}",
         reals,
         not plant,
-        experiment.config.duration,
+        experiment.duration,
         experiment.pipeline.dt,
     )
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:

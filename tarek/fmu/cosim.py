@@ -137,14 +137,18 @@ class _PipelineAdapter:
 
 
 def cosimulate(
-    config: str | Path, overrides: Sequence[str] = (), fmu_folder: Path | None = None, progress: bool = False
+    config: str | Path | Experiment,
+    overrides: Sequence[str] = (),
+    fmu_folder: Path | None = None,
+    progress: bool = False,
 ) -> tuple[SimulationResult, Experiment]:
-    """Export both FMUs of ``config`` and co-simulate them; returns (result, experiment)."""
-    experiment = load_experiment(config, list(overrides))
+    """Export both FMUs of ``config`` (a config file or name with ``overrides``, or an
+    :class:`Experiment`) and co-simulate them; returns (result, experiment)."""
+    experiment = config if isinstance(config, Experiment) else load_experiment(config, list(overrides))
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
-        pipeline_fmu = build_fmu(experiment.file, folder, plant=False, overrides=list(overrides))
-        plant_fmu = build_fmu(experiment.file, folder, plant=True, overrides=list(overrides))
+        pipeline_fmu = build_fmu(experiment, folder, plant=False)
+        plant_fmu = build_fmu(experiment, folder, plant=True)
         pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
         plant = FMUInstance(plant_fmu)
         try:
