@@ -221,6 +221,13 @@ class Pipeline:
             ["tau", "x_next", "record"],
         )
 
+    @cached_property
+    def code_key(self) -> str:
+        """The content hash of :attr:`control_function` (what its generated code depends on)."""
+        from .codegen.cache import content_hash
+
+        return content_hash([self.control_function.serialize()])
+
     # ------------------------------------------------------------------ stepping from Python
     def new_context(self) -> Context:
         """A fresh run: the initial state, a copy of the default parameters, a zero record."""

@@ -2,44 +2,28 @@
 
 Entries are folders named by a content hash of everything that went into them, written to a
 temporary folder and renamed into place, so a crashed or concurrent build never leaves a
-half-written entry behind. A process may forbid building (:func:`forbid_builds`: a sweep's
-worker, which runs what its client built); an entry it lacks is then a
-:class:`~tarek.errors.CodeNotProvided` error instead of a build.
+half-written entry behind. The cache root and whether building is allowed come from the
+process's :class:`~tarek.codegen.build_context.BuildContext` (a sweep's worker, which runs what its
+client built, forbids it: an entry it lacks is then a :class:`~tarek.errors.CodeNotProvided`
+error instead of a build).
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from ..errors import CodeNotProvided
+from .build_context import current
 
-__all__ = ["cache_dir", "content_hash", "cached_entry", "forbid_builds", "check_builds_allowed"]
-
-_forbidden: str | None = None
-
-
-def forbid_builds(reason: str) -> None:
-    """From now on, in this process, a missing cache entry raises CodeNotProvided (``reason`` says why)."""
-    global _forbidden
-    _forbidden = reason
-
-
-def check_builds_allowed(what: str) -> None:
-    """Raise CodeNotProvided if this process may not build ``what``."""
-    if _forbidden is not None:
-        raise CodeNotProvided(f"{what} is needed but was not provided, and {_forbidden}")
+__all__ = ["cache_dir", "content_hash", "cached_entry"]
 
 
 def cache_dir() -> Path:
-    """The cache root, created on demand."""
-    root = Path(os.environ.get("TAREK_CACHE_DIR") or Path.home() / ".cache" / "tarek")
-    root.mkdir(parents=True, exist_ok=True)
-    return root
+    """The current build context's cache root, created on demand."""
+    return current().cache_dir()
 
 
 def content_hash(parts: Iterable[bytes | str]) -> str:
@@ -60,7 +44,7 @@ def cached_entry(kind: str, key: str, build: Callable[[Path], None]) -> tuple[Pa
     final = cache_dir() / kind / key
     if final.is_dir():
         return final, False
-    check_builds_allowed(f"{kind} {key}")
+    current().check_builds_allowed(f"{kind} {key}")
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=final.parent))
     try:

@@ -8,8 +8,8 @@ compiled once per machine and found again in a later process, and a cache folder
 another kind of processor never hands it a library it cannot run. ``portable=True`` leaves out
 ``-march=native``, for a library that runs on other x86-64 processors (a sweep's remote workers).
 
-A library compiled elsewhere for the same sources can be handed in (:func:`provide_library`);
-``shared_library`` then returns it without a compiler.
+A library compiled elsewhere for the same sources can be handed to the build context
+(``BuildContext.provide_library``); ``shared_library`` then returns it without a compiler.
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ from functools import cache
 from pathlib import Path
 
 from ..errors import BuildError
-from .cache import cached_entry, check_builds_allowed, content_hash
+from .build_context import current
+from .cache import cached_entry, content_hash
 
 __all__ = [
     "c_compiler",
@@ -33,8 +34,6 @@ __all__ = [
     "run_build",
     "shared_library",
     "sources_key",
-    "provide_library",
-    "provided_libraries",
     "processor",
     "FLAGS",
     "PORTABLE_FLAGS",
@@ -42,8 +41,6 @@ __all__ = [
 
 FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
 PORTABLE_FLAGS = tuple(flag for flag in FLAGS if flag != "-march=native")
-
-_provided: dict[str, Path] = {}
 
 
 def _find(variable: str, names: tuple[str, ...]) -> str | None:
@@ -93,25 +90,16 @@ def sources_key(sources: dict[str, str]) -> str:
     return content_hash([f"{k}\n{v}" for k, v in sorted(sources.items())])
 
 
-def provide_library(key: str, path: Path) -> None:
-    """``path`` is the library of the sources whose :func:`sources_key` is ``key``, compiled elsewhere."""
-    _provided[key] = Path(path)
-
-
-def provided_libraries() -> bool:
-    """Whether libraries compiled elsewhere were handed to this process."""
-    return bool(_provided)
-
-
 def shared_library(sources: dict[str, str], name: str = "loop", portable: bool = False) -> tuple[Path, float]:
     """Compile ``sources`` (file name -> C text) into ``<name>.so``; returns its path and the
     seconds spent compiling now (0.0 when it was cached or provided)."""
-    given = _provided.get(sources_key(sources))
+    context = current()
+    given = context.provided.get(sources_key(sources))
     if given is not None:
         return given, 0.0
     cc = c_compiler()
     if cc is None:
-        check_builds_allowed(f"the compiled {name}")
+        context.check_builds_allowed(f"the compiled {name}")
         raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
     flags = PORTABLE_FLAGS if portable else FLAGS
     key = content_hash([sources_key(sources), *flags, compiler_version(cc), "portable" if portable else processor()])

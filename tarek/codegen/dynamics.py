@@ -27,12 +27,11 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from .build_context import current
 from .cache import cached_entry, content_hash
 from .generator import FUNCTION_NAMES, generate, generator_binary
 
 __all__ = ["Dynamics"]
-
-_loaded: dict[str, Dynamics] = {}
 
 
 @dataclass(frozen=True)
@@ -51,14 +50,15 @@ class Dynamics:
     def of(cls, robot) -> Dynamics:
         """The functions of a :class:`~tarek.model.RobotModel`, generated on first use."""
         model, key = structure(robot.model)
-        if key in _loaded:
-            return _loaded[key]
+        loaded = current().dynamics
+        if key in loaded:
+            return loaded[key]
         folder, _ = cached_entry(
             "dynamics", f"{key}-{generator_binary().parent.name}", lambda out: generate(model, out)
         )
         functions = {name: ca.Function.load(str(folder / f"{name}.casadi")) for name in FUNCTION_NAMES}
         dyn = cls(nq=model.nq, n_parameters=10 * (model.njoints - 1), key=key, **functions)
-        _loaded[key] = dyn
+        loaded[key] = dyn
         return dyn
 
     def export(self) -> dict:
@@ -72,10 +72,12 @@ class Dynamics:
 
     @classmethod
     def install(cls, exported: dict) -> None:
-        """Make :meth:`export`'s functions what :meth:`of` returns for that structure in this process."""
-        if exported["key"] not in _loaded:
+        """Make :meth:`export`'s functions what :meth:`of` returns for that structure in the
+        current build context."""
+        loaded = current().dynamics
+        if exported["key"] not in loaded:
             functions = {name: ca.Function.deserialize(exported[name]) for name in FUNCTION_NAMES}
-            _loaded[exported["key"]] = cls(
+            loaded[exported["key"]] = cls(
                 nq=exported["nq"], n_parameters=exported["n_parameters"], key=exported["key"], **functions
             )
 

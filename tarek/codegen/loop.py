@@ -24,7 +24,6 @@ import ctypes
 import sys
 import tempfile
 import time
-import weakref
 from pathlib import Path
 
 import casadi as ca
@@ -32,7 +31,8 @@ import numpy as np
 
 from ..errors import BuildError
 from ..layout import RunStatus, loop_row_layout, reference_layout
-from .compiler import c_compiler, provided_libraries, shared_library
+from .build_context import current
+from .compiler import c_compiler, shared_library
 from .emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
 
 __all__ = [
@@ -66,16 +66,15 @@ _EXPORTS = {
 }
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
 LOOP_FILES = ("step.c", "advance.c", "driver.c")
-_libraries: dict[Path, ctypes.CDLL] = {}
-_loops: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # pipeline -> {plant structure: library}
 
 
 def resolve_backend(backend: str) -> str:
-    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked and there is neither a
-    C compiler nor a library compiled elsewhere (a sweep's worker has those)."""
+    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked, there is no C
+    compiler and this process may build (a process that may not, a sweep's worker, runs the
+    libraries its client built, or reports the code it lacks)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    if backend == "compiled" and c_compiler() is None and not provided_libraries():
+    if backend == "compiled" and c_compiler() is None and current().builds_allowed:
         print(
             "tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
             file=sys.stderr,
@@ -92,14 +91,15 @@ def compile_functions(
     (0.0 when it was cached)."""
     start = time.perf_counter()
     path, compile_time = shared_library(generate_sources(functions, c_files, header), name)
-    lib = _libraries.get(path)
+    libraries = current().libraries
+    lib = libraries.get(path)
     if lib is None:
         lib = ctypes.CDLL(str(path))
         for symbol in (name for file in c_files for name in _EXPORTS[file]):
             function = getattr(lib, symbol)  # cached on the library (lib[symbol] would be a new object)
             function.argtypes = _SIGNATURES[symbol]
             function.restype = _RESTYPES.get(symbol, ctypes.c_int)
-        _libraries[path] = lib
+        libraries[path] = lib
     return lib, (time.perf_counter() - start) if compile_time else 0.0
 
 
@@ -257,8 +257,9 @@ class ClosedLoop:
     pipeline's and the plant's steppers from :func:`tarek.simulate.simulate`'s Python loop).
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
-    library was cached). A pipeline keeps its loop libraries per plant structure, so runs of
-    one pipeline on plants that differ only in their numbers (a sweep) generate no code again.
+    library was cached). The build context keeps loop libraries by the pipeline's generated code
+    and the plant's structure, so runs on plants that differ only in their numbers (a sweep)
+    generate no code again.
     """
 
     def __init__(self, pipeline, plant):
@@ -268,16 +269,16 @@ class ClosedLoop:
         self.n = pipeline.n
         self.record = pipeline.record_layout
         self.row = loop_row_layout(self.n)
-        loops = _loops.setdefault(pipeline, {})
-        structure = Dynamics.of(plant.robot).key
-        if structure in loops:
-            self._lib, self.build_time_s = loops[structure], 0.0
+        loops = current().loops
+        key = (pipeline.code_key, Dynamics.of(plant.robot).key)
+        if key in loops:
+            self._lib, self.build_time_s = loops[key], 0.0
         else:
             functions = _loop_functions(pipeline, plant)
             self._lib, self.build_time_s = compile_functions(
                 functions, LOOP_FILES, "loop", _loop_header(pipeline, plant, functions)
             )
-            loops[structure] = self._lib
+            loops[key] = self._lib
 
     def run(
         self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False, context=None

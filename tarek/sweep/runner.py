@@ -18,7 +18,7 @@ from pathlib import Path
 from ..errors import ConfigError, TarekError
 from .spec import Sweep
 from .table import read_runs, write_runs
-from .worker import NEEDS_CODE, Bundle, robot_key, run_batch
+from .worker import NEEDS_CODE, Bundle, WorkerSetup, robot_key, run_batch
 
 __all__ = ["run_sweep", "SweepOutcome"]
 
@@ -67,6 +67,7 @@ def run_sweep(
             print(f"tarek: waiting for workers to join {scheduler} ...", file=sys.stderr)
             client.wait_for_workers(1, timeout=60)
         n_workers = len(client.scheduler_info()["workers"])
+        client.register_plugin(WorkerSetup())
         builder = _Builder(sweep, portable=_mixed_processors(client))
         interrupted = False
         try:

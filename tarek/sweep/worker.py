@@ -1,19 +1,21 @@
 """What a sweep's worker runs: batches of runs on code its client built.
 
-The client collects a :class:`Bundle` (the compiled loop libraries, the generated dynamics and
-the URDF models of its experiments) and sends it to every worker once; :func:`run_batch`
-installs it and runs a batch. A worker never builds code (:func:`tarek.codegen.cache.forbid_builds`):
-a run whose structure the bundle lacks comes back with status ``needs-code``, and the client
-builds it and sends the run again. Every other failure is a row with its status and message.
+The client registers :class:`WorkerSetup` (a Dask WorkerPlugin) on the cluster: on every
+worker it makes a :class:`~tarek.codegen.build_context.BuildContext` that forbids building and
+holds the worker's state (:class:`WorkerState`: the code handed to it, the robots and the
+pipelines it built). The client collects a :class:`Bundle` (the compiled loop libraries, the
+generated dynamics and the URDF models of its experiments) and sends it to every worker once;
+:func:`run_batch` installs it and runs a batch. A run whose structure the bundle lacks comes
+back with status ``needs-code``, and the client builds it and sends the run again. Every other
+failure is a row with its status and message.
 
-Within a worker process, a pipeline (controller design, filter, generated code) is built once
-for every run with the same :func:`tarek.experiment.pipeline_key`: runs that vary only the
-plant, the events or the noise cost only their simulation.
+Within a worker, a pipeline (controller design, filter, generated code) is built once for
+every run with the same :func:`tarek.experiment.pipeline_key`: runs that vary only the plant,
+the events or the noise cost only their simulation (each run starts from a fresh context).
 """
 
 from __future__ import annotations
 
-import atexit
 import os
 import pickle
 import shutil
@@ -24,12 +26,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from distributed import WorkerPlugin, get_worker
 
+from ..codegen.build_context import BuildContext, install
 from ..config import ExperimentConfig
 from ..errors import CodeNotProvided, TarekError
 from ..model import RobotModel
 
-__all__ = ["Bundle", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
+__all__ = ["Bundle", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
 NEEDS_CODE = "needs-code"
 #: summary entries that are not metrics (text, or the experiment's description)
@@ -67,66 +71,88 @@ def robot_key(config, file: Path) -> tuple:
     )
 
 
-_installed = -1
-_library_dir: Path | None = None
-_robots: dict[tuple, RobotModel] = {}
-_pipelines: OrderedDict = OrderedDict()
-_PIPELINES_KEPT = 8
+@dataclass
+class WorkerState:
+    """What one worker keeps between batches: its build context, the folder of the libraries
+    handed to it, the bundle version installed, and the robots and pipelines it built."""
+
+    build: BuildContext
+    library_dir: Path
+    installed: int = -1
+    robots: dict[tuple, RobotModel] = field(default_factory=dict)
+    pipelines: OrderedDict = field(default_factory=OrderedDict)
+
+    #: pipelines kept per worker (the least recently used go first)
+    PIPELINES_KEPT = 8
+
+    def install(self, bundle: Bundle) -> None:
+        """Hand the bundle's code to this worker (once per bundle version)."""
+        if bundle.version <= self.installed:
+            return
+        from ..codegen.dynamics import Dynamics
+
+        for sources, data in bundle.libraries.items():
+            path = self.library_dir / f"{sources}.so"
+            if not path.exists():
+                path.write_bytes(data)
+                self.build.provide_library(sources, path)
+        for exported in bundle.dynamics.values():
+            Dynamics.install(exported)
+        for key, (model, name) in bundle.robots.items():
+            if key not in self.robots:
+                self.robots[key] = RobotModel(pickle.loads(model), name)
+        self.installed = bundle.version
 
 
-def _install(bundle: Bundle) -> None:
-    """Hand the bundle's code to this process (once per bundle version) and forbid building."""
-    global _installed, _library_dir
-    if bundle.version <= _installed:
-        return
-    from ..codegen.cache import forbid_builds
-    from ..codegen.compiler import provide_library
-    from ..codegen.dynamics import Dynamics
-    from ..model import RobotModel
+class WorkerSetup(WorkerPlugin):
+    """Sets a Dask worker up for tarek's sweeps (see the module docstring)."""
 
-    forbid_builds("a sweep's worker runs only what its client built")
-    if _library_dir is None:
-        _library_dir = Path(tempfile.mkdtemp(prefix=f"tarek-worker-{os.getpid()}-"))
-        atexit.register(shutil.rmtree, _library_dir, True)
-    for sources, data in bundle.libraries.items():
-        path = _library_dir / f"{sources}.so"
-        if not path.exists():
-            path.write_bytes(data)
-            provide_library(sources, path)
-    for exported in bundle.dynamics.values():
-        Dynamics.install(exported)
-    for key, (model, name) in bundle.robots.items():
-        if key not in _robots:
-            _robots[key] = RobotModel(pickle.loads(model), name)
-    _installed = bundle.version
+    name = "tarek-sweep"
+
+    def setup(self, worker) -> None:
+        build = BuildContext(builds_forbidden="a sweep's worker runs only what its client built")
+        install(build)
+        self.state = WorkerState(build, Path(tempfile.mkdtemp(prefix=f"tarek-worker-{os.getpid()}-")))
+
+    def teardown(self, worker) -> None:
+        shutil.rmtree(self.state.library_dir, ignore_errors=True)
+
+
+def _state() -> WorkerState:
+    plugin = get_worker().plugins.get(WorkerSetup.name)
+    if not isinstance(plugin, WorkerSetup):
+        raise TarekError("run_batch runs on a Dask worker set up by WorkerSetup (client.register_plugin)")
+    return plugin.state
 
 
 def run_batch(bundle: Bundle, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
-    """Run ``(index, validated config, experiment file)`` items (``Sweep.config``); one row each
-    (see :func:`row_of`)."""
-    _install(bundle)
-    return [_run_one(index, config, file) for index, config, file in runs]
+    """Run ``(index, validated config, experiment file)`` items (``Sweep.config``) on this worker;
+    one row each (see :func:`row_of`)."""
+    state = _state()
+    state.install(bundle)
+    return [_run_one(state, index, config, file) for index, config, file in runs]
 
 
-def _run_one(index: int, config: ExperimentConfig, file: Path) -> dict:
+def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
     from ..experiment import build, build_pipeline, load_robot, pipeline_key
     from ..results import summarize
 
     start = time.perf_counter()
     try:
         key = robot_key(config, file)
-        robot = _robots.get(key)
+        robot = state.robots.get(key)
         if robot is None:
-            robot = _robots[key] = load_robot(config, file)
+            robot = state.robots[key] = load_robot(config, file)
         pkey = (key, pipeline_key(config))
-        pipeline = _pipelines.get(pkey)
+        pipelines = state.pipelines
+        pipeline = pipelines.get(pkey)
         if pipeline is None:
             pipeline = build_pipeline(config, file, robot)
-            _pipelines[pkey] = pipeline
-            if len(_pipelines) > _PIPELINES_KEPT:
-                _pipelines.popitem(last=False)
+            pipelines[pkey] = pipeline
+            if len(pipelines) > state.PIPELINES_KEPT:
+                pipelines.popitem(last=False)
         else:
-            _pipelines.move_to_end(pkey)
+            pipelines.move_to_end(pkey)
         experiment = build(config, file, robot, pipeline)
         result = experiment.run()
         summary = summarize(result, experiment)
