@@ -66,7 +66,7 @@ smfc_run = tarek.Experiment(plant, tarek.Pipeline(smfc, trajectory), duration, n
 results = {"PID": pid_run.run(), "SMFC": smfc_run.run()}
 summaries = {"PID": pid_run.summary(results["PID"]), "SMFC": smfc_run.summary(results["SMFC"])}
 for label, summary in summaries.items():
-    print(f"{label:5} {summary['status']}: max |e| = {summary['max_abs_position_error_deg']} deg")
+    print(f"{label:5} {summary.message}: max |e| = {summary.max_abs_position_error_deg} deg")
 
 # %% [markdown]
 # The time series is a pyarrow Table (``.to_pandas()`` makes a DataFrame when pandas is

@@ -26,6 +26,7 @@ from .estimation import PARAMETRIZATIONS, Estimator, ExtendedKalmanFilter
 from .model import RobotModel
 from .pipeline import Pipeline
 from .simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
+from .summary import Summary
 
 __all__ = [
     "Experiment",
@@ -135,8 +136,9 @@ class Experiment:
             progress=progress,
         )
 
-    def summary(self, result: SimulationResult) -> dict:
-        """The summary of ``result``, a run of this experiment (what ``summary.json`` holds)."""
+    def summary(self, result: SimulationResult) -> Summary:
+        """The summary of ``result``, a run of this experiment (``.to_dict()`` is what
+        ``summary.json`` holds)."""
         from .results import summarize
 
         return summarize(result, self)

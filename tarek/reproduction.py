@@ -35,7 +35,7 @@ def _signed_max(x: np.ndarray) -> list[float]:
 def _run(config: str, overrides=(), plots_to: Path | None = None):
     experiment = load_experiment(config, list(overrides))
     result = experiment.run()
-    summary = summarize(result, experiment)
+    summary = summarize(result, experiment).to_dict()  # the report quotes summary.json's entries
     if plots_to is not None:
         folder = plots_to / config
         folder.mkdir(parents=True, exist_ok=True)

@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from .simulate import SimulationResult
+from .summary import EstimatorSummary, Summary, SurfaceSummary
 
 if TYPE_CHECKING:
     from .experiment import Experiment
@@ -36,35 +37,36 @@ __all__ = [
 ]
 
 
-def summarize(result: SimulationResult, experiment: Experiment) -> dict:
+def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
     """The summary of a run (lists have one value per joint)."""
     # per joint rows (n, steps), contiguous: reductions along a run are then fast (a sweep summarizes
     # thousands of runs)
     e = np.rad2deg(_by_joint(result.q - result.q_ref))
     de = np.rad2deg(_by_joint(result.v - result.v_ref))
     empty = result.steps == 0
-    summary = {
-        "config": experiment.file.name if experiment.file is not None else experiment.name,
-        "robot": experiment.robot,
-        "joints": experiment.plant_model.joint_names,
-        "controller": experiment.pipeline.controller.kind,
-        "controller_parameters": experiment.pipeline.controller.describe(),
-        "duration_s": float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
-        "control_rate_hz": experiment.control_rate_hz,
-        "plant_step_s": experiment.plant.h,
-        "max_abs_position_error_deg": _per_joint(_max_abs(e), empty),
-        "rms_position_error_deg": _per_joint(np.sqrt(np.mean(e**2, axis=1)), empty),
-        "max_abs_velocity_error_deg_s": _per_joint(_max_abs(de), empty),
-        "max_abs_torque_nm": _per_joint(_max_abs(_by_joint(result.tau)), empty),
-        "steps": result.steps,
-        "wall_time_s": result.wall_time_s,
-        "backend": result.backend,
-        "build_time_s": result.build_time_s,
-        "status": result.status,
-        **_surface_summary(result, experiment.pipeline.controller),
-        **_estimator_summary(result, experiment),
-    }
-    summary["warnings"] = warnings(result, experiment, summary)
+    summary = Summary(
+        config=experiment.file.name if experiment.file is not None else experiment.name,
+        robot=experiment.robot,
+        joints=experiment.plant_model.joint_names,
+        controller=experiment.pipeline.controller.kind,
+        controller_parameters=experiment.pipeline.controller.describe(),
+        duration_s=float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
+        control_rate_hz=experiment.control_rate_hz,
+        plant_step_s=experiment.plant.h,
+        max_abs_position_error_deg=_per_joint(_max_abs(e), empty),
+        rms_position_error_deg=_per_joint(np.sqrt(np.mean(e**2, axis=1)), empty),
+        max_abs_velocity_error_deg_s=_per_joint(_max_abs(de), empty),
+        max_abs_torque_nm=_per_joint(_max_abs(_by_joint(result.tau)), empty),
+        steps=result.steps,
+        wall_time_s=result.wall_time_s,
+        backend=result.backend,
+        build_time_s=result.build_time_s,
+        run_status=result.run_status,
+        message=result.status,
+        surface=_surface_summary(result, experiment.pipeline.controller),
+        estimator=_estimator_summary(result, experiment),
+    )
+    summary.warnings = warnings(result, experiment, summary)
     return summary
 
 
@@ -74,11 +76,11 @@ NIS_FACTOR = 3.0
 EXCITING_EXAMPLE = "ch9_tarek_exciting"
 
 
-def warnings(result: SimulationResult, experiment: Experiment, summary: dict) -> list[str]:
+def warnings(result: SimulationResult, experiment: Experiment, summary: Summary) -> list[str]:
     """What a user should know about a run that the status does not say (empty when nothing)."""
     out = []
     pipeline, rate = experiment.pipeline, experiment.control_rate_hz
-    required = summary["controller_parameters"].get("required_rate_hz")
+    required = summary.controller_parameters.get("required_rate_hz")
     if required and rate < max(required):
         out.append(
             f"the control rate {rate:g} Hz is below the rate the {pipeline.controller.kind.upper()} needs, "
@@ -93,7 +95,8 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: dict) ->
                 f"the torque limit {pipeline.torque_limit[j]:g} N m of joint {j + 1} was reached "
                 f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)"
             )
-    nis = summary.get("filter_nis_mean")
+    filtered = summary.estimator
+    nis = None if filtered is None else filtered.filter_nis_mean
     if nis is not None:
         n = experiment.plant_model.n
         if not n / NIS_FACTOR <= nis <= n * NIS_FACTOR:
@@ -107,12 +110,12 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: dict) ->
                     else " (or Q1 understates the model's errors)"
                 )
             )
-    initial, final = (
-        summary.get("base_parameter_relative_error_initial"),
-        summary.get("base_parameter_relative_error_final"),
-    )
-    if initial is not None and final is not None and final > initial:
-        cond = summary["base_regressor_condition_number"]
+    if (
+        filtered is not None
+        and filtered.base_parameter_relative_error_final > filtered.base_parameter_relative_error_initial
+    ):
+        initial, final = filtered.base_parameter_relative_error_initial, filtered.base_parameter_relative_error_final
+        cond = filtered.base_regressor_condition_number
         text = (
             f"theta_hat ended farther from the truth than it started (base-parameter error {initial:.3g} -> "
             f"{final:.3g}): the trajectory excites the parameters weakly (condition number of the base regressor "
@@ -158,37 +161,38 @@ def _exciting_example(experiment: Experiment) -> float | None:
     return _exciting[key]
 
 
-def _estimator_summary(result: SimulationResult, experiment: Experiment) -> dict:
+def _estimator_summary(result: SimulationResult, experiment: Experiment) -> EstimatorSummary | None:
     """Filter errors (estimate minus true), parameters and the normalized innovation squared."""
     ekf = experiment.pipeline.estimator
     if ekf is None or result.steps == 0:
-        return {}
+        return None
     deg = np.rad2deg
-    eq = deg(result.signals["q_hat"] - result.q)
-    ev = deg(result.signals["v_hat"] - result.v)
+    q_hat, v_hat, theta_hat, nis = (result.signals[name] for name in ekf.signal_layout.names)
+    eq = deg(q_hat - result.q)
+    ev = deg(v_hat - result.v)
     late = result.t >= 1.0
-    nis = result.signals["nis"][1:, 0]  # no innovation at the first sample (initialization)
+    nis = nis[1:, 0]  # no innovation at the first sample (initialization)
 
     def worst(x):
         return [float(v) for v in np.abs(x).max(axis=0)] if len(x) else None
 
-    return {
-        "theta_names": list(ekf.param.names),
-        "theta_units": list(ekf.param.units),
-        "theta_true": [float(v) for v in experiment.theta_true()],
-        "theta_initial": [float(v) for v in ekf.theta0],
-        "theta_hat_final": [float(v) for v in result.signals["theta_hat"][-1]],
-        "max_abs_filter_position_error_deg": worst(eq),
-        "max_abs_filter_velocity_error_deg_s": worst(ev),
-        "max_abs_filter_position_error_after_1s_deg": worst(eq[late]),
-        "max_abs_filter_velocity_error_after_1s_deg_s": worst(ev[late]),
-        "filter_nis_mean": float(nis.mean()) if nis.size else None,
-        "base_parameter_relative_error_initial": experiment.base_parameter_error(ekf.theta0),
-        "base_parameter_relative_error_final": experiment.base_parameter_error(result.signals["theta_hat"][-1]),
-        "base_regressor_condition_number": experiment.excitation(
+    return EstimatorSummary(
+        theta_names=list(ekf.parameter_names),
+        theta_units=list(ekf.param.units),
+        theta_true=[float(v) for v in experiment.theta_true()],
+        theta_initial=[float(v) for v in ekf.theta0],
+        theta_hat_final=[float(v) for v in theta_hat[-1]],
+        max_abs_filter_position_error_deg=worst(eq),
+        max_abs_filter_velocity_error_deg_s=worst(ev),
+        max_abs_filter_position_error_after_1s_deg=worst(eq[late]),
+        max_abs_filter_velocity_error_after_1s_deg_s=worst(ev[late]),
+        filter_nis_mean=float(nis.mean()) if nis.size else None,
+        base_parameter_relative_error_initial=experiment.base_parameter_error(ekf.theta0),
+        base_parameter_relative_error_final=experiment.base_parameter_error(theta_hat[-1]),
+        base_regressor_condition_number=experiment.excitation(
             experiment.pipeline.trajectory, float(result.t[-1]) + experiment.pipeline.dt
         ),
-    }
+    )
 
 
 def parameter_error(
@@ -200,23 +204,19 @@ def parameter_error(
     return result.t[rows], np.array([experiment.base_parameter_error(theta[k]) for k in rows])
 
 
-def _surface_summary(result: SimulationResult, controller) -> dict:
+def _surface_summary(result: SimulationResult, controller) -> SurfaceSummary | None:
     """For sliding controllers: when every |s_i| <= n_i first held, and the largest |s_i| after."""
-    if "s" not in controller.signal_names or result.steps == 0:
-        return {}
-    s, layer = _by_joint(result.signals["s"]), controller.parameters()["n"]
+    if controller.sliding_surface is None or result.steps == 0:
+        return None
+    s, layer = _by_joint(result.signals[controller.sliding_surface]), controller.parameters()["n"]
     outside = np.zeros(result.steps, dtype=bool)
     for s_i, n_i in zip(s, layer, strict=True):
         outside |= np.abs(s_i) > n_i
     layer_n = [float(x) for x in layer]
     if outside.all():
-        return {"surface_reached_time_s": None, "max_abs_s_after_reaching": None, "boundary_layer_n": layer_n}
+        return SurfaceSummary(None, None, layer_n)
     k = int(np.argmin(outside))
-    return {
-        "surface_reached_time_s": float(result.t[k]),
-        "max_abs_s_after_reaching": [float(x) for x in _max_abs(s[:, k:])],
-        "boundary_layer_n": layer_n,
-    }
+    return SurfaceSummary(float(result.t[k]), [float(x) for x in _max_abs(s[:, k:])], layer_n)
 
 
 def _by_joint(x: np.ndarray) -> np.ndarray:
@@ -300,29 +300,29 @@ def record_every(config) -> int:
     return 1 if rate is None else max(1, int(round(config.control_rate_hz / rate)))
 
 
-def format_summary(summary: dict) -> str:
+def format_summary(summary: Summary) -> str:
     """A short table for the terminal."""
     rows = [
-        ("max |q - q_ref| (deg)", "max_abs_position_error_deg"),
-        ("rms  q - q_ref  (deg)", "rms_position_error_deg"),
-        ("max |v - v_ref| (deg/s)", "max_abs_velocity_error_deg_s"),
-        ("max |tau| (N m)", "max_abs_torque_nm"),
+        ("max |q - q_ref| (deg)", summary.max_abs_position_error_deg),
+        ("rms  q - q_ref  (deg)", summary.rms_position_error_deg),
+        ("max |v - v_ref| (deg/s)", summary.max_abs_velocity_error_deg_s),
+        ("max |tau| (N m)", summary.max_abs_torque_nm),
     ]
-    if summary.get("max_abs_filter_position_error_after_1s_deg") is not None:  # an estimator, a run past 1 s
+    filtered, surface = summary.estimator, summary.surface
+    if filtered is not None and filtered.max_abs_filter_position_error_after_1s_deg is not None:  # a run past 1 s
         rows += [
-            ("max |q_hat - q| after 1 s (deg)", "max_abs_filter_position_error_after_1s_deg"),
-            ("max |v_hat - v| after 1 s (deg/s)", "max_abs_filter_velocity_error_after_1s_deg_s"),
+            ("max |q_hat - q| after 1 s (deg)", filtered.max_abs_filter_position_error_after_1s_deg),
+            ("max |v_hat - v| after 1 s (deg/s)", filtered.max_abs_filter_velocity_error_after_1s_deg_s or []),
         ]
-    joints = summary["joints"]
     width = max(len(label) for label, _ in rows)
     lines = [
-        f"{summary['config']}: {summary['robot']}, {summary['controller']}, {summary['duration_s']:.4g} s at "
-        f"{summary['control_rate_hz']:g} Hz (plant step {summary['plant_step_s']:g} s), status: {summary['status']}"
+        f"{summary.config}: {summary.robot}, {summary.controller}, {summary.duration_s:.4g} s at "
+        f"{summary.control_rate_hz:g} Hz (plant step {summary.plant_step_s:g} s), status: {summary.message}"
     ]
-    lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in joints))
-    for label, key in rows:
-        lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in summary[key]))
-    parameters = summary.get("controller_parameters", {})
+    lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in summary.joints))
+    for label, values in rows:
+        lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in values))
+    parameters = summary.controller_parameters
     for key, label in (
         ("P", "P (N m s/rad)"),
         ("Q", "Q (N m)"),
@@ -331,18 +331,18 @@ def format_summary(summary: dict) -> str:
     ):
         if key in parameters:
             lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in parameters[key]))
-    if "max_abs_s_after_reaching" in summary and summary["max_abs_s_after_reaching"] is not None:
+    if surface is not None and surface.max_abs_s_after_reaching is not None:
         lines.append(
-            f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in summary["max_abs_s_after_reaching"])
+            f"{'max |s| after reaching':<{width}}" + "".join(f"{x:>13.4g}" for x in surface.max_abs_s_after_reaching)
         )
-    if "base_parameter_relative_error_final" in summary:
+    if filtered is not None:
         lines.append(
-            f"base parameters of theta_hat: relative error {summary['base_parameter_relative_error_initial']:.3g} "
-            f"-> {summary['base_parameter_relative_error_final']:.3g}"
+            f"base parameters of theta_hat: relative error {filtered.base_parameter_relative_error_initial:.3g} "
+            f"-> {filtered.base_parameter_relative_error_final:.3g}"
         )
-    built = f", built in {summary['build_time_s']:.3g} s" if summary["build_time_s"] else ""
-    lines.append(f"wall time {summary['wall_time_s']:.3g} s ({summary['backend']}{built})")
-    lines += [f"warning: {w}" for w in summary.get("warnings", [])]
+    built = f", built in {summary.build_time_s:.3g} s" if summary.build_time_s else ""
+    lines.append(f"wall time {summary.wall_time_s:.3g} s ({summary.backend}{built})")
+    lines += [f"warning: {w}" for w in summary.warnings]
     return "\n".join(lines)
 
 
@@ -427,11 +427,11 @@ def write_plots(
     return written
 
 
-def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True) -> dict:
+def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True) -> Summary:
     """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, experiment)
-    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (folder / "summary.json").write_text(json.dumps(summary.to_dict(), indent=2) + "\n")
     for stale in TIMESERIES.values():  # a rerun in another format leaves one time series
         (folder / stale).unlink(missing_ok=True)
     c = experiment.config
@@ -442,13 +442,14 @@ def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path
         (folder / "config.yaml").write_text(yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False))
     if plots and result.steps > 1:
         error = parameter_error(result, experiment) if experiment.pipeline.estimator is not None else None
+        filtered = summary.estimator
         write_plots(
             result,
             folder,
             experiment.name,
-            summary.get("theta_true"),
-            summary.get("theta_names"),
+            None if filtered is None else filtered.theta_true,
+            None if filtered is None else filtered.theta_names,
             error,
-            summary.get("theta_units"),
+            None if filtered is None else filtered.theta_units,
         )
     return summary

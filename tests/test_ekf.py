@@ -188,7 +188,7 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
 
     experiment = load_experiment("panda_tarek_consistent")
     result = experiment.run()
-    summary = summarize(result, experiment)
+    summary = summarize(result, experiment).to_dict()
     assert result.status == "ok"
     assert summary["base_parameter_relative_error_initial"] == pytest.approx(0.3, rel=1e-6)
     assert summary["base_parameter_relative_error_final"] < 0.02
@@ -204,7 +204,7 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
             "estimator.initial_estimate=[0.3, 0.3, 0.01, 0.07]",
         ],
     )
-    s = summarize(base.run(), base)
+    s = summarize(base.run(), base).to_dict()
     truth, final = np.array(s["theta_true"]), np.array(s["theta_hat_final"])
     assert s["base_parameter_relative_error_final"] == pytest.approx(
         np.linalg.norm(final - truth) / np.linalg.norm(truth), rel=1e-9

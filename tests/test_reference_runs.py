@@ -75,7 +75,7 @@ def test_run_matches_the_recorded_reference(name):
         assert np.abs(q - reference["q"]).max() <= 10 * np.abs(perturbed.q - result.q).max()
         return
     assert np.abs(q - reference["q"]).max() <= 1e-9
-    _numbers_close(summarize(result, experiment), entry["summary"])
+    _numbers_close(summarize(result, experiment).to_dict(), entry["summary"])
 
 
 @pytest.mark.parametrize(

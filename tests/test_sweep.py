@@ -18,6 +18,7 @@ import pytest
 from tarek.cli import main
 from tarek.config import format_override
 from tarek.errors import ConfigError
+from tarek.summary import Summary
 from tarek.sweep import load_sweep, sweep
 from tarek.sweep.worker import row_of
 
@@ -75,7 +76,7 @@ def test_a_local_sweep_equals_sequential_tarek_runs_bit_for_bit(local_result, tm
         target = tmp_path / f"run{run.index}"
         args = ["run", run.experiment, "--out", str(target), "--no-plots", "--quiet"]
         assert main(args + [a for o in overrides for a in ("--set", o)]) == 0
-        alone = row_of(json.loads((target / "summary.json").read_text()))
+        alone = row_of(Summary.from_dict(json.loads((target / "summary.json").read_text())))
         assert _same_run({k: v for k, v in row.items() if k in alone}, alone), run
         assert {k: row[k] for k in definition.varied_keys} == run.values
 

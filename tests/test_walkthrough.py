@@ -17,8 +17,8 @@ def test_the_walkthrough_runs_and_its_claims_hold(tmp_path, monkeypatch):
     monkeypatch.setenv("TAREK_WALKTHROUGH_OUT", str(tmp_path))
     namespace = runpy.run_path(str(WALKTHROUGH), run_name="__main__")
     results, summaries = namespace["results"], namespace["summaries"]
-    assert all(s["status"] == "ok" for s in summaries.values())
-    pid, smfc = (max(summaries[k]["max_abs_position_error_deg"]) for k in ("PID", "SMFC"))
+    assert all(s.ok for s in summaries.values())
+    pid, smfc = (max(summaries[k].max_abs_position_error_deg) for k in ("PID", "SMFC"))
     assert smfc < pid / 100  # the SMFC tracks two orders of magnitude better here
     assert np.array_equal(namespace["cosim"].q, results["SMFC"].q)  # the FMUs give the same run
     assert (tmp_path / "position_errors.png").stat().st_size > 10_000
@@ -39,8 +39,8 @@ def test_an_experiment_from_objects_equals_the_same_experiment_from_its_config()
     a, b = config.run(), made.run()
     assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
     summary = made.summary(b)
-    assert summary["config"] == "experiment" and summary["controller"] == "pid"
-    assert summary["max_abs_position_error_deg"] == config.summary(a)["max_abs_position_error_deg"]
+    assert summary.config == "experiment" and summary.controller == "pid" and summary.ok
+    assert summary.max_abs_position_error_deg == config.summary(a).max_abs_position_error_deg
 
 
 def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
@@ -52,5 +52,5 @@ def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
         tarek.Plant(robot, h=1e-4), tarek.Pipeline(pid, tarek.JointTrajectory([tarek.Constant(0.3)] * 2)), 0.2
     )
     summary = write_outputs(experiment.run(), experiment, tmp_path, plots=False)
-    assert summary["status"] == "ok"
+    assert summary.ok and summary.message == "ok"
     assert {p.name for p in tmp_path.iterdir()} == {"summary.json", "timeseries.csv"}  # no config to write back

@@ -1,16 +1,22 @@
 """``summary.json``'s ``warnings``: what a run's status does not say, each from a computed number."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
 
 from tarek.experiment import load_experiment
 from tarek.results import NIS_FACTOR, format_summary, summarize, warnings
+from tarek.summary import Summary
+
+
+def _with_nis(summary, nis):
+    return dataclasses.replace(summary, estimator=dataclasses.replace(summary.estimator, filter_nis_mean=nis))
 
 
 def _summary(config, overrides):
     experiment = load_experiment(config, overrides)
-    return summarize(experiment.run(), experiment)
+    return summarize(experiment.run(), experiment).to_dict()
 
 
 def test_a_control_rate_below_the_sliding_controller_s_required_rate_is_a_warning():
@@ -18,7 +24,7 @@ def test_a_control_rate_below_the_sliding_controller_s_required_rate_is_a_warnin
     assert slow["status"] == "ok"
     rate = max(slow["controller_parameters"]["required_rate_hz"])
     assert 500 < rate and any(f"below the rate the SMFC needs, {rate:.3g}" in w for w in slow["warnings"])
-    assert "warning: the control rate 500 Hz" in format_summary(slow)
+    assert "warning: the control rate 500 Hz" in format_summary(Summary.from_dict(slow))
     assert _summary("ch7_smfc", ["duration=1.0"])["warnings"] == []  # 10 kHz is above it
 
 
@@ -40,12 +46,12 @@ def test_a_filter_nis_far_from_the_measured_joints_count_is_a_warning():
     experiment = load_experiment("ch9_tarek", ["duration=1.0"])
     result = experiment.run()
     summary = summarize(result, experiment)
-    assert summary["filter_nis_mean"] < 2 / NIS_FACTOR
-    assert any("estimator.R is far above" in w for w in summary["warnings"])
+    assert summary.estimator.filter_nis_mean < 2 / NIS_FACTOR
+    assert any("estimator.R is far above" in w for w in summary.warnings)
     for nis, warned in ((2.0, False), (2 / NIS_FACTOR * 1.01, False), (2 * NIS_FACTOR * 1.01, True)):
-        text = " ".join(warnings(result, experiment, {**summary, "filter_nis_mean": nis}))
+        text = " ".join(warnings(result, experiment, _with_nis(summary, nis)))
         assert ("NIS" in text) == warned
-    assert "far below" in " ".join(warnings(result, experiment, {**summary, "filter_nis_mean": 50.0}))
+    assert "far below" in " ".join(warnings(result, experiment, _with_nis(summary, 50.0)))
 
 
 def test_the_default_run_says_why_its_parameter_error_grows():

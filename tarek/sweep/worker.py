@@ -24,6 +24,7 @@ import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from distributed import WorkerPlugin, get_worker
@@ -32,23 +33,11 @@ from ..codegen.build_context import BuildContext, install
 from ..config import ExperimentConfig
 from ..errors import CodeNotProvided, TarekError
 from ..model import RobotModel
+from ..summary import Summary
 
 __all__ = ["Bundle", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
 NEEDS_CODE = "needs-code"
-#: summary entries that are not metrics (text, or the experiment's description)
-_NOT_METRICS = {
-    "config",
-    "robot",
-    "joints",
-    "controller",
-    "controller_parameters",
-    "backend",
-    "status",
-    "theta_names",
-    "theta_units",
-    "warnings",
-}
 
 
 @dataclass
@@ -165,22 +154,19 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
     return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - start}
 
 
-def row_of(summary: dict) -> dict:
+def row_of(summary: Summary) -> dict:
     """A run's summary as a row: ``status`` (ok, diverged), ``message``, ``warnings`` (joined by
-    `` | ``) and every metric, per joint
-    as ``name[i]`` (1-based, as the CSV names columns), scalars as their name; None is NaN."""
-    text = summary["status"]
-    row = {
-        "status": "ok" if text == "ok" else "diverged",
-        "message": "" if text == "ok" else text,
-        "warnings": " | ".join(summary.get("warnings", [])),
+    `` | ``) and every metric (:meth:`~tarek.summary.Summary.metrics`), per joint as ``name[i]``
+    (1-based, as the CSV names columns), scalars as their name; None is NaN."""
+    row: dict[str, Any] = {
+        "status": "ok" if summary.ok else "diverged",
+        "message": "" if summary.ok else summary.message,
+        "warnings": " | ".join(summary.warnings),
     }
-    for name, value in summary.items():
-        if name in _NOT_METRICS:
-            continue
+    for name, value in summary.metrics().items():
         if isinstance(value, list):
             row.update({f"{name}[{i + 1}]": _number(v) for i, v in enumerate(value)})
-        elif value is None or isinstance(value, (int, float)):
+        else:
             row[name] = _number(value)
     return row
 

@@ -50,7 +50,7 @@ def main(names: list[str]) -> None:
         summary = summarize(result, experiment)
         step = decimation(config.control_rate_hz)
         np.savez_compressed(HERE / f"{name}.npz", q=result.q[::step], step=step, steps=result.steps)
-        summaries[name] = {"overrides": overrides(name), "summary": summary}
+        summaries[name] = {"overrides": overrides(name), "summary": summary.to_dict()}
         print(f"{name}: {result.steps} steps, status {result.status}", flush=True)
     summaries_file.write_text(json.dumps(summaries, indent=1, sort_keys=True) + "\n")
 

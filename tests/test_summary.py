@@ -1,0 +1,40 @@
+"""The typed summary: summary.json round-trips through it, its metrics are exactly the numeric
+fields a sweep tabulates, and its status is an enum with its message."""
+
+import json
+
+import pytest
+
+from tarek.experiment import load_experiment
+from tarek.layout import RunStatus
+from tarek.summary import Summary
+
+
+@pytest.mark.parametrize("config", ["ch7_pid_test1", "ch9_tarek"])
+def test_summary_json_round_trips_and_the_metrics_are_numbers(config):
+    experiment = load_experiment(config, ["duration=1.2"])
+    summary = experiment.summary(experiment.run())
+    data = json.loads(json.dumps(summary.to_dict()))
+    assert Summary.from_dict(data) == summary
+    keys = list(data)
+    assert keys[:5] == ["config", "robot", "joints", "controller", "controller_parameters"]
+    assert keys[keys.index("build_time_s") + 1 : keys.index("build_time_s") + 3] == ["status", "run_status"]
+    assert keys[-1] == "warnings"
+    metrics = summary.metrics()
+    for name, value in metrics.items():
+        values = value if isinstance(value, list) else [value]
+        assert all(v is None or isinstance(v, (int, float)) for v in values), name
+    text = {"config", "robot", "joints", "controller", "controller_parameters", "backend", "status", "warnings"}
+    assert not text & set(metrics) and {"theta_names", "theta_units"}.isdisjoint(metrics)
+    assert ("theta_hat_final" in metrics) == (config == "ch9_tarek")
+    assert ("boundary_layer_n" in metrics) == (config == "ch9_tarek")
+
+
+def test_a_diverged_run_has_its_status_and_message():
+    experiment = load_experiment("ch7_pid_test1", ["divergence.max_position_error_deg=0.5"])
+    summary = experiment.summary(experiment.run())
+    assert summary.run_status is RunStatus.ERROR_LIMIT and not summary.ok
+    assert summary.message.startswith("diverged at t = ") and "exceeds the limit of 0.5 deg" in summary.message
+    data = summary.to_dict()
+    assert data["status"] == summary.message and data["run_status"] == "error_limit"
+    assert Summary.from_dict(data).run_status is RunStatus.ERROR_LIMIT
