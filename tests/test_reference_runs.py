@@ -1,7 +1,7 @@
 """Every shipped config against its reference run, recorded with the Python implementation the
 compiled loop replaced (``tests/reference/record.py``; at most 3 s per config, events moved into
 [1, 2] s). Tolerances: max |dq| <= 1e-9 rad over the recorded samples, every numeric summary
-metric within 1e-6 relative (absolute 1e-9 near zero). Both backends (compiled, vm) must give
+metric within 1e-6 relative (absolute 1e-9 near zero; see ABSOLUTE for the one metric whose scale is 1). Both backends (compiled, vm) must give
 the same run.
 
 ``panda_tarek`` cannot match over its whole run, and the test says why: its cautious filter and
@@ -27,6 +27,10 @@ REFERENCE = Path(__file__).parent / "reference"
 SUMMARIES = json.loads((REFERENCE / "summaries.json").read_text())
 CONFIGS = Path(__file__).parents[1] / "configs"
 NOT_COMPARED = {"wall_time_s", "backend", "build_time_s"}
+#: metrics whose scale is not their own value: the SMFC bound's coupling spectral radius is compared
+#: with 1, and on the two-link arms it is ~4e-8, the rounding of M^-1 M_hat's off-diagonal, which
+#: differs between processors' LAPACK kernels (4.09e-8 recorded, 3.6e-8 on an AMD EPYC): 1e-6 absolute
+ABSOLUTE = {"coupling_spectral_radius": 1e-6}
 SLOW = {"panda_tarek", "panda_tarek_consistent"}
 #: configs whose runs amplify rounding (see the module docstring): steps matched to 1e-9 rad
 SENSITIVE = {"panda_tarek": 2000}
@@ -42,7 +46,8 @@ def _numbers_close(new, old, path=""):
         for i, (a, b) in enumerate(zip(new, old, strict=True)):
             _numbers_close(a, b, f"{path}[{i}]")
     elif isinstance(old, float):
-        assert abs(new - old) <= max(1e-6 * abs(old), 1e-9), f"{path}: {new} != {old}"
+        tolerance = ABSOLUTE.get(path.rsplit(".", 1)[-1], 1e-9)
+        assert abs(new - old) <= max(1e-6 * abs(old), tolerance), f"{path}: {new} != {old}"
     else:
         assert new == old, path
 
