@@ -1,8 +1,8 @@
 """Every shipped config against its reference run, recorded with the Python implementation the
 compiled loop replaced (``tests/reference/record.py``; at most 3 s per config, events moved into
 [1, 2] s). Tolerances: max |dq| <= 1e-9 rad over the recorded samples, every numeric summary
-metric within 1e-6 relative (absolute 1e-9 near zero; see ABSOLUTE for the one metric whose scale is 1). Both backends (compiled, vm) must give
-the same run.
+metric within 1e-6 relative (absolute 1e-9 near zero; see ABSOLUTE for the one metric whose
+scale is 1). Both backends (compiled, vm) must give the same run.
 
 ``panda_tarek`` cannot match over its whole run, and the test says why: its cautious filter and
 the SMC on an indefinite-prone estimate make the loop sensitive to rounding from about 2.4 s on.
