@@ -6,6 +6,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import pytest  # noqa: E402
+from fmu_support import CONFIGS  # noqa: E402
 
 from tarek import RobotModel  # noqa: E402
 
@@ -30,3 +31,21 @@ def ur5():
 @pytest.fixture(scope="session")
 def panda():
     return RobotModel.load("panda", locked_joints=PANDA_FINGERS)
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """The FMI 2 pipeline and plant FMUs of every config of fmu_support.CONFIGS, built once."""
+    from tarek.fmu import build_fmu
+
+    folder = tmp_path_factory.mktemp("fmu")
+    return {c: (build_fmu(c, folder), build_fmu(c, folder, plant=True)) for c in CONFIGS}
+
+
+@pytest.fixture(scope="session")
+def fmus3(tmp_path_factory):
+    """The same as FMI 3 FMUs."""
+    from tarek.fmu import build_fmu
+
+    folder = tmp_path_factory.mktemp("fmu3")
+    return {c: (build_fmu(c, folder, fmi_version=3), build_fmu(c, folder, plant=True, fmi_version=3)) for c in CONFIGS}

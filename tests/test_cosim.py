@@ -1,0 +1,70 @@
+"""Co-simulation of the exported FMUs against the in-process run: ``tarek cosim`` (the pipeline
+and plant FMUs through :func:`tarek.simulate.simulate`'s loop) equals ``tarek run`` bit for bit;
+a tunable FMU parameter acts like the same config override; the example master
+(examples/fmpy_loop.py) runs and agrees with the in-process run.
+"""
+
+import subprocess
+
+import numpy as np
+import pytest
+from fmu_support import CONFIGS
+
+from tarek.experiment import load_experiment
+from tarek.fmu import build_fmu, cosimulate
+from tarek.fmu.cosim import FMUInstance
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_cosimulation_equals_in_process_run(config):
+    overrides = ["duration=0.6"]
+    cosim, _ = cosimulate(config, overrides)
+    run = load_experiment(config, overrides).run()
+    assert cosim.status == run.status == "ok" and cosim.steps == run.steps
+    assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)  # bit for bit
+    if config == "ch9_tarek":
+        assert np.array_equal(cosim.signals["theta_hat"], run.signals["theta_hat"])
+
+
+def test_tunable_parameter_acts_like_a_config_override(tmp_path):
+    path = build_fmu("ch7_pid_test1", tmp_path)
+    fmu = FMUInstance(path, {"kp[1]": 150.0, "kp[2]": 150.0, "use_reference_inputs": False})
+    try:
+        pipeline = load_experiment("ch7_pid_test1", ["controller.kp=150"]).pipeline
+        context = pipeline.new_context()
+        q = np.deg2rad([25.0, 24.0])
+        s = fmu.slave
+        for k in range(20):
+            t = k * 1e-3
+            s.setReal(fmu.refs("q_meas", 2), (q + 1e-3 * k).tolist())
+            s.setReal(fmu.refs("v_meas", 2), [0.01, -0.02])
+            s.doStep(t, 1e-3)
+            expected = pipeline.step(context, t, q + 1e-3 * k, np.array([0.01, -0.02]))
+            assert s.getReal(fmu.refs("tau", 2)) == pytest.approx(expected.tolist(), rel=1e-12, abs=1e-12)
+    finally:
+        fmu.close()
+
+
+def test_example_master_loop_runs(tmp_path):
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "examples" / "fmpy_loop.py"
+    run = subprocess.run(
+        [sys.executable, str(script), "ch7_smfc", "--duration", "0.05", "--folder", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    import ast
+    import re
+
+    found = re.search(r"ch7_smfc: 500 steps of 0.0001 s; final q = (\[.*?\]) rad, tau = (\[.*?\]) N m", run.stdout)
+    assert found, run.stdout
+    q, tau = (ast.literal_eval(group) for group in found.groups())
+    # the same loop in process: row 500 holds q after the 500th step, row 499 the last torque (the whole
+    # config's run: a shorter duration would design the SMFC's gains for a smaller region)
+    result = load_experiment("ch7_smfc").run()
+    assert q == [round(x, 6) for x in result.q[500]]
+    assert tau == [round(x, 4) for x in result.tau[499]]

@@ -1,0 +1,271 @@
+"""Native FMI 2.0 FMUs (``tarek export-fmu``): the generated pipeline or plant with the
+hand-written FMI wrapper, checked on their own and in fmpy.
+
+Asserted: zero fmpy validation findings and fmutool's compliance; the binary links only libc and
+libm and exports only fmi2* functions; the documented variables with SI units; pipeline and plant
+FMUs coupled by a plain fmpy loop (also in a venv with only fmpy) equal ``tarek run`` bit for bit
+(1e-12 relative asked); FMU state get/set and serialize/deserialize replay bit for bit; two
+instances alive at once each give the run they give alone; 100 simulate_fmu calls with
+gc.collect() give identical results; bad calls return fmi2Error with a logged message and the
+instance is usable after fmi2Reset; the binary rebuilt from sources/ gives the same run; fmpy's
+command line returns every communication step.
+"""
+
+import gc
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+from fmu_support import CONFIGS, STEPS, cosimulate_fmus
+
+from tarek.experiment import load_experiment
+from tarek.fmu.cosim import FMUInstance
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_validation_and_a_binary_of_libc_and_libm_exporting_fmi_only(config, fmus, tmp_path):
+    for fmu in fmus[config]:
+        assert validate_fmu(str(fmu)) == []
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+            binary = next(n for n in names if n.startswith("binaries/linux64/") and n.endswith(".so"))
+            z.extract(binary, tmp_path)
+            assert any(n.startswith("sources/") and n.endswith("fmi2.c") for n in names)
+        so = tmp_path / binary
+        libraries = {
+            line.split()[0]
+            for line in subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout.splitlines()
+        }
+        assert libraries <= {"linux-vdso.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}
+        exported = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True).stdout.split(
+            "\n"
+        )
+        assert all(line.split()[-1].startswith("fmi2") for line in exported if line.strip())
+        description = read_model_description(str(fmu))
+        assert float(description.defaultExperiment.stepSize) == load_experiment(config).pipeline.dt
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_fmutool_check_reports_compliance(config, fmus):
+    """fmu-manipulation-toolbox's conformity and semantic checks of the FMI 2.0 standard."""
+    import shutil
+
+    fmutool = shutil.which("fmutool")
+    assert fmutool is not None, "fmutool missing: install the test extra (pip install -e '.[test]')"
+    for fmu in fmus[config]:
+        out = subprocess.run([fmutool, "-input", str(fmu), "-check"], capture_output=True, text=True)
+        text = out.stdout + out.stderr
+        assert "compliant with FMI-2.0" in text and "No semantic error" in text, text[-2000:]
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_fmpy_loop_equals_tarek_run(config, fmus):
+    pipeline, plant = (FMUInstance(f) for f in fmus[config])
+    rows = cosimulate_fmus(pipeline, plant, 0, STEPS)
+    q, tau = rows[:, :2], rows[:, 4:]
+    run = load_experiment(config).run()
+    assert np.abs(q - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
+    assert np.abs(tau - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
+
+
+def test_state_get_set_and_serialization_replay_bit_for_bit(fmus):
+    pipeline, plant = (FMUInstance(f) for f in fmus["ch9_tarek"])
+    cosimulate_fmus(pipeline, plant, 0, 200)
+    saved = [i.slave.getFMUstate() for i in (pipeline, plant)]
+    blobs = [i.slave.serializeFMUstate(s) for i, s in zip((pipeline, plant), saved, strict=True)]
+    tail = lambda: cosimulate_fmus(pipeline, plant, 200, 300)  # noqa: E731
+    first = tail()
+    for i, s in zip((pipeline, plant), saved, strict=True):
+        i.slave.setFMUstate(s)
+    second = tail()
+    for i, b in zip((pipeline, plant), blobs, strict=True):
+        i.slave.setFMUstate(i.slave.deSerializeFMUstate(b))
+    third = tail()
+    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, second, third, strict=True))
+
+
+def test_two_instances_at_once_each_give_their_own_run(fmus):
+    alone = cosimulate_fmus(*(FMUInstance(f) for f in fmus["ch7_smfc"]), 0, 300)
+    a = [FMUInstance(f, name="a") for f in fmus["ch7_smfc"]]
+    b = [FMUInstance(f, name="b") for f in fmus["ch7_smfc"]]
+    b[1].slave.setReal(b[1].refs("tau", 2), [0.0, 0.0])
+    runs = {"a": [], "b": []}
+    for k in range(300):  # stepped alternately
+        for key, (pipeline, plant) in (("a", a), ("b", b)):
+            runs[key].append(cosimulate_fmus(pipeline, plant, k, k + 1)[0])
+    assert np.array_equal(np.array(runs["a"]), alone) and np.array_equal(np.array(runs["b"]), alone)
+
+
+def test_simulate_fmu_a_hundred_times_with_garbage_collection(fmus):
+    path = str(fmus["ch7_smfc"][0])
+    first = simulate_fmu(path, stop_time=0.01)
+    for _ in range(100):
+        again = simulate_fmu(path, stop_time=0.01)
+        gc.collect()
+        assert np.array_equal(again, first)
+    assert len(first) == 101  # every communication step of the default step size, and t = 0
+
+
+def test_bad_calls_are_errors_with_a_message_and_reset_recovers(fmus, capfd):
+    pipeline = FMUInstance(fmus["ch7_smfc"][0], initialize=False)
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, pipeline.dt)  # before initialization
+    pipeline.initialize()
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, 1.5 * pipeline.dt)  # not a whole number of periods
+    assert "is not a whole number of control periods" in capfd.readouterr().out  # through the logger
+    pipeline.slave.setReal(pipeline.refs("q_meas", 1), [float("nan")])
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, pipeline.dt)
+    with pytest.raises(FMICallException):
+        pipeline.slave.getReal([10_000])
+    pipeline.slave.reset()
+    pipeline.initialize()
+    pipeline.slave.doStep(0.0, pipeline.dt)
+    assert np.all(np.isfinite(pipeline.slave.getReal(pipeline.refs("tau", 2))))
+
+
+def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
+    pipeline_fmu = fmus["ch7_smfc"][0]
+    folder = tmp_path / "fmu"
+    with zipfile.ZipFile(pipeline_fmu) as z:
+        z.extractall(folder)
+    so = next((folder / "binaries" / "linux64").glob("*.so"))
+    reference = FMUInstance(pipeline_fmu)
+    so.unlink()
+    sources = sorted(str(p) for p in (folder / "sources").glob("*.c"))
+    subprocess.run(
+        [
+            "cc",
+            "-shared",
+            "-fPIC",
+            "-fvisibility=hidden",
+            "-DTAREK_EXPORT=",
+            f"-I{folder / 'sources'}",
+            *sources,
+            "-o",
+            str(so),
+            "-lm",
+        ],
+        check=True,
+    )
+    rebuilt_fmu = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt_fmu, "w") as z:
+        for p in folder.rglob("*"):
+            if p.is_file():
+                z.write(p, p.relative_to(folder).as_posix())
+    rebuilt = FMUInstance(rebuilt_fmu)
+    meas = reference.refs("q_meas", 2) + reference.refs("v_meas", 2)
+    for k in range(100):
+        for i in (reference, rebuilt):
+            i.slave.setReal(meas, [0.43 + 1e-4 * k, 0.43, 0.01, -0.02])
+            i.slave.doStep(k * i.dt, i.dt)
+        assert reference.slave.getReal(reference.refs("tau", 2)) == rebuilt.slave.getReal(rebuilt.refs("tau", 2))
+
+
+_PLAIN_LOOP = r"""
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def load(path):
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="plain")
+    fmu.instantiate(); fmu.setupExperiment(startTime=0.0); fmu.enterInitializationMode(); fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}, float(md.defaultExperiment.stepSize)
+
+pipeline, pvr, dt = load(sys.argv[1])
+plant, qvr, _ = load(sys.argv[2])
+n, steps = 2, int(sys.argv[3])
+state = [qvr["q[%d]" % i] for i in (1, 2)] + [qvr["v[%d]" % i] for i in (1, 2)]
+meas = [pvr["q_meas[%d]" % i] for i in (1, 2)] + [pvr["v_meas[%d]" % i] for i in (1, 2) if "v_meas[%d]" % i in pvr]
+q, tau = [], []
+for k in range(steps):
+    x = plant.getReal(state)
+    q.append(x[:n])
+    pipeline.setReal(meas, x[:len(meas)])
+    pipeline.doStep(k * dt, dt)
+    tau.append(pipeline.getReal([pvr["tau[1]"], pvr["tau[2]"]]))
+    plant.setReal([qvr["tau[1]"], qvr["tau[2]"]], tau[-1])
+    plant.doStep(k * dt, dt)
+print(json.dumps({"q": q, "tau": tau}))
+"""
+
+
+@pytest.mark.slow
+def test_the_fmus_run_where_only_fmpy_is_installed(fmus, tmp_path):
+    """A fresh virtual environment with fmpy alone (no tarek, Pinocchio or CasADi) couples the
+    pipeline and plant FMUs of both configs with a plain fmpy loop: equal to tarek run (1e-12)."""
+    import json
+    import sys
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = str(venv / "bin" / "python")
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "fmpy"], check=True)
+    for module in ("tarek", "pinocchio", "casadi"):
+        assert subprocess.run([python, "-c", f"import {module}"], capture_output=True).returncode != 0
+    script = tmp_path / "plain_loop.py"
+    script.write_text(_PLAIN_LOOP)
+    for config in CONFIGS:
+        pipeline, plant = fmus[config]
+        out = subprocess.run(
+            [python, str(script), str(pipeline), str(plant), str(STEPS)],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=tmp_path,
+        )
+        result = json.loads(out.stdout)
+        run = load_experiment(config).run()
+        assert np.abs(np.array(result["q"]) - run.q[:STEPS]).max() <= 1e-12 * np.abs(run.q).max()
+        assert np.abs(np.array(result["tau"]) - run.tau[:STEPS]).max() <= 1e-12 * np.abs(run.tau).max()
+
+
+def _variables(path):
+    from fmpy import read_model_description
+
+    return {v.name: v for v in read_model_description(str(path)).modelVariables}
+
+
+def test_pipeline_variables_and_units(fmus):
+    v = _variables(fmus["ch9_tarek"][0])
+    for name in ["q_meas[1]", "q_meas[2]", "q_ref[2]", "v_ref[1]", "a_ref[2]"]:
+        assert v[name].causality == "input"
+    for name in ["tau[1]", "tau[2]", "q_hat[1]", "v_hat[2]", "theta_hat[1]", "theta_hat[4]", "s[2]"]:
+        assert v[name].causality == "output"
+    for name in ["lambda[1]", "n[2]", "phi[1]", "K_Fz_max[2]", "G[1]", "R[1]", "Q1[2]", "Q2[4]"]:
+        assert v[name].causality == "parameter" and v[name].variability == "tunable" and v[name].description
+    assert v["theta_0[3]"].variability == "fixed" and v["use_reference_inputs"].type == "Boolean"
+    assert v["theta_hat[3]"].description == "estimated inertial parameter (p3)" and v["Q2[4]"].description.endswith(
+        "(p4)"
+    )
+    assert v["tau[2]"].description.endswith("(2)")
+    assert v["tau[1]"].unit == "N.m" and v["q_meas[1]"].unit == "rad" and v["a_ref[1]"].unit == "rad/s2"
+    assert all(x.unit for x in v.values() if x.type == "Real")
+    assert "v_meas[1]" in _variables(fmus["ch7_smfc"][0])  # no estimator: measured velocities
+    plant = _variables(fmus["ch7_smfc"][1])
+    assert {n for n, x in plant.items() if x.causality == "input"} == {"tau[1]", "tau[2]"}
+    assert {n for n, x in plant.items() if x.causality == "output"} == {"q[1]", "q[2]", "v[1]", "v[2]"}
+
+
+def test_fmpy_command_line_returns_every_communication_step(fmus, tmp_path):
+    """``fmpy simulate FMU --stop-time 0.02``: the DefaultExperiment step (the control period)
+    gives every communication step, 0 to 0.02 s."""
+    import shutil
+
+    out = tmp_path / "out.csv"
+    fmpy = shutil.which("fmpy")
+    assert fmpy is not None
+    subprocess.run(
+        [fmpy, "simulate", str(fmus["ch9_tarek"][0]), "--stop-time", "0.02", "--output-file", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    time = np.loadtxt(out, delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(time, np.arange(201) * 1e-4)
