@@ -231,9 +231,9 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
     """The URDF's visual meshes on its full model (locked joints at neutral), or None without any."""
     urdf = resolve_urdf(config.robot, run_dir)
     if urdf is None:
-        from .model import _example_robot_urdf
+        from .model import example_robot_urdf
 
-        urdf = Path(_example_robot_urdf(config.robot)).resolve()
+        urdf = Path(example_robot_urdf(config.robot)).resolve()
     packages = [str(p) for p in Path(urdf).resolve().parents]
     try:
         model = pin.buildModelFromUrdf(str(urdf))

@@ -32,6 +32,7 @@ __all__ = [
     "Experiment",
     "build",
     "build_pipeline",
+    "build_trajectory",
     "link_key",
     "load_experiment",
     "load_robot",
@@ -227,7 +228,7 @@ def build_pipeline(config: ExperimentConfig, file: Path, robot: RobotModel) -> t
     """The pipeline of ``config`` on the URDF's model ``robot``, and the controller's model."""
     c, n = config, robot.n
     controller_model = _controller_model(robot, c, file)
-    trajectory = _trajectory(c.trajectory, n, file)
+    trajectory = build_trajectory(c.trajectory, n, file)
     dt = 1.0 / c.control_rate_hz
     estimator = None
     if c.estimator is not None:
@@ -312,7 +313,9 @@ def _profile(spec) -> tr.Profile:
     return tr.PROFILES[spec.type].from_spec(spec)
 
 
-def _trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
+def build_trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
+    """The trajectory of a config's ``trajectory:`` entries (one profile for every joint, or one
+    per joint) for ``n`` joints; errors name ``file``."""
     if len(specs) == 1:
         offsets = np.deg2rad(_per_joint(specs[0].offset_deg, n, "trajectory.offset_deg", file))
         return tr.JointTrajectory([_profile(specs[0])] * n, offsets)

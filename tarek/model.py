@@ -30,7 +30,14 @@ from numpy.typing import ArrayLike
 
 from .errors import ModelError
 
-__all__ = ["RobotModel", "PARAMETER_NAMES", "parameter_unit", "example_robot_names", "resolve_urdf"]
+__all__ = [
+    "RobotModel",
+    "PARAMETER_NAMES",
+    "parameter_unit",
+    "example_robot_names",
+    "example_robot_urdf",
+    "resolve_urdf",
+]
 
 #: Names of Pinocchio's ten dynamic parameters of one body (``Inertia.toDynamicParameters``).
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -73,7 +80,8 @@ def resolve_urdf(path: str | Path, base_dir: str | Path | None = None) -> Path |
     return None
 
 
-def _example_robot_urdf(name: str) -> Path:
+def example_robot_urdf(name: str) -> Path:
+    """The URDF file of the example-robot-data robot ``name``."""
     from example_robot_data.robots_loader import ROBOTS, getModelPath
 
     loader = ROBOTS[name]
@@ -169,7 +177,7 @@ class RobotModel:
                     f"unknown robot {text!r}: not a URDF file and not an example-robot-data name; "
                     f"valid names: {', '.join(names)}"
                 )
-            path = _example_robot_urdf(text)
+            path = example_robot_urdf(text)
             label = text
         elif path is None:
             raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")

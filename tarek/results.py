@@ -147,7 +147,7 @@ def _exciting_example(experiment: Experiment) -> float | None:
     if key not in _exciting:
         from .config import load_config
         from .errors import ConfigError
-        from .experiment import _trajectory
+        from .experiment import build_trajectory
 
         try:
             config, file = load_config(EXCITING_EXAMPLE)
@@ -156,7 +156,7 @@ def _exciting_example(experiment: Experiment) -> float | None:
         if config is None or Path(config.robot).name != key[0]:
             _exciting[key] = None
         else:
-            trajectory = _trajectory(config.trajectory, experiment.plant_model.n, file)
+            trajectory = build_trajectory(config.trajectory, experiment.plant_model.n, file)
             _exciting[key] = experiment.excitation(trajectory, config.duration)
     return _exciting[key]
 

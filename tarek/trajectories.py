@@ -15,13 +15,13 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import casadi as ca
 import numpy as np
 
-from . import config
 from .errors import ModelError
+from .spec import PerJoint, Strict, spec_field
 
 __all__ = [
     "Profile",
@@ -139,6 +139,51 @@ class Profile:
         return copy._evaluate(t, _Symbolic)
 
 
+# ---------------------------------------------------------------- config specs (degrees)
+class _ProfileBase(Strict):
+    offset_deg: PerJoint = spec_field(0.0, "deg", "added to the profile; a list gives one offset per joint")
+
+
+class DifficultSpec(_ProfileBase):
+    """The difficult trajectory of eqs. (7.1)-(7.3): center + amplitude (cos t + cos 3t)."""
+
+    type: Literal["difficult"]
+    center_deg: float = spec_field(15.0, "deg", "center of the motion")
+    amplitude_deg: float = spec_field(5.0, "deg", "amplitude of each cosine")
+
+
+class SimpleSpec(_ProfileBase):
+    """The simple trajectory of section 7.2.1: 15 deg to 75 deg in 3 s (quintic)."""
+
+    type: Literal["simple"]
+
+
+class QuinticSpec(_ProfileBase):
+    """Point to point with zero velocity and acceleration at both ends."""
+
+    type: Literal["quintic"]
+    start_deg: float = spec_field(..., "deg", "start position")
+    end_deg: float = spec_field(..., "deg", "end position")
+    duration_s: float = spec_field(..., "s", "time to go from start to end", gt=0)
+    start_time_s: float = spec_field(0.0, "s", "when the motion begins", ge=0)
+
+
+class FourierSpec(_ProfileBase):
+    """Finite Fourier series offset + sum_k a_k sin(2 pi k f t) + b_k cos(2 pi k f t)."""
+
+    type: Literal["fourier"]
+    frequency_hz: float = spec_field(..., "Hz", "base frequency f", gt=0)
+    sin_deg: list[float] = spec_field([], "deg", "sine amplitudes a_1, a_2, ...")
+    cos_deg: list[float] = spec_field([], "deg", "cosine amplitudes b_1, b_2, ...")
+
+
+class ConstantSpec(_ProfileBase):
+    """A set-point."""
+
+    type: Literal["constant"]
+    value_deg: float = spec_field(0.0, "deg", "the set-point")
+
+
 @dataclass(frozen=True)
 class Difficult(Profile):
     """The "difficult trajectory" of eqs. (7.1)-(7.3): center + amplitude (cos t + cos 3t).
@@ -149,7 +194,7 @@ class Difficult(Profile):
     center: float = np.deg2rad(15.0)
     amplitude: float = np.deg2rad(5.0)
     kind: ClassVar[str] = "difficult"
-    spec: ClassVar[type] = config.DifficultSpec
+    spec: ClassVar[type] = DifficultSpec
 
     @classmethod
     def from_spec(cls, spec) -> Difficult:
@@ -176,7 +221,7 @@ class Quintic(Profile):
     duration: float
     t0: float = 0.0
     kind: ClassVar[str] = "quintic"
-    spec: ClassVar[type] = config.QuinticSpec
+    spec: ClassVar[type] = QuinticSpec
 
     @classmethod
     def from_spec(cls, spec) -> Quintic:
@@ -205,7 +250,7 @@ class Simple(Quintic):
     end: float = np.deg2rad(75.0)
     duration: float = 3.0
     kind: ClassVar[str] = "simple"
-    spec: ClassVar[type] = config.SimpleSpec
+    spec: ClassVar[type] = SimpleSpec
 
     @classmethod
     def from_spec(cls, spec) -> Simple:
@@ -226,7 +271,7 @@ class Fourier(Profile):
     cos: tuple[float, ...] = ()
     offset: float = 0.0
     kind: ClassVar[str] = "fourier"
-    spec: ClassVar[type] = config.FourierSpec
+    spec: ClassVar[type] = FourierSpec
 
     @classmethod
     def from_spec(cls, spec) -> Fourier:
@@ -254,7 +299,7 @@ class Constant(Profile):
 
     value: float
     kind: ClassVar[str] = "constant"
-    spec: ClassVar[type] = config.ConstantSpec
+    spec: ClassVar[type] = ConstantSpec
 
     @classmethod
     def from_spec(cls, spec) -> Constant:

@@ -133,7 +133,9 @@ def test_every_config_type_has_exactly_one_registered_class():
         assert {cls.spec for cls in registry.values()} == set(specs)
         for kind, cls in registry.items():
             assert typing.get_args(cls.spec.model_fields["type"].annotation) == (kind,)
-    allowed = typing.get_args(config.EKFSpec.model_fields["parameters"].annotation)
+    from tarek.estimation.ekf import EKFSpec
+
+    allowed = typing.get_args(EKFSpec.model_fields["parameters"].annotation)
     assert set(PARAMETRIZATIONS) == set(allowed)
 
 
@@ -174,3 +176,14 @@ def test_extends_resolves_like_the_cli_a_relative_path_then_a_shipped_name(tmp_p
     missing.write_text("extends: ch7_pid_test99\n")
     with pytest.raises(ConfigError, match=r"extends: file not found: ch7_pid_test99 .*shipped config: .*ch7_pid_test1"):
         load_config(missing)
+
+
+def test_a_unit_is_written_once_in_its_fmi_spelling_and_read_in_the_configs():
+    """config_unit turns a tunable's FMI unit into the config's spelling (the docs show it)."""
+    from tarek.controllers import CONTROLLERS
+    from tarek.spec import config_unit
+
+    assert config_unit("1/s2") == "1/s^2" and config_unit("N.m.s/rad") == "N m s/rad"
+    assert config_unit("N2.m2.s") == "N^2 m^2 s" and config_unit("rad") == "rad"
+    pid = CONTROLLERS["pid"].spec.model_fields
+    assert pid["kp"].json_schema_extra == {"unit": "1/s^2"} and pid["ki"].json_schema_extra == {"unit": "1/s^3"}

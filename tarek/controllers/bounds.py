@@ -29,9 +29,11 @@ from itertools import product
 
 import numpy as np
 import pinocchio as pin
+from pydantic import model_validator
 
 from ..errors import ModelError
 from ..model import RobotModel
+from ..spec import PerJoint, Strict, spec_field
 from ..trajectories import JointTrajectory
 
 __all__ = [
@@ -46,6 +48,29 @@ __all__ = [
     "SMCGains",
     "SMFCGains",
 ]
+
+
+class BoundsSpec(Strict):
+    """A priori bounds the robust controllers are designed for (section 4.2, 6.4, Table 7.1)."""
+
+    mass_error_kg: dict[str, float] = spec_field(
+        {}, "kg", "largest error of the estimated mass per link (keys: link or joint name, or 1-based index)"
+    )
+    mass_error_fraction: float = spec_field(0.0, "", "largest relative mass error of every link", ge=0, lt=1)
+    payload_kg: dict[str, float] = spec_field({}, "kg", "payload allowance per link (added to the upper mass bound)")
+    torque_bound_nm: PerJoint = spec_field(0.0, "N m", "bound on unmodelled torques (friction, disturbances)")
+    velocity_margin: float = spec_field(
+        0.1, "", "speeds and accelerations of the trajectory are grown by this fraction", ge=0
+    )
+
+    @model_validator(mode="after")
+    def _nonnegative(self):
+        for key in ("mass_error_kg", "payload_kg"):
+            if any(v < 0 for v in getattr(self, key).values()):
+                raise ValueError(f"{key} values must be >= 0")
+        if any(t < 0 for t in self.torque_bound_nm):
+            raise ValueError("torque_bound_nm must be >= 0")
+        return self
 
 
 @dataclass(frozen=True)

@@ -13,23 +13,56 @@ Ki < Kd Kp (eq. 3.30).
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Literal
 
-from .. import config
+import numpy as np
+from pydantic import model_validator
+
 from ..model import RobotModel
+from ..spec import PerJoint, Strict, config_unit, spec_field
 from .base import Controller, Design, Tunable
 
 __all__ = ["PIDComputedTorque"]
 
 
+#: the gains (their units and meaning shared by the config spec and the FMU's parameters)
+KP = Tunable("kp", "kp", "1/s2", "proportional gain")
+KD = Tunable("kd", "kd", "1/s", "derivative gain")
+KI = Tunable("ki", "ki", "1/s3", "integral gain")
+
+
+class PIDSpec(Strict):
+    """PID computed torque, eq. (3.21)."""
+
+    type: Literal["pid"]
+    kp: PerJoint = spec_field(..., config_unit(KP.unit), "proportional gain (Table 7.2 k_p)")
+    kd: PerJoint = spec_field(..., config_unit(KD.unit), "derivative gain (Table 7.2 k_d, k_v of eq. 3.21)")
+    ki: PerJoint = spec_field(0.0, config_unit(KI.unit), "integral gain (Table 7.2 k_i)")
+    torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
+
+    @model_validator(mode="after")
+    def _limits_positive(self):
+        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
+            raise ValueError("torque_limit_nm must be > 0")
+        return self
+
+    @model_validator(mode="after")
+    def _gains_positive(self):
+        for name in ("kp", "kd", "ki"):
+            values = getattr(self, name)
+            if any(g < 0 for g in values):
+                raise ValueError(f"{name} must be >= 0")
+        return self
+
+
 class PIDComputedTorque(Controller):
     """PID computed torque on ``model`` with per-joint gains (1/s^2, 1/s, 1/s^3)."""
 
-    kind, spec = "pid", config.PIDSpec
+    kind, spec = "pid", PIDSpec
     tunables = (
-        Tunable("kp", "kp", "1/s2", "proportional gain"),
-        Tunable("kd", "kd", "1/s", "derivative gain"),
-        Tunable("ki", "ki", "1/s3", "integral gain"),
+        KP,
+        KD,
+        KI,
     )
 
     @classmethod

@@ -13,13 +13,16 @@ Inside the boundary layer the surface obeys approximately
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
 import numpy as np
+from pydantic import ConfigDict, Field, model_validator
 
-from .. import config
 from ..model import RobotModel
+from ..spec import PerJoint, Strict, config_unit, spec_field
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
-from .bounds import smc_gains, smc_required_rate
+from .bounds import BoundsSpec, smc_gains, smc_required_rate
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -29,15 +32,53 @@ def saturation(x):
     return ca.if_else(x >= 1.0, 1.0, ca.if_else(x <= -1.0, -1.0, x))
 
 
+#: the surface and its layer (units and meaning shared by the config spec and the FMU's parameters)
+LAMBDA = Tunable("lambda", "lam", "1/s", "sliding surface slope lambda")
+LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n")
+
+
+class SlidingSpec(Strict):
+    """What the sliding laws (SMC, SMFC) share: the surface, its layer, the bounds and the limit."""
+
+    model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True)
+
+    lam: PerJoint = Field(
+        ...,
+        alias="lambda",
+        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
+        json_schema_extra={"unit": config_unit(LAMBDA.unit)},
+    )
+    n: PerJoint = spec_field(..., config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3)")
+    bounds: BoundsSpec = spec_field(BoundsSpec(), "", "the uncertainty the gains are computed for")
+    torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if any(x <= 0 for x in self.lam) or any(x <= 0 for x in self.n):
+            raise ValueError("lambda and n must be > 0")
+        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
+            raise ValueError("torque_limit_nm must be > 0")
+        return self
+
+
+class SMCSpec(SlidingSpec):
+    """Sliding mode control with boundary layer, eq. (4.55); P and Q computed from the bounds."""
+
+    type: Literal["smc"]
+    k: PerJoint = spec_field(
+        ..., "N m s/rad", "attractiveness k of the sliding surfaces (Table 7.3), enters P (eq. 4.49)"
+    )
+
+
 class SlidingModeController(Controller):
     """SMC with boundary layer on ``model``; per-joint ``lam`` (1/s), ``n`` (rad/s), ``P`` (N m s/rad), ``Q`` (N m)."""
 
-    kind, spec = "smc", config.SMCSpec
+    kind, spec = "smc", SMCSpec
     signals = (SLIDING_SURFACE,)
     sliding_surface = "s"
     tunables = (
-        Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
-        Tunable("n", "n_layer", "rad/s", "boundary layer half-width n"),
+        LAMBDA,
+        LAYER,
         Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
         Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"),
     )

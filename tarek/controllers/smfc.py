@@ -26,17 +26,19 @@ K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Any
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import model_validator
 
-from .. import config, fuzzy
+from .. import fuzzy
 from ..errors import ModelError
 from ..model import RobotModel
+from ..spec import PerJoint, config_unit, spec_field
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
 from .bounds import Region, Uncertainty, smfc_gains, smfc_required_rate
-from .smc import saturation
+from .smc import LAMBDA, LAYER, SlidingSpec, saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
 
@@ -82,18 +84,59 @@ def _with_rule3(table, names, gain):
     return out
 
 
+#: the fuzzy law's own gains (units and meaning shared by the config spec and the FMU's parameters)
+PHI = Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)")
+K_FZ_MAX = Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max")
+GAIN = Tunable("G", "G", "1", "gain factor G (eq. 6.47)")
+
+
+class SMFCSpec(SlidingSpec):
+    """Sliding mode fuzzy control, eqs. (6.23)-(6.31), (6.49); K_iFz|max computed from the bounds
+    unless given."""
+
+    type: Literal["smfc"]
+    K_Fz_max: PerJoint | None = spec_field(
+        None, config_unit(K_FZ_MAX.unit), "given maximum fuzzy gains (with G); null: computed from the bounds"
+    )
+    G: PerJoint | None = spec_field(None, "", "given gain factors G_i of eq. (6.47) (with K_Fz_max)")
+    eta: PerJoint = spec_field(1.0, "rad/s^2", "reaching margin eta of the sliding condition")
+    phi: PerJoint | None = spec_field(
+        None, config_unit(PHI.unit), "boundary layer of eq. (6.31); null: n/3 (one term spacing)"
+    )
+    switching: Literal["fuzzy", "sat"] = spec_field(
+        "fuzzy", "", "fuzzy rule table, or sat(s/n) (the SMC with boundary layer of eq. 6.16)"
+    )
+    terms: int = spec_field(7, "", "terms per phase-plane variable and of the output (odd)", ge=3)
+    implication: Literal["min", "prod"] = spec_field("min", "", "Mamdani (min) or Larsen (product)")
+    defuzzifier: Literal["centroid", "mom", "som"] = spec_field(
+        "centroid", "", "centre of area, mean of maxima, max criterion"
+    )
+    table_resolution: int = spec_field(121, "", "grid points per axis of the compiled rule table", ge=2)
+    rule3_gain: float = spec_field(
+        0.0, "", "rule 3 of section 6.3: extra output terms per unit distance from the perpendicular line", ge=0
+    )
+
+    @model_validator(mode="after")
+    def _odd_terms(self):
+        if self.terms % 2 == 0:
+            raise ValueError(f"terms must be odd (a zero term on the switching line), got {self.terms}")
+        if (self.K_Fz_max is None) != (self.G is None):
+            raise ValueError("give both K_Fz_max and G, or neither (then they are computed from the bounds)")
+        return self
+
+
 class SlidingModeFuzzyController(Controller):
     """SMFC on ``model``: per-joint ``lam`` (1/s), ``n`` and ``phi`` (rad/s), ``K`` (rad/s^2), ``G`` (1)."""
 
-    kind, spec = "smfc", config.SMFCSpec
+    kind, spec = "smfc", SMFCSpec
     signals = (SLIDING_SURFACE,)
     sliding_surface = "s"
     tunables = (
-        Tunable("lambda", "lam", "1/s", "sliding surface slope lambda"),
-        Tunable("n", "n_layer", "rad/s", "phase-plane half-width n"),
-        Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)"),
-        Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max"),
-        Tunable("G", "G", "1", "gain factor G (eq. 6.47)"),
+        LAMBDA,
+        LAYER._replace(description="phase-plane half-width n"),
+        PHI,
+        K_FZ_MAX,
+        GAIN,
     )
 
     @classmethod

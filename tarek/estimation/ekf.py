@@ -26,16 +26,67 @@ The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (se
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Literal, Protocol
 
 import numpy as np
+from pydantic import model_validator
 
 from ..errors import ModelError
 from ..layout import Layout, Signal, Slot, Tunable
 from ..model import RobotModel
+from ..spec import PerJoint, Strict, config_unit, spec_field
 from .parametrization import ThetaParametrization
 
 __all__ = ["Estimator", "ExtendedKalmanFilter"]
+
+
+#: the noise the filter assumes (units and meaning shared by the config spec and the FMU's parameters)
+R_NOISE = Tunable("R", "R", "rad2", "EKF measurement noise variance")
+Q1_NOISE = Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density")
+
+
+class EKFSpec(Strict):
+    """Extended Kalman filter of joint states and inertial parameters (chapters VIII-IX);
+    the controller then runs on its estimates (TAREK)."""
+
+    type: Literal["ekf"]
+    parameters: Literal["base", "planar", "link", "consistent"] = spec_field(
+        "base",
+        "",
+        "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
+        "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)",
+    )
+    link: str | None = spec_field(
+        None,
+        "",
+        "the link (name or 1-based index) for parameters: link, or for consistent "
+        "to estimate only that link's log-Cholesky parameters (null: every link's)",
+    )
+    initial_estimate: list[float] | None = spec_field(
+        None, "", "theta_0 in the parametrization's units; null: the controller model's"
+    )
+    R: PerJoint = spec_field(1e-4, config_unit(R_NOISE.unit), "measurement noise variance (section 9.3.2)")
+    Q1: PerJoint = spec_field(0.01, config_unit(Q1_NOISE.unit), "torque noise spectral density (model confidence)")
+    Q2: PerJoint = spec_field(0.0025, "theta^2/s", "parameter random-walk spectral density")
+    P0_q: PerJoint = spec_field(1e-4, "rad^2", "initial variance of q (section 9.3.1)")
+    P0_v: PerJoint = spec_field(1e-4, "rad^2/s^2", "initial variance of v (start at rest)")
+    P0_theta: PerJoint = spec_field(1e-4, "theta^2", "initial variance of theta")
+    theta_min: list[float] | None = spec_field(
+        None, "", "a priori lower bounds of theta (sigma-modification, section 9.2)"
+    )
+    theta_max: list[float] | None = spec_field(None, "", "a priori upper bounds of theta")
+    alpha: float = spec_field(0.0, "1/s", "gain of the sigma-modification (0: off)", ge=0)
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if self.parameters == "link" and self.link is None:
+            raise ValueError("parameters: link needs link: <link name or index>")
+        for key in ("R", "Q1", "Q2", "P0_q", "P0_v", "P0_theta"):
+            if any(x < 0 for x in getattr(self, key)):
+                raise ValueError(f"{key} must be >= 0")
+        if any(x <= 0 for x in self.R):
+            raise ValueError("R must be > 0")
+        return self
 
 
 class Estimator(Protocol):
@@ -187,8 +238,8 @@ class ExtendedKalmanFilter:
     def tunables(self) -> tuple[Tunable, ...]:
         labels = tuple(self.param.names)
         return (
-            Tunable("R", "R", "rad2", "EKF measurement noise variance"),
-            Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density"),
+            R_NOISE,
+            Q1_NOISE,
             Tunable("Q2", "Q2", "1", "EKF parameter random-walk spectral density", labels=labels),
             Tunable("theta_0", "theta0", "1", "EKF initial parameter estimate", "fixed", labels),
         )

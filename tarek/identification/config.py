@@ -16,17 +16,9 @@ from typing import Literal
 
 from pydantic import model_validator
 
-from ..config import (
-    ControllerModelSpec,
-    ControllerSpec,
-    FrictionSpec,
-    PerJoint,
-    PIDSpec,
-    RobotFields,
-    Strict,
-    _field,
-    load_config,
-)
+from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, RobotFields, load_config
+from ..controllers.pid import PIDSpec
+from ..spec import PerJoint, Strict, spec_field
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
 
@@ -34,54 +26,56 @@ __all__ = ["IdentificationConfig", "load_identification_config"]
 class LimitsSpec(Strict):
     """Joint limits the exciting (and validation) motion must respect."""
 
-    lower_deg: PerJoint | None = _field(
+    lower_deg: PerJoint | None = spec_field(
         None, "deg", "lowest position per joint; null: the URDF's (+-180 deg if unbounded)"
     )
-    upper_deg: PerJoint | None = _field(None, "deg", "highest position per joint; null: the URDF's")
-    margin_deg: float = _field(0.0, "deg", "kept from both position limits", ge=0)
-    velocity_deg_s: PerJoint | None = _field(None, "deg/s", "largest |v| per joint; null: the URDF's velocity limit")
-    velocity_fraction: float = _field(1.0, "", "multiplies the velocity limits", gt=0, le=1)
-    acceleration_deg_s2: PerJoint = _field(..., "deg/s^2", "largest |a| per joint (URDF files have none)")
+    upper_deg: PerJoint | None = spec_field(None, "deg", "highest position per joint; null: the URDF's")
+    margin_deg: float = spec_field(0.0, "deg", "kept from both position limits", ge=0)
+    velocity_deg_s: PerJoint | None = spec_field(
+        None, "deg/s", "largest |v| per joint; null: the URDF's velocity limit"
+    )
+    velocity_fraction: float = spec_field(1.0, "", "multiplies the velocity limits", gt=0, le=1)
+    acceleration_deg_s2: PerJoint = spec_field(..., "deg/s^2", "largest |a| per joint (URDF files have none)")
 
 
 class ExcitationSpec(Strict):
     """The exciting trajectory: a finite Fourier series per joint, coefficients optimized for
     the condition number of the stacked base regressor (Swevers et al.)."""
 
-    harmonics: int = _field(5, "", "number of harmonics N per joint", ge=1, le=20)
-    frequency_hz: float = _field(0.1, "Hz", "fundamental frequency f (period 1/f)", gt=0)
-    periods: int = _field(2, "", "periods recorded for fitting", ge=1)
-    center_deg: PerJoint | None = _field(
+    harmonics: int = spec_field(5, "", "number of harmonics N per joint", ge=1, le=20)
+    frequency_hz: float = spec_field(0.1, "Hz", "fundamental frequency f (period 1/f)", gt=0)
+    periods: int = spec_field(2, "", "periods recorded for fitting", ge=1)
+    center_deg: PerJoint | None = spec_field(
         None, "deg", "offset q0 the optimizer starts from; null: the middle of the limits"
     )
     limits: LimitsSpec
-    start_at_rest: bool = _field(True, "", "v(0) = a(0) = 0 (the first harmonic follows from the others)")
-    optimize: bool = _field(True, "", "optimize the coefficients; false: a random feasible trajectory (seeded)")
-    samples: int = _field(
+    start_at_rest: bool = spec_field(True, "", "v(0) = a(0) = 0 (the first harmonic follows from the others)")
+    optimize: bool = spec_field(True, "", "optimize the coefficients; false: a random feasible trajectory (seeded)")
+    samples: int = spec_field(
         100, "", "instants per period of the stacked regressor whose condition number is minimized", ge=5
     )
-    max_iterations: int = _field(50, "", "SLSQP iterations", ge=1)
-    restarts: int = _field(1, "", "random starts optimized; the best is kept", ge=1)
-    seed: int = _field(0, "", "seed of the random start")
+    max_iterations: int = spec_field(50, "", "SLSQP iterations", ge=1)
+    restarts: int = spec_field(1, "", "random starts optimized; the best is kept", ge=1)
+    seed: int = spec_field(0, "", "seed of the random start")
 
 
 class DerivativeSpec(Strict):
     """How velocities and accelerations are obtained from positions (zero phase)."""
 
-    method: Literal["savgol", "butterworth"] = _field(
+    method: Literal["savgol", "butterworth"] = spec_field(
         "savgol", "", "Savitzky-Golay polynomial fit, or Butterworth filtfilt plus central differences"
     )
-    window_s: float = _field(
+    window_s: float = spec_field(
         0.2,
         "s",
         "Savitzky-Golay window (keep its cutoff, about (polyorder + 1) / (3 window_s) Hz, above the motion's "
         "highest harmonic)",
         gt=0,
     )
-    polyorder: int = _field(4, "", "Savitzky-Golay polynomial order", ge=2)
-    cutoff_hz: float = _field(10.0, "Hz", "Butterworth cutoff", gt=0)
-    order: int = _field(4, "", "Butterworth order", ge=1)
-    decimate: int | None = _field(
+    polyorder: int = spec_field(4, "", "Savitzky-Golay polynomial order", ge=2)
+    cutoff_hz: float = spec_field(10.0, "Hz", "Butterworth cutoff", gt=0)
+    order: int = spec_field(4, "", "Butterworth order", ge=1)
+    decimate: int | None = spec_field(
         None, "", "keep every k-th filtered sample; null: one per filter window (independent rows)", ge=1
     )
 
@@ -89,30 +83,30 @@ class DerivativeSpec(Strict):
 class DataSpec(Strict):
     """Recorded data (instead of simulating): CSV with time, q[i], tau[i] (and optionally v[i], a[i])."""
 
-    file: str | None = _field(
+    file: str | None = spec_field(
         None, "", "CSV to identify from (relative to this config); null: simulate; --data overrides"
     )
-    validation_file: str | None = _field(None, "", "CSV to validate on; null: the last validation_fraction of file")
-    validation_fraction: float = _field(0.25, "", "share of file kept for validation (not fitted)", gt=0, lt=1)
-    position_column: str = _field(
+    validation_file: str | None = spec_field(None, "", "CSV to validate on; null: the last validation_fraction of file")
+    validation_fraction: float = spec_field(0.25, "", "share of file kept for validation (not fitted)", gt=0, lt=1)
+    position_column: str = spec_field(
         "q", "", "prefix of the position columns (tarek run: q, or q_meas for the measured ones)"
     )
-    torque_column: str = _field("tau", "", "prefix of the torque columns")
-    velocity_column: str | None = _field(
+    torque_column: str = spec_field("tau", "", "prefix of the torque columns")
+    velocity_column: str | None = spec_field(
         "v", "", "prefix of velocity columns, used when present; null: always differentiate q"
     )
-    acceleration_column: str | None = _field(
+    acceleration_column: str | None = spec_field(
         "a", "", "prefix of acceleration columns, used when present; null: differentiate"
     )
-    derivatives: DerivativeSpec = _field(DerivativeSpec(), "", "filtering and differentiation")
+    derivatives: DerivativeSpec = spec_field(DerivativeSpec(), "", "filtering and differentiation")
 
 
 class PayloadSpec(Strict):
     """An unknown point mass carried by a link of the simulated arm (the model does not know it)."""
 
-    link: str | int = _field(..., "", "link or joint name, or 1-based joint index")
-    mass_kg: float = _field(..., "kg", "its mass", gt=0)
-    position_m: list[float] | None = _field(
+    link: str | int = spec_field(..., "", "link or joint name, or 1-based joint index")
+    mass_kg: float = spec_field(..., "kg", "its mass", gt=0)
+    position_m: list[float] | None = spec_field(
         None, "m", "position in the link's joint frame; null: the link's centre of mass"
     )
 
@@ -121,35 +115,37 @@ class SimulationSpec(Strict):
     """The simulated recording: the arm tracks the exciting trajectory in closed loop
     (tarek.simulate), with noisy position measurements and torque readings."""
 
-    duration_s: float | None = _field(None, "s", "length of the fitting run; null: excitation.periods / frequency_hz")
-    control_rate_hz: float = _field(1000.0, "Hz", "controller rate = sample rate of the recording", gt=0)
-    plant_step_s: float = _field(2e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)
-    controller: ControllerSpec = _field(
+    duration_s: float | None = spec_field(
+        None, "s", "length of the fitting run; null: excitation.periods / frequency_hz"
+    )
+    control_rate_hz: float = spec_field(1000.0, "Hz", "controller rate = sample rate of the recording", gt=0)
+    plant_step_s: float = spec_field(2e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)
+    controller: ControllerSpec = spec_field(
         PIDSpec(type="pid", kp=[100.0], kd=[20.0], ki=[0.0]), "", "the control law (as in an experiment config)"
     )
-    controller_model: ControllerModelSpec = _field(ControllerModelSpec(), "", "the controller's model")
-    friction: FrictionSpec = _field(FrictionSpec(), "", "friction of the simulated arm")
-    payload: PayloadSpec | None = _field(None, "", "an unknown payload of the simulated arm")
-    position_noise_deg: PerJoint = _field(0.0, "deg", "standard deviation of the position measurement noise")
-    torque_noise_nm: PerJoint = _field(0.0, "N m", "standard deviation of the torque measurement noise")
-    seed: int = _field(0, "", "seed of the noise (torque noise: the seed sequence [seed, 1])")
+    controller_model: ControllerModelSpec = spec_field(ControllerModelSpec(), "", "the controller's model")
+    friction: FrictionSpec = spec_field(FrictionSpec(), "", "friction of the simulated arm")
+    payload: PayloadSpec | None = spec_field(None, "", "an unknown payload of the simulated arm")
+    position_noise_deg: PerJoint = spec_field(0.0, "deg", "standard deviation of the position measurement noise")
+    torque_noise_nm: PerJoint = spec_field(0.0, "N m", "standard deviation of the torque measurement noise")
+    seed: int = spec_field(0, "", "seed of the noise (torque noise: the seed sequence [seed, 1])")
 
 
 class ValidationSpec(Strict):
     """The validation run (simulation only): a random Fourier motion within the same limits."""
 
-    duration_s: float = _field(10.0, "s", "length", gt=0)
-    frequency_hz: float | None = _field(None, "Hz", "fundamental frequency; null: the excitation's")
-    seed: int = _field(1, "", "seed of the random coefficients and of the noise")
-    fill: float = _field(0.7, "", "share of the most restrictive limit used", gt=0, le=1)
+    duration_s: float = spec_field(10.0, "s", "length", gt=0)
+    frequency_hz: float | None = spec_field(None, "Hz", "fundamental frequency; null: the excitation's")
+    seed: int = spec_field(1, "", "seed of the random coefficients and of the noise")
+    fill: float = spec_field(0.7, "", "share of the most restrictive limit used", gt=0, le=1)
 
 
 class EstimationSpec(Strict):
     """Least squares on the stacked base regressor."""
 
-    weighted: bool = _field(True, "", "weighted least squares (per-joint noise from OLS residuals); false: OLS")
-    friction: bool = _field(False, "", "identify viscous and Coulomb friction per joint too")
-    friction_min_speed_deg_s: float = _field(
+    weighted: bool = spec_field(True, "", "weighted least squares (per-joint noise from OLS residuals); false: OLS")
+    friction: bool = spec_field(False, "", "identify viscous and Coulomb friction per joint too")
+    friction_min_speed_deg_s: float = spec_field(
         1.0,
         "deg/s",
         "with friction: a joint's samples slower than this are left out of the fit (where it sticks or crawls, "
@@ -162,22 +158,22 @@ class ConsistentSpec(Strict):
     """A physically consistent estimate of all standard parameters (log-Cholesky) mapping onto
     the base estimate, written as a URDF."""
 
-    enabled: bool = _field(True, "", "compute it and write identified.urdf")
-    regularization: float = _field(
+    enabled: bool = spec_field(True, "", "compute it and write identified.urdf")
+    regularization: float = spec_field(
         1e-2, "", "weight of the pull towards the prior in the null space of the base map", ge=0
     )
-    prior_mass_scale: float = _field(1.0, "", "the prior is the URDF with masses and inertias times this", gt=0)
+    prior_mass_scale: float = spec_field(1.0, "", "the prior is the URDF with masses and inertias times this", gt=0)
 
 
 class IdentificationConfig(RobotFields):
     """One identification: robot, exciting trajectory, data (simulated or recorded), estimation."""
 
     excitation: ExcitationSpec
-    data: DataSpec = _field(DataSpec(), "", "recorded data; without data.file (or --data) the arm is simulated")
-    simulation: SimulationSpec = _field(SimulationSpec(), "", "the simulated recording")
-    validation: ValidationSpec = _field(ValidationSpec(), "", "the validation run of a simulation")
-    estimation: EstimationSpec = _field(EstimationSpec(), "", "least squares")
-    physically_consistent: ConsistentSpec = _field(ConsistentSpec(), "", "consistent standard parameters and URDF")
+    data: DataSpec = spec_field(DataSpec(), "", "recorded data; without data.file (or --data) the arm is simulated")
+    simulation: SimulationSpec = spec_field(SimulationSpec(), "", "the simulated recording")
+    validation: ValidationSpec = spec_field(ValidationSpec(), "", "the validation run of a simulation")
+    estimation: EstimationSpec = spec_field(EstimationSpec(), "", "least squares")
+    physically_consistent: ConsistentSpec = spec_field(ConsistentSpec(), "", "consistent standard parameters and URDF")
 
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):

@@ -32,10 +32,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..base_parameters import BaseParameters
-from ..config import FourierSpec
 from ..errors import DataError
 from ..model import RobotModel
-from ..trajectories import Fourier, JointTrajectory
+from ..trajectories import Fourier, FourierSpec, JointTrajectory
 from .estimate import stacked_regressor
 
 __all__ = [

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
-from ..model import RobotModel, _example_robot_urdf, example_robot_names, resolve_urdf
+from ..model import RobotModel, example_robot_names, example_robot_urdf, resolve_urdf
 
 __all__ = ["source_urdf", "write_identified_urdf"]
 
@@ -33,7 +33,7 @@ def source_urdf(robot: str, base_dir: str | Path | None = None) -> Path:
     if path is not None:
         return path
     if robot in example_robot_names():
-        return _example_robot_urdf(robot)
+        return example_robot_urdf(robot)
     raise ModelError(f"cannot find the URDF of {robot!r}")
 
 

@@ -25,8 +25,9 @@ import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..codegen.cache import content_hash
-from ..config import ExperimentConfig, Strict, _explain, _find, read_config_data, set_key, validate
+from ..config import ExperimentConfig, explain, find_config, read_config_data, set_key, validate
 from ..errors import ConfigError
+from ..spec import Strict
 
 __all__ = ["SweepConfig", "Sweep", "Run", "load_sweep", "DISTRIBUTIONS"]
 
@@ -192,7 +193,7 @@ class Sweep:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (or shipped sweep name); every run is validated."""
-    file = _find(path, "sweep_*.yaml")
+    file = find_config(path, "sweep_*.yaml")
     try:
         data = yaml.safe_load(file.read_text())
     except yaml.YAMLError as exc:
@@ -202,7 +203,7 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         spec = SweepConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_explain(exc, data, file, SweepConfig)) from None
+        raise ConfigError(explain(exc, data, file, SweepConfig)) from None
     _no_key_twice(spec, file)
     names = spec.experiment if isinstance(spec.experiment, list) else [spec.experiment]
     experiments = {name: _experiment(name, file) for name in names}
