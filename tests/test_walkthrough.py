@@ -54,3 +54,15 @@ def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
     summary = write_outputs(experiment.run(), experiment, tmp_path, plots=False)
     assert summary.ok and summary.message == "ok"
     assert {p.name for p in tmp_path.iterdir()} == {"summary.json", "timeseries.csv"}  # no config to write back
+
+
+def test_the_readme_python_example_runs(tmp_path, monkeypatch):
+    """The code block of the README's "From Python" section, as written."""
+    readme = (WALKTHROUGH.parents[1] / "README.md").read_text()
+    section = readme.split("## From Python", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["summary"].ok and namespace["table"].num_rows == 3000
+    assert namespace["fmu"].exists()
