@@ -90,7 +90,8 @@ def markdown() -> str:
     lines = [
         "# Configuration reference",
         "",
-        "Generated from the schema in `tarek/config/schema.py` (the blocks' specs beside them) by `python -m tarek.config_docs`; do not edit by hand.",
+        "Generated from the schema in `tarek/config/schema.py` (the blocks' specs beside them) by "
+        "`python -m tarek.config_docs`; do not edit by hand.",
         "",
         "An experiment is one YAML file. `extends: other.yaml` (relative to the file) merges the file onto",
         "another: mappings merge key by key (unless their `type` differs), everything else is replaced. `tarek "
