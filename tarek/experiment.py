@@ -156,17 +156,19 @@ def build(
     file: Path,
     robot: RobotModel | None = None,
     pipeline: tuple[Pipeline, RobotModel] | None = None,
+    trajectory: tr.JointTrajectory | None = None,
 ) -> Experiment:
     """The experiment of ``config`` (read from ``file``; relative paths are relative to it).
 
     ``robot`` is the URDF's model when the caller has it already (else it is loaded), and
     ``pipeline`` the result of :func:`build_pipeline` for the same config (a sweep reuses one for
-    every run whose :func:`pipeline_key` is the same)."""
+    every run whose :func:`pipeline_key` is the same), ``trajectory`` the motion to track when the
+    caller has it as an object (then the config's ``trajectory:`` only records it)."""
     c = config
     urdf = load_robot(c, file) if robot is None else robot
     n = urdf.n
     plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
-    built, controller_model = build_pipeline(c, file, urdf) if pipeline is None else pipeline
+    built, controller_model = build_pipeline(c, file, urdf, trajectory) if pipeline is None else pipeline
     payloads, disturbances = _events(c, plant_model, file)
     plant = Plant(plant_model, c.plant_step_s, payloads, disturbances, backend=c.backend)
     if plant.n != n:
@@ -224,11 +226,14 @@ def pipeline_key(config: ExperimentConfig) -> str:
     return json.dumps(config.model_dump(mode="json", exclude=set(PLANT_KEYS)), sort_keys=True)
 
 
-def build_pipeline(config: ExperimentConfig, file: Path, robot: RobotModel) -> tuple[Pipeline, RobotModel]:
-    """The pipeline of ``config`` on the URDF's model ``robot``, and the controller's model."""
+def build_pipeline(
+    config: ExperimentConfig, file: Path, robot: RobotModel, trajectory: tr.JointTrajectory | None = None
+) -> tuple[Pipeline, RobotModel]:
+    """The pipeline of ``config`` on the URDF's model ``robot``, and the controller's model
+    (``trajectory``: the motion as an object instead of the config's ``trajectory:``)."""
     c, n = config, robot.n
     controller_model = _controller_model(robot, c, file)
-    trajectory = build_trajectory(c.trajectory, n, file)
+    trajectory = build_trajectory(c.trajectory, n, file) if trajectory is None else trajectory
     dt = 1.0 / c.control_rate_hz
     estimator = None
     if c.estimator is not None:

@@ -135,14 +135,14 @@ def simulate_recording(
             control_rate_hz=s.control_rate_hz,
             plant_step_s=s.plant_step_s,
             seed=seed,
-            trajectory=list[ProfileSpec](excitation.profile_specs()),
+            trajectory=list[ProfileSpec](excitation.profile_specs()),  # the record; the run tracks the object
             controller=s.controller,
             controller_model=s.controller_model,
             plant=PlantSpec(friction=s.friction),
             measurement=MeasurementSpec(position_noise_deg=s.position_noise_deg),
             events=events,
         )
-        experiment = build(config, file)
+        experiment = build(config, file, trajectory=excitation.trajectory())
     except ValidationError as exc:
         raise ConfigError(f"{file}: simulation: {exc}") from None
     except ConfigError as exc:
