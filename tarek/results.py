@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -133,32 +134,34 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
     return out
 
 
-_exciting: dict[tuple, float | None] = {}
-
-
 def _exciting_example(experiment: Experiment) -> float | None:
     """The condition number of :data:`EXCITING_EXAMPLE`'s trajectory if it is about the same arm
-    (once per arm and process: it depends on the arm's kinematics and gravity only, and a sweep
-    summarizes thousands of runs of one arm)."""
-    c = experiment.config
-    if c is None:  # an experiment made from objects: no config to compare arms by
-        return None
-    key = (Path(c.robot).name, tuple(c.locked_joints), None if c.gravity is None else tuple(c.gravity))
-    if key not in _exciting:
-        from .config import load_config
-        from .errors import ConfigError
-        from .experiment import build_trajectory
+    (the same kinematics and gravity: the same structure hash, whatever file or object it came from)."""
+    from .codegen.dynamics import structure
 
-        try:
-            config, file = load_config(EXCITING_EXAMPLE)
-        except ConfigError:
-            config = None
-        if config is None or Path(config.robot).name != key[0]:
-            _exciting[key] = None
-        else:
-            trajectory = build_trajectory(config.trajectory, experiment.plant_model.n, file)
-            _exciting[key] = experiment.excitation(trajectory, config.duration)
-    return _exciting[key]
+    return _exciting_condition_number(structure(experiment.plant_model.model)[1])
+
+
+@lru_cache(maxsize=8)
+def _exciting_condition_number(arm: str) -> float | None:
+    """:func:`_exciting_example` for the arm of structure hash ``arm`` (computed once per arm and
+    process: it depends on the kinematics and gravity only, and a sweep summarizes thousands of runs)."""
+    from .base_parameters import base_parameters
+    from .codegen.dynamics import structure
+    from .config import load_config
+    from .errors import ConfigError
+    from .experiment import build_trajectory, load_robot
+    from .identification.excitation import trajectory_condition_number
+
+    try:
+        config, file = load_config(EXCITING_EXAMPLE)
+    except ConfigError:
+        return None
+    robot = load_robot(config, file)
+    if structure(robot.model)[1] != arm:
+        return None
+    trajectory = build_trajectory(config.trajectory, robot.n, file)
+    return trajectory_condition_number(robot, base_parameters(robot), trajectory, config.duration)
 
 
 def _estimator_summary(result: SimulationResult, experiment: Experiment) -> EstimatorSummary | None:
