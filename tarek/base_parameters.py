@@ -16,7 +16,7 @@ out the grouping (e.g. ``Izz_1 + 0.140625 m_2``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,16 +57,28 @@ class BaseParameters:
         return robot.regressor(q, v, a)[:, self.independent]
 
 
-def base_parameters(robot: RobotModel, samples: int | None = None, seed: int = 0, rtol: float = 1e-9) -> BaseParameters:
+def base_parameters(
+    robot: RobotModel,
+    samples: int | None = None,
+    seed: int = 0,
+    rtol: float = 1e-9,
+    joints: Sequence[int] | None = None,
+) -> BaseParameters:
     """Compute the base parameters of ``robot`` (see module docstring).
 
     ``samples`` random states (default: enough for 5 rows per standard parameter)
     are drawn by :meth:`RobotModel.random_states`; a column is independent when the
     part of it not explained by the columns kept before exceeds ``rtol`` of its norm.
+    ``joints`` (0-based): only these joints' torques are observed (the others still move the
+    arm): the parameters identifiable from those rows of the regressor.
     """
     n_std = 10 * robot.n
     samples = samples or max(20, (5 * n_std) // robot.n)
     W = _stacked_regressor(robot, samples, seed)
+    if joints is not None:
+        observed = np.zeros(robot.n, dtype=bool)
+        observed[list(joints)] = True
+        W = W[np.tile(observed, samples)]
     independent = _independent_columns(W, _preferred_order(robot.n), rtol)
     if independent.size == 0:
         raise ModelError(f"{robot.name}: the regressor is zero; no inertial parameter affects the joint torques")

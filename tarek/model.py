@@ -159,14 +159,18 @@ class RobotModel:
         locked_joints: Sequence[str] = (),
         gravity: Sequence[float] | None = None,
         base_dir: str | Path | None = None,
+        joints: Sequence[str] | None = None,
+        locked_positions: Mapping[str, float] | None = None,
     ) -> RobotModel:
         """Build from a URDF path or an example-robot-data name.
 
         ``robot`` is tried first as a file (see :func:`resolve_urdf`); a string that
         names no file and does not end in ``.urdf`` is taken as an example-robot-data
         name. ``locked_joints`` are frozen at the robot's neutral configuration
-        (e.g. the Panda's fingers). ``gravity`` is the gravity vector in the base
-        frame (m/s^2); Pinocchio's default is (0, 0, -9.81).
+        (e.g. the Panda's fingers), or at ``locked_positions`` (rad or m by joint name);
+        ``joints`` instead names the joints that move, and every other one is locked.
+        ``gravity`` is the gravity vector in the base frame (m/s^2); Pinocchio's default is
+        (0, 0, -9.81).
         """
         text = str(robot)
         path = resolve_urdf(text, base_dir)
@@ -192,8 +196,20 @@ class RobotModel:
         if failure is not None:
             detail = _first_parser_message(parser_messages())
             raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
+        if joints is not None:
+            unknown = [j for j in joints if not model.existJointName(j)]
+            if unknown:
+                names = [model.names[j] for j in range(1, model.njoints)]
+                raise ModelError(f"no joint {', '.join(map(repr, unknown))} in {label}; joints: {', '.join(names)}")
+            moving = set(joints)
+            locked_joints = [
+                *locked_joints,
+                *(model.names[j] for j in range(1, model.njoints) if model.names[j] not in moving),
+            ]
         if locked_joints:
-            model = _lock(model, locked_joints, label)
+            model = _lock(model, locked_joints, label, locked_positions or {})
+        elif locked_positions:
+            raise ModelError(f"locked positions given for {', '.join(locked_positions)}, but no joint is locked")
         result = cls(model, name=label)
         if gravity is not None:
             result.set_gravity(gravity)
@@ -276,6 +292,12 @@ class RobotModel:
     @property
     def joint_names(self) -> list[str]:
         return [self.model.names[j] for j in range(1, self.model.njoints)]
+
+    @property
+    def revolute(self) -> list[bool]:
+        """Whether each joint turns (its position an angle, rad) rather than slides (m)."""
+        kinds = [self.model.joints[j].shortname() for j in range(1, self.model.njoints)]
+        return [not (kind.startswith("JointModelP") and kind != "JointModelPlanar") for kind in kinds]
 
     @property
     def link_masses(self) -> np.ndarray:
@@ -401,11 +423,19 @@ def _check_arm(model: pin.Model, name: str) -> None:
         )
 
 
-def _lock(model: pin.Model, joints: Iterable[str], label: str) -> pin.Model:
+def _lock(model: pin.Model, joints: Iterable[str], label: str, positions: Mapping[str, float]) -> pin.Model:
     ids = []
     for joint in joints:
         if not model.existJointName(joint):
             names = [model.names[j] for j in range(1, model.njoints)]
             raise ModelError(f"cannot lock joint {joint!r}: {label} has joints {', '.join(names)}")
         ids.append(model.getJointId(joint))
-    return pin.buildReducedModel(model, ids, pin.neutral(model))
+    reference = pin.neutral(model)
+    for joint, value in positions.items():
+        j = model.getJointId(joint) if model.existJointName(joint) else None
+        if j is None or j not in ids:
+            raise ModelError(f"a locked position is given for {joint!r}, which is not a locked joint of {label}")
+        if model.joints[j].nq != 1:
+            raise ModelError(f"joint {joint!r} has {model.joints[j].nq} position coordinates: lock it at neutral")
+        reference[model.joints[j].idx_q] = float(value)
+    return pin.buildReducedModel(model, ids, reference)

@@ -27,6 +27,7 @@ from tarek.cli import main
 from tarek.errors import ConfigError, TarekError
 from tarek.identification import (
     DataError,
+    LogSpec,
     Recording,
     Samples,
     consistent_estimate,
@@ -34,7 +35,7 @@ from tarek.identification import (
     limits_from_model,
     process,
     random_excitation,
-    read_recording,
+    read_log,
 )
 from tarek.identification.config import load_identification_config
 from tarek.identification.workflow import run_identification
@@ -239,16 +240,19 @@ def test_bad_data_give_clear_errors(tmp_path, two_link):
     t = np.arange(200) * 1e-3
     good = np.column_stack([t, np.sin(t), np.cos(t), t, t])
     _write_csv(tmp_path / "cols.csv", ["time", "q[1]", "x[2]", "tau[1]", "tau[2]"], good)
-    with pytest.raises(DataError, match=r"missing columns q\[2\]"):
-        read_recording(tmp_path / "cols.csv", 2)
+    joints = ["joint1", "joint2"]
+    with pytest.raises(DataError, match=r"no position column 'q\[2\]'"):
+        read_log(LogSpec((tmp_path / "cols.csv",)), joints)
     nan = good.copy()
     nan[[5, 17], 2] = np.nan
     _write_csv(tmp_path / "nan.csv", ["time", "q[1]", "q[2]", "tau[1]", "tau[2]"], nan)
-    with pytest.raises(DataError, match=r"2 samples contain NaN.*sample 6, 18"):
-        read_recording(tmp_path / "nan.csv", 2)
+    with pytest.raises(
+        DataError, match=r"nan.csv: column 'q\[2\]' has 2 NaN or infinite values \(first at kept row 6\)"
+    ):
+        read_log(LogSpec((tmp_path / "nan.csv",)), joints)
     _write_csv(tmp_path / "short.csv", ["time", "q[1]", "q[2]", "tau[1]", "tau[2]"], good[:10])
     with pytest.raises(DataError, match="too short: 10 samples"):
-        read_recording(tmp_path / "short.csv", 2)
+        read_log(LogSpec((tmp_path / "short.csv",)), joints)
     with pytest.raises(DataError, match="too short"):
         process(Recording(t, good[:, 1:3], good[:, 3:5]), window_s=0.5)
     with pytest.raises(DataError, match="uniformly spaced"):
@@ -270,7 +274,7 @@ def test_bad_data_through_the_cli_is_one_line_error(tmp_path, capsys):
         main(["identify", "identify_two_link", "--data", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "o")]) == 2
     )
     err = capsys.readouterr().err
-    assert "tarek: error:" in err and "missing columns q[2]" in err and "Traceback" not in err
+    assert "tarek: error:" in err and "no position column 'q[2]'" in err and "Traceback" not in err
 
 
 def test_bad_identification_config_names_the_key(tmp_path):

@@ -19,7 +19,7 @@ See ``docs/identification.md``.
 from ..errors import DataError
 from ..inertia import physical_checks
 from .consistent import ConsistentEstimate, consistent_estimate
-from .data import Recording, Samples, process, read_recording
+from .data import Recording, Samples, process
 from .estimate import Estimate, identify, least_squares, predict, stacked_regressor
 from .excitation import (
     ExcitationLimits,
@@ -31,6 +31,7 @@ from .excitation import (
     random_excitation,
     trajectory_condition_number,
 )
+from .logs import LogReport, LogSpec, read_log
 
 __all__ = [
     "ConsistentEstimate",
@@ -40,7 +41,9 @@ __all__ = [
     "Recording",
     "Samples",
     "process",
-    "read_recording",
+    "read_log",
+    "LogSpec",
+    "LogReport",
     "Estimate",
     "identify",
     "least_squares",

@@ -30,10 +30,19 @@ def format_report(content: dict) -> str:
             f"errors: {100 * content['fraction_within_3_std']:.1f} % within 3 std; median relative error "
             f"{float(__import__('numpy').median(rel)):.3g}"
         )
-    fmt = lambda xs: ", ".join(f"{x:.4g}" for x in xs)  # noqa: E731
+    fmt = lambda xs: ", ".join("-" if x is None else f"{x:.4g}" for x in xs)  # noqa: E731
     lines.append(f"validation torque RMS (N m): {fmt(content['validation_torque_rms_nm'])}")
     if content.get("validation_torque_rms_true_nm") is not None:
         lines.append(f"  with the true parameters:  {fmt(content['validation_torque_rms_true_nm'])}")
+    lines.append(f"  with the URDF's (nominal): {fmt(content['validation_torque_rms_nominal_nm'])}")
+    if "data" in content:
+        d = content["data"]
+        lines.append(
+            f"data: {d['rows_read']} rows read, {d['repeats_dropped']} exact repeats dropped, steps "
+            f"{1e3 * d['step_min_s']:.3g}-{1e3 * d['step_max_s']:.3g} ms (median {1e3 * d['step_median_s']:.3g}), "
+            f"{d['gaps']} gaps; {'resampled to' if d['resampled'] else 'kept at'} {d['rate_hz']:.4g} Hz, "
+            f"{d['samples']} samples from {d['start_s']:.4g} to {d['end_s']:.4g} s"
+        )
     if "physically_consistent" in content:
         k = content["physically_consistent"]
         lines.append(

@@ -80,25 +80,75 @@ class DerivativeSpec(Strict):
     )
 
 
-class DataSpec(Strict):
-    """Recorded data (instead of simulating): CSV with time, q[i], tau[i] (and optionally v[i], a[i])."""
+def _pair(values, key: str, kind=float):
+    if values is not None and (len(values) != 2 or not kind(values[0]) < kind(values[1])):
+        raise ValueError(f"{key} takes [first, last] with first < last, got {values}")
 
-    file: str | None = spec_field(
-        None, "", "CSV to identify from (relative to this config); null: simulate; --data overrides"
+
+class DataSpec(Strict):
+    """Recorded data (instead of simulating): one CSV or several (one per signal) joined on their
+    time column, columns found by joint name, resampled, windowed and converted to joint torques
+    (``tarek.identification.logs``)."""
+
+    file: str | list[str] | None = spec_field(
+        None,
+        "",
+        "CSV to identify from, or a list of CSVs joined on their time column (relative to this config); "
+        "null: simulate; --data overrides",
     )
-    validation_file: str | None = spec_field(None, "", "CSV to validate on; null: the last validation_fraction of file")
-    validation_fraction: float = spec_field(0.25, "", "share of file kept for validation (not fitted)", gt=0, lt=1)
+    time_column: str = spec_field("time", "", "the time column of every file (s)")
+    validation_file: str | None = spec_field(None, "", "CSV to validate on; null: validation_window_s or fraction")
+    validation_window_s: list[float] | None = spec_field(
+        None, "s", "[start, end] of the log kept for validation (outside window_s); null: validation_fraction"
+    )
+    validation_fraction: float = spec_field(0.25, "", "share of the data kept for validation (not fitted)", gt=0, lt=1)
     position_column: str = spec_field(
-        "q", "", "prefix of the position columns (tarek run: q, or q_meas for the measured ones)"
+        "q",
+        "",
+        "the position columns: a prefix (q: q[1]..q[n]; tarek run's q or q_meas) or a pattern with {joint} "
+        "(URDF joint name) or {i} (1-based index), e.g. '- {joint}_position'",
     )
-    torque_column: str = spec_field("tau", "", "prefix of the torque columns")
+    torque_column: str = spec_field("tau", "", "the torque (or effort) columns: a prefix or a pattern")
     velocity_column: str | None = spec_field(
-        "v", "", "prefix of velocity columns, used when present; null: always differentiate q"
+        "v", "", "velocity columns: a prefix (used when present) or a pattern (required); null: differentiate q"
     )
     acceleration_column: str | None = spec_field(
-        "a", "", "prefix of acceleration columns, used when present; null: differentiate"
+        "a", "", "acceleration columns: a prefix (used when present) or a pattern; null: differentiate"
+    )
+    resample_hz: float | Literal["auto"] | None = spec_field(
+        "auto",
+        "Hz",
+        "resample onto a uniform clock at this rate (linear interpolation, exact repeated rows dropped first); "
+        "auto: the median step's rate, and a uniform single-file log is kept as it is; null: refuse a "
+        "non-uniform log",
+    )
+    rows: list[int] | None = spec_field(
+        None, "", "[first, last] data rows kept (1-based, inclusive, of the first file)"
+    )
+    window_s: list[float] | None = spec_field(None, "s", "[start, end] of the log kept for fitting (its own clock)")
+    torque_gain: PerJoint = spec_field(
+        1.0, "", "per joint: torque = gain * recorded effort (e.g. reduction ratio * motor constant)"
+    )
+    transmission: list[list[float]] | None = spec_field(
+        None,
+        "",
+        "n x n matrix R when the log is motor-side: q = R^-1 q_motor, tau = R^T tau_motor (a coupled wrist: "
+        "R not diagonal); null: joint-side",
     )
     derivatives: DerivativeSpec = spec_field(DerivativeSpec(), "", "filtering and differentiation")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        if isinstance(self.resample_hz, float) and not self.resample_hz > 0:
+            raise ValueError("resample_hz must be > 0 (or auto, or null)")
+        _pair(self.rows, "rows", int)
+        _pair(self.window_s, "window_s")
+        _pair(self.validation_window_s, "validation_window_s")
+        if self.validation_file is not None and self.validation_window_s is not None:
+            raise ValueError("give validation_file or validation_window_s, not both")
+        if self.rows is not None and self.rows[0] < 1:
+            raise ValueError(f"rows are 1-based, got {self.rows}")
+        return self
 
 
 class PayloadSpec(Strict):
@@ -145,6 +195,12 @@ class EstimationSpec(Strict):
 
     weighted: bool = spec_field(True, "", "weighted least squares (per-joint noise from OLS residuals); false: OLS")
     friction: bool = spec_field(False, "", "identify viscous and Coulomb friction per joint too")
+    fit_joints: list[str] | None = spec_field(
+        None,
+        "",
+        "the joints whose torques are fitted (all recorded joints still move the model; e.g. leave out a joint "
+        "whose effort is not a torque); null: every joint",
+    )
     friction_min_speed_deg_s: float = spec_field(
         1.0,
         "deg/s",
@@ -168,7 +224,18 @@ class ConsistentSpec(Strict):
 class IdentificationConfig(RobotFields):
     """One identification: robot, exciting trajectory, data (simulated or recorded), estimation."""
 
-    excitation: ExcitationSpec
+    joints: list[str] | None = spec_field(
+        None, "", "the joints that move (every other joint of the URDF is locked); null: all but locked_joints"
+    )
+    locked_positions: dict[str, float | Literal["recorded"]] = spec_field(
+        {},
+        "rad or m",
+        "where locked joints are frozen (default: the URDF's neutral position); recorded: the mean of the joint's "
+        "position column in the log",
+    )
+    excitation: ExcitationSpec | None = spec_field(
+        None, "", "the exciting trajectory to design and simulate; not needed for recorded data"
+    )
     data: DataSpec = spec_field(DataSpec(), "", "recorded data; without data.file (or --data) the arm is simulated")
     simulation: SimulationSpec = spec_field(SimulationSpec(), "", "the simulated recording")
     validation: ValidationSpec = spec_field(ValidationSpec(), "", "the validation run of a simulation")

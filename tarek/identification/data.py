@@ -23,26 +23,23 @@ with a quarter window the reported standard deviations came out about 2x too sma
 ``near_reversal`` marks, per joint, the samples within half a window of a velocity reversal
 (where the filter smooths the jump of Coulomb friction; the friction fit leaves them out).
 
-A CSV (from ``tarek run`` — its ``timeseries.csv`` — or from your own logger) has a header
-line and one row per sample: ``time`` (s), ``q[1]..q[n]`` (rad), ``tau[1]..tau[n]`` (N m),
-optionally ``v[i]`` (rad/s) and ``a[i]`` (rad/s^2); other columns are ignored, and the
-column prefixes can be renamed (e.g. ``q_meas`` for the measured positions of ``tarek run``).
-Every problem (missing columns, NaN, non-uniform time, too few samples) raises
-:class:`DataError` naming the file and what is wrong.
+Logs (``tarek run``'s ``timeseries.csv``, a robot's own, one file or several) are read by
+:mod:`tarek.identification.logs`, which resamples them onto a uniform clock. Every problem
+(missing columns, NaN, non-uniform time, too few samples) raises :class:`DataError` naming the
+file and what is wrong.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy import signal
 
 from ..errors import DataError
 
-__all__ = ["Recording", "Samples", "read_recording", "process", "MIN_SAMPLES"]
+__all__ = ["Recording", "Samples", "process", "MIN_SAMPLES"]
 
 #: Fewest raw samples a recording must have (before filtering and decimation).
 MIN_SAMPLES = 20
@@ -147,59 +144,6 @@ def _check_time(rec: Recording) -> None:
             f"{rec.source}: the samples must be uniformly spaced in time (step {step:.6g} s on average, "
             f"between {dt.min():.6g} and {dt.max():.6g} s); resample them first"
         )
-
-
-def read_recording(
-    path: str | Path,
-    n: int,
-    position: str = "q",
-    torque: str = "tau",
-    velocity: str | None = "v",
-    acceleration: str | None = "a",
-) -> Recording:
-    """Read a CSV recording of an ``n``-joint arm (see the module docstring).
-
-    ``position``/``torque`` name the required column prefixes, ``velocity``/``acceleration``
-    the optional ones (used when all n columns are present; ``None``: never used).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise DataError(f"data file not found: {str(path)!r}")
-    with open(path) as f:
-        header = [h.strip() for h in f.readline().strip().split(",")]
-    if "time" not in header:
-        raise DataError(
-            f"{path}: no 'time' column; the header has {', '.join(header[:12])}"
-            f"{', ...' if len(header) > 12 else ''}; expected time, {position}[1..{n}], {torque}[1..{n}]"
-        )
-    try:
-        table = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2, invalid_raise=True)
-    except ValueError as exc:
-        raise DataError(f"{path}: cannot read the numbers: {exc}") from None
-    if table.size == 0:
-        raise DataError(f"{path}: no data rows")
-    if table.shape[1] != len(header):
-        raise DataError(f"{path}: {table.shape[1]} values per row but {len(header)} header names")
-    columns = {name: table[:, i] for i, name in enumerate(header)}
-
-    def block(prefix: str, required: bool):
-        names = [f"{prefix}[{i}]" for i in range(1, n + 1)]
-        missing = [m for m in names if m not in columns]
-        if f"{prefix}[{n + 1}]" in columns:
-            raise DataError(f"{path}: column {prefix}[{n + 1}] present, but the robot has {n} joints")
-        if missing:
-            if not required and len(missing) == n:
-                return None
-            raise DataError(
-                f"{path}: missing columns {', '.join(missing)} (need {prefix}[1]..{prefix}[{n}], one per "
-                f"joint); the header has {', '.join(header[:12])}{', ...' if len(header) > 12 else ''}"
-            )
-        return np.column_stack([columns[m] for m in names])
-
-    q, tau = block(position, True), block(torque, True)
-    v = block(velocity, False) if velocity else None
-    a = block(acceleration, False) if acceleration else None
-    return Recording(columns["time"], q, tau, v, a, str(path))
 
 
 def _odd_window(window_s: float, dt: float, polyorder: int) -> int:

@@ -151,12 +151,15 @@ def least_squares(
     names: list[str],
     weighted: bool = True,
     friction: bool = False,
+    n_joints: int | None = None,
 ) -> Estimate:
     """OLS or WLS estimate of ``y = W theta``; ``joint_of_row`` (rows,) gives each row's joint
-    (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking."""
+    (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking; ``n_joints``
+    the number of joints (default: the largest index + 1)."""
     rows, p = W.shape
     joint_of_row = np.asarray(joint_of_row, dtype=int)
-    n_joints = int(joint_of_row.max()) + 1 if rows else 1
+    if n_joints is None:
+        n_joints = int(joint_of_row.max()) + 1 if rows else 1
     if rows <= p:
         raise DataError(f"too few samples: {rows} equations for {p} parameters; record a longer motion")
     condition = check_excitation(W, names)
@@ -194,6 +197,7 @@ def identify(
     friction: bool = False,
     weighted: bool = True,
     min_speed: float = 0.0,
+    fitted: np.ndarray | None = None,
 ) -> Estimate:
     """Estimate the base parameters (and friction) of ``robot`` from processed ``samples``.
 
@@ -201,18 +205,62 @@ def identify(
     filtered velocity is not the Coulomb torque: within half a filter window of one of its
     velocity reversals (``samples.near_reversal``: the filter smooths the torque's jump), and where
     the joint is slower than ``min_speed`` (rad/s: it sticks or crawls, and the filtered velocity's
-    sign is noise while friction holds the joint with less than its Coulomb torque)."""
+    sign is noise while friction holds the joint with less than its Coulomb torque).
+
+    ``fitted`` (n bools): the joints whose torques are fitted (default all); the others still
+    move the arm. Their friction is not observed: it is reported as 0 with an infinite standard
+    deviation (and no residual)."""
+    n = robot.n
     W = stacked_regressor(robot, base, samples.q, samples.v, samples.a, friction)
-    names = list(base.names) + (friction_names(robot.n) if friction else [])
+    names = list(base.names) + (friction_names(n) if friction else [])
     y = samples.tau.reshape(-1)
-    joint = np.tile(np.arange(robot.n), samples.count)
+    joint = np.tile(np.arange(n), samples.count)
+    keep = np.ones(len(y), dtype=bool)
     if friction:
         unclear = np.abs(samples.v) < min_speed
         if samples.near_reversal is not None:
             unclear |= samples.near_reversal
         keep = ~unclear.reshape(-1)
-        W, y, joint = W[keep], y[keep], joint[keep]
-    return least_squares(W, y, joint, names, weighted, friction)
+    fitted = np.ones(n, dtype=bool) if fitted is None else np.asarray(fitted, dtype=bool)
+    keep &= fitted[joint]
+    columns = np.ones(len(names), dtype=bool)
+    if friction:
+        columns[base.count :] = np.tile(fitted, 2)
+    W, y, joint = W[keep][:, columns], y[keep], joint[keep]
+    observed = [m for m, c in zip(names, columns, strict=True) if c]
+    estimate = least_squares(W, y, joint, observed, weighted, friction, n_joints=n)
+    if fitted.all():
+        return estimate
+    return _with_unobserved(estimate, columns, names, fitted)
+
+
+def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], fitted: np.ndarray) -> Estimate:
+    """``estimate`` in the full layout of ``names``: the parameters of ``~columns`` at 0 with an
+    infinite standard deviation (a variance of 1e30 in the covariance), joints not fitted without
+    residual (NaN)."""
+    p = len(names)
+    values, std = np.zeros(p), np.full(p, np.inf)
+    values[columns], std[columns] = estimate.values, estimate.std
+    covariance = np.diag(np.full(p, 1e30))
+    covariance[np.ix_(columns, columns)] = estimate.covariance
+    with np.errstate(divide="ignore"):
+        relative = std / np.abs(values)
+    n = len(fitted)
+    rms, sigma = np.full(n, np.nan), np.full(n, np.nan)
+    rms[fitted], sigma[fitted] = estimate.residual_rms[fitted], estimate.sigma_joint[fitted]
+    return Estimate(
+        list(names),
+        values,
+        covariance,
+        std,
+        relative,
+        estimate.condition_number,
+        rms,
+        sigma,
+        estimate.weighted,
+        estimate.rows,
+        estimate.friction,
+    )
 
 
 def predict(robot: RobotModel, base: BaseParameters, values: np.ndarray, q, v, a, friction: bool = False) -> np.ndarray:

@@ -19,23 +19,38 @@ def _pyplot():
 
 
 def plot_validation(run, path: Path) -> Path:
-    """One subplot per joint: measured (filtered) torque, predicted by the estimate and by the
-    consistent model, on the validation data (not fitted)."""
+    """One subplot per joint: measured (filtered) torque, predicted by the estimate, by the
+    consistent model and by the URDF's own parameters, on the validation data (not fitted)."""
     plt = _pyplot()
     val = run.validation
     n = val.tau.shape[1]
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(8, 1.6 + 1.7 * n), squeeze=False)
-    for j in range(n):
+    for j, (name, revolute) in enumerate(zip(run.robot.joint_names, run.robot.revolute, strict=True)):
         ax = axes[j, 0]
+        unit = "N m" if revolute else "N"
         ax.plot(val.t, val.tau[:, j], "-", color="0.3", linewidth=1.2, label="measured")
+        ax.set_ylabel(f"{name}\n{'torque' if revolute else 'force'} ({unit})")
+        ax.grid(True, alpha=0.3)
+        if not np.isfinite(run.validation_predicted[:, j]).any():
+            ax.set_title("not fitted (estimation.fit_joints)", fontsize="small", loc="right")
+            continue
         ax.plot(val.t, run.validation_predicted[:, j], "--", linewidth=1, label="predicted (LS estimate)")
         if run.consistent_predicted is not None:
             ax.plot(val.t, run.consistent_predicted[:, j], ":", linewidth=1, label="predicted (consistent model)")
+        if run.validation_predicted_nominal is not None:
+            ax.plot(
+                val.t,
+                run.validation_predicted_nominal[:, j],
+                "-",
+                color="C3",
+                alpha=0.5,
+                linewidth=0.8,
+                label="predicted (URDF)",
+            )
         rms = np.sqrt(np.mean((val.tau[:, j] - run.validation_predicted[:, j]) ** 2))
-        ax.set_ylabel(f"joint {j + 1}\ntorque (N m)")
-        ax.set_title(f"residual RMS {rms:.3g} N m", fontsize="small", loc="right")
-        ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(loc="best", fontsize="small")
+        ax.set_title(f"residual RMS {rms:.3g} {unit}", fontsize="small", loc="right")
+    shown = next((ax for ax in axes[:, 0] if len(ax.get_lines()) > 1), axes[0, 0])
+    shown.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"{run.file.stem}: validation torques")
     fig.tight_layout()

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +39,7 @@ from ..model import RobotModel
 from ..trajectories import Difficult, JointTrajectory
 from .config import IdentificationConfig
 from .consistent import ConsistentEstimate, consistent_estimate
-from .data import Recording, Samples, process, read_recording
+from .data import Recording, Samples, process
 from .estimate import Estimate, friction_names, identify, predict
 from .excitation import (
     ExcitationLimits,
@@ -50,6 +50,7 @@ from .excitation import (
     random_excitation,
     trajectory_condition_number,
 )
+from .logs import LogReport, LogSpec, read_log, recorded_positions
 from .urdf import source_urdf, write_identified_urdf
 
 __all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
@@ -75,9 +76,12 @@ class IdentificationRun:
     consistent_predicted: np.ndarray | None
     excitation: ExcitationResult | None
     difficult_condition_number: float | None
-    limits: ExcitationLimits
+    limits: ExcitationLimits | None
     source: str
     timings: dict = field(default_factory=dict)
+    validation_predicted_nominal: np.ndarray | None = None  # the URDF's own parameters, no friction
+    log: LogReport | None = None  # how recorded data were read (None: simulated)
+    validation_log: LogReport | None = None
 
 
 def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
@@ -91,7 +95,9 @@ def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
-def _limits(c: IdentificationConfig, robot: RobotModel, file: Path):
+def _limits(c: IdentificationConfig, robot: RobotModel, file: Path) -> ExcitationLimits:
+    if c.excitation is None:
+        raise ConfigError(f"{file}: excitation: required to design and simulate a run (or give data.file or --data)")
     lim, n, rad = c.excitation.limits, robot.n, np.deg2rad
 
     def radians(values, key: str) -> np.ndarray | None:
@@ -173,24 +179,46 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
     """Run the identification described by ``c`` (see the module docstring)."""
     timings = {}
     start = time.perf_counter()
+    d = c.data
+    files = [Path(data_file)] if data_file is not None else [file.parent / f for f in _as_list(d.file)]
+    log = _log_spec(d, files, file)
     try:
-        robot = RobotModel.load(c.robot, locked_joints=c.locked_joints, gravity=c.gravity, base_dir=file.parent)
+        recorded = [j for j, value in c.locked_positions.items() if value == "recorded"]
+        positions = {j: v for j, v in c.locked_positions.items() if v != "recorded"}
+        if recorded:
+            if not files:
+                raise ConfigError(f"{file}: locked_positions: recorded needs recorded data (data.file or --data)")
+            positions.update(recorded_positions(log, recorded))
+        robot = RobotModel.load(
+            c.robot,
+            locked_joints=c.locked_joints,
+            gravity=c.gravity,
+            base_dir=file.parent,
+            joints=c.joints,
+            locked_positions=positions,
+        )
     except ModelError as exc:
         raise ConfigError(f"{file}: robot: {exc}") from None
-    base = base_parameters(robot)
+    except DataError as exc:
+        raise DataError(f"{file}: {exc}") from None
+    fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
+    base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
     friction = c.estimation.friction
     names = list(base.names) + (friction_names(robot.n) if friction else [])
-    limits = _limits(c, robot, file)
-    d = c.data
-    data_file = data_file if data_file is not None else (None if d.file is None else file.parent / d.file)
     excitation = difficult = None
     true = None
-    ex = c.excitation
-    center = (
-        None if ex.center_deg is None else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
-    )
+    limits = None
+    fit_log = val_log = None
     try:
-        if data_file is None:
+        if not files:
+            limits = _limits(c, robot, file)
+            ex = c.excitation
+            assert ex is not None
+            center = (
+                None
+                if ex.center_deg is None
+                else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
+            )
             t0 = time.perf_counter()
             if ex.optimize:
                 excitation = optimize_excitation(
@@ -240,19 +268,8 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             timings["simulation_s"] = time.perf_counter() - t0
             source = "simulation"
         else:
-            columns: dict[str, Any] = dict(
-                position=d.position_column,
-                torque=d.torque_column,
-                velocity=d.velocity_column,
-                acceleration=d.acceleration_column,
-            )
-            recording = read_recording(data_file, robot.n, **columns)
-            if d.validation_file is not None:
-                fit_rec = recording
-                val_rec = read_recording(file.parent / d.validation_file, robot.n, **columns)
-            else:
-                fit_rec, val_rec = recording.split(d.validation_fraction)
-            source = str(data_file)
+            fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
+            source = ", ".join(str(f) for f in files)
         der = d.derivatives
         settings: dict[str, Any] = dict(
             method=der.method,
@@ -267,13 +284,23 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
         t0 = time.perf_counter()
         min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
-        ols = identify(robot, base, fit, friction, weighted=False, min_speed=min_speed)
+        ols = identify(robot, base, fit, friction, weighted=False, min_speed=min_speed, fitted=fitted)
         estimate = (
-            identify(robot, base, fit, friction, weighted=True, min_speed=min_speed) if c.estimation.weighted else ols
+            identify(robot, base, fit, friction, weighted=True, min_speed=min_speed, fitted=fitted)
+            if c.estimation.weighted
+            else ols
         )
         timings["estimation_s"] = time.perf_counter() - t0
         predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, friction)
         predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, friction)
+        nominal = base.from_standard(robot.standard_parameters())
+        if friction:
+            nominal = np.concatenate([nominal, np.zeros(2 * robot.n)])
+        predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, friction)
+        # the base set of the fitted joints' rows says nothing of the other joints' torques
+        for predicted_torque in (predicted, predicted_true, predicted_nominal):
+            if predicted_torque is not None:
+                predicted_torque[:, ~fitted] = np.nan
     except DataError as exc:
         raise DataError(f"{file}: {exc}") from None
     consistent = consistent_predicted = None
@@ -282,6 +309,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
         consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
         consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, friction)
+        consistent_predicted[:, ~fitted] = np.nan
         timings["consistent_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
     return IdentificationRun(
@@ -304,7 +332,69 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         limits,
         source,
         timings,
+        predicted_nominal,
+        fit_log,
+        val_log,
     )
+
+
+def _fitted_joints(names: list[str] | None, robot: RobotModel, file: Path) -> np.ndarray:
+    """Which joints' torques are fitted (``estimation.fit_joints``; default all)."""
+    fitted = np.ones(robot.n, dtype=bool)
+    if names is not None:
+        unknown = [j for j in names if j not in robot.joint_names]
+        if unknown or not names:
+            raise ConfigError(
+                f"{file}: estimation.fit_joints: {', '.join(map(repr, unknown)) or 'none given'}; "
+                f"the model's joints: {', '.join(robot.joint_names)}"
+            )
+        fitted = np.array([j in names for j in robot.joint_names])
+    return fitted
+
+
+def _as_list(value) -> list:
+    return [] if value is None else [value] if isinstance(value, str) else list(value)
+
+
+def _log_spec(d, files: list[Path], file: Path) -> LogSpec:
+    """The log layout of a ``data:`` section (files resolved; --data replaces data.file)."""
+    return LogSpec(
+        files=tuple(files),
+        time_column=d.time_column,
+        position=d.position_column,
+        torque=d.torque_column,
+        velocity=d.velocity_column,
+        acceleration=d.acceleration_column,
+        resample_hz=d.resample_hz,
+        rows=None if d.rows is None else (d.rows[0], d.rows[1]),
+        window_s=None if d.window_s is None else (d.window_s[0], d.window_s[1]),
+        torque_gain=None if d.torque_gain == [1.0] else np.asarray(d.torque_gain, float),
+        transmission=None if d.transmission is None else np.asarray(d.transmission, float),
+    )
+
+
+def _read_recorded(d, log: LogSpec, robot: RobotModel, file: Path):
+    """Fitting and validation recordings of the ``data:`` section, and how each was read."""
+    n = robot.n
+    if log.torque_gain is not None and log.torque_gain.size not in (1, n):
+        raise ConfigError(f"{file}: data.torque_gain: {log.torque_gain.size} values, the robot has {n} joints")
+    joints, revolute = robot.joint_names, robot.revolute
+    fit_rec, fit_log = read_log(log, joints, revolute)
+    val_log = None
+    if d.validation_file is not None:
+        other = replace(log, files=(file.parent / d.validation_file,), rows=None, window_s=None)
+        val_rec, val_log = read_log(other, joints, revolute)
+    elif d.validation_window_s is not None:
+        a, b = d.validation_window_s
+        if a < fit_log.end_s and b > fit_log.start_s:
+            raise ConfigError(
+                f"{file}: data.validation_window_s [{a:g}, {b:g}] s overlaps the fitting data "
+                f"[{fit_log.start_s:.6g}, {fit_log.end_s:.6g}] s (data.window_s, data.rows)"
+            )
+        val_rec, val_log = read_log(replace(log, rows=None, window_s=(a, b)), joints, revolute)
+    else:
+        fit_rec, val_rec = fit_rec.split(d.validation_fraction)
+    return fit_rec, val_rec, fit_log, val_log
 
 
 def _floats(x) -> list | None:
@@ -313,13 +403,15 @@ def _floats(x) -> list | None:
     return [float(v) if np.isfinite(v) else None for v in np.asarray(x, dtype=float)]
 
 
-def _rms(x: np.ndarray) -> list[float]:
-    return [float(v) for v in np.sqrt(np.mean(x**2, axis=0))]
+def _rms(x: np.ndarray) -> list[float | None]:
+    """RMS per joint (None for a joint without numbers: not fitted)."""
+    return [float(v) if np.isfinite(v) else None for v in np.sqrt(np.mean(x**2, axis=0))]
 
 
 def _rms_masked(x: np.ndarray, mask: np.ndarray | None) -> list[float | None]:
     """RMS per joint of the samples not masked (None if all are)."""
     keep = np.ones(x.shape, dtype=bool) if mask is None else ~mask
+    keep &= np.isfinite(x)
     return [float(np.sqrt(np.mean(x[keep[:, j], j] ** 2))) if keep[:, j].any() else None for j in range(x.shape[1])]
 
 
@@ -351,6 +443,7 @@ def report(run: IdentificationRun) -> dict:
         "validation_torque_rms_true_nm": None
         if run.validation_predicted_true is None
         else _rms(run.validation.tau - run.validation_predicted_true),
+        "validation_torque_rms_nominal_nm": _rms(run.validation.tau - run.validation_predicted_nominal),
         "validation_torque_rms_away_from_reversals_nm": _rms_masked(
             run.validation.tau - run.validation_predicted, run.validation.near_reversal
         ),
@@ -362,6 +455,10 @@ def report(run: IdentificationRun) -> dict:
         },
         "timings_s": {k: round(v, 3) for k, v in run.timings.items()},
     }
+    if run.log is not None:
+        out["data"] = run.log.as_dict()
+        if run.validation_log is not None:
+            out["validation_data"] = run.validation_log.as_dict()
     if run.true is not None:
         error = e.values - run.true
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -391,7 +488,7 @@ def report(run: IdentificationRun) -> dict:
             "optimizer": x.message,
             "frequency_hz": float(x.excitation.frequency),
             "harmonics": x.excitation.harmonics,
-            "limits": run.limits.as_dict(),
+            "limits": None if run.limits is None else run.limits.as_dict(),
             "q_min_deg": deg(peaks["q_min"]).tolist(),
             "q_max_deg": deg(peaks["q_max"]).tolist(),
             "v_max_deg_s": deg(peaks["v_max"]).tolist(),
