@@ -24,7 +24,7 @@ import numpy as np
 from .errors import ModelError
 from .model import RobotModel
 
-__all__ = ["BaseParameters", "base_parameters", "change_of_basis"]
+__all__ = ["BaseParameters", "base_parameters", "change_of_basis", "independent_columns"]
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def base_parameters(
         observed = np.zeros(robot.n, dtype=bool)
         observed[list(joints)] = True
         W = W[np.tile(observed, samples)]
-    independent = _independent_columns(W, _preferred_order(robot.n), rtol)
+    independent = independent_columns(W, _preferred_order(robot.n), rtol)
     if independent.size == 0:
         raise ModelError(f"{robot.name}: the regressor is zero; no inertial parameter affects the joint torques")
     rank = independent.size
@@ -126,7 +126,7 @@ def _preferred_order(n_joints: int) -> list[int]:
     return [10 * j + k for j in range(n_joints) for k in per_body]
 
 
-def _independent_columns(W: np.ndarray, order: list[int], rtol: float) -> np.ndarray:
+def independent_columns(W: np.ndarray, order: list[int], rtol: float = 1e-9) -> np.ndarray:
     """Columns of ``W``, taken greedily in ``order``, that add to the span of those
     already kept: the part of a column orthogonal to the kept ones must exceed
     ``rtol`` times the column's norm (modified Gram-Schmidt, re-orthogonalized)."""

@@ -195,6 +195,16 @@ class EstimationSpec(Strict):
 
     weighted: bool = spec_field(True, "", "weighted least squares (per-joint noise from OLS residuals); false: OLS")
     friction: bool = spec_field(False, "", "identify viscous and Coulomb friction per joint too")
+    coulomb: Literal["sign", "tanh"] = spec_field(
+        "sign", "", "the Coulomb law: sign(v), or the smooth tanh(v / coulomb_speed_deg_s) (sticking and slow samples)"
+    )
+    coulomb_speed_deg_s: float = spec_field(1.0, "deg/s", "velocity scale of the tanh Coulomb law", gt=0)
+    stribeck: bool = spec_field(
+        False, "", "with friction: a Stribeck term exp(-(v / stribeck_speed_deg_s)^2) sign(v) per joint, >= 0"
+    )
+    stribeck_speed_deg_s: float = spec_field(3.0, "deg/s", "velocity scale of the Stribeck term", gt=0)
+    offsets: bool = spec_field(False, "", "a constant torque offset per joint (sensor bias, cable forces)")
+    armature: bool = spec_field(False, "", "the rotor inertia I_a per joint (adds I_a q'' to its torque), >= 0")
     fit_joints: list[str] | None = spec_field(
         None,
         "",

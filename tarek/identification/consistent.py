@@ -10,7 +10,8 @@ of its principal moments. No constraint is needed; scipy's ``least_squares`` min
 
     || L^T ([B phi(xi); f] - theta_hat) ||^2 + lambda^2 || (phi(xi) - theta_prior) / s ||^2
 
-over xi (and friction f >= 0), where ``theta_hat`` is the least-squares estimate with
+over xi (and the joint terms f: friction, Stribeck excess and armature >= 0, offsets free),
+where ``theta_hat`` is the least-squares estimate with
 covariance ``C = (L L^T)^-1``: the first term is, up to a constant, the weighted torque
 residual of the data (so the base parameters stay where the data put them, in units of
 their standard deviations), the second a weak pull (``lambda``, default 1e-2) towards a
@@ -31,7 +32,7 @@ from scipy.optimize import least_squares
 from ..base_parameters import BaseParameters
 from ..inertia import log_cholesky, physical_checks
 from ..model import RobotModel
-from .estimate import Estimate
+from .estimate import Estimate, JointTerms
 
 __all__ = ["ConsistentEstimate", "consistent_estimate"]
 
@@ -44,8 +45,10 @@ class ConsistentEstimate:
     ----------
     standard: all standard parameters (10 per body, Pinocchio order), SI.
     base: their base parameters ``B @ standard`` (p_b,).
-    friction: viscous then Coulomb per joint (2 n,), ``None`` when not identified.
+    friction: the joint terms (:class:`~tarek.identification.estimate.JointTerms`, kind by kind),
+        ``None`` when none were identified.
     values: ``base`` followed by ``friction`` (same layout as the least-squares estimate).
+    terms: which joint terms ``friction`` holds.
     deviation_sigma: (values - LS estimate) / LS standard deviation, per parameter.
     checks: :func:`physical_checks` of ``standard``.
     success, message, cost: from ``scipy.optimize.least_squares``.
@@ -60,6 +63,14 @@ class ConsistentEstimate:
     success: bool
     message: str
     cost: float
+    terms: JointTerms = JointTerms()
+
+    def term(self, kind: str, n: int) -> np.ndarray | None:
+        """One kind of joint term (n,), or ``None`` when it was not identified."""
+        if self.friction is None or kind not in self.terms.kinds:
+            return None
+        k = self.terms.kinds.index(kind)
+        return self.friction[k * n : (k + 1) * n]
 
     @property
     def consistent(self) -> bool:
@@ -70,9 +81,9 @@ class ConsistentEstimate:
         out = robot.copy()
         for j, dyn in enumerate(self.standard.reshape(-1, 10), start=1):
             out.model.inertias[j] = pin.Inertia.FromDynamicParameters(dyn)
-        if self.friction is not None:
-            n = robot.n
-            out = out.with_friction(np.maximum(self.friction[:n], 0.0), np.maximum(self.friction[n:], 0.0))
+        viscous, coulomb = self.term("viscous", robot.n), self.term("coulomb", robot.n)
+        if viscous is not None and coulomb is not None:
+            out = out.with_friction(np.maximum(viscous, 0.0), np.maximum(coulomb, 0.0))
         return out
 
 
@@ -93,8 +104,10 @@ def consistent_estimate(
     theta_prior = prior.standard_parameters()
     scale = np.repeat(np.maximum(np.abs(theta_prior.reshape(bodies, 10)).max(axis=1), 1e-3), 10)
     xi0 = np.concatenate([log_cholesky(theta_prior[10 * b : 10 * b + 10]) for b in range(bodies)])
-    friction = estimate.friction
-    f0 = np.maximum(estimate.values[p_b:], 1e-9) if friction else np.zeros(0)
+    terms = estimate.terms
+    nonnegative = terms.nonnegative(robot.n)
+    f0 = estimate.values[p_b:].copy()
+    f0[nonnegative] = np.maximum(f0[nonnegative], 1e-9)
     B = base.projection
     lam = float(regularization)
     top_scale = max(np.abs(estimate.values).max(), 1e-12)
@@ -141,7 +154,7 @@ def consistent_estimate(
         return np.vstack([top, bottom])
 
     x = np.concatenate([xi0, f0])
-    lower = np.concatenate([np.full(10 * bodies, -np.inf), np.zeros(len(f0))])
+    lower = np.concatenate([np.full(10 * bodies, -np.inf), np.where(nonnegative, 0.0, -np.inf)])
     upper = np.full(len(x), np.inf)
     # continuation: loosely weighted data first (a well-scaled problem far from the solution),
     # then down to the actual standard deviations (floored at 1e-8 of the largest parameter)
@@ -174,11 +187,12 @@ def consistent_estimate(
     return ConsistentEstimate(
         theta,
         base_values,
-        f.copy() if friction else None,
+        f.copy() if len(f) else None,
         values,
         deviation,
         physical_checks(theta),
         bool(result.success),
         str(result.message),
         float(result.cost),
+        terms,
     )

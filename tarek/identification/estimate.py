@@ -6,8 +6,11 @@ Stacking the samples gives the overdetermined system ``y = W theta`` with
 
 * ``W`` of shape (N n, p): row ``k n + j`` is joint j at sample k (sample-major);
 * ``y = tau.reshape(-1)`` (N m);
-* optionally 2 n friction columns per joint, ``viscous_j`` (v_j, N m s/rad) and
-  ``coulomb_j`` (sign v_j, N m), after the p_b base columns, so p = p_b + 2 n.
+* optionally joint terms after the p_b base columns (:class:`JointTerms`), one column per
+  joint and kind, kind by kind: friction ``viscous_j`` (v_j, N m s/rad) and ``coulomb_j``
+  (sign v_j, or the smooth tanh(v_j / v_c), N m), a Stribeck excess ``stribeck_j``
+  (exp(-(v_j / v_s)^2) sign v_j, N m: static minus Coulomb friction), a constant torque
+  ``offset_j`` (1, N m) and the rotor inertia ``armature_j`` (a_j, kg m^2: I_a q'' per joint).
 
 Ordinary least squares (OLS) solves ``min ||y - W theta||``; its covariance is
 ``sigma^2 (W^T W)^-1`` with ``sigma^2 = ||r||^2 / (N n - p)``. Weighted least squares
@@ -24,18 +27,19 @@ them so that neighbouring rows are nearly independent.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
 
-from ..base_parameters import BaseParameters
+from ..base_parameters import BaseParameters, independent_columns
 from ..errors import DataError
 from ..model import RobotModel
 from .data import Samples
 
 __all__ = [
     "Estimate",
+    "JointTerms",
     "stacked_regressor",
     "friction_names",
     "least_squares",
@@ -50,14 +54,69 @@ __all__ = [
 MAX_CONDITION_NUMBER = 1e8
 
 
+@dataclass(frozen=True)
+class JointTerms:
+    """The per-joint terms identified besides the base parameters (see the module docstring):
+    ``friction`` (viscous and Coulomb), the Coulomb law (``sign``, or ``tanh`` with velocity
+    scale ``coulomb_speed`` rad/s), a ``stribeck`` excess (velocity scale ``stribeck_speed``),
+    torque ``offsets`` and ``armature``."""
+
+    friction: bool = False
+    coulomb: str = "sign"
+    coulomb_speed: float = 0.01
+    stribeck: bool = False
+    stribeck_speed: float = 0.05
+    offsets: bool = False
+    armature: bool = False
+
+    @classmethod
+    def of(cls, terms: bool | JointTerms) -> JointTerms:
+        """``terms``, or the viscous and Coulomb friction a bool asks for."""
+        return terms if isinstance(terms, JointTerms) else cls(friction=bool(terms))
+
+    @property
+    def kinds(self) -> list[str]:
+        """The kinds, in column order."""
+        out = ["viscous", "coulomb"] if self.friction else []
+        return (
+            out
+            + ["stribeck"] * (self.friction and self.stribeck)
+            + ["offset"] * self.offsets
+            + ["armature"] * self.armature
+        )
+
+    def names(self, n: int) -> list[str]:
+        """``<kind>_<joint>`` (1-based), kind by kind."""
+        return [f"{kind}_{j}" for kind in self.kinds for j in range(1, n + 1)]
+
+    def nonnegative(self, n: int) -> np.ndarray:
+        """Which terms a physical arm has >= 0 (all but the offsets)."""
+        return np.repeat(np.array([kind != "offset" for kind in self.kinds], dtype=bool), n)
+
+    def columns(self, v: np.ndarray, a: np.ndarray) -> list[np.ndarray]:
+        """One (N x n) block per kind: the torque of a unit coefficient."""
+        blocks = {
+            "viscous": lambda: v,
+            "coulomb": lambda: np.sign(v) if self.coulomb == "sign" else np.tanh(v / self.coulomb_speed),
+            "stribeck": lambda: np.exp(-((v / self.stribeck_speed) ** 2)) * np.sign(v),
+            "offset": lambda: np.ones_like(v),
+            "armature": lambda: a,
+        }
+        return [blocks[kind]() for kind in self.kinds]
+
+
 def friction_names(n: int) -> list[str]:
     """Names of the friction parameters: ``viscous_1..n`` then ``coulomb_1..n``."""
-    return [f"viscous_{j}" for j in range(1, n + 1)] + [f"coulomb_{j}" for j in range(1, n + 1)]
+    return JointTerms(friction=True).names(n)
 
 
-def stacked_regressor(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool = False) -> np.ndarray:
+def stacked_regressor(
+    robot: RobotModel, base: BaseParameters, q, v, a, friction: bool | JointTerms = False
+) -> np.ndarray:
     """The stacked base regressor ``W`` (N n x p) of samples q, v, a (each N x n, SI units),
-    with 2 n friction columns appended when ``friction``."""
+    with the joint terms' columns appended (``friction``: a :class:`JointTerms`, or True for
+    viscous and Coulomb friction)."""
+    terms = JointTerms.of(friction)
     q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
     N, n = q.shape
     if n != robot.n or v.shape != q.shape or a.shape != q.shape:
@@ -65,15 +124,15 @@ def stacked_regressor(robot: RobotModel, base: BaseParameters, q, v, a, friction
             f"q, v, a must each be (samples x {robot.n}) for {robot.name}, got {q.shape}, {v.shape}, {a.shape}"
         )
     p_b = base.count
-    W = np.zeros((N * n, p_b + (2 * n if friction else 0)))
+    blocks = terms.columns(v, a)
+    W = np.zeros((N * n, p_b + n * len(blocks)))
     model, data, columns = robot.model, robot.data, base.independent
     regressor = pin.computeJointTorqueRegressor
     for k in range(N):
         W[k * n : (k + 1) * n, :p_b] = regressor(model, data, q[k], v[k], a[k])[:, columns]
-    if friction:
-        rows = np.arange(N)[:, None] * n + np.arange(n)[None, :]
-        W[rows, p_b + np.arange(n)] = v
-        W[rows, p_b + n + np.arange(n)] = np.sign(v)
+    rows = np.arange(N)[:, None] * n + np.arange(n)[None, :]
+    for b, block in enumerate(blocks):
+        W[rows, p_b + b * n + np.arange(n)] = block
     return W
 
 
@@ -94,6 +153,7 @@ class Estimate:
     weighted: WLS (True) or OLS (False).
     rows: number of equations (N n).
     friction: whether friction parameters are included.
+    terms: the joint terms after the base parameters.
     """
 
     names: list[str]
@@ -107,6 +167,7 @@ class Estimate:
     weighted: bool
     rows: int
     friction: bool
+    terms: JointTerms = JointTerms()
 
     @property
     def count(self) -> int:
@@ -194,7 +255,7 @@ def identify(
     robot: RobotModel,
     base: BaseParameters,
     samples: Samples,
-    friction: bool = False,
+    friction: bool | JointTerms = False,
     weighted: bool = True,
     min_speed: float = 0.0,
     fitted: np.ndarray | None = None,
@@ -208,15 +269,16 @@ def identify(
     sign is noise while friction holds the joint with less than its Coulomb torque).
 
     ``fitted`` (n bools): the joints whose torques are fitted (default all); the others still
-    move the arm. Their friction is not observed: it is reported as 0 with an infinite standard
-    deviation (and no residual)."""
-    n = robot.n
-    W = stacked_regressor(robot, base, samples.q, samples.v, samples.a, friction)
-    names = list(base.names) + (friction_names(n) if friction else [])
+    move the arm. Their terms are not observed, and a term that the base parameters absorb
+    (:func:`absorbed_terms`) is not identifiable: both are reported as 0 with an infinite
+    standard deviation (joints not fitted without residual)."""
+    n, terms = robot.n, JointTerms.of(friction)
+    W = stacked_regressor(robot, base, samples.q, samples.v, samples.a, terms)
+    names = list(base.names) + terms.names(n)
     y = samples.tau.reshape(-1)
     joint = np.tile(np.arange(n), samples.count)
     keep = np.ones(len(y), dtype=bool)
-    if friction:
+    if terms.friction and terms.coulomb == "sign":  # a smooth law models the slow samples itself
         unclear = np.abs(samples.v) < min_speed
         if samples.near_reversal is not None:
             unclear |= samples.near_reversal
@@ -224,14 +286,31 @@ def identify(
     fitted = np.ones(n, dtype=bool) if fitted is None else np.asarray(fitted, dtype=bool)
     keep &= fitted[joint]
     columns = np.ones(len(names), dtype=bool)
-    if friction:
-        columns[base.count :] = np.tile(fitted, 2)
+    columns[base.count :] = np.tile(fitted, len(terms.kinds)) & ~absorbed_terms(robot, base, terms, fitted)
     W, y, joint = W[keep][:, columns], y[keep], joint[keep]
     observed = [m for m, c in zip(names, columns, strict=True) if c]
-    estimate = least_squares(W, y, joint, observed, weighted, friction, n_joints=n)
-    if fitted.all():
+    estimate = least_squares(W, y, joint, observed, weighted, terms.friction, n_joints=n)
+    estimate = replace(estimate, terms=terms)
+    if columns.all() and fitted.all():
         return estimate
     return _with_unobserved(estimate, columns, names, fitted)
+
+
+def absorbed_terms(robot: RobotModel, base: BaseParameters, terms: JointTerms, fitted: np.ndarray) -> np.ndarray:
+    """Which joint terms no motion can tell from the base parameters (their regressor column is
+    a combination of the base columns and the terms before them for every state): e.g. the
+    rotor inertia of a first joint whose axis is fixed in the base, which adds to its link's
+    inertia about that axis. Tested on random states, as the base parameters are."""
+    count = len(terms.kinds) * robot.n
+    if count == 0:
+        return np.zeros(0, dtype=bool)
+    states = max(20, (5 * (base.count + count)) // robot.n)
+    q, v, a = robot.random_states(states, 1)
+    W = stacked_regressor(robot, base, q, v, a, terms)[np.tile(fitted, states)]
+    kept = independent_columns(W, list(range(W.shape[1])))
+    absorbed = np.ones(count, dtype=bool)
+    absorbed[kept[kept >= base.count] - base.count] = False
+    return absorbed
 
 
 def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], fitted: np.ndarray) -> Estimate:
@@ -260,10 +339,13 @@ def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], 
         estimate.weighted,
         estimate.rows,
         estimate.friction,
+        estimate.terms,
     )
 
 
-def predict(robot: RobotModel, base: BaseParameters, values: np.ndarray, q, v, a, friction: bool = False) -> np.ndarray:
-    """Torques (N x n, N m) the parameters ``values`` (base [+ friction]) predict at q, v, a."""
+def predict(
+    robot: RobotModel, base: BaseParameters, values: np.ndarray, q, v, a, friction: bool | JointTerms = False
+) -> np.ndarray:
+    """Torques (N x n, N m) the parameters ``values`` (base [+ joint terms]) predict at q, v, a."""
     W = stacked_regressor(robot, base, q, v, a, friction)
     return (W @ np.asarray(values, dtype=float)).reshape(-1, robot.n)

@@ -35,7 +35,7 @@ from ..base_parameters import BaseParameters
 from ..errors import DataError
 from ..model import RobotModel
 from ..trajectories import Fourier, FourierSpec, JointTrajectory
-from .estimate import stacked_regressor
+from .estimate import JointTerms, stacked_regressor
 
 __all__ = [
     "ExcitationLimits",
@@ -260,7 +260,7 @@ def _constraints(par: _Parametrization, limits: ExcitationLimits, points: int):
     return np.vstack(blocks), np.concatenate(bounds)
 
 
-def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool = False) -> float:
+def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool | JointTerms = False) -> float:
     """cond(W) of the stacked base regressor at samples q, v, a (N x n each): the ratio of
     its largest to its smallest singular value (inf when rank-deficient)."""
     W = stacked_regressor(robot, base, q, v, a, friction)
@@ -269,7 +269,12 @@ def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction:
 
 
 def trajectory_condition_number(
-    robot: RobotModel, base: BaseParameters, trajectory, duration: float, samples: int = 200, friction: bool = False
+    robot: RobotModel,
+    base: BaseParameters,
+    trajectory,
+    duration: float,
+    samples: int = 200,
+    friction: bool | JointTerms = False,
 ) -> float:
     """cond(W) of a trajectory (callable t -> q, v, a) sampled at ``samples`` instants of [0, duration)."""
     q, v, a = trajectory(np.linspace(0.0, duration, samples, endpoint=False))
@@ -335,7 +340,7 @@ def optimize_excitation(
     frequency: float = 0.1,
     samples: int = 100,
     center=None,
-    friction: bool = False,
+    friction: bool | JointTerms = False,
     seed: int = 0,
     max_iterations: int = 100,
     restarts: int = 1,

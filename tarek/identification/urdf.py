@@ -15,7 +15,6 @@ Mesh references are kept as they are (tarek does not load geometry).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -55,12 +54,13 @@ def write_identified_urdf(
     robot: RobotModel,
     standard: np.ndarray,
     path: Path,
-    locked_joints: Sequence[str] = (),
     friction: np.ndarray | None = None,
     comment: str = "",
 ) -> Path:
     """Copy ``source`` to ``path`` with the bodies' standard parameters ``standard`` (10 per
-    body, Pinocchio order) and optional ``friction`` (viscous then Coulomb per joint)."""
+    body, Pinocchio order) and optional ``friction`` (viscous then Coulomb per joint). A joint
+    of ``source`` that ``robot`` does not move (fixed, or locked) merges its child into the
+    body of the joint before it."""
     tree = ET.parse(source)
     root = tree.getroot()
     links = {link.get("name"): link for link in root.findall("link")}
@@ -68,7 +68,6 @@ def write_identified_urdf(
     children: dict[str, list] = {}
     for joint in joints.values():
         children.setdefault(_attribute(joint, "parent", "link", source), []).append(joint)
-    locked = set(locked_joints)
     moving = set(robot.joint_names)
     standard = np.asarray(standard, dtype=float).reshape(-1, 10)
     for j, name in enumerate(robot.joint_names):
@@ -84,7 +83,7 @@ def write_identified_urdf(
             for sub in children.get(link, []):
                 if sub.get("name") in moving:
                     continue
-                if sub.get("type") == "fixed" or sub.get("name") in locked:
+                if sub.get("name") not in moving:  # fixed, or locked in robot
                     merged.append(sub.find("child").get("link"))
                     stack.append(merged[-1])
         for link in merged:

@@ -40,7 +40,7 @@ from ..trajectories import Difficult, JointTrajectory
 from .config import IdentificationConfig
 from .consistent import ConsistentEstimate, consistent_estimate
 from .data import Recording, Samples, process
-from .estimate import Estimate, friction_names, identify, predict
+from .estimate import Estimate, JointTerms, identify, predict
 from .excitation import (
     ExcitationLimits,
     ExcitationResult,
@@ -203,8 +203,8 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         raise DataError(f"{file}: {exc}") from None
     fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
     base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
-    friction = c.estimation.friction
-    names = list(base.names) + (friction_names(robot.n) if friction else [])
+    friction = _joint_terms(c)
+    names = list(base.names) + friction.names(robot.n)
     excitation = difficult = None
     true = None
     limits = None
@@ -252,8 +252,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             duration = s.duration_s or ex.periods / ex.frequency_hz
             fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
             true = base.from_standard(true_model.standard_parameters())
-            if friction:
-                true = np.concatenate([true, true_model.viscous, true_model.coulomb])
+            true = np.concatenate([true, _true_terms(friction, true_model)])
             val_motion = random_excitation(
                 robot.n,
                 limits,
@@ -293,9 +292,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         timings["estimation_s"] = time.perf_counter() - t0
         predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, friction)
         predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, friction)
-        nominal = base.from_standard(robot.standard_parameters())
-        if friction:
-            nominal = np.concatenate([nominal, np.zeros(2 * robot.n)])
+        nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
         predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, friction)
         # the base set of the fitted joints' rows says nothing of the other joints' torques
         for predicted_torque in (predicted, predicted_true, predicted_nominal):
@@ -350,6 +347,31 @@ def _fitted_joints(names: list[str] | None, robot: RobotModel, file: Path) -> np
             )
         fitted = np.array([j in names for j in robot.joint_names])
     return fitted
+
+
+def _joint_terms(c: IdentificationConfig) -> JointTerms:
+    e = c.estimation
+    return JointTerms(
+        friction=e.friction,
+        coulomb=e.coulomb,
+        coulomb_speed=float(np.deg2rad(e.coulomb_speed_deg_s)),
+        stribeck=e.stribeck,
+        stribeck_speed=float(np.deg2rad(e.stribeck_speed_deg_s)),
+        offsets=e.offsets,
+        armature=e.armature,
+    )
+
+
+def _true_terms(terms: JointTerms, arm: RobotModel) -> np.ndarray:
+    """The simulated arm's joint terms: its friction (sign law), no Stribeck, offset or armature."""
+    known = {"viscous": arm.viscous, "coulomb": arm.coulomb}
+    return np.concatenate([known.get(kind, np.zeros(arm.n)) for kind in terms.kinds]) if terms.kinds else np.zeros(0)
+
+
+def _friction(consistent: ConsistentEstimate, n: int) -> np.ndarray | None:
+    """Viscous then Coulomb friction (2 n) of the consistent model, for the URDF's ``<dynamics>``."""
+    viscous, coulomb = consistent.term("viscous", n), consistent.term("coulomb", n)
+    return None if viscous is None or coulomb is None else np.concatenate([viscous, coulomb])
 
 
 def _as_list(value) -> list:
@@ -526,10 +548,13 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
             run.robot,
             run.consistent.standard,
             out / "identified.urdf",
-            c.locked_joints,
-            run.consistent.friction,
+            _friction(run.consistent, run.robot.n),
             comment=f"identified by tarek identify {run.file.name} from {run.source}; "
-            f"load with locked_joints {list(c.locked_joints)}",
+            + (
+                f"load with joints {list(c.joints)}"
+                if c.joints is not None
+                else f"load with locked_joints {list(c.locked_joints)}"
+            ),
         )
     if run.excitation is not None:
         (out / "exciting_trajectory.yaml").write_text(
