@@ -24,6 +24,11 @@ data:
   derivatives: {window_s: 0.2}
 estimation:
   friction: true
+  coulomb: tanh            # smooth Coulomb friction: the slow and sticking samples stay in the fit
+  coulomb_speed_deg_s: 1.0
+  offsets: true            # a constant torque per joint (sensor bias, cables)
+  armature: true           # rotor inertia (arm_1's is absorbed by its link's inertia about the axis)
+  # the torso's effort is not a force in N: it moves the model but is not fitted
   fit_joints: [arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint, arm_5_joint, arm_6_joint, arm_7_joint]
 physically_consistent:
-  enabled: false
+  enabled: true

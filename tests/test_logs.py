@@ -4,6 +4,7 @@ name, effort gains, a coupled (motor-side) transmission, windows; bad logs are o
 naming the file, the column and the problem. And the shipped TIAGo recording end to end."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from tarek.errors import DataError
 from tarek.identification.logs import LogSpec, read_log
 
 JOINTS = ["shoulder", "elbow"]
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+DATA = CONFIGS.parent / "data" / "tiago"
 
 
 def _write(path, header, rows):
@@ -153,9 +156,65 @@ def test_the_tiago_recording_identifies_from_its_raw_logs(tmp_path):
     joints = report["joints"]
     assert joints[0] == "torso_lift_joint" and len(joints) == 8
     estimate, nominal = report["validation_torque_rms_nm"], report["validation_torque_rms_nominal_nm"]
+    consistent = report["physically_consistent"]
     assert estimate[0] is None and nominal[0] is None  # the torso moves the model but is not fitted
+    assert consistent["consistent"] and report["timings_s"]["consistent_s"] < 10
     for j in range(1, 8):
         assert estimate[j] < nominal[j], (joints[j], estimate[j], nominal[j])
+        assert consistent["validation_torque_rms_nm"][j] < nominal[j], joints[j]
+    moving, rest = report["validation_torque_rms_moving_nm"], report["validation_torque_rms_at_rest_nm"]
+    assert moving[0] is None and all(m is not None and r is not None for m, r in zip(moving[1:], rest[1:], strict=True))
+    names = report["names"]
+    k = names.index("armature_1")
+    assert report["estimate"][k] == 0.0 and report["std"][k] is None  # absorbed by arm_1's link
     data = report["data"]
     assert data["resampled"] and data["rate_hz"] == 100.0 and 0.0076 < data["step_min_s"] < 0.0078
     assert data["step_max_s"] > 0.0123 - 1e-4 and data["samples"] == 5870
+
+
+def _tiago(tmp_path, **changes):
+    import yaml
+
+    from tarek.identification.config import load_identification_config
+    from tarek.identification.workflow import run_identification
+
+    config = yaml.safe_load(open(CONFIGS / "identify_tiago.yaml"))
+    for key, value in changes.items():
+        node = config
+        *path, last = key.split(".")
+        for part in path:
+            node = node[part]
+        node[last] = value
+    config["data"]["file"] = [str(CONFIGS / f) for f in config["data"]["file"]]
+    config["physically_consistent"]["enabled"] = False
+    (tmp_path / "tiago.yaml").write_text(yaml.safe_dump(config))
+    return run_identification(*load_identification_config(tmp_path / "tiago.yaml"))
+
+
+def test_a_joint_locked_where_the_log_holds_it_and_validation_by_time_window(tmp_path):
+    """The torso locked at its recorded mean position instead of moving: arm_1's joint frame is
+    higher than with the torso at its neutral 0 by exactly that mean; validation on a window of
+    the log's own clock after the fitting rows."""
+    arm = [f"arm_{i}_joint" for i in range(1, 8)]
+    run = _tiago(
+        tmp_path,
+        joints=arm,
+        locked_positions={"torso_lift_joint": "recorded"},
+        **{
+            "estimation.fit_joints": arm,
+            "data.torque_gain": [13.6, 13.6, -8.7, -8.7, -20.5968, -20.5968, -20.5968],
+            "data.rows": [921, 5000],
+            "data.validation_window_s": [51.0, 67.0],
+        },
+    )
+    torso = np.loadtxt(DATA / "tiago_position.csv", delimiter=",", skiprows=1, usecols=1)
+    from tarek.model import RobotModel
+
+    neutral = RobotModel.load(DATA / "tiago_48_hey5.urdf", joints=arm)
+    lift = run.robot.model.jointPlacements[1].translation - neutral.model.jointPlacements[1].translation
+    assert run.robot.joint_names == arm
+    assert np.allclose(lift, [0.0, 0.0, torso.mean()], atol=1e-12)
+    assert run.log.end_s < 51.0 and run.validation_log.start_s == pytest.approx(51.0)
+    assert run.validation_log.end_s == pytest.approx(67.0, abs=0.01)
+    with pytest.raises(Exception, match="overlaps the fitting data"):
+        _tiago(tmp_path, **{"data.rows": [921, 6791], "data.validation_window_s": [51.0, 67.0]})

@@ -35,6 +35,8 @@ def format_report(content: dict) -> str:
     if content.get("validation_torque_rms_true_nm") is not None:
         lines.append(f"  with the true parameters:  {fmt(content['validation_torque_rms_true_nm'])}")
     lines.append(f"  with the URDF's (nominal): {fmt(content['validation_torque_rms_nominal_nm'])}")
+    lines.append(f"  moving:                    {fmt(content['validation_torque_rms_moving_nm'])}")
+    lines.append(f"  at rest:                   {fmt(content['validation_torque_rms_at_rest_nm'])}")
     if "data" in content:
         d = content["data"]
         lines.append(

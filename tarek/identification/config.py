@@ -205,6 +205,13 @@ class EstimationSpec(Strict):
     stribeck_speed_deg_s: float = spec_field(3.0, "deg/s", "velocity scale of the Stribeck term", gt=0)
     offsets: bool = spec_field(False, "", "a constant torque offset per joint (sensor bias, cable forces)")
     armature: bool = spec_field(False, "", "the rotor inertia I_a per joint (adds I_a q'' to its torque), >= 0")
+    rest_speed_deg_s: float = spec_field(
+        2.0,
+        "deg/s",
+        "validation: a joint slower than this is at rest; the torque RMS is reported moving and at rest "
+        "(at rest the Coulomb torque has the sign of a noise-level velocity)",
+        gt=0,
+    )
     fit_joints: list[str] | None = spec_field(
         None,
         "",

@@ -440,6 +440,7 @@ def _rms_masked(x: np.ndarray, mask: np.ndarray | None) -> list[float | None]:
 def report(run: IdentificationRun) -> dict:
     """The content of ``identification.json`` (lists per parameter or per joint, SI units)."""
     e, c = run.estimate, run.config
+    resting = np.abs(run.validation.v) < np.deg2rad(c.estimation.rest_speed_deg_s)
     out = {
         "config": run.file.name,
         "description": c.description,
@@ -466,6 +467,9 @@ def report(run: IdentificationRun) -> dict:
         if run.validation_predicted_true is None
         else _rms(run.validation.tau - run.validation_predicted_true),
         "validation_torque_rms_nominal_nm": _rms(run.validation.tau - run.validation_predicted_nominal),
+        "validation_torque_rms_moving_nm": _rms_masked(run.validation.tau - run.validation_predicted, resting),
+        "validation_torque_rms_at_rest_nm": _rms_masked(run.validation.tau - run.validation_predicted, ~resting),
+        "validation_rest_share": [float(x) for x in resting.mean(axis=0)],
         "validation_torque_rms_away_from_reversals_nm": _rms_masked(
             run.validation.tau - run.validation_predicted, run.validation.near_reversal
         ),
