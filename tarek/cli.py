@@ -211,7 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ident.add_argument(
         "--data",
-        help="CSV to identify from (time, q[i], tau[i], optional v[i], a[i]); default: the config's, or simulate",
+        help="a log to identify from (replaces data.file; read with the config's data: columns, clock and "
+        "gains); default: the config's, or simulate",
     )
     ident.add_argument("--out", help="output folder (default: results/<config name>)")
     ident.add_argument(
@@ -222,6 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)",
     )
     ident.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ident.add_argument("--quiet", action="store_true", help="no progress bar")
     ident.set_defaults(func=_identify)
     return parser
 

@@ -218,3 +218,12 @@ def test_a_joint_locked_where_the_log_holds_it_and_validation_by_time_window(tmp
     assert run.validation_log.end_s == pytest.approx(67.0, abs=0.01)
     with pytest.raises(Exception, match="overlaps the fitting data"):
         _tiago(tmp_path, **{"data.rows": [921, 6791], "data.validation_window_s": [51.0, 67.0]})
+
+
+def test_a_joint_name_not_in_the_urdf_is_one_error(tmp_path):
+    from tarek.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"robot: no joint 'arm_9_joint' in tiago_48_hey5.urdf; joints: "):
+        _tiago(tmp_path, joints=["arm_1_joint", "arm_9_joint"])
+    with pytest.raises(ConfigError, match=r"estimation.fit_joints: 'head_1_joint'; the model's joints: torso"):
+        _tiago(tmp_path, **{"estimation.fit_joints": ["head_1_joint"]})

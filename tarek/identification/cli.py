@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     config, file = load_identification_config(args.config, args.set)
     out = output_folder(args.out or Path("results") / file.stem)
     print(f"identifying {file.name} -> {out}", file=sys.stderr)
-    result = run_identification(config, file, args.data)
+    result = run_identification(config, file, args.data, progress=not args.quiet)
     content = write_report(result, out, plots=not args.no_plots)
     print(format_report(content))
     written = "identification.json" + (", identified.urdf" if result.consistent is not None else "")

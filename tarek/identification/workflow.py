@@ -175,12 +175,50 @@ def simulate_recording(
     return Recording(result.t, result.q_meas, tau, None, None, f"simulated {label} run"), true_arm
 
 
-def run_identification(c: IdentificationConfig, file: Path, data_file: str | Path | None = None) -> IdentificationRun:
-    """Run the identification described by ``c`` (see the module docstring)."""
+class _Stages:
+    """A progress bar over the identification's stages (tqdm, on stderr), or nothing."""
+
+    def __init__(self, names: list[str], enabled: bool):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=len(names), desc="identifying", unit="stage", leave=False)
+
+    def __call__(self, name: str) -> None:
+        if self.bar is not None:
+            if self.bar.n or self.bar.postfix:
+                self.bar.update(1)
+            self.bar.set_postfix_str(name)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_identification(
+    c: IdentificationConfig, file: Path, data_file: str | Path | None = None, progress: bool = False
+) -> IdentificationRun:
+    """Run the identification described by ``c`` (see the module docstring); ``progress``: a
+    progress bar over its stages."""
+    recorded = data_file is not None or c.data.file is not None
+    stages = _Stages(
+        (["reading the log"] if recorded else ["designing the excitation", "simulating"])
+        + ["filtering", "least squares"]
+        + (["physically consistent estimate"] if c.physically_consistent.enabled else []),
+        progress,
+    )
+    try:
+        return _identification(c, file, data_file, stages)
+    finally:
+        stages.close()
+
+
+def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stages) -> IdentificationRun:
     timings = {}
     start = time.perf_counter()
     d = c.data
-    files = [Path(data_file)] if data_file is not None else [file.parent / f for f in _as_list(d.file)]
+    files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(d.file)]
     log = _log_spec(d, files, file)
     try:
         recorded = [j for j, value in c.locked_positions.items() if value == "recorded"]
@@ -211,6 +249,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
     fit_log = val_log = None
     try:
         if not files:
+            stage("designing the excitation")
             limits = _limits(c, robot, file)
             ex = c.excitation
             assert ex is not None
@@ -244,6 +283,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
                 )
                 excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
             timings["excitation_s"] = time.perf_counter() - t0
+            stage("simulating")
             difficult = trajectory_condition_number(
                 robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, friction
             )
@@ -267,6 +307,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             timings["simulation_s"] = time.perf_counter() - t0
             source = "simulation"
         else:
+            stage("reading the log")
             fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
             source = ", ".join(str(f) for f in files)
         der = d.derivatives
@@ -278,10 +319,12 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
             order=der.order,
             decimate=der.decimate,
         )
+        stage("filtering")
         fit = process(fit_rec, **settings)
         # validation samples need not be independent: keep about 20 per filter window for the plots
         val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
         t0 = time.perf_counter()
+        stage("least squares")
         min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
         ols = identify(robot, base, fit, friction, weighted=False, min_speed=min_speed, fitted=fitted)
         estimate = (
@@ -302,6 +345,7 @@ def run_identification(c: IdentificationConfig, file: Path, data_file: str | Pat
         raise DataError(f"{file}: {exc}") from None
     consistent = consistent_predicted = None
     if c.physically_consistent.enabled:
+        stage("physically consistent estimate")
         t0 = time.perf_counter()
         prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
         consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
