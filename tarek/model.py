@@ -210,6 +210,10 @@ class RobotModel:
             model = _lock(model, locked_joints, label, locked_positions or {})
         elif locked_positions:
             raise ModelError(f"locked positions given for {', '.join(locked_positions)}, but no joint is locked")
+        for joint, inertia in _urdf_armature(path).items():
+            if model.existJointName(joint):  # a locked joint's rotor does not move
+                j = model.getJointId(joint)
+                model.armature[model.joints[j].idx_v] = inertia
         result = cls(model, name=label)
         if gravity is not None:
             result.set_gravity(gravity)
@@ -421,6 +425,30 @@ def _check_arm(model: pin.Model, name: str) -> None:
             f"URDF 'continuous' joints give nq = 2, nv = 1 and floating bases nq = 7, nv = 6): {', '.join(bad)}. "
             "Use type 'revolute' with limits, or lock these joints."
         )
+
+
+def _urdf_armature(path: Path) -> dict[str, float]:
+    """Rotor inertias (kg m^2) a URDF gives as ``<dynamics armature="...">`` (tarek writes them
+    into identified.urdf; urdfdom reads only damping and friction). Pinocchio adds them to the
+    mass matrix's diagonal in RNEA, CRBA and ABA, so plants and controllers include them."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return {}  # Pinocchio read it; a file ElementTree cannot parse has no armature for us
+    out = {}
+    for joint in root.iter("joint"):
+        dynamics = joint.find("dynamics")
+        value = None if dynamics is None else dynamics.get("armature")
+        if value is not None:
+            try:
+                out[joint.get("name", "")] = float(value)
+            except ValueError:
+                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature {value!r} is not a number") from None
+            if out[joint.get("name", "")] < 0:
+                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature must be >= 0, got {value}")
+    return out
 
 
 def _lock(model: pin.Model, joints: Iterable[str], label: str, positions: Mapping[str, float]) -> pin.Model:

@@ -99,3 +99,39 @@ def test_the_consistent_estimate_keeps_friction_and_armature_nonnegative(two_lin
     result = consistent_estimate(two_link, base, estimate)
     assert np.all(result.term("viscous", 2) >= 0) and np.all(result.term("armature", 2) >= 0)
     assert np.allclose(result.term("offset", 2), -0.5, atol=0.05)  # free: it keeps its sign
+
+
+def test_a_urdf_rotor_inertia_reaches_the_model_and_the_generated_dynamics(tmp_path):
+    """<dynamics armature="..."> (what identified.urdf writes) is read into the model: Pinocchio
+    adds it to M's diagonal, and the generated dynamics the plant and controllers run have it too."""
+    from tarek.codegen.dynamics import Dynamics
+    from tarek.model import RobotModel
+
+    text = _urdf().read_text()
+    marked = text.replace(
+        '<joint name="joint2" type="revolute">',
+        '<joint name="joint2" type="revolute">\n    <dynamics damping="0" armature="0.05"/>',
+        1,
+    )
+    assert marked != text
+    (tmp_path / "arm.urdf").write_text(marked)
+    plain, rotor = RobotModel.load(_urdf()), RobotModel.load(tmp_path / "arm.urdf")
+    assert rotor.model.armature.tolist() == [0.0, 0.05]
+    q = np.array([0.3, -0.4])
+    assert np.allclose(rotor.mass_matrix(q) - plain.mass_matrix(q), np.diag([0.0, 0.05]), atol=1e-15)
+    M = np.array(Dynamics.of(rotor).crba_pi(q, rotor.standard_parameters()))
+    assert np.allclose(M, rotor.mass_matrix(q), atol=1e-12)
+    bad = text.replace(
+        '<joint name="joint2" type="revolute">',
+        '<joint name="joint2" type="revolute">\n    <dynamics damping="0" armature="-1"/>',
+        1,
+    )
+    (tmp_path / "bad.urdf").write_text(bad)
+    with pytest.raises(Exception, match="armature must be >= 0"):
+        RobotModel.load(tmp_path / "bad.urdf")
+
+
+def _urdf():
+    from tarek.model import resolve_urdf
+
+    return resolve_urdf("urdf/two_link_arm.urdf")

@@ -151,7 +151,7 @@ def test_bad_logs_are_one_error_naming_the_file_the_column_and_the_problem(tmp_p
 def test_the_tiago_recording_identifies_from_its_raw_logs(tmp_path):
     """configs/identify_tiago.yaml on data/tiago/ as recorded (no conversion script): the held-out
     torque RMS of the estimate is below the nominal URDF's on every fitted joint."""
-    assert main(["identify", "identify_tiago", "--out", str(tmp_path), "--no-plots"]) == 0
+    assert main(["identify", "identify_tiago", "--out", str(tmp_path), "--no-plots", "--quiet"]) == 0
     report = json.loads((tmp_path / "identification.json").read_text())
     joints = report["joints"]
     assert joints[0] == "torso_lift_joint" and len(joints) == 8
@@ -167,6 +167,11 @@ def test_the_tiago_recording_identifies_from_its_raw_logs(tmp_path):
     names = report["names"]
     k = names.index("armature_1")
     assert report["estimate"][k] == 0.0 and report["std"][k] is None  # absorbed by arm_1's link
+    from tarek.model import RobotModel  # the identified arm, rotor inertias included, loads for experiments
+
+    identified = RobotModel.load(tmp_path / "identified.urdf", joints=joints)
+    armature = [consistent["estimate"][names.index(f"armature_{j}")] for j in range(1, 9)]
+    assert np.allclose(identified.model.armature, armature, rtol=1e-12, atol=0)
     data = report["data"]
     assert data["resampled"] and data["rate_hz"] == 100.0 and 0.0076 < data["step_min_s"] < 0.0078
     assert data["step_max_s"] > 0.0123 - 1e-4 and data["samples"] == 5870

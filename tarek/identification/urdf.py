@@ -56,9 +56,12 @@ def write_identified_urdf(
     path: Path,
     friction: np.ndarray | None = None,
     comment: str = "",
+    armature: np.ndarray | None = None,
 ) -> Path:
     """Copy ``source`` to ``path`` with the bodies' standard parameters ``standard`` (10 per
-    body, Pinocchio order) and optional ``friction`` (viscous then Coulomb per joint). A joint
+    body, Pinocchio order), optional ``friction`` (viscous then Coulomb per joint) and rotor
+    inertias ``armature`` (per joint, ``<dynamics armature=...>``, which
+    :meth:`tarek.model.RobotModel.load` reads). A joint
     of ``source`` that ``robot`` does not move (fixed, or locked) merges its child into the
     body of the joint before it."""
     tree = ET.parse(source)
@@ -90,12 +93,17 @@ def write_identified_urdf(
             for inertial in links[link].findall("inertial"):
                 links[link].remove(inertial)
         _set_inertial(links[child], pin.Inertia.FromDynamicParameters(standard[j]))
-        if friction is not None:
+        if friction is not None or armature is not None:
             dynamics = joint.find("dynamics")
             if dynamics is None:
                 dynamics = ET.SubElement(joint, "dynamics")
-            dynamics.set("damping", _number(friction[j]))
-            dynamics.set("friction", _number(friction[robot.n + j]))
+            if friction is not None:
+                dynamics.set("damping", _number(friction[j]))
+                dynamics.set("friction", _number(friction[robot.n + j]))
+            if armature is not None:
+                dynamics.set("armature", _number(armature[j]))
+                if dynamics.get("damping") is None and dynamics.get("friction") is None:
+                    dynamics.set("damping", "0")  # urdfdom refuses a <dynamics> without either
     if comment:
         root.insert(0, ET.Comment(f" {comment} "))
     ET.indent(tree, space="  ")

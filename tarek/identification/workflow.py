@@ -603,6 +603,7 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
                 if c.joints is not None
                 else f"load with locked_joints {list(c.locked_joints)}"
             ),
+            armature=run.consistent.term("armature", run.robot.n),
         )
     if run.excitation is not None:
         (out / "exciting_trajectory.yaml").write_text(
