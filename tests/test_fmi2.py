@@ -116,8 +116,11 @@ def test_bad_calls_are_errors_with_a_message_and_reset_recovers(fmus, capfd):
         pipeline.slave.doStep(0.0, pipeline.dt)  # before initialization
     pipeline.initialize()
     with pytest.raises(FMICallException):
-        pipeline.slave.doStep(0.0, 1.5 * pipeline.dt)  # not a whole number of periods
-    assert "is not a whole number of control periods" in capfd.readouterr().out  # through the logger
+        pipeline.slave.doStep(0.5, pipeline.dt)  # not where the instance is
+    assert "the communication point 0.5 s is not the instance's time 0 s" in capfd.readouterr().out  # logger
+    with pytest.raises(FMICallException):
+        pipeline.slave.doStep(0.0, -pipeline.dt)
+    assert "step size must be > 0" in capfd.readouterr().out
     pipeline.slave.setReal(pipeline.refs("q_meas", 1), [float("nan")])
     with pytest.raises(FMICallException):
         pipeline.slave.doStep(0.0, pipeline.dt)
@@ -269,3 +272,72 @@ def test_fmpy_command_line_returns_every_communication_step(fmus, tmp_path):
     )
     time = np.loadtxt(out, delimiter=",", skiprows=1, usecols=0)
     assert np.allclose(time, np.arange(201) * 1e-4)
+
+
+def _pair(fmus, config="ch7_smfc"):
+    return [FMUInstance(f) for f in fmus[config]]
+
+
+def test_a_t_plus_h_master_with_a_leftover_last_step_equals_the_grid_master(fmus):
+    """Masters accumulate t += h and end with a leftover step of about 1e-12 s (OMSimulator): the
+    same run as stepping at k * dt, bit for bit; a leftover step is accepted, and holds a sample
+    only where a grid point lies in it."""
+    grid = cosimulate_fmus(*_pair(fmus), 0, 300)
+    pipeline, plant = _pair(fmus)
+    dt, n = pipeline.dt, 2
+    q_v, meas = plant.refs("q", n) + plant.refs("v", n), pipeline.refs("q_meas", n) + pipeline.refs("v_meas", n)
+    rows, t = [], 0.0
+    for _ in range(300):
+        x = plant.slave.getReal(q_v)
+        pipeline.slave.setReal(meas, x)
+        pipeline.slave.doStep(t, dt)
+        tau = pipeline.slave.getReal(pipeline.refs("tau", n))
+        plant.slave.setReal(plant.refs("tau", n), tau)
+        plant.slave.doStep(t, dt)
+        rows.append(x + tau)
+        t += dt
+    assert np.array_equal(np.array(rows), grid)
+    state = plant.slave.getReal(q_v)
+    pipeline.slave.doStep(t, 1.3e-12)  # holds the sample at t = 300 T
+    plant.slave.doStep(t, 1.3e-12)
+    held = pipeline.slave.getReal(pipeline.refs("tau", n))
+    pipeline.slave.doStep(t + 1.3e-12, 1.3e-12)  # holds none
+    assert pipeline.slave.getReal(pipeline.refs("tau", n)) == held
+    assert np.allclose(plant.slave.getReal(q_v), state, atol=1e-9)
+
+
+def test_steps_that_are_not_whole_periods_sample_on_the_controllers_grid(fmus):
+    """doStep(0, 1.5 T) takes the samples at 0 and T (the inputs held), as two steps of T do; the
+    next doStep(1.5 T, 1.5 T) takes the one at 2 T. The plant integrates to any point: 2.5 + 2.5
+    plant steps end where 5 whole steps do, to RK4's accuracy."""
+    pipeline_fmu, plant_fmu = fmus["ch7_smfc"]
+    a, b = FMUInstance(pipeline_fmu), FMUInstance(pipeline_fmu)
+    T, meas, tau = a.dt, a.refs("q_meas", 2), a.refs("tau", 2)
+    for fmu in (a, b):
+        fmu.slave.setReal(meas, [0.45, 0.41])
+    a.slave.doStep(0.0, 1.5 * T)
+    b.slave.doStep(0.0, T)
+    b.slave.doStep(T, T)
+    assert a.slave.getReal(tau) == b.slave.getReal(tau)
+    a.slave.doStep(1.5 * T, 1.5 * T)
+    b.slave.doStep(2 * T, T)
+    assert a.slave.getReal(tau) == b.slave.getReal(tau)
+    whole, parts = FMUInstance(plant_fmu), FMUInstance(plant_fmu)
+    h = 1e-4  # the ch7 plant step
+    state = whole.refs("q", 2) + whole.refs("v", 2)
+    for fmu in (whole, parts):
+        fmu.slave.setReal(fmu.refs("tau", 2), [20.0, 4.0])
+    whole.slave.doStep(0.0, 5 * h)
+    parts.slave.doStep(0.0, 2.5 * h)
+    parts.slave.doStep(2.5 * h, 2.5 * h)
+    x, y = np.array(whole.slave.getReal(state)), np.array(parts.slave.getReal(state))
+    assert not np.array_equal(x, y) and np.abs(x - y).max() < 1e-12
+
+
+def test_the_compliance_checker_s_default_step_runs(fmus):
+    """FMUComplianceChecker's default communication step is stop / 500 (here 125.6 control
+    periods): every step is taken, the outputs stay finite and the run ends at the stop time."""
+    for path in fmus["ch9_tarek"]:
+        result = simulate_fmu(str(path), stop_time=6.28, output_interval=6.28 / 500)
+        assert len(result) == 501 and result["time"][-1] == pytest.approx(6.28)
+        assert all(np.isfinite(result[name]).all() for name in result.dtype.names)

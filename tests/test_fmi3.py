@@ -98,5 +98,6 @@ def test_fmi3_loop_equals_tarek_run_and_state_replays(config, fmus3):
 def test_fmi3_bad_step_is_an_error_with_a_message(fmus3, capfd):
     pipeline = _FMI3(fmus3["ch7_smfc"][0])
     with pytest.raises(FMICallException):
-        pipeline.fmu.doStep(0.0, 0.5 * pipeline.dt)
-    assert "is not a whole number of control periods" in capfd.readouterr().out
+        pipeline.fmu.doStep(1.0, pipeline.dt)
+    assert "the communication point 1 s is not the instance's time 0 s" in capfd.readouterr().out
+    pipeline.fmu.doStep(0.0, 0.5 * pipeline.dt)  # shorter than a period: fine

@@ -80,31 +80,21 @@ static int finite_all(const double *x, int n) {
   return 1;
 }
 
-/* steps = h / period when that is a whole number >= 1, else -1 */
-static long long whole_periods(double h, double period) {
-  if (!(h > 0) || !isfinite(h)) return -1;
-  double ratio = h / period;
-  long long k = llround(ratio);
-  if (k < 1 || fabs(ratio - (double)k) > 1e-9 * ratio) return -1;
-  return k;
-}
+/* Relative tolerance of the time grid: a time within TAREK_GRID_TOL periods of a grid point is on it
+ * (masters accumulate t += h and end a run with a leftover of 1e-12 s). */
+#define TAREK_GRID_TOL 1e-9
 
-/* One doStep(t, h) of the FMU (0: done; 1: an error, already logged). */
-static int tarek_step(tarek_instance *m, double t, double h) {
-  if (!m->d.initialized) {
-    say(m, 1, "doStep before initialization: enter and exit initialization mode first");
-    return 1;
-  }
 #if TAREK_PIPELINE
-  if (whole_periods(h, TAREK_DT) < 0) {
-    say(m, 1, "step size %.17g s is not a whole number of control periods of %.17g s", h, TAREK_DT);
-    return 1;
-  }
+/* The control samples of [time, time + h): every grid point k T in it (T the control period),
+ * each with the inputs held as set; the outputs are those of the last sample, to hold until the
+ * next one. Any h > 0 is accepted (a step shorter than a period may hold no sample). */
+static int tarek_advance_time(tarek_instance *m, double h) {
   const int n = TAREK_N;
+  const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time, end = time + h;
   double *q_meas = m->d.u + TAREK_INPUT_Q_MEAS, *v_meas = m->d.u + TAREK_INPUT_V_MEAS;
   double *given = m->given, *tau = m->tau;
   if (!finite_all(q_meas, n) || (TAREK_USES_V_MEAS && !finite_all(v_meas, n))) {
-    say(m, 1, "non-finite measurement input at t = %.17g s", t);
+    say(m, 1, "non-finite measurement input at t = %.17g s", time);
     return 1;
   }
   given[TAREK_REFERENCE_USE] = m->d.use_reference;
@@ -114,47 +104,96 @@ static int tarek_step(tarek_instance *m, double t, double h) {
   if (m->d.use_reference &&
       !(finite_all(given + TAREK_REFERENCE_Q_REF, n) && finite_all(given + TAREK_REFERENCE_V_REF, n) &&
         finite_all(given + TAREK_REFERENCE_A_REF, n))) {
-    say(m, 1, "non-finite reference input at t = %.17g s", t);
+    say(m, 1, "non-finite reference input at t = %.17g s", time);
     return 1;
   }
   double x_next[TAREK_NX + 1], record[TAREK_NY + 1];
-  if (tarek_control_step(&m->ws, t, q_meas, v_meas, m->d.x, m->d.p, given, tau, x_next, record)) {
-    say(m, 1, "the generated pipeline step failed at t = %.17g s", t);
-    return 1;
+  for (long long k = (long long)ceil((time - eps) / T); (double)k * T < end - eps; ++k) {
+    const double t_k = (double)k * T;
+    if (tarek_control_step(&m->ws, t_k, q_meas, v_meas, m->d.x, m->d.p, given, tau, x_next, record)) {
+      say(m, 1, "the generated pipeline step failed at t = %.17g s", t_k);
+      return 1;
+    }
+    if (!finite_all(tau, n)) {
+      say(m, 1, "the pipeline produced a non-finite torque at t = %.17g s", t_k);
+      return 1;
+    }
+    memcpy(m->d.x, x_next, sizeof(double) * TAREK_NX);
+    memcpy(m->d.y, record, sizeof(double) * TAREK_NY);
   }
-  if (!finite_all(tau, n)) {
-    say(m, 1, "the pipeline produced a non-finite torque at t = %.17g s", t);
-    return 1;
-  }
-  memcpy(m->d.x, x_next, sizeof(double) * TAREK_NX);
-  memcpy(m->d.y, record, sizeof(double) * TAREK_NY);
+  return 0;
+}
 #else
-  long long steps = whole_periods(h, TAREK_PLANT_H);
-  if (steps < 0) {
-    say(m, 1, "step size %.17g s is not a whole number of plant steps of %.17g s", h, TAREK_PLANT_H);
-    return 1;
-  }
+/* RK4 from time to time + h holding the input torque: whole steps of the plant's grid k h_p
+ * (where the event segments change), and a shorter step to reach a grid point or the end of a
+ * step that is not on the grid. */
+static int tarek_advance_time(tarek_instance *m, double h) {
   const int n = TAREK_N;
+  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, end = m->d.time + h;
   const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU;
-  if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", t); return 1; }
-  double q[TAREK_N], v[TAREK_N];
+  if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", m->d.time); return 1; }
+  double q[TAREK_N], v[TAREK_N], partial_p[TAREK_PLANT_PARAMETERS_SIZE];
   memcpy(q, m->d.x + TAREK_PLANT_STATE_Q, sizeof q);
   memcpy(v, m->d.x + TAREK_PLANT_STATE_V, sizeof v);
+  memcpy(partial_p, TAREK_PLANT_P, sizeof partial_p);
   int segment = 0;
   const tarek_plant_segments segs = {.n_segments = TAREK_NSEG, .segment_start = TAREK_SEG_START,
                                      .segment_pi = TAREK_SEG_PI, .segment_disturbance = TAREK_SEG_DIST,
                                      .plant_p = TAREK_PLANT_P};
-  if (tarek_advance_steps(&m->ws, &segs, q, v, tau, llround(t / TAREK_PLANT_H), (int)steps, &segment, m->scratch)) {
-    say(m, 1, "the generated plant step failed at t = %.17g s", t);
-    return 1;
+  tarek_plant_segments partial = segs;
+  partial.plant_p = partial_p;
+  double time = m->d.time;
+  while (time < end - eps) {
+    long long k = (long long)floor((time + eps) / hp); /* the grid step the time is in */
+    double on_grid = (double)k * hp, next = (double)(k + 1) * hp;
+    int failed;
+    if (fabs(time - on_grid) <= eps && next <= end + eps) { /* whole steps up to the end */
+      long long steps = (long long)floor((end + eps) / hp) - k;
+      failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &segment, m->scratch);
+      time = (double)(k + steps) * hp;
+    } else { /* to the next grid point or the end, whichever comes first */
+      double stop = next < end ? next : end;
+      partial_p[TAREK_PLANT_PARAMETERS_H] = stop - time;
+      failed = tarek_advance_steps(&m->ws, &partial, q, v, tau, k, 1, &segment, m->scratch);
+      time = stop;
+    }
+    if (failed) {
+      say(m, 1, "the generated plant step failed at t = %.17g s", time);
+      return 1;
+    }
   }
   if (!finite_all(q, n) || !finite_all(v, n)) {
-    say(m, 1, "the plant state became non-finite during the step from t = %.17g s", t);
+    say(m, 1, "the plant state became non-finite during the step from t = %.17g s", m->d.time);
     return 1;
   }
   memcpy(m->d.x + TAREK_PLANT_STATE_Q, q, sizeof q);
   memcpy(m->d.x + TAREK_PLANT_STATE_V, v, sizeof v);
+  return 0;
+}
 #endif
+
+/* One doStep(t, h) of the FMU (0: done; 1: an error, already logged): t must be the instance's
+ * time (the end of the previous step), h > 0. */
+static int tarek_step(tarek_instance *m, double t, double h) {
+  if (!m->d.initialized) {
+    say(m, 1, "doStep before initialization: enter and exit initialization mode first");
+    return 1;
+  }
+#if TAREK_PIPELINE
+  const double period = TAREK_DT;
+#else
+  const double period = TAREK_PLANT_H;
+#endif
+  if (!(h > 0) || !isfinite(h)) {
+    say(m, 1, "doStep: the communication step size must be > 0, got %.17g s", h);
+    return 1;
+  }
+  if (!isfinite(t) || fabs(t - m->d.time) > TAREK_GRID_TOL * fmax(fabs(t), period)) {
+    say(m, 1, "doStep: the communication point %.17g s is not the instance's time %.17g s (the end of the "
+              "previous step)", t, m->d.time);
+    return 1;
+  }
+  if (tarek_advance_time(m, h)) return 1;
   m->d.time = t + h;
   return 0;
 }
