@@ -341,3 +341,23 @@ def test_the_compliance_checker_s_default_step_runs(fmus):
         result = simulate_fmu(str(path), stop_time=6.28, output_interval=6.28 / 500)
         assert len(result) == 501 and result["time"][-1] == pytest.approx(6.28)
         assert all(np.isfinite(result[name]).all() for name in result.dtype.names)
+
+
+def test_no_output_is_declared_to_depend_directly_on_an_input_and_none_does(fmus, tmp_path):
+    """The pipeline's torque changes at its samples in doStep: setting q_meas and reading tau
+    without a doStep gives the old value, so the outputs declare no dependencies (an honest
+    declaration also lets OMSimulator load the FMI 3 pair: its 1-based reading of FMI 3
+    dependencies no longer meets value reference 0)."""
+    import xml.etree.ElementTree as ET
+
+    for path in fmus["ch9_tarek"]:
+        with zipfile.ZipFile(path) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+        unknowns = root.find("ModelStructure").iter("Unknown")
+        assert all(u.get("dependencies") == "" and u.get("dependenciesKind") is None for u in unknowns)
+    pipeline = FMUInstance(fmus["ch9_tarek"][0])
+    pipeline.slave.setReal(pipeline.refs("q_meas", 2), [0.4, 0.4])
+    pipeline.slave.doStep(0.0, pipeline.dt)
+    before = pipeline.slave.getReal(pipeline.refs("tau", 2))
+    pipeline.slave.setReal(pipeline.refs("q_meas", 2), [0.1, -0.3])
+    assert pipeline.slave.getReal(pipeline.refs("tau", 2)) == before

@@ -101,3 +101,15 @@ def test_fmi3_bad_step_is_an_error_with_a_message(fmus3, capfd):
         pipeline.fmu.doStep(1.0, pipeline.dt)
     assert "the communication point 1 s is not the instance's time 0 s" in capfd.readouterr().out
     pipeline.fmu.doStep(0.0, 0.5 * pipeline.dt)  # shorter than a period: fine
+
+
+def test_fmi3_declares_its_internal_grid_and_no_direct_feedthrough(fmus3):
+    import xml.etree.ElementTree as ET
+
+    for path, step in zip(fmus3["ch7_smfc"], (1e-4, 1e-4), strict=True):
+        with zipfile.ZipFile(path) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+        cosim = root.find("CoSimulation")
+        assert float(cosim.get("fixedInternalStepSize")) == step
+        assert cosim.get("canHandleVariableCommunicationStepSize") == "true"
+        assert all(u.get("dependencies") == "" for u in root.find("ModelStructure"))

@@ -241,22 +241,20 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
             "trajectory at the FMU time",
         )
         SubElement(boolean, "Boolean", start="false")
+    # no output depends directly on an input: a pipeline's outputs change at its samples (in
+    # doStep), a plant's are its state; an input set between steps is seen at the next doStep
     structure = SubElement(root, "ModelStructure")
-    inputs = " ".join(str(i + 1) for i, r in enumerate(reals) if r.causality == "input")
     outputs, initial = SubElement(structure, "Outputs"), SubElement(structure, "InitialUnknowns")
     for i, r in enumerate(reals):
         if r.causality != "output":
             continue
-        attrib = {"index": str(i + 1), "dependencies": inputs if pipeline else ""}
-        if attrib["dependencies"]:
-            attrib["dependenciesKind"] = " ".join("dependent" for _ in inputs.split())
-        SubElement(outputs, "Unknown", attrib)
+        SubElement(outputs, "Unknown", {"index": str(i + 1), "dependencies": ""})
         SubElement(initial, "Unknown", {"index": str(i + 1), "dependencies": ""})
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
-def _model_description_3(identifier, token, description, reals, pipeline: bool, duration, dt) -> bytes:
+def _model_description_3(identifier, token, description, reals, pipeline: bool, duration, dt, internal_step) -> bytes:
     """The FMI 3.0 modelDescription: the same variables (Float64 scalars; use_reference_inputs a
     Boolean with the next value reference, FMI 3 references being unique across types)."""
     root = Element(
@@ -273,6 +271,7 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
         "CoSimulation",
         modelIdentifier=identifier,
         canHandleVariableCommunicationStepSize="true",
+        fixedInternalStepSize=repr(float(internal_step)),
         canGetAndSetFMUState="true",
         canSerializeFMUState="true",
     )
@@ -305,18 +304,11 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
             description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
             "trajectory at the FMU time",
         )
-    structure = SubElement(root, "ModelStructure")
-    inputs = " ".join(str(i) for i, r in enumerate(reals) if r.causality == "input")
+    structure = SubElement(root, "ModelStructure")  # no direct feedthrough (see the FMI 2 description)
     for kind in ("Output", "InitialUnknown"):
         for i, r in enumerate(reals):
-            if r.causality != "output":
-                continue
-            attrib = {"valueReference": str(i)}
-            if kind == "Output" and pipeline:
-                attrib.update(dependencies=inputs, dependenciesKind=" ".join("dependent" for _ in inputs.split()))
-            else:
-                attrib["dependencies"] = ""
-            SubElement(structure, kind, attrib)
+            if r.causality == "output":
+                SubElement(structure, kind, {"valueReference": str(i), "dependencies": ""})
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
@@ -390,8 +382,7 @@ def build_fmu(
     for header in (f"fmi{fmi_version}{name}" for name in names):
         sources[header] = (headers / header).read_text()
     what = "plant (exact model, RK4, events)" if plant else "pipeline"
-    describe = _model_description if fmi_version == 2 else _model_description_3
-    xml = describe(
+    args = (
         identifier,
         guid,
         f"tarek {what} FMU of {experiment.file.name if experiment.file is not None else experiment.name}",
@@ -400,6 +391,9 @@ def build_fmu(
         experiment.duration,
         experiment.pipeline.dt,
     )
+    # the internal grid: the control period (pipeline), the RK4 step (plant)
+    internal = experiment.plant.h if plant else experiment.pipeline.dt
+    xml = _model_description(*args) if fmi_version == 2 else _model_description_3(*args, internal)
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:
         root = Path(tmp)
         src = root / "sources"
