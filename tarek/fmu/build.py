@@ -179,6 +179,8 @@ def _model_header(reals, arrays, defines, guid) -> str:
         lines.append(f"static const double TAREK_{name}[] = {{{body}}};")
     lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(int(r.kind)) for r in reals) + "};")
     lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")
+    fixed = ", ".join("1" if r.variability == "fixed" else "0" for r in reals)
+    lines.append("static const int TAREK_VR_FIXED[] = {" + fixed + "};  /* 1: set only before initialization ends */")
     return "\n".join(lines) + "\n#endif\n"
 
 

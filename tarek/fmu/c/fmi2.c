@@ -45,9 +45,15 @@ void fmi2FreeInstance(fmi2Component c) {
   tarek_free(c);
 }
 
+/* every function below starts here: a null instance, or a call in a state its mask does not
+ * allow, is fmi2Error (with "Illegal call sequence" and the function's name through the logger) */
+#define BEGIN(mask, name)                                        \
+  tarek_instance *m = c;                                         \
+  if (!m || !tarek_allowed(m, (mask), name)) return fmi2Error;
+
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
   (void)n; (void)categories;
-  if (!c) return fmi2Error;
+  BEGIN(TAREK_ANY_STATE, "fmi2SetDebugLogging")
   ((tarek_instance *)c)->logging = on;
   return fmi2OK;
 }
@@ -55,41 +61,50 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance_defined, fmi2Real tolerance, fmi2Real start,
                                fmi2Boolean stop_defined, fmi2Real stop) {
   (void)tolerance_defined; (void)tolerance; (void)stop_defined; (void)stop;
-  if (!c) return fmi2Error;
-  ((tarek_instance *)c)->d.time = start;
+  BEGIN(TAREK_INSTANTIATED, "fmi2SetupExperiment")
+  m->d.time = start;
   return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return c ? fmi2OK : fmi2Error; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+  BEGIN(TAREK_INSTANTIATED, "fmi2EnterInitializationMode")
+  m->state = TAREK_INITIALIZATION;
+  return fmi2OK;
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-  if (!c) return fmi2Error;
-  ((tarek_instance *)c)->d.initialized = 1;
+  BEGIN(TAREK_INITIALIZATION, "fmi2ExitInitializationMode")
+  m->d.initialized = 1;
+  m->state = TAREK_STEP_MODE;
   return fmi2OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { return c ? fmi2OK : fmi2Error; }
+fmi2Status fmi2Terminate(fmi2Component c) {
+  BEGIN(TAREK_STEP_MODE, "fmi2Terminate")
+  m->state = TAREK_TERMINATED;
+  return fmi2OK;
+}
 
 fmi2Status fmi2Reset(fmi2Component c) {
-  if (!c) return fmi2Error;
-  set_defaults((tarek_instance *)c);
+  BEGIN(TAREK_ANY_STATE, "fmi2Reset")
+  set_defaults(m);
+  m->state = TAREK_INSTANTIATED;
   return fmi2OK;
 }
 
 /* ---------------------------------------------------------------- variables */
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-  if (!c) return fmi2Error;
-  return tarek_get_reals(c, vr, nvr, value, -1, "fmi2GetReal") ? fmi2Error : fmi2OK;
+  BEGIN(TAREK_READABLE, "fmi2GetReal")
+  return tarek_get_reals(m, vr, nvr, value, -1, "fmi2GetReal") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-  if (!c) return fmi2Error;
-  return tarek_set_reals(c, vr, nvr, value, "fmi2SetReal") ? fmi2Error : fmi2OK;
+  BEGIN(TAREK_SETTABLE, "fmi2SetReal")
+  return tarek_set_reals(m, vr, nvr, value, "fmi2SetReal") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-  tarek_instance *m = c;
-  if (!m) return fmi2Error;
+  BEGIN(TAREK_READABLE, "fmi2GetBoolean")
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], 0, "fmi2GetBoolean")) return fmi2Error;
     value[j] = m->d.use_reference;
@@ -98,8 +113,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-  tarek_instance *m = c;
-  if (!m) return fmi2Error;
+  BEGIN(TAREK_BEFORE_RUN, "fmi2SetBoolean (use_reference_inputs is a fixed parameter)")
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], 0, "fmi2SetBoolean")) return fmi2Error;
     m->d.use_reference = value[j] ? 1 : 0;
@@ -130,18 +144,25 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 /* ---------------------------------------------------------------- stepping */
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
   (void)no_set_prior;
-  if (!c) return fmi2Error;
-  return tarek_step(c, t, h) ? fmi2Error : fmi2OK;
+  BEGIN(TAREK_STEP_MODE, "fmi2DoStep")
+  return tarek_step(m, t, h) ? fmi2Error : fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
+fmi2Status fmi2CancelStep(fmi2Component c) {
+  BEGIN(TAREK_STEP_MODE, "fmi2CancelStep")
+  say(m, 1, "fmi2CancelStep: doStep never runs asynchronously here");
+  return fmi2Error;
+}
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-  (void)s; if (!c) return fmi2Error; *value = fmi2OK; return fmi2OK;
+  (void)s;
+  BEGIN(TAREK_STEP_MODE | TAREK_TERMINATED | TAREK_ERROR, "fmi2GetStatus")
+  *value = m->state == TAREK_ERROR ? fmi2Error : fmi2OK;
+  return fmi2OK;
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-  tarek_instance *m = c;
-  if (!m || s != fmi2LastSuccessfulTime) return fmi2Discard;
+  BEGIN(TAREK_STEP_MODE | TAREK_TERMINATED | TAREK_ERROR, "fmi2GetRealStatus")
+  if (s != fmi2LastSuccessfulTime) return fmi2Discard;
   *value = m->d.time;
   return fmi2OK;
 }
@@ -172,18 +193,21 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 /* ---------------------------------------------------------------- FMU state */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-  if (!c || !state) return fmi2Error;
-  return tarek_state_get(c, state) ? fmi2Error : fmi2OK;
+  BEGIN(TAREK_STATEFUL, "fmi2GetFMUstate")
+  if (!state) return fmi2Error;
+  return tarek_state_get(m, state) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-  if (!c || !state) return fmi2Error;
-  ((tarek_instance *)c)->d = *(tarek_data *)state;
+  BEGIN(TAREK_STATEFUL, "fmi2SetFMUstate")
+  if (!state) return fmi2Error;
+  tarek_state_set(m, state);
   return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-  if (!c || !state) return fmi2Error;
+  BEGIN(TAREK_ANY_STATE, "fmi2FreeFMUstate")
+  if (!state) return fmi2Error;
   free(*state);
   *state = NULL;
   return fmi2OK;
@@ -191,18 +215,19 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
   (void)state;
-  if (!c) return fmi2Error;
+  BEGIN(TAREK_STATEFUL, "fmi2SerializedFMUstateSize")
   *size = tarek_state_size();
   return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-  if (!c) return fmi2Error;
+  BEGIN(TAREK_STATEFUL, "fmi2SerializeFMUstate")
   return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-  if (!c || !state) return fmi2Error;
-  return tarek_state_deserialize(c, (const unsigned char *)bytes, size, state) ? fmi2Error : fmi2OK;
+  BEGIN(TAREK_STATEFUL, "fmi2DeSerializeFMUstate")
+  if (!state) return fmi2Error;
+  return tarek_state_deserialize(m, (const unsigned char *)bytes, size, state) ? fmi2Error : fmi2OK;
 }
 

@@ -20,12 +20,18 @@ static fmi3Status unsupported(fmi3Instance instance, const char *what) {
   return fmi3Error;
 }
 
+/* every function below starts here: a null instance, or a call in a state its mask does not
+ * allow, is fmi3Error (with "Illegal call sequence" and the function's name through the logger) */
+#define BEGIN(mask, name)                                        \
+  tarek_instance *m = instance;                                  \
+  if (!m || !tarek_allowed(m, (mask), name)) return fmi3Error;
+
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n, const fmi3String categories[]) {
   (void)n; (void)categories;
-  if (!instance) return fmi3Error;
-  ((tarek_instance *)instance)->logging = on;
+  BEGIN(TAREK_ANY_STATE, "fmi3SetDebugLogging")
+  m->logging = on;
   return fmi3OK;
 }
 
@@ -71,42 +77,56 @@ void fmi3FreeInstance(fmi3Instance instance) { tarek_free(instance); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolerance_defined, fmi3Float64 tolerance,
                                        fmi3Float64 start, fmi3Boolean stop_defined, fmi3Float64 stop) {
   (void)tolerance_defined; (void)tolerance; (void)stop_defined; (void)stop;
-  if (!instance) return fmi3Error;
-  ((tarek_instance *)instance)->d.time = start;
+  BEGIN(TAREK_INSTANTIATED, "fmi3EnterInitializationMode")
+  m->d.time = start;
+  m->state = TAREK_INITIALIZATION;
   return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-  if (!instance) return fmi3Error;
-  ((tarek_instance *)instance)->d.initialized = 1;
+  BEGIN(TAREK_INITIALIZATION, "fmi3ExitInitializationMode")
+  m->d.initialized = 1;
+  m->state = TAREK_STEP_MODE; /* no event mode: co-simulation goes straight to step mode */
   return fmi3OK;
 }
 
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) { return instance ? fmi3OK : fmi3Error; }
-fmi3Status fmi3Terminate(fmi3Instance instance) { return instance ? fmi3OK : fmi3Error; }
+/* only from event mode, which these FMUs do not have */
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+  BEGIN(0, "fmi3EnterStepMode")
+  return fmi3Error;
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+  BEGIN(TAREK_STEP_MODE, "fmi3Terminate")
+  m->state = TAREK_TERMINATED;
+  return fmi3OK;
+}
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
-  if (!instance) return fmi3Error;
-  set_defaults(instance);
+  BEGIN(TAREK_ANY_STATE, "fmi3Reset")
+  set_defaults(m);
+  m->state = TAREK_INSTANTIATED;
   return fmi3OK;
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t n_values) {
-  if (!instance || n_values != nvr) return fmi3Error;
-  return tarek_get_reals(instance, vr, nvr, values, TAREK_TIME_VR, "fmi3GetFloat64") ? fmi3Error : fmi3OK;
+  BEGIN(TAREK_READABLE, "fmi3GetFloat64")
+  if (n_values != nvr) return fmi3Error;
+  return tarek_get_reals(m, vr, nvr, values, TAREK_TIME_VR, "fmi3GetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t n_values) {
-  if (!instance || n_values != nvr) return fmi3Error;
-  return tarek_set_reals(instance, vr, nvr, values, "fmi3SetFloat64") ? fmi3Error : fmi3OK;
+  BEGIN(TAREK_SETTABLE, "fmi3SetFloat64")
+  if (n_values != nvr) return fmi3Error;
+  return tarek_set_reals(m, vr, nvr, values, "fmi3SetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
                           size_t n_values) {
-  tarek_instance *m = instance;
-  if (!m || n_values != nvr) return fmi3Error;
+  BEGIN(TAREK_READABLE, "fmi3GetBoolean")
+  if (n_values != nvr) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3GetBoolean")) return fmi3Error;
     values[j] = m->d.use_reference != 0;
@@ -116,8 +136,8 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
                           size_t n_values) {
-  tarek_instance *m = instance;
-  if (!m || n_values != nvr) return fmi3Error;
+  BEGIN(TAREK_BEFORE_RUN, "fmi3SetBoolean (use_reference_inputs is a fixed parameter)")
+  if (n_values != nvr) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3SetBoolean")) return fmi3Error;
     m->d.use_reference = values[j] ? 1 : 0;
@@ -129,8 +149,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
                       fmi3Boolean *event_handling_needed, fmi3Boolean *terminate, fmi3Boolean *early_return,
                       fmi3Float64 *last_successful_time) {
   (void)no_set_prior;
-  tarek_instance *m = instance;
-  if (!m) return fmi3Error;
+  BEGIN(TAREK_STEP_MODE, "fmi3DoStep")
   if (event_handling_needed) *event_handling_needed = fmi3False;
   if (terminate) *terminate = fmi3False;
   if (early_return) *early_return = fmi3False;
@@ -140,18 +159,21 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
-  if (!instance || !state) return fmi3Error;
-  return tarek_state_get(instance, state) ? fmi3Error : fmi3OK;
+  BEGIN(TAREK_STATEFUL, "fmi3GetFMUState")
+  if (!state) return fmi3Error;
+  return tarek_state_get(m, state) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
-  if (!instance || !state) return fmi3Error;
-  ((tarek_instance *)instance)->d = *(tarek_data *)state;
+  BEGIN(TAREK_STATEFUL, "fmi3SetFMUState")
+  if (!state) return fmi3Error;
+  tarek_state_set(m, state);
   return fmi3OK;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
-  if (!instance || !state) return fmi3Error;
+  BEGIN(TAREK_ANY_STATE, "fmi3FreeFMUState")
+  if (!state) return fmi3Error;
   free(*state);
   *state = NULL;
   return fmi3OK;
@@ -159,64 +181,49 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size) {
   (void)state;
-  if (!instance) return fmi3Error;
+  BEGIN(TAREK_STATEFUL, "fmi3SerializedFMUStateSize")
   *size = tarek_state_size();
   return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
-  if (!instance) return fmi3Error;
+  BEGIN(TAREK_STATEFUL, "fmi3SerializeFMUState")
   return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
-  if (!instance || !state) return fmi3Error;
-  return tarek_state_deserialize(instance, (const unsigned char *)bytes, size, state) ? fmi3Error : fmi3OK;
+  BEGIN(TAREK_STATEFUL, "fmi3DeserializeFMUState")
+  if (!state) return fmi3Error;
+  return tarek_state_deserialize(m, (const unsigned char *)bytes, size, state) ? fmi3Error : fmi3OK;
 }
 
 /* ---------------------------------------------------------------- not provided */
+/* the typed getters and setters of the types these FMUs do not have */
+#define TAREK_NO_GETTER(T)                                                                                 \
+  fmi3Status fmi3Get##T(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
+                        size_t nValueReferences, fmi3##T values[], size_t nValues) {                       \
+    (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;                            \
+    return unsupported(instance, "fmi3Get" #T);                                                            \
+  }
+#define TAREK_NO_SETTER(T)                                                                                 \
+  fmi3Status fmi3Set##T(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
+                        size_t nValueReferences, const fmi3##T values[], size_t nValues) {                 \
+    (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;                            \
+    return unsupported(instance, "fmi3Set" #T);                                                            \
+  }
+#define TAREK_NO_TYPE(T) TAREK_NO_GETTER(T) TAREK_NO_SETTER(T)
+TAREK_NO_TYPE(Float32)
+TAREK_NO_TYPE(Int8)
+TAREK_NO_TYPE(UInt8)
+TAREK_NO_TYPE(Int16)
+TAREK_NO_TYPE(UInt16)
+TAREK_NO_TYPE(Int32)
+TAREK_NO_TYPE(UInt32)
+TAREK_NO_TYPE(Int64)
+TAREK_NO_TYPE(UInt64)
+TAREK_NO_TYPE(String)
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
   return unsupported(instance, "fmi3EnterEventMode");
-}
-fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Float32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetFloat32");
-}
-fmi3Status fmi3GetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int8 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetInt8");
-}
-fmi3Status fmi3GetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt8 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetUInt8");
-}
-fmi3Status fmi3GetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int16 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetInt16");
-}
-fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt16 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetUInt16");
-}
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetInt32");
-}
-fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetUInt32");
-}
-fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int64 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetInt64");
-}
-fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt64 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetUInt64");
-}
-fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3String values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3GetString");
 }
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues) {
   (void)valueReferences; (void)nValueReferences; (void)valueSizes; (void)values; (void)nValues;
@@ -225,46 +232,6 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Clock values[]) {
   (void)valueReferences; (void)nValueReferences; (void)values;
   return unsupported(instance, "fmi3GetClock");
-}
-fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Float32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetFloat32");
-}
-fmi3Status fmi3SetInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int8 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetInt8");
-}
-fmi3Status fmi3SetUInt8(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt8 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetUInt8");
-}
-fmi3Status fmi3SetInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int16 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetInt16");
-}
-fmi3Status fmi3SetUInt16(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt16 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetUInt16");
-}
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetInt32");
-}
-fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt32 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetUInt32");
-}
-fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int64 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetInt64");
-}
-fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt64 values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetUInt64");
-}
-fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3String values[], size_t nValues) {
-  (void)valueReferences; (void)nValueReferences; (void)values; (void)nValues;
-  return unsupported(instance, "fmi3SetString");
 }
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
   (void)valueReferences; (void)nValueReferences; (void)valueSizes; (void)values; (void)nValues;

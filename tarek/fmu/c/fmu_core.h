@@ -23,6 +23,22 @@ typedef struct {
   double y[TAREK_NY + 1];  /* pipeline: the last step's record; plant: unused */
 } tarek_data;
 
+/* The lifecycle (as Reference-FMUs: every FMI function names the states it may be called in). */
+enum {
+  TAREK_INSTANTIATED = 1 << 0,
+  TAREK_INITIALIZATION = 1 << 1,
+  TAREK_STEP_MODE = 1 << 2,
+  TAREK_TERMINATED = 1 << 3,
+  TAREK_ERROR = 1 << 4,
+  TAREK_ANY_STATE = (1 << 5) - 1,
+  /* where values may be read, and where an FMU state may be got, set or (de)serialized */
+  TAREK_READABLE = TAREK_INITIALIZATION | TAREK_STEP_MODE | TAREK_TERMINATED | TAREK_ERROR,
+  TAREK_STATEFUL = TAREK_INSTANTIATED | TAREK_READABLE,
+  /* inputs and tunable parameters may be set before and during the run; fixed parameters before it */
+  TAREK_SETTABLE = TAREK_INSTANTIATED | TAREK_INITIALIZATION | TAREK_STEP_MODE,
+  TAREK_BEFORE_RUN = TAREK_INSTANTIATED | TAREK_INITIALIZATION,
+};
+
 typedef struct tarek_instance tarek_instance;
 /* the FMI version's logger: error != 0 for an error message */
 typedef void (*tarek_log_fn)(tarek_instance *m, int error, const char *text);
@@ -36,6 +52,7 @@ struct tarek_instance {
   void *storage[8];         /* FMI 2: the copy of fmi2CallbackFunctions */
   char name[256];
   int logging;
+  int state;                /* a TAREK_* lifecycle state */
 #if TAREK_PIPELINE
   double given[TAREK_REFERENCE_SIZE];  /* the step's reference input */
   double tau[TAREK_N];
@@ -175,10 +192,6 @@ static int tarek_advance_time(tarek_instance *m, double h) {
 /* One doStep(t, h) of the FMU (0: done; 1: an error, already logged): t must be the instance's
  * time (the end of the previous step), h > 0. */
 static int tarek_step(tarek_instance *m, double t, double h) {
-  if (!m->d.initialized) {
-    say(m, 1, "doStep before initialization: enter and exit initialization mode first");
-    return 1;
-  }
 #if TAREK_PIPELINE
   const double period = TAREK_DT;
 #else
@@ -193,11 +206,31 @@ static int tarek_step(tarek_instance *m, double t, double h) {
               "previous step)", t, m->d.time);
     return 1;
   }
-  if (tarek_advance_time(m, h)) return 1;
+  if (tarek_advance_time(m, h)) {
+    m->state = TAREK_ERROR; /* the run cannot go on: reset, or set an FMU state got before */
+    return 1;
+  }
   m->d.time = t + h;
   return 0;
 }
 
+
+static const char *tarek_state_name(int state) {
+  switch (state) {
+    case TAREK_INSTANTIATED: return "instantiated";
+    case TAREK_INITIALIZATION: return "in initialization mode";
+    case TAREK_STEP_MODE: return "in step mode";
+    case TAREK_TERMINATED: return "terminated";
+    default: return "in error";
+  }
+}
+
+/* 1 when the instance's state is in ``mask``; else 0 with "Illegal call sequence" through the logger. */
+static int tarek_allowed(tarek_instance *m, int mask, const char *function) {
+  if (m->state & mask) return 1;
+  say(m, 1, "%s: Illegal call sequence (the instance is %s)", function, tarek_state_name(m->state));
+  return 0;
+}
 
 /* ---------------------------------------------------------------- values (0: done) */
 /* time_vr: the value reference of an independent variable time, or -1 for none */
@@ -217,6 +250,10 @@ static int tarek_set_reals(tarek_instance *m, const unsigned int *vr, size_t n, 
     int writable;
     double *slot = real_slot(m, vr[j], &writable);
     if (!slot || !writable) { say(m, 1, "%s: value reference %u is not an input or parameter", what, vr[j]); return 1; }
+    if (TAREK_VR_FIXED[vr[j]] && !(m->state & TAREK_BEFORE_RUN)) {
+      say(m, 1, "%s: value reference %u is a fixed parameter: set it before initialization ends", what, vr[j]);
+      return 1;
+    }
     *slot = values[j];
   }
   return 0;
@@ -236,6 +273,12 @@ static int tarek_state_get(tarek_instance *m, void **state) {
   *copy = m->d;
   *state = copy;
   return 0;
+}
+
+/* restore a state got by tarek_state_get: the run goes on from it (an error is left behind) */
+static void tarek_state_set(tarek_instance *m, const void *state) {
+  m->d = *(const tarek_data *)state;
+  m->state = m->d.initialized ? TAREK_STEP_MODE : TAREK_INSTANTIATED;
 }
 
 static size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
@@ -271,6 +314,7 @@ static tarek_instance *tarek_new(const char *name) {
 #endif
   if (tarek_allocate(&m->ws, fns, 1)) { free(m); return NULL; }
   set_defaults(m);
+  m->state = TAREK_INSTANTIATED;
   return m;
 }
 
