@@ -107,7 +107,7 @@ def _cosim(args: argparse.Namespace) -> int:
 
     if args.out:
         output_folder(args.out)
-    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet)
+    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet, fmi_version=args.fmi_version)
     out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
     summary = write_outputs(result, experiment, out, plots=not args.no_plots)
     print(format_summary(summary))
@@ -187,6 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cosim.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     cosim.add_argument("--quiet", action="store_true", help="no progress bar")
+    cosim.add_argument(
+        "--fmi-version", type=int, default=2, choices=(2, 3), help="export and couple FMI 2.0 (default) or 3.0 FMUs"
+    )
     cosim.set_defaults(func=_cosim)
     rep = commands.add_parser(
         "reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs"

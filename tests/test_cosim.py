@@ -16,9 +16,10 @@ from tarek.fmu.cosim import FMUInstance
 
 
 @pytest.mark.parametrize("config", CONFIGS)
-def test_cosimulation_equals_in_process_run(config):
+@pytest.mark.parametrize("version", [2, 3])
+def test_cosimulation_equals_in_process_run(config, version):
     overrides = ["duration=0.6"]
-    cosim, _ = cosimulate(config, overrides)
+    cosim, _ = cosimulate(config, overrides, fmi_version=version)
     run = load_experiment(config, overrides).run()
     assert cosim.status == run.status == "ok" and cosim.steps == run.steps
     assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)  # bit for bit
@@ -68,3 +69,32 @@ def test_example_master_loop_runs(tmp_path):
     result = load_experiment("ch7_smfc").run()
     assert q == [round(x, 6) for x in result.q[500]]
     assert tau == [round(x, 4) for x in result.tau[499]]
+
+
+def test_the_cosim_command_couples_fmi3_fmus(tmp_path):
+    """`tarek cosim --fmi-version 3` writes what `tarek run` writes, with the same numbers."""
+    import json
+
+    from tarek.cli import main
+
+    overrides = ["--set", "duration=0.3"]
+    assert (
+        main(
+            [
+                "cosim",
+                "ch7_pid_test1",
+                "--fmi-version",
+                "3",
+                "--out",
+                str(tmp_path / "c"),
+                "--no-plots",
+                "--quiet",
+                *overrides,
+            ]
+        )
+        == 0
+    )
+    assert main(["run", "ch7_pid_test1", "--out", str(tmp_path / "r"), "--no-plots", "--quiet", *overrides]) == 0
+    cosim, run = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("c", "r"))
+    assert cosim["max_abs_position_error_deg"] == run["max_abs_position_error_deg"]
+    assert cosim["max_abs_torque_nm"] == run["max_abs_torque_nm"]

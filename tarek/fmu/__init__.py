@@ -1,4 +1,4 @@
-"""Native FMI 2.0 FMUs of a config's pipeline and plant, and co-simulation with fmpy."""
+"""Native FMI 2.0 and 3.0 co-simulation FMUs of a config's pipeline and plant, and co-simulation with fmpy."""
 
 from .build import build_fmu
 from .cosim import cosimulate

@@ -1,4 +1,4 @@
-"""``tarek cosim``: co-simulate a config's pipeline FMU and plant FMU with fmpy.
+"""``tarek cosim``: co-simulate a config's pipeline FMU and plant FMU (FMI 2 or 3) with fmpy.
 
 The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given
 two adapters that forward to
@@ -25,21 +25,26 @@ __all__ = ["FMUInstance", "cosimulate"]
 
 
 class FMUInstance:
-    """An fmpy FMU2Slave with variables by name (``q[1]`` ...), instantiated and, unless
-    ``initialize=False``, initialized with ``parameters`` (name -> value) set first. ``dt`` is the
-    FMU's DefaultExperiment step size."""
+    """An fmpy FMU2Slave or FMU3Slave (by the FMU's fmiVersion) with variables by name (``q[1]``
+    ...), instantiated and, unless ``initialize=False``, initialized with ``parameters`` (name ->
+    value) set first. ``dt`` is the FMU's DefaultExperiment step size; :meth:`set_reals`,
+    :meth:`get_reals` and :meth:`do_step` are the same calls in both versions."""
 
     def __init__(self, path: Path, parameters: dict | None = None, initialize: bool = True, name: str | None = None):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
 
         path = Path(path)
         self.description = read_model_description(str(path))
+        self.version = int(self.description.fmiVersion.split(".")[0])
         self.folder = extract(str(path))
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
         self.dt = float(self.description.defaultExperiment.stepSize)
         identifier = self.description.coSimulation.modelIdentifier
-        self.slave = FMU2Slave(
+        if self.version == 2:
+            from fmpy.fmi2 import FMU2Slave as Slave
+        else:
+            from fmpy.fmi3 import FMU3Slave as Slave
+        self.slave = Slave(
             guid=self.description.guid,
             unzipDirectory=self.folder,
             modelIdentifier=identifier,
@@ -50,15 +55,27 @@ class FMUInstance:
             self.initialize(parameters)
 
     def initialize(self, parameters: dict | None = None) -> FMUInstance:
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
+        if self.version == 2:
+            self.slave.setupExperiment(startTime=0.0)
+            self.slave.enterInitializationMode()
+        else:
+            self.slave.enterInitializationMode(startTime=0.0)
         for name, value in (parameters or {}).items():
             if isinstance(value, bool):
                 self.slave.setBoolean([self.vr[name]], [value])
             else:
-                self.slave.setReal([self.vr[name]], [float(value)])
+                self.set_reals([self.vr[name]], [float(value)])
         self.slave.exitInitializationMode()
         return self
+
+    def set_reals(self, refs: list[int], values: list[float]) -> None:
+        (self.slave.setReal if self.version == 2 else self.slave.setFloat64)(refs, values)
+
+    def get_reals(self, refs: list[int]) -> list[float]:
+        return (self.slave.getReal if self.version == 2 else self.slave.getFloat64)(refs)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
     def refs(self, name: str, count: int) -> list[int]:
         return [self.vr[f"{name}[{i + 1}]"] for i in range(count)]
@@ -83,10 +100,10 @@ class _PlantAdapter:
         return self.advance
 
     def advance(self, q, v, tau, first_step, steps):
-        s = self.fmu.slave
-        s.setReal(self._tau, tau.tolist())
-        s.doStep(currentCommunicationPoint=first_step * self.h, communicationStepSize=steps * self.h)
-        state = self.state.split(np.array(s.getReal(self._state)))
+        fmu = self.fmu
+        fmu.set_reals(self._tau, tau.tolist())
+        fmu.do_step(first_step * self.h, steps * self.h)
+        state = self.state.split(np.array(fmu.get_reals(self._state)))
         return state["q"], state["v"]
 
 
@@ -125,11 +142,11 @@ class _PipelineAdapter:
         return self
 
     def advance(self, context: _FMUContext, t, q_meas, v_meas, reference):
-        s = self.fmu.slave
+        fmu = self.fmu
         inputs = [q_meas, v_meas, *reference] if self._measured_velocity else [q_meas, *reference]
-        s.setReal(self._inputs, np.concatenate(inputs).tolist())
-        s.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
-        values, start = np.array(s.getReal(self._refs)), 0
+        fmu.set_reals(self._inputs, np.concatenate(inputs).tolist())
+        fmu.do_step(t, self.dt)
+        values, start = np.array(fmu.get_reals(self._refs)), 0
         for name, refs in self._outputs:
             context.signals[name] = values[start : start + len(refs)]
             start += len(refs)
@@ -141,14 +158,16 @@ def cosimulate(
     overrides: Sequence[str] = (),
     fmu_folder: Path | None = None,
     progress: bool = False,
+    fmi_version: int = 2,
 ) -> tuple[SimulationResult, Experiment]:
     """Export both FMUs of ``config`` (a config file or name with ``overrides``, or an
-    :class:`Experiment`) and co-simulate them; returns (result, experiment)."""
+    :class:`Experiment`) as FMI ``fmi_version`` (2 or 3) and co-simulate them; returns (result,
+    experiment)."""
     experiment = config if isinstance(config, Experiment) else load_experiment(config, list(overrides))
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
-        pipeline_fmu = build_fmu(experiment, folder, plant=False)
-        plant_fmu = build_fmu(experiment, folder, plant=True)
+        pipeline_fmu = build_fmu(experiment, folder, plant=False, fmi_version=fmi_version)
+        plant_fmu = build_fmu(experiment, folder, plant=True, fmi_version=fmi_version)
         pipe = FMUInstance(pipeline_fmu, {"use_reference_inputs": True})
         plant = FMUInstance(plant_fmu)
         try:

@@ -3,11 +3,11 @@
  * `control` or the plant's `plant` function) and `model.h` (sizes, default values, the value
  * reference table, the plant's event segments).
  *
- * Pipeline FMU: doStep(t, h) takes the inputs (the measurement at t) and gives the outputs to
- * hold on [t, t + h]; h must be a whole number of control periods. Plant FMU: doStep(t, h)
- * integrates from t to t + h holding the input torque (whole number of plant steps).
- * Every failure returns fmi2Error with a message through the logger; the instance stays usable
- * after fmi2Reset. No global state: every instance owns its memory. */
+ * Pipeline FMU: doStep(t, h) takes every control sample of [t, t + h) with the inputs held and
+ * gives the outputs to hold until the next sample. Plant FMU: doStep(t, h) integrates from t to
+ * t + h holding the input torque (RK4 on its grid). Every function checks the lifecycle state
+ * (fmu_core.h); every failure returns fmi2Error with a message through the logger; the instance
+ * is usable again after fmi2Reset. No global state: every instance owns its memory. */
 #include "fmi2Functions.h"
 #include "fmu_core.h"
 

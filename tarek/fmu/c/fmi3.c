@@ -1,9 +1,10 @@
 /* tarek's FMI 3.0 co-simulation wrapper: the FMI 3 API on the shared core (fmu_core.h), the
  * same for every FMU, written against the standard headers. Semantics as fmi2.c: a pipeline
- * doStep(t, h) takes the measurement at t and gives the outputs to hold on [t, t + h]; a plant
- * doStep integrates to t + h. Failures return fmi3Error with a message through logMessage.
- * The Boolean use_reference_inputs has value reference TAREK_NVR and the independent variable
- * time the next one (FMI 3 value references are unique across types). Functions of other interfaces and types return fmi3Error. */
+ * doStep(t, h) takes every control sample of [t, t + h) with the inputs held, a plant doStep
+ * integrates to t + h; every function checks the lifecycle state. Failures return fmi3Error with
+ * a message through logMessage. The Boolean use_reference_inputs has value reference TAREK_NVR
+ * and the independent variable time the next one (FMI 3 value references are unique across
+ * types). Functions of other interfaces and types return fmi3Error. */
 #include "fmi3Functions.h"
 #include "fmu_core.h"
 
