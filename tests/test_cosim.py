@@ -98,3 +98,34 @@ def test_the_cosim_command_couples_fmi3_fmus(tmp_path):
     cosim, run = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("c", "r"))
     assert cosim["max_abs_position_error_deg"] == run["max_abs_position_error_deg"]
     assert cosim["max_abs_torque_nm"] == run["max_abs_torque_nm"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_importer_rebuilds_the_binary_from_sources_with_fmpy(version, fmus, fmus3, tmp_path):
+    """fmpy's build_platform_binary (CMake, from <SourceFiles> in FMI 2, buildDescription.xml in
+    FMI 3) compiles sources/ into a binary that gives the same run."""
+    import zipfile
+
+    from fmpy.build import build_platform_binary
+
+    path = (fmus if version == 2 else fmus3)["ch7_smfc"][0]
+    folder = tmp_path / "unzipped"
+    with zipfile.ZipFile(path) as z:
+        z.extractall(folder)
+    for binary in (folder / "binaries").rglob("*.so"):
+        binary.unlink()
+    (tmp_path / "build").mkdir()
+    build_platform_binary(folder, build_dir=tmp_path / "build")
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for p in folder.rglob("*"):
+            if p.is_file():
+                z.write(p, p.relative_to(folder).as_posix())
+    assert any((folder / "binaries").rglob("*.so"))
+    reference, copy = FMUInstance(path), FMUInstance(rebuilt)
+    meas = reference.refs("q_meas", 2) + reference.refs("v_meas", 2)
+    for k in range(50):
+        for fmu in (reference, copy):
+            fmu.set_reals(meas, [0.43 + 1e-4 * k, 0.43, 0.01, -0.02])
+            fmu.do_step(k * fmu.dt, fmu.dt)
+        assert reference.get_reals(reference.refs("tau", 2)) == copy.get_reals(copy.refs("tau", 2))

@@ -204,7 +204,9 @@ def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
     return attrib
 
 
-def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt) -> bytes:
+def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt, c_files=()) -> bytes:
+    """The FMI 2.0 modelDescription; ``c_files``: the C in sources/, listed for importers that
+    build the binary themselves (fmpy's build_platform_binary)."""
     root = Element(
         "fmiModelDescription",
         fmiVersion="2.0",
@@ -215,7 +217,7 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
         variableNamingConvention="structured",
         numberOfEventIndicators="0",
     )
-    SubElement(
+    cosimulation = SubElement(
         root,
         "CoSimulation",
         modelIdentifier=identifier,
@@ -224,6 +226,10 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
         canSerializeFMUstate="true",
         canNotUseMemoryManagementFunctions="true",
     )
+    if c_files:
+        files = SubElement(cosimulation, "SourceFiles")
+        for name in c_files:
+            SubElement(files, "File", name=name)
     variables = _header_elements(root, reals, duration, dt)
     for vr, r in enumerate(reals):
         attrib = _variable_attributes(vr, r, pipeline)
@@ -395,7 +401,8 @@ def build_fmu(
     )
     # the internal grid: the control period (pipeline), the RK4 step (plant)
     internal = experiment.plant.h if plant else experiment.pipeline.dt
-    xml = _model_description(*args) if fmi_version == 2 else _model_description_3(*args, internal)
+    c_files = sorted(f for f in sources if f.endswith(".c"))
+    xml = _model_description(*args, c_files) if fmi_version == 2 else _model_description_3(*args, internal)
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:
         root = Path(tmp)
         src = root / "sources"
