@@ -32,7 +32,7 @@ from ..codegen.loop import generate_sources, plant_header
 from ..errors import BuildError, ConfigError
 from ..experiment import Experiment, load_experiment
 from ..layout import Layout, VariableKind, enum_defines, pipeline_input_layout, plant_input_layout, plant_state_layout
-from .units import UNITS
+from .units import DISPLAY_UNITS, base_units, fmi_unit, squared_per_second
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 
@@ -69,13 +69,14 @@ class _Real:
 
 
 def _indexed(name, count, causality, kind, first, unit, what, starts=None, variability=None, labels=None):
+    """The scalars ``name[1..count]``; ``unit`` one for all, or a list with one per scalar."""
     return [
         _Real(
             f"{name}[{i + 1}]",
             causality,
             kind,
             first + i,
-            unit,
+            unit if isinstance(unit, str) else unit[i],
             f"{what} ({labels[i] if labels is not None else i + 1})",
             None if starts is None else float(starts[i]),
             variability,
@@ -84,12 +85,13 @@ def _indexed(name, count, causality, kind, first, unit, what, starts=None, varia
     ]
 
 
-def _slot_reals(layout: Layout, name: str, causality: str, kind: VariableKind, values=None, labels=None):
-    """The scalar variables of slot ``name`` of ``layout`` (its unit and description); ``values``:
-    the whole vector of the layout, whose slot gives the start values."""
+def _slot_reals(layout: Layout, name: str, causality: str, kind: VariableKind, values=None, labels=None, units=None):
+    """The scalar variables of slot ``name`` of ``layout`` (its unit, or ``units`` per scalar, and
+    description); ``values``: the whole vector of the layout, whose slot gives the start values."""
     slot, where = layout[name], layout.slice(name)
     starts = None if values is None else values[where]
-    return _indexed(name, slot.size, causality, kind, where.start, slot.unit, slot.description, starts, None, labels)
+    unit = slot.unit if units is None else units
+    return _indexed(name, slot.size, causality, kind, where.start, unit, slot.description, starts, None, labels)
 
 
 def _pipeline_model(experiment: Experiment):
@@ -109,8 +111,11 @@ def _pipeline_model(experiment: Experiment):
         outputs += list(ekf.fmu_signals)
     outputs += pipeline.controller.signal_names
     labels = {} if ekf is None else {"theta_hat": ekf.parameter_names}
+    # theta's scalars carry their own units (kg, kg m, kg m^2; 1 for a logarithm), Q2 theta^2/s
+    theta = [] if ekf is None else [fmi_unit(u) for u in ekf.param.units]
+    units = {} if ekf is None else {"theta_hat": theta, "theta_0": theta, "Q2": [squared_per_second(u) for u in theta]}
     for name in outputs:
-        reals += _slot_reals(R, name, "output", VariableKind.RECORD, labels=labels.get(name))
+        reals += _slot_reals(R, name, "output", VariableKind.RECORD, labels=labels.get(name), units=units.get(name))
     tunables = list(pipeline.controller.tunables) + ([] if ekf is None else list(ekf.tunables))
     for t in tunables:
         values = layout[t.name]
@@ -120,7 +125,7 @@ def _pipeline_model(experiment: Experiment):
             "parameter",
             VariableKind.PARAMETER,
             layout.slices[t.name].start,
-            t.unit,
+            units.get(t.name, t.unit),
             t.description,
             values,
             t.variability,
@@ -188,7 +193,13 @@ def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
     """UnitDefinitions and DefaultExperiment (both versions); returns the ModelVariables element."""
     units = SubElement(root, "UnitDefinitions")
     for name in sorted({r.unit for r in reals} | set(extra_units)):
-        SubElement(SubElement(units, "Unit", name=name), "BaseUnit", UNITS[name])
+        unit = SubElement(units, "Unit", name=name)
+        SubElement(unit, "BaseUnit", base_units(name))
+        if name in DISPLAY_UNITS:
+            display, factor = DISPLAY_UNITS[name]
+            SubElement(unit, "DisplayUnit", name=display, factor=repr(factor))
+    categories = SubElement(root, "LogCategories")
+    SubElement(categories, "Category", name="logStatusError", description="an error, with what failed and why")
     SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
     return SubElement(root, "ModelVariables")
 
@@ -234,6 +245,8 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
     for vr, r in enumerate(reals):
         attrib = _variable_attributes(vr, r, pipeline)
         real = {"unit": r.unit}
+        if r.unit in DISPLAY_UNITS:
+            real["displayUnit"] = DISPLAY_UNITS[r.unit][0]
         if r.start is not None:
             real["start"] = repr(r.start)
         SubElement(SubElement(variables, "ScalarVariable", attrib), "Real", real)
@@ -297,6 +310,8 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
     for vr, r in enumerate(reals):
         attrib = _variable_attributes(vr, r, pipeline)
         attrib["unit"] = r.unit
+        if r.unit in DISPLAY_UNITS:
+            attrib["displayUnit"] = DISPLAY_UNITS[r.unit][0]
         if r.start is not None:
             attrib["start"] = repr(r.start)
         SubElement(variables, "Float64", attrib)
