@@ -7,33 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from tarek.fmu.cosim import FMUInstance
-
-
-def _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt):
-    """A Jacobi master with fmpy: both FMUs step from the same communication point, then outputs
-    are exchanged (libcosim's fixed-step algorithm), so the plant sees the torque one period late."""
-    pipe, plant = FMUInstance(pipeline_fmu), FMUInstance(plant_fmu)
-    try:
-        q_out, v_out, tau_in = plant.refs("q", 2), plant.refs("v", 2), plant.refs("tau", 2)
-        q_meas, v_meas, tau_out = pipe.refs("q_meas", 2), pipe.refs("v_meas", 2), pipe.refs("tau", 2)
-        pipe.slave.setReal(q_meas, plant.slave.getReal(q_out))
-        pipe.slave.setReal(v_meas, plant.slave.getReal(v_out))
-        plant.slave.setReal(tau_in, pipe.slave.getReal(tau_out))
-        rows = []
-        for k in range(steps):
-            pipe.slave.doStep(k * dt, dt)
-            plant.slave.doStep(k * dt, dt)
-            tau, q, v = pipe.slave.getReal(tau_out), plant.slave.getReal(q_out), plant.slave.getReal(v_out)
-            pipe.slave.setReal(q_meas, q)
-            pipe.slave.setReal(v_meas, v)
-            plant.slave.setReal(tau_in, tau)
-            rows.append(q + tau)
-        return np.array(rows)
-    finally:
-        pipe.close()
-        plant.close()
-
+from tarek.fmu.cosim import jacobi
 
 LIBCOSIM_MASTER = """
 import json, sys
@@ -67,16 +41,18 @@ print("ROWS " + json.dumps(rows), flush=True)
 
 def test_independent_importer_libcosim_agrees_with_fmpy(fmus):
     """libcosim (the Open Simulation Platform's C++ master, via libcosimpy) against fmpy running the
-    same fixed-step Jacobi algorithm: equal to 1e-9 relative over 0.2 s (libcosim counts time in
-    integer nanoseconds, so the pipeline evaluates its trajectory at times that differ in the last
-    bits: seen 2e-12 relative). libcosim runs in its own process (its own C++ runtime)."""
+    same fixed-step Jacobi algorithm (tarek.fmu.cosim.jacobi): equal to 1e-9 relative over the
+    whole 6.28 s run (libcosim counts time in integer nanoseconds, so the pipeline evaluates its
+    trajectory at times that differ in the last bits). libcosim runs in its own process (its own
+    C++ runtime). What the Jacobi order does to the run, against tarek run:
+    benchmarks/bench_jacobi.py and the README."""
     import json
     import sys
 
     pytest.importorskip("libcosimpy")
     pipeline_fmu, plant_fmu = fmus["ch7_smfc"]
-    dt, steps = 1e-4, 2000
-    expected = _fmpy_jacobi(pipeline_fmu, plant_fmu, steps, dt)
+    dt, steps = 1e-4, 62800  # the whole run (6.28 s)
+    expected = jacobi(pipeline_fmu, plant_fmu, steps, dt)
     run = subprocess.run(
         [
             sys.executable,

@@ -21,7 +21,7 @@ from ..layout import pipeline_input_layout
 from ..simulate import SimulationResult
 from .build import build_fmu
 
-__all__ = ["FMUInstance", "cosimulate"]
+__all__ = ["FMUInstance", "cosimulate", "jacobi"]
 
 
 class FMUInstance:
@@ -180,3 +180,33 @@ def cosimulate(
             pipe.close()
             plant.close()
     return result, experiment
+
+
+def jacobi(pipeline_fmu: Path, plant_fmu: Path, steps: int, dt: float) -> np.ndarray:
+    """A Jacobi master (libcosim's and OMSimulator's fixed-step algorithm) over ``steps``
+    communication steps of ``dt``: both FMUs step from the same communication point, then the
+    outputs are exchanged, so the plant gets each torque one period late. Rows: the plant's q
+    after each step, then the pipeline's torque (a pipeline with measured velocities: q_meas and
+    v_meas are connected; with an estimator only q_meas)."""
+    pipe, plant = FMUInstance(pipeline_fmu), FMUInstance(plant_fmu)
+    try:
+        n = sum(1 for name in plant.vr if name.startswith("q["))
+        q_out, v_out, tau_in = plant.refs("q", n), plant.refs("v", n), plant.refs("tau", n)
+        velocity = "v_meas[1]" in pipe.vr
+        meas = pipe.refs("q_meas", n) + (pipe.refs("v_meas", n) if velocity else [])
+        state = q_out + (v_out if velocity else [])
+        tau_out = pipe.refs("tau", n)
+        pipe.set_reals(meas, plant.get_reals(state))
+        plant.set_reals(tau_in, pipe.get_reals(tau_out))
+        rows = []
+        for k in range(steps):
+            pipe.do_step(k * dt, dt)
+            plant.do_step(k * dt, dt)
+            tau, x = pipe.get_reals(tau_out), plant.get_reals(state)
+            pipe.set_reals(meas, x)
+            plant.set_reals(tau_in, tau)
+            rows.append(x[:n] + tau)
+        return np.array(rows)
+    finally:
+        pipe.close()
+        plant.close()
