@@ -134,6 +134,7 @@ def _pipeline_model(experiment: Experiment):
     arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
     header = layout_header(n, [*pipeline_layouts(pipeline), U], [pipeline.control_function])
+    defines["TAREK_MODEL_WORK_SIZE"] = "(TAREK_REFERENCE_SIZE + TAREK_N)"  # the reference input and tau
     return [pipeline.control_function], ("step.c",), reals, arrays, defines, header
 
 
@@ -157,7 +158,12 @@ def _plant_model(experiment: Experiment):
         "SEG_DIST": disturbances.ravel(),
         "PLANT_P": plant.step_parameters(),
     }
-    defines = {"TAREK_PIPELINE": 0, "TAREK_PLANT_H": repr(plant.h), "TAREK_NSEG": len(starts)}
+    defines = {
+        "TAREK_PIPELINE": 0,
+        "TAREK_PLANT_H": repr(plant.h),
+        "TAREK_NSEG": len(starts),
+        "TAREK_MODEL_WORK_SIZE": "TAREK_ADVANCE_SCRATCH_SIZE",
+    }
     step = plant.step_function()
     header = plant_header(plant, step)
     header = header.replace(
@@ -400,6 +406,8 @@ def build_fmu(
     wrapper = f"fmi{fmi_version}.c"
     sources[wrapper] = (_C / wrapper).read_text()
     sources["fmu_core.h"] = (_C / "fmu_core.h").read_text()
+    model_file = "model_plant.c" if plant else "model_pipeline.c"
+    sources[model_file] = (_C / model_file).read_text()
     headers = _fmi_headers()
     names = ("Functions.h", "FunctionTypes.h", "TypesPlatform.h" if fmi_version == 2 else "PlatformTypes.h")
     for header in (f"fmi{fmi_version}{name}" for name in names):

@@ -53,15 +53,16 @@ struct tarek_instance {
   char name[256];
   int logging;
   int state;                /* a TAREK_* lifecycle state */
-#if TAREK_PIPELINE
-  double given[TAREK_REFERENCE_SIZE];  /* the step's reference input */
-  double tau[TAREK_N];
-#else
-  double scratch[TAREK_ADVANCE_SCRATCH_SIZE];
-#endif
+  double work[TAREK_MODEL_WORK_SIZE];  /* the model's scratch (model.h says how much) */
 };
 
-static void say(tarek_instance *m, int error, const char *fmt, ...) {
+/* The model an FMU wraps, in its own file: model_pipeline.c or model_plant.c. */
+extern const tarek_work_fn tarek_model_work;  /* the work sizes of its generated function */
+extern const double tarek_model_period;       /* its internal grid: control period, or RK4 step */
+/* advance the instance from its time by h > 0 (0: done; 1: an error, already logged) */
+int tarek_model_advance(tarek_instance *m, double h);
+
+static inline void say(tarek_instance *m, int error, const char *fmt, ...) {
   if (!m || !m->log) return;
   char text[1024];
   va_list args;
@@ -71,7 +72,7 @@ static void say(tarek_instance *m, int error, const char *fmt, ...) {
   m->log(m, error, text);
 }
 
-static void set_defaults(tarek_instance *m) {
+static inline void set_defaults(tarek_instance *m) {
   memset(&m->d, 0, sizeof m->d);
   for (int i = 0; i < TAREK_NU; ++i) m->d.u[i] = TAREK_U0[i];
   for (int i = 0; i < TAREK_NP; ++i) m->d.p[i] = TAREK_P0[i];
@@ -79,7 +80,7 @@ static void set_defaults(tarek_instance *m) {
   for (int i = 0; i < TAREK_NY; ++i) m->d.y[i] = TAREK_Y0[i];
 }
 
-static double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
+static inline double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
   if (vr >= TAREK_NVR) return NULL;
   int k = TAREK_VR_KIND[vr], i = TAREK_VR_INDEX[vr];
   *writable = k == TAREK_KIND_INPUT || k == TAREK_KIND_PARAMETER;
@@ -92,7 +93,7 @@ static double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
   }
 }
 
-static int finite_all(const double *x, int n) {
+static inline int finite_all(const double *x, int n) {
   for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
   return 1;
 }
@@ -101,102 +102,10 @@ static int finite_all(const double *x, int n) {
  * (masters accumulate t += h and end a run with a leftover of 1e-12 s). */
 #define TAREK_GRID_TOL 1e-9
 
-#if TAREK_PIPELINE
-/* The control samples of [time, time + h): every grid point k T in it (T the control period),
- * each with the inputs held as set; the outputs are those of the last sample, to hold until the
- * next one. Any h > 0 is accepted (a step shorter than a period may hold no sample). */
-static int tarek_advance_time(tarek_instance *m, double h) {
-  const int n = TAREK_N;
-  const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time, end = time + h;
-  double *q_meas = m->d.u + TAREK_INPUT_Q_MEAS, *v_meas = m->d.u + TAREK_INPUT_V_MEAS;
-  double *given = m->given, *tau = m->tau;
-  if (!finite_all(q_meas, n) || (TAREK_USES_V_MEAS && !finite_all(v_meas, n))) {
-    say(m, 1, "non-finite measurement input at t = %.17g s", time);
-    return 1;
-  }
-  given[TAREK_REFERENCE_USE] = m->d.use_reference;
-  memcpy(given + TAREK_REFERENCE_Q_REF, m->d.u + TAREK_INPUT_Q_REF, sizeof(double) * TAREK_REFERENCE_Q_REF_SIZE);
-  memcpy(given + TAREK_REFERENCE_V_REF, m->d.u + TAREK_INPUT_V_REF, sizeof(double) * TAREK_REFERENCE_V_REF_SIZE);
-  memcpy(given + TAREK_REFERENCE_A_REF, m->d.u + TAREK_INPUT_A_REF, sizeof(double) * TAREK_REFERENCE_A_REF_SIZE);
-  if (m->d.use_reference &&
-      !(finite_all(given + TAREK_REFERENCE_Q_REF, n) && finite_all(given + TAREK_REFERENCE_V_REF, n) &&
-        finite_all(given + TAREK_REFERENCE_A_REF, n))) {
-    say(m, 1, "non-finite reference input at t = %.17g s", time);
-    return 1;
-  }
-  double x_next[TAREK_NX + 1], record[TAREK_NY + 1];
-  for (long long k = (long long)ceil((time - eps) / T); (double)k * T < end - eps; ++k) {
-    const double t_k = (double)k * T;
-    if (tarek_control_step(&m->ws, t_k, q_meas, v_meas, m->d.x, m->d.p, given, tau, x_next, record)) {
-      say(m, 1, "the generated pipeline step failed at t = %.17g s", t_k);
-      return 1;
-    }
-    if (!finite_all(tau, n)) {
-      say(m, 1, "the pipeline produced a non-finite torque at t = %.17g s", t_k);
-      return 1;
-    }
-    memcpy(m->d.x, x_next, sizeof(double) * TAREK_NX);
-    memcpy(m->d.y, record, sizeof(double) * TAREK_NY);
-  }
-  return 0;
-}
-#else
-/* RK4 from time to time + h holding the input torque: whole steps of the plant's grid k h_p
- * (where the event segments change), and a shorter step to reach a grid point or the end of a
- * step that is not on the grid. */
-static int tarek_advance_time(tarek_instance *m, double h) {
-  const int n = TAREK_N;
-  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, end = m->d.time + h;
-  const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU;
-  if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", m->d.time); return 1; }
-  double q[TAREK_N], v[TAREK_N], partial_p[TAREK_PLANT_PARAMETERS_SIZE];
-  memcpy(q, m->d.x + TAREK_PLANT_STATE_Q, sizeof q);
-  memcpy(v, m->d.x + TAREK_PLANT_STATE_V, sizeof v);
-  memcpy(partial_p, TAREK_PLANT_P, sizeof partial_p);
-  int segment = 0;
-  const tarek_plant_segments segs = {.n_segments = TAREK_NSEG, .segment_start = TAREK_SEG_START,
-                                     .segment_pi = TAREK_SEG_PI, .segment_disturbance = TAREK_SEG_DIST,
-                                     .plant_p = TAREK_PLANT_P};
-  tarek_plant_segments partial = segs;
-  partial.plant_p = partial_p;
-  double time = m->d.time;
-  while (time < end - eps) {
-    long long k = (long long)floor((time + eps) / hp); /* the grid step the time is in */
-    double on_grid = (double)k * hp, next = (double)(k + 1) * hp;
-    int failed;
-    if (fabs(time - on_grid) <= eps && next <= end + eps) { /* whole steps up to the end */
-      long long steps = (long long)floor((end + eps) / hp) - k;
-      failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &segment, m->scratch);
-      time = (double)(k + steps) * hp;
-    } else { /* to the next grid point or the end, whichever comes first */
-      double stop = next < end ? next : end;
-      partial_p[TAREK_PLANT_PARAMETERS_H] = stop - time;
-      failed = tarek_advance_steps(&m->ws, &partial, q, v, tau, k, 1, &segment, m->scratch);
-      time = stop;
-    }
-    if (failed) {
-      say(m, 1, "the generated plant step failed at t = %.17g s", time);
-      return 1;
-    }
-  }
-  if (!finite_all(q, n) || !finite_all(v, n)) {
-    say(m, 1, "the plant state became non-finite during the step from t = %.17g s", m->d.time);
-    return 1;
-  }
-  memcpy(m->d.x + TAREK_PLANT_STATE_Q, q, sizeof q);
-  memcpy(m->d.x + TAREK_PLANT_STATE_V, v, sizeof v);
-  return 0;
-}
-#endif
-
 /* One doStep(t, h) of the FMU (0: done; 1: an error, already logged): t must be the instance's
  * time (the end of the previous step), h > 0. */
-static int tarek_step(tarek_instance *m, double t, double h) {
-#if TAREK_PIPELINE
-  const double period = TAREK_DT;
-#else
-  const double period = TAREK_PLANT_H;
-#endif
+static inline int tarek_step(tarek_instance *m, double t, double h) {
+  const double period = tarek_model_period;
   if (!(h > 0) || !isfinite(h)) {
     say(m, 1, "doStep: the communication step size must be > 0, got %.17g s", h);
     return 1;
@@ -206,7 +115,7 @@ static int tarek_step(tarek_instance *m, double t, double h) {
               "previous step)", t, m->d.time);
     return 1;
   }
-  if (tarek_advance_time(m, h)) {
+  if (tarek_model_advance(m, h)) {
     m->state = TAREK_ERROR; /* the run cannot go on: reset, or set an FMU state got before */
     return 1;
   }
@@ -215,7 +124,7 @@ static int tarek_step(tarek_instance *m, double t, double h) {
 }
 
 
-static const char *tarek_state_name(int state) {
+static inline const char *tarek_state_name(int state) {
   switch (state) {
     case TAREK_INSTANTIATED: return "instantiated";
     case TAREK_INITIALIZATION: return "in initialization mode";
@@ -226,7 +135,7 @@ static const char *tarek_state_name(int state) {
 }
 
 /* 1 when the instance's state is in ``mask``; else 0 with "Illegal call sequence" through the logger. */
-static int tarek_allowed(tarek_instance *m, int mask, const char *function) {
+static inline int tarek_allowed(tarek_instance *m, int mask, const char *function) {
   if (m->state & mask) return 1;
   say(m, 1, "%s: Illegal call sequence (the instance is %s)", function, tarek_state_name(m->state));
   return 0;
@@ -234,7 +143,7 @@ static int tarek_allowed(tarek_instance *m, int mask, const char *function) {
 
 /* ---------------------------------------------------------------- values (0: done) */
 /* time_vr: the value reference of an independent variable time, or -1 for none */
-static int tarek_get_reals(tarek_instance *m, const unsigned int *vr, size_t n, double *values, long time_vr,
+static inline int tarek_get_reals(tarek_instance *m, const unsigned int *vr, size_t n, double *values, long time_vr,
                            const char *what) {
   for (size_t j = 0; j < n; ++j) {
     int writable;
@@ -245,7 +154,7 @@ static int tarek_get_reals(tarek_instance *m, const unsigned int *vr, size_t n, 
   return 0;
 }
 
-static int tarek_set_reals(tarek_instance *m, const unsigned int *vr, size_t n, const double *values, const char *what) {
+static inline int tarek_set_reals(tarek_instance *m, const unsigned int *vr, size_t n, const double *values, const char *what) {
   for (size_t j = 0; j < n; ++j) {
     int writable;
     double *slot = real_slot(m, vr[j], &writable);
@@ -260,14 +169,14 @@ static int tarek_set_reals(tarek_instance *m, const unsigned int *vr, size_t n, 
 }
 
 /* the one Boolean, use_reference_inputs, of a pipeline FMU at value reference boolean_vr */
-static int tarek_boolean(tarek_instance *m, unsigned int vr, unsigned int boolean_vr, const char *what) {
+static inline int tarek_boolean(tarek_instance *m, unsigned int vr, unsigned int boolean_vr, const char *what) {
   if (TAREK_PIPELINE && vr == boolean_vr) return 0;
   say(m, 1, "%s: no Boolean variable has value reference %u", what, vr);
   return 1;
 }
 
 /* ---------------------------------------------------------------- FMU state (0: done) */
-static int tarek_state_get(tarek_instance *m, void **state) {
+static inline int tarek_state_get(tarek_instance *m, void **state) {
   tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
   if (!copy) { say(m, 1, "out of memory"); return 1; }
   *copy = m->d;
@@ -276,22 +185,22 @@ static int tarek_state_get(tarek_instance *m, void **state) {
 }
 
 /* restore a state got by tarek_state_get: the run goes on from it (an error is left behind) */
-static void tarek_state_set(tarek_instance *m, const void *state) {
+static inline void tarek_state_set(tarek_instance *m, const void *state) {
   m->d = *(const tarek_data *)state;
   m->state = m->d.initialized ? TAREK_STEP_MODE : TAREK_INSTANTIATED;
 }
 
-static size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
+static inline size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
 
 /* the FMU's identity first, so that a state of another FMU is refused */
-static int tarek_state_serialize(const void *state, unsigned char *bytes, size_t size) {
+static inline int tarek_state_serialize(const void *state, unsigned char *bytes, size_t size) {
   if (!state || size < tarek_state_size()) return 1;
   memcpy(bytes, TAREK_GUID, sizeof(TAREK_GUID));
   memcpy(bytes + sizeof(TAREK_GUID), state, sizeof(tarek_data));
   return 0;
 }
 
-static int tarek_state_deserialize(tarek_instance *m, const unsigned char *bytes, size_t size, void **state) {
+static inline int tarek_state_deserialize(tarek_instance *m, const unsigned char *bytes, size_t size, void **state) {
   if (size != tarek_state_size() || memcmp(bytes, TAREK_GUID, sizeof(TAREK_GUID)) != 0) {
     say(m, 1, "serialized state is not one of this FMU's");
     return 1;
@@ -303,22 +212,18 @@ static int tarek_state_deserialize(tarek_instance *m, const unsigned char *bytes
   return 0;
 }
 
-static tarek_instance *tarek_new(const char *name) {
+static inline tarek_instance *tarek_new(const char *name) {
   tarek_instance *m = calloc(1, sizeof(tarek_instance));
   if (!m) return NULL;
   snprintf(m->name, sizeof m->name, "%s", name ? name : "tarek");
-#if TAREK_PIPELINE
-  tarek_work_fn fns[1] = {control_work};
-#else
-  tarek_work_fn fns[1] = {plant_work};
-#endif
+  tarek_work_fn fns[1] = {tarek_model_work};
   if (tarek_allocate(&m->ws, fns, 1)) { free(m); return NULL; }
   set_defaults(m);
   m->state = TAREK_INSTANTIATED;
   return m;
 }
 
-static void tarek_free(tarek_instance *m) {
+static inline void tarek_free(tarek_instance *m) {
   if (!m) return;
   tarek_release(&m->ws);
   free(m);

@@ -1,0 +1,53 @@
+/* The plant an FMU wraps: the generated RK4 `plant` step (advance.c) on its grid, with the
+ * config's event segments, for the shared FMI core (fmu_core.h). */
+#include "fmu_core.h"
+
+const tarek_work_fn tarek_model_work = plant_work;
+const double tarek_model_period = TAREK_PLANT_H;
+
+/* RK4 from time to time + h holding the input torque: whole steps of the plant's grid k h_p
+ * (where the event segments change), and a shorter step to reach a grid point or the end of a
+ * step that is not on the grid. */
+int tarek_model_advance(tarek_instance *m, double h) {
+  const int n = TAREK_N;
+  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, end = m->d.time + h;
+  const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU;
+  if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", m->d.time); return 1; }
+  double q[TAREK_N], v[TAREK_N], partial_p[TAREK_PLANT_PARAMETERS_SIZE];
+  memcpy(q, m->d.x + TAREK_PLANT_STATE_Q, sizeof q);
+  memcpy(v, m->d.x + TAREK_PLANT_STATE_V, sizeof v);
+  memcpy(partial_p, TAREK_PLANT_P, sizeof partial_p);
+  int segment = 0;
+  const tarek_plant_segments segs = {.n_segments = TAREK_NSEG, .segment_start = TAREK_SEG_START,
+                                     .segment_pi = TAREK_SEG_PI, .segment_disturbance = TAREK_SEG_DIST,
+                                     .plant_p = TAREK_PLANT_P};
+  tarek_plant_segments partial = segs;
+  partial.plant_p = partial_p;
+  double time = m->d.time;
+  while (time < end - eps) {
+    long long k = (long long)floor((time + eps) / hp); /* the grid step the time is in */
+    double on_grid = (double)k * hp, next = (double)(k + 1) * hp;
+    int failed;
+    if (fabs(time - on_grid) <= eps && next <= end + eps) { /* whole steps up to the end */
+      long long steps = (long long)floor((end + eps) / hp) - k;
+      failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &segment, m->work);
+      time = (double)(k + steps) * hp;
+    } else { /* to the next grid point or the end, whichever comes first */
+      double stop = next < end ? next : end;
+      partial_p[TAREK_PLANT_PARAMETERS_H] = stop - time;
+      failed = tarek_advance_steps(&m->ws, &partial, q, v, tau, k, 1, &segment, m->work);
+      time = stop;
+    }
+    if (failed) {
+      say(m, 1, "the generated plant step failed at t = %.17g s", time);
+      return 1;
+    }
+  }
+  if (!finite_all(q, n) || !finite_all(v, n)) {
+    say(m, 1, "the plant state became non-finite during the step from t = %.17g s", m->d.time);
+    return 1;
+  }
+  memcpy(m->d.x + TAREK_PLANT_STATE_Q, q, sizeof q);
+  memcpy(m->d.x + TAREK_PLANT_STATE_V, v, sizeof v);
+  return 0;
+}
