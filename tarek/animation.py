@@ -23,9 +23,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import umsgpack
-import yaml
 
-from .config import ExperimentConfig, validate
+from .config import ExperimentConfig, read_yaml, validate
 from .errors import ConfigError, ModelError
 from .experiment import link_key
 from .model import RobotModel, resolve_urdf
@@ -65,7 +64,7 @@ def _config(run_dir: Path) -> ExperimentConfig:
     file = run_dir / "config.yaml"
     if not file.is_file():
         raise ConfigError(f"{run_dir}: no config.yaml (is it a folder written by tarek run?)")
-    return validate(yaml.safe_load(file.read_text()), file)
+    return validate(read_yaml(file), file)
 
 
 def _timeseries(run_dir: Path) -> dict[str, np.ndarray]:

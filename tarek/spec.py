@@ -40,4 +40,4 @@ def config_unit(fmi_unit: str) -> str:
 class Strict(BaseModel):
     """A schema model that refuses unknown keys and validates its defaults."""
 
-    model_config = ConfigDict(extra="forbid", validate_default=True)
+    model_config = ConfigDict(extra="forbid", validate_default=True, allow_inf_nan=False)

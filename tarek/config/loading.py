@@ -24,6 +24,8 @@ from .explain import explain
 
 __all__ = [
     "load_config",
+    "parse_yaml",
+    "read_yaml",
     "read_config_data",
     "validate",
     "apply_override",
@@ -66,16 +68,60 @@ def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None
         raise ConfigError(explain(exc, data, file, schema)) from None
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """YAML's safe loader that refuses a key given twice in one mapping (YAML itself keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                hash(key)
+            except TypeError:
+                continue  # the safe loader's own error follows
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"key {key!r} is given twice (line {seen[key]} and line {key_node.start_mark.line + 1})",
+                    key_node.start_mark,
+                )
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """YAML text as data, every problem one ConfigError naming ``where``: invalid YAML, a key
+    given twice, nesting too deep, a number with more digits than Python reads."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where}: not valid YAML: {' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply to read") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def read_yaml(file: Path) -> Any:
+    """A YAML file as data (:func:`parse_yaml`); a file that is not UTF-8 text or cannot be read
+    is one ConfigError naming it."""
+    try:
+        text = Path(file).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{file}: not UTF-8 text (byte {exc.start}): a config is a YAML text file") from None
+    except OSError as exc:
+        raise ConfigError(f"{file}: cannot be read: {exc.strerror or exc}") from None
+    return parse_yaml(text, str(file))
+
+
 def apply_override(data: dict, override: str, file: Path | str = "<command line>") -> None:
     """Set ``a.b.c=value`` in nested ``data`` (list items by index: ``events.0.mass_kg=1``);
     the value is parsed as YAML."""
     key, sep, text = override.partition("=")
     if not sep or not key:
         raise ConfigError(f"{file}: --set {override!r}: expected KEY=VALUE, e.g. controller.kp=150")
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{file}: --set {override!r}: the value is not valid YAML ({exc})") from None
+    value = parse_yaml(text, f"{file}: --set {override[:80]!r}")
     set_key(data, key, value, file)
 
 
@@ -139,8 +185,11 @@ def shipped_names(pattern: str = "*.yaml") -> list[str]:
 def _config_file(name: str | Path, first: Path) -> Path | None:
     """``first`` if it is a file, else the shipped config ``name`` (``ch7_pid_test1`` or ``ch7_pid_test1.yaml``)."""
     for candidate in (first, CONFIG_DIR / name, CONFIG_DIR / f"{name}.yaml"):
-        if candidate.is_file():
-            return candidate.resolve()
+        try:
+            if candidate.is_file():
+                return candidate.resolve()
+        except (OSError, ValueError):  # a name too long for the file system, or with a NUL byte
+            continue
     return None
 
 
@@ -156,10 +205,7 @@ def find_config(path: str | Path, shipped: str = "*.yaml") -> Path:
 def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
     if file in chain:
         raise ConfigError(f"{file}: extends: circular chain {' -> '.join(str(p) for p in (*chain, file))}")
-    try:
-        data = yaml.safe_load(file.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{file}: not valid YAML: {exc}") from None
+    data = read_yaml(file)
     if data is None:
         data = {}
     if not isinstance(data, dict):

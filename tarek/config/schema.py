@@ -32,6 +32,9 @@ __all__ = [
     "OutputSpec",
 ]
 
+#: control samples one run may have: every one is recorded (row arrays), so memory bounds it
+MAX_SAMPLES = 1e7
+
 if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
     from ..controllers.pid import PIDSpec
     from ..controllers.smc import SMCSpec
@@ -152,7 +155,7 @@ class ExperimentConfig(RobotFields):
         1000.0, "Hz", "controller sampling rate (zero-order hold between samples)", gt=0
     )
     plant_step_s: float = spec_field(1e-4, "s", "RK4 step of the plant; must divide the control period", gt=0)
-    seed: int = spec_field(0, "", "seed of the measurement noise")
+    seed: int = spec_field(0, "", "seed of the measurement noise", ge=0, lt=2**64)
     trajectory: list[ProfileSpec] = spec_field(
         ..., "", "one profile for every joint, or a list of one profile per joint (a single mapping is a list of one)"
     )
@@ -188,6 +191,31 @@ class ExperimentConfig(RobotFields):
                 f"output.record_rate_hz = {rate:g} is above control_rate_hz = {self.control_rate_hz:g}: "
                 "rows are control samples"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _a_run_that_fits_in_memory(self):
+        samples = self.duration * self.control_rate_hz
+        if samples > MAX_SAMPLES:
+            raise ValueError(
+                f"duration x control_rate_hz = {samples:.3g} control samples, more than the {MAX_SAMPLES:.0e} a run "
+                "keeps in memory (every sample is recorded): shorten the run or lower the rate"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _trajectories_below_the_nyquist_rate(self):
+        nyquist = 0.5 * self.control_rate_hz
+        for i, spec in enumerate(self.trajectory):
+            frequency = getattr(spec, "frequency_hz", None)
+            if frequency is None:
+                continue
+            highest = frequency * max(1, len(spec.sin_deg), len(spec.cos_deg))
+            if highest >= nyquist:
+                raise ValueError(
+                    f"trajectory.{i}: its highest harmonic, {highest:.4g} Hz, is not below half the control rate "
+                    f"({nyquist:.4g} Hz): the controller could not follow it"
+                )
         return self
 
     @model_validator(mode="after")

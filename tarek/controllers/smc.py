@@ -40,7 +40,7 @@ LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n")
 class SlidingSpec(Strict):
     """What the sliding laws (SMC, SMFC) share: the surface, its layer, the bounds and the limit."""
 
-    model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True, allow_inf_nan=False)
 
     lam: PerJoint = Field(
         ...,

@@ -56,7 +56,7 @@ class ExcitationSpec(Strict):
     )
     max_iterations: int = spec_field(50, "", "SLSQP iterations", ge=1)
     restarts: int = spec_field(1, "", "random starts optimized; the best is kept", ge=1)
-    seed: int = spec_field(0, "", "seed of the random start")
+    seed: int = spec_field(0, "", "seed of the random start", ge=0, lt=2**64)
 
 
 class DerivativeSpec(Strict):
@@ -178,7 +178,7 @@ class SimulationSpec(Strict):
     payload: PayloadSpec | None = spec_field(None, "", "an unknown payload of the simulated arm")
     position_noise_deg: PerJoint = spec_field(0.0, "deg", "standard deviation of the position measurement noise")
     torque_noise_nm: PerJoint = spec_field(0.0, "N m", "standard deviation of the torque measurement noise")
-    seed: int = spec_field(0, "", "seed of the noise (torque noise: the seed sequence [seed, 1])")
+    seed: int = spec_field(0, "", "seed of the noise (torque noise: the seed sequence [seed, 1])", ge=0, lt=2**64)
 
 
 class ValidationSpec(Strict):
@@ -186,7 +186,7 @@ class ValidationSpec(Strict):
 
     duration_s: float = spec_field(10.0, "s", "length", gt=0)
     frequency_hz: float | None = spec_field(None, "Hz", "fundamental frequency; null: the excitation's")
-    seed: int = spec_field(1, "", "seed of the random coefficients and of the noise")
+    seed: int = spec_field(1, "", "seed of the random coefficients and of the noise", ge=0, lt=2**64)
     fill: float = spec_field(0.7, "", "share of the most restrictive limit used", gt=0, le=1)
 
 

@@ -21,11 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..codegen.cache import content_hash
-from ..config import ExperimentConfig, explain, find_config, read_config_data, set_key, validate
+from ..config import ExperimentConfig, explain, find_config, read_config_data, read_yaml, set_key, validate
 from ..errors import ConfigError
 from ..spec import Strict
 
@@ -95,7 +94,7 @@ class RandomSpec(Strict):
     """Seeded random draws: ``samples`` per grid point."""
 
     samples: int = Field(..., ge=1, description="draws per grid point")
-    seed: int = Field(0, description="seed of the draws (the same seed gives the same runs)")
+    seed: int = Field(0, description="seed of the draws (the same seed gives the same runs)", ge=0, lt=2**64)
     keys: dict[str, Distribution] = Field(..., description="dotted key -> distribution")
 
     @field_validator("keys")
@@ -194,10 +193,7 @@ class Sweep:
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (or shipped sweep name); every run is validated."""
     file = find_config(path, "sweep_*.yaml")
-    try:
-        data = yaml.safe_load(file.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{file}: not valid YAML: {exc}") from None
+    data = read_yaml(file)
     if not isinstance(data, dict):
         raise ConfigError(f"{file}: the top level must be a mapping of keys")
     try:
