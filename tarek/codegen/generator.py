@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import sys
 import sysconfig
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
@@ -99,20 +100,39 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
         flush=True,
     )
     start = time.perf_counter()
+    from tqdm import tqdm
+
+    # a bar over the translation units and the link, its elapsed time ticking (a unit takes 1-2 min)
+    bar = tqdm(total=len(_SOURCES) + 1, desc="dynamics generator", unit="unit", mininterval=1.0, leave=False)
+    stop = threading.Event()
+
+    def tick() -> None:
+        while not stop.wait(1.0):
+            bar.refresh()
+
+    ticker = threading.Thread(target=tick, daemon=True)
+    ticker.start()
 
     def compile_one(name: str) -> Path:
         obj = out / (name + ".o")
         run_build([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)], f"compiling the generator's {name}")
+        bar.update(1)
         return obj
 
-    jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
-    with ThreadPoolExecutor(jobs) as pool:
-        objects = list(pool.map(compile_one, _SOURCES))
-    libdirs = [cmeel / "lib", casadi_dir]
-    link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
-    link += [f"-L{d}" for d in libdirs] + [f"-Wl,-rpath,{d}" for d in libdirs]
-    link += [f"-l{lib}" for lib in _LIBS]
-    run_build(link, "linking the generator")
+    try:
+        jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
+        with ThreadPoolExecutor(jobs) as pool:
+            objects = list(pool.map(compile_one, _SOURCES))
+        libdirs = [cmeel / "lib", casadi_dir]
+        link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
+        link += [f"-L{d}" for d in libdirs] + [f"-Wl,-rpath,{d}" for d in libdirs]
+        link += [f"-l{lib}" for lib in _LIBS]
+        run_build(link, "linking the generator")
+        bar.update(1)
+    finally:
+        stop.set()
+        ticker.join()
+        bar.close()
     for obj in objects:
         obj.unlink()
     print(f"tarek: dynamics generator built in {time.perf_counter() - start:.0f} s", file=sys.stderr)
