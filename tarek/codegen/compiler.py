@@ -66,9 +66,10 @@ def compiler_version(compiler: str) -> str:
     return subprocess.run([compiler, "--version"], capture_output=True, text=True).stdout
 
 
-def run_build(cmd: list[str], what: str) -> None:
-    """Run a compiler command; a failure is a BuildError with the command and its error output."""
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+def run_build(cmd: list[str], what: str, env: dict[str, str] | None = None) -> None:
+    """Run a compiler (or generator) command, with ``env`` added to the environment; a failure is a
+    BuildError with the command and its error output."""
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=None if env is None else {**os.environ, **env})
     if proc.returncode != 0:
         raise BuildError(f"{what} failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-4000:]}")
 

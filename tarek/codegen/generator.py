@@ -1,10 +1,13 @@
-"""The dynamics generator: Pinocchio's C++ algorithms on ``casadi::SX``, built once per environment.
+"""The dynamics generator: Pinocchio's C++ algorithms on ``casadi::SX``, built once per machine.
 
 ``generator_binary()`` compiles ``generator/*.cpp`` against the pip-installed wheels (Pinocchio's
 headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``, CasADi's from the
-``casadi`` wheel) into
-``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with a progress message;
-the hash covers the sources, the compiler and the library versions, so an upgrade rebuilds it.
+``casadi`` wheel) into ``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with
+a progress bar. The hash covers the sources, the compiler, the flags and the library versions,
+but not where the wheels are installed: the binary carries no path of the environment that built
+it (no rpath) and :func:`generate` runs it with the current environment's libraries on the
+loader's path, so every virtual environment with the same wheels shares one build, and an
+upgrade rebuilds it.
 ``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
 joints and gravity are exactly Python's) and writes one ``.casadi`` file per function:
 ``aba_pi``, ``rnea_pi``, ``nle_pi`` and ``crba_pi``, with the inertial parameters as a last
@@ -68,14 +71,20 @@ def generator_binary() -> Path:
     if cxx is None:
         raise BuildError(
             "no C++ compiler found (set CXX or install g++): tarek builds its dynamics "
-            "generator from Pinocchio's C++ once per environment"
+            "generator from Pinocchio's C++ once per machine"
         )
     cmeel, casadi_dir = _prefixes()
     version = compiler_version(cxx)
     sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
-    key = content_hash([*sources, version, *_versions(), *_flags(cmeel, casadi_dir), sys.platform])
+    flags = _flags(Path("<cmeel>"), Path("<casadi>"))  # the flags, without this environment's paths
+    key = content_hash([*sources, version, *_versions(), *flags, *_LIBS, sys.platform])
     folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp))
     return folder / "tarek-dyngen"
+
+
+def _library_dirs(cmeel: Path, casadi_dir: Path) -> list[Path]:
+    """Where this environment's Pinocchio, Boost and CasADi libraries are."""
+    return [cmeel / "lib", casadi_dir]
 
 
 def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
@@ -94,7 +103,7 @@ def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
 def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     flags = _flags(cmeel, casadi_dir)
     print(
-        "tarek: building the dynamics generator from Pinocchio's C++ (once per environment, "
+        "tarek: building the dynamics generator from Pinocchio's C++ (once per machine, "
         "about 2 min and 3 GB of memory on 2 cores) ...",
         file=sys.stderr,
         flush=True,
@@ -123,9 +132,8 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
         jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
         with ThreadPoolExecutor(jobs) as pool:
             objects = list(pool.map(compile_one, _SOURCES))
-        libdirs = [cmeel / "lib", casadi_dir]
         link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
-        link += [f"-L{d}" for d in libdirs] + [f"-Wl,-rpath,{d}" for d in libdirs]
+        link += [f"-L{d}" for d in _library_dirs(cmeel, casadi_dir)]  # no rpath: generate() says where
         link += [f"-l{lib}" for lib in _LIBS]
         run_build(link, "linking the generator")
         bar.update(1)
@@ -143,5 +151,8 @@ def generate(model: pin.Model, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     model_file = folder / "model.bin"
     model.saveToBinary(str(model_file))
-    run_build([str(generator_binary()), str(model_file), str(folder)], "generating the dynamics")
+    cmeel, casadi_dir = _prefixes()
+    variable = "DYLD_LIBRARY_PATH" if sys.platform == "darwin" else "LD_LIBRARY_PATH"
+    path = os.pathsep.join([*map(str, _library_dirs(cmeel, casadi_dir)), os.environ.get(variable, "")])
+    run_build([str(generator_binary()), str(model_file), str(folder)], "generating the dynamics", {variable: path})
     model_file.unlink()
