@@ -14,7 +14,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-__all__ = ["Strict", "PerJoint", "spec_field", "config_unit"]
+__all__ = ["Strict", "PerJoint", "spec_field", "config_unit", "check_plant_step"]
 
 
 def _as_list(value):
@@ -35,6 +35,16 @@ def config_unit(fmi_unit: str) -> str:
     """A unit as configs and docs write it, from its FMI spelling: ``1/s2`` -> ``1/s^2``,
     ``N.m.s/rad`` -> ``N m s/rad``, ``N2.m2.s`` -> ``N^2 m^2 s``."""
     return re.sub(r"([A-Za-z])(\d+)", r"\1^\2", fmi_unit).replace(".", " ")
+
+
+def check_plant_step(control_rate_hz: float, plant_step_s: float, key: str = "plant_step_s") -> None:
+    """A ValueError unless the plant's RK4 step divides the control period into whole steps."""
+    ratio = 1.0 / (control_rate_hz * plant_step_s)
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise ValueError(
+            f"{key} = {plant_step_s} must divide the control period 1/control_rate_hz = "
+            f"{1.0 / control_rate_hz:.6g} s into a whole number of steps (got {ratio:.6g})"
+        )
 
 
 class Strict(BaseModel):

@@ -13,7 +13,7 @@ from pydantic import Field, model_validator
 
 from ..controllers import CONTROLLERS
 from ..estimation.ekf import EKFSpec
-from ..spec import PerJoint, Strict, spec_field
+from ..spec import PerJoint, Strict, check_plant_step, spec_field
 from ..trajectories import PROFILES
 
 __all__ = [
@@ -220,10 +220,5 @@ class ExperimentConfig(RobotFields):
 
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):
-        ratio = 1.0 / (self.control_rate_hz * self.plant_step_s)
-        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-            raise ValueError(
-                f"plant_step_s = {self.plant_step_s} must divide the control period 1/control_rate_hz = "
-                f"{1.0 / self.control_rate_hz:.6g} s into a whole number of steps (got {ratio:.6g})"
-            )
+        check_plant_step(self.control_rate_hz, self.plant_step_s)
         return self

@@ -18,7 +18,7 @@ from pydantic import model_validator
 
 from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, RobotFields, load_config
 from ..controllers.pid import PIDSpec
-from ..spec import PerJoint, Strict, spec_field
+from ..spec import PerJoint, Strict, check_plant_step, spec_field
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
 
@@ -261,13 +261,7 @@ class IdentificationConfig(RobotFields):
 
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):
-        s = self.simulation
-        ratio = 1.0 / (s.control_rate_hz * s.plant_step_s)
-        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-            raise ValueError(
-                f"simulation.plant_step_s = {s.plant_step_s} must divide the control period "
-                f"1/control_rate_hz = {1.0 / s.control_rate_hz:.6g} s into a whole number of steps"
-            )
+        check_plant_step(self.simulation.control_rate_hz, self.simulation.plant_step_s, "simulation.plant_step_s")
         return self
 
 
