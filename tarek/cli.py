@@ -31,12 +31,56 @@ DEFAULT_EXPERIMENT = "ch9_tarek"
 
 
 def output_folder(path: str | Path, option: str = "--out") -> Path:
-    """``path`` as a folder to write into: an error (before any work) if it, or a parent, is a file."""
+    """``path`` as a folder to write into, created now: an error before any work if it, or a
+    parent, is a file, or if nothing can be written there (read-only, /proc, permissions)."""
     path = Path(path)
     for p in (path, *path.parents):
         if p.exists() and not p.is_dir():
             raise ConfigError(f"{option} {path}: {p} exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".tarek-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
     return path
+
+
+#: top-level keys of the configs that are not experiments, and the command that runs each
+_OTHER_KINDS = {
+    ("excitation", "estimation", "simulation", "physically_consistent", "joints"): "identify",
+    ("experiment", "grid", "random"): "sweep",
+}
+
+
+def _kind_hint(config: str | Path) -> str:
+    """For a config of another kind given to ``run``: which command runs it (else empty)."""
+    from .config import read_config_data
+
+    try:
+        data, file = read_config_data(config, "*.yaml")
+    except TarekError:
+        return ""
+    for keys, command in _OTHER_KINDS.items():
+        if any(key in data for key in keys):
+            return f"; {file.name} is a config for `tarek {command}`: run `tarek {command} {config}`"
+    return ""
+
+
+def _list(args: argparse.Namespace) -> int:
+    from .config import CONFIG_DIR, read_yaml, shipped_names
+
+    for title, pattern, command in (
+        ("experiments", "*.yaml", "run"),
+        ("identifications", "identify_*.yaml", "identify"),
+        ("sweeps", "sweep_*.yaml", "sweep"),
+    ):
+        print(f"{title} (tarek {command} NAME):")
+        for name in shipped_names(pattern):
+            data = read_yaml(CONFIG_DIR / f"{name}.yaml") or {}
+            print(f"  {name:<24} {data.get('description', '') if isinstance(data, dict) else ''}")
+    return 0
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -45,7 +89,11 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.out:
         output_folder(args.out)
-    experiment = load_experiment(args.config or DEFAULT_EXPERIMENT, args.set)
+    config = args.config or DEFAULT_EXPERIMENT
+    try:
+        experiment = load_experiment(config, args.set)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{_kind_hint(config)}") from None
     out = output_folder(args.out or Path("results") / experiment.name)
     print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
     result = experiment.run(progress=not args.quiet)
@@ -139,8 +187,13 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"tarek {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
+    listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
+    listing.set_defaults(func=_list)
     info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
     info.add_argument("robot", help="URDF path or example-robot-data name (e.g. urdf/two_link_arm.urdf, ur5)")
     info.add_argument("--lock", action="append", default=[], metavar="JOINT", help="lock a joint (repeatable)")
@@ -238,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     except TarekError as exc:
         print(f"tarek: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\ntarek: interrupted", file=sys.stderr)
+        return 130  # 128 + SIGINT, what a shell reports for an interrupted tool
     except BrokenPipeError:
         # the reader went away (tarek info ur5 | head -4): stop quietly, as Unix tools do; stdout is
         # pointed at /dev/null so that Python's final flush does not fail again

@@ -213,3 +213,48 @@ def test_record_rate_and_parquet_keep_the_summary_of_every_sample(tmp_path):
 
     with pytest.raises(ConfigError, match="output.record_rate_hz = 20000 is above control_rate_hz = 10000"):
         load_config("ch7_smfc", ["output.record_rate_hz=20000"])
+
+
+def test_version_and_list(capsys):
+    from tarek import __version__
+
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"tarek {__version__}"
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "experiments (tarek run NAME):" in out and "identifications (tarek identify NAME):" in out
+    assert "ch9_tarek " in out and "identify_tiago " in out and "sweep_ch7_payload " in out
+
+
+def test_a_config_of_another_kind_names_its_command_and_an_unwritable_output_is_refused_first(capsys):
+    assert main(["run", "identify_tiago", "--quiet"]) == 2
+    assert "is a config for `tarek identify`: run `tarek identify identify_tiago`" in capsys.readouterr().err
+    assert main(["run", "sweep_ch7_payload", "--quiet"]) == 2
+    assert "`tarek sweep`" in capsys.readouterr().err
+    assert main(["run", "ch7_pid_test1", "--out", "/proc/tarek-out", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tarek: error: --out /proc/tarek-out: cannot write there") and "running" not in err
+
+
+def test_ctrl_c_during_a_run_is_one_line_and_exit_130(tmp_path):
+    """SIGINT once the loop runs (the progress bar is the event waited for, not a fixed time)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tarek.cli", "run", "panda_tarek", "--set", "duration=120", "--no-plots",
+         "--out", str(tmp_path / "run")],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+    )  # fmt: skip
+    seen, deadline = b"", time.time() + 240
+    while b"simulating" not in seen and time.time() < deadline and proc.poll() is None:
+        seen += proc.stderr.read1(4096)
+    assert b"simulating" in seen, seen[-2000:]
+    proc.send_signal(signal.SIGINT)
+    rest = proc.communicate(timeout=60)[1]
+    assert proc.returncode == 130
+    assert b"tarek: interrupted" in rest and b"Traceback" not in seen + rest
