@@ -96,6 +96,16 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
                 f"the torque limit {pipeline.torque_limit[j]:g} N m of joint {j + 1} was reached "
                 f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)"
             )
+    if result.steps:
+        out += _urdf_limit_warnings(result, experiment.plant_model)
+    surface = summary.surface
+    if surface is not None and surface.max_abs_s_after_reaching is not None:
+        for k, (s, n) in enumerate(zip(surface.max_abs_s_after_reaching, surface.boundary_layer_n, strict=True)):
+            if s > n * (1 + 1e-9):
+                out.append(
+                    f"|s| of joint {k + 1} left the boundary layer after reaching it (max |s| {s:.3g} rad/s against "
+                    f"n = {n:.3g} rad/s): the sliding condition does not hold there"
+                )
     filtered = summary.estimator
     nis = None if filtered is None else filtered.filter_nis_mean
     if nis is not None:
@@ -131,6 +141,31 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
         else:
             text += "; an exciting trajectory (tarek identify designs one) lets them converge"
         out.append(text)
+    return out
+
+
+def _urdf_limit_warnings(result: SimulationResult, arm) -> list[str]:
+    """A torque, speed or position beyond the URDF's own limits (those it gives: finite, > 0)."""
+    model, out = arm.model, []
+    checks = (
+        ("torque", np.abs(result.tau).max(axis=0), model.effortLimit, ("N m", "N")),
+        ("speed", np.abs(result.v).max(axis=0), model.velocityLimit, ("rad/s", "m/s")),
+    )
+    for j, (name, revolute) in enumerate(zip(arm.joint_names, arm.revolute, strict=True)):
+        for what, reached, limits, units in checks:
+            limit, unit = float(limits[j]), units[0 if revolute else 1]
+            if np.isfinite(limit) and 0 < limit < reached[j]:
+                out.append(
+                    f"joint {name}'s {what} reached {reached[j]:.3g} {unit}, above its URDF limit {limit:.3g} {unit}"
+                )
+        low, high = float(model.lowerPositionLimit[j]), float(model.upperPositionLimit[j])
+        q = result.q[:, j]
+        if np.isfinite(low) and np.isfinite(high) and low < high and (q.min() < low or q.max() > high):
+            unit = "rad" if revolute else "m"
+            out.append(
+                f"joint {name} left its URDF position range [{low:.4g}, {high:.4g}] {unit} "
+                f"(reached {q.min():.4g} to {q.max():.4g} {unit})"
+            )
     return out
 
 

@@ -98,3 +98,14 @@ def test_every_axis_of_every_run_plot_carries_its_unit(config, overrides, tmp_pa
     if "parameters.png" in labels:
         units = {ylabel.split("\n")[-1] for _, ylabel in labels["parameters.png"]}
         assert units <= {"(kg m^2)", "(kg)", "(kg m)", "(ln sqrt(kg))", "(ln m)", "(m)"}
+
+
+def test_beyond_the_urdf_limits_and_out_of_the_layer_are_warnings():
+    """panda_tarek ended 'ok' without a word although it commands 121 N m on joints the URDF limits
+    to 12 N m, moves joint 7 at 10 rad/s (limit 2.61) and |s| leaves the layer after reaching it."""
+    summary = _summary("panda_tarek", [])
+    text = " | ".join(summary["warnings"])
+    assert "joint panda_joint6's torque reached" in text and "above its URDF limit 12 N m" in text
+    assert "panda_joint7's speed reached" in text and "above its URDF limit 2.61 rad/s" in text
+    assert "left the boundary layer after reaching it" in text
+    assert not [w for w in _summary("ch7_smfc", ["duration=1.0"])["warnings"] if "URDF" in w or "layer" in w]
