@@ -99,11 +99,6 @@ class Pipeline:
             slots += list(self.estimator.signal_layout)
         return Layout("record", slots)
 
-    @property
-    def signal_slices(self) -> dict[str, slice]:
-        """Where each signal lies in the record (after q_ref, v_ref and tau)."""
-        return {name: self.record_layout.slice(name) for name in self.signal_names}
-
     @cached_property
     def state_layout(self) -> Layout:
         """The flat running state: with an estimator its state and the torque it holds (the

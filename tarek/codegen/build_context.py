@@ -5,22 +5,20 @@ may not: it runs what its client built), the libraries compiled elsewhere and ha
 what was loaded already: shared libraries by path, the generated dynamics by arm structure, and
 the closed-loop libraries by content (the pipeline's generated code and the plant's structure),
 never by object identity. One context is current per process (:func:`current`); a sweep's worker
-sets up its own (:class:`tarek.sweep.worker.WorkerSetup`, a Dask WorkerPlugin) and a test may
-swap one in for a while (:func:`using`).
+sets up its own (:class:`tarek.sweep.worker.WorkerSetup`, a Dask WorkerPlugin) and makes it
+current with :func:`install`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..errors import CodeNotProvided
 
-__all__ = ["BuildContext", "current", "install", "using"]
+__all__ = ["BuildContext", "current", "install"]
 
 
 @dataclass
@@ -70,17 +68,6 @@ _current = BuildContext()
 def current() -> BuildContext:
     """The build context of this process."""
     return _current
-
-
-@contextmanager
-def using(context: BuildContext) -> Iterator[BuildContext]:
-    """Make ``context`` current inside a ``with`` block (the previous one afterwards)."""
-    global _current
-    previous, _current = _current, context
-    try:
-        yield context
-    finally:
-        _current = previous
 
 
 def install(context: BuildContext) -> None:
