@@ -264,9 +264,10 @@ def simulate(
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled":
-            noise = np.zeros((steps, noise_layout(n).size))
+            noise_rows = noise_layout(n)
+            noise = np.zeros((steps, noise_rows.size))
             if noisy:
-                noise[:, noise_layout(n).slice("q")], noise[:, noise_layout(n).slice("v")] = noise_q, noise_v
+                noise[:, noise_rows.slice("q")], noise[:, noise_rows.slice("v")] = noise_q, noise_v
             return _simulate_generated(plant, pipeline, context, t, q, v, noise, max_position_error, progress)
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces

@@ -223,7 +223,9 @@ class PlantStep:
         self._lib = None
         if self.backend == "compiled":
             self._lib, _ = compile_functions([self.step], ("advance.c",), "plant", plant_header(plant, self.step))
-            self._segments, self._segment_arrays = segments_struct(plant)
+            self._segments, self._segment_arrays = segments_struct(
+                self.starts, self.pis, self.disturbances, self.plant_p
+            )
 
     def __call__(self, q, v, tau, first_step: int, steps: int):
         q, v = np.array(q, float), np.array(v, float)
@@ -241,13 +243,14 @@ class PlantStep:
         return q, v
 
 
-def segments_struct(plant) -> tuple[ctypes.Structure, list[np.ndarray]]:
-    """The C ``tarek_plant_segments`` of a plant's event segments and step parameters, and the
-    arrays it points into (the caller keeps them alive while the struct is used)."""
-    starts, pis, disturbances = plant.segments()
+def segments_struct(
+    starts: np.ndarray, pis: np.ndarray, disturbances: np.ndarray, plant_p: np.ndarray
+) -> tuple[ctypes.Structure, list[np.ndarray]]:
+    """The C ``tarek_plant_segments`` of a plant's event segments (``Plant.segments``) and step
+    parameters, and the arrays it points into (the caller keeps them alive while it is used)."""
     arrays = [
         np.ascontiguousarray(a, dtype=dtype)
-        for a, dtype in ((starts, np.int64), (pis, float), (disturbances, float), (plant.step_parameters(), float))
+        for a, dtype in ((starts, np.int64), (pis, float), (disturbances, float), (plant_p, float))
     ]
     return _PlantSegments(len(starts), *(a.ctypes.data for a in arrays)), arrays
 
@@ -297,7 +300,8 @@ class ClosedLoop:
         state_rows = np.empty((steps, self.row.size))
         control_rows = np.empty((steps, self.record.size))
         p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
-        segments, arrays = segments_struct(self.plant)  # arrays: alive until the run ends
+        starts, pis, disturbances = self.plant.segments()
+        segments, arrays = segments_struct(starts, pis, disturbances, self.plant.step_parameters())
         args = _RunArgs(
             k0=0,
             steps=0,
@@ -326,7 +330,7 @@ class ClosedLoop:
             if bar is not None:
                 bar.update(int(args.rows))
         wall = time.perf_counter() - start
-        del arrays
+        del arrays  # the struct pointed into them until here
         if bar is not None:
             bar.close()
         return done, state_rows[:done], control_rows[:done], status, joint, wall

@@ -219,7 +219,7 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
     start = time.perf_counter()
     d = c.data
     files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(d.file)]
-    log = _log_spec(d, files, file)
+    log = _log_spec(d, files)
     try:
         recorded = [j for j, value in c.locked_positions.items() if value == "recorded"]
         positions = {j: v for j, v in c.locked_positions.items() if v != "recorded"}
@@ -241,8 +241,8 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         raise DataError(f"{file}: {exc}") from None
     fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
     base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
-    friction = _joint_terms(c)
-    names = list(base.names) + friction.names(robot.n)
+    terms = _joint_terms(c)
+    names = list(base.names) + terms.names(robot.n)
     excitation = difficult = None
     true = None
     limits = None
@@ -268,7 +268,7 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
                     ex.frequency_hz,
                     ex.samples,
                     center,
-                    friction,
+                    terms,
                     ex.seed,
                     ex.max_iterations,
                     ex.restarts,
@@ -278,21 +278,19 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
                 motion = random_excitation(
                     robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
                 )
-                cond = trajectory_condition_number(
-                    robot, base, motion.trajectory(), motion.period, ex.samples, friction
-                )
+                cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, terms)
                 excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
             timings["excitation_s"] = time.perf_counter() - t0
             stage("simulating")
             difficult = trajectory_condition_number(
-                robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, friction
+                robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, terms
             )
             t0 = time.perf_counter()
             s, v = c.simulation, c.validation
             duration = s.duration_s or ex.periods / ex.frequency_hz
             fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
             true = base.from_standard(true_model.standard_parameters())
-            true = np.concatenate([true, _true_terms(friction, true_model)])
+            true = np.concatenate([true, _true_terms(terms, true_model)])
             val_motion = random_excitation(
                 robot.n,
                 limits,
@@ -326,17 +324,17 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         t0 = time.perf_counter()
         stage("least squares")
         min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
-        ols = identify(robot, base, fit, friction, weighted=False, min_speed=min_speed, fitted=fitted)
+        ols = identify(robot, base, fit, terms, weighted=False, min_speed=min_speed, fitted=fitted)
         estimate = (
-            identify(robot, base, fit, friction, weighted=True, min_speed=min_speed, fitted=fitted)
+            identify(robot, base, fit, terms, weighted=True, min_speed=min_speed, fitted=fitted)
             if c.estimation.weighted
             else ols
         )
         timings["estimation_s"] = time.perf_counter() - t0
-        predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, friction)
-        predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, friction)
+        predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, terms)
+        predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, terms)
         nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
-        predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, friction)
+        predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, terms)
         # the base set of the fitted joints' rows says nothing of the other joints' torques
         for predicted_torque in (predicted, predicted_true, predicted_nominal):
             if predicted_torque is not None:
@@ -349,7 +347,7 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         t0 = time.perf_counter()
         prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
         consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
-        consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, friction)
+        consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, terms)
         consistent_predicted[:, ~fitted] = np.nan
         timings["consistent_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
@@ -422,7 +420,7 @@ def _as_list(value) -> list:
     return [] if value is None else [value] if isinstance(value, str) else list(value)
 
 
-def _log_spec(d, files: list[Path], file: Path) -> LogSpec:
+def _log_spec(d, files: list[Path]) -> LogSpec:
     """The log layout of a ``data:`` section (files resolved; --data replaces data.file)."""
     return LogSpec(
         files=tuple(files),
