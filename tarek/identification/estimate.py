@@ -27,7 +27,7 @@ them so that neighbouring rows are nearly independent.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -152,8 +152,8 @@ class Estimate:
     sigma_joint: the per-joint residual standard deviation the WLS weights came from (n,), N m.
     weighted: WLS (True) or OLS (False).
     rows: number of equations (N n).
-    friction: whether friction parameters are included.
-    terms: the joint terms after the base parameters.
+    terms: the joint terms after the base parameters (:attr:`friction`: whether they include
+    viscous and Coulomb friction).
     """
 
     names: list[str]
@@ -166,12 +166,15 @@ class Estimate:
     sigma_joint: np.ndarray
     weighted: bool
     rows: int
-    friction: bool
     terms: JointTerms = JointTerms()
 
     @property
     def count(self) -> int:
         return len(self.values)
+
+    @property
+    def friction(self) -> bool:
+        return self.terms.friction
 
 
 def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") -> float:
@@ -211,12 +214,13 @@ def least_squares(
     joint_of_row: np.ndarray,
     names: list[str],
     weighted: bool = True,
-    friction: bool = False,
+    friction: bool | JointTerms = False,
     n_joints: int | None = None,
 ) -> Estimate:
     """OLS or WLS estimate of ``y = W theta``; ``joint_of_row`` (rows,) gives each row's joint
-    (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking; ``n_joints``
-    the number of joints (default: the largest index + 1)."""
+    (0-based), e.g. ``np.tile(np.arange(n), N)`` for complete sample-major stacking; ``friction``
+    the joint terms among W's columns (a :class:`JointTerms`, or True for viscous and Coulomb
+    friction); ``n_joints`` the number of joints (default: the largest index + 1)."""
     rows, p = W.shape
     joint_of_row = np.asarray(joint_of_row, dtype=int)
     if n_joints is None:
@@ -247,7 +251,17 @@ def least_squares(
     r = y - W @ theta
     rms = np.sqrt(np.bincount(joint_of_row, weights=r**2, minlength=n_joints) / np.maximum(counts, 1))
     return Estimate(
-        list(names), theta, covariance, std, relative, condition, rms, sigma_joint, weighted, rows, friction
+        list(names),
+        theta,
+        covariance,
+        std,
+        relative,
+        condition,
+        rms,
+        sigma_joint,
+        weighted,
+        rows,
+        JointTerms.of(friction),
     )
 
 
@@ -289,8 +303,7 @@ def identify(
     columns[base.count :] = np.tile(fitted, len(terms.kinds)) & ~absorbed_terms(robot, base, terms, fitted)
     W, y, joint = W[keep][:, columns], y[keep], joint[keep]
     observed = [m for m, c in zip(names, columns, strict=True) if c]
-    estimate = least_squares(W, y, joint, observed, weighted, terms.friction, n_joints=n)
-    estimate = replace(estimate, terms=terms)
+    estimate = least_squares(W, y, joint, observed, weighted, terms, n_joints=n)
     if columns.all() and fitted.all():
         return estimate
     return _with_unobserved(estimate, columns, names, fitted)
@@ -338,7 +351,6 @@ def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], 
         sigma,
         estimate.weighted,
         estimate.rows,
-        estimate.friction,
         estimate.terms,
     )
 
