@@ -85,9 +85,14 @@ class LogReport:
         return dict(self.__dict__)
 
 
+def _is_template(pattern: str) -> bool:
+    """Whether a column pattern names joints (``{joint}`` or ``{i}``) rather than being a prefix."""
+    return "{joint}" in pattern or "{i}" in pattern
+
+
 def column_names(pattern: str, joints: Sequence[str]) -> list[str]:
     """The column of every joint: ``pattern`` with ``{joint}`` and ``{i}`` filled, or ``pattern[i]``."""
-    if "{joint}" in pattern or "{i}" in pattern:
+    if _is_template(pattern):
         try:
             return [pattern.format(joint=name, i=i + 1) for i, name in enumerate(joints)]
         except (KeyError, IndexError, ValueError) as exc:
@@ -178,8 +183,7 @@ def read_log(
     for what, names in signals.items():
         if names is None:
             continue
-        pattern = getattr(spec, what)
-        prefix_only = "{joint}" not in pattern and "{i}" not in pattern
+        prefix_only = not _is_template(getattr(spec, what))
         present = all(any(name in t.header for t in tables) for name in names)
         if what in ("velocity", "acceleration") and prefix_only and not present:
             signals[what] = None  # a prefix such as tarek's own v[i]: used when present
@@ -269,9 +273,10 @@ def read_log(
 
 
 def recorded_positions(spec: LogSpec, joints: Sequence[str]) -> dict[str, float]:
-    """The mean recorded position of each of ``joints`` over the log's window (for joints the
-    model locks where the robot held them); the position pattern must name joints."""
-    if "{joint}" not in spec.position and "{i}" not in spec.position:
+    """The mean recorded position of each of ``joints`` over the whole log (every row of its
+    files: ``rows`` and ``window_s`` do not apply), for joints the model locks where the robot
+    held them; the position pattern must name joints."""
+    if not _is_template(spec.position):
         raise DataError(
             f"locked_positions: recorded needs data.position_column with {{joint}} (got {spec.position!r}): "
             "the locked joints' columns are found by name"
