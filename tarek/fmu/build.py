@@ -154,6 +154,7 @@ def _plant_model(experiment: Experiment):
         "P0": np.zeros(0),
         "X0": x0,
         "Y0": np.zeros(0),
+        "SEG_START": np.asarray(starts, dtype=np.int64),
         "SEG_PI": pis.ravel(),
         "SEG_DIST": disturbances.ravel(),
         "PLANT_P": plant.step_parameters(),
@@ -165,12 +166,7 @@ def _plant_model(experiment: Experiment):
         "TAREK_MODEL_WORK_SIZE": "TAREK_ADVANCE_SCRATCH_SIZE",
     }
     step = plant.step_function()
-    header = plant_header(plant, step)
-    header = header.replace(
-        "#endif\n",
-        "static const long long TAREK_SEG_START[] = {" + ", ".join(str(int(s)) for s in starts) + "};\n#endif\n",
-    )
-    return [step], ("advance.c",), reals, arrays, defines, header
+    return [step], ("advance.c",), reals, arrays, defines, plant_header(plant, step)
 
 
 def _model_header(reals, arrays, defines, guid) -> str:
@@ -185,9 +181,12 @@ def _model_header(reals, arrays, defines, guid) -> str:
     lines += [f"#define {k} {v}" for k, v in defines.items()]
     lines += enum_defines(VariableKind, "TAREK_KIND")
     lines.append(f"#define TAREK_NVR {len(reals)}")
-    for name, values in arrays.items():
-        body = ", ".join(repr(float(x)) for x in values) or "0.0"
-        lines.append(f"static const double TAREK_{name}[] = {{{body}}};")
+    for name, values in arrays.items():  # integer arrays (the segments' first steps) as long long
+        if np.issubdtype(values.dtype, np.integer):
+            ctype, body = "long long", ", ".join(str(int(x)) for x in values) or "0"
+        else:
+            ctype, body = "double", ", ".join(repr(float(x)) for x in values) or "0.0"
+        lines.append(f"static const {ctype} TAREK_{name}[] = {{{body}}};")
     lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(int(r.kind)) for r in reals) + "};")
     lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")
     fixed = ", ".join("1" if r.variability == "fixed" else "0" for r in reals)
