@@ -188,6 +188,7 @@ class VariableKind(IntEnum):
     PARAMETER = 1
     RECORD = 2
     STATE = 3
+    DERIVATIVE = 4  # a state's time derivative, computed when read (the plant's der(q), der(v))
 
 
 def enum_defines(enum: type[IntEnum], prefix: str) -> list[str]:

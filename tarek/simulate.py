@@ -114,10 +114,9 @@ class Plant:
                 disturbance = torque if disturbance is None else torque + disturbance
         return model, disturbance
 
-    def step_function(self) -> ca.Function:
-        """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
-        the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
-        and ``fp`` = (viscous (n), coulomb (n), h)."""
+    def _symbols(self):
+        """The plant's CasADi symbols (q, v, tau, pi, fp) and its acceleration: Pinocchio's ABA with
+        inertial parameters ``pi`` (10 per body) on tau less the friction of ``fp``."""
         import casadi as ca
 
         from .codegen.dynamics import Dynamics
@@ -126,14 +125,38 @@ class Plant:
         q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
         F = self.parameter_layout
         pi, fp = ca.SX.sym("pi", dyn.n_parameters), ca.SX.sym("fp", F.size)
-        viscous, coulomb, h = fp[F.slice("viscous")], fp[F.slice("coulomb")], fp[F.offset("h")]
+        viscous, coulomb = fp[F.slice("viscous")], fp[F.slice("coulomb")]
 
         def acceleration(q, v, tau):
             return dyn.aba_pi(q, v, tau - viscous * v - coulomb * ca.sign(v), pi)
 
+        return (q, v, tau, pi, fp), acceleration
+
+    def step_function(self) -> ca.Function:
+        """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
+        the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
+        and ``fp`` = (viscous (n), coulomb (n), h)."""
+        import casadi as ca
+
+        (q, v, tau, pi, fp), acceleration = self._symbols()
+        h = fp[self.parameter_layout.offset("h")]
         coefficients = (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0)
         q1, v1 = rk4(acceleration, q, v, tau, coefficients, 1)
         return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
+
+    def derivative_function(self) -> ca.Function:
+        """``plant_ode(q, v, tau, pi, fp) -> (q_dot, v_dot)``: the continuous dynamics that
+        :meth:`step_function` integrates (q' = v, v' = ABA), for the Model Exchange FMU."""
+        import casadi as ca
+
+        (q, v, tau, pi, fp), acceleration = self._symbols()
+        return ca.Function(
+            "plant_ode",
+            [q, v, tau, pi, fp],
+            [v, acceleration(q, v, tau)],
+            ["q", "v", "tau", "pi", "fp"],
+            ["q_dot", "v_dot"],
+        )
 
     def step_parameters(self) -> np.ndarray:
         """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction and the step size."""

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 from fmu_support import CONFIGS, STEPS, cosimulate_fmus
 
@@ -130,6 +131,22 @@ def test_bad_calls_are_errors_with_a_message_and_reset_recovers(fmus, capfd):
     pipeline.initialize()
     pipeline.slave.doStep(0.0, pipeline.dt)
     assert np.all(np.isfinite(pipeline.slave.getReal(pipeline.refs("tau", 2))))
+
+
+def test_a_plant_step_of_more_rk4_steps_than_an_int_counts_is_refused(fmus, capfd):
+    """doStep(0, 2**31 h_p) once wrapped the step count around and returned OK having advanced
+    the time by 214 748 s without integrating; now it is an error that says why, the time is
+    not advanced, and reset recovers."""
+    plant = FMUInstance(fmus["ch7_smfc"][1])
+    q0 = plant.slave.getReal(plant.refs("q", 2))
+    with pytest.raises(FMICallException):
+        plant.slave.doStep(0.0, 2**31 * 1e-4)
+    assert "is 2147483648 RK4 steps of 0.0001 s, more than one call takes (2147483647)" in capfd.readouterr().out
+    assert plant.slave.getRealStatus(fmi2LastSuccessfulTime) == 0.0
+    assert plant.slave.getReal(plant.refs("q", 2)) == q0
+    plant.slave.reset()
+    plant.initialize()
+    plant.slave.doStep(0.0, 1e-3)
 
 
 def test_binary_rebuilt_from_sources_gives_the_same_run(fmus, tmp_path):
@@ -353,8 +370,12 @@ def test_no_output_is_declared_to_depend_directly_on_an_input_and_none_does(fmus
     for path in fmus["ch9_tarek"]:
         with zipfile.ZipFile(path) as z:
             root = ET.fromstring(z.read("modelDescription.xml"))
-        unknowns = root.find("ModelStructure").iter("Unknown")
-        assert all(u.get("dependencies") == "" and u.get("dependenciesKind") is None for u in unknowns)
+        variables = list(root.find("ModelVariables"))
+        inputs = {str(i + 1) for i, v in enumerate(variables) if v.get("causality") == "input"}
+        outputs = list(root.find("ModelStructure/Outputs"))
+        assert outputs and all(not inputs & set(u.get("dependencies").split()) for u in outputs)
+        # a pipeline's outputs depend on nothing known; a plant's q and v each on itself (a state)
+        assert all(u.get("dependencies") in ("", u.get("index")) for u in outputs)
     pipeline = FMUInstance(fmus["ch9_tarek"][0])
     pipeline.slave.setReal(pipeline.refs("q_meas", 2), [0.4, 0.4])
     pipeline.slave.doStep(0.0, pipeline.dt)

@@ -112,4 +112,8 @@ def test_fmi3_declares_its_internal_grid_and_no_direct_feedthrough(fmus3):
         cosim = root.find("CoSimulation")
         assert float(cosim.get("fixedInternalStepSize")) == step
         assert cosim.get("canHandleVariableCommunicationStepSize") == "true"
-        assert all(u.get("dependencies") == "" for u in root.find("ModelStructure"))
+        inputs = {v.get("valueReference") for v in root.find("ModelVariables") if v.get("causality") == "input"}
+        outputs = root.find("ModelStructure").findall("Output")
+        # no output on an input: a pipeline's on nothing known, a plant's q and v each on itself
+        assert outputs and all(u.get("dependencies") in ("", u.get("valueReference")) for u in outputs)
+        assert not any(inputs & set(u.get("dependencies").split()) for u in outputs)

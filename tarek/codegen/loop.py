@@ -108,9 +108,10 @@ def pipeline_header(pipeline) -> str:
     return layout_header(pipeline.n, pipeline_layouts(pipeline), [pipeline.control_function])
 
 
-def plant_header(plant, step: ca.Function) -> str:
-    """``layout.h`` of a plant's generated step ``step`` alone."""
-    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step])
+def plant_header(plant, step: ca.Function, *functions: ca.Function) -> str:
+    """``layout.h`` of a plant's generated step ``step`` (and other ``functions`` of the plant's
+    arguments, e.g. its derivatives for the Model Exchange FMU)."""
+    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step, *functions])
 
 
 def _loop_functions(pipeline, plant) -> list[ca.Function]:

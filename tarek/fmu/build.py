@@ -66,6 +66,28 @@ class _Real:
     description: str
     start: float | None = None
     variability: str | None = None
+    initial: str | None = None
+    derivative: int | None = None  # the value reference of the state this is the derivative of
+
+
+@dataclass
+class _Model:
+    """What an FMU wraps: its generated functions and C, variables, arrays and defines of
+    ``model.h``, ``layout.h``, and each output's and derivative's dependencies (value references
+    of the inputs and states it depends on, by its value reference)."""
+
+    functions: list
+    c_files: tuple[str, ...]  # the C of tarek/codegen/c it needs
+    reals: list[_Real]
+    arrays: dict[str, np.ndarray]
+    defines: dict[str, object]
+    header: str
+    dependencies: dict[int, list[int]]
+
+    @property
+    def model_exchange(self) -> bool:
+        """True for a model with continuous states (the plant): also a Model Exchange FMU."""
+        return any(r.derivative is not None for r in self.reals)
 
 
 def _indexed(name, count, causality, kind, first, unit, what, starts=None, variability=None, labels=None):
@@ -135,7 +157,10 @@ def _pipeline_model(experiment: Experiment):
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
     header = layout_header(n, [*pipeline_layouts(pipeline), U], [pipeline.control_function])
     defines["TAREK_MODEL_WORK_SIZE"] = "(TAREK_REFERENCE_SIZE + TAREK_N)"  # the reference input and tau
-    return [pipeline.control_function], ("step.c",), reals, arrays, defines, header
+    defines["TAREK_CONTINUOUS_STATES"] = 0
+    # no output depends directly on an input: they change at the samples, in doStep
+    dependencies: dict[int, list[int]] = {vr: [] for vr, r in enumerate(reals) if r.causality == "output"}
+    return _Model([pipeline.control_function], ("step.c",), reals, arrays, defines, header, dependencies)
 
 
 def _plant_model(experiment: Experiment):
@@ -146,8 +171,24 @@ def _plant_model(experiment: Experiment):
     U, X = plant_input_layout(n), plant_state_layout(n)
     u0, x0 = U.pack({"tau": 0.0}), X.pack({"q": q0, "v": v0})
     reals = _slot_reals(U, "tau", "input", VariableKind.INPUT, u0)
-    reals += _slot_reals(X, "q", "output", VariableKind.STATE)
-    reals += _slot_reals(X, "v", "output", VariableKind.STATE)
+    states = [r for name in ("q", "v") for r in _slot_reals(X, name, "output", VariableKind.STATE, x0)]
+    first_state = len(reals)
+    for r in states:
+        r.initial = "exact"
+    reals += states
+    derivative_units = {"rad": "rad/s", "rad/s": "rad/s2"}
+    reals += [
+        _Real(
+            f"der({r.name})",
+            "local",
+            VariableKind.DERIVATIVE,
+            r.index,
+            derivative_units[r.unit],
+            f"time derivative of {r.name}",
+            derivative=first_state + i,
+        )
+        for i, r in enumerate(states)
+    ]
     starts, pis, disturbances = plant.segments()
     arrays = {
         "U0": u0,
@@ -164,9 +205,33 @@ def _plant_model(experiment: Experiment):
         "TAREK_PLANT_H": repr(plant.h),
         "TAREK_NSEG": len(starts),
         "TAREK_MODEL_WORK_SIZE": "TAREK_ADVANCE_SCRATCH_SIZE",
+        "TAREK_CONTINUOUS_STATES": X.size,
     }
-    step = plant.step_function()
-    return [step], ("advance.c",), reals, arrays, defines, plant_header(plant, step)
+    step, ode = plant.step_function(), plant.derivative_function()
+    header, dependencies = plant_header(plant, step, ode), _plant_dependencies(ode, reals)
+    return _Model([step, ode], ("advance.c",), reals, arrays, defines, header, dependencies)
+
+
+def _plant_dependencies(ode, reals: list[_Real]) -> dict[int, list[int]]:
+    """The plant's outputs (q, v: each its own state) and derivatives: the value references each
+    depends on, from the structural sparsity of the generated dynamics (``ode``'s Jacobians; q'
+    = v, and v' = ABA depends on the q, v and tau it reads: for an arm whose first joint turns
+    about gravity, not on q[1])."""
+    import casadi as ca
+
+    vr = {(r.kind, r.index): k for k, r in enumerate(reals) if r.kind != VariableKind.DERIVATIVE}
+    n = ode.size1_in(0)
+    knowns = [[vr[(VariableKind.STATE, j)] for j in range(n)], [vr[(VariableKind.STATE, n + j)] for j in range(n)]]
+    knowns.append([vr[(VariableKind.INPUT, j)] for j in range(n)])
+    dependencies: dict[int, list[int]] = {k: [k] for k, r in enumerate(reals) if r.causality == "output"}
+    for k, r in enumerate(reals):
+        if r.kind != VariableKind.DERIVATIVE:
+            continue
+        output, row = divmod(r.index, n)  # q_dot or v_dot, and which joint
+        pattern = [np.array(ca.DM(ode.sparsity_jac(i, output), 1))[row] != 0 for i in range(3)]
+        pairs = zip(knowns, pattern, strict=True)
+        dependencies[k] = sorted(ref for refs, used in pairs for ref, u in zip(refs, used, strict=True) if u)
+    return dependencies
 
 
 def _model_header(reals, arrays, defines, guid) -> str:
@@ -210,19 +275,39 @@ def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
 
 
 def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
-    """A variable's attributes common to both versions (name, reference, causality, variability)."""
+    """A variable's attributes common to both versions (name, reference, causality, variability,
+    initial)."""
     attrib: dict[str, str] = {"name": r.name, "valueReference": str(vr), "causality": r.causality}
     attrib["description"] = r.description
-    if r.causality == "output":
+    if r.causality in ("output", "local"):
         attrib["variability"] = "discrete" if pipeline else "continuous"
     elif r.causality == "parameter":
         attrib["variability"] = r.variability or "tunable"
+    if r.initial is not None:
+        attrib["initial"] = r.initial
     return attrib
 
 
-def _model_description(identifier, guid, description, reals, pipeline: bool, duration, dt, c_files=()) -> bytes:
-    """The FMI 2.0 modelDescription; ``c_files``: the C in sources/, listed for importers that
-    build the binary themselves (fmpy's build_platform_binary)."""
+def _real_attributes(r: _Real) -> dict[str, str]:
+    """A real's type attributes of both versions: unit, display unit, start."""
+    attrib = {"unit": r.unit}
+    if r.unit in DISPLAY_UNITS:
+        attrib["displayUnit"] = DISPLAY_UNITS[r.unit][0]
+    if r.start is not None:
+        attrib["start"] = repr(r.start)
+    return attrib
+
+
+_USE_REFERENCE = (
+    "true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's trajectory at the FMU time"
+)
+
+
+def _model_description(identifier, guid, description, model: _Model, duration, dt, c_files: list[str]) -> bytes:
+    """The FMI 2.0 modelDescription: co-simulation, and Model Exchange for a model with continuous
+    states (the plant). Both list the C in sources/ for importers that build the binary
+    themselves (fmpy's build_platform_binary)."""
+    reals, pipeline = model.reals, model.functions[0].name() == "control"
     root = Element(
         "fmiModelDescription",
         fmiVersion="2.0",
@@ -233,28 +318,22 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
         variableNamingConvention="structured",
         numberOfEventIndicators="0",
     )
-    cosimulation = SubElement(
-        root,
-        "CoSimulation",
-        modelIdentifier=identifier,
-        canHandleVariableCommunicationStepSize="true",
-        canGetAndSetFMUstate="true",
-        canSerializeFMUstate="true",
-        canNotUseMemoryManagementFunctions="true",
-    )
-    if c_files:
-        files = SubElement(cosimulation, "SourceFiles")
+    common = {"modelIdentifier": identifier, "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"}
+    common["canNotUseMemoryManagementFunctions"] = "true"
+    interfaces = []
+    if model.model_exchange:
+        interfaces.append(SubElement(root, "ModelExchange", common, completedIntegratorStepNotNeeded="true"))
+    interfaces.append(SubElement(root, "CoSimulation", common, canHandleVariableCommunicationStepSize="true"))
+    for interface in interfaces:
+        files = SubElement(interface, "SourceFiles")
         for name in c_files:
             SubElement(files, "File", name=name)
     variables = _header_elements(root, reals, duration, dt)
     for vr, r in enumerate(reals):
-        attrib = _variable_attributes(vr, r, pipeline)
-        real = {"unit": r.unit}
-        if r.unit in DISPLAY_UNITS:
-            real["displayUnit"] = DISPLAY_UNITS[r.unit][0]
-        if r.start is not None:
-            real["start"] = repr(r.start)
-        SubElement(SubElement(variables, "ScalarVariable", attrib), "Real", real)
+        real = _real_attributes(r)
+        if r.derivative is not None:
+            real["derivative"] = str(r.derivative + 1)  # FMI 2: the state's 1-based index
+        SubElement(SubElement(variables, "ScalarVariable", _variable_attributes(vr, r, pipeline)), "Real", real)
     if pipeline:
         boolean = SubElement(
             variables,
@@ -263,26 +342,38 @@ def _model_description(identifier, guid, description, reals, pipeline: bool, dur
             valueReference="0",
             causality="parameter",
             variability="fixed",
-            description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
-            "trajectory at the FMU time",
+            description=_USE_REFERENCE,
         )
         SubElement(boolean, "Boolean", start="false")
-    # no output depends directly on an input: a pipeline's outputs change at its samples (in
-    # doStep), a plant's are its state; an input set between steps is seen at the next doStep
+    # FMI 2 names variables by their 1-based index in ModelVariables (the reals come first)
     structure = SubElement(root, "ModelStructure")
-    outputs, initial = SubElement(structure, "Outputs"), SubElement(structure, "InitialUnknowns")
-    for i, r in enumerate(reals):
-        if r.causality != "output":
-            continue
-        SubElement(outputs, "Unknown", {"index": str(i + 1), "dependencies": ""})
-        SubElement(initial, "Unknown", {"index": str(i + 1), "dependencies": ""})
+    outputs = SubElement(structure, "Outputs")
+    derivatives = SubElement(structure, "Derivatives") if model.model_exchange else None
+    initial = SubElement(structure, "InitialUnknowns")
+    for vr in sorted(model.dependencies):
+        r, dependencies = reals[vr], [str(k + 1) for k in model.dependencies[vr]]
+        parent = outputs if r.causality == "output" else derivatives
+        _structure_entry(parent, "Unknown", {"index": str(vr + 1)}, dependencies)
+        if r.initial != "exact":  # the states start at their start values; the rest is calculated
+            _structure_entry(initial, "Unknown", {"index": str(vr + 1)}, dependencies)
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
-def _model_description_3(identifier, token, description, reals, pipeline: bool, duration, dt, internal_step) -> bytes:
+def _structure_entry(parent, tag: str, attrib: dict[str, str], dependencies: list[str]) -> None:
+    """A ModelStructure unknown and what it depends on (an empty list: on no input or state);
+    the plant's derivatives are nonlinear (``dependent``)."""
+    attrib = {**attrib, "dependencies": " ".join(dependencies)}
+    if dependencies:
+        attrib["dependenciesKind"] = " ".join("dependent" for _ in dependencies)
+    SubElement(parent, tag, attrib)
+
+
+def _model_description_3(identifier, token, description, model: _Model, duration, dt, internal_step) -> bytes:
     """The FMI 3.0 modelDescription: the same variables (Float64 scalars; use_reference_inputs a
-    Boolean with the next value reference, FMI 3 references being unique across types)."""
+    Boolean with the next value reference, FMI 3 references being unique across types), Model
+    Exchange too for the plant."""
+    reals, pipeline = model.reals, model.functions[0].name() == "control"
     root = Element(
         "fmiModelDescription",
         fmiVersion="3.0",
@@ -292,14 +383,15 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
         generationTool="tarek",
         variableNamingConvention="structured",
     )
+    common = {"modelIdentifier": identifier, "canGetAndSetFMUState": "true", "canSerializeFMUState": "true"}
+    if model.model_exchange:
+        SubElement(root, "ModelExchange", common, completedIntegratorStepNotNeeded="true")
     SubElement(
         root,
         "CoSimulation",
-        modelIdentifier=identifier,
+        common,
         canHandleVariableCommunicationStepSize="true",
         fixedInternalStepSize=repr(float(internal_step)),
-        canGetAndSetFMUState="true",
-        canSerializeFMUState="true",
     )
     variables = _header_elements(root, reals, duration, dt, extra_units=("s",))
     SubElement(
@@ -313,12 +405,9 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
         description="simulation time",
     )
     for vr, r in enumerate(reals):
-        attrib = _variable_attributes(vr, r, pipeline)
-        attrib["unit"] = r.unit
-        if r.unit in DISPLAY_UNITS:
-            attrib["displayUnit"] = DISPLAY_UNITS[r.unit][0]
-        if r.start is not None:
-            attrib["start"] = repr(r.start)
+        attrib = {**_variable_attributes(vr, r, pipeline), **_real_attributes(r)}
+        if r.derivative is not None:
+            attrib["derivative"] = str(r.derivative)  # FMI 3: the state's value reference
         SubElement(variables, "Float64", attrib)
     if pipeline:
         SubElement(
@@ -329,14 +418,17 @@ def _model_description_3(identifier, token, description, reals, pipeline: bool, 
             causality="parameter",
             variability="fixed",
             start="false",
-            description="true: take q_ref, v_ref, a_ref from the inputs; false: evaluate the config's "
-            "trajectory at the FMU time",
+            description=_USE_REFERENCE,
         )
-    structure = SubElement(root, "ModelStructure")  # no direct feedthrough (see the FMI 2 description)
-    for kind in ("Output", "InitialUnknown"):
-        for i, r in enumerate(reals):
-            if r.causality == "output":
-                SubElement(structure, kind, {"valueReference": str(i), "dependencies": ""})
+    structure = SubElement(root, "ModelStructure")  # as in the FMI 2 description
+    order = sorted(model.dependencies, key=lambda vr: reals[vr].causality != "output")  # outputs, then derivatives
+    for vr in order:
+        tag = "Output" if reals[vr].causality == "output" else "ContinuousStateDerivative"
+        _structure_entry(structure, tag, {"valueReference": str(vr)}, [str(k) for k in model.dependencies[vr]])
+    for vr in order:
+        if reals[vr].initial != "exact":
+            dependencies = [str(k) for k in model.dependencies[vr]]
+            _structure_entry(structure, "InitialUnknown", {"valueReference": str(vr)}, dependencies)
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
@@ -397,11 +489,10 @@ def build_fmu(
     cc = c_compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC or install gcc): a native FMU is compiled C")
-    model = _plant_model if plant else _pipeline_model
-    functions, c_files, reals, arrays, defines, header = model(experiment)
-    sources = generate_sources(functions, c_files, header)
-    guid = _guid(identifier, experiment, sources, arrays)
-    sources["model.h"] = _model_header(reals, arrays, defines, guid)
+    model = (_plant_model if plant else _pipeline_model)(experiment)
+    sources = generate_sources(model.functions, model.c_files, model.header)
+    guid = _guid(identifier, experiment, sources, model.arrays)
+    sources["model.h"] = _model_header(model.reals, model.arrays, model.defines, guid)
     wrapper = f"fmi{fmi_version}.c"
     sources[wrapper] = (_C / wrapper).read_text()
     sources["fmu_core.h"] = (_C / "fmu_core.h").read_text()
@@ -411,16 +502,9 @@ def build_fmu(
     names = ("Functions.h", "FunctionTypes.h", "TypesPlatform.h" if fmi_version == 2 else "PlatformTypes.h")
     for header in (f"fmi{fmi_version}{name}" for name in names):
         sources[header] = (headers / header).read_text()
-    what = "plant (exact model, RK4, events)" if plant else "pipeline"
-    args = (
-        identifier,
-        guid,
-        f"tarek {what} FMU of {experiment.file.name if experiment.file is not None else experiment.name}",
-        reals,
-        not plant,
-        experiment.duration,
-        experiment.pipeline.dt,
-    )
+    what = "plant (exact model, RK4, events; also Model Exchange)" if plant else "pipeline"
+    source = experiment.file.name if experiment.file is not None else experiment.name
+    args = (identifier, guid, f"tarek {what} FMU of {source}", model, experiment.duration, experiment.pipeline.dt)
     # the internal grid: the control period (pipeline), the RK4 step (plant)
     internal = experiment.plant.h if plant else experiment.pipeline.dt
     c_files = sorted(f for f in sources if f.endswith(".c"))
@@ -432,9 +516,7 @@ def build_fmu(
         for name, text in sources.items():
             (src / name).write_text(text)
         if fmi_version == 3:
-            (src / "buildDescription.xml").write_bytes(
-                _build_description(identifier, sorted(f for f in sources if f.endswith(".c")))
-            )
+            (src / "buildDescription.xml").write_bytes(_build_description(identifier, c_files))
         binary = root / "binaries" / platform_folder(fmi_version) / f"{identifier}.so"
         binary.parent.mkdir(parents=True)
         cmd = [
@@ -447,7 +529,7 @@ def build_fmu(
             "-fno-math-errno",
             "-DTAREK_EXPORT=",
             f"-I{src}",
-            *(str(src / f) for f in sorted(sources) if f.endswith(".c")),
+            *(str(src / f) for f in c_files),
             "-o",
             str(binary),
             "-lm",

@@ -1,11 +1,13 @@
-/* tarek's FMI 2.0 co-simulation wrapper: the same for every FMU, written against the standard
+/* tarek's FMI 2.0 wrapper (co-simulation; Model Exchange for the plant): the same for every FMU, written against the standard
  * headers. What differs between FMUs is generated: `generated.c/.h` (CasADi: the pipeline's
  * `control` or the plant's `plant` function) and `model.h` (sizes, default values, the value
  * reference table, the plant's event segments).
  *
  * Pipeline FMU: doStep(t, h) takes every control sample of [t, t + h) with the inputs held and
  * gives the outputs to hold until the next sample. Plant FMU: doStep(t, h) integrates from t to
- * t + h holding the input torque (RK4 on its grid). Every function checks the lifecycle state
+ * t + h holding the input torque (RK4 on its grid). Plant Model Exchange: the importer's solver
+ * integrates the derivatives (fmi2GetDerivatives), the event segments (payloads, disturbances)
+ * are time events (fmi2NewDiscreteStates). Every function checks the lifecycle state
  * (fmu_core.h); every failure returns fmi2Error with a message through the logger; the instance
  * is usable again after fmi2Reset. No global state: every instance owns its memory. */
 #include "fmi2Functions.h"
@@ -32,7 +34,12 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
   m->environment = m->storage;
   m->log = fmi2_log;
   m->logging = logging;
-  if (type != fmi2CoSimulation) { say(m, 1, "tarek FMUs are co-simulation FMUs only"); tarek_free(m); return NULL; }
+  m->model_exchange = type == fmi2ModelExchange;
+  if (type != fmi2CoSimulation && !(m->model_exchange && TAREK_CONTINUOUS_STATES > 0)) {
+    say(m, 1, "this tarek FMU is a co-simulation FMU only (the plant FMU is also Model Exchange)");
+    tarek_free(m);
+    return NULL;
+  }
   if (!guid || strcmp(guid, TAREK_GUID) != 0) {
     say(m, 1, "wrong GUID %s (this FMU is %s)", guid ? guid : "(null)", TAREK_GUID);
     tarek_free(m);
@@ -75,12 +82,13 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   BEGIN(TAREK_INITIALIZATION, "fmi2ExitInitializationMode")
   m->d.initialized = 1;
-  m->state = TAREK_STEP_MODE;
+  m->state = m->model_exchange ? TAREK_EVENT_MODE : TAREK_STEP_MODE;
+  tarek_model_event(m);
   return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-  BEGIN(TAREK_STEP_MODE, "fmi2Terminate")
+  BEGIN(TAREK_RUNNING, "fmi2Terminate")
   m->state = TAREK_TERMINATED;
   return fmi2OK;
 }
@@ -189,6 +197,93 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
   (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
   if (c) say(c, 1, "fmi2GetDirectionalDerivative is not provided");
   return fmi2Error;
+}
+
+/* ---------------------------------------------------------------- Model Exchange */
+/* the derivatives, states and nominals have TAREK_CONTINUOUS_STATES entries; there are no event indicators */
+static int counted(tarek_instance *m, size_t n, size_t expected, const char *what) {
+  if (n == expected) return 1;
+  say(m, 1, "%s: this FMU has %zu, not %zu", what, expected, n);
+  return 0;
+}
+/* as BEGIN, and the instance must be a Model Exchange one */
+#define BEGIN_ME(mask, name)                                                                   \
+  BEGIN(mask, name)                                                                            \
+  if (!m->model_exchange) {                                                                    \
+    say(m, 1, "%s: a Model Exchange function, and this instance is co-simulation", name);     \
+    return fmi2Error;                                                                          \
+  }
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) {
+  BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi2EnterEventMode")
+  m->state = TAREK_EVENT_MODE;
+  return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+  BEGIN_ME(TAREK_EVENT_MODE, "fmi2NewDiscreteStates")
+  if (!info) return fmi2Error;
+  tarek_model_event(m);
+  info->newDiscreteStatesNeeded = fmi2False;
+  info->terminateSimulation = fmi2False;
+  info->nominalsOfContinuousStatesChanged = fmi2False;
+  info->valuesOfContinuousStatesChanged = fmi2False;
+  info->nextEventTimeDefined = tarek_model_next_event(m, &info->nextEventTime) ? fmi2True : fmi2False;
+  return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+  BEGIN_ME(TAREK_EVENT_MODE, "fmi2EnterContinuousTimeMode")
+  m->state = TAREK_CONTINUOUS_TIME_MODE;
+  return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_set_prior, fmi2Boolean *enter_event_mode,
+                                       fmi2Boolean *terminate) {
+  (void)no_set_prior;
+  BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi2CompletedIntegratorStep")
+  if (enter_event_mode) *enter_event_mode = fmi2False;
+  if (terminate) *terminate = fmi2False;
+  return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+  BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi2SetTime")
+  m->d.time = time;
+  return fmi2OK;
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+  BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi2SetContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2SetContinuousStates: continuous states")) return fmi2Error;
+  memcpy(m->d.x, x, sizeof(double) * nx);
+  return fmi2OK;
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi2GetDerivatives")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetDerivatives: continuous states")) return fmi2Error;
+  return nx == 0 || !tarek_model_derivatives(m, dx) ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {
+  (void)z;
+  BEGIN_ME(TAREK_READABLE, "fmi2GetEventIndicators")
+  return counted(m, nz, 0, "fmi2GetEventIndicators: event indicators") ? fmi2OK : fmi2Error;
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi2GetContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetContinuousStates: continuous states")) return fmi2Error;
+  memcpy(x, m->d.x, sizeof(double) * nx);
+  return fmi2OK;
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominals[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi2GetNominalsOfContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetNominalsOfContinuousStates: continuous states")) return fmi2Error;
+  for (size_t i = 0; i < nx; ++i) nominals[i] = 1.0; /* rad and rad/s of order one */
+  return fmi2OK;
 }
 
 /* ---------------------------------------------------------------- FMU state */

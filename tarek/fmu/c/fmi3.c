@@ -1,7 +1,9 @@
-/* tarek's FMI 3.0 co-simulation wrapper: the FMI 3 API on the shared core (fmu_core.h), the
- * same for every FMU, written against the standard headers. Semantics as fmi2.c: a pipeline
- * doStep(t, h) takes every control sample of [t, t + h) with the inputs held, a plant doStep
- * integrates to t + h; every function checks the lifecycle state. Failures return fmi3Error with
+/* tarek's FMI 3.0 wrapper (co-simulation; Model Exchange for the plant): the FMI 3 API on the
+ * shared core (fmu_core.h), the same for every FMU, written against the standard headers.
+ * Semantics as fmi2.c: a pipeline doStep(t, h) takes every control sample of [t, t + h) with the
+ * inputs held, a plant doStep integrates to t + h; a Model Exchange plant gives its derivatives
+ * to the importer's solver and its event segments as time events; every function checks the
+ * lifecycle state. Failures return fmi3Error with
  * a message through logMessage. The Boolean use_reference_inputs has value reference TAREK_NVR
  * and the independent variable time the next one (FMI 3 value references are unique across
  * types). Functions of other interfaces and types return fmi3Error. */
@@ -36,19 +38,19 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n, 
   return fmi3OK;
 }
 
-fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
-                                         fmi3Boolean logging, fmi3Boolean event_mode, fmi3Boolean early_return,
-                                         const fmi3ValueReference required[], size_t n_required,
-                                         fmi3InstanceEnvironment environment, fmi3LogMessageCallback log,
-                                         fmi3IntermediateUpdateCallback update) {
-  (void)resources; (void)visible; (void)early_return; (void)required; (void)n_required; (void)update;
+/* a new instance of the FMU with instantiation token ``token`` (NULL, with a message, if it is not this FMU's) */
+static tarek_instance *instantiate(fmi3String name, fmi3String token, fmi3Boolean logging,
+                                   fmi3InstanceEnvironment environment, fmi3LogMessageCallback log, int model_exchange) {
   tarek_instance *m = tarek_new(name);
-  if (!m) return NULL;
+  if (!m) {
+    if (log) log(environment, fmi3Error, "logStatusError", "out of memory");
+    return NULL;
+  }
   m->environment = environment;
   m->logger = (void *)log;
   m->log = fmi3_log;
   m->logging = logging;
-  if (event_mode) { say(m, 1, "tarek FMUs do not use event mode"); tarek_free(m); return NULL; }
+  m->model_exchange = model_exchange;
   if (!token || strcmp(token, TAREK_GUID) != 0) {
     say(m, 1, "wrong instantiation token %s (this FMU is %s)", token ? token : "(null)", TAREK_GUID);
     tarek_free(m);
@@ -57,11 +59,27 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
   return m;
 }
 
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                         fmi3Boolean logging, fmi3Boolean event_mode, fmi3Boolean early_return,
+                                         const fmi3ValueReference required[], size_t n_required,
+                                         fmi3InstanceEnvironment environment, fmi3LogMessageCallback log,
+                                         fmi3IntermediateUpdateCallback update) {
+  (void)resources; (void)visible; (void)early_return; (void)required; (void)n_required; (void)update;
+  if (event_mode) {
+    if (log) log(environment, fmi3Error, "logStatusError", "tarek co-simulation FMUs do not use event mode");
+    return NULL;
+  }
+  return instantiate(name, token, logging, environment, log, 0);
+}
+
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
                                           fmi3Boolean logging, fmi3InstanceEnvironment environment, fmi3LogMessageCallback log) {
-  (void)name; (void)token; (void)resources; (void)visible; (void)logging;
-  if (log) log(environment, fmi3Error, "logStatusError", "tarek FMUs are co-simulation FMUs only");
-  return NULL;
+  (void)resources; (void)visible;
+  if (TAREK_CONTINUOUS_STATES == 0) {
+    if (log) log(environment, fmi3Error, "logStatusError", "this tarek FMU is co-simulation only (the plant FMU is also Model Exchange)");
+    return NULL;
+  }
+  return instantiate(name, token, logging, environment, log, 1);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
@@ -87,7 +105,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
   BEGIN(TAREK_INITIALIZATION, "fmi3ExitInitializationMode")
   m->d.initialized = 1;
-  m->state = TAREK_STEP_MODE; /* no event mode: co-simulation goes straight to step mode */
+  /* co-simulation has no event mode and goes straight to step mode; Model Exchange to event mode */
+  m->state = m->model_exchange ? TAREK_EVENT_MODE : TAREK_STEP_MODE;
+  tarek_model_event(m);
   return fmi3OK;
 }
 
@@ -98,7 +118,7 @@ fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-  BEGIN(TAREK_STEP_MODE, "fmi3Terminate")
+  BEGIN(TAREK_RUNNING, "fmi3Terminate")
   m->state = TAREK_TERMINATED;
   return fmi3OK;
 }
@@ -198,6 +218,112 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[]
   return tarek_state_deserialize(m, (const unsigned char *)bytes, size, state) ? fmi3Error : fmi3OK;
 }
 
+/* ---------------------------------------------------------------- Model Exchange */
+/* the derivatives, states and nominals have TAREK_CONTINUOUS_STATES entries; there are no event indicators */
+static int counted(tarek_instance *m, size_t n, size_t expected, const char *what) {
+  if (n == expected) return 1;
+  say(m, 1, "%s: this FMU has %zu, not %zu", what, expected, n);
+  return 0;
+}
+
+/* as BEGIN, and the instance must be a Model Exchange one */
+#define BEGIN_ME(mask, name)                                                                   \
+  BEGIN(mask, name)                                                                            \
+  if (!m->model_exchange) {                                                                    \
+    say(m, 1, "%s: a Model Exchange function, and this instance is co-simulation", name);     \
+    return fmi3Error;                                                                          \
+  }
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+  BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi3EnterEventMode")
+  m->state = TAREK_EVENT_MODE;
+  return fmi3OK;
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *update_again, fmi3Boolean *terminate,
+                                    fmi3Boolean *nominals_changed, fmi3Boolean *values_changed,
+                                    fmi3Boolean *next_time_defined, fmi3Float64 *next_time) {
+  BEGIN_ME(TAREK_EVENT_MODE, "fmi3UpdateDiscreteStates")
+  tarek_model_event(m);
+  double t = 0.0;
+  int defined = tarek_model_next_event(m, &t);
+  if (update_again) *update_again = fmi3False;
+  if (terminate) *terminate = fmi3False;
+  if (nominals_changed) *nominals_changed = fmi3False;
+  if (values_changed) *values_changed = fmi3False;
+  if (next_time_defined) *next_time_defined = defined ? fmi3True : fmi3False;
+  if (next_time && defined) *next_time = t;
+  return fmi3OK;
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+  BEGIN_ME(TAREK_EVENT_MODE, "fmi3EnterContinuousTimeMode")
+  m->state = TAREK_CONTINUOUS_TIME_MODE;
+  return fmi3OK;
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean no_set_prior, fmi3Boolean *enter_event_mode,
+                                       fmi3Boolean *terminate) {
+  (void)no_set_prior;
+  BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi3CompletedIntegratorStep")
+  if (enter_event_mode) *enter_event_mode = fmi3False;
+  if (terminate) *terminate = fmi3False;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+  BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi3SetTime")
+  m->d.time = time;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
+  BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi3SetContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3SetContinuousStates: continuous states")) return fmi3Error;
+  memcpy(m->d.x, x, sizeof(double) * nx);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi3GetContinuousStateDerivatives")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetContinuousStateDerivatives: continuous states")) return fmi3Error;
+  return nx == 0 || !tarek_model_derivatives(m, dx) ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t nz) {
+  (void)z;
+  BEGIN_ME(TAREK_READABLE, "fmi3GetEventIndicators")
+  return counted(m, nz, 0, "fmi3GetEventIndicators: event indicators") ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi3GetContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetContinuousStates: continuous states")) return fmi3Error;
+  memcpy(x, m->d.x, sizeof(double) * nx);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nx) {
+  BEGIN_ME(TAREK_READABLE, "fmi3GetNominalsOfContinuousStates")
+  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetNominalsOfContinuousStates: continuous states")) return fmi3Error;
+  for (size_t i = 0; i < nx; ++i) nominals[i] = 1.0; /* rad and rad/s of order one */
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
+  BEGIN(TAREK_ANY_STATE, "fmi3GetNumberOfEventIndicators")
+  if (!n) return fmi3Error;
+  *n = 0;
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
+  BEGIN(TAREK_ANY_STATE, "fmi3GetNumberOfContinuousStates")
+  if (!n) return fmi3Error;
+  *n = m->model_exchange ? TAREK_CONTINUOUS_STATES : 0;
+  return fmi3OK;
+}
+
 /* ---------------------------------------------------------------- not provided */
 /* the typed getters and setters of the types these FMUs do not have */
 #define TAREK_NO_GETTER(T)                                                                                 \
@@ -223,9 +349,6 @@ TAREK_NO_TYPE(UInt32)
 TAREK_NO_TYPE(Int64)
 TAREK_NO_TYPE(UInt64)
 TAREK_NO_TYPE(String)
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-  return unsupported(instance, "fmi3EnterEventMode");
-}
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues) {
   (void)valueReferences; (void)nValueReferences; (void)valueSizes; (void)values; (void)nValues;
   return unsupported(instance, "fmi3GetBinary");
@@ -298,49 +421,6 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
 }
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
   return unsupported(instance, "fmi3EvaluateDiscreteStates");
-}
-fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate, fmi3Boolean* terminateSimulation, fmi3Boolean* nominalsOfContinuousStatesChanged, fmi3Boolean* valuesOfContinuousStatesChanged, fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
-  (void)discreteStatesNeedUpdate; (void)terminateSimulation; (void)nominalsOfContinuousStatesChanged; (void)valuesOfContinuousStatesChanged; (void)nextEventTimeDefined; (void)nextEventTime;
-  return unsupported(instance, "fmi3UpdateDiscreteStates");
-}
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-  return unsupported(instance, "fmi3EnterContinuousTimeMode");
-}
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean* enterEventMode, fmi3Boolean* terminateSimulation) {
-  (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
-  return unsupported(instance, "fmi3CompletedIntegratorStep");
-}
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-  (void)time;
-  return unsupported(instance, "fmi3SetTime");
-}
-fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[], size_t nContinuousStates) {
-  (void)continuousStates; (void)nContinuousStates;
-  return unsupported(instance, "fmi3SetContinuousStates");
-}
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[], size_t nContinuousStates) {
-  (void)derivatives; (void)nContinuousStates;
-  return unsupported(instance, "fmi3GetContinuousStateDerivatives");
-}
-fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
-  (void)eventIndicators; (void)nEventIndicators;
-  return unsupported(instance, "fmi3GetEventIndicators");
-}
-fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
-  (void)continuousStates; (void)nContinuousStates;
-  return unsupported(instance, "fmi3GetContinuousStates");
-}
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
-  (void)nominals; (void)nContinuousStates;
-  return unsupported(instance, "fmi3GetNominalsOfContinuousStates");
-}
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t* nEventIndicators) {
-  (void)nEventIndicators;
-  return unsupported(instance, "fmi3GetNumberOfEventIndicators");
-}
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t* nContinuousStates) {
-  (void)nContinuousStates;
-  return unsupported(instance, "fmi3GetNumberOfContinuousStates");
 }
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues) {
   (void)valueReferences; (void)nValueReferences; (void)orders; (void)values; (void)nValues;

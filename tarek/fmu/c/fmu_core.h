@@ -21,21 +21,28 @@ typedef struct {
   double p[TAREK_NP + 1];  /* parameters (runtime parameters of the generated code) */
   double x[TAREK_NX + 1];  /* pipeline: its state vector; plant: q, v */
   double y[TAREK_NY + 1];  /* pipeline: the last step's record; plant: unused */
+  int segment;             /* Model Exchange: the plant's event segment in force (a discrete state) */
 } tarek_data;
 
-/* The lifecycle (as Reference-FMUs: every FMI function names the states it may be called in). */
+/* The lifecycle (as Reference-FMUs: every FMI function names the states it may be called in).
+ * Co-simulation runs in step mode; Model Exchange (the plant) alternates event mode and
+ * continuous-time mode. */
 enum {
   TAREK_INSTANTIATED = 1 << 0,
   TAREK_INITIALIZATION = 1 << 1,
   TAREK_STEP_MODE = 1 << 2,
   TAREK_TERMINATED = 1 << 3,
   TAREK_ERROR = 1 << 4,
-  TAREK_ANY_STATE = (1 << 5) - 1,
+  TAREK_EVENT_MODE = 1 << 5,
+  TAREK_CONTINUOUS_TIME_MODE = 1 << 6,
+  TAREK_ANY_STATE = (1 << 7) - 1,
+  TAREK_RUNNING = TAREK_STEP_MODE | TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE,
   /* where values may be read, and where an FMU state may be got, set or (de)serialized */
-  TAREK_READABLE = TAREK_INITIALIZATION | TAREK_STEP_MODE | TAREK_TERMINATED | TAREK_ERROR,
+  TAREK_READABLE = TAREK_INITIALIZATION | TAREK_RUNNING | TAREK_TERMINATED | TAREK_ERROR,
   TAREK_STATEFUL = TAREK_INSTANTIATED | TAREK_READABLE,
-  /* inputs and tunable parameters may be set before and during the run; fixed parameters before it */
-  TAREK_SETTABLE = TAREK_INSTANTIATED | TAREK_INITIALIZATION | TAREK_STEP_MODE,
+  /* inputs and tunable parameters may be set before and during the run; fixed parameters and
+   * the plant's start state before it */
+  TAREK_SETTABLE = TAREK_INSTANTIATED | TAREK_INITIALIZATION | TAREK_RUNNING,
   TAREK_BEFORE_RUN = TAREK_INSTANTIATED | TAREK_INITIALIZATION,
 };
 
@@ -53,14 +60,23 @@ struct tarek_instance {
   char name[256];
   int logging;
   int state;                /* a TAREK_* lifecycle state */
+  int model_exchange;       /* instantiated for Model Exchange (else co-simulation) */
   double work[TAREK_MODEL_WORK_SIZE];  /* the model's scratch (model.h says how much) */
+  double dx[TAREK_NX + 1];  /* Model Exchange: the derivatives of the state x */
 };
 
 /* The model an FMU wraps, in its own file: model_pipeline.c or model_plant.c. */
-extern const tarek_work_fn tarek_model_work;  /* the work sizes of its generated function */
-extern const double tarek_model_period;       /* its internal grid: control period, or RK4 step */
+extern const tarek_work_fn tarek_model_work[];  /* the work sizes of its generated functions */
+extern const int tarek_model_functions;         /* how many */
+extern const double tarek_model_period;         /* its internal grid: control period, or RK4 step */
 /* advance the instance from its time by h > 0 (0: done; 1: an error, already logged) */
 int tarek_model_advance(tarek_instance *m, double h);
+/* Model Exchange (a model with TAREK_CONTINUOUS_STATES > 0): the derivatives of x at the instance's
+ * time, state and inputs (0: done; 1: an error, already logged); the discrete state in force at
+ * the instance's time (an event); the time of the next time event (0: none). */
+int tarek_model_derivatives(tarek_instance *m, double *dx);
+void tarek_model_event(tarek_instance *m);
+int tarek_model_next_event(const tarek_instance *m, double *time);
 
 static inline void say(tarek_instance *m, int error, const char *fmt, ...) {
   if (!m || !m->log) return;
@@ -80,15 +96,19 @@ static inline void set_defaults(tarek_instance *m) {
   for (int i = 0; i < TAREK_NY; ++i) m->d.y[i] = TAREK_Y0[i];
 }
 
+/* where value reference vr lives (NULL: no real has it); writable: whether it may be set now (inputs
+ * and parameters; a plant's state before the run, being its start value) */
 static inline double *real_slot(tarek_instance *m, unsigned int vr, int *writable) {
   if (vr >= TAREK_NVR) return NULL;
   int k = TAREK_VR_KIND[vr], i = TAREK_VR_INDEX[vr];
-  *writable = k == TAREK_KIND_INPUT || k == TAREK_KIND_PARAMETER;
+  *writable = k == TAREK_KIND_INPUT || k == TAREK_KIND_PARAMETER ||
+              (k == TAREK_KIND_STATE && (m->state & TAREK_BEFORE_RUN));
   switch (k) {
     case TAREK_KIND_INPUT: return &m->d.u[i];
     case TAREK_KIND_PARAMETER: return &m->d.p[i];
     case TAREK_KIND_RECORD: return &m->d.y[i];
     case TAREK_KIND_STATE: return &m->d.x[i];
+    case TAREK_KIND_DERIVATIVE: *writable = 0; return &m->dx[i]; /* computed by tarek_get_reals */
     default: return NULL;
   }
 }
@@ -130,6 +150,8 @@ static inline const char *tarek_state_name(int state) {
     case TAREK_INITIALIZATION: return "in initialization mode";
     case TAREK_STEP_MODE: return "in step mode";
     case TAREK_TERMINATED: return "terminated";
+    case TAREK_EVENT_MODE: return "in event mode";
+    case TAREK_CONTINUOUS_TIME_MODE: return "in continuous-time mode";
     default: return "in error";
   }
 }
@@ -145,7 +167,13 @@ static inline int tarek_allowed(tarek_instance *m, int mask, const char *functio
 /* time_vr: the value reference of an independent variable time, or -1 for none */
 static inline int tarek_get_reals(tarek_instance *m, const unsigned int *vr, size_t n, double *values, long time_vr,
                            const char *what) {
+  int derived = 0; /* the derivatives are computed once per call, when one is asked for */
   for (size_t j = 0; j < n; ++j) {
+    if (vr[j] < TAREK_NVR && TAREK_VR_KIND[vr[j]] == TAREK_KIND_DERIVATIVE && !derived) {
+      if (!m->model_exchange) tarek_model_event(m); /* co-simulation keeps no discrete state: the one at its time */
+      if (tarek_model_derivatives(m, m->dx)) return 1;
+      derived = 1;
+    }
     int writable;
     double *slot = (long)vr[j] == time_vr ? &m->d.time : real_slot(m, vr[j], &writable);
     if (!slot) { say(m, 1, "%s: no real variable has value reference %u", what, vr[j]); return 1; }
@@ -158,7 +186,11 @@ static inline int tarek_set_reals(tarek_instance *m, const unsigned int *vr, siz
   for (size_t j = 0; j < n; ++j) {
     int writable;
     double *slot = real_slot(m, vr[j], &writable);
-    if (!slot || !writable) { say(m, 1, "%s: value reference %u is not an input or parameter", what, vr[j]); return 1; }
+    if (!slot || !writable) {
+      say(m, 1, "%s: value reference %u is not an input or parameter (a plant's q and v: before initialization ends)",
+          what, vr[j]);
+      return 1;
+    }
     if (TAREK_VR_FIXED[vr[j]] && !(m->state & TAREK_BEFORE_RUN)) {
       say(m, 1, "%s: value reference %u is a fixed parameter: set it before initialization ends", what, vr[j]);
       return 1;
@@ -184,10 +216,13 @@ static inline int tarek_state_get(tarek_instance *m, void **state) {
   return 0;
 }
 
-/* restore a state got by tarek_state_get: the run goes on from it (an error is left behind) */
+/* restore a state got by tarek_state_get: the run goes on from it (an error is left behind; Model
+ * Exchange stays in its mode, or goes to event mode) */
 static inline void tarek_state_set(tarek_instance *m, const void *state) {
   m->d = *(const tarek_data *)state;
-  m->state = m->d.initialized ? TAREK_STEP_MODE : TAREK_INSTANTIATED;
+  if (!m->d.initialized) m->state = TAREK_INSTANTIATED;
+  else if (!m->model_exchange) m->state = TAREK_STEP_MODE;
+  else if (!(m->state & (TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE))) m->state = TAREK_EVENT_MODE;
 }
 
 static inline size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
@@ -216,8 +251,7 @@ static inline tarek_instance *tarek_new(const char *name) {
   tarek_instance *m = calloc(1, sizeof(tarek_instance));
   if (!m) return NULL;
   snprintf(m->name, sizeof m->name, "%s", name ? name : "tarek");
-  tarek_work_fn fns[1] = {tarek_model_work};
-  if (tarek_allocate(&m->ws, fns, 1)) { free(m); return NULL; }
+  if (tarek_allocate(&m->ws, tarek_model_work, tarek_model_functions)) { free(m); return NULL; }
   set_defaults(m);
   m->state = TAREK_INSTANTIATED;
   return m;

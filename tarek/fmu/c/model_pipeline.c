@@ -2,8 +2,19 @@
  * period's grid, for the shared FMI core (fmu_core.h). */
 #include "fmu_core.h"
 
-const tarek_work_fn tarek_model_work = control_work;
+const tarek_work_fn tarek_model_work[] = {control_work};
+const int tarek_model_functions = 1;
 const double tarek_model_period = TAREK_DT;
+
+/* A sampled controller has no continuous states: it is co-simulation only (fmi2/3 Instantiate
+ * refuse Model Exchange, so these are never reached). */
+int tarek_model_derivatives(tarek_instance *m, double *dx) {
+  (void)dx;
+  say(m, 1, "the pipeline has no continuous states");
+  return 1;
+}
+void tarek_model_event(tarek_instance *m) { (void)m; }
+int tarek_model_next_event(const tarek_instance *m, double *time) { (void)m; (void)time; return 0; }
 
 /* The control samples of [time, time + h): every grid point k T in it (T the control period),
  * each with the inputs held as set; the outputs are those of the last sample, to hold until the

@@ -1,8 +1,13 @@
-/* The plant an FMU wraps: the generated RK4 `plant` step (advance.c) on its grid, with the
- * config's event segments, for the shared FMI core (fmu_core.h). */
+/* The plant an FMU wraps, for the shared FMI core (fmu_core.h). Co-simulation: the generated RK4
+ * `plant` step (advance.c) on its grid, with the config's event segments. Model Exchange: the
+ * generated continuous dynamics `plant_ode` (q' = v, v' = ABA) for the importer's solver, the
+ * event segments as time events. */
+#include <limits.h>
+
 #include "fmu_core.h"
 
-const tarek_work_fn tarek_model_work = plant_work;
+const tarek_work_fn tarek_model_work[] = {plant_work, plant_ode_work};
+const int tarek_model_functions = 2;
 const double tarek_model_period = TAREK_PLANT_H;
 
 /* RK4 from time to time + h holding the input torque: whole steps of the plant's grid k h_p
@@ -30,6 +35,11 @@ int tarek_model_advance(tarek_instance *m, double h) {
     int failed;
     if (fabs(time - on_grid) <= eps && next <= end + eps) { /* whole steps up to the end */
       long long steps = (long long)floor((end + eps) / hp) - k;
+      if (steps > INT_MAX) { /* hours of RK4 steps in one call: refused, not wrapped around */
+        say(m, 1, "doStep: a step of %.17g s is %lld RK4 steps of %.17g s, more than one call takes (%d)", h, steps,
+            hp, INT_MAX);
+        return 1;
+      }
       failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &segment, m->work);
       time = (double)(k + steps) * hp;
     } else { /* to the next grid point or the end, whichever comes first */
@@ -49,5 +59,42 @@ int tarek_model_advance(tarek_instance *m, double h) {
   }
   memcpy(m->d.x + TAREK_PLANT_STATE_Q, q, sizeof q);
   memcpy(m->d.x + TAREK_PLANT_STATE_V, v, sizeof v);
+  return 0;
+}
+
+/* ---------------------------------------------------------------- Model Exchange */
+/* the segment in force at time t: the last one that starts at or before it (on the grid's tolerance) */
+static int segment_at(double t) {
+  int segment = 0;
+  while (segment + 1 < TAREK_NSEG && (double)TAREK_SEG_START[segment + 1] * TAREK_PLANT_H <= t + TAREK_GRID_TOL * TAREK_PLANT_H)
+    ++segment;
+  return segment;
+}
+
+void tarek_model_event(tarek_instance *m) { m->d.segment = segment_at(m->d.time); }
+
+int tarek_model_next_event(const tarek_instance *m, double *time) {
+  if (m->d.segment + 1 >= TAREK_NSEG) return 0;
+  *time = (double)TAREK_SEG_START[m->d.segment + 1] * TAREK_PLANT_H;
+  return 1;
+}
+
+/* q' = v, v' = ABA(q, v, tau + disturbance - friction) with the segment's inertial parameters */
+int tarek_model_derivatives(tarek_instance *m, double *dx) {
+  const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU, *d = TAREK_SEG_DIST + (size_t)m->d.segment * TAREK_N;
+  double *applied = m->work;
+  for (int i = 0; i < TAREK_N; ++i) applied[i] = tau[i] + d[i];
+  tarek_workspace *ws = &m->ws;
+  ws->arg[TAREK_PLANT_ODE_IN_Q] = m->d.x + TAREK_PLANT_STATE_Q;
+  ws->arg[TAREK_PLANT_ODE_IN_V] = m->d.x + TAREK_PLANT_STATE_V;
+  ws->arg[TAREK_PLANT_ODE_IN_TAU] = applied;
+  ws->arg[TAREK_PLANT_ODE_IN_PI] = TAREK_SEG_PI + (size_t)m->d.segment * TAREK_NPI;
+  ws->arg[TAREK_PLANT_ODE_IN_FP] = TAREK_PLANT_P;
+  ws->res[TAREK_PLANT_ODE_OUT_Q_DOT] = dx + TAREK_PLANT_STATE_Q;
+  ws->res[TAREK_PLANT_ODE_OUT_V_DOT] = dx + TAREK_PLANT_STATE_V;
+  if (plant_ode(ws->arg, ws->res, ws->iw, ws->w, 0) || !finite_all(dx, TAREK_NX)) {
+    say(m, 1, "the plant's derivatives are not finite at t = %.17g s", m->d.time);
+    return 1;
+  }
   return 0;
 }
