@@ -45,8 +45,9 @@ __all__ = [
 class Tunable(NamedTuple):
     """A number a user may change between runs (a runtime parameter of the compiled law, an FMU
     parameter): its public name, the block attribute holding it, its unit (FMI spelling), what it
-    is, its FMU variability (``fixed``: only before initialization) and per-value labels (``None``:
-    1-based indexes)."""
+    is, its FMU variability (``fixed``: only before initialization), per-value labels (``None``:
+    1-based indexes) and its physical range: ``minimum`` (``None``: none), exclusive when
+    ``positive`` (an FMU refuses a value outside it)."""
 
     name: str
     attribute: str
@@ -54,6 +55,8 @@ class Tunable(NamedTuple):
     description: str
     variability: str = "tunable"
     labels: tuple[str, ...] | None = None
+    minimum: float | None = None
+    positive: bool = False
 
 
 class Signal(NamedTuple):

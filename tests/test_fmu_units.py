@@ -46,4 +46,4 @@ def test_the_estimated_parameters_carry_their_units_and_angles_show_in_degrees(f
     units = {u.get("name"): u for u in root.find("UnitDefinitions")}
     assert units["rad"].find("DisplayUnit").get("name") == "deg"
     assert float(units["rad/s"].find("DisplayUnit").get("factor")) == pytest.approx(57.29577951308232)
-    assert [c.get("name") for c in root.find("LogCategories")] == ["logStatusError"]
+    assert [c.get("name") for c in root.find("LogCategories")] == ["logStatusError", "logStatusDiscard"]

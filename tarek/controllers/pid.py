@@ -26,9 +26,9 @@ __all__ = ["PIDComputedTorque"]
 
 
 #: the gains (their units and meaning shared by the config spec and the FMU's parameters)
-KP = Tunable("kp", "kp", "1/s2", "proportional gain")
-KD = Tunable("kd", "kd", "1/s", "derivative gain")
-KI = Tunable("ki", "ki", "1/s3", "integral gain")
+KP = Tunable("kp", "kp", "1/s2", "proportional gain", minimum=0.0)
+KD = Tunable("kd", "kd", "1/s", "derivative gain", minimum=0.0)
+KI = Tunable("ki", "ki", "1/s3", "integral gain", minimum=0.0)
 
 
 class PIDSpec(Strict):

@@ -33,8 +33,8 @@ def saturation(x):
 
 
 #: the surface and its layer (units and meaning shared by the config spec and the FMU's parameters)
-LAMBDA = Tunable("lambda", "lam", "1/s", "sliding surface slope lambda")
-LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n")
+LAMBDA = Tunable("lambda", "lam", "1/s", "sliding surface slope lambda", minimum=0.0, positive=True)
+LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n", minimum=0.0, positive=True)
 
 
 class SlidingSpec(Strict):
@@ -79,8 +79,8 @@ class SlidingModeController(Controller):
     tunables = (
         LAMBDA,
         LAYER,
-        Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)"),
-        Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)"),
+        Tunable("P", "P", "N.m.s/rad", "proportional gain P (eq. 4.49)", minimum=0.0),
+        Tunable("Q", "Q", "N.m", "switching gain Q (eq. 4.51)", minimum=0.0),
     )
 
     @classmethod

@@ -85,9 +85,9 @@ def _with_rule3(table, names, gain):
 
 
 #: the fuzzy law's own gains (units and meaning shared by the config spec and the FMU's parameters)
-PHI = Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)")
-K_FZ_MAX = Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max")
-GAIN = Tunable("G", "G", "1", "gain factor G (eq. 6.47)")
+PHI = Tunable("phi", "phi", "rad/s", "boundary layer phi (eq. 6.31)", minimum=0.0, positive=True)
+K_FZ_MAX = Tunable("K_Fz_max", "K", "rad/s2", "maximum fuzzy gain K_Fz|max", minimum=0.0)
+GAIN = Tunable("G", "G", "1", "gain factor G (eq. 6.47)", minimum=0.0)
 
 
 class SMFCSpec(SlidingSpec):

@@ -41,8 +41,8 @@ __all__ = ["Estimator", "ExtendedKalmanFilter"]
 
 
 #: the noise the filter assumes (units and meaning shared by the config spec and the FMU's parameters)
-R_NOISE = Tunable("R", "R", "rad2", "EKF measurement noise variance")
-Q1_NOISE = Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density")
+R_NOISE = Tunable("R", "R", "rad2", "EKF measurement noise variance", minimum=0.0, positive=True)
+Q1_NOISE = Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density", minimum=0.0)
 
 
 class EKFSpec(Strict):
@@ -240,7 +240,7 @@ class ExtendedKalmanFilter:
         return (
             R_NOISE,
             Q1_NOISE,
-            Tunable("Q2", "Q2", "1", "EKF parameter random-walk spectral density", labels=labels),
+            Tunable("Q2", "Q2", "1", "EKF parameter random-walk spectral density", labels=labels, minimum=0.0),
             Tunable("theta_0", "theta0", "1", "EKF initial parameter estimate", "fixed", labels),
         )
 

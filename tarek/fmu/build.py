@@ -68,6 +68,8 @@ class _Real:
     variability: str | None = None
     initial: str | None = None
     derivative: int | None = None  # the value reference of the state this is the derivative of
+    minimum: float | None = None  # the physical range: >= minimum (> minimum when positive)
+    positive: bool = False
 
 
 @dataclass
@@ -141,6 +143,7 @@ def _pipeline_model(experiment: Experiment):
     tunables = list(pipeline.controller.tunables) + ([] if ekf is None else list(ekf.tunables))
     for t in tunables:
         values = layout[t.name]
+        first = len(reals)
         reals += _indexed(
             t.name,
             values.size,
@@ -153,6 +156,8 @@ def _pipeline_model(experiment: Experiment):
             t.variability,
             t.labels,
         )
+        for r in reals[first:]:
+            r.minimum, r.positive = t.minimum, t.positive
     arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
     header = layout_header(n, [*pipeline_layouts(pipeline), U], [pipeline.control_function])
@@ -256,6 +261,12 @@ def _model_header(reals, arrays, defines, guid) -> str:
     lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")
     fixed = ", ".join("1" if r.variability == "fixed" else "0" for r in reals)
     lines.append("static const int TAREK_VR_FIXED[] = {" + fixed + "};  /* 1: set only before initialization ends */")
+    minimum = ", ".join("-INFINITY" if r.minimum is None else repr(float(r.minimum)) for r in reals)
+    lines.append("static const double TAREK_VR_MIN[] = {" + minimum + "};  /* the physical range */")
+    positive = ", ".join("1" if r.positive else "0" for r in reals)
+    lines.append("static const int TAREK_VR_POSITIVE[] = {" + positive + "};  /* 1: above TAREK_VR_MIN, not at it */")
+    names = ", ".join(f'"{r.name}"' for r in reals)
+    lines.append("static const char *const TAREK_VR_NAME[] = {" + names + "};")
     return "\n".join(lines) + "\n#endif\n"
 
 
@@ -270,6 +281,7 @@ def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
             SubElement(unit, "DisplayUnit", name=display, factor=repr(factor))
     categories = SubElement(root, "LogCategories")
     SubElement(categories, "Category", name="logStatusError", description="an error, with what failed and why")
+    SubElement(categories, "Category", name="logStatusDiscard", description="a call that did nothing (logging on)")
     SubElement(root, "DefaultExperiment", startTime="0", stopTime=repr(float(duration)), stepSize=repr(float(dt)))
     return SubElement(root, "ModelVariables")
 
@@ -289,10 +301,12 @@ def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
 
 
 def _real_attributes(r: _Real) -> dict[str, str]:
-    """A real's type attributes of both versions: unit, display unit, start."""
+    """A real's type attributes of both versions: unit, display unit, minimum, start."""
     attrib = {"unit": r.unit}
     if r.unit in DISPLAY_UNITS:
         attrib["displayUnit"] = DISPLAY_UNITS[r.unit][0]
+    if r.minimum is not None:  # FMI's min is inclusive: "positive" is said in the description
+        attrib["min"] = repr(float(r.minimum))
     if r.start is not None:
         attrib["start"] = repr(r.start)
     return attrib

@@ -16,8 +16,9 @@
 static void fmi2_log(tarek_instance *m, int error, const char *text) {
   const fmi2CallbackFunctions *callbacks = m->environment;
   if (!callbacks || !callbacks->logger) return;
-  callbacks->logger(callbacks->componentEnvironment, m->name, error ? fmi2Error : fmi2OK, error ? "logStatusError" : "logAll",
-                    "%s", text);
+  if (!error && !m->logging) return; /* errors always; discards when logging is on */
+  callbacks->logger(callbacks->componentEnvironment, m->name, error ? fmi2Error : fmi2Discard,
+                    error ? "logStatusError" : "logStatusDiscard", "%s", text);
 }
 
 /* ---------------------------------------------------------------- life cycle */
@@ -168,20 +169,29 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
   *value = m->state == TAREK_ERROR ? fmi2Error : fmi2OK;
   return fmi2OK;
 }
+/* the status kinds these FMUs do not have (doStep never runs asynchronously) */
+static fmi2Status no_status(fmi2Component c, const char *function) {
+  if (c) say(c, 0, "%s: no such status (only fmi2LastSuccessfulTime, by fmi2GetRealStatus)", function);
+  return fmi2Discard;
+}
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
   BEGIN(TAREK_STEP_MODE | TAREK_TERMINATED | TAREK_ERROR, "fmi2GetRealStatus")
-  if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+  if (s != fmi2LastSuccessfulTime) return no_status(c, "fmi2GetRealStatus");
+  if (tarek_null(m, value, "fmi2GetRealStatus", "value")) return fmi2Error;
   *value = m->d.time;
   return fmi2OK;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
+  (void)s; (void)value;
+  return no_status(c, "fmi2GetIntegerStatus");
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
+  (void)s; (void)value;
+  return no_status(c, "fmi2GetBooleanStatus");
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
+  (void)s; (void)value;
+  return no_status(c, "fmi2GetStringStatus");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -222,7 +232,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
   BEGIN_ME(TAREK_EVENT_MODE, "fmi2NewDiscreteStates")
-  if (!info) return fmi2Error;
+  if (tarek_null(m, info, "fmi2NewDiscreteStates", "info")) return fmi2Error;
   tarek_model_event(m);
   info->newDiscreteStatesNeeded = fmi2False;
   info->terminateSimulation = fmi2False;
@@ -289,20 +299,20 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominals[
 /* ---------------------------------------------------------------- FMU state */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
   BEGIN(TAREK_STATEFUL, "fmi2GetFMUstate")
-  if (!state) return fmi2Error;
+  if (tarek_null(m, state, "fmi2GetFMUstate", "state")) return fmi2Error;
   return tarek_state_get(m, state) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
   BEGIN(TAREK_STATEFUL, "fmi2SetFMUstate")
-  if (!state) return fmi2Error;
+  if (tarek_null(m, state, "fmi2SetFMUstate", "state")) return fmi2Error;
   tarek_state_set(m, state);
   return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
   BEGIN(TAREK_ANY_STATE, "fmi2FreeFMUstate")
-  if (!state) return fmi2Error;
+  if (tarek_null(m, state, "fmi2FreeFMUstate", "state")) return fmi2Error;
   free(*state);
   *state = NULL;
   return fmi2OK;
@@ -317,12 +327,12 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
   BEGIN(TAREK_STATEFUL, "fmi2SerializeFMUstate")
-  return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi2Error : fmi2OK;
+  return tarek_state_serialize(m, state, (unsigned char *)bytes, size) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
   BEGIN(TAREK_STATEFUL, "fmi2DeSerializeFMUstate")
-  if (!state) return fmi2Error;
+  if (tarek_null(m, state, "fmi2DeSerializeFMUstate", "state")) return fmi2Error;
   return tarek_state_deserialize(m, (const unsigned char *)bytes, size, state) ? fmi2Error : fmi2OK;
 }
 

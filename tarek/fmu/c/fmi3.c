@@ -15,7 +15,8 @@
 
 static void fmi3_log(tarek_instance *m, int error, const char *text) {
   fmi3LogMessageCallback log = (fmi3LogMessageCallback)m->logger;
-  if (log) log(m->environment, error ? fmi3Error : fmi3OK, error ? "logStatusError" : "logAll", text);
+  if (!error && !m->logging) return; /* errors always; discards when logging is on */
+  if (log) log(m->environment, error ? fmi3Error : fmi3Discard, error ? "logStatusError" : "logStatusDiscard", text);
 }
 
 static fmi3Status unsupported(fmi3Instance instance, const char *what) {
@@ -133,21 +134,21 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t n_values) {
   BEGIN(TAREK_READABLE, "fmi3GetFloat64")
-  if (n_values != nvr) return fmi3Error;
+  if (tarek_sizes_differ(m, n_values, nvr, "fmi3GetFloat64")) return fmi3Error;
   return tarek_get_reals(m, vr, nvr, values, TAREK_TIME_VR, "fmi3GetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t n_values) {
   BEGIN(TAREK_SETTABLE, "fmi3SetFloat64")
-  if (n_values != nvr) return fmi3Error;
+  if (tarek_sizes_differ(m, n_values, nvr, "fmi3SetFloat64")) return fmi3Error;
   return tarek_set_reals(m, vr, nvr, values, "fmi3SetFloat64") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
                           size_t n_values) {
   BEGIN(TAREK_READABLE, "fmi3GetBoolean")
-  if (n_values != nvr) return fmi3Error;
+  if (tarek_sizes_differ(m, n_values, nvr, "fmi3GetBoolean")) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3GetBoolean")) return fmi3Error;
     values[j] = m->d.use_reference != 0;
@@ -158,7 +159,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
                           size_t n_values) {
   BEGIN(TAREK_BEFORE_RUN, "fmi3SetBoolean (use_reference_inputs is a fixed parameter)")
-  if (n_values != nvr) return fmi3Error;
+  if (tarek_sizes_differ(m, n_values, nvr, "fmi3SetBoolean")) return fmi3Error;
   for (size_t j = 0; j < nvr; ++j) {
     if (tarek_boolean(m, vr[j], TAREK_NVR, "fmi3SetBoolean")) return fmi3Error;
     m->d.use_reference = values[j] ? 1 : 0;
@@ -181,20 +182,20 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3B
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
   BEGIN(TAREK_STATEFUL, "fmi3GetFMUState")
-  if (!state) return fmi3Error;
+  if (tarek_null(m, state, "fmi3GetFMUState", "state")) return fmi3Error;
   return tarek_state_get(m, state) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
   BEGIN(TAREK_STATEFUL, "fmi3SetFMUState")
-  if (!state) return fmi3Error;
+  if (tarek_null(m, state, "fmi3SetFMUState", "state")) return fmi3Error;
   tarek_state_set(m, state);
   return fmi3OK;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
   BEGIN(TAREK_ANY_STATE, "fmi3FreeFMUState")
-  if (!state) return fmi3Error;
+  if (tarek_null(m, state, "fmi3FreeFMUState", "state")) return fmi3Error;
   free(*state);
   *state = NULL;
   return fmi3OK;
@@ -209,12 +210,12 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state,
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
   BEGIN(TAREK_STATEFUL, "fmi3SerializeFMUState")
-  return tarek_state_serialize(state, (unsigned char *)bytes, size) ? fmi3Error : fmi3OK;
+  return tarek_state_serialize(m, state, (unsigned char *)bytes, size) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
   BEGIN(TAREK_STATEFUL, "fmi3DeserializeFMUState")
-  if (!state) return fmi3Error;
+  if (tarek_null(m, state, "fmi3DeserializeFMUState", "state")) return fmi3Error;
   return tarek_state_deserialize(m, (const unsigned char *)bytes, size, state) ? fmi3Error : fmi3OK;
 }
 
@@ -312,14 +313,14 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
   BEGIN(TAREK_ANY_STATE, "fmi3GetNumberOfEventIndicators")
-  if (!n) return fmi3Error;
+  if (tarek_null(m, n, "fmi3GetNumberOfEventIndicators", "n")) return fmi3Error;
   *n = 0;
   return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
   BEGIN(TAREK_ANY_STATE, "fmi3GetNumberOfContinuousStates")
-  if (!n) return fmi3Error;
+  if (tarek_null(m, n, "fmi3GetNumberOfContinuousStates", "n")) return fmi3Error;
   *n = m->model_exchange ? TAREK_CONTINUOUS_STATES : 0;
   return fmi3OK;
 }

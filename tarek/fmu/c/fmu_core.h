@@ -47,7 +47,8 @@ enum {
 };
 
 typedef struct tarek_instance tarek_instance;
-/* the FMI version's logger: error != 0 for an error message */
+/* the FMI version's logger: error != 0 for an error message (always logged), else a discarded call's
+ * (category logStatusDiscard, logged when logging is on) */
 typedef void (*tarek_log_fn)(tarek_instance *m, int error, const char *text);
 
 struct tarek_instance {
@@ -156,6 +157,20 @@ static inline const char *tarek_state_name(int state) {
   }
 }
 
+/* 1 (with a message) when a pointer argument the function needs is NULL */
+static inline int tarek_null(tarek_instance *m, const void *p, const char *function, const char *argument) {
+  if (p) return 0;
+  say(m, 1, "%s: the argument %s is NULL", function, argument);
+  return 1;
+}
+
+/* 1 (with a message) when an FMI 3 array's size nValues is not its number of value references */
+static inline int tarek_sizes_differ(tarek_instance *m, size_t n_values, size_t nvr, const char *function) {
+  if (n_values == nvr) return 0;
+  say(m, 1, "%s: nValues = %zu for %zu value references (these FMUs have scalar variables only)", function, n_values, nvr);
+  return 1;
+}
+
 /* 1 when the instance's state is in ``mask``; else 0 with "Illegal call sequence" through the logger. */
 static inline int tarek_allowed(tarek_instance *m, int mask, const char *function) {
   if (m->state & mask) return 1;
@@ -192,10 +207,21 @@ static inline int tarek_set_reals(tarek_instance *m, const unsigned int *vr, siz
       return 1;
     }
     if (TAREK_VR_FIXED[vr[j]] && !(m->state & TAREK_BEFORE_RUN)) {
-      say(m, 1, "%s: value reference %u is a fixed parameter: set it before initialization ends", what, vr[j]);
+      say(m, 1, "%s: %s (value reference %u) is a fixed parameter: set it before initialization ends", what,
+          TAREK_VR_NAME[vr[j]], vr[j]);
       return 1;
     }
-    *slot = values[j];
+    const double low = TAREK_VR_MIN[vr[j]];
+    const int positive = TAREK_VR_POSITIVE[vr[j]];
+    if (low > -INFINITY && (!(values[j] >= low) || (positive && !(values[j] > low)))) {
+      say(m, 1, "%s: %s = %.17g is outside its range (%s %g)", what, TAREK_VR_NAME[vr[j]], values[j],
+          positive ? ">" : ">=", low);
+      return 1;
+    }
+  }
+  for (size_t j = 0; j < n; ++j) { /* all or nothing: set only once every value is known to be valid */
+    int writable;
+    *real_slot(m, vr[j], &writable) = values[j];
   }
   return 0;
 }
@@ -228,8 +254,11 @@ static inline void tarek_state_set(tarek_instance *m, const void *state) {
 static inline size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
 
 /* the FMU's identity first, so that a state of another FMU is refused */
-static inline int tarek_state_serialize(const void *state, unsigned char *bytes, size_t size) {
-  if (!state || size < tarek_state_size()) return 1;
+static inline int tarek_state_serialize(tarek_instance *m, const void *state, unsigned char *bytes, size_t size) {
+  if (!state || !bytes || size < tarek_state_size()) {
+    say(m, 1, "serialize FMU state: %s", !state ? "the state is NULL" : !bytes ? "the bytes are NULL" : "too few bytes");
+    return 1;
+  }
   memcpy(bytes, TAREK_GUID, sizeof(TAREK_GUID));
   memcpy(bytes + sizeof(TAREK_GUID), state, sizeof(tarek_data));
   return 0;
@@ -241,7 +270,7 @@ static inline int tarek_state_deserialize(tarek_instance *m, const unsigned char
     return 1;
   }
   tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
-  if (!copy) return 1;
+  if (!copy) { say(m, 1, "out of memory"); return 1; }
   memcpy(copy, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
   *state = copy;
   return 0;
