@@ -143,3 +143,53 @@ def test_every_wrong_order_call_is_an_illegal_call_sequence_error(version, table
     assert "fixed parameter" in log
     for call, _ in illegal:
         assert f"fmi{version}{call[0].upper()}{call[1:].split()[0]}: Illegal call sequence" in log, call
+
+
+_FREE_RUNNER = r"""
+import ctypes, sys
+from fmpy import extract, read_model_description
+
+path, version = sys.argv[1], int(sys.argv[2])
+md = read_model_description(path)
+if version == 2:
+    from fmpy.fmi2 import FMU2Slave as Slave
+else:
+    from fmpy.fmi3 import FMU3Slave as Slave
+s = Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier)
+s.instantiate()
+s.enterInitializationMode(*([] if version == 2 else [False, 0.0, 0.0]))
+s.exitInitializationMode()
+prefix, state_word = ("fmi2", "FMUstate") if version == 2 else ("fmi3", "FMUState")
+get, free = getattr(s.dll, f"{prefix}Get{state_word}"), getattr(s.dll, f"{prefix}Free{state_word}")
+setter = getattr(s.dll, f"{prefix}Set{state_word}")
+for f in (get, free, setter):
+    f.argtypes, f.restype = [ctypes.c_void_p, ctypes.c_void_p], ctypes.c_int
+component = ctypes.c_void_p(s.component)
+for round in range(1000):
+    handle = ctypes.c_void_p()
+    assert get(component, ctypes.byref(handle)) == 0
+    assert setter(component, handle) == 0
+    # fmusim 0.0.39 (FMIUtil.c) passes the handle itself where its address is expected
+    assert free(component, handle) == 0
+    handle2 = ctypes.c_void_p()
+    assert get(component, ctypes.byref(handle2)) == 0
+    assert free(component, ctypes.byref(handle2)) == 0 and handle2.value is None  # the right way
+garbage = ctypes.create_string_buffer(64)
+print("GARBAGE", setter(component, garbage))
+print("DONE")
+"""
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_freeing_a_state_the_way_fmusim_does_is_safe(version, fmus, fmus3):
+    """fmusim 0.0.39 frees an FMU state by passing the handle instead of its address; a handle
+    whose first field points to itself makes that free the handle (1000 rounds with the right
+    and the wrong call, in a subprocess so that a crash is a failure, not the end of the suite)
+    and a buffer that is no state is refused with an error."""
+    path = (fmus if version == 2 else fmus3)["ch7_smfc"][1]
+    run = subprocess.run(
+        [sys.executable, "-c", _FREE_RUNNER, str(path), str(version)], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 0 and "DONE" in run.stdout, run.stdout[-2000:] + run.stderr[-2000:]
+    assert "GARBAGE 3" in run.stdout  # fmi2Error / fmi3Error
+    assert "not an FMU state of this FMU" in run.stdout

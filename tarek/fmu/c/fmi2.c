@@ -306,16 +306,13 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
   BEGIN(TAREK_STATEFUL, "fmi2SetFMUstate")
   if (tarek_null(m, state, "fmi2SetFMUstate", "state")) return fmi2Error;
-  tarek_state_set(m, state);
-  return fmi2OK;
+  return tarek_state_set(m, state) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
   BEGIN(TAREK_ANY_STATE, "fmi2FreeFMUstate")
   if (tarek_null(m, state, "fmi2FreeFMUstate", "state")) return fmi2Error;
-  free(*state);
-  *state = NULL;
-  return fmi2OK;
+  return tarek_state_free(m, state) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {

@@ -189,16 +189,13 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
   BEGIN(TAREK_STATEFUL, "fmi3SetFMUState")
   if (tarek_null(m, state, "fmi3SetFMUState", "state")) return fmi3Error;
-  tarek_state_set(m, state);
-  return fmi3OK;
+  return tarek_state_set(m, state) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
   BEGIN(TAREK_ANY_STATE, "fmi3FreeFMUState")
   if (tarek_null(m, state, "fmi3FreeFMUState", "state")) return fmi3Error;
-  free(*state);
-  *state = NULL;
-  return fmi3OK;
+  return tarek_state_free(m, state) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size) {

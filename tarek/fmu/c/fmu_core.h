@@ -234,45 +234,78 @@ static inline int tarek_boolean(tarek_instance *m, unsigned int vr, unsigned int
 }
 
 /* ---------------------------------------------------------------- FMU state (0: done) */
+/* An FMU state handle: its first field points to itself. fmusim (Reference-FMUs 0.0.39, FMIUtil.c)
+ * passes the handle where FreeFMUstate expects the address of the importer's handle variable; with
+ * this first field both calls read the handle, so both free it (and a garbage pointer is refused). */
+typedef struct tarek_state_handle {
+  struct tarek_state_handle *self;
+  tarek_data d;
+} tarek_state_handle;
+
+/* the handle ``state`` is, or NULL with a message when it is not one of these FMUs' */
+static inline tarek_state_handle *tarek_handle(tarek_instance *m, const void *state, const char *function) {
+  tarek_state_handle *h = (tarek_state_handle *)state;
+  if (h && h->self == h) return h;
+  say(m, 1, "%s: %s", function, h ? "not an FMU state of this FMU" : "the FMU state is NULL");
+  return NULL;
+}
+
 static inline int tarek_state_get(tarek_instance *m, void **state) {
-  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
-  if (!copy) { say(m, 1, "out of memory"); return 1; }
-  *copy = m->d;
-  *state = copy;
+  tarek_state_handle *h = *state ? tarek_handle(m, *state, "get FMU state") : malloc(sizeof(tarek_state_handle));
+  if (!h) { if (!*state) say(m, 1, "out of memory"); return 1; }
+  h->self = h;
+  h->d = m->d;
+  *state = h;
   return 0;
 }
 
 /* restore a state got by tarek_state_get: the run goes on from it (an error is left behind; Model
  * Exchange stays in its mode, or goes to event mode) */
-static inline void tarek_state_set(tarek_instance *m, const void *state) {
-  m->d = *(const tarek_data *)state;
+static inline int tarek_state_set(tarek_instance *m, const void *state) {
+  const tarek_state_handle *h = tarek_handle(m, state, "set FMU state");
+  if (!h) return 1;
+  m->d = h->d;
   if (!m->d.initialized) m->state = TAREK_INSTANTIATED;
   else if (!m->model_exchange) m->state = TAREK_STEP_MODE;
   else if (!(m->state & (TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE))) m->state = TAREK_EVENT_MODE;
+  return 0;
+}
+
+/* free *state and set it to NULL (also when ``state`` is the handle itself: see tarek_state_handle) */
+static inline int tarek_state_free(tarek_instance *m, void **state) {
+  if (!*state) return 0; /* nothing to free */
+  tarek_state_handle *h = tarek_handle(m, *state, "free FMU state");
+  if (!h) return 1;
+  *state = NULL; /* the importer's variable, or (fmusim) the handle's own first field */
+  free(h);
+  return 0;
 }
 
 static inline size_t tarek_state_size(void) { return sizeof(tarek_data) + sizeof(TAREK_GUID); }
 
 /* the FMU's identity first, so that a state of another FMU is refused */
 static inline int tarek_state_serialize(tarek_instance *m, const void *state, unsigned char *bytes, size_t size) {
-  if (!state || !bytes || size < tarek_state_size()) {
-    say(m, 1, "serialize FMU state: %s", !state ? "the state is NULL" : !bytes ? "the bytes are NULL" : "too few bytes");
+  const tarek_state_handle *h = tarek_handle(m, state, "serialize FMU state");
+  if (!h) return 1;
+  if (!bytes || size < tarek_state_size()) {
+    say(m, 1, "serialize FMU state: %s", !bytes ? "the bytes are NULL" : "too few bytes");
     return 1;
   }
   memcpy(bytes, TAREK_GUID, sizeof(TAREK_GUID));
-  memcpy(bytes + sizeof(TAREK_GUID), state, sizeof(tarek_data));
+  memcpy(bytes + sizeof(TAREK_GUID), &h->d, sizeof(tarek_data));
   return 0;
 }
 
 static inline int tarek_state_deserialize(tarek_instance *m, const unsigned char *bytes, size_t size, void **state) {
-  if (size != tarek_state_size() || memcmp(bytes, TAREK_GUID, sizeof(TAREK_GUID)) != 0) {
+  if (!bytes || size != tarek_state_size() || memcmp(bytes, TAREK_GUID, sizeof(TAREK_GUID)) != 0) {
     say(m, 1, "serialized state is not one of this FMU's");
     return 1;
   }
-  tarek_data *copy = *state ? (tarek_data *)*state : malloc(sizeof(tarek_data));
-  if (!copy) { say(m, 1, "out of memory"); return 1; }
-  memcpy(copy, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
-  *state = copy;
+  tarek_state_handle *h = *state ? tarek_handle(m, *state, "deserialize FMU state") : malloc(sizeof(tarek_state_handle));
+  if (!h) { if (!*state) say(m, 1, "out of memory"); return 1; }
+  h->self = h;
+  memcpy(&h->d, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
+  *state = h;
   return 0;
 }
 
