@@ -5,14 +5,27 @@
     ├── ModelError       a robot model or a block (trajectory, controller, filter) built or used wrongly
     ├── FuzzyError       a fuzzy set, variable, rule table or inference input
     ├── DataError        identification data (names the file or signal)
-    └── BuildError       generating or compiling code
-        └── CodeNotProvided   a process that may not build needs code it was not given
+    ├── BuildError       generating or compiling code
+    │   └── CodeNotProvided   a process that may not build needs code it was not given
+    └── StorageError     the cache or an output folder cannot be written (missing, read-only, full disk)
 
-All but BuildError are also ``ValueError``; BuildError is a ``RuntimeError``. A run that
+ConfigError, ModelError, FuzzyError and DataError are also ``ValueError``; BuildError is a
+``RuntimeError``, StorageError an ``OSError``. A run that
 diverges is not an exception: it ends with a status naming the time and the signal.
 """
 
-__all__ = ["TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", "CodeNotProvided"]
+from __future__ import annotations
+
+__all__ = [
+    "TarekError",
+    "ConfigError",
+    "ModelError",
+    "FuzzyError",
+    "DataError",
+    "BuildError",
+    "CodeNotProvided",
+    "StorageError",
+]
 
 
 class TarekError(Exception):
@@ -41,3 +54,13 @@ class BuildError(TarekError, RuntimeError):
 
 class CodeNotProvided(BuildError):
     """A process that may not build code (a sweep's worker) needs code it was not given."""
+
+
+class StorageError(TarekError, OSError):
+    """The cache or an output folder cannot be created or written (names the path and the system's reason)."""
+
+    @classmethod
+    def of(cls, what: str, exc: OSError, hint: str = "") -> StorageError:
+        """The error for ``exc`` raised while doing ``what`` (e.g. "writing the cache /x"), then ``hint``."""
+        where = f" ({exc.filename})" if exc.filename else ""
+        return cls(f"{what} failed: {exc.strerror or exc}{where}{'; ' + hint if hint else ''}")

@@ -16,9 +16,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import CodeNotProvided
+from ..errors import CodeNotProvided, StorageError
 
 __all__ = ["BuildContext", "current", "install"]
+
+WRITABLE = "set TAREK_CACHE_DIR to a writable folder"
 
 
 @dataclass
@@ -39,9 +41,12 @@ class BuildContext:
     loops: dict[tuple[str, str], Any] = field(default_factory=dict)
 
     def cache_dir(self) -> Path:
-        """The cache root, created on demand."""
+        """The cache root, created on demand (a StorageError if it cannot be)."""
         root = self.cache_root or Path(os.environ.get("TAREK_CACHE_DIR") or Path.home() / ".cache" / "tarek")
-        root.mkdir(parents=True, exist_ok=True)
+        try:
+            root.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StorageError.of(f"creating the cache folder {root}", exc, WRITABLE) from None
         return root
 
     @property

@@ -121,5 +121,5 @@ def shared_library(sources: dict[str, str], name: str = "loop", portable: bool =
         run_build([cc, *flags, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"], "C compilation")
         spent = time.perf_counter() - start
 
-    folder, _ = cached_entry("lib", key, build)
+    folder, _ = cached_entry("lib", key, build, [f"{name}.so"])
     return folder / f"{name}.so", spent

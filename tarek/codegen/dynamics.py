@@ -54,7 +54,10 @@ class Dynamics:
         if key in loaded:
             return loaded[key]
         folder, _ = cached_entry(
-            "dynamics", f"{key}-{generator_binary().parent.name}", lambda out: generate(model, out)
+            "dynamics",
+            f"{key}-{generator_binary().parent.name}",
+            lambda out: generate(model, out),
+            [f"{name}.casadi" for name in FUNCTION_NAMES],
         )
         functions = {name: ca.Function.load(str(folder / f"{name}.casadi")) for name in FUNCTION_NAMES}
         dyn = cls(nq=model.nq, n_parameters=10 * (model.njoints - 1), key=key, **functions)
