@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
+from .errors import StorageError
 from .simulate import SimulationResult
 from .summary import EstimatorSummary, Summary, SurfaceSummary
 
@@ -466,7 +467,15 @@ def write_plots(
 
 
 def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True) -> Summary:
-    """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``."""
+    """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``
+    (a StorageError if the folder cannot be written, e.g. on a full disk)."""
+    try:
+        return _write_outputs(result, experiment, folder, plots)
+    except OSError as exc:
+        raise StorageError.of(f"writing the outputs into {folder}", exc) from None
+
+
+def _write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool) -> Summary:
     folder.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, experiment)
     (folder / "summary.json").write_text(json.dumps(summary.to_dict(), indent=2) + "\n")

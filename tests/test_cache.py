@@ -210,6 +210,22 @@ def test_a_read_only_cache_is_one_error_line(cache):
         cache.chmod(0o755)
 
 
+def test_outputs_on_a_full_disk_are_one_error_line(tmp_path, monkeypatch, capsys):
+    from tarek import results
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(tmp_path / "timeseries.csv"))
+
+    monkeypatch.setattr(results, "write_timeseries", full)
+    assert (
+        main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--quiet", "--no-plots", "--set", "duration=0.05"]) == 2
+    )
+    written = tmp_path / "timeseries.csv"
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"tarek: error: writing the outputs into {tmp_path} failed: No space left on device ({written})"
+    )
+
+
 # --- damaged entries of a real run: each is found, rebuilt, and the run equals a clean one ---
 
 
