@@ -13,6 +13,7 @@ command line returns every communication step.
 
 import gc
 import subprocess
+import sys
 import zipfile
 
 import numpy as np
@@ -321,6 +322,37 @@ def test_a_t_plus_h_master_with_a_leftover_last_step_equals_the_grid_master(fmus
     pipeline.slave.doStep(t + 1.3e-12, 1.3e-12)  # holds none
     assert pipeline.slave.getReal(pipeline.refs("tau", n)) == held
     assert np.allclose(plant.slave.getReal(q_v), state, atol=1e-9)
+
+
+_DRIFT_RUNNER = r"""
+import sys
+from tarek.fmu.cosim import FMUInstance
+
+plant = FMUInstance(sys.argv[1])
+t, h = 0.0, 1e-4
+for _ in range(12000):  # as fmuCheck -h 1e-4: the time drifts about 1e-13 off the 1e-4 grid
+    plant.slave.setReal(plant.refs("tau", 2), [1.0, -0.5])
+    plant.slave.doStep(t, h)
+    t += h
+print("Q", *plant.slave.getReal(plant.refs("q", 2)))
+"""
+
+
+def test_a_plant_stepped_by_an_accumulating_master_never_hangs(fmus):
+    """fmuCheck -h 1e-4 adds h to its time: at t = 1.0568999999999 the plant's whole-step
+    branch counted 0 steps and looped forever inside doStep. Now the 12 000 steps finish (a
+    subprocess with a time limit, so that a hang fails the test) and end where a k * h master
+    ends, to 1e-9 rad."""
+    run = subprocess.run(
+        [sys.executable, "-c", _DRIFT_RUNNER, str(fmus["ch7_smfc"][1])], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    drifted = np.array(run.stdout.split("Q", 1)[1].split(), dtype=float)
+    plant = FMUInstance(fmus["ch7_smfc"][1])
+    for k in range(12000):
+        plant.slave.setReal(plant.refs("tau", 2), [1.0, -0.5])
+        plant.slave.doStep(k * 1e-4, 1e-4)
+    np.testing.assert_allclose(drifted, plant.slave.getReal(plant.refs("q", 2)), rtol=0, atol=1e-9)
 
 
 def test_steps_that_are_not_whole_periods_sample_on_the_controllers_grid(fmus):

@@ -30,11 +30,14 @@ int tarek_model_advance(tarek_instance *m, double h) {
   partial.plant_p = partial_p;
   double time = m->d.time;
   while (time < end - eps) {
+    const double before = time;
     long long k = (long long)floor((time + eps) / hp); /* the grid step the time is in */
     double on_grid = (double)k * hp, next = (double)(k + 1) * hp;
     int failed;
     if (fabs(time - on_grid) <= eps && next <= end + eps) { /* whole steps up to the end */
-      long long steps = (long long)floor((end + eps) / hp) - k;
+      /* at least one: next <= end + eps, though (end + eps) / hp may round below k + 1 (a master
+       * that adds h to its time drifts off the grid: fmuCheck -h 1e-4 at t = 1.0568999999999) */
+      long long last = (long long)floor((end + eps) / hp), steps = last > k ? last - k : 1;
       if (steps > INT_MAX) { /* hours of RK4 steps in one call: refused, not wrapped around */
         say(m, 1, "doStep: a step of %.17g s is %lld RK4 steps of %.17g s, more than one call takes (%d)", h, steps,
             hp, INT_MAX);
@@ -50,6 +53,10 @@ int tarek_model_advance(tarek_instance *m, double h) {
     }
     if (failed) {
       say(m, 1, "the generated plant step failed at t = %.17g s", time);
+      return 1;
+    }
+    if (!(time > before)) { /* never loop without progress */
+      say(m, 1, "doStep: no progress from t = %.17g s towards %.17g s", before, end);
       return 1;
     }
   }
