@@ -47,3 +47,24 @@ def test_the_estimated_parameters_carry_their_units_and_angles_show_in_degrees(f
     assert units["rad"].find("DisplayUnit").get("name") == "deg"
     assert float(units["rad/s"].find("DisplayUnit").get("factor")) == pytest.approx(57.29577951308232)
     assert [c.get("name") for c in root.find("LogCategories")] == ["logStatusError", "logStatusDiscard"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_angles_speeds_accelerations_and_torques_have_declared_types(fmus, fmus3, version):
+    """Every variable in rad, rad/s, rad/s2 or N.m names its quantity's type (Angle,
+    AngularVelocity, AngularAcceleration, Torque), whose unit is the variable's; the others none."""
+    for path in (fmus if version == 2 else fmus3)["ch9_tarek"]:
+        with zipfile.ZipFile(path) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+        if version == 2:
+            types = {t.get("name"): t.find("Real") for t in root.find("TypeDefinitions")}
+            reals = [v.find("Real") for v in root.iter("ScalarVariable") if v.find("Real") is not None]
+        else:
+            types = {t.get("name"): t for t in root.find("TypeDefinitions")}
+            reals = list(root.iter("Float64"))
+        quantity = {"rad": "Angle", "rad/s": "AngularVelocity", "rad/s2": "AngularAcceleration", "N.m": "Torque"}
+        typed = [r for r in reals if r.get("unit") in quantity]
+        assert typed and all(r.get("declaredType") == quantity[r.get("unit")] for r in typed)
+        assert all(types[r.get("declaredType")].get("unit") == r.get("unit") for r in typed)
+        assert all(r.get("declaredType") is None for r in reals if r.get("unit") not in quantity)
+        assert all(types[t].get("quantity") == t for t in types)

@@ -32,7 +32,7 @@ from ..codegen.loop import generate_sources, plant_header
 from ..errors import BuildError, ConfigError
 from ..experiment import Experiment, load_experiment
 from ..layout import Layout, VariableKind, enum_defines, pipeline_input_layout, plant_input_layout, plant_state_layout
-from .units import DISPLAY_UNITS, base_units, fmi_unit, squared_per_second
+from .units import DISPLAY_UNITS, QUANTITIES, base_units, fmi_unit, squared_per_second
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 
@@ -270,8 +270,10 @@ def _model_header(reals, arrays, defines, guid) -> str:
     return "\n".join(lines) + "\n#endif\n"
 
 
-def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
-    """UnitDefinitions and DefaultExperiment (both versions); returns the ModelVariables element."""
+def _header_elements(root, reals, duration, dt, version: int, extra_units=()) -> Element:
+    """UnitDefinitions, TypeDefinitions (a type per physical quantity: angle, angular velocity
+    and acceleration, torque), LogCategories and DefaultExperiment; returns the ModelVariables
+    element."""
     units = SubElement(root, "UnitDefinitions")
     for name in sorted({r.unit for r in reals} | set(extra_units)):
         unit = SubElement(units, "Unit", name=name)
@@ -279,6 +281,15 @@ def _header_elements(root, reals, duration, dt, extra_units=()) -> Element:
         if name in DISPLAY_UNITS:
             display, factor = DISPLAY_UNITS[name]
             SubElement(unit, "DisplayUnit", name=display, factor=repr(factor))
+    types = SubElement(root, "TypeDefinitions")
+    for name in sorted({r.unit for r in reals if r.unit in QUANTITIES}, key=list(QUANTITIES).index):
+        attrib = {"quantity": QUANTITIES[name], "unit": name}
+        if name in DISPLAY_UNITS:
+            attrib["displayUnit"] = DISPLAY_UNITS[name][0]
+        if version == 2:
+            SubElement(SubElement(types, "SimpleType", name=QUANTITIES[name]), "Real", attrib)
+        else:
+            SubElement(types, "Float64Type", name=QUANTITIES[name], **attrib)
     categories = SubElement(root, "LogCategories")
     SubElement(categories, "Category", name="logStatusError", description="an error, with what failed and why")
     SubElement(categories, "Category", name="logStatusDiscard", description="a call that did nothing (logging on)")
@@ -301,8 +312,10 @@ def _variable_attributes(vr: int, r: _Real, pipeline: bool) -> dict:
 
 
 def _real_attributes(r: _Real) -> dict[str, str]:
-    """A real's type attributes of both versions: unit, display unit, minimum, start."""
-    attrib = {"unit": r.unit}
+    """A real's type attributes of both versions: its quantity's declared type, unit, display
+    unit, minimum, start."""
+    attrib = {"declaredType": QUANTITIES[r.unit]} if r.unit in QUANTITIES else {}
+    attrib["unit"] = r.unit
     if r.unit in DISPLAY_UNITS:
         attrib["displayUnit"] = DISPLAY_UNITS[r.unit][0]
     if r.minimum is not None:  # FMI's min is inclusive: "positive" is said in the description
@@ -342,7 +355,7 @@ def _model_description(identifier, guid, description, model: _Model, duration, d
         files = SubElement(interface, "SourceFiles")
         for name in c_files:
             SubElement(files, "File", name=name)
-    variables = _header_elements(root, reals, duration, dt)
+    variables = _header_elements(root, reals, duration, dt, 2)
     for vr, r in enumerate(reals):
         real = _real_attributes(r)
         if r.derivative is not None:
@@ -407,7 +420,7 @@ def _model_description_3(identifier, token, description, model: _Model, duration
         canHandleVariableCommunicationStepSize="true",
         fixedInternalStepSize=repr(float(internal_step)),
     )
-    variables = _header_elements(root, reals, duration, dt, extra_units=("s",))
+    variables = _header_elements(root, reals, duration, dt, 3, extra_units=("s",))
     SubElement(
         variables,
         "Float64",

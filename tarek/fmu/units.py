@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["base_units", "fmi_unit", "squared_per_second", "DISPLAY_UNITS"]
+__all__ = ["base_units", "fmi_unit", "squared_per_second", "DISPLAY_UNITS", "QUANTITIES"]
 
 #: every known factor as SI base-unit exponents
 _FACTORS: dict[str, dict[str, int]] = {
@@ -28,6 +28,14 @@ _FACTORS: dict[str, dict[str, int]] = {
 
 #: unit -> (display unit, factor: display value = factor * value)
 DISPLAY_UNITS: dict[str, tuple[str, float]] = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi)}
+
+#: unit -> the physical quantity (the FMUs' TypeDefinitions: a joint's angle, speed, acceleration, torque)
+QUANTITIES: dict[str, str] = {
+    "rad": "Angle",
+    "rad/s": "AngularVelocity",
+    "rad/s2": "AngularAcceleration",
+    "N.m": "Torque",
+}
 
 
 def base_units(unit: str) -> dict[str, str]:
