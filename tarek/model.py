@@ -29,6 +29,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .errors import ModelError
+from .shipped import SHIPPED_ROOT
 
 __all__ = [
     "RobotModel",
@@ -54,7 +55,6 @@ def parameter_unit(name: str) -> str:
     raise ModelError(f"not an inertial parameter name: {name!r}")
 
 
-_REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 def example_robot_names() -> list[str]:
@@ -66,14 +66,15 @@ def example_robot_names() -> list[str]:
 
 def resolve_urdf(path: str | Path, base_dir: str | Path | None = None) -> Path | None:
     """Find a URDF file: as given (absolute or relative to the working directory),
-    relative to ``base_dir`` (e.g. the folder of a config), or in tarek's own ``urdf/``.
+    relative to ``base_dir`` (e.g. the folder of a config), or among tarek's shipped files
+    (:data:`~tarek.shipped.SHIPPED_ROOT`, and its ``urdf/``).
     Returns ``None`` when no such file exists."""
     path = Path(path)
     candidates = [path]
     if not path.is_absolute():
         if base_dir is not None:
             candidates.append(Path(base_dir) / path)
-        candidates += [_REPO_ROOT / path, _REPO_ROOT / "urdf" / path]
+        candidates += [SHIPPED_ROOT / path, SHIPPED_ROOT / "urdf" / path]
     for candidate in candidates:
         if candidate.is_file():
             return candidate.resolve()

@@ -20,6 +20,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError
+from ..shipped import SHIPPED_ROOT
 from .explain import explain
 
 __all__ = [
@@ -37,7 +38,7 @@ __all__ = [
     "OTHER_KINDS",
 ]
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+CONFIG_DIR = SHIPPED_ROOT / "configs"
 
 
 def load_config(

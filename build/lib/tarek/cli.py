@@ -1,0 +1,305 @@
+"""The ``tarek`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from .errors import ConfigError, TarekError
+from .layout import RunStatus
+
+__all__ = ["main"]
+
+
+def _info(args: argparse.Namespace) -> None:
+    from .base_parameters import base_parameters
+    from .model import RobotModel
+
+    robot = RobotModel.load(args.robot, locked_joints=args.lock)
+    print(robot.describe())
+    base = base_parameters(robot)
+    values = base.from_standard(robot.standard_parameters())
+    print(f"base inertial parameters ({base.count} of {10 * robot.n} standard):")
+    width = max(len(name) for name in base.names)
+    for name, value, expression in zip(base.names, values, base.expressions, strict=True):
+        print(f"  {name:<{width}} = {value: .6g}    ({expression})")
+
+
+DEFAULT_EXPERIMENT = "ch9_tarek"
+
+
+def output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a folder to write into, created now: an error before any work if it, or a
+    parent, is a file, or if nothing can be written there (read-only, /proc, permissions)."""
+    path = Path(path)
+    for p in (path, *path.parents):
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{option} {path}: {p} exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".tarek-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
+    return path
+
+
+#: top-level keys of the configs that are not experiments, and the command that runs each
+_OTHER_KINDS = {
+    ("excitation", "estimation", "simulation", "physically_consistent", "joints"): "identify",
+    ("experiment", "grid", "random"): "sweep",
+}
+
+
+def _kind_hint(config: str | Path) -> str:
+    """For a config of another kind given to ``run``: which command runs it (else empty)."""
+    from .config import read_config_data
+
+    try:
+        data, file = read_config_data(config, "*.yaml")
+    except TarekError:
+        return ""
+    for keys, command in _OTHER_KINDS.items():
+        if any(key in data for key in keys):
+            return f"; {file.name} is a config for `tarek {command}`: run `tarek {command} {config}`"
+    return ""
+
+
+def _list(args: argparse.Namespace) -> int:
+    from .config import CONFIG_DIR, read_yaml, shipped_names
+
+    for title, pattern, command in (
+        ("experiments", "*.yaml", "run"),
+        ("identifications", "identify_*.yaml", "identify"),
+        ("sweeps", "sweep_*.yaml", "sweep"),
+    ):
+        print(f"{title} (tarek {command} NAME):")
+        for name in shipped_names(pattern):
+            data = read_yaml(CONFIG_DIR / f"{name}.yaml") or {}
+            print(f"  {name:<24} {data.get('description', '') if isinstance(data, dict) else ''}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .experiment import load_experiment
+    from .results import format_summary, write_outputs
+
+    if args.out:
+        output_folder(args.out)
+    config = args.config or DEFAULT_EXPERIMENT
+    try:
+        experiment = load_experiment(config, args.set)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{_kind_hint(config)}") from None
+    out = output_folder(args.out or Path("results") / experiment.name)
+    print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
+    result = experiment.run(progress=not args.quiet)
+    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    print(format_summary(summary))
+    print(_written(out, experiment, args.no_plots))
+    if args.animate:
+        from .animation import write_animation
+
+        print(f"wrote {write_animation(out)}")
+    return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from .animation import write_animation
+
+    if args.output:
+        output_folder(Path(args.output).parent, "-o")
+    print(f"wrote {write_animation(args.run_dir, args.output)}")
+    return 0
+
+
+def _written(out: Path, experiment, no_plots: bool) -> str:
+    from .results import TIMESERIES
+
+    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml" + (
+        "" if no_plots else " and plots"
+    )
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduction import reproduce
+
+    reproduce(output_folder(args.out))
+    return 0
+
+
+def _export_fmu(args: argparse.Namespace) -> int:
+    from .fmu import build_fmu
+
+    if args.output:
+        target = Path(args.output)
+        if target.suffix == ".fmu":
+            output_folder(target.parent, "-o")
+            if target.is_dir():
+                raise ConfigError(
+                    f"-o {target}: is a folder; give a folder to write into or a file name ending in .fmu"
+                )
+        else:
+            output_folder(target, "-o")
+    path = build_fmu(args.config, args.output, plant=args.plant, overrides=args.set, fmi_version=args.fmi_version)
+    print(f"wrote {path}")
+    return 0
+
+
+def _cosim(args: argparse.Namespace) -> int:
+    from .fmu import cosimulate
+    from .results import format_summary, write_outputs
+
+    if args.out:
+        output_folder(args.out)
+    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet, fmi_version=args.fmi_version)
+    out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
+    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    print(format_summary(summary))
+    print(_written(out, experiment, args.no_plots))
+    return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+    from .sweep.report import format_report
+
+    if args.out:
+        output_folder(args.out)
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler is not None:
+        raise ConfigError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
+    summary, out = sweep(
+        args.sweep, args.out, args.scheduler, args.workers, plots=not args.no_plots, progress=not args.quiet
+    )
+    print(format_report(summary, out) + ("" if args.no_plots else " and plots/"))
+    return 0 if summary["complete"] else 130
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from .identification.cli import run  # imported on use: identification pulls in scipy.optimize
+
+    return run(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"tarek {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True)
+    listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
+    listing.set_defaults(func=_list)
+    info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
+    info.add_argument("robot", help="URDF path or example-robot-data name (e.g. urdf/two_link_arm.urdf, ur5)")
+    info.add_argument("--lock", action="append", default=[], metavar="JOINT", help="lock a joint (repeatable)")
+    info.set_defaults(func=_info)
+    run = commands.add_parser("run", help="simulate an experiment config and write summary.json, CSV and plots")
+    run.add_argument("config", nargs="?", help=f"config file or shipped config name (default: {DEFAULT_EXPERIMENT})")
+    run.add_argument("--out", help="output folder (default: results/<config name>)")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set controller.kp=150 --set duration=1.0 (repeatable)",
+    )
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--animate", action="store_true", help="also write animation.html (see tarek animate)")
+    run.set_defaults(func=_run)
+    animate = commands.add_parser(
+        "animate", help="write a self-contained 3D replay of a run (animation.html) that opens offline in a browser"
+    )
+    animate.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by tarek run (config.yaml, time series)")
+    animate.add_argument("-o", "--output", help="the HTML file (default: RUN_DIR/animation.html)")
+    animate.set_defaults(func=_animate)
+    fmu = commands.add_parser(
+        "export-fmu",
+        help="build a native FMI 2.0 or 3.0 co-simulation FMU (no Python inside) of a config's pipeline (or --plant)",
+    )
+    fmu.add_argument("config", help="config file or shipped config name")
+    fmu.add_argument("-o", "--output", help="output folder or .fmu path (default: fmu/)")
+    fmu.add_argument(
+        "--plant", action="store_true", help="export the plant (exact model, RK4 sub-steps, events) instead"
+    )
+    fmu.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
+    fmu.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, help="FMI 2.0 (default) or FMI 3.0")
+    fmu.set_defaults(func=_export_fmu)
+    cosim = commands.add_parser("cosim", help="export pipeline and plant FMUs and co-simulate them with fmpy")
+    cosim.add_argument("config", help="config file or shipped config name")
+    cosim.add_argument("--out", help="output folder (default: results/<config name>_cosim)")
+    cosim.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
+    cosim.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    cosim.add_argument("--quiet", action="store_true", help="no progress bar")
+    cosim.add_argument(
+        "--fmi-version", type=int, default=2, choices=(2, 3), help="export and couple FMI 2.0 (default) or 3.0 FMUs"
+    )
+    cosim.set_defaults(func=_cosim)
+    rep = commands.add_parser(
+        "reproduce", help="regenerate docs/reproduction.md and its figures from the chapter VII configs"
+    )
+    rep.add_argument("--out", default="docs", help="folder for reproduction.md and figures/ (default: docs)")
+    rep.set_defaults(func=_reproduce)
+    sw = commands.add_parser(
+        "sweep", help="run a parameter sweep or Monte Carlo study on Dask: runs.parquet, sweep.json, plots"
+    )
+    sw.add_argument("sweep", help="sweep file or shipped sweep name (e.g. configs/sweep_ch7_payload.yaml)")
+    sw.add_argument("--out", help="output folder (default: results/<sweep name>); an existing one is resumed")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:port)")
+    sw.add_argument("--workers", type=int, help="processes of the local cluster (default: one per core)")
+    sw.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_sweep)
+    ident = commands.add_parser(
+        "identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data"
+    )
+    ident.add_argument(
+        "config", help="identification config file or shipped name (e.g. configs/identify_ur5.yaml, identify_ur5)"
+    )
+    ident.add_argument(
+        "--data",
+        help="a log to identify from (replaces data.file; read with the config's data: columns, clock and "
+        "gains); default: the config's, or simulate",
+    )
+    ident.add_argument("--out", help="output folder (default: results/<config name>)")
+    ident.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set simulation.torque_noise_nm=0.1 (repeatable)",
+    )
+    ident.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ident.add_argument("--quiet", action="store_true", help="no progress bar")
+    ident.set_defaults(func=_identify)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args) or 0
+    except TarekError as exc:
+        print(f"tarek: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ntarek: interrupted", file=sys.stderr)
+        return 130  # 128 + SIGINT, what a shell reports for an interrupted tool
+    except BrokenPipeError:
+        # the reader went away (tarek info ur5 | head -4): stop quietly, as Unix tools do; stdout is
+        # pointed at /dev/null so that Python's final flush does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a tool the pipe stopped
+
+
+if __name__ == "__main__":
+    sys.exit(main())

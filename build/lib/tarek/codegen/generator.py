@@ -1,0 +1,158 @@
+"""The dynamics generator: Pinocchio's C++ algorithms on ``casadi::SX``, built once per machine.
+
+``generator_binary()`` compiles ``generator/*.cpp`` against the pip-installed wheels (Pinocchio's
+headers and libraries from ``libpinocchio``, ``cmeel-boost`` and ``cmeel-eigen``, CasADi's from the
+``casadi`` wheel) into ``<cache>/generator/<hash>/tarek-dyngen`` the first time it is needed, with
+a progress bar. The hash covers the sources, the compiler, the flags and the library versions,
+but not where the wheels are installed: the binary carries no path of the environment that built
+it (no rpath) and :func:`generate` runs it with the current environment's libraries on the
+loader's path, so every virtual environment with the same wheels shares one build, and an
+upgrade rebuilds it.
+``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
+joints and gravity are exactly Python's) and writes one ``.casadi`` file per function:
+``aba_pi``, ``rnea_pi``, ``nle_pi`` and ``crba_pi``, with the inertial parameters as a last
+argument (10 per body in Pinocchio's ``toDynamicParameters`` order), so the model's own inertias
+do not enter.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import sysconfig
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+from importlib import metadata
+from pathlib import Path
+
+import pinocchio as pin
+
+from ..errors import BuildError
+from .cache import cached_entry, content_hash
+from .compiler import compiler_version, cxx_compiler, run_build
+
+__all__ = ["generator_binary", "generate", "FUNCTION_NAMES"]
+
+FUNCTION_NAMES = ("aba_pi", "rnea_pi", "nle_pi", "crba_pi")
+_SOURCES = ("main.cpp", "aba.cpp", "rnea.cpp", "crba.cpp")
+_SOURCE_DIR = Path(__file__).parent / "generator"
+_DEFINES = (
+    "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+    "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+    "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+    "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+)
+_LIBS = ("pinocchio_default", "casadi", "boost_serialization", "boost_filesystem")
+
+
+def _prefixes() -> tuple[Path, Path]:
+    site = Path(sysconfig.get_paths()["purelib"])
+    import casadi
+
+    return site / "cmeel.prefix", Path(casadi.__file__).parent
+
+
+def _versions() -> list[str]:
+    out = []
+    for dist in ("libpinocchio", "casadi", "cmeel-boost", "cmeel-eigen"):
+        try:
+            out.append(f"{dist}=={metadata.version(dist)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{dist}==missing")
+    return out
+
+
+@cache
+def generator_binary() -> Path:
+    """The generator executable, compiled now if this environment has none yet."""
+    cxx = cxx_compiler()
+    if cxx is None:
+        raise BuildError(
+            "no C++ compiler found (set CXX or install g++): tarek builds its dynamics "
+            "generator from Pinocchio's C++ once per machine"
+        )
+    cmeel, casadi_dir = _prefixes()
+    version = compiler_version(cxx)
+    sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
+    flags = _flags(Path("<cmeel>"), Path("<casadi>"))  # the flags, without this environment's paths
+    key = content_hash([*sources, version, *_versions(), *flags, *_LIBS, sys.platform])
+    folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp), ["tarek-dyngen"])
+    return folder / "tarek-dyngen"
+
+
+def _library_dirs(cmeel: Path, casadi_dir: Path) -> list[Path]:
+    """Where this environment's Pinocchio, Boost and CasADi libraries are."""
+    return [cmeel / "lib", casadi_dir]
+
+
+def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
+    include = cmeel / "include"
+    return [
+        "-std=c++17",
+        "-O1",
+        "-fPIC",
+        *_DEFINES,
+        f"-I{include}",
+        f"-I{include / 'eigen3'}",
+        f"-I{casadi_dir / 'include'}",
+    ]
+
+
+def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
+    flags = _flags(cmeel, casadi_dir)
+    print(
+        "tarek: building the dynamics generator from Pinocchio's C++ (once per machine, "
+        "about 2 min and 3 GB of memory on 2 cores) ...",
+        file=sys.stderr,
+        flush=True,
+    )
+    start = time.perf_counter()
+    from tqdm import tqdm
+
+    # a bar over the translation units and the link, its elapsed time ticking (a unit takes 1-2 min)
+    bar = tqdm(total=len(_SOURCES) + 1, desc="dynamics generator", unit="unit", mininterval=1.0, leave=False)
+    stop = threading.Event()
+
+    def tick() -> None:
+        while not stop.wait(1.0):
+            bar.refresh()
+
+    ticker = threading.Thread(target=tick, daemon=True)
+    ticker.start()
+
+    def compile_one(name: str) -> Path:
+        obj = out / (name + ".o")
+        run_build([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)], f"compiling the generator's {name}")
+        bar.update(1)
+        return obj
+
+    try:
+        jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
+        with ThreadPoolExecutor(jobs) as pool:
+            objects = list(pool.map(compile_one, _SOURCES))
+        link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
+        link += [f"-L{d}" for d in _library_dirs(cmeel, casadi_dir)]  # no rpath: generate() says where
+        link += [f"-l{lib}" for lib in _LIBS]
+        run_build(link, "linking the generator")
+        bar.update(1)
+    finally:
+        stop.set()
+        ticker.join()
+        bar.close()
+    for obj in objects:
+        obj.unlink()
+    print(f"tarek: dynamics generator built in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+
+
+def generate(model: pin.Model, folder: Path) -> None:
+    """Write ``folder/<name>.casadi`` for every name in FUNCTION_NAMES from ``model``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    model_file = folder / "model.bin"
+    model.saveToBinary(str(model_file))
+    cmeel, casadi_dir = _prefixes()
+    variable = "DYLD_LIBRARY_PATH" if sys.platform == "darwin" else "LD_LIBRARY_PATH"
+    path = os.pathsep.join([*map(str, _library_dirs(cmeel, casadi_dir)), os.environ.get(variable, "")])
+    run_build([str(generator_binary()), str(model_file), str(folder)], "generating the dynamics", {variable: path})
+    model_file.unlink()

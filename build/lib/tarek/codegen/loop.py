@@ -1,0 +1,381 @@
+"""The pipeline, the plant and the closed loop as generated code.
+
+Each block states its law once, as CasADi expressions (``Pipeline.control_function``,
+``Plant.step_function``). This module generates C for them with CasADi, compiles it with the
+small hand-written C files of ``c/`` (cached by content hash, :mod:`tarek.codegen.compiler`) and
+calls it:
+
+* :class:`ClosedLoop` — a whole simulation in one call (``c/driver.c``: the step order of
+  :mod:`tarek.simulate`), every row written into NumPy buffers;
+* :class:`PipelineStep` — one pipeline step per call (``Pipeline.step``, the FMU);
+* :class:`PlantStep` — the plant's RK4 steps over one interval (``Plant.advance``, the FMU).
+
+Every number a run may vary is a runtime parameter: the pipeline's slots (gains, the controller
+model's inertias and friction, the filter's noise and prior, the trajectory's numbers, the
+torque limit), the plant's inertias per event segment and friction, the initial state and the
+noise. ``backend="vm"`` evaluates the same CasADi functions in CasADi's virtual machine instead
+(no compiler needed, much slower): :class:`PipelineStep` and :class:`PlantStep` do, and the
+closed loop is then :func:`tarek.simulate.simulate`'s Python loop over them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..errors import BuildError
+from ..layout import RunStatus, loop_row_layout, reference_layout
+from .build_context import current
+from .compiler import c_compiler, shared_library
+from .emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
+
+__all__ = [
+    "ClosedLoop",
+    "PipelineStep",
+    "PlantStep",
+    "BACKENDS",
+    "LOOP_FILES",
+    "generate_sources",
+    "loop_sources",
+]
+
+BACKENDS = ("compiled", "vm")
+_C = Path(__file__).parent / "c"
+_dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_d, _vp = ctypes.c_double, ctypes.c_void_p
+_RunArgs = RUN_ARGS.ctypes_structure()
+_PlantSegments = PLANT_SEGMENTS.ctypes_structure()
+_SIGNATURES = {
+    "tarek_run": [ctypes.POINTER(_RunArgs)],
+    "tarek_control": [_vp, _d, _vp, _vp, _vp, _vp, _vp, _vp, _vp, _vp],  # raw pointers (PipelineStep's buffers)
+    "tarek_control_new": [],
+    "tarek_control_free": [_vp],
+    "tarek_advance": [_dp, _dp, _dp, ctypes.c_longlong, ctypes.c_int, ctypes.POINTER(_PlantSegments)],
+}
+#: the functions each C file of ``c/`` exports
+_EXPORTS = {
+    "step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"),
+    "advance.c": ("tarek_advance",),
+    "driver.c": ("tarek_run",),
+}
+_RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
+LOOP_FILES = ("step.c", "advance.c", "driver.c")
+
+
+def resolve_backend(backend: str) -> str:
+    """``backend``, or ``vm`` with a one-line notice when ``compiled`` is asked, there is no C
+    compiler and this process may build (a process that may not, a sweep's worker, runs the
+    libraries its client built, or reports the code it lacks)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "compiled" and c_compiler() is None and current().builds_allowed:
+        print(
+            "tarek: no C compiler found: running in CasADi's virtual machine (backend: vm), much slower",
+            file=sys.stderr,
+        )
+        return "vm"
+    return backend
+
+
+def compile_functions(
+    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str
+) -> tuple[ctypes.CDLL, float]:
+    """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and the layout header
+    ``header`` and load it; returns the library and the seconds spent generating and compiling
+    (0.0 when it was cached)."""
+    start = time.perf_counter()
+    path, compile_time = shared_library(generate_sources(functions, c_files, header), name)
+    libraries = current().libraries
+    lib = libraries.get(path)
+    if lib is None:
+        lib = ctypes.CDLL(str(path))
+        for symbol in (name for file in c_files for name in _EXPORTS[file]):
+            function = getattr(lib, symbol)  # cached on the library (lib[symbol] would be a new object)
+            function.argtypes = _SIGNATURES[symbol]
+            function.restype = _RESTYPES.get(symbol, ctypes.c_int)
+        libraries[path] = lib
+    return lib, (time.perf_counter() - start) if compile_time else 0.0
+
+
+def pipeline_header(pipeline) -> str:
+    """``layout.h`` of a pipeline's generated step alone."""
+    return layout_header(pipeline.n, pipeline_layouts(pipeline), [pipeline.control_function])
+
+
+def plant_header(plant, step: ca.Function, *functions: ca.Function) -> str:
+    """``layout.h`` of a plant's generated step ``step`` (and other ``functions`` of the plant's
+    arguments, e.g. its derivatives for the Model Exchange FMU)."""
+    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step, *functions])
+
+
+def _loop_functions(pipeline, plant) -> list[ca.Function]:
+    return [pipeline.control_function, plant.step_function()]  # control first: _loop_header reads the plant second
+
+
+def _loop_header(pipeline, plant, functions: list[ca.Function]) -> str:
+    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, functions[1].size1_in(3))
+    return layout_header(pipeline.n, layouts, functions)
+
+
+def loop_sources(pipeline, plant) -> dict[str, str]:
+    """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
+    functions = _loop_functions(pipeline, plant)
+    return generate_sources(functions, LOOP_FILES, _loop_header(pipeline, plant, functions))
+
+
+def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...], header: str) -> dict[str, str]:
+    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h``, ``loop.h``,
+    the layout header ``header`` (``layout.h``, :func:`tarek.codegen.emit.layout_header`) and
+    ``c_files`` of ``c/``."""
+    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
+    for f in functions:
+        gen.add(f)
+    sources = {
+        "generated.c": _faster_dense_products(gen.dump()),
+        "generated.h": _header(gen),
+        "workspace.h": (_C / "workspace.h").read_text(),
+        "loop.h": (_C / "loop.h").read_text(),
+        "layout.h": header,
+    }
+    sources.update({file: (_C / file).read_text() for file in c_files})
+    return sources
+
+
+class PipelineStep:
+    """``control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record)``, one call a step.
+
+    The compiled call goes through buffers made once (inputs copied in, results copied out), so
+    that a step costs one ctypes call with raw pointers rather than ten array conversions."""
+
+    def __init__(self, pipeline, backend: str = "compiled"):
+        self.control = control = pipeline.control_function
+        self.backend = resolve_backend(backend)
+        self.build_time_s = 0.0
+        self.n, self.state_size, self.n_record = control.size1_in(1), control.size1_in(3), control.size1_out(2)
+        self.reference = reference_layout(self.n)
+        self._given = np.zeros(self.reference.size)
+        self._lib = self._ws = None
+        if self.backend == "compiled":
+            self._lib, self.build_time_s = compile_functions(
+                [control], ("step.c",), "pipeline", pipeline_header(pipeline)
+            )
+            self._ws = self._lib.tarek_control_new()
+            if not self._ws:
+                raise BuildError("could not allocate the compiled pipeline's work memory")
+            n, nx = self.n, max(1, self.state_size)
+            self._buffers = [np.zeros(size) for size in (n, n, nx, self.reference.size, n, nx, self.n_record)]
+            self._pointers = [b.ctypes.data for b in self._buffers]
+            self._p: np.ndarray | None = None
+            self._p_pointer = 0
+
+    def __call__(self, t: float, q_meas, v_meas, x, p, reference):
+        if self._lib is None:
+            return tuple(np.asarray(r, float).ravel() for r in self.control(t, q_meas, v_meas, x, p, reference))
+        q_buf, v_buf, x_buf, ref_buf, tau, x_next, record = self._buffers
+        q_buf[:] = q_meas
+        v_buf[:] = v_meas
+        x_buf[: self.state_size] = x
+        ref_buf[:] = reference
+        if p is not self._p:  # the layout's vector is rebuilt only when a parameter changes
+            self._p, self._p_pointer = p, np.ascontiguousarray(p, dtype=float).ctypes.data
+        pq, pv, px, pr, ptau, pxn, prec = self._pointers
+        if self._lib.tarek_control(self._ws, float(t), pq, pv, px, self._p_pointer, pr, ptau, pxn, prec):
+            raise BuildError("the compiled pipeline step failed to evaluate")
+        return tau.copy(), x_next[: self.state_size].copy(), record.copy()
+
+    def advance(self, context, t: float, q_meas, v_meas, reference=None) -> np.ndarray:
+        """One step of the run ``context`` (its state and record replaced): the torque.
+        ``reference``: ``(q_ref, v_ref, a_ref)`` or ``None`` for the trajectory at ``t``."""
+        given, R = self._given, self.reference
+        if reference is None:
+            given[:] = 0.0  # use = 0: the trajectory
+        else:
+            given[R.offset("use")] = 1.0
+            for name, values in zip(("q_ref", "v_ref", "a_ref"), reference, strict=True):
+                given[R.slice(name)] = np.asarray(values, float).ravel()
+        q_meas = np.ascontiguousarray(q_meas, dtype=float)
+        v_meas = np.zeros(self.n) if v_meas is None else np.ascontiguousarray(v_meas, dtype=float)
+        tau, context.state, context.record = self(
+            float(t), q_meas, v_meas, context.state, context.parameters.vector(), given
+        )
+        return tau
+
+    def __del__(self):
+        if self._lib is not None and self._ws:
+            self._lib.tarek_control_free(self._ws)
+            self._ws = None
+
+
+class PlantStep:
+    """The plant's RK4 steps over an interval, holding tau (``Plant.advance``)."""
+
+    def __init__(self, plant, backend: str = "compiled"):
+        self.plant = plant
+        self.step = plant.step_function()
+        self.backend = resolve_backend(backend)
+        self.starts, self.pis, self.disturbances = plant.segments()
+        self.plant_p = plant.step_parameters()
+        self._lib = None
+        if self.backend == "compiled":
+            self._lib, _ = compile_functions([self.step], ("advance.c",), "plant", plant_header(plant, self.step))
+            self._segments, self._segment_arrays = segments_struct(
+                self.starts, self.pis, self.disturbances, self.plant_p
+            )
+
+    def __call__(self, q, v, tau, first_step: int, steps: int):
+        q, v = np.array(q, float), np.array(v, float)
+        tau = np.ascontiguousarray(tau, dtype=float)
+        if self._lib is not None:
+            if self._lib.tarek_advance(q, v, tau, first_step, steps, ctypes.byref(self._segments)):
+                raise BuildError("the compiled plant step failed to evaluate")
+            return q, v
+        for step in range(first_step, first_step + steps):
+            segment = int(np.searchsorted(self.starts, step, side="right")) - 1
+            q, v = (
+                np.asarray(r, float).ravel()
+                for r in self.step(q, v, tau + self.disturbances[segment], self.pis[segment], self.plant_p)
+            )
+        return q, v
+
+
+def segments_struct(
+    starts: np.ndarray, pis: np.ndarray, disturbances: np.ndarray, plant_p: np.ndarray
+) -> tuple[ctypes.Structure, list[np.ndarray]]:
+    """The C ``tarek_plant_segments`` of a plant's event segments (``Plant.segments``) and step
+    parameters, and the arrays it points into (the caller keeps them alive while it is used)."""
+    arrays = [
+        np.ascontiguousarray(a, dtype=dtype)
+        for a, dtype in ((starts, np.int64), (pis, float), (disturbances, float), (plant_p, float))
+    ]
+    return _PlantSegments(len(starts), *(a.ctypes.data for a in arrays)), arrays
+
+
+class ClosedLoop:
+    """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps the
+    pipeline's and the plant's steppers from :func:`tarek.simulate.simulate`'s Python loop).
+
+    ``build_time_s`` is the code generation plus compilation spent building it (0 when the
+    library was cached). The build context keeps loop libraries by the pipeline's generated code
+    and the plant's structure, so runs on plants that differ only in their numbers (a sweep)
+    generate no code again.
+    """
+
+    def __init__(self, pipeline, plant):
+        from .dynamics import Dynamics
+
+        self.pipeline, self.plant = pipeline, plant
+        self.n = pipeline.n
+        self.record = pipeline.record_layout
+        self.row = loop_row_layout(self.n)
+        loops = current().loops
+        key = (pipeline.code_key, Dynamics.of(plant.robot).key)
+        if key in loops:
+            self._lib, self.build_time_s = loops[key], 0.0
+        else:
+            functions = _loop_functions(pipeline, plant)
+            self._lib, self.build_time_s = compile_functions(
+                functions, LOOP_FILES, "loop", _loop_header(pipeline, plant, functions)
+            )
+            loops[key] = self._lib
+
+    def run(
+        self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False, context=None
+    ) -> tuple[int, np.ndarray, np.ndarray, RunStatus, int, float]:
+        """Run ``steps`` control steps from (q0, v0) and the pipeline state and parameters of
+        ``context`` (default a fresh one; it is not changed).
+
+        ``noise``: (steps, noise layout) measurement noise. Returns ``(rows, state_rows,
+        control_rows, status, joint, wall_s)``: rows written, (rows, loop_row layout) and
+        (rows, record layout) arrays, how the run ended and the 0-based joint of a divergence.
+        """
+        context = self.pipeline.new_context() if context is None else context
+        q, v = np.array(q0, float), np.array(v0, float)
+        x = np.array(context.state, float)
+        noise = np.ascontiguousarray(noise, dtype=float)
+        state_rows = np.empty((steps, self.row.size))
+        control_rows = np.empty((steps, self.record.size))
+        p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
+        starts, pis, disturbances = self.plant.segments()
+        segments, arrays = segments_struct(starts, pis, disturbances, self.plant.step_parameters())
+        args = _RunArgs(
+            k0=0,
+            steps=0,
+            substeps=int(round(self.pipeline.dt / self.plant.h)),
+            T=self.pipeline.dt,
+            max_error=max_error,
+            p=p.ctypes.data,
+            q=q.ctypes.data,
+            v=v.ctypes.data,
+            x=x.ctypes.data if x.size else None,
+            plant=segments,
+        )
+        bar = _progress(steps, progress)
+        chunk = steps if bar is None else max(1, steps // 50)
+        done, status, joint = 0, RunStatus.OK, 0
+        start = time.perf_counter()
+        while done < steps and status is RunStatus.OK:
+            count = min(chunk, steps - done)
+            args.k0, args.steps = done, count
+            args.noise = noise[done:].ctypes.data
+            args.rec_state, args.rec_control = state_rows[done:].ctypes.data, control_rows[done:].ctypes.data
+            if self._lib.tarek_run(ctypes.byref(args)):
+                raise BuildError("the compiled loop failed to evaluate a generated function")
+            status, joint = RunStatus(args.status), int(args.joint)
+            done += int(args.rows)
+            if bar is not None:
+                bar.update(int(args.rows))
+        wall = time.perf_counter() - start
+        del arrays  # the struct pointed into them until here
+        if bar is not None:
+            bar.close()
+        return done, state_rows[:done], control_rows[:done], status, joint, wall
+
+
+_DENSE_PRODUCT = """void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
+    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
+  casadi_int i, j, k;
+  if (tr) {"""
+_DENSE_PRODUCT_FAST = """void casadi_mtimes_dense(const casadi_real* restrict x, casadi_int nrow_x, casadi_int ncol_x,
+    const casadi_real* restrict y, casadi_int ncol_y, casadi_real* restrict z, casadi_int tr) {
+  casadi_int i, j, k;
+  if (!tr) { /* tarek: column order (i, k, j), the same sum order for every entry of z */
+    for (i=0; i<ncol_y; ++i) {
+      for (k=0; k<ncol_x; ++k) {
+        casadi_real yk = y[k + i*ncol_x];
+        for (j=0; j<nrow_x; ++j) z[j + i*nrow_x] += x[j + k*nrow_x] * yk;
+      }
+    }
+    return;
+  }
+  if (tr) {"""
+
+
+def _faster_dense_products(code: str) -> str:
+    """CasADi's dense product runs its inner loop along a row of x with z re-stored at every
+    step (z may alias x and y for the compiler); for the Panda filters' 57 x 57 products that
+    loop was 80 % of a step. The same products in column order with ``restrict``: every entry
+    of z sums the same terms in the same order, so results are unchanged."""
+    if _DENSE_PRODUCT not in code:
+        return code
+    return code.replace(_DENSE_PRODUCT, _DENSE_PRODUCT_FAST)
+
+
+def _header(gen: ca.CodeGenerator) -> str:
+    """The generated header (CasADi writes it next to the C file only through generate())."""
+    with tempfile.TemporaryDirectory() as tmp:
+        gen.generate(tmp + "/")
+        return Path(tmp, "generated.h").read_text()
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="simulating", mininterval=0.5, leave=False)

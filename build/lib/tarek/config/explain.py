@@ -1,0 +1,87 @@
+"""Config errors that explain: one message naming the file, the key a user wrote and what is
+allowed there (the keys of the schema class at that place, the types of a union)."""
+
+from __future__ import annotations
+
+import typing
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+__all__ = ["explain"]
+
+
+def explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> str:
+    """The message of a failed validation of ``data`` (read from ``file``) against ``schema``."""
+    lines = []
+    for error in exc.errors():
+        is_value_error = error["type"] == "value_error"
+        path = ".".join(_walk(error["loc"], data, keep_missing_last=not is_value_error)[0])
+        message = error["msg"].removeprefix("Value error, ")
+        if error["type"] == "extra_forbidden":
+            allowed = _allowed_keys(error["loc"], data, schema)
+            message = f"unknown key; allowed keys here: {', '.join(allowed)}" if allowed else "unknown key"
+        elif error["type"] == "missing":
+            message = "required key is missing"
+        elif error["type"] == "union_tag_invalid":
+            message = f"unknown type {error['input'].get('type')!r}; allowed: {error['ctx']['expected_tags']}"
+        elif error["type"] == "union_tag_not_found":
+            message = f"needs a 'type' key; allowed: {error['ctx']['discriminator']}"
+        elif "input" in error and not isinstance(error["input"], dict) and not is_value_error:
+            message = f"{message} (got {error['input']!r})"
+        lines.append(f"{path}: {message}" if path else message)
+    unique = list(dict.fromkeys(lines))
+    return f"{file}: invalid configuration:\n  " + "\n  ".join(unique)
+
+
+def _walk(loc, data, keep_missing_last: bool = True):
+    """Follow an error location through ``data``: the keys a user wrote and the node
+    reached. Pydantic inserts union member labels (``pid``, ``float``, ...) in the
+    location; they are skipped."""
+    node, keys = data, []
+    for i, part in enumerate(loc):
+        if isinstance(node, dict):
+            if part in node:
+                keys.append(str(part))
+                node = node[part]
+            elif keep_missing_last and i == len(loc) - 1:
+                keys.append(str(part))
+                node = None
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            keys.append(str(part))
+            node = node[part]
+        else:
+            break
+    return keys, node
+
+
+def _allowed_keys(loc, data, schema: type[BaseModel]) -> list[str]:
+    """Keys allowed beside the unknown key at ``loc``: those of the schema class there."""
+    keys = _walk(loc, data)[0][:-1]
+    annotation: Any = schema
+    node: Any = data
+    for key in keys:
+        model = _resolve_model(annotation, node)
+        node = node[int(key)] if isinstance(node, list) else node.get(key) if isinstance(node, dict) else None
+        field = model.model_fields.get(key) if model is not None else None
+        annotation = field.annotation if field is not None else annotation if key.isdigit() else None
+    model = _resolve_model(annotation, node)
+    return sorted(f.alias or name for name, f in model.model_fields.items()) if model else []
+
+
+def _resolve_model(annotation, node):
+    """The schema class among those in ``annotation`` that validates the mapping ``node``."""
+    candidates = []
+    stack = [annotation]
+    while stack:
+        a = stack.pop()
+        if isinstance(a, type) and issubclass(a, BaseModel):
+            candidates.append(a)
+        elif a is not None:
+            stack.extend(typing.get_args(a))
+    if isinstance(node, dict) and "type" in node:
+        for c in candidates:
+            tag = c.model_fields.get("type")
+            if tag is not None and node["type"] in typing.get_args(tag.annotation):
+                return c
+    return candidates[0] if len(candidates) == 1 else None

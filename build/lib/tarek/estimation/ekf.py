@@ -1,0 +1,375 @@
+"""Continuous-discrete extended Kalman filter of joint states and inertial parameters (chapters VIII-IX).
+
+State ``x = [q, v, theta]`` (n, n, p), input the applied torque ``u``, model (eqs. 9.3-9.6)
+
+    q' = v,   v' = a(q, v, theta, u) = ABA_theta(q, v, u - F(v)),   theta' = sigma(theta) + w2,
+
+with torque noise ``w1`` entering through ``G(x) = [0; M^-1; 0]`` and random-walk
+parameters ``w2`` (eq. 9.5); ``Q = diag(Q1, Q2)`` are their spectral densities. The
+sigma-modification of section 9.2 keeps theta within a priori bounds: ``sigma_i =
+-alpha (theta_i - theta_min_i)`` below, ``-alpha (theta_i - theta_max_i)`` above (the print's
+third case reads "theta_i < theta_max"; it must be "theta_i > theta_max"), zero between.
+
+The filter is written as CasADi expressions (:meth:`ExtendedKalmanFilter.symbolic_step`) and runs
+as generated code with the rest of the pipeline. The Jacobian F = df/dx (eqs. 9.9-9.12; 9.12 is
+F23, not a second F21) is CasADi's automatic derivative of Pinocchio's generated ABA with the
+inertial parameters as symbols (``Parametrization.symbolic_standard``), and ``M^-1 = da/du``.
+
+Sampled measurements ``z_k = q(t_k) + v_k`` (H = [I 0 0], covariance R): between samples the
+mean follows the second-order Taylor step ``x + T f + T^2/2 F f`` (local error O(T^3), 1e-12 rad
+per 0.1 ms step on the two-link arm), and the covariance the discretized transition of
+``P' = F P + P F^T + G Q G^T`` over the sample period T with F, G frozen at the start,
+``Phi = I + F T + (F T)^2 / 2``, ``P- = Phi P Phi^T + G Q G^T T``; the update uses the Joseph
+form ``P+ = (I - K H) P- (I - K H)^T + K R K^T``, which keeps P symmetric positive definite.
+The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (section 9.3.1).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Protocol
+
+import numpy as np
+from pydantic import model_validator
+
+from ..errors import ModelError
+from ..layout import Layout, Signal, Slot, Tunable
+from ..model import RobotModel
+from ..spec import PerJoint, Strict, config_unit, spec_field
+from .parametrization import ThetaParametrization
+
+__all__ = ["Estimator", "ExtendedKalmanFilter"]
+
+
+#: the noise the filter assumes (units and meaning shared by the config spec and the FMU's parameters)
+R_NOISE = Tunable("R", "R", "rad2", "EKF measurement noise variance", minimum=0.0, positive=True)
+Q1_NOISE = Tunable("Q1", "Q1", "N2.m2.s", "EKF torque noise spectral density", minimum=0.0)
+
+
+class EKFSpec(Strict):
+    """Extended Kalman filter of joint states and inertial parameters (chapters VIII-IX);
+    the controller then runs on its estimates (TAREK)."""
+
+    type: Literal["ekf"]
+    parameters: Literal["base", "planar", "link", "consistent"] = spec_field(
+        "base",
+        "",
+        "what theta is: all base parameters, p1..p4 of section 9.4 (horizontal two-link arm), one link's, "
+        "or every body's 10 log-Cholesky parameters (any estimate is a physically consistent mass distribution)",
+    )
+    link: str | None = spec_field(
+        None,
+        "",
+        "the link (name or 1-based index) for parameters: link, or for consistent "
+        "to estimate only that link's log-Cholesky parameters (null: every link's)",
+    )
+    initial_estimate: list[float] | None = spec_field(
+        None, "", "theta_0 in the parametrization's units; null: the controller model's"
+    )
+    R: PerJoint = spec_field(1e-4, config_unit(R_NOISE.unit), "measurement noise variance (section 9.3.2)")
+    Q1: PerJoint = spec_field(0.01, config_unit(Q1_NOISE.unit), "torque noise spectral density (model confidence)")
+    Q2: PerJoint = spec_field(0.0025, "theta^2/s", "parameter random-walk spectral density")
+    P0_q: PerJoint = spec_field(1e-4, "rad^2", "initial variance of q (section 9.3.1)")
+    P0_v: PerJoint = spec_field(1e-4, "rad^2/s^2", "initial variance of v (start at rest)")
+    P0_theta: PerJoint = spec_field(1e-4, "theta^2", "initial variance of theta")
+    theta_min: list[float] | None = spec_field(
+        None, "", "a priori lower bounds of theta (sigma-modification, section 9.2)"
+    )
+    theta_max: list[float] | None = spec_field(None, "", "a priori upper bounds of theta")
+    alpha: float = spec_field(0.0, "1/s", "gain of the sigma-modification (0: off)", ge=0)
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if self.parameters == "link" and self.link is None:
+            raise ValueError("parameters: link needs link: <link name or index>")
+        for key in ("R", "Q1", "Q2", "P0_q", "P0_v", "P0_theta"):
+            if any(x < 0 for x in getattr(self, key)):
+                raise ValueError(f"{key} must be >= 0")
+        if any(x <= 0 for x in self.R):
+            raise ValueError("R must be > 0")
+        return self
+
+
+class Estimator(Protocol):
+    """What the pipeline needs of a state and parameter estimator (:class:`ExtendedKalmanFilter`):
+    its period, sizes, runtime parameters, parametrization, model and one symbolic step."""
+
+    dt: float
+    p: int
+    model: RobotModel
+    param: ThetaParametrization
+    theta0: np.ndarray
+
+    @property
+    def state_size(self) -> int:
+        """Length of the flat running state (mean and covariance)."""
+
+    @property
+    def signal_layout(self) -> Layout:
+        """What it records every step, in order (its part of the pipeline's record)."""
+
+    @property
+    def fmu_signals(self) -> tuple[str, ...]:
+        """The signals of :attr:`signal_layout` a pipeline FMU exports, in its order."""
+
+    @property
+    def tunables(self) -> tuple[Tunable, ...]:
+        """Its FMU parameters (a subset of :meth:`parameters`) with units."""
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """theta's names (the parametrization's)."""
+
+    @property
+    def symbol_type(self):
+        """``casadi.SX`` or ``casadi.MX``: the graph its step is built in."""
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """The runtime parameters of :meth:`symbolic_step`: name -> values."""
+
+    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+        """(state_next, q_hat, v_hat, theta_hat, nis) as CasADi expressions."""
+
+
+#: the filter's signals: q_hat and v_hat (n each), theta_hat (p), nis (1)
+SIGNALS = (
+    Signal("q_hat", "rad", "estimated joint position"),
+    Signal("v_hat", "rad/s", "estimated joint velocity"),
+    Signal("theta_hat", "1", "estimated inertial parameter"),
+    Signal("nis", "1", "normalized innovation squared"),
+)
+
+
+class ExtendedKalmanFilter:
+    """EKF over ``model`` (its own copy: the structure, gravity and friction the filter assumes;
+    its inertias follow theta).
+
+    Parameters (per-joint / per-parameter vectors or scalars): ``Q1`` torque noise density
+    (N^2 m^2 s), ``Q2`` parameter random-walk density (unit of theta squared per s), ``R``
+    measurement variance (rad^2), ``P0`` initial variances of q, v, theta, ``theta_min``,
+    ``theta_max`` and ``alpha`` (1/s) of the sigma-modification (``None``: no bounds).
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        parametrization: ThetaParametrization,
+        theta0,
+        dt: float,
+        Q1,
+        Q2,
+        R,
+        P0_q,
+        P0_v,
+        P0_theta,
+        theta_min=None,
+        theta_max=None,
+        alpha: float = 0.0,
+    ):
+        self.model = model.copy()
+        self.param = parametrization
+        self.n, self.p = model.n, parametrization.p
+        self.dt = float(dt)
+        n, p = self.n, self.p
+
+        def vec(x, size, name):
+            out = np.broadcast_to(np.asarray(x, float), (size,)).copy()
+            if np.any(out < 0) or not np.all(np.isfinite(out)):
+                raise ModelError(f"EKF {name} must be finite and >= 0")
+            return out
+
+        self.theta0 = np.asarray(theta0, float)
+        if self.theta0.shape != (p,):
+            raise ModelError(
+                f"EKF initial estimate needs {p} values ({', '.join(parametrization.names)}), got {self.theta0.size}"
+            )
+        self.Q1, self.Q2, self.R = vec(Q1, n, "Q1"), vec(Q2, p, "Q2"), vec(R, n, "R")
+        if np.any(self.R <= 0):
+            raise ModelError("EKF R must be > 0 (position measurement variance)")
+        self.P0 = np.concatenate(
+            [vec(P0_q, n, "P0 (q)"), vec(P0_v, n, "P0 (v)"), vec(P0_theta, p, "P0 (theta)")]
+        )  # diagonal
+        self.theta_min = None if theta_min is None else np.broadcast_to(np.asarray(theta_min, float), (p,)).copy()
+        self.theta_max = None if theta_max is None else np.broadcast_to(np.asarray(theta_max, float), (p,)).copy()
+        if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
+            raise ModelError("EKF theta_min must be below theta_max")
+        self.alpha = float(alpha)
+        self.param.apply(self.model, self.theta0)
+
+    # ------------------------------------------------------------ compiled form
+    @property
+    def state_layout(self) -> Layout:
+        """The flat running state of :meth:`symbolic_step`: started flag, mean [q, v, theta],
+        covariance (column-major), the last NIS."""
+        N = 2 * self.n + self.p
+        return Layout(
+            "ekf_state",
+            [
+                Slot("started", 1, "1", "nonzero once the first measurement arrived"),
+                Slot("mean", N, "1", "state estimate [q_hat, v_hat, theta_hat]"),
+                Slot("covariance", N * N, "1", "state covariance P, column-major"),
+                Slot("nis", 1, "1", "normalized innovation squared of the last update"),
+            ],
+        )
+
+    @property
+    def state_size(self) -> int:
+        return self.state_layout.size
+
+    @property
+    def signal_layout(self) -> Layout:
+        return Layout(
+            "ekf_signals",
+            [
+                Slot(SIGNALS[0].name, self.n, SIGNALS[0].unit, SIGNALS[0].description),
+                Slot(SIGNALS[1].name, self.n, SIGNALS[1].unit, SIGNALS[1].description),
+                Slot(SIGNALS[2].name, self.p, SIGNALS[2].unit, SIGNALS[2].description),
+                Slot(SIGNALS[3].name, 1, SIGNALS[3].unit, SIGNALS[3].description),
+            ],
+        )
+
+    #: nis is not an output of the FMUs (their value references are a contract)
+    fmu_signals = ("q_hat", "v_hat", "theta_hat")
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return list(self.param.names)
+
+    @property
+    def tunables(self) -> tuple[Tunable, ...]:
+        labels = tuple(self.param.names)
+        return (
+            R_NOISE,
+            Q1_NOISE,
+            Tunable("Q2", "Q2", "1", "EKF parameter random-walk spectral density", labels=labels, minimum=0.0),
+            Tunable("theta_0", "theta0", "1", "EKF initial parameter estimate", "fixed", labels),
+        )
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """Runtime parameters of :meth:`symbolic_step` (noise, prior, bounds)."""
+        values = {
+            "R": self.R,
+            "Q1": self.Q1,
+            "Q2": self.Q2,
+            "P0": self.P0,
+            "theta_0": self.theta0,
+            "alpha": np.array([self.alpha]),
+        }
+        if self.theta_min is not None:
+            values["theta_min"] = self.theta_min
+        if self.theta_max is not None:
+            values["theta_max"] = self.theta_max
+        return values
+
+    def symbolic_sigma(self, P: dict, theta):
+        """sigma(theta) of the sigma-modification as a CasADi expression (its derivative by AD)."""
+        import casadi as ca
+
+        out = 0 * theta
+        if self.theta_max is not None:
+            out = ca.if_else(theta > P["theta_max"], -P["alpha"] * (theta - P["theta_max"]), out)
+        if self.theta_min is not None:
+            out = ca.if_else(theta < P["theta_min"], -P["alpha"] * (theta - P["theta_min"]), out)
+        return out
+
+    #: Above this many filter states the matrix algebra is a graph of matrix operations (CasADi MX,
+    #: loops in the generated C) instead of unrolled scalars (SX), whose code and compile time grow
+    #: with the cube of the state count.
+    MATRIX_GRAPH_FROM = 20
+
+    @property
+    def symbol_type(self):
+        import casadi as ca
+
+        return ca.MX if 2 * self.n + self.p >= self.MATRIX_GRAPH_FROM else ca.SX
+
+    def linearization_function(self, forward_dynamics, standard):
+        """``linearize(x, u, viscous, coulomb, bounds) -> (f, F, Minv)`` in CasADi scalars:
+        f = [v, a, sigma], F = df/dx by automatic differentiation and M^-1 = da/du, with
+        ``a = forward_dynamics(q, v, u - viscous v - coulomb sign(v), standard(theta))`` and
+        ``bounds`` = (alpha, theta_min, theta_max) as given."""
+        import casadi as ca
+
+        n, p = self.n, self.p
+        x, u = ca.SX.sym("x", 2 * n + p), ca.SX.sym("u", n)
+        viscous, coulomb = ca.SX.sym("viscous", n), ca.SX.sym("coulomb", n)
+        alpha, low, high = ca.SX.sym("alpha"), ca.SX.sym("theta_min", p), ca.SX.sym("theta_max", p)
+        q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
+        a = forward_dynamics(q, v, u - viscous * v - coulomb * ca.sign(v), standard(theta))
+        f = ca.vertcat(v, a, self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta))
+        return ca.Function(
+            "linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)]
+        )
+
+    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+        """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
+
+        ``state``: the flat vector of :attr:`state_size` (first value 0 before the first
+        measurement: then the filter starts at [z, 0, theta_0], diag(P0), section 9.3.1);
+        ``forward_dynamics(q, v, tau, pi)``: the model's ABA with inertial parameters ``pi =
+        standard(theta)``. Otherwise the predict and update of the module docstring, with F by
+        automatic differentiation and M^-1 as d a / d u.
+        """
+        import casadi as ca
+
+        n, p, T = self.n, self.p, self.dt
+        N = 2 * n + p
+        slots = self.state_layout.slices
+        started, x = state[slots["started"].start], state[slots["mean"]]
+        Pm = ca.reshape(state[slots["covariance"]], N, N)
+        unset = ca.DM.zeros(p)
+        f, F, Minv = self.linearization_function(forward_dynamics, standard)(
+            x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset)
+        )
+        # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T
+        x_pred = x + T * f + (0.5 * T * T) * ca.mtimes(F, f)
+        # Phi = I + E with E = FT (FT / 2) + FT, nonzero only in the 2n rows of q and v (dense)
+        # and on the diagonal of theta's rows (the sigma-modification's slope): Phi P Phi^T is
+        # computed as B = P + E P, B + B E^T, two products with a 2n x N dense block
+        FT = F * T
+        E = ca.mtimes(FT, 0.5 * FT) + FT
+        top = ca.densify(E[: 2 * n, :])
+        bottom = E[2 * n :, :]
+        B = Pm + ca.vertcat(ca.mtimes(top, Pm), ca.mtimes(bottom, Pm))
+        P_pred = B + ca.horzcat(ca.mtimes(B, top.T), ca.mtimes(B, bottom.T))
+        GQG = ca.mtimes(ca.mtimes(Minv, ca.diag(P["Q1"] * T)), Minv.T)
+        P_pred = P_pred + ca.diagcat(ca.DM.zeros(n, n), GQG, ca.diag(P["Q2"] * T))
+        # update with z = q + noise (Joseph form, symmetrized)
+        S = P_pred[:n, :n] + ca.diag(P["R"])
+        S_inv = _spd_inverse_function(n)(S)
+        K = ca.mtimes(P_pred[:, :n], S_inv)
+        innovation = z - x_pred[:n]
+        x_new = x_pred + ca.mtimes(K, innovation)
+        KP = ca.mtimes(K, P_pred[:n, :])
+        P_new = P_pred - KP - KP.T + ca.mtimes(ca.mtimes(K, S), K.T)
+        P_new = 0.5 * (P_new + P_new.T)
+        nis = ca.mtimes(ca.mtimes(innovation.T, S_inv), innovation)
+        x0 = ca.vertcat(z, ca.DM.zeros(n), P["theta_0"])
+        x_out = ca.if_else(started, x_new, x0)
+        P_out = ca.if_else(started, P_new, ca.diag(P["P0"]))
+        nis_out = ca.if_else(started, nis, 0.0)
+        state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)  # the order of state_layout
+        return state_next, x_out[:n], x_out[n : 2 * n], x_out[2 * n :], nis_out
+
+
+def _spd_inverse_function(n: int):
+    """S^-1 of a symmetric positive-definite n x n matrix through its Cholesky factor, as a
+    CasADi scalar function (not finite when S is not positive definite)."""
+    import casadi as ca
+
+    S = ca.SX.sym("S", n, n)
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    for j in range(n):
+        d = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
+        L[j][j] = ca.sqrt(d)
+        for i in range(j + 1, n):
+            L[i][j] = (S[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+    Linv = [[ca.SX(0)] * n for _ in range(n)]
+    for j in range(n):
+        Linv[j][j] = 1.0 / L[j][j]
+        for i in range(j + 1, n):
+            Linv[i][j] = -sum((L[i][k] * Linv[k][j] for k in range(j, i)), ca.SX(0)) / L[i][i]
+    out = ca.SX(n, n)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = sum((Linv[k][i] * Linv[k][j] for k in range(max(i, j), n)), ca.SX(0))
+    return ca.Function("spd_inverse", [S], [out])

@@ -1,0 +1,60 @@
+"""Offline identification of inertial parameters (and friction) from a recorded or simulated run.
+
+The standard practice (Gautier & Khalil; Swevers et al.): drive the arm along an exciting
+trajectory, stack the base regressor over the samples and solve by least squares.
+
+* :mod:`.excitation` — finite Fourier series per joint within joint limits, coefficients
+  optimized for the condition number of the stacked base regressor;
+* :mod:`.data` — recordings (CSV of ``tarek run`` or your own), zero-phase filtering and
+  differentiation (Savitzky-Golay or Butterworth filtfilt), decimation;
+* :mod:`.estimate` — OLS / WLS with the standard deviation of every base parameter,
+  optional viscous and Coulomb friction;
+* :mod:`.consistent` — physically consistent standard parameters (log-Cholesky) that map
+  onto the base estimate; :mod:`.urdf` writes them as a URDF;
+* :mod:`.config`, :mod:`.workflow`, :mod:`.cli` — ``tarek identify CONFIG.yaml``.
+
+See ``docs/identification.md``.
+"""
+
+from ..errors import DataError
+from ..inertia import physical_checks
+from .consistent import ConsistentEstimate, consistent_estimate
+from .data import Recording, Samples, process
+from .estimate import Estimate, identify, least_squares, predict, stacked_regressor
+from .excitation import (
+    ExcitationLimits,
+    ExcitationResult,
+    FourierExcitation,
+    condition_number,
+    limits_from_model,
+    optimize_excitation,
+    random_excitation,
+    trajectory_condition_number,
+)
+from .logs import LogReport, LogSpec, read_log
+
+__all__ = [
+    "ConsistentEstimate",
+    "consistent_estimate",
+    "physical_checks",
+    "DataError",
+    "Recording",
+    "Samples",
+    "process",
+    "read_log",
+    "LogSpec",
+    "LogReport",
+    "Estimate",
+    "identify",
+    "least_squares",
+    "predict",
+    "stacked_regressor",
+    "ExcitationLimits",
+    "ExcitationResult",
+    "FourierExcitation",
+    "condition_number",
+    "limits_from_model",
+    "optimize_excitation",
+    "random_excitation",
+    "trajectory_condition_number",
+]

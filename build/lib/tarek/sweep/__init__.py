@@ -1,0 +1,25 @@
+"""Parameter sweeps and Monte Carlo studies on Dask (``tarek sweep``): :mod:`.spec` (the YAML and
+its runs), :mod:`.runner` (the client), :mod:`.worker` (the tasks), :mod:`.table`
+(``runs.parquet``) and :mod:`.report` (``sweep.json`` and plots)."""
+
+from pathlib import Path
+
+from .spec import Sweep, load_sweep
+
+__all__ = ["Sweep", "load_sweep", "sweep"]
+
+
+def sweep(
+    path, out=None, scheduler: str | None = None, workers: int | None = None, plots: bool = True, progress: bool = True
+) -> tuple[dict, Path]:
+    """Load, run (or resume) and report a sweep; returns ``sweep.json``'s content and the folder.
+
+    The local cluster's workers are new processes that import the caller's main module: call this
+    from a script under ``if __name__ == "__main__":``."""
+    from .report import write_report
+    from .runner import run_sweep
+
+    loaded = load_sweep(path)
+    folder = Path(out) if out else Path("results") / loaded.name
+    outcome = run_sweep(loaded, folder, scheduler, workers, progress)
+    return write_report(loaded, outcome, folder, plots), folder

@@ -1,0 +1,177 @@
+"""What a sweep's worker runs: batches of runs on code its client built.
+
+The client registers :class:`WorkerSetup` (a Dask WorkerPlugin) on the cluster: on every
+worker it makes a :class:`~tarek.codegen.build_context.BuildContext` that forbids building and
+holds the worker's state (:class:`WorkerState`: the code handed to it, the robots and the
+pipelines it built). The client collects a :class:`Bundle` (the compiled loop libraries, the
+generated dynamics and the URDF models of its experiments) and sends it to every worker once;
+:func:`run_batch` installs it and runs a batch. A run whose structure the bundle lacks comes
+back with status ``needs-code``, and the client builds it and sends the run again. Every other
+failure is a row with its status and message.
+
+Within a worker, a pipeline (controller design, filter, generated code) is built once for
+every run with the same :func:`tarek.experiment.pipeline_key`: runs that vary only the plant,
+the events or the noise cost only their simulation (each run starts from a fresh context).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import shutil
+import tempfile
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from distributed import WorkerPlugin, get_worker
+
+from ..codegen.build_context import BuildContext, install
+from ..config import ExperimentConfig
+from ..errors import CodeNotProvided, TarekError
+from ..model import RobotModel
+from ..summary import Summary
+
+__all__ = ["Bundle", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
+
+NEEDS_CODE = "needs-code"
+
+
+@dataclass
+class Bundle:
+    """Code and models built by the client for its workers (plain data: it travels by pickle)."""
+
+    version: int = 0
+    libraries: dict[str, bytes] = field(default_factory=dict)  # sources key -> shared library
+    dynamics: dict[str, dict] = field(default_factory=dict)  # structure key -> Dynamics.export()
+    robots: dict[tuple, tuple[bytes, str]] = field(default_factory=dict)  # robot_key -> (pickled pin.Model, name)
+
+
+def robot_key(config, file: Path) -> tuple:
+    """What ``tarek.experiment.load_robot`` loads depends on."""
+    return (
+        config.robot,
+        tuple(config.locked_joints),
+        None if config.gravity is None else tuple(config.gravity),
+        str(file.parent),
+    )
+
+
+@dataclass
+class WorkerState:
+    """What one worker keeps between batches: its build context, the folder of the libraries
+    handed to it, the bundle version installed, and the robots and pipelines it built."""
+
+    build: BuildContext
+    library_dir: Path
+    installed: int = -1
+    robots: dict[tuple, RobotModel] = field(default_factory=dict)
+    pipelines: OrderedDict = field(default_factory=OrderedDict)
+
+    #: pipelines kept per worker (the least recently used go first)
+    PIPELINES_KEPT = 8
+
+    def install(self, bundle: Bundle) -> None:
+        """Hand the bundle's code to this worker (once per bundle version)."""
+        if bundle.version <= self.installed:
+            return
+        from ..codegen.dynamics import Dynamics
+
+        for sources, data in bundle.libraries.items():
+            path = self.library_dir / f"{sources}.so"
+            if not path.exists():
+                path.write_bytes(data)
+                self.build.provide_library(sources, path)
+        for exported in bundle.dynamics.values():
+            Dynamics.install(exported)
+        for key, (model, name) in bundle.robots.items():
+            if key not in self.robots:
+                self.robots[key] = RobotModel(pickle.loads(model), name)
+        self.installed = bundle.version
+
+
+class WorkerSetup(WorkerPlugin):
+    """Sets a Dask worker up for tarek's sweeps (see the module docstring)."""
+
+    name = "tarek-sweep"
+
+    def setup(self, worker) -> None:
+        build = BuildContext(builds_forbidden="a sweep's worker runs only what its client built")
+        install(build)
+        self.state = WorkerState(build, Path(tempfile.mkdtemp(prefix=f"tarek-worker-{os.getpid()}-")))
+
+    def teardown(self, worker) -> None:
+        shutil.rmtree(self.state.library_dir, ignore_errors=True)
+
+
+def _state() -> WorkerState:
+    plugin = get_worker().plugins.get(WorkerSetup.name)
+    if not isinstance(plugin, WorkerSetup):
+        raise TarekError("run_batch runs on a Dask worker set up by WorkerSetup (client.register_plugin)")
+    return plugin.state
+
+
+def run_batch(bundle: Bundle, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
+    """Run ``(index, validated config, experiment file)`` items (``Sweep.config``) on this worker;
+    one row each (see :func:`row_of`)."""
+    state = _state()
+    state.install(bundle)
+    return [_run_one(state, index, config, file) for index, config, file in runs]
+
+
+def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
+    from ..experiment import build, build_pipeline, load_robot, pipeline_key
+    from ..results import summarize
+
+    start = time.perf_counter()
+    try:
+        key = robot_key(config, file)
+        robot = state.robots.get(key)
+        if robot is None:
+            robot = state.robots[key] = load_robot(config, file)
+        pkey = (key, pipeline_key(config))
+        pipelines = state.pipelines
+        pipeline = pipelines.get(pkey)
+        if pipeline is None:
+            pipeline = build_pipeline(config, file, robot)
+            pipelines[pkey] = pipeline
+            if len(pipelines) > state.PIPELINES_KEPT:
+                pipelines.popitem(last=False)
+        else:
+            pipelines.move_to_end(pkey)
+        experiment = build(config, file, robot, pipeline)
+        result = experiment.run()
+        summary = summarize(result, experiment)
+    except CodeNotProvided as exc:
+        return {"run": index, "status": NEEDS_CODE, "message": str(exc)}
+    except TarekError as exc:
+        return {"run": index, "status": "failed", "message": str(exc)}
+    except Exception as exc:  # a bug or a value no check foresaw: a row, never the end of the sweep
+        return {"run": index, "status": "failed", "message": f"{type(exc).__name__}: {exc}"}
+    return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - start}
+
+
+def row_of(summary: Summary) -> dict:
+    """A run's summary as a row: ``status`` (ok, diverged), ``message``, ``warnings`` (joined by
+    `` | ``) and every metric (:meth:`~tarek.summary.Summary.metrics`), per joint as ``name[i]``
+    (1-based, as the CSV names columns), scalars as their name; None is NaN."""
+    row: dict[str, Any] = {
+        "status": "ok" if summary.ok else "diverged",
+        "message": "" if summary.ok else summary.message,
+        "warnings": " | ".join(summary.warnings),
+    }
+    for name, value in summary.metrics().items():
+        if isinstance(value, list):
+            row.update({f"{name}[{i + 1}]": _number(v) for i, v in enumerate(value)})
+        else:
+            row[name] = _number(value)
+    return row
+
+
+def _number(value) -> float | int:
+    if value is None:
+        return float("nan")
+    return int(value) if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
