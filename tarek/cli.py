@@ -93,7 +93,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         experiment = load_experiment(config, args.set)
     except ConfigError as exc:
-        raise ConfigError(f"{exc}{_kind_hint(config)}") from None
+        raise ConfigError(f"{exc}{_kind_hint(config)}", exc.details) from None
     out = output_folder(args.out or Path("results") / experiment.name)
     print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
     result = experiment.run(progress=not args.quiet)
@@ -191,7 +191,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     parser.add_argument("--version", action="version", version=f"tarek {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help=VERBOSE_HELP)
+    # --verbose also after the command (tarek run x --verbose); SUPPRESS keeps the one given before it
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help=VERBOSE_HELP)
     commands = parser.add_subparsers(dest="command", required=True)
+    add_parser = commands.add_parser
+    commands.add_parser = lambda *a, **k: add_parser(*a, parents=[verbose], **k)  # type: ignore[method-assign]
     listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
     listing.set_defaults(func=_list)
     info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
@@ -284,12 +290,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+VERBOSE_HELP = "after an error's one line, print its details (e.g. every problem of a config)"
+
+
+def error_lines(exc: TarekError, verbose: bool) -> list[str]:
+    """What ``tarek`` prints for ``exc``: one ``tarek: error:`` line, then (``verbose``) its
+    details, one per line; without ``verbose`` the line says that there are details."""
+    head, *rest = str(exc).splitlines() or [""]
+    details = list(exc.details) or rest
+    if verbose or not details:
+        return [f"tarek: error: {head}", *(f"  {line}" for line in details)]
+    hint = ", run with --verbose for all" if exc.details else " (run with --verbose for the details)"
+    return [f"tarek: error: {head}{hint}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args) or 0
     except TarekError as exc:
-        print(f"tarek: error: {exc}", file=sys.stderr)
+        print("\n".join(error_lines(exc, args.verbose)), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("\ntarek: interrupted", file=sys.stderr)

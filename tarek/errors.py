@@ -12,11 +12,21 @@ All but BuildError are also ``ValueError``; BuildError is a ``RuntimeError``. A 
 diverges is not an exception: it ends with a status naming the time and the signal.
 """
 
+from collections.abc import Sequence
+
 __all__ = ["TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", "CodeNotProvided"]
 
 
 class TarekError(Exception):
-    """Base class of every error tarek raises on purpose."""
+    """Base class of every error tarek raises on purpose.
+
+    The message is one line (``tarek: error: <message>``); ``details`` are the lines behind it
+    (e.g. every problem of a config when the message names the first), which ``tarek --verbose``
+    prints after it."""
+
+    def __init__(self, message: str = "", details: Sequence[str] = ()):
+        super().__init__(message)
+        self.details = tuple(details)
 
 
 class ConfigError(TarekError, ValueError):

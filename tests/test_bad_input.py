@@ -43,3 +43,39 @@ def test_a_bad_override_is_one_clean_error(capsys):
     assert main(["run", "ch7_pid_test1", "--set", "controller.kp={a: 1, a: 2}", "--quiet", "--no-plots"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("tarek: error:") and "given twice" in err and "Traceback" not in err
+
+
+SMFC = "extends: ch7_smfc\n"
+
+
+@pytest.mark.parametrize(
+    "text, overrides, first, problems, detail",
+    [
+        (SMFC + "duration: abc\n", [], "duration: Input should be a valid number", 1, None),
+        (SMFC + "controller: {type: smfc, lamda: 3}\n", [], "controller.lamda: unknown key; allowed keys", 1, None),
+        ("robot: urdf/two_link_arm.urdf\n", [], "duration: required key is missing; 2 more problems", 3, "trajectory"),
+        (SMFC + "duration: -1\ncontrol_rate_hz: x\nseed: 1.5\nfoo: 1\n", [], "(got -1); 3 more problems", 4, "foo"),
+        (SMFC, ["controller.kq=1", "duration=abc"], "; 1 more problem", 2, "controller.kq: unknown key"),
+        (SMFC, ["duration"], "--set 'duration': expected KEY=VALUE", 1, None),
+    ],
+    ids=["wrong type", "unknown key", "missing keys", "several problems", "bad --set", "--set without ="],
+)
+def test_an_invalid_config_is_one_line_and_verbose_gives_every_problem(
+    tmp_path, capsys, text, overrides, first, problems, detail
+):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    sets = [a for o in overrides for a in ("--set", o)]
+    args = ["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-plots", *sets]
+    assert main(args) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tarek: error: {path}: ") and first in lines[0], lines
+    assert lines[0].endswith(", run with --verbose for all") == (problems > 1)
+    for verbose in (["--verbose", *args], [*args, "-v"]):  # before or after the command
+        assert main(verbose) == 2
+        details = capsys.readouterr().err.splitlines()
+        assert details[0] == lines[0].removesuffix(", run with --verbose for all")
+        assert len(details) == (1 + problems if problems > 1 else 1), details
+        assert all(line.startswith("  ") for line in details[1:])
+        if detail is not None:  # a problem only the details name
+            assert detail not in lines[0] and any(detail in line for line in details), details

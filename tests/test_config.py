@@ -44,7 +44,7 @@ def test_shipped_config_by_name():
         (
             GOOD + "durration: 3\n",
             [],
-            r"(?s)exp.yaml: invalid configuration:.*durration: unknown key; allowed keys here: .*duration",
+            r"exp.yaml: durration: unknown key; allowed keys here: .*duration",
         ),
         (GOOD.replace("kd: 20", "kd: fast"), [], r"controller.kd: Input should be a valid number.*'fast'"),
         (GOOD.replace("duration: 0.1\n", ""), [], r"duration: required key is missing"),

@@ -1,5 +1,6 @@
-"""Config errors that explain: one message naming the file, the key a user wrote and what is
-allowed there (the keys of the schema class at that place, the types of a union)."""
+"""Config errors that explain: one line naming the file, the key a user wrote and what is
+allowed there (the keys of the schema class at that place, the types of a union), and how many
+more problems there are; the list of every problem is the error's details."""
 
 from __future__ import annotations
 
@@ -8,11 +9,14 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from ..errors import ConfigError
+
 __all__ = ["explain"]
 
 
-def explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> str:
-    """The message of a failed validation of ``data`` (read from ``file``) against ``schema``."""
+def explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> ConfigError:
+    """The error of a failed validation of ``data`` (read from ``file``) against ``schema``: its
+    message is the first problem and how many more there are, its details every problem."""
     lines = []
     for error in exc.errors():
         is_value_error = error["type"] == "value_error"
@@ -31,7 +35,10 @@ def explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> 
             message = f"{message} (got {error['input']!r})"
         lines.append(f"{path}: {message}" if path else message)
     unique = list(dict.fromkeys(lines))
-    return f"{file}: invalid configuration:\n  " + "\n  ".join(unique)
+    more = len(unique) - 1
+    if not more:
+        return ConfigError(f"{file}: {unique[0]}")
+    return ConfigError(f"{file}: {unique[0]}; {more} more problem{'s' * (more > 1)}", details=unique)
 
 
 def _walk(loc, data, keep_missing_last: bool = True):

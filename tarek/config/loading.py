@@ -65,7 +65,7 @@ def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None
     try:
         return schema.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(explain(exc, data, file, schema)) from None
+        raise explain(exc, data, file, schema) from None
 
 
 class _StrictLoader(yaml.SafeLoader):

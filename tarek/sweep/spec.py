@@ -199,7 +199,7 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         spec = SweepConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(explain(exc, data, file, SweepConfig)) from None
+        raise explain(exc, data, file, SweepConfig) from None
     _no_key_twice(spec, file)
     names = spec.experiment if isinstance(spec.experiment, list) else [spec.experiment]
     experiments = {name: _experiment(name, file) for name in names}
@@ -210,7 +210,8 @@ def load_sweep(path: str | Path) -> Sweep:
             sweep.config(run)
         except ConfigError as exc:
             given = ", ".join(f"{k}={v!r}" for k, v in run.values.items())
-            raise ConfigError(f"{file}: run {run.index} ({given}) is not a valid experiment:\n  {exc}") from None
+            message = f"{file}: run {run.index} ({given}) is not a valid experiment: {exc}"
+            raise ConfigError(message, exc.details) from None
     return sweep
 
 
