@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import os
 import sys
 from pathlib import Path
 
 from .errors import ConfigError, TarekError
 from .layout import RunStatus
+from .run_folder import RunFolder
 
 __all__ = ["main"]
 
@@ -84,27 +87,54 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .experiment import load_experiment
     from .results import format_summary, write_outputs
 
-    if args.out:
-        output_folder(args.out)
-    config = args.config or DEFAULT_EXPERIMENT
-    try:
-        experiment = load_experiment(config, args.set)
-    except ConfigError as exc:
-        raise ConfigError(f"{exc}{_kind_hint(config)}", exc.details) from None
-    out = output_folder(args.out or Path("results") / experiment.name)
-    print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
-    result = experiment.run(progress=not args.quiet)
-    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    folder = RunFolder(args.out) if args.out else None
+    config, file = _load_run_config(args.config or DEFAULT_EXPERIMENT, args.set)
+    with folder or RunFolder(default_out(config, file, args.set)) as folder:
+        from .experiment import build
+
+        experiment = build(config, file)
+        print(f"running {file.name} -> {folder.path}", file=sys.stderr)
+        result = experiment.run(progress=not args.quiet)
+        summary = write_outputs(result, experiment, folder.staging, plots=not args.no_plots)
+        if args.animate:
+            from .animation import write_animation
+
+            write_animation(folder.staging)
+        out = folder.commit()
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
     if args.animate:
-        from .animation import write_animation
-
-        print(f"wrote {write_animation(out)}")
+        print(f"wrote {out / 'animation.html'}")
     return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _load_run_config(config: str, overrides: list[str]):
+    """An experiment config and its file; a config of another kind names its command."""
+    from .config import load_config
+
+    try:
+        return load_config(config, overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{_kind_hint(config)}", exc.details) from None
+
+
+def default_out(config, file: Path, overrides: list[str], suffix: str = "") -> Path:
+    """``results/<config name><suffix>``; with ``--set`` overrides that change the config, a short
+    hash of the resolved config is appended (``results/ch7_smfc-1a2b3c4d``), so that runs with
+    other values do not replace each other's folder (the same values give the same folder)."""
+    from .config import load_config
+
+    name = f"{file.stem}{suffix}"
+    resolved = json.dumps(config.model_dump(mode="json"), sort_keys=True)
+    try:
+        as_written = json.dumps(load_config(file)[0].model_dump(mode="json"), sort_keys=True)
+    except ConfigError:  # the file is valid only with the overrides
+        as_written = None
+    if overrides and resolved != as_written:
+        name += "-" + hashlib.sha256(resolved.encode()).hexdigest()[:8]
+    return Path("results") / name
 
 
 def _animate(args: argparse.Namespace) -> int:
@@ -150,14 +180,17 @@ def _export_fmu(args: argparse.Namespace) -> int:
 
 
 def _cosim(args: argparse.Namespace) -> int:
+    from .experiment import build
     from .fmu import cosimulate
     from .results import format_summary, write_outputs
 
-    if args.out:
-        output_folder(args.out)
-    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet, fmi_version=args.fmi_version)
-    out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
-    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    folder = RunFolder(args.out) if args.out else None
+    config, file = _load_run_config(args.config, args.set)
+    with folder or RunFolder(default_out(config, file, args.set, "_cosim")) as folder:
+        experiment = build(config, file)
+        result, _ = cosimulate(experiment, progress=not args.quiet, fmi_version=args.fmi_version)
+        summary = write_outputs(result, experiment, folder.staging, plots=not args.no_plots)
+        out = folder.commit()
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
     return 0 if result.run_status is RunStatus.OK else 1
