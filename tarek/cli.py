@@ -87,13 +87,17 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from .experiment import build
     from .results import format_summary, write_outputs
 
-    folder = RunFolder(args.out) if args.out else None
+    folder = RunFolder(args.out) if args.out and not args.check else None
     config, file = _load_run_config(args.config or DEFAULT_EXPERIMENT, args.set)
+    if args.check:
+        experiment = build(config, file)
+        steps = int(round(experiment.duration * experiment.control_rate_hz))
+        print(f"{file.name}: valid: {experiment.robot}, {experiment.pipeline.controller.kind}, {steps} control steps")
+        return 0
     with folder or RunFolder(default_out(config, file, args.set)) as folder:
-        from .experiment import build
-
         experiment = build(config, file)
         print(f"running {file.name} -> {folder.path}", file=sys.stderr)
         result = experiment.run(progress=not args.quiet)
@@ -250,6 +254,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--animate", action="store_true", help="also write animation.html (see tarek animate)")
+    run.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the config and build the experiment (robot, gains, events), then stop: no simulation, "
+        "nothing written",
+    )
     run.set_defaults(func=_run)
     animate = commands.add_parser(
         "animate", help="write a self-contained 3D replay of a run (animation.html) that opens offline in a browser"

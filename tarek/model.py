@@ -75,8 +75,11 @@ def resolve_urdf(path: str | Path, base_dir: str | Path | None = None) -> Path |
             candidates.append(Path(base_dir) / path)
         candidates += [_REPO_ROOT / path, _REPO_ROOT / "urdf" / path]
     for candidate in candidates:
-        if candidate.is_file():
-            return candidate.resolve()
+        try:
+            if candidate.is_file():
+                return candidate.resolve()
+        except (OSError, ValueError):  # a name too long for the file system, or with a NUL byte
+            continue
     return None
 
 

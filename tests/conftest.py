@@ -1,6 +1,9 @@
 """Shared fixtures: robot models are loaded once per session (they are read-only in tests)."""
 
+import atexit
 import os
+import shutil
+import tempfile
 
 # tiny matrices: BLAS threads only contend (measured 80x slower small linear algebra under load)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -9,6 +12,18 @@ import pytest  # noqa: E402
 from fmu_support import CONFIGS  # noqa: E402
 
 from tarek import RobotModel  # noqa: E402
+
+
+def pytest_configure(config):
+    """Hypothesis keeps files (a cache of constants) in ``.hypothesis/`` of the working folder from
+    the moment a test module is collected: in a temporary folder instead, removed at exit (the
+    fuzz tests also run with ``database=None``)."""
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    folder = tempfile.mkdtemp(prefix="tarek-hypothesis-")
+    atexit.register(shutil.rmtree, folder, True)
+    set_hypothesis_home_dir(folder)
+
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 

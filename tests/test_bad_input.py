@@ -18,6 +18,8 @@ FOURIER = "trajectory: {type: fourier, frequency_hz: %s, cos_deg: [5]}\n"
         (BASE + "seed: " + "7" * 5000 + "\n", "4300"),
         (BASE + "duration: !!float 'abc'\n", "abc"),
         ("extends: " + "x" * 10000 + "\n", "extends: file not found"),
+        (BASE + "robot: " + "x" * 5000 + "\n", "robot: unknown robot"),  # a name too long for a file name
+        (BASE + "duration: " + "[" * 990 + "]" * 990 + "\n", "a value nested too deeply to show"),
         (BASE + FOURIER % "1e308", "highest harmonic"),
         (BASE + "duration: .inf\n", "duration: Input should be a finite number"),
         (BASE + "duration: 1e300\n", "control samples, more than"),

@@ -32,13 +32,26 @@ def explain(exc: ValidationError, data: dict, file, schema: type[BaseModel]) -> 
         elif error["type"] == "union_tag_not_found":
             message = f"needs a 'type' key; allowed: {error['ctx']['discriminator']}"
         elif "input" in error and not isinstance(error["input"], dict) and not is_value_error:
-            message = f"{message} (got {error['input']!r})"
+            message = f"{message} (got {_shown(error['input'])})"
         lines.append(f"{path}: {message}" if path else message)
     unique = list(dict.fromkeys(lines))
     more = len(unique) - 1
     if not more:
         return ConfigError(f"{file}: {unique[0]}")
     return ConfigError(f"{file}: {unique[0]}; {more} more problem{'s' * (more > 1)}", details=unique)
+
+
+#: characters of a wrong value that a message shows
+SHOWN = 80
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, cut to :data:`SHOWN` characters (a 100 000-character string, 990 nested lists)."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        text = "a value nested too deeply to show"
+    return text if len(text) <= SHOWN else f"{text[: SHOWN - 20]}...{text[-16:]} ({len(text)} characters)"
 
 
 def _walk(loc, data, keep_missing_last: bool = True):

@@ -68,8 +68,12 @@ def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None
         raise explain(exc, data, file, schema) from None
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """YAML's safe loader that refuses a key given twice in one mapping (YAML itself keeps the last)."""
+class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """YAML's safe loader that refuses a key given twice in one mapping (YAML itself keeps the last).
+
+    On libyaml's parser where PyYAML has it: 100 times faster than the Python one, and it stops
+    at 1000 levels of nesting at once (the Python parser recurses until a RecursionError, 3 s
+    for 2000 levels)."""
 
     def construct_mapping(self, node, deep=False):
         seen: dict = {}
@@ -90,12 +94,18 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+#: libyaml's nesting limit (YAML_MAX_NESTING_LEVEL)
+_MAX_DEPTH = 1000
+
+
 def parse_yaml(text: str, where: str) -> Any:
     """YAML text as data, every problem one ConfigError naming ``where``: invalid YAML, a key
     given twice, nesting too deep, a number with more digits than Python reads."""
     try:
         return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
+        if "maximum nesting depth" in str(exc):  # libyaml's limit
+            raise ConfigError(f"{where}: nested too deeply to read (more than {_MAX_DEPTH} levels)") from None
         raise ConfigError(f"{where}: not valid YAML: {' '.join(str(exc).split())}") from None
     except RecursionError:
         raise ConfigError(f"{where}: nested too deeply to read") from None
