@@ -100,7 +100,10 @@ def _run(args: argparse.Namespace) -> int:
     with folder or RunFolder(default_out(config, file, args.set)) as folder:
         experiment = build(config, file)
         print(f"running {file.name} -> {folder.path}", file=sys.stderr)
-        result = experiment.run(progress=not args.quiet)
+        result = experiment.run(progress=not args.quiet, interruptible=True)
+        interrupted = result.run_status is RunStatus.INTERRUPTED
+        if interrupted and not result.steps:
+            raise KeyboardInterrupt  # nothing computed to keep
         summary = write_outputs(result, experiment, folder.staging, plots=not args.no_plots)
         if args.animate:
             from .animation import write_animation
@@ -111,6 +114,9 @@ def _run(args: argparse.Namespace) -> int:
     print(_written(out, experiment, args.no_plots))
     if args.animate:
         print(f"wrote {out / 'animation.html'}")
+    if interrupted:
+        print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
+        return 130
     return 0 if result.run_status is RunStatus.OK else 1
 
 

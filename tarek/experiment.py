@@ -121,9 +121,10 @@ class Experiment:
         """(q0, v0) in rad and rad/s; ``None``: on the trajectory at rest."""
         return self.q0, self.v0
 
-    def run(self, progress: bool = False, plant=None, pipeline=None) -> SimulationResult:
+    def run(self, progress: bool = False, plant=None, pipeline=None, interruptible: bool = False) -> SimulationResult:
         """Simulate the closed loop (a fresh run every call); ``plant`` and ``pipeline`` may be
-        replaced by objects with the same interface (the co-simulation passes adapters to the FMUs)."""
+        replaced by objects with the same interface (the co-simulation passes adapters to the FMUs);
+        ``interruptible``: Ctrl-C ends the run with what was computed (:func:`tarek.simulate.simulate`)."""
         return simulate(
             self.plant if plant is None else plant,
             self.pipeline if pipeline is None else pipeline,
@@ -135,6 +136,7 @@ class Experiment:
             seed=self.seed,
             max_position_error=self.max_position_error,
             progress=progress,
+            interruptible=interruptible,
         )
 
     def summary(self, result: SimulationResult) -> Summary:

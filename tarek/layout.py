@@ -15,7 +15,7 @@ The rule: no offset into one of these vectors is written by hand anywhere else.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
@@ -30,6 +30,7 @@ __all__ = [
     "Slot",
     "Layout",
     "RunStatus",
+    "DRIVER_STATUSES",
     "VariableKind",
     "reference_layout",
     "plant_state_layout",
@@ -174,11 +175,18 @@ class RunStatus(IntEnum):
     V_NOT_FINITE = 2
     TAU_NOT_FINITE = 3
     ERROR_LIMIT = 4
+    #: stopped by Ctrl-C (an interruptible run, ``tarek run``): set in Python between chunks of the
+    #: loop, never by ``driver.c``, so not among the codes emitted to C (:data:`DRIVER_STATUSES`)
+    INTERRUPTED = 5
 
     @property
     def signal(self) -> str:
         """The signal that stopped the run: q, v, tau, or ``error`` (the tracking-error limit)."""
         return {1: "q", 2: "v", 3: "tau", 4: "error"}.get(int(self), "")
+
+
+#: the statuses the compiled loop's driver writes
+DRIVER_STATUSES = [status for status in RunStatus if status is not RunStatus.INTERRUPTED]
 
 
 class VariableKind(IntEnum):
@@ -190,9 +198,9 @@ class VariableKind(IntEnum):
     STATE = 3
 
 
-def enum_defines(enum: type[IntEnum], prefix: str) -> list[str]:
-    """``#define <PREFIX>_<MEMBER> value`` for every member."""
-    return [f"#define {prefix}_{member.name} {int(member)}" for member in enum]
+def enum_defines(members: Iterable[IntEnum], prefix: str) -> list[str]:
+    """``#define <PREFIX>_<MEMBER> value`` for every member (of an enum, or a list of them)."""
+    return [f"#define {prefix}_{member.name} {int(member)}" for member in members]
 
 
 def reference_layout(n: int) -> Layout:

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .context import Context
+from .interrupt import interrupt_requested
 from .layout import RunStatus, loop_row_layout, noise_layout, plant_parameter_layout, plant_state_layout
 from .model import RobotModel
 from .pipeline import Pipeline
@@ -231,12 +232,16 @@ def simulate(
     max_position_error: float = np.inf,
     progress: bool = False,
     context: Context | None = None,
+    interruptible: bool = False,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s (see the module docstring for the step order).
 
     ``q0``/``v0`` default to the reference position at t = 0 and rest. Noise standard
     deviations are in rad and rad/s; ``max_position_error`` in rad. ``context``: the pipeline's
     state and parameters to start from (copied, never changed; default a fresh one).
+    ``interruptible``: Ctrl-C ends the run after the step (or the chunk of the compiled loop) that
+    runs, with the steps done so far and the status ``INTERRUPTED``, instead of raising
+    KeyboardInterrupt (``tarek run`` then writes what was computed).
 
     A :class:`Plant` with a :class:`~tarek.pipeline.Pipeline` of backend "compiled" runs as one
     generated call (:class:`tarek.codegen.loop.ClosedLoop`). Otherwise the loop below steps from
@@ -268,7 +273,9 @@ def simulate(
             noise = np.zeros((steps, noise_rows.size))
             if noisy:
                 noise[:, noise_rows.slice("q")], noise[:, noise_rows.slice("v")] = noise_q, noise_v
-            return _simulate_generated(plant, pipeline, context, t, q, v, noise, max_position_error, progress)
+            return _simulate_generated(
+                plant, pipeline, context, t, q, v, noise, max_position_error, progress, interruptible
+            )
     q_ref, v_ref, a_ref = pipeline.trajectory(t)
     # rows are collected as lists of the (fresh, never mutated) arrays each step produces
     rows: dict[str, list[np.ndarray]] = {k: [] for k in ("q", "v", "tau", "q_meas", "v_meas")}
@@ -278,25 +285,29 @@ def simulate(
     times = t.tolist()
     step, advance = pipeline.stepper(backend).advance, plant.stepper(backend)
     status, joint = RunStatus.OK, 0
-    bar = _progress(steps, progress)
-    start = time.perf_counter()
-    for k in range(steps):
-        q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
-        tau = step(context, times[k], q_meas, v_meas, references[k])
-        rows_q.append(q)
-        rows_v.append(v)
-        rows_tau.append(tau)
-        rows_qm.append(q_meas)
-        rows_vm.append(v_meas)
-        live = context.signals
-        for name, values in recorded:
-            values.append(live[name])
-        status, joint = check_divergence(q, v, tau, references[k][0], max_position_error)
-        if status:
-            break
-        q, v = advance(q, v, tau, k * substeps, substeps)
-        if bar is not None and k % 100 == 99:
-            bar.update(100)
+    with interrupt_requested(interruptible) as stop:  # before the bar: a Ctrl-C once it shows stops the loop
+        bar = _progress(steps, progress)
+        start = time.perf_counter()
+        for k in range(steps):
+            q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
+            tau = step(context, times[k], q_meas, v_meas, references[k])
+            rows_q.append(q)
+            rows_v.append(v)
+            rows_tau.append(tau)
+            rows_qm.append(q_meas)
+            rows_vm.append(v_meas)
+            live = context.signals
+            for name, values in recorded:
+                values.append(live[name])
+            status, joint = check_divergence(q, v, tau, references[k][0], max_position_error)
+            if status:
+                break
+            if stop[0] and k < steps - 1:
+                status = RunStatus.INTERRUPTED
+                break
+            q, v = advance(q, v, tau, k * substeps, substeps)
+            if bar is not None and k % 100 == 99:
+                bar.update(100)
     wall = time.perf_counter() - start
     done = len(rows_q)
     if bar is not None:
@@ -321,11 +332,13 @@ def simulate(
     )
 
 
-def _simulate_generated(plant, pipeline, context, t, q, v, noise, limit, progress) -> SimulationResult:
+def _simulate_generated(
+    plant, pipeline, context, t, q, v, noise, limit, progress, interruptible=False
+) -> SimulationResult:
     from .codegen.loop import ClosedLoop
 
     loop = ClosedLoop(pipeline, plant)
-    done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress, context)
+    done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress, context, interruptible)
     S, R = loop_row_layout(plant.n).split(states), pipeline.record_layout.split(records)
     return SimulationResult(
         t=t[:done],
@@ -365,6 +378,10 @@ def _message(status: RunStatus, t, q_rows, q_ref_rows, joint: int, limit: float)
     """The status text of a run that ended with ``status`` at its last row."""
     if status is RunStatus.OK:
         return "ok"
+    if status is RunStatus.INTERRUPTED:
+        done = len(q_rows)
+        at = f" at t = {t[done - 1]:.6g} s" if done else " before the first step"
+        return f"interrupted{at} (Ctrl-C): {done} of {len(t)} control steps were run"
     k = len(q_rows) - 1
     return _divergence_message(t[k], status.signal, joint, q_rows[k], q_ref_rows[k], limit)
 

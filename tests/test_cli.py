@@ -237,24 +237,44 @@ def test_a_config_of_another_kind_names_its_command_and_an_unwritable_output_is_
     assert err.startswith("tarek: error: --out /proc/tarek-out: cannot write there") and "running" not in err
 
 
-def test_ctrl_c_during_a_run_is_one_line_and_exit_130(tmp_path):
-    """SIGINT once the loop runs (the progress bar is the event waited for, not a fixed time)."""
+@pytest.mark.parametrize(
+    "config, overrides",
+    [("ch9_tarek", ["duration=100"]), ("ch7_pid_test1", ["duration=600", "backend=vm"])],
+    ids=["compiled loop", "vm loop"],
+)
+def test_ctrl_c_during_a_run_is_one_line_and_exit_130_and_keeps_the_steps_run(tmp_path, config, overrides):
+    """SIGINT once the loop runs (the progress bar is the event waited for, not a fixed time): the
+    steps run so far are written, with the status interrupted, into a folder that held an earlier run."""
     import signal
     import subprocess
     import sys
     import time
 
+    out = tmp_path / "run"
+    sets = [a for o in overrides for a in ("--set", o)]
+    assert main(["run", config, "--out", str(out), "--no-plots", "--quiet", "--set", "duration=0.1"]) == 0
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tarek.cli", "run", "panda_tarek", "--set", "duration=120", "--no-plots",
-         "--out", str(tmp_path / "run")],
+        [sys.executable, "-m", "tarek.cli", "run", config, *sets, "--no-plots", "--out", str(out)],
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
-    )  # fmt: skip
+    )
     seen, deadline = b"", time.time() + 240
     while b"simulating" not in seen and time.time() < deadline and proc.poll() is None:
         seen += proc.stderr.read1(4096)
     assert b"simulating" in seen, seen[-2000:]
     proc.send_signal(signal.SIGINT)
-    rest = proc.communicate(timeout=60)[1]
+    rest = proc.communicate(timeout=120)[1]
     assert proc.returncode == 130
-    assert b"tarek: interrupted" in rest and b"Traceback" not in seen + rest
+    assert b"Traceback" not in seen + rest
+    assert rest.decode().splitlines()[-1] == f"tarek: interrupted: kept the {_steps(out)} steps run in {out}"
+    summary = json.loads((out / "summary.json").read_text())
+    total = int(round(float(overrides[0].split("=")[1]) * summary["control_rate_hz"]))
+    assert summary["run_status"] == "interrupted" and 0 < summary["steps"] < total
+    assert summary["status"].startswith("interrupted at t = ") and f"of {total} control steps" in summary["status"]
+    series = read_timeseries(out / "timeseries.csv")
+    assert len(series["time"]) == summary["steps"] and np.all(np.isfinite(series["q[1]"]))
+    assert series["time"][-1] == pytest.approx((summary["steps"] - 1) / summary["control_rate_hz"])
+
+
+def _steps(out) -> int:
+    return json.loads((out / "summary.json").read_text())["steps"]

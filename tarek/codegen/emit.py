@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from functools import cache
 
 from ..layout import (
+    DRIVER_STATUSES,
     Layout,
-    RunStatus,
     Slot,
     enum_defines,
     loop_row_layout,
@@ -158,6 +158,7 @@ def layout_header(n: int, layouts: list[Layout], functions=()) -> str:
         lines.append("#define TAREK_NPI TAREK_PLANT_INERTIA_SIZE")
     for function in functions:
         lines += ["", *function_defines(function)]
-    lines += ["", *enum_defines(RunStatus, "TAREK_STATUS"), "", PLANT_SEGMENTS.c_typedef(), "", RUN_ARGS.c_typedef()]
+    lines += ["", *enum_defines(DRIVER_STATUSES, "TAREK_STATUS")]
+    lines += ["", PLANT_SEGMENTS.c_typedef(), "", RUN_ARGS.c_typedef()]
     lines += ["", "#endif", ""]
     return "\n".join(lines)

@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import BuildError
+from ..interrupt import interrupt_requested
 from ..layout import RunStatus, loop_row_layout, reference_layout
 from .build_context import current
 from .compiler import c_compiler, shared_library
@@ -255,6 +256,11 @@ def segments_struct(
     return _PlantSegments(len(starts), *(a.ctypes.data for a in arrays)), arrays
 
 
+#: control steps per generated call without a progress bar: Ctrl-C is seen between calls (a
+#: Panda EKF + SMFC step takes about 50 us: under a second), one call for most runs of a sweep
+CHUNK_STEPS = 10_000
+
+
 class ClosedLoop:
     """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps the
     pipeline's and the plant's steppers from :func:`tarek.simulate.simulate`'s Python loop).
@@ -284,10 +290,21 @@ class ClosedLoop:
             loops[key] = self._lib
 
     def run(
-        self, steps: int, q0, v0, noise: np.ndarray, max_error: float, progress: bool = False, context=None
+        self,
+        steps: int,
+        q0,
+        v0,
+        noise: np.ndarray,
+        max_error: float,
+        progress: bool = False,
+        context=None,
+        interruptible: bool = False,
     ) -> tuple[int, np.ndarray, np.ndarray, RunStatus, int, float]:
         """Run ``steps`` control steps from (q0, v0) and the pipeline state and parameters of
-        ``context`` (default a fresh one; it is not changed).
+        ``context`` (default a fresh one; it is not changed). The steps run in chunks (one
+        generated call each, at most :data:`CHUNK_STEPS` or a fiftieth of the run with a progress
+        bar); ``interruptible``: Ctrl-C ends the run after the chunk that runs, with the rows so far
+        and the status ``INTERRUPTED``, instead of raising KeyboardInterrupt.
 
         ``noise``: (steps, noise layout) measurement noise. Returns ``(rows, state_rows,
         control_rows, status, joint, wall_s)``: rows written, (rows, loop_row layout) and
@@ -314,21 +331,24 @@ class ClosedLoop:
             x=x.ctypes.data if x.size else None,
             plant=segments,
         )
-        bar = _progress(steps, progress)
-        chunk = steps if bar is None else max(1, steps // 50)
-        done, status, joint = 0, RunStatus.OK, 0
-        start = time.perf_counter()
-        while done < steps and status is RunStatus.OK:
-            count = min(chunk, steps - done)
-            args.k0, args.steps = done, count
-            args.noise = noise[done:].ctypes.data
-            args.rec_state, args.rec_control = state_rows[done:].ctypes.data, control_rows[done:].ctypes.data
-            if self._lib.tarek_run(ctypes.byref(args)):
-                raise BuildError("the compiled loop failed to evaluate a generated function")
-            status, joint = RunStatus(args.status), int(args.joint)
-            done += int(args.rows)
-            if bar is not None:
-                bar.update(int(args.rows))
+        with interrupt_requested(interruptible) as stop:  # before the bar: a Ctrl-C once it shows stops the loop
+            bar = _progress(steps, progress)
+            chunk = CHUNK_STEPS if bar is None else max(1, steps // 50)
+            done, status, joint = 0, RunStatus.OK, 0
+            start = time.perf_counter()
+            while done < steps and status is RunStatus.OK:
+                count = min(chunk, steps - done)
+                args.k0, args.steps = done, count
+                args.noise = noise[done:].ctypes.data
+                args.rec_state, args.rec_control = state_rows[done:].ctypes.data, control_rows[done:].ctypes.data
+                if self._lib.tarek_run(ctypes.byref(args)):
+                    raise BuildError("the compiled loop failed to evaluate a generated function")
+                status, joint = RunStatus(args.status), int(args.joint)
+                done += int(args.rows)
+                if bar is not None:
+                    bar.update(int(args.rows))
+                if stop[0] and status is RunStatus.OK and done < steps:
+                    status = RunStatus.INTERRUPTED
         wall = time.perf_counter() - start
         del arrays  # the struct pointed into them until here
         if bar is not None:
