@@ -51,13 +51,19 @@ class RunFolder:
                     f"{option} {self.path}: holds files a run does not write ({shown}), which replacing the folder "
                     "would delete: give a new folder, an empty one or an earlier run's"
                 )
-        name = self.path.name or "out"
-        self._lock_file = self.path.parent / f".{name}.lock"
+        where = Path(os.path.abspath(self.path))
+        if where == Path.cwd() or where in Path.cwd().parents:
+            raise ConfigError(
+                f"{option} {self.path}: is the working folder or holds it, which the run would replace: "
+                "give a folder below it"
+            )
+        self._parent, name = where.parent, where.name
+        self._lock_file = self._parent / f".{name}.lock"
         self._prefix = f".{name}."
-        self.staging = self.path.parent / f"{self._prefix}tmp-{os.getpid()}"
+        self.staging = self._parent / f"{self._prefix}tmp-{os.getpid()}"
         self._fd: int | None = None
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._parent.mkdir(parents=True, exist_ok=True)
             os.close(os.open(self._lock_file, os.O_WRONLY | os.O_CREAT, 0o644))  # the probe: can we write there?
         except OSError as exc:
             raise ConfigError(f"{option} {self.path}: cannot write there ({exc.strerror or exc})") from None
@@ -81,7 +87,7 @@ class RunFolder:
 
     def commit(self) -> Path:
         """Put the staging folder in place of the output folder (which then holds only this run)."""
-        trash = self.path.parent / f"{self._prefix}old-{os.getpid()}"
+        trash = self._parent / f"{self._prefix}old-{os.getpid()}"
         if self.path.exists() and _exchange(self.staging, self.path):
             shutil.rmtree(self.staging)
             return self.path
@@ -108,10 +114,10 @@ class RunFolder:
     def _clean(self) -> None:
         """With the lock held: a trash folder left between the two renames of a killed commit goes
         back in place; staging and trash folders of killed runs are removed."""
-        left = sorted(self.path.parent.glob(f"{self._prefix}old-*"))
+        left = sorted(self._parent.glob(f"{self._prefix}old-*"))
         if left and not self.path.exists():
             os.rename(left.pop(), self.path)
-        for stale in (*left, *self.path.parent.glob(f"{self._prefix}tmp-*")):
+        for stale in (*left, *self._parent.glob(f"{self._prefix}tmp-*")):
             shutil.rmtree(stale, ignore_errors=True)
 
 

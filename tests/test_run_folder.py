@@ -114,12 +114,16 @@ def test_a_second_run_into_a_locked_folder_fails_at_once(tmp_path):
     assert json.loads((out / "summary.json").read_text())["steps"] == 600
 
 
-def test_a_folder_holding_other_files_is_not_replaced(tmp_path, capsys):
+def test_a_folder_holding_other_files_or_the_working_folder_is_not_replaced(tmp_path, capsys, monkeypatch):
     (tmp_path / "notes.txt").write_text("mine")
     assert main(["run", "ch7_pid_test1", "--out", str(tmp_path), "--quiet", "--no-plots"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "holds files a run does not write (notes.txt)" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+    (tmp_path / "empty").mkdir()
+    monkeypatch.chdir(tmp_path / "empty")
+    assert main(["run", "ch7_pid_test1", "--out", ".", "--quiet", "--no-plots"]) == 2
+    assert "--out .: is the working folder or holds it" in capsys.readouterr().err
 
 
 def test_the_default_folder_of_a_run_with_overrides_names_their_values(tmp_path, monkeypatch, capsys):
@@ -134,3 +138,28 @@ def test_the_default_folder_of_a_run_with_overrides_names_their_values(tmp_path,
     assert a == same_a != b and a.startswith("results/ch7_pid_test1-") and len(a) == len(base) + 9
     for folder, duration in ((a, 0.2), (b, 0.3), (base, 6.28)):
         assert json.loads(Path(folder, "summary.json").read_text())["duration_s"] == pytest.approx(duration)
+
+
+def test_without_an_atomic_exchange_a_commit_killed_between_its_renames_is_undone(tmp_path, monkeypatch):
+    """Where renameat2 cannot swap, commit renames the old folder away, then the new one in; a run
+    killed between the two leaves the old one under its trash name, and the next run puts it back."""
+    import tarek.run_folder as run_folder
+
+    monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("old")
+    with run_folder.RunFolder(out) as folder:
+        (folder.staging / "summary.json").write_text("new")
+        assert folder.commit() == out
+    assert (out / "summary.json").read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == [
+        ".out.lock",
+        "out",
+    ]
+    (tmp_path / ".out.old-12345").mkdir()  # the state a kill between the renames leaves
+    (tmp_path / ".out.old-12345" / "summary.json").write_text("old")
+    (tmp_path / ".out.tmp-12345").mkdir()
+    out.rename(tmp_path / ".out.tmp-12345" / "gone")
+    with run_folder.RunFolder(out):
+        assert (out / "summary.json").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".out.lock", "out"]
