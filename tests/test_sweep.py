@@ -147,7 +147,7 @@ grid:
         ),
         (
             SMALL.replace("controller.torque_limit_nm: [null, 60]", "controller.torque_limit_nm: [null, -60]"),
-            r"(?s)run \d+ .* is not a valid experiment:\n.*torque_limit_nm must be > 0",
+            r"run \d+ .* is not a valid experiment: .*torque_limit_nm must be > 0",
         ),
         (SMALL.replace("ch7_pid_test1", "ch7_pid_test0"), r"experiment: config file not found: 'ch7_pid_test0'"),
         (SMALL.replace("set: {duration: 0.3}", "set: {seed: 1}"), r"random.keys.seed: also given in set"),
