@@ -81,3 +81,19 @@ def test_an_invalid_config_is_one_line_and_verbose_gives_every_problem(
         assert all(line.startswith("  ") for line in details[1:])
         if detail is not None:  # a problem only the details name
             assert detail not in lines[0] and any(detail in line for line in details), details
+
+
+def test_an_error_with_lines_after_its_first_is_one_line_unless_verbose():
+    """e.g. a compiler's output after a BuildError's first line."""
+    from tarek.cli import error_lines
+    from tarek.errors import BuildError
+
+    exc = BuildError("compiling loop.c failed (1): cc loop.c\nloop.c:3: error: x\nloop.c:4: error: y")
+    assert error_lines(exc, False) == [
+        "tarek: error: compiling loop.c failed (1): cc loop.c (run with --verbose for the details)"
+    ]
+    assert error_lines(exc, True) == [
+        "tarek: error: compiling loop.c failed (1): cc loop.c",
+        "  loop.c:3: error: x",
+        "  loop.c:4: error: y",
+    ]
