@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import os
 import sys
 from pathlib import Path
 
 from .errors import ConfigError, TarekError
 from .layout import RunStatus
+from .run_folder import RunFolder
 
 __all__ = ["main"]
 
@@ -84,27 +87,64 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .experiment import load_experiment
+    from .experiment import build
     from .results import format_summary, write_outputs
 
-    if args.out:
-        output_folder(args.out)
-    config = args.config or DEFAULT_EXPERIMENT
-    try:
-        experiment = load_experiment(config, args.set)
-    except ConfigError as exc:
-        raise ConfigError(f"{exc}{_kind_hint(config)}") from None
-    out = output_folder(args.out or Path("results") / experiment.name)
-    print(f"running {experiment.file.name if experiment.file else experiment.name} -> {out}", file=sys.stderr)
-    result = experiment.run(progress=not args.quiet)
-    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    folder = RunFolder(args.out) if args.out and not args.check else None
+    config, file = _load_run_config(args.config or DEFAULT_EXPERIMENT, args.set)
+    if args.check:
+        experiment = build(config, file)
+        steps = int(round(experiment.duration * experiment.control_rate_hz))
+        print(f"{file.name}: valid: {experiment.robot}, {experiment.pipeline.controller.kind}, {steps} control steps")
+        return 0
+    with folder or RunFolder(default_out(config, file, args.set)) as folder:
+        experiment = build(config, file)
+        print(f"running {file.name} -> {folder.path}", file=sys.stderr)
+        result = experiment.run(progress=not args.quiet, interruptible=True)
+        interrupted = result.run_status is RunStatus.INTERRUPTED
+        if interrupted and not result.steps:
+            raise KeyboardInterrupt  # nothing computed to keep
+        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
+        if args.animate:
+            from .animation import write_animation
+
+            write_animation(folder.staging)
+        out = folder.commit()
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
     if args.animate:
-        from .animation import write_animation
-
-        print(f"wrote {write_animation(out)}")
+        print(f"wrote {out / 'animation.html'}")
+    if interrupted:
+        print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
+        return 130
     return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _load_run_config(config: str, overrides: list[str]):
+    """An experiment config and its file; a config of another kind names its command."""
+    from .config import load_config
+
+    try:
+        return load_config(config, overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{_kind_hint(config)}", exc.details) from None
+
+
+def default_out(config, file: Path, overrides: list[str], suffix: str = "") -> Path:
+    """``results/<config name><suffix>``; with ``--set`` overrides that change the config, a short
+    hash of the resolved config is appended (``results/ch7_smfc-1a2b3c4d``), so that runs with
+    other values do not replace each other's folder (the same values give the same folder)."""
+    from .config import load_config
+
+    name = f"{file.stem}{suffix}"
+    resolved = json.dumps(config.model_dump(mode="json"), sort_keys=True)
+    try:
+        as_written = json.dumps(load_config(file)[0].model_dump(mode="json"), sort_keys=True)
+    except ConfigError:  # the file is valid only with the overrides
+        as_written = None
+    if overrides and resolved != as_written:
+        name += "-" + hashlib.sha256(resolved.encode()).hexdigest()[:8]
+    return Path("results") / name
 
 
 def _animate(args: argparse.Namespace) -> int:
@@ -150,14 +190,17 @@ def _export_fmu(args: argparse.Namespace) -> int:
 
 
 def _cosim(args: argparse.Namespace) -> int:
+    from .experiment import build
     from .fmu import cosimulate
     from .results import format_summary, write_outputs
 
-    if args.out:
-        output_folder(args.out)
-    result, experiment = cosimulate(args.config, args.set, progress=not args.quiet, fmi_version=args.fmi_version)
-    out = output_folder(args.out or Path("results") / f"{experiment.name}_cosim")
-    summary = write_outputs(result, experiment, out, plots=not args.no_plots)
+    folder = RunFolder(args.out) if args.out else None
+    config, file = _load_run_config(args.config, args.set)
+    with folder or RunFolder(default_out(config, file, args.set, "_cosim")) as folder:
+        experiment = build(config, file)
+        result, _ = cosimulate(experiment, progress=not args.quiet, fmi_version=args.fmi_version)
+        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
+        out = folder.commit()
     print(format_summary(summary))
     print(_written(out, experiment, args.no_plots))
     return 0 if result.run_status is RunStatus.OK else 1
@@ -191,7 +234,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="tarek", description=__doc__)
     parser.add_argument("--version", action="version", version=f"tarek {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help=VERBOSE_HELP)
+    # --verbose also after the command (tarek run x --verbose); SUPPRESS keeps the one given before it
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help=VERBOSE_HELP)
     commands = parser.add_subparsers(dest="command", required=True)
+    add_parser = commands.add_parser
+    commands.add_parser = lambda *a, **k: add_parser(*a, parents=[verbose], **k)  # type: ignore[method-assign]
     listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
     listing.set_defaults(func=_list)
     info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
@@ -211,6 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--animate", action="store_true", help="also write animation.html (see tarek animate)")
+    run.add_argument(
+        "--check",
+        action="store_true",
+        help="validate the config and build the experiment (robot, gains, events), then stop: no simulation, "
+        "nothing written",
+    )
     run.set_defaults(func=_run)
     animate = commands.add_parser(
         "animate", help="write a self-contained 3D replay of a run (animation.html) that opens offline in a browser"
@@ -284,12 +339,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+VERBOSE_HELP = "after an error's one line, print its details (e.g. every problem of a config)"
+
+
+def error_lines(exc: TarekError, verbose: bool) -> list[str]:
+    """What ``tarek`` prints for ``exc``: one ``tarek: error:`` line, then (``verbose``) its
+    details, one per line; without ``verbose`` the line says that there are details."""
+    head, *rest = str(exc).splitlines() or [""]
+    details = list(exc.details) or rest
+    if verbose or not details:
+        return [f"tarek: error: {head}", *(f"  {line}" for line in details)]
+    hint = ", run with --verbose for all" if exc.details else " (run with --verbose for the details)"
+    return [f"tarek: error: {head}{hint}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args) or 0
     except TarekError as exc:
-        print(f"tarek: error: {exc}", file=sys.stderr)
+        print("\n".join(error_lines(exc, args.verbose)), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("\ntarek: interrupted", file=sys.stderr)

@@ -201,16 +201,18 @@ def _exciting_condition_number(arm: str) -> float | None:
 
 
 def _estimator_summary(result: SimulationResult, experiment: Experiment) -> EstimatorSummary | None:
-    """Filter errors (estimate minus true), parameters and the normalized innovation squared."""
+    """Filter errors (estimate minus true), parameters and the normalized innovation squared
+    (None where the run has none: a co-simulation, the NIS not being an output of the FMUs)."""
     ekf = experiment.pipeline.estimator
     if ekf is None or result.steps == 0:
         return None
     deg = np.rad2deg
-    q_hat, v_hat, theta_hat, nis = (result.signals[name] for name in ekf.signal_layout.names)
+    q_hat, v_hat, theta_hat = (result.signals[name] for name in ("q_hat", "v_hat", "theta_hat"))
     eq = deg(q_hat - result.q)
     ev = deg(v_hat - result.v)
     late = result.t >= 1.0
-    nis = nis[1:, 0]  # no innovation at the first sample (initialization)
+    # no innovation at the first sample (initialization); none at all in a co-simulation (not an FMU output)
+    nis = result.signals["nis"][1:, 0] if "nis" in result.signals else np.zeros(0)
 
     def worst(x):
         return [float(v) for v in np.abs(x).max(axis=0)] if len(x) else None
@@ -466,13 +468,16 @@ def write_plots(
     return written
 
 
-def write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True) -> Summary:
+def write_outputs(
+    result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True, named: Path | None = None
+) -> Summary:
     """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``
-    (a StorageError if the folder cannot be written, e.g. on a full disk)."""
+    (a StorageError if the folder cannot be written, e.g. on a full disk; it names ``named``, the
+    run's folder, when ``folder`` is the temporary one it is written into)."""
     try:
         return _write_outputs(result, experiment, folder, plots)
     except OSError as exc:
-        raise StorageError.of(f"writing the outputs into {folder}", exc) from None
+        raise StorageError.of(f"writing the outputs into {named or folder}", exc) from None
 
 
 def _write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool) -> Summary:

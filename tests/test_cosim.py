@@ -25,6 +25,7 @@ def test_cosimulation_equals_in_process_run(config, version):
     assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)  # bit for bit
     if config == "ch9_tarek":
         assert np.array_equal(cosim.signals["theta_hat"], run.signals["theta_hat"])
+        assert "nis" in run.signals and "nis" not in cosim.signals  # not an FMU output: absent, not NaN
 
 
 def test_tunable_parameter_acts_like_a_config_override(tmp_path):
@@ -129,3 +130,23 @@ def test_an_importer_rebuilds_the_binary_from_sources_with_fmpy(version, fmus, f
             fmu.set_reals(meas, [0.43 + 1e-4 * k, 0.43, 0.01, -0.02])
             fmu.do_step(k * fmu.dt, fmu.dt)
         assert reference.get_reals(reference.refs("tau", 2)) == copy.get_reals(copy.refs("tau", 2))
+
+
+def test_the_cosim_of_an_estimator_has_no_nis_column_and_no_nis_warning(tmp_path, capsys):
+    """The NIS is not an output of the pipeline FMU: `tarek cosim ch9_tarek` once wrote NaN for
+    every nis[1] and then warned that the mean NIS (NaN) put estimator.R in doubt. Now the column
+    is absent, filter_nis_mean is null, and there is no NIS warning."""
+    import csv
+    import json
+
+    from tarek.cli import main
+
+    out = tmp_path / "c"
+    assert main(["cosim", "ch9_tarek", "--out", str(out), "--no-plots", "--quiet", "--set", "duration=0.3"]) == 0
+    with open(out / "timeseries.csv") as f:
+        header = next(csv.reader(f))
+    assert "theta_hat[1]" in header and not any(name.startswith("nis") for name in header)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["filter_nis_mean"] is None
+    assert not any("NIS" in w for w in summary.get("warnings", []))
+    assert "NIS" not in capsys.readouterr().err

@@ -117,7 +117,8 @@ class _FMUContext:
 class _PipelineAdapter:
     """What :func:`simulate` needs of a pipeline, forwarded to the pipeline FMU (one setReal of
     all inputs, one doStep, one getReal of all outputs per step). Its signals are the record's
-    slots the FMU exports (tau, the estimator's and the controller's); the others are NaN."""
+    slots the FMU exports (tau, the estimator's and the controller's); the others are NaN during
+    the run and removed from its result."""
 
     def __init__(self, fmu: FMUInstance, pipeline):
         self.fmu, self.n, self.dt = fmu, pipeline.n, pipeline.dt
@@ -130,10 +131,17 @@ class _PipelineAdapter:
             r for slot in inputs if slot.name != "v_meas" or self._measured_velocity
             for r in fmu.refs(slot.name, slot.size)
         ]  # fmt: skip
-        exported = {"tau", *pipeline.controller.signal_names, *(() if estimator is None else estimator.fmu_signals)}
-        self._outputs = [(slot.name, fmu.refs(slot.name, slot.size)) for slot in self.record if slot.name in exported]
+        missing = self.unexported(pipeline)
+        self._outputs = [(s.name, fmu.refs(s.name, s.size)) for s in self.record if s.name not in missing]
         self._refs = [r for _, refs in self._outputs for r in refs]
-        self._missing = {slot.name: np.full(slot.size, np.nan) for slot in self.record if slot.name not in exported}
+        self._missing = {slot.name: np.full(slot.size, np.nan) for slot in self.record if slot.name in missing}
+
+    @staticmethod
+    def unexported(pipeline) -> set[str]:
+        """The record's signals a pipeline FMU does not export (the EKF's nis)."""
+        estimator = pipeline.estimator
+        exported = {"tau", *pipeline.controller.signal_names, *(() if estimator is None else estimator.fmu_signals)}
+        return {slot.name for slot in pipeline.record_layout if slot.name not in exported}
 
     def new_context(self) -> _FMUContext:
         return _FMUContext(dict(self._missing))
@@ -176,6 +184,8 @@ def cosimulate(
                 plant=_PlantAdapter(plant, experiment.plant),
                 pipeline=_PipelineAdapter(pipe, experiment.pipeline),
             )
+            for name in _PipelineAdapter.unexported(experiment.pipeline):  # not NaN columns: absent
+                result.signals.pop(name, None)
         finally:
             pipe.close()
             plant.close()

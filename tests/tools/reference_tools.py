@@ -77,13 +77,18 @@ def _compare(output: Path, t: np.ndarray, names: list[str], expected: np.ndarray
     the step that computed it, so the row at t[k + 1] is expected[k]."""
     data = _read_csv(output)
     dt = t[1] - t[0]
-    sample = np.rint(data["time"] / dt).astype(int)  # fmusim's times and k * dt differ in the last bit
-    last = {k: i for i, k in enumerate(sample)}  # the last row at each instant (after an event)
-    rows = [last[k] for k in np.rint(t / dt).astype(int)]
-    got = np.column_stack([data[name][rows] for name in names])
-    if held:
-        got, expected = got[1:], expected[:-1]
-    return float(np.abs(got - expected).max())
+    ratio = data["time"] / dt
+    sample = np.rint(ratio).astype(int)  # fmusim's times and k * dt differ in the last bit
+    on_grid = np.abs(ratio - sample) < 1e-6
+    last = {k: i for i, k in enumerate(sample) if on_grid[i]}  # the last row at each instant (after an event)
+    if held:  # the row at t[k + 1] is expected[k]
+        t, expected = t[1:], expected[:-1]
+    keys = np.rint(t / dt).astype(int)
+    present = np.array([k in last for k in keys])
+    if present.mean() < 0.99:
+        raise ValueError(f"{output}: only {present.sum()} of the {len(t)} instants were recorded")
+    got = np.column_stack([data[name][[last[k] for k in keys[present]]] for name in names])
+    return float(np.abs(got - expected[present]).max())
 
 
 def check(config: str, fmusim: str, fmucheck: str | None, folder: Path, limit: float) -> list[dict]:
@@ -187,7 +192,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmusim", required=True, help="an fmusim executable (Reference-FMUs v0.0.39)")
     parser.add_argument("--fmucheck", help="an fmuCheck executable (FMUComplianceChecker)")
-    parser.add_argument("--configs", nargs="+", default=["ch7_smfc", "ch9_tarek", "ur5_smfc"])
+    parser.add_argument("--configs", nargs="+", default=["ch7_smfc", "ch9_tarek", "ur5_smfc", "ch7_smc_payload"])
     parser.add_argument("--out", type=Path, default=Path("reference_tools"))
     parser.add_argument("--time-limit", type=float, default=600.0, help="seconds per tool run")
     args = parser.parse_args()
