@@ -94,8 +94,8 @@ def markdown() -> str:
         "`python -m tarek.config_docs`; do not edit by hand.",
         "",
         "An experiment is one YAML file. `extends: other.yaml` (relative to the file) merges the file onto",
-        "another: mappings merge key by key (unless their `type` differs), everything else is replaced. `tarek "
-        "run --set KEY=VALUE`",
+        "another: mappings merge key by key (unless their `type` differs), everything else is replaced; a",
+        "relative `robot:` path keeps naming the file beside the config that wrote it. `tarek run --set KEY=VALUE`",
         "overrides any key after that (`--set controller.kp=150`, `--set events.0.mass_kg=1.0`). Unknown",
         "keys, wrong types, missing required keys and impossible values are errors naming the file and key.",
         "A per-joint value is a number (every joint) or a list with one number per joint.",

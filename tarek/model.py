@@ -55,8 +55,6 @@ def parameter_unit(name: str) -> str:
     raise ModelError(f"not an inertial parameter name: {name!r}")
 
 
-
-
 def example_robot_names() -> list[str]:
     """Names accepted as example-robot-data robots (``ur5``, ``panda``, ...)."""
     from example_robot_data.robots_loader import ROBOTS

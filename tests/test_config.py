@@ -187,3 +187,30 @@ def test_a_unit_is_written_once_in_its_fmi_spelling_and_read_in_the_configs():
     assert config_unit("N2.m2.s") == "N^2 m^2 s" and config_unit("rad") == "rad"
     pid = CONTROLLERS["pid"].spec.model_fields
     assert pid["kp"].json_schema_extra == {"unit": "1/s^2"} and pid["ki"].json_schema_extra == {"unit": "1/s^3"}
+
+
+def test_a_relative_robot_of_an_extended_file_is_relative_to_that_file(tmp_path):
+    """base/base.yaml says robot: arm.urdf (its own folder's file); my/exp.yaml in another folder
+    extends it. The robot once resolved against my/ (not found, or another arm.urdf there); now
+    it is base/arm.urdf, and a robot the extending file writes itself stays relative to it."""
+    import shutil
+
+    import numpy as np
+
+    from tarek import RobotModel
+    from tarek.shipped import SHIPPED_ROOT
+
+    (tmp_path / "base").mkdir()
+    (tmp_path / "my").mkdir()
+    urdf = SHIPPED_ROOT / "urdf"
+    shutil.copy(urdf / "two_link_arm.urdf", tmp_path / "base" / "arm.urdf")
+    shutil.copy(urdf / "two_link_planar.urdf", tmp_path / "my" / "arm.urdf")  # a decoy of the same name
+    (tmp_path / "base" / "base.yaml").write_text(GOOD.replace("robot: urdf/two_link_arm.urdf", "robot: arm.urdf"))
+    (tmp_path / "my" / "exp.yaml").write_text("extends: ../base/base.yaml\nduration: 0.5\n")
+    config, _ = load_config(tmp_path / "my" / "exp.yaml")
+    assert Path(config.robot) == (tmp_path / "base" / "arm.urdf").resolve()
+    masses = load_experiment(tmp_path / "my" / "exp.yaml").plant.robot.link_masses
+    assert np.array_equal(masses, RobotModel.load(tmp_path / "base" / "arm.urdf").link_masses)
+    assert not np.array_equal(masses, RobotModel.load(tmp_path / "my" / "arm.urdf").link_masses)
+    (tmp_path / "my" / "own.yaml").write_text("extends: ../base/base.yaml\nrobot: arm.urdf\n")
+    assert load_config(tmp_path / "my" / "own.yaml")[0].robot == "arm.urdf"  # the extending file's own

@@ -221,6 +221,8 @@ def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{file}: the top level must be a mapping of keys, got {type(data).__name__}")
+    if chain:  # an extended file: its relative robot path is its own, not the extending file's
+        _anchor_robot(data, file.parent)
     parent = data.pop("extends", None)
     if parent is None:
         return data
@@ -228,6 +230,21 @@ def _read_with_extends(file: Path, chain: tuple[Path, ...]) -> dict:
         raise ConfigError(f"{file}: extends: must be the path of another config file, got {parent!r}")
     parent_file = _extended(file, parent)
     return _merge(_read_with_extends(parent_file, (*chain, file)), data)
+
+
+def _anchor_robot(data: dict, folder: Path) -> None:
+    """Make a relative ``robot:`` URDF path that names a file in ``folder`` absolute, so that it
+    keeps meaning that file when another config in another folder extends this one (names of
+    example-robot-data and paths that only the shipped files resolve are left as they are)."""
+    robot = data.get("robot")
+    if not isinstance(robot, str) or Path(robot).is_absolute():
+        return
+    try:
+        candidate = folder / robot
+        if candidate.is_file():
+            data["robot"] = str(candidate.resolve())
+    except (OSError, ValueError):  # not a path the file system takes: validation will say what it is
+        return
 
 
 def _extended(file: Path, parent: str) -> Path:

@@ -1,1 +1,0 @@
-"""Code generation: Pinocchio's algorithms as CasADi Functions, the closed loop as generated C."""
