@@ -29,9 +29,20 @@ def test_every_package_folder_is_listed_in_pyproject():
 def installed(tmp_path_factory):
     """tarek built as a wheel from this checkout and installed (without its dependencies, which
     this environment has) into a folder of its own."""
+    import shutil
+
     folder = tmp_path_factory.mktemp("wheel")
+    source = folder / "source"  # a copy: setuptools writes build/ into the tree it builds
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md", "tarek", "configs", "urdf", "data"):
+        copy = shutil.copytree if (ROOT / name).is_dir() else shutil.copy
+        copy(
+            ROOT / name,
+            source / name,
+            **({"ignore": shutil.ignore_patterns("__pycache__")} if copy is shutil.copytree else {}),
+        )
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(folder)],
+        [sys.executable, "-m", "pip", "wheel", str(source), "--no-deps", "-q", "-w", str(folder)],
         check=True,
         capture_output=True,
     )
