@@ -210,11 +210,15 @@ def build(
 def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
     """The robot as its URDF (or example-robot-data name) describes it, with locked joints and gravity."""
     try:
-        return RobotModel.load(
-            config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=file.parent
-        )
+        robot = RobotModel.load(config.robot, locked_joints=config.locked_joints, base_dir=file.parent)
     except ModelError as exc:
         raise ConfigError(f"{file}: robot: {exc}") from None
+    if config.gravity is not None:
+        try:
+            robot.set_gravity(config.gravity)
+        except ModelError as exc:
+            raise ConfigError(f"{file}: {exc}") from None
+    return robot
 
 
 #: what only the plant's side of a run or its outputs depend on (the pipeline does not)

@@ -120,10 +120,10 @@ def _first_parser_message(text: str) -> str:
     return ""
 
 
-def _vector(value, n: int, name: str) -> np.ndarray:
+def _vector(value, n: int, name: str, what: str = "one per joint") -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (n,):
-        raise ModelError(f"{name} must be a vector of {n} values (one per joint), got shape {array.shape}")
+        raise ModelError(f"{name} must be a vector of {n} values ({what}), got shape {array.shape}")
     return array
 
 
@@ -179,9 +179,13 @@ class RobotModel:
         if path is None and not text.lower().endswith(".urdf") and "/" not in text:
             names = example_robot_names()
             if text not in names:
+                import difflib
+
+                close = difflib.get_close_matches(text, names, n=3)
+                hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
                 raise ModelError(
-                    f"unknown robot {text!r}: not a URDF file and not an example-robot-data name; "
-                    f"valid names: {', '.join(names)}"
+                    f"unknown robot {text[:80]!r}: not a URDF file and not an example-robot-data name; {hint}"
+                    f"the {len(names)} names: {', '.join(names)}"
                 )
             path = example_robot_urdf(text)
             label = text
@@ -282,7 +286,7 @@ class RobotModel:
 
     def set_gravity(self, gravity: Sequence[float]) -> None:
         """Set the gravity vector (m/s^2, base frame)."""
-        g = _vector(gravity, 3, "gravity")
+        g = _vector(gravity, 3, "gravity", "x, y, z in m/s^2, in the base frame")
         self.model.gravity = pin.Motion(g, np.zeros(3))
 
     # ------------------------------------------------------------------ description

@@ -79,7 +79,8 @@ def test_bad_configs_raise_one_clear_error(tmp_path, text, overrides, message):
         ),
         (GOOD + "controller_model: {link_masses_kg: {link9: 2.5}}\n", r"no joint or link 'link9'"),
         (GOOD.replace("urdf/two_link_arm.urdf", "nowhere.urdf"), r"robot: URDF file not found"),
-        (GOOD.replace("urdf/two_link_arm.urdf", "ur55"), r"robot: unknown robot 'ur55'.*valid names"),
+        (GOOD.replace("urdf/two_link_arm.urdf", "ur55"), r"robot: unknown robot 'ur55'.*did you mean 'ur5'.*names: "),
+        (GOOD + "gravity: [0, 0]\n", r"\.yaml: gravity must be a vector of 3 values \(x, y, z in m/s\^2"),
         (
             GOOD + "events: [{type: payload, link: link2, mass_kg: 1, start_s: 2, end_s: 1}]\n",
             r"events.0.end_s: must be after",

@@ -117,7 +117,7 @@ def test_malformed_urdf_is_one_error_without_the_parser_s_raw_messages(tmp_path,
 
 
 def test_unknown_robot_name_lists_valid_names():
-    with pytest.raises(ModelError, match=r"unknown robot 'ur55'.*valid names:.*panda.*ur5"):
+    with pytest.raises(ModelError, match=r"unknown robot 'ur55'.*did you mean 'ur5'.*names:.*panda.*ur5"):
         RobotModel.load("ur55")
 
 
