@@ -18,7 +18,8 @@ from the controller's model. tarek computes them instead of taking typed numbers
 
 :func:`smc_gains` gives P and Q of eqs. (4.49)-(4.52); :func:`smfc_gains` the
 maximum fuzzy gains K_iFz|max of section 6.4, with the derivation redone (see its
-docstring for where the dissertation's print is inconsistent).
+docstring for where the dissertation's print is inconsistent). :func:`stored_gains` computes
+either once per content (:mod:`tarek.memo`): the controllers design through it.
 """
 
 from __future__ import annotations
@@ -301,3 +302,43 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
         )
     K = np.linalg.solve(np.eye(n) - B, c)
     return SMFCGains(b_min, b_max, beta, G, F, U, off, eta, K, radius, len(qs) * len(models))
+
+
+def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region: Region, lam, n_layer, third):
+    """``design(estimate, uncertainty, region, lam, n_layer, third)`` (:func:`smc_gains` with
+    ``k``, :func:`smfc_gains` with ``eta``), computed once for its content and then read back bit
+    for bit: the model (Pinocchio's serialization, friction), the bounds, the region, the numbers,
+    this module's code and the versions of NumPy and Pinocchio it ran on."""
+    from pathlib import Path
+
+    from ..memo import memoized
+
+    cls = SMCGains if design is smc_gains else SMFCGains
+    numbers = [np.asarray(x, float) for x in (lam, n_layer, third)]
+    parts = [
+        Path(__file__).read_bytes(),
+        np.__version__,
+        pin.__version__,
+        estimate.model.saveToString(),
+        estimate.viscous.tobytes(),
+        estimate.coulomb.tobytes(),
+        repr(sorted((str(k), float(v)) for k, v in uncertainty.mass_error.items())),
+        repr(float(uncertainty.mass_error_fraction)),
+        repr(sorted((str(k), float(v)) for k, v in uncertainty.payload.items())),
+        _torque_bound(uncertainty, estimate.n).tobytes(),
+        *(getattr(region, name).tobytes() for name in ("q_min", "q_max", "v_max", "a_max")),
+        *(x.tobytes() + repr(x.shape).encode() for x in numbers),
+    ]
+
+    def decode(data):
+        return cls(**{k: np.array(v, dtype=float) if isinstance(v, list) else v for k, v in data.items()})
+
+    samples = len(region.samples()[0]) * len(uncertainty_models(estimate, uncertainty))
+    return memoized(
+        design.__name__,
+        parts,
+        lambda: design(estimate, uncertainty, region, lam, n_layer, third),
+        lambda gains: gains.as_dict(),
+        decode,
+        f"designing the {'SMC' if design is smc_gains else 'SMFC'} gains over {samples} states and mass vertices",
+    )

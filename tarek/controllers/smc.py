@@ -22,7 +22,7 @@ from pydantic import ConfigDict, Field, model_validator
 from ..model import RobotModel
 from ..spec import PerJoint, Strict, config_unit, spec_field
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
-from .bounds import BoundsSpec, smc_gains, smc_required_rate
+from .bounds import BoundsSpec, smc_gains, smc_required_rate, stored_gains
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -88,9 +88,8 @@ class SlidingModeController(Controller):
         """P and Q computed from the bounds (:func:`~tarek.controllers.bounds.smc_gains`)."""
         lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
         region = design.region(spec.bounds.velocity_margin)
-        gains = smc_gains(
-            design.model, design.uncertainty(spec.bounds), region, lam, n_layer, design.per_joint("k", spec.k)
-        )
+        uncertainty, k = design.uncertainty(spec.bounds), design.per_joint("k", spec.k)
+        gains = stored_gains(smc_gains, design.model, uncertainty, region, lam, n_layer, k)
         rate = smc_required_rate(design.model, region, gains, n_layer)
         details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
         return cls(design.model, lam, n_layer, gains.P, gains.Q, design.dt, details)

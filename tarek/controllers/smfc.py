@@ -37,7 +37,7 @@ from ..errors import ModelError
 from ..model import RobotModel
 from ..spec import PerJoint, config_unit, spec_field
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
-from .bounds import Region, Uncertainty, smfc_gains, smfc_required_rate
+from .bounds import Region, Uncertainty, smfc_gains, smfc_required_rate, stored_gains
 from .smc import LAMBDA, LAYER, SlidingSpec, saturation
 
 __all__ = ["SlidingModeFuzzyController", "phase_plane_table"]
@@ -196,7 +196,9 @@ class SlidingModeFuzzyController(Controller):
         else:
             if uncertainty is None or region is None:
                 raise ModelError("give the gains (K_Fz_max, G), or the uncertainty and region to compute them")
-            computed = smfc_gains(model, uncertainty, region, lam, n_layer, np.broadcast_to(eta, (model.n,)))
+            computed = stored_gains(
+                smfc_gains, model, uncertainty, region, lam, n_layer, np.broadcast_to(eta, (model.n,))
+            )
             rate = smfc_required_rate(computed, n_layer)
             K, G = computed.K, computed.G
             details = {"gains": "computed", "bounds": computed.as_dict(), "required_rate_hz": rate.tolist()}

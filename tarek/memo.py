@@ -1,0 +1,64 @@
+"""Results worth computing once: a value stored as JSON under the cache (``<cache>/memo/``), named
+by a content hash of everything it depends on, and checked by a SHA-256 of its own text.
+
+The SMC and SMFC gain design is the use: it evaluates M(q) and N(q, v) over the operating region
+for every vertex of the mass box (2.3 s of a 2.9 s ``load_experiment("ch7_smfc")``, 81 s for a
+3-joint arm) and depends only on the model, the bounds and the design's numbers. A stored value
+that does not verify (a damaged or hand-edited file) is recomputed with a one-line notice; a cache
+that cannot be written only costs the recomputation next time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterable
+from typing import TypeVar
+
+from .codegen.cache import cache_dir, content_hash
+from .errors import StorageError
+
+__all__ = ["memoized"]
+
+T = TypeVar("T")
+
+
+def memoized(
+    kind: str,
+    parts: Iterable[bytes | str],
+    compute: Callable[[], T],
+    encode: Callable[[T], object],
+    decode: Callable[[object], T],
+    what: str,
+) -> T:
+    """``compute()``, or the value stored for ``kind`` and the content ``parts`` (``encode`` turns
+    a value into JSON data and ``decode`` back, exactly: floats round-trip through JSON bit for
+    bit). ``what`` names the work in the notice printed while it is computed."""
+    key = content_hash([kind, *parts])
+    try:
+        path = cache_dir() / "memo" / f"{kind}-{key}.json"
+    except StorageError:
+        return compute()
+    try:
+        stored = json.loads(path.read_text())
+        text = json.dumps(stored["value"], sort_keys=True)
+        if hashlib.sha256(text.encode()).hexdigest() == stored["sha256"]:
+            return decode(stored["value"])
+        print(f"tarek: the stored {what} ({path.name}) does not verify; computing it again", file=sys.stderr)
+    except (OSError, ValueError, KeyError, TypeError):
+        pass  # not stored yet (or unreadable): computed below
+    print(f"tarek: {what} (stored for the next run) ...", file=sys.stderr, flush=True)
+    value = compute()
+    data = encode(value)
+    text = json.dumps(data, sort_keys=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}-", delete=False) as f:
+            json.dump({"sha256": hashlib.sha256(text.encode()).hexdigest(), "value": data}, f)
+        os.replace(f.name, path)
+    except OSError:
+        pass  # a read-only or full cache: the next run computes it again
+    return value
