@@ -278,3 +278,25 @@ def test_ctrl_c_during_a_run_is_one_line_and_exit_130_and_keeps_the_steps_run(tm
 
 def _steps(out) -> int:
     return json.loads((out / "summary.json").read_text())["steps"]
+
+
+def test_vm_without_a_cxx_compiler_or_cached_dynamics_is_one_error_line(tmp_path):
+    """backend: vm needs the arm's generated dynamics, which the C++ generator makes: with no
+    compiler on PATH and an empty cache the run is one `tarek: error:` line, and no 'Exception
+    ignored' traceback of a half-made PipelineStep follows it."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "CXX")}
+    env.update(PATH=str(tmp_path), TAREK_CACHE_DIR=str(tmp_path / "cache"))
+    assert shutil.which("g++", path=env["PATH"]) is None
+    run = subprocess.run(
+        [sys.executable, "-m", "tarek.cli", "run", "ch7_pid_test1", "--set", "backend=vm", "--quiet",
+         "--out", str(tmp_path / "out"), "--set", "duration=0.05"],
+        capture_output=True, text=True, env=env, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 2
+    errors = [line for line in run.stderr.splitlines() if not line.startswith("running ")]
+    assert len(errors) == 1 and errors[0].startswith("tarek: error: no C++ compiler found (set CXX or install g++)")

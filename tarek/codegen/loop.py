@@ -155,6 +155,7 @@ class PipelineStep:
     that a step costs one ctypes call with raw pointers rather than ten array conversions."""
 
     def __init__(self, pipeline, backend: str = "compiled"):
+        self._lib = self._ws = None  # first: __del__ runs even when what follows raises
         self.control = control = pipeline.control_function
         self.backend = resolve_backend(backend)
         self.build_time_s = 0.0

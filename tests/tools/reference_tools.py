@@ -11,7 +11,8 @@ every config this exports the pipeline and plant FMUs (FMI 2 and 3) and runs:
 - fmusim, co-simulation, with the run's inputs as an input file (held over each control period:
   two rows at every sample) at the control period: the pipeline's torque (its inputs are the
   run's measurements) and the plant's q (its input is the run's torque) against ``tarek run``;
-- fmusim, Model Exchange with CVODE (the plant), the same input: q against ``tarek run``;
+- fmusim, Model Exchange with CVODE (the plant), the same input: q against ``tarek run``, and
+  without input (tau = 0, no input events) against fmusim's co-simulation of the same FMU;
 - fmusim's save- and restore-state files (the plant);
 - fmuCheck with its defaults and with ``-h`` the control period (FMI 2).
 
@@ -133,6 +134,16 @@ def check(config: str, fmusim: str, fmucheck: str | None, folder: Path, limit: f
                 if result["exit"] == 0:
                     result["max |diff| vs tarek run"] = _compare(out, t, names_out, expected, False)
                 row["fmusim me cvode, the run's inputs"] = result
+                # the same without input events (tau = 0 for 0.5 s): Model Exchange against co-simulation
+                free = ["--output-interval", repr(dt), "--stop-time", "0.5"]
+                cs_out, me_out = folder / "free_cs.csv", folder / "free_me.csv"
+                cs_run = _run([fmusim, "--interface-type", "cs", *free, "--output-file", str(cs_out), str(fmu)], limit)
+                result = _run([*me[:7], *free, "--output-file", str(me_out), str(fmu)], limit)
+                if result["exit"] == 0 and cs_run["exit"] == 0:
+                    reference = _read_csv(cs_out)
+                    states = np.column_stack([reference[name] for name in names_out])
+                    result["max |diff| vs tarek run"] = _compare(me_out, reference["time"], names_out, states, False)
+                row["fmusim me cvode vs cs, tau = 0, 0.5 s"] = result
                 state = folder / "state.bin"
                 saved = _run(
                     [
