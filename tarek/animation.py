@@ -18,6 +18,7 @@ from __future__ import annotations
 import base64
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -226,6 +227,10 @@ def _translation(p: np.ndarray) -> np.ndarray:
     return matrix
 
 
+def _warn(text: str) -> None:
+    print(f"tarek: warning: {text}", file=sys.stderr)
+
+
 def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -> dict | None:
     """The URDF's visual meshes on its full model (locked joints at neutral), or None without any."""
     urdf = resolve_urdf(config.robot, run_dir)
@@ -237,12 +242,18 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
     try:
         model = pin.buildModelFromUrdf(str(urdf))
         geometry = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=packages)
-    except (ValueError, RuntimeError):
+    except (ValueError, RuntimeError) as exc:
+        reason = str(exc).strip().splitlines()[0][:200]
+        _warn(f"the visual meshes of {urdf.name} cannot be read ({reason}): the arm is drawn as a skeleton")
         return None
-    objects, indices = [], []
+    objects, indices, missing, unsupported = [], [], [], []
     for k, g in enumerate(geometry.geometryObjects):
         path = Path(g.meshPath) if g.meshPath else None
-        if path is None or not path.is_file() or path.suffix.lower() not in (".dae", ".stl", ".obj"):
+        if path is None or not path.is_file():
+            missing.append(g.meshPath or g.name)
+            continue
+        if path.suffix.lower() not in (".dae", ".stl", ".obj"):
+            unsupported.append(path.name)
             continue
         if path.suffix.lower() == ".stl":
             data: object = umsgpack.Ext(0x12, path.read_bytes())  # Uint8Array, as meshcat sends STL
@@ -257,6 +268,14 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
             )
         )
         indices.append(k)
+    if missing or unsupported:
+        parts = ([f"missing: {', '.join(missing[:5])}"] if missing else []) + (
+            [f"not .dae, .stl or .obj: {', '.join(unsupported[:5])}"] if unsupported else []
+        )
+        total = len(geometry.geometryObjects)
+        drawn = "the arm is drawn as a skeleton" if not objects else "the others are drawn"
+        undrawn = f"{total - len(objects)} of the {total} visual meshes of {urdf.name} are not drawn"
+        _warn(f"{undrawn} ({'; '.join(parts)}); {drawn}")
     if not objects:
         return None
     names = robot.joint_names

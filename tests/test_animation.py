@@ -138,3 +138,21 @@ def test_write_animation_defaults_beside_the_run(two_link, tmp_path):
     assert (two_link / "animation.html").is_file()
     other = write_animation(two_link, tmp_path / "elsewhere.html")
     assert other == tmp_path / "elsewhere.html" and other.stat().st_size > 100_000
+
+
+def test_visual_meshes_that_cannot_be_drawn_are_named_in_a_warning(tmp_path, capsys):
+    """A URDF whose visual mesh file is missing was drawn as a skeleton without a word; now one
+    warning line names the mesh, and the page is still written."""
+    urdf = (Path(__file__).parent.parent / "urdf" / "two_link_arm.urdf").read_text()
+    visual = '<visual><geometry><mesh filename="meshes/forearm.stl"/></geometry></visual>\n    <inertial>'
+    (tmp_path / "arm.urdf").write_text(
+        urdf.replace('<link name="link2">\n    <inertial>', f'<link name="link2">\n    {visual}', 1)
+    )
+    config = tmp_path / "arm.yaml"
+    config.write_text(f"extends: ch7_pid_test1\nrobot: {tmp_path / 'arm.urdf'}\nduration: 0.05\n")
+    assert main(["run", str(config), "--out", str(tmp_path / "run"), "--quiet", "--no-plots"]) == 0
+    capsys.readouterr()
+    page = write_animation(tmp_path / "run")
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("tarek: warning:")]
+    assert len(warnings) == 1 and "forearm.stl" in warnings[0] and "skeleton" in warnings[0]
+    assert page.is_file()
