@@ -210,19 +210,10 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 }
 
 /* ---------------------------------------------------------------- Model Exchange */
-/* the derivatives, states and nominals have TAREK_CONTINUOUS_STATES entries; there are no event indicators */
-static int counted(tarek_instance *m, size_t n, size_t expected, const char *what) {
-  if (n == expected) return 1;
-  say(m, 1, "%s: this FMU has %zu, not %zu", what, expected, n);
-  return 0;
-}
 /* as BEGIN, and the instance must be a Model Exchange one */
-#define BEGIN_ME(mask, name)                                                                   \
-  BEGIN(mask, name)                                                                            \
-  if (!m->model_exchange) {                                                                    \
-    say(m, 1, "%s: a Model Exchange function, and this instance is co-simulation", name);     \
-    return fmi2Error;                                                                          \
-  }
+#define BEGIN_ME(mask, name) \
+  BEGIN(mask, name)          \
+  if (!tarek_is_me(m, name)) return fmi2Error;
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
   BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi2EnterEventMode")
@@ -233,12 +224,11 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
   BEGIN_ME(TAREK_EVENT_MODE, "fmi2NewDiscreteStates")
   if (tarek_null(m, info, "fmi2NewDiscreteStates", "info")) return fmi2Error;
-  tarek_model_event(m);
+  info->nextEventTimeDefined = tarek_me_update(m, &info->nextEventTime) ? fmi2True : fmi2False;
   info->newDiscreteStatesNeeded = fmi2False;
   info->terminateSimulation = fmi2False;
   info->nominalsOfContinuousStatesChanged = fmi2False;
   info->valuesOfContinuousStatesChanged = fmi2False;
-  info->nextEventTimeDefined = tarek_model_next_event(m, &info->nextEventTime) ? fmi2True : fmi2False;
   return fmi2OK;
 }
 
@@ -265,35 +255,28 @@ fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
   BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi2SetContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2SetContinuousStates: continuous states")) return fmi2Error;
-  memcpy(m->d.x, x, sizeof(double) * nx);
-  return fmi2OK;
+  return tarek_me_set_states(m, x, nx, "fmi2SetContinuousStates") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi2GetDerivatives")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetDerivatives: continuous states")) return fmi2Error;
-  return nx == 0 || !tarek_model_derivatives(m, dx) ? fmi2OK : fmi2Error;
+  return tarek_me_derivatives(m, dx, nx, "fmi2GetDerivatives") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {
   (void)z;
   BEGIN_ME(TAREK_READABLE, "fmi2GetEventIndicators")
-  return counted(m, nz, 0, "fmi2GetEventIndicators: event indicators") ? fmi2OK : fmi2Error;
+  return tarek_miscounted(m, nz, 0, "fmi2GetEventIndicators", "event indicators") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi2GetContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetContinuousStates: continuous states")) return fmi2Error;
-  memcpy(x, m->d.x, sizeof(double) * nx);
-  return fmi2OK;
+  return tarek_me_get_states(m, x, nx, "fmi2GetContinuousStates") ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominals[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi2GetNominalsOfContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi2GetNominalsOfContinuousStates: continuous states")) return fmi2Error;
-  for (size_t i = 0; i < nx; ++i) nominals[i] = 1.0; /* rad and rad/s of order one */
-  return fmi2OK;
+  return tarek_me_nominals(m, nominals, nx, "fmi2GetNominalsOfContinuousStates") ? fmi2Error : fmi2OK;
 }
 
 /* ---------------------------------------------------------------- FMU state */

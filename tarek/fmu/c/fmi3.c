@@ -217,20 +217,10 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[]
 }
 
 /* ---------------------------------------------------------------- Model Exchange */
-/* the derivatives, states and nominals have TAREK_CONTINUOUS_STATES entries; there are no event indicators */
-static int counted(tarek_instance *m, size_t n, size_t expected, const char *what) {
-  if (n == expected) return 1;
-  say(m, 1, "%s: this FMU has %zu, not %zu", what, expected, n);
-  return 0;
-}
-
 /* as BEGIN, and the instance must be a Model Exchange one */
-#define BEGIN_ME(mask, name)                                                                   \
-  BEGIN(mask, name)                                                                            \
-  if (!m->model_exchange) {                                                                    \
-    say(m, 1, "%s: a Model Exchange function, and this instance is co-simulation", name);     \
-    return fmi3Error;                                                                          \
-  }
+#define BEGIN_ME(mask, name) \
+  BEGIN(mask, name)          \
+  if (!tarek_is_me(m, name)) return fmi3Error;
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
   BEGIN_ME(TAREK_EVENT_MODE | TAREK_CONTINUOUS_TIME_MODE, "fmi3EnterEventMode")
@@ -242,9 +232,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *update_a
                                     fmi3Boolean *nominals_changed, fmi3Boolean *values_changed,
                                     fmi3Boolean *next_time_defined, fmi3Float64 *next_time) {
   BEGIN_ME(TAREK_EVENT_MODE, "fmi3UpdateDiscreteStates")
-  tarek_model_event(m);
   double t = 0.0;
-  int defined = tarek_model_next_event(m, &t);
+  int defined = tarek_me_update(m, &t);
   if (update_again) *update_again = fmi3False;
   if (terminate) *terminate = fmi3False;
   if (nominals_changed) *nominals_changed = fmi3False;
@@ -277,35 +266,28 @@ fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
   BEGIN_ME(TAREK_CONTINUOUS_TIME_MODE, "fmi3SetContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3SetContinuousStates: continuous states")) return fmi3Error;
-  memcpy(m->d.x, x, sizeof(double) * nx);
-  return fmi3OK;
+  return tarek_me_set_states(m, x, nx, "fmi3SetContinuousStates") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi3GetContinuousStateDerivatives")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetContinuousStateDerivatives: continuous states")) return fmi3Error;
-  return nx == 0 || !tarek_model_derivatives(m, dx) ? fmi3OK : fmi3Error;
+  return tarek_me_derivatives(m, dx, nx, "fmi3GetContinuousStateDerivatives") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t nz) {
   (void)z;
   BEGIN_ME(TAREK_READABLE, "fmi3GetEventIndicators")
-  return counted(m, nz, 0, "fmi3GetEventIndicators: event indicators") ? fmi3OK : fmi3Error;
+  return tarek_miscounted(m, nz, 0, "fmi3GetEventIndicators", "event indicators") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi3GetContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetContinuousStates: continuous states")) return fmi3Error;
-  memcpy(x, m->d.x, sizeof(double) * nx);
-  return fmi3OK;
+  return tarek_me_get_states(m, x, nx, "fmi3GetContinuousStates") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nx) {
   BEGIN_ME(TAREK_READABLE, "fmi3GetNominalsOfContinuousStates")
-  if (!counted(m, nx, TAREK_CONTINUOUS_STATES, "fmi3GetNominalsOfContinuousStates: continuous states")) return fmi3Error;
-  for (size_t i = 0; i < nx; ++i) nominals[i] = 1.0; /* rad and rad/s of order one */
-  return fmi3OK;
+  return tarek_me_nominals(m, nominals, nx, "fmi3GetNominalsOfContinuousStates") ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {

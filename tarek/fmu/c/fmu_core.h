@@ -233,6 +233,51 @@ static inline int tarek_boolean(tarek_instance *m, unsigned int vr, unsigned int
   return 1;
 }
 
+/* ---------------------------------------------------------------- Model Exchange (0: done) */
+/* 1 for a Model Exchange instance; else 0 with a message (a co-simulation instance called it) */
+static inline int tarek_is_me(tarek_instance *m, const char *function) {
+  if (m->model_exchange) return 1;
+  say(m, 1, "%s: a Model Exchange function, and this instance is co-simulation", function);
+  return 0;
+}
+
+/* 0 when an array has the expected number of entries; else 1 with a message */
+static inline int tarek_miscounted(tarek_instance *m, size_t n, size_t expected, const char *function, const char *what) {
+  if (n == expected) return 0;
+  say(m, 1, "%s: %s: this FMU has %zu, not %zu", function, what, expected, n);
+  return 1;
+}
+
+/* the continuous states x (TAREK_CONTINUOUS_STATES of them): set, got, their derivatives, nominals */
+static inline int tarek_me_set_states(tarek_instance *m, const double *x, size_t nx, const char *function) {
+  if (tarek_miscounted(m, nx, TAREK_CONTINUOUS_STATES, function, "continuous states")) return 1;
+  memcpy(m->d.x, x, sizeof(double) * nx);
+  return 0;
+}
+
+static inline int tarek_me_get_states(tarek_instance *m, double *x, size_t nx, const char *function) {
+  if (tarek_miscounted(m, nx, TAREK_CONTINUOUS_STATES, function, "continuous states")) return 1;
+  memcpy(x, m->d.x, sizeof(double) * nx);
+  return 0;
+}
+
+static inline int tarek_me_derivatives(tarek_instance *m, double *dx, size_t nx, const char *function) {
+  if (tarek_miscounted(m, nx, TAREK_CONTINUOUS_STATES, function, "continuous states")) return 1;
+  return nx > 0 && tarek_model_derivatives(m, dx);
+}
+
+static inline int tarek_me_nominals(tarek_instance *m, double *nominals, size_t nx, const char *function) {
+  if (tarek_miscounted(m, nx, TAREK_CONTINUOUS_STATES, function, "continuous states")) return 1;
+  for (size_t i = 0; i < nx; ++i) nominals[i] = 1.0; /* rad and rad/s of order one */
+  return 0;
+}
+
+/* the event update: the discrete state at the instance's time; 1 and the next time event's time, or 0 */
+static inline int tarek_me_update(tarek_instance *m, double *next_time) {
+  tarek_model_event(m);
+  return tarek_model_next_event(m, next_time);
+}
+
 /* ---------------------------------------------------------------- FMU state (0: done) */
 /* An FMU state handle: its first field points to itself. fmusim (Reference-FMUs 0.0.39, FMIUtil.c)
  * passes the handle where FreeFMUstate expects the address of the importer's handle variable; with
