@@ -235,3 +235,41 @@ def test_the_pipeline_fmu_declares_and_accepts_co_simulation_only(tmp_path, capf
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate()
     assert "co-simulation FMU only" in capfd.readouterr().out
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_exchange_calls_in_the_wrong_mode_are_illegal_call_sequences(payload_plant, version, capfd):
+    """Reference-FMUs' masks for Model Exchange: each call below, in the mode it is made in, is an
+    error with "Illegal call sequence" and its function's name; the calls in the right mode work."""
+    _, _, fmus = payload_plant
+    model = _Model(fmus[version], version)
+    fmu, name = model.fmu, f"fmi{version}"
+    x = (ctypes.c_double * model.nx)()
+    update = fmu.newDiscreteStates if version == 2 else fmu.updateDiscreteStates
+    wrong = [  # (call, function name) in the instantiated state
+        (fmu.enterContinuousTimeMode, "EnterContinuousTimeMode"),
+        (lambda: fmu.setTime(0.1), "SetTime"),
+        (update, "NewDiscreteStates" if version == 2 else "UpdateDiscreteStates"),
+        (lambda: model.derivatives(), "GetDerivatives" if version == 2 else "GetContinuousStateDerivatives"),
+    ]
+    for call, function in wrong:
+        with pytest.raises(FMICallException):
+            call()
+        assert f"{name}{function}: Illegal call sequence (the instance is instantiated)" in capfd.readouterr().out
+    model.start()  # event mode
+    for call, function in [(lambda: fmu.completedIntegratorStep(), "CompletedIntegratorStep")]:
+        with pytest.raises(FMICallException):
+            call()
+        assert f"{name}{function}: Illegal call sequence (the instance is in event mode)" in capfd.readouterr().out
+    fmu.enterContinuousTimeMode()
+    with pytest.raises(FMICallException):
+        update()
+    assert "Illegal call sequence (the instance is in continuous-time mode)" in capfd.readouterr().out
+    fmu.setContinuousStates(x, model.nx)
+    fmu.completedIntegratorStep()
+    fmu.enterEventMode()
+    update()
+    fmu.terminate()
+    with pytest.raises(FMICallException):
+        fmu.enterEventMode()
+    assert "Illegal call sequence (the instance is terminated)" in capfd.readouterr().out
