@@ -1,9 +1,10 @@
 """Results worth computing once: a value stored as JSON under the cache (``<cache>/memo/``), named
 by a content hash of everything it depends on, and checked by a SHA-256 of its own text.
 
-The SMC and SMFC gain design is the use: it evaluates M(q) and N(q, v) over the operating region
-for every vertex of the mass box (2.3 s of a 2.9 s ``load_experiment("ch7_smfc")``, 81 s for a
-3-joint arm) and depends only on the model, the bounds and the design's numbers. A stored value
+Two uses: the SMC and SMFC gain design, which evaluates M(q) and N(q, v) over the operating
+region for every vertex of the mass box (2.3 s of a 2.9 s ``load_experiment("ch7_smfc")``, 81 s
+for a 3-joint arm) and depends only on the model, the bounds and the design's numbers; and the
+SMFC's compiled fuzzy rule table (1.6 s of rule evaluation on its 121 x 121 grid). A stored value
 that does not verify (a damaged or hand-edited file) is recomputed with a one-line notice; a cache
 that cannot be written only costs the recomputation next time.
 """
@@ -16,7 +17,7 @@ import os
 import sys
 import tempfile
 from collections.abc import Callable, Iterable
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from .codegen.cache import cache_dir, content_hash
 from .errors import StorageError
@@ -31,7 +32,7 @@ def memoized(
     parts: Iterable[bytes | str],
     compute: Callable[[], T],
     encode: Callable[[T], object],
-    decode: Callable[[object], T],
+    decode: Callable[[Any], T],
     what: str,
 ) -> T:
     """``compute()``, or the value stored for ``kind`` and the content ``parts`` (``encode`` turns

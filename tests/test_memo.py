@@ -68,3 +68,20 @@ def test_a_cache_that_cannot_be_created_only_costs_the_design(design, tmp_path, 
     model, uncertainty, region = design
     args = (model, uncertainty, region, np.array([20.0, 20.0]), np.array([0.5, 0.5]), np.ones(2))
     assert _equal(stored_gains(smfc_gains, *args), smfc_gains(*args))
+
+
+def test_the_stored_fuzzy_rule_table_is_the_compiled_one_bit_for_bit(tmp_path, monkeypatch, capsys):
+    """The SMFC's rule table (1.6 s of rule evaluation on a 121 x 121 grid) is stored too, and
+    read back equal to the table compiled in this process."""
+    from tarek.controllers.smfc import phase_plane_table
+
+    monkeypatch.setenv("TAREK_CACHE_DIR", str(tmp_path))
+    phase_plane_table.cache_clear()
+    first, u_max, _ = phase_plane_table(7, "min", "centroid", 41)
+    assert "compiling the fuzzy rule table (41 x 41)" in capsys.readouterr().err
+    phase_plane_table.cache_clear()
+    second, u_max_again, _ = phase_plane_table(7, "min", "centroid", 41)
+    assert capsys.readouterr().err == ""
+    assert np.array_equal(first.values, second.values) and u_max == u_max_again
+    assert all(np.array_equal(a, b) for a, b in zip(first.axes, second.axes, strict=True))
+    phase_plane_table.cache_clear()

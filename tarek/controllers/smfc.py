@@ -26,6 +26,7 @@ K_i = K_iFz|max and G_i come from :func:`tarek.controllers.bounds.smfc_gains`.
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 from typing import Any, Literal
 
 import casadi as ca
@@ -34,6 +35,7 @@ from pydantic import model_validator
 
 from .. import fuzzy
 from ..errors import ModelError
+from ..memo import memoized
 from ..model import RobotModel
 from ..spec import PerJoint, config_unit, spec_field
 from .base import SLIDING_SURFACE, Controller, Design, Tunable
@@ -52,8 +54,9 @@ def phase_plane_table(
     rule3_gain: float = 0.0,
 ):
     """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2, its largest |u_N| and the rule
-    table (computed once per process for each set of arguments: a sweep builds many
-    controllers on the same table; treat the results as read-only)."""
+    table (computed once per process for each set of arguments, and stored for the next ones
+    (:mod:`tarek.memo`): a sweep builds many controllers on the same table; treat the results as
+    read-only)."""
     names = fuzzy.DEFAULT_TERMS if terms == 7 else tuple(f"T{i}" for i in range(terms))
     e_var = fuzzy.LinguisticVariable.evenly_spaced("e_N", -1.0, 1.0, names)
     de_var = fuzzy.LinguisticVariable.evenly_spaced("e_dot_N", -1.0, 1.0, names)
@@ -62,7 +65,14 @@ def phase_plane_table(
     if rule3_gain > 0:
         table = _with_rule3(table, names, rule3_gain)
     system = fuzzy.FuzzySystem([e_var, de_var], out, table, implication=implication, defuzzifier=defuzzifier)
-    compiled = system.compile(resolution)
+    compiled = memoized(  # 1.6 s of evaluating the rules on the grid, stored for the next process
+        "phase_plane_table",
+        [Path(fuzzy.__file__).read_bytes(), np.__version__, repr((names, table, implication, defuzzifier, resolution))],
+        lambda: system.compile(resolution),
+        lambda t: {"axes": [a.tolist() for a in t.axes], "values": t.values.tolist()},
+        lambda data: fuzzy.LookupTable([np.array(a) for a in data["axes"]], np.array(data["values"])),
+        f"compiling the fuzzy rule table ({resolution} x {resolution})",
+    )
     return compiled, float(np.abs(compiled.values).max()), table
 
 
