@@ -15,7 +15,7 @@ from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header
 from tarek.codegen.loop import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources
 from tarek.errors import ModelError
 from tarek.experiment import load_experiment
-from tarek.layout import Layout, RunStatus, Slot, loop_row_layout, noise_layout, reference_layout
+from tarek.layout import DRIVER_STATUSES, Layout, Slot, loop_row_layout, noise_layout, reference_layout
 
 
 def test_a_layout_slices_packs_and_splits_by_name():
@@ -63,8 +63,9 @@ def test_the_generated_layout_header_matches_the_python_layouts(config):
         for slot in layout:
             assert defines[f"{prefix}_{slot.name.upper()}"] == layout.offset(slot.name), (layout.name, slot.name)
             assert defines[f"{prefix}_{slot.name.upper()}_SIZE"] == slot.size
-    for status in RunStatus:
+    for status in DRIVER_STATUSES:  # the codes the C driver returns (an interrupted run is Python's)
         assert defines[f"TAREK_STATUS_{status.name}"] == status
+    assert "TAREK_STATUS_INTERRUPTED" not in defines
     control = pipeline.control_function
     for i in range(control.n_in()):
         assert defines[f"TAREK_CONTROL_IN_{control.name_in(i).upper()}"] == i
