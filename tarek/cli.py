@@ -173,8 +173,16 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ConfigError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
+    if args.run_timeout is not None and not args.run_timeout > 0:  # not NaN either
+        raise ConfigError(f"--run-timeout must be a number of seconds > 0, got {args.run_timeout}")
     summary, out = sweep(
-        args.sweep, args.out, args.scheduler, args.workers, plots=not args.no_plots, progress=not args.quiet
+        args.sweep,
+        args.out,
+        args.scheduler,
+        args.workers,
+        plots=not args.no_plots,
+        progress=not args.quiet,
+        run_timeout=args.run_timeout,
     )
     print(format_report(summary, out) + ("" if args.no_plots else " and plots/"))
     return 0 if summary["complete"] else 130
@@ -256,6 +264,13 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", help="output folder (default: results/<sweep name>); an existing one is resumed")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:port)")
     sw.add_argument("--workers", type=int, help="processes of the local cluster (default: one per core)")
+    sw.add_argument(
+        "--run-timeout",
+        type=float,
+        metavar="SECONDS",
+        help="a run that takes longer is a failed row and its worker is restarted "
+        "(default: 600 s + 100 us per plant step, duration / plant_step_s)",
+    )
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)

@@ -1,29 +1,35 @@
 """Running a sweep on Dask: a local cluster of processes, or an existing cluster.
 
-The client validates every run, builds the code of each experiment once (the workers need no
-compiler; :mod:`tarek.sweep.worker`), sends batches of runs as tasks and collects one row per run
-into ``runs.parquet``. The table is written every few seconds and on Ctrl-C, and a second
-``tarek sweep`` with the same output folder skips the runs it holds (resume).
+The client validates every run, builds the code of each experiment once and shares it with every
+worker (the workers need no compiler; :mod:`tarek.sweep.worker`), sends batches of runs as tasks
+and collects one row per run into ``runs.parquet`` (:mod:`tarek.sweep.tasks`: rows as they are
+finished, time limits, lost workers). The table is written every few seconds while rows are
+unsaved, at the end and on Ctrl-C, and a second ``tarek sweep`` with the same output folder skips
+the runs it holds (resume).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, TarekError
 from .spec import Sweep
 from .table import read_runs, write_runs
-from .worker import NEEDS_CODE, Bundle, WorkerSetup, robot_key, run_batch
+from .tasks import TaskLoop
+from .worker import Bundle, CodePlugin, WorkerSetup, robot_key
 
 __all__ = ["run_sweep", "SweepOutcome"]
 
-_FLUSH_S = 5.0
 _MAX_BATCH = 64
+#: how long a sweep waits for a first worker to join the scheduler
+WORKER_WAIT_S = 60.0
 
 
 @dataclass
@@ -46,9 +52,15 @@ class SweepOutcome:
 
 
 def run_sweep(
-    sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None, progress: bool = True
+    sweep: Sweep,
+    out: Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    run_timeout: float | None = None,
 ) -> SweepOutcome:
-    """Run every run of ``sweep`` not yet in ``out/runs.parquet``; see the module docstring."""
+    """Run every run of ``sweep`` not yet in ``out/runs.parquet``; see the module docstring.
+    ``run_timeout`` is every run's time limit in seconds (None: :func:`tarek.sweep.tasks.default_timeout`)."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
@@ -64,14 +76,13 @@ def run_sweep(
     client, cluster = _connect(scheduler, workers)
     try:
         if not client.scheduler_info()["workers"]:
-            print(f"tarek: waiting for workers to join {scheduler} ...", file=sys.stderr)
-            client.wait_for_workers(1, timeout=60)
+            _wait_for_workers(client, scheduler)
         n_workers = len(client.scheduler_info()["workers"])
         client.register_plugin(WorkerSetup())
         builder = _Builder(sweep, portable=_mixed_processors(client))
         interrupted = False
         try:
-            _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress)
+            _execute(sweep, pending, rows, builder, client, out, identity, progress, run_timeout)
         except KeyboardInterrupt:
             interrupted = True
             print(
@@ -111,6 +122,17 @@ def _connect(scheduler: str | None, workers: int | None):
     return Client(cluster), cluster
 
 
+def _wait_for_workers(client, scheduler) -> None:
+    print(f"tarek: waiting for workers at {scheduler} (up to {WORKER_WAIT_S:g} s) ...", file=sys.stderr)
+    try:
+        client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+    except TimeoutError:
+        raise TarekError(
+            f"--scheduler {scheduler}: no worker joined within {WORKER_WAIT_S:g} s; "
+            f"start some (dask worker {scheduler} --nthreads 1) and run the same command again"
+        ) from None
+
+
 def _mixed_processors(client) -> bool:
     """Whether some worker has another processor than this one (then libraries are built portable)."""
     from ..codegen.compiler import processor
@@ -127,8 +149,8 @@ class _Builder:
         self.bundle = Bundle()
         self.build_time_s = 0.0
 
-    def add(self, run) -> bool:
-        """Build what ``run`` needs; False if the bundle had it all already."""
+    def add(self, run) -> Bundle:
+        """Build what ``run`` needs; returns what the bundle did not have (empty if nothing)."""
         import pickle
 
         from ..codegen.compiler import shared_library, sources_key
@@ -142,24 +164,20 @@ class _Builder:
         experiment = build(config, file, robot)
         sources = loop_sources(experiment.pipeline, experiment.plant)
         key = sources_key(sources)
-        added = False
+        piece = Bundle()
         if key not in self.bundle.libraries:
             path, _ = shared_library(sources, "loop", portable=self.portable)
-            self.bundle.libraries[key] = path.read_bytes()
-            added = True
+            piece.libraries[key] = path.read_bytes()
         for model in (experiment.controller_model, experiment.plant_model):
             dyn = Dynamics.of(model)
             if dyn.key not in self.bundle.dynamics:
-                self.bundle.dynamics[dyn.key] = dyn.export()
-                added = True
+                piece.dynamics[dyn.key] = dyn.export()
         rkey = robot_key(config, file)
         if rkey not in self.bundle.robots:
-            self.bundle.robots[rkey] = (pickle.dumps(robot.model), robot.name)
-            added = True
-        if added:
-            self.bundle.version += 1
+            piece.robots[rkey] = (pickle.dumps(robot.model), robot.name)
+        self.bundle.update(piece)
         self.build_time_s += time.perf_counter() - start
-        return added
+        return piece
 
 
 def _batch_size(sweep: Sweep, pending: int, workers: int) -> int:
@@ -169,73 +187,48 @@ def _batch_size(sweep: Sweep, pending: int, workers: int) -> int:
     return max(1, min(_MAX_BATCH, math.ceil(pending / (4 * workers))))
 
 
-def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress) -> None:
-    from distributed import as_completed
-
-    for name in sweep.experiments:  # the code of each experiment's first pending run, before any task
-        first = next((run for run in pending if run.experiment == name), None)
-        if first is not None:
-            try:
-                builder.add(first)
-            except TarekError:
-                pass  # this run fails on the worker too, as a row with its message
-    size = _batch_size(sweep, len(pending), n_workers)
+def _execute(sweep, pending, rows, builder, client, out, identity, progress, run_timeout) -> None:
     runs = {run.index: run for run in pending}
-    bundle = client.scatter(builder.bundle, broadcast=True, hash=False)
-
-    def submit(batch):
-        items = [(run.index, *sweep.config(run)) for run in batch]
-        return client.submit(run_batch, bundle, items, pure=False)
-
-    futures = as_completed([submit(pending[i : i + size]) for i in range(0, len(pending), size)])
     bar = _progress(len(pending), progress)
-    last_flush = time.perf_counter()
-    resent: set[int] = set()
+    session = uuid.uuid4().hex[:12]
+    shared: list[str] = []
+
+    def share(piece: Bundle) -> None:
+        if piece:
+            plugin = CodePlugin(piece, session)
+            client.register_plugin(plugin)
+            shared.append(plugin.name)
 
     def finish(row: dict) -> None:
         rows[row["run"]] = _with_values(row, runs[row["run"]])
         if bar is not None:
             bar.update(1)
 
-    def failed(run, message: str) -> None:
-        finish({"run": run.index, "status": "failed", "message": message})
-
     try:
-        for future in futures:
-            waiting = []
-            for row in future.result():
-                if row["status"] == NEEDS_CODE:
-                    waiting.append(runs[row["run"]])
-                else:
-                    finish(row)
-            if waiting:
-                version = builder.bundle.version
-                resend = []
-                for run in waiting:
-                    if run.index in resent:  # it asked again for code the client built for it
-                        failed(
-                            run,
-                            "the worker generated other code than the client for this run: are tarek, "
-                            "casadi and pinocchio the same versions on every machine?",
-                        )
-                        continue
-                    try:
-                        builder.add(run)
-                    except TarekError as exc:
-                        failed(run, str(exc))
-                        continue
-                    resent.add(run.index)
-                    resend.append(run)
-                if builder.bundle.version != version:
-                    bundle = client.scatter(builder.bundle, broadcast=True, hash=False)
-                if resend:
-                    futures.add(submit(resend))
-            if time.perf_counter() - last_flush > _FLUSH_S:
-                write_runs(out / "runs.parquet", rows, sweep, identity)
-                last_flush = time.perf_counter()
+        for name in sweep.experiments:  # the code of each experiment's first pending run, before any task
+            first = next((run for run in pending if run.experiment == name), None)
+            if first is not None:
+                try:
+                    share(builder.add(first))
+                except TarekError:
+                    pass  # this run fails on the worker too, as a row with its message
+        size = _batch_size(sweep, len(pending), len(client.scheduler_info()["workers"]) or 1)
+        loop = TaskLoop(
+            client,
+            sweep,
+            rows,
+            finish,
+            lambda: write_runs(out / "runs.parquet", rows, sweep, identity),
+            lambda run: share(builder.add(run)),
+            run_timeout,
+        )
+        loop.run([pending[i : i + size] for i in range(0, len(pending), size)])
     finally:
         if bar is not None:
             bar.close()
+        for name in shared:  # the scheduler keeps plugins: forget this session's code
+            with contextlib.suppress(Exception):
+                client.unregister_worker_plugin(name)
 
 
 def _with_values(row: dict, run) -> dict:

@@ -25,9 +25,17 @@ def read_runs(path: Path, identity: str) -> dict[int, dict]:
     """The rows of an existing table (by run number), or none; a table of another sweep is an error."""
     if not path.exists():
         return {}
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pq.read_table(path)
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise TarekError(
+            f"{path}: not a readable table of runs ({reason}); move it aside (or choose another --out) "
+            "to run the sweep from the start"
+        ) from None
     theirs = (table.schema.metadata or {}).get(_IDENTITY, b"").decode()
     if theirs != identity:
         raise TarekError(

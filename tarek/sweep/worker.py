@@ -3,11 +3,16 @@
 The client registers :class:`WorkerSetup` (a Dask WorkerPlugin) on the cluster: on every
 worker it makes a :class:`~tarek.codegen.build_context.BuildContext` that forbids building and
 holds the worker's state (:class:`WorkerState`: the code handed to it, the robots and the
-pipelines it built). The client collects a :class:`Bundle` (the compiled loop libraries, the
-generated dynamics and the URDF models of its experiments) and sends it to every worker once;
-:func:`run_batch` installs it and runs a batch. A run whose structure the bundle lacks comes
-back with status ``needs-code``, and the client builds it and sends the run again. Every other
-failure is a row with its status and message.
+pipelines it built). The client collects its code in :class:`Bundle` pieces (the compiled loop
+libraries, the generated dynamics and the URDF models of its experiments) and registers each
+piece as a :class:`CodePlugin`: the scheduler keeps the plugins and hands them to every worker,
+including one that joins (or is restarted) later, so no worker's loss loses the code.
+:func:`run_batch` installs the pieces that arrived and runs a batch. A run whose structure no
+piece holds comes back with status ``needs-code``, and the client builds it and sends the run
+again. Every other failure is a row with its status and message. While it runs a batch, the
+worker tells the client (a Dask event on the session's topic) when each run starts and each
+row as it is finished, so that the client saves rows before the batch ends, knows which run
+was running when a worker was lost and which run exceeded its time limit.
 
 Within a worker, a pipeline (controller design, filter, generated code) is built once for
 every run with the same :func:`tarek.experiment.pipeline_key`: runs that vary only the plant,
@@ -35,7 +40,7 @@ from ..errors import CodeNotProvided, TarekError
 from ..model import RobotModel
 from ..summary import Summary
 
-__all__ = ["Bundle", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
+__all__ = ["Bundle", "CodePlugin", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
 NEEDS_CODE = "needs-code"
 
@@ -44,10 +49,38 @@ NEEDS_CODE = "needs-code"
 class Bundle:
     """Code and models built by the client for its workers (plain data: it travels by pickle)."""
 
-    version: int = 0
     libraries: dict[str, bytes] = field(default_factory=dict)  # sources key -> shared library
     dynamics: dict[str, dict] = field(default_factory=dict)  # structure key -> Dynamics.export()
     robots: dict[tuple, tuple[bytes, str]] = field(default_factory=dict)  # robot_key -> (pickled pin.Model, name)
+
+    def __bool__(self) -> bool:
+        return bool(self.libraries or self.dynamics or self.robots)
+
+    def update(self, other: Bundle) -> None:
+        self.libraries.update(other.libraries)
+        self.dynamics.update(other.dynamics)
+        self.robots.update(other.robots)
+
+    def key(self) -> str:
+        """A name of this piece's content (the keys it holds)."""
+        from ..codegen.cache import content_hash
+
+        return content_hash([*sorted(self.libraries), *sorted(self.dynamics), *sorted(map(repr, self.robots))])
+
+
+class CodePlugin(WorkerPlugin):
+    """A piece of the client's code for every worker of the cluster (see the module docstring)."""
+
+    def __init__(self, piece: Bundle, session: str):
+        self.piece = piece
+        self.name = f"tarek-sweep-code-{session}-{piece.key()}"
+
+    def setup(self, worker) -> None:
+        _ARRIVED.append(self.piece)
+
+
+#: the pieces of code this worker process was handed, in order of arrival (installed by run_batch)
+_ARRIVED: list[Bundle] = []
 
 
 def robot_key(config, file: Path) -> tuple:
@@ -63,21 +96,26 @@ def robot_key(config, file: Path) -> tuple:
 @dataclass
 class WorkerState:
     """What one worker keeps between batches: its build context, the folder of the libraries
-    handed to it, the bundle version installed, and the robots and pipelines it built."""
+    handed to it, how many of the pieces that arrived it installed, and the robots and
+    pipelines it built."""
 
     build: BuildContext
     library_dir: Path
-    installed: int = -1
+    installed: int = 0
     robots: dict[tuple, RobotModel] = field(default_factory=dict)
     pipelines: OrderedDict = field(default_factory=OrderedDict)
 
     #: pipelines kept per worker (the least recently used go first)
     PIPELINES_KEPT = 8
 
-    def install(self, bundle: Bundle) -> None:
-        """Hand the bundle's code to this worker (once per bundle version)."""
-        if bundle.version <= self.installed:
-            return
+    def install(self) -> None:
+        """Hand the pieces of code that arrived since the last call to this worker."""
+        arrived = _ARRIVED[self.installed :]
+        for bundle in arrived:
+            self._install(bundle)
+        self.installed += len(arrived)
+
+    def _install(self, bundle: Bundle) -> None:
         from ..codegen.dynamics import Dynamics
 
         for sources, data in bundle.libraries.items():
@@ -90,7 +128,6 @@ class WorkerState:
         for key, (model, name) in bundle.robots.items():
             if key not in self.robots:
                 self.robots[key] = RobotModel(pickle.loads(model), name)
-        self.installed = bundle.version
 
 
 class WorkerSetup(WorkerPlugin):
@@ -114,12 +151,21 @@ def _state() -> WorkerState:
     return plugin.state
 
 
-def run_batch(bundle: Bundle, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
+def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
     """Run ``(index, validated config, experiment file)`` items (``Sweep.config``) on this worker;
-    one row each (see :func:`row_of`)."""
+    one row each (see :func:`row_of`). Each run's start (``{"start": index, "worker": address}``)
+    and each row but ``needs-code`` ones (``{"row": row}``) are also events on ``topic``."""
     state = _state()
-    state.install(bundle)
-    return [_run_one(state, index, config, file) for index, config, file in runs]
+    state.install()
+    worker = get_worker()
+    rows = []
+    for index, config, file in runs:
+        worker.log_event(topic, {"start": index, "worker": worker.address})
+        row = _run_one(state, index, config, file)
+        if row["status"] != NEEDS_CODE:
+            worker.log_event(topic, {"row": row})
+        rows.append(row)
+    return rows
 
 
 def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
