@@ -29,16 +29,16 @@ def wait_until(condition, timeout: float, what: str, interval: float = 0.05):
 
 
 class DaskCluster:
-    """``dask scheduler`` + ``dask worker`` processes in ``folder``; workers get ``env`` (on top of
-    this process's environment)."""
+    """``dask scheduler`` + ``dask worker`` processes in ``folder``; the scheduler gets
+    ``scheduler_env`` on top of this process's environment (e.g. Dask settings)."""
 
-    def __init__(self, folder: Path, env: dict[str, str] | None = None):
+    def __init__(self, folder: Path, scheduler_env: dict[str, str] | None = None):
         self.folder = folder
-        self.env = {**os.environ, **(env or {})}
         self.file = folder / "scheduler.json"
         self.scheduler = subprocess.Popen(
             [BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"]
             + ["--scheduler-file", str(self.file)],
+            env={**os.environ, **(scheduler_env or {})},
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             start_new_session=True,
@@ -57,7 +57,6 @@ class DaskCluster:
         """Start a worker (one thread) and wait until the scheduler has it."""
         self.workers[name] = subprocess.Popen(
             [BIN / "dask", "worker", self.address, "--nthreads", "1", "--no-dashboard", "--name", name, *args],
-            env=self.env,
             cwd=self.folder,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from dask_cluster import wait_until
 
 from tarek.cli import main
 from tarek.config import format_override
@@ -269,7 +270,8 @@ batch_size: 4
         "2",
     ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(12)
+    table = tmp_path / "out" / "runs.parquet"
+    wait_until(lambda: table.exists() and pq.read_metadata(table).num_rows > 0, 600, "the first saved rows")
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err

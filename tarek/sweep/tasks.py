@@ -220,7 +220,9 @@ class TaskLoop:
             future.cancel()
             restarted = self.client.restart_workers([worker], raise_for_error=False).get(worker)
             self.restarts += 1
-            how = "restarted" if restarted == "OK" else f"not restarted ({restarted}: it has no nanny?)"
+            how = {"OK": "restarted", None: "gone already", "removed": "removed (it has no nanny to restart it)"}.get(
+                restarted, f"not restarted ({restarted})"
+            )
             run = next(run for run in runs if run.index == index)
             self.fail(run, f"ran longer than its time limit of {limit:g} s (--run-timeout); its worker was {how}")
             rest = [run for run in runs if run.index not in self.rows]
