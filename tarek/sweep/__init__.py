@@ -1,5 +1,6 @@
 """Parameter sweeps and Monte Carlo studies on Dask (``tarek sweep``): :mod:`.spec` (the YAML and
-its runs), :mod:`.runner` (the client), :mod:`.worker` (the tasks), :mod:`.table`
+its runs), :mod:`.runner` (the client), :mod:`.tasks` (its tasks, run by run, and faults),
+:mod:`.worker` (the tasks' side on the workers), :mod:`.table`
 (``runs.parquet``) and :mod:`.report` (``sweep.json`` and plots)."""
 
 from pathlib import Path
