@@ -82,7 +82,7 @@ def run_sweep(
         builder = _Builder(sweep, portable=_mixed_processors(client))
         interrupted = False
         try:
-            _execute(sweep, pending, rows, builder, client, out, identity, progress, run_timeout)
+            _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress, run_timeout)
         except KeyboardInterrupt:
             interrupted = True
             print(
@@ -187,7 +187,7 @@ def _batch_size(sweep: Sweep, pending: int, workers: int) -> int:
     return max(1, min(_MAX_BATCH, math.ceil(pending / (4 * workers))))
 
 
-def _execute(sweep, pending, rows, builder, client, out, identity, progress, run_timeout) -> None:
+def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress, run_timeout) -> None:
     runs = {run.index: run for run in pending}
     bar = _progress(len(pending), progress)
     session = uuid.uuid4().hex[:12]
@@ -212,7 +212,7 @@ def _execute(sweep, pending, rows, builder, client, out, identity, progress, run
                     share(builder.add(first))
                 except TarekError:
                     pass  # this run fails on the worker too, as a row with its message
-        size = _batch_size(sweep, len(pending), len(client.scheduler_info()["workers"]) or 1)
+        size = _batch_size(sweep, len(pending), n_workers)
         loop = TaskLoop(
             client,
             sweep,
