@@ -117,3 +117,6 @@ def test_fmi3_declares_its_internal_grid_and_no_direct_feedthrough(fmus3):
         # no output on an input: a pipeline's on nothing known, a plant's q and v each on itself
         assert outputs and all(u.get("dependencies") in ("", u.get("valueReference")) for u in outputs)
         assert not any(inputs & set(u.get("dependencies").split()) for u in outputs)
+        # OMSimulator reads FMI 3 dependencies as 1-based indexes: none lists value reference 0
+        lists = [u.get("dependencies") for u in root.find("ModelStructure") if u.get("dependencies") is not None]
+        assert all("0" not in d.split() for d in lists)

@@ -447,15 +447,21 @@ def _model_description_3(identifier, token, description, model: _Model, duration
             start="false",
             description=_USE_REFERENCE,
         )
-    structure = SubElement(root, "ModelStructure")  # as in the FMI 2 description
+    # as in the FMI 2 description, except that the derivatives list no dependencies (which says:
+    # on every known, a superset of the exact list FMI 2 gives): OMSimulator reads FMI 3
+    # dependencies as 1-based indexes, and a derivative depends on tau[1], value reference 0
+    structure = SubElement(root, "ModelStructure")
     order = sorted(model.dependencies, key=lambda vr: reals[vr].causality != "output")  # outputs, then derivatives
-    for vr in order:
-        tag = "Output" if reals[vr].causality == "output" else "ContinuousStateDerivative"
-        _structure_entry(structure, tag, {"valueReference": str(vr)}, [str(k) for k in model.dependencies[vr]])
-    for vr in order:
-        if reals[vr].initial != "exact":
-            dependencies = [str(k) for k in model.dependencies[vr]]
-            _structure_entry(structure, "InitialUnknown", {"valueReference": str(vr)}, dependencies)
+    for tag in ("Output", "InitialUnknown"):
+        for vr in order:
+            output = reals[vr].causality == "output"
+            if tag == "InitialUnknown" and reals[vr].initial == "exact":
+                continue  # the states start at their start values
+            attrib = {"valueReference": str(vr)}
+            if output:
+                _structure_entry(structure, tag, attrib, [str(k) for k in model.dependencies[vr]])
+            else:
+                SubElement(structure, "ContinuousStateDerivative" if tag == "Output" else tag, attrib)
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
