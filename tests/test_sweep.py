@@ -21,6 +21,7 @@ from tarek.config import format_override
 from tarek.errors import ConfigError
 from tarek.summary import Summary
 from tarek.sweep import load_sweep, sweep
+from tarek.sweep.report import format_report
 from tarek.sweep.worker import row_of
 
 #: columns that measure time, not the run
@@ -82,6 +83,17 @@ def test_a_local_sweep_equals_sequential_tarek_runs_bit_for_bit(local_result, tm
         assert {k: row[k] for k in definition.varied_keys} == run.values
 
 
+def test_the_terminal_report_gives_each_experiment_its_own_percentiles(local_result):
+    """Two experiments (a PID and an SMC with a payload) are reported one below the other, not
+    pooled into one set of percentiles."""
+    _, summary, out = local_result
+    report = format_report(summary, out).splitlines()
+    assert "ch7_pid_test1:" in report and "ch7_smc_payload:" in report
+    pid = report.index("ch7_pid_test1:")
+    p50 = summary["percentiles"]["max_abs_position_error_deg[1]"]["experiment"]["ch7_pid_test1"]["p50"]
+    assert f"p50 {p50:.4g}" in report[pid + 1]
+
+
 def test_sweep_json_and_plots(local_result):
     _, summary, out = local_result
     written = json.loads((out / "sweep.json").read_text())
@@ -129,6 +141,17 @@ grid:
     assert rows[2]["status"] == "diverged" and "exceeds the limit" in rows[2]["message"]
     for k in (1, 3):  # three gains for two joints: only the robot reveals it
         assert rows[k]["status"] == "failed" and "controller.kp: 3 values given" in rows[k]["message"]
+    # the report names why runs did not end ok, most frequent first (they were only counted)
+    assert [(f["status"], f["runs"], f["first_run"]) for f in summary["failures"]] == [
+        ("failed", 2, 1),
+        ("diverged", 1, 2),
+    ]
+    report = format_report(summary, out).splitlines()
+    assert any(
+        line.startswith("  failed (2 runs, the first 1): ") and "controller.kp: 3 values given" in line
+        for line in report
+    )
+    assert any(line.startswith("  diverged (1 run, the first 2): ") for line in report)
 
 
 @pytest.mark.parametrize(

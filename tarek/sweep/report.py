@@ -72,6 +72,10 @@ def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: Sequence[
         for name in metrics:
             percentiles[name][key] = {v: _stats(column(group, name)) for v, group in groups.items()}
         layer[key] = {v: _inside_layer(group) for v, group in groups.items()}
+    failures: dict[tuple[str, str], list[int]] = {}  # the runs of each (status, message) that is not ok
+    for row in rows:
+        if row["status"] != "ok":
+            failures.setdefault((row["status"], str(row.get("message", ""))), []).append(row["run"])
     run_times = column(rows, "run_time_s")
     sim_times = column(rows, "wall_time_s")
     sessions = list(previous_sessions)
@@ -109,6 +113,10 @@ def summary_of(sweep: Sweep, outcome: SweepOutcome, previous_sessions: Sequence[
         "mean_simulation_time_s": _mean(sim_times),
         "percentiles": percentiles,
         "inside_boundary_layer": layer,
+        "failures": [
+            {"status": status, "message": message, "runs": len(runs), "first_run": runs[0]}
+            for (status, message), runs in sorted(failures.items(), key=lambda item: -len(item[1]))
+        ],
     }
 
 
@@ -142,13 +150,28 @@ def format_report(summary: dict, out: Path) -> str:
             f"{this['runs']} runs in {this['wall_time_s']:.1f} s on {this['workers']} workers: "
             f"{this['runs_per_s']:.1f} runs/s"
         )
-    for name, groups in summary["percentiles"].items():
-        if name.startswith("max_abs_position_error") or name.startswith("max_abs_torque"):
-            s = groups["all"]
+    shown = [n for n in summary["percentiles"] if n.startswith(("max_abs_position_error", "max_abs_torque"))]
+    # several experiments (different arms, controllers): each its own percentiles, not pooled
+    per_experiment = summary["percentiles"][shown[0]].get("experiment", {}) if shown else {}
+    groups = [(json.loads(v) if v.startswith('"') else v, v) for v in per_experiment] or [(None, None)]
+    for experiment, label in groups:
+        if experiment is not None:
+            lines.append(f"{experiment}:")
+        for name in shown:
+            s = (
+                summary["percentiles"][name]["all"]
+                if label is None
+                else summary["percentiles"][name]["experiment"][label]
+            )
             if s["n"]:
                 lines.append(
                     f"  {name:<32} p5 {s['p5']:.4g}  p50 {s['p50']:.4g}  p95 {s['p95']:.4g}  max {s['max']:.4g}"
                 )
+    for failure in summary.get("failures", [])[:3]:  # the most frequent reasons runs did not end ok
+        runs = f"{failure['runs']} run{'s' if failure['runs'] > 1 else ''}, the first {failure['first_run']}"
+        lines.append(f"  {failure['status']} ({runs}): {failure['message'][:200]}")
+    if len(summary.get("failures", [])) > 3:
+        lines.append(f"  ... {len(summary['failures']) - 3} other reasons: see sweep.json (failures)")
     lines.append(f"wrote {out}/runs.parquet, sweep.json")
     return "\n".join(lines)
 
