@@ -19,9 +19,10 @@ from tarek.sweep import runner, sweep
 #: columns that measure time, not the run
 TIMES = {"wall_time_s", "build_time_s", "run_time_s"}
 
-#: 16 runs of about half a second each: long enough to kill things while they run
+#: 16 runs of about a second each (300 s at 1 kHz): long enough to kill things while they run
+#: (at 30 s, 0.1 s a run on a quiet machine, the sweep could end before the kill)
 LONG = """experiment: ch7_pid_test1
-set: {duration: 30.0}
+set: {duration: 300.0}
 random:
   samples: 16
   seed: 3
@@ -117,6 +118,7 @@ def test_losing_the_only_worker_and_every_worker_that_held_the_code_keeps_every_
     cluster.add_worker("w1")  # joins later: gets the code from the scheduler
     cluster.add_worker("w2")
     seen = len(_rows(out))
+    assert seen < len(clean_long), "the sweep ended before the kill: make its runs longer"
     wait_until(lambda: len(_rows(out)) > seen, 120, "a row from the new workers")
     cluster.kill_worker("w1")
     cluster.add_worker("w3")
