@@ -33,11 +33,12 @@ def memoized(
     compute: Callable[[], T],
     encode: Callable[[T], object],
     decode: Callable[[Any], T],
-    what: str,
+    what: Callable[[], str],
 ) -> T:
     """``compute()``, or the value stored for ``kind`` and the content ``parts`` (``encode`` turns
     a value into JSON data and ``decode`` back, exactly: floats round-trip through JSON bit for
-    bit). ``what`` names the work in the notice printed while it is computed."""
+    bit). ``what()`` names the work in the notice printed while it is computed (called only then:
+    a stored value costs nothing to describe)."""
     key = content_hash([kind, *parts])
     try:
         path = cache_dir() / "memo" / f"{kind}-{key}.json"
@@ -48,10 +49,10 @@ def memoized(
         text = json.dumps(stored["value"], sort_keys=True)
         if hashlib.sha256(text.encode()).hexdigest() == stored["sha256"]:
             return decode(stored["value"])
-        print(f"tarek: the stored {what} ({path.name}) does not verify; computing it again", file=sys.stderr)
+        print(f"tarek: the stored {what()} ({path.name}) does not verify; computing it again", file=sys.stderr)
     except (OSError, ValueError, KeyError, TypeError):
         pass  # not stored yet (or unreadable): computed below
-    print(f"tarek: {what} (stored for the next run) ...", file=sys.stderr, flush=True)
+    print(f"tarek: {what()} (stored for the next run) ...", file=sys.stderr, flush=True)
     value = compute()
     data = encode(value)
     text = json.dumps(data, sort_keys=True)

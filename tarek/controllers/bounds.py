@@ -333,12 +333,15 @@ def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region:
     def decode(data):
         return cls(**{k: np.array(v, dtype=float) if isinstance(v, list) else v for k, v in data.items()})
 
-    samples = len(region.samples()[0]) * len(uncertainty_models(estimate, uncertainty))
+    def what() -> str:
+        samples = len(region.samples()[0]) * len(uncertainty_models(estimate, uncertainty))
+        return f"designing the {'SMC' if design is smc_gains else 'SMFC'} gains over {samples} states and mass vertices"
+
     return memoized(
         design.__name__,
         parts,
         lambda: design(estimate, uncertainty, region, lam, n_layer, third),
         lambda gains: gains.as_dict(),
         decode,
-        f"designing the {'SMC' if design is smc_gains else 'SMFC'} gains over {samples} states and mass vertices",
+        what,
     )

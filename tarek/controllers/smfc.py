@@ -71,7 +71,7 @@ def phase_plane_table(
         lambda: system.compile(resolution),
         lambda t: {"axes": [a.tolist() for a in t.axes], "values": t.values.tolist()},
         lambda data: fuzzy.LookupTable([np.array(a) for a in data["axes"]], np.array(data["values"])),
-        f"compiling the fuzzy rule table ({resolution} x {resolution})",
+        lambda: f"compiling the fuzzy rule table ({resolution} x {resolution})",
     )
     return compiled, float(np.abs(compiled.values).max()), table
 
