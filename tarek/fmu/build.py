@@ -87,6 +87,11 @@ class _Model:
     dependencies: dict[int, list[int]]
 
     @property
+    def pipeline(self) -> bool:
+        """True for a pipeline (a sampled controller), False for a plant."""
+        return self.defines["TAREK_PIPELINE"] == 1
+
+    @property
     def model_exchange(self) -> bool:
         """True for a model with continuous states (the plant): also a Model Exchange FMU."""
         return any(r.derivative is not None for r in self.reals)
@@ -228,14 +233,15 @@ def _plant_dependencies(ode, reals: list[_Real]) -> dict[int, list[int]]:
     n = ode.size1_in(0)
     knowns = [[vr[(VariableKind.STATE, j)] for j in range(n)], [vr[(VariableKind.STATE, n + j)] for j in range(n)]]
     knowns.append([vr[(VariableKind.INPUT, j)] for j in range(n)])
+    # pattern[output][i]: which entries of known i each row of q_dot (output 0) or v_dot (1) reads
+    pattern = [[np.array(ca.DM(ode.sparsity_jac(i, output), 1)) != 0 for i in range(3)] for output in range(2)]
     dependencies: dict[int, list[int]] = {k: [k] for k, r in enumerate(reals) if r.causality == "output"}
     for k, r in enumerate(reals):
         if r.kind != VariableKind.DERIVATIVE:
             continue
         output, row = divmod(r.index, n)  # q_dot or v_dot, and which joint
-        pattern = [np.array(ca.DM(ode.sparsity_jac(i, output), 1))[row] != 0 for i in range(3)]
-        pairs = zip(knowns, pattern, strict=True)
-        dependencies[k] = sorted(ref for refs, used in pairs for ref, u in zip(refs, used, strict=True) if u)
+        pairs = zip(knowns, pattern[output], strict=True)
+        dependencies[k] = sorted(ref for refs, used in pairs for ref, u in zip(refs, used[row], strict=True) if u)
     return dependencies
 
 
@@ -334,7 +340,7 @@ def _model_description(identifier, guid, description, model: _Model, duration, d
     """The FMI 2.0 modelDescription: co-simulation, and Model Exchange for a model with continuous
     states (the plant). Both list the C in sources/ for importers that build the binary
     themselves (fmpy's build_platform_binary)."""
-    reals, pipeline = model.reals, model.functions[0].name() == "control"
+    reals, pipeline = model.reals, model.pipeline
     root = Element(
         "fmiModelDescription",
         fmiVersion="2.0",
@@ -387,12 +393,14 @@ def _model_description(identifier, guid, description, model: _Model, duration, d
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
-def _structure_entry(parent, tag: str, attrib: dict[str, str], dependencies: list[str]) -> None:
-    """A ModelStructure unknown and what it depends on (an empty list: on no input or state);
-    the plant's derivatives are nonlinear (``dependent``)."""
-    attrib = {**attrib, "dependencies": " ".join(dependencies)}
-    if dependencies:
-        attrib["dependenciesKind"] = " ".join("dependent" for _ in dependencies)
+def _structure_entry(parent, tag: str, attrib: dict[str, str], dependencies: list[str] | None) -> None:
+    """A ModelStructure unknown and what it depends on (an empty list: on no input or state;
+    None: no list, which says on every known); the plant's derivatives are nonlinear
+    (``dependent``)."""
+    if dependencies is not None:
+        attrib = {**attrib, "dependencies": " ".join(dependencies)}
+        if dependencies:
+            attrib["dependenciesKind"] = " ".join("dependent" for _ in dependencies)
     SubElement(parent, tag, attrib)
 
 
@@ -400,7 +408,7 @@ def _model_description_3(identifier, token, description, model: _Model, duration
     """The FMI 3.0 modelDescription: the same variables (Float64 scalars; use_reference_inputs a
     Boolean with the next value reference, FMI 3 references being unique across types), Model
     Exchange too for the plant."""
-    reals, pipeline = model.reals, model.functions[0].name() == "control"
+    reals, pipeline = model.reals, model.pipeline
     root = Element(
         "fmiModelDescription",
         fmiVersion="3.0",
@@ -451,17 +459,20 @@ def _model_description_3(identifier, token, description, model: _Model, duration
     # on every known, a superset of the exact list FMI 2 gives): OMSimulator reads FMI 3
     # dependencies as 1-based indexes, and a derivative depends on tau[1], value reference 0
     structure = SubElement(root, "ModelStructure")
-    order = sorted(model.dependencies, key=lambda vr: reals[vr].causality != "output")  # outputs, then derivatives
-    for tag in ("Output", "InitialUnknown"):
-        for vr in order:
-            output = reals[vr].causality == "output"
-            if tag == "InitialUnknown" and reals[vr].initial == "exact":
-                continue  # the states start at their start values
-            attrib = {"valueReference": str(vr)}
-            if output:
-                _structure_entry(structure, tag, attrib, [str(k) for k in model.dependencies[vr]])
-            else:
-                SubElement(structure, "ContinuousStateDerivative" if tag == "Output" else tag, attrib)
+    outputs = [vr for vr in sorted(model.dependencies) if reals[vr].causality == "output"]
+    derivatives = [vr for vr in sorted(model.dependencies) if reals[vr].causality != "output"]
+
+    def entry(tag: str, vr: int) -> None:
+        listed = [str(k) for k in model.dependencies[vr]] if vr in outputs else None
+        _structure_entry(structure, tag, {"valueReference": str(vr)}, listed)
+
+    for vr in outputs:
+        entry("Output", vr)
+    for vr in derivatives:
+        entry("ContinuousStateDerivative", vr)
+    for vr in outputs + derivatives:
+        if reals[vr].initial != "exact":  # the states start at their start values; the rest is calculated
+            entry("InitialUnknown", vr)
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
