@@ -295,12 +295,23 @@ static inline tarek_state_handle *tarek_handle(tarek_instance *m, const void *st
   return NULL;
 }
 
-static inline int tarek_state_get(tarek_instance *m, void **state) {
-  tarek_state_handle *h = *state ? tarek_handle(m, *state, "get FMU state") : malloc(sizeof(tarek_state_handle));
-  if (!h) { if (!*state) say(m, 1, "out of memory"); return 1; }
+/* the handle to write a state into: *state when the importer passes one back, else a new one (the
+ * importer's *state is set); NULL, with a message, when neither can be had */
+static inline tarek_state_handle *tarek_writable_handle(tarek_instance *m, void **state, const char *function) {
+  tarek_state_handle *h = *state ? tarek_handle(m, *state, function) : malloc(sizeof(tarek_state_handle));
+  if (!h) {
+    if (!*state) say(m, 1, "out of memory");
+    return NULL;
+  }
   h->self = h;
-  h->d = m->d;
   *state = h;
+  return h;
+}
+
+static inline int tarek_state_get(tarek_instance *m, void **state) {
+  tarek_state_handle *h = tarek_writable_handle(m, state, "get FMU state");
+  if (!h) return 1;
+  h->d = m->d;
   return 0;
 }
 
@@ -346,11 +357,9 @@ static inline int tarek_state_deserialize(tarek_instance *m, const unsigned char
     say(m, 1, "serialized state is not one of this FMU's");
     return 1;
   }
-  tarek_state_handle *h = *state ? tarek_handle(m, *state, "deserialize FMU state") : malloc(sizeof(tarek_state_handle));
-  if (!h) { if (!*state) say(m, 1, "out of memory"); return 1; }
-  h->self = h;
+  tarek_state_handle *h = tarek_writable_handle(m, state, "deserialize FMU state");
+  if (!h) return 1;
   memcpy(&h->d, bytes + sizeof(TAREK_GUID), sizeof(tarek_data));
-  *state = h;
   return 0;
 }
 
