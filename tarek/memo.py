@@ -37,8 +37,9 @@ def memoized(
 ) -> T:
     """``compute()``, or the value stored for ``kind`` and the content ``parts`` (``encode`` turns
     a value into JSON data and ``decode`` back, exactly: floats round-trip through JSON bit for
-    bit). ``what()`` names the work in the notice printed while it is computed (called only then:
-    a stored value costs nothing to describe)."""
+    bit). ``what()`` names the work in the notice printed once it is computed (called only then:
+    a stored value costs nothing to describe; a computation that raises prints nothing, so its
+    error stays the one line ``tarek`` gives)."""
     key = content_hash([kind, *parts])
     try:
         path = cache_dir() / "memo" / f"{kind}-{key}.json"
@@ -52,8 +53,8 @@ def memoized(
         print(f"tarek: the stored {what()} ({path.name}) does not verify; computing it again", file=sys.stderr)
     except (OSError, ValueError, KeyError, TypeError):
         pass  # not stored yet (or unreadable): computed below
-    print(f"tarek: {what()} (stored for the next run) ...", file=sys.stderr, flush=True)
-    value = compute()
+    value = compute()  # the notice after it: a design that fails leaves its error as the only line
+    print(f"tarek: {what()}: done, stored for the next run", file=sys.stderr, flush=True)
     data = encode(value)
     text = json.dumps(data, sort_keys=True)
     try:
