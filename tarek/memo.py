@@ -11,12 +11,14 @@ that cannot be written only costs the recomputation next time.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import sys
 import tempfile
 from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any, TypeVar
 
 from .codegen.cache import cache_dir, content_hash
@@ -54,14 +56,27 @@ def memoized(
     except (OSError, ValueError, KeyError, TypeError):
         pass  # not stored yet (or unreadable): computed below
     value = compute()  # the notice after it: a design that fails leaves its error as the only line
-    print(f"tarek: {what()}: done, stored for the next run", file=sys.stderr, flush=True)
-    data = encode(value)
+    stored_now = _store(path, encode(value))
+    ending = "stored for the next run" if stored_now else "not stored (the cache cannot be written)"
+    print(f"tarek: {what()}: done, {ending}", file=sys.stderr, flush=True)
+    return value
+
+
+def _store(path: Path, data: object) -> bool:
+    """Write ``data`` with its SHA-256 to ``path`` atomically (a temporary file beside it, renamed
+    into place); whether it was stored. A read-only or full cache stores nothing and leaves no
+    temporary file: the next run computes the value again."""
     text = json.dumps(data, sort_keys=True)
+    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}-", delete=False) as f:
+            tmp = f.name
             json.dump({"sha256": hashlib.sha256(text.encode()).hexdigest(), "value": data}, f)
-        os.replace(f.name, path)
+        os.replace(tmp, path)
+        return True
     except OSError:
-        pass  # a read-only or full cache: the next run computes it again
-    return value
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        return False

@@ -17,6 +17,7 @@ from tarek.cli import main
 from tarek.codegen import build_context
 from tarek.codegen.build_context import BuildContext
 from tarek.codegen.cache import MANIFEST, STALE_AFTER_S, cached_entry, verify_entry
+from tarek.codegen.compiler import run_build
 from tarek.errors import BuildError, StorageError
 
 REPO = Path(tarek.__file__).parents[1]
@@ -166,6 +167,31 @@ def test_an_entry_records_and_checks_its_files(cache):
     assert verify_entry(folder) == f"{MANIFEST}: missing (an entry from before tarek checked its cache)"
     assert cached_entry("test", "k", build) == (folder, True)
     assert verify_entry(folder) is None and (folder / "a.so").stat().st_size == 260
+
+
+def test_an_executable_that_lost_its_execute_bit_is_restored_and_runs(cache, capsys):
+    """A cached program whose execute bit was removed (a chmod) is found by the check when used:
+    its content verifies, so the bit is restored with one line instead of every later run failing
+    to start it; a program that cannot be started at all is one BuildError saying why."""
+
+    def build(tmp: Path) -> None:
+        (tmp / "prog").write_text("#!/bin/sh\necho ran\n")
+        (tmp / "prog").chmod(0o755)
+
+    folder, built = cached_entry("test", "k", build)
+    assert built
+    (folder / "prog").chmod(0o644)
+    assert cached_entry("test", "k", build) == (folder, False)
+    assert capsys.readouterr().err == "tarek: cache entry test/k: prog had lost its execute bit; restored\n"
+    assert os.access(folder / "prog", os.X_OK)
+    run_build([str(folder / "prog")], "running prog")  # it runs again
+    assert cached_entry("test", "k", build) == (folder, False) and capsys.readouterr().err == ""
+    (folder / "prog").chmod(0o644)  # what a noexec mount looks like to exec: EACCES
+    with pytest.raises(BuildError) as error:
+        run_build([str(folder / "prog")], "running prog")
+    message = str(error.value)
+    assert message.startswith(f"running prog: cannot run {folder / 'prog'} (Permission denied); it is not executable")
+    assert "TAREK_CACHE_DIR" in message and "writing" not in message
 
 
 def test_a_full_disk_during_a_build_is_one_error_line(cache):

@@ -85,3 +85,45 @@ def test_the_stored_fuzzy_rule_table_is_the_compiled_one_bit_for_bit(tmp_path, m
     assert np.array_equal(first.values, second.values) and u_max == u_max_again
     assert all(np.array_equal(a, b) for a, b in zip(first.axes, second.axes, strict=True))
     phase_plane_table.cache_clear()
+
+
+@pytest.mark.parametrize("fault", ["full disk", "read-only"])
+def test_a_value_that_cannot_be_stored_says_so_and_leaves_no_temporary_file(fault, tmp_path, monkeypatch, capsys):
+    """The notice says "stored" only once the value is stored; a write that fails (ENOSPC in the
+    middle of the file, or a memo folder that cannot be written) removes its temporary file."""
+    import errno
+    import json
+    import os
+
+    from tarek import memo
+
+    monkeypatch.setenv("TAREK_CACHE_DIR", str(tmp_path))
+    folder = tmp_path / "memo"
+    folder.mkdir()
+    if fault == "full disk":
+
+        def dump(data, f):
+            f.write('{"sha256": "')
+            f.flush()
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        monkeypatch.setattr(memo.json, "dump", dump)
+    else:
+        monkeypatch.setattr(memo.tempfile, "NamedTemporaryFile", _refuse)
+    value = memo.memoized("test", ["a"], lambda: [1.5], lambda v: v, lambda d: d, lambda: "the test value")
+    assert value == [1.5]
+    assert capsys.readouterr().err == "tarek: the test value: done, not stored (the cache cannot be written)\n"
+    assert list(folder.iterdir()) == []
+    monkeypatch.undo()
+    monkeypatch.setenv("TAREK_CACHE_DIR", str(tmp_path))
+    memo.memoized("test", ["a"], lambda: [1.5], lambda v: v, lambda d: d, lambda: "the test value")
+    assert capsys.readouterr().err == "tarek: the test value: done, stored for the next run\n"
+    (stored,) = folder.iterdir()
+    assert json.loads(stored.read_text())["value"] == [1.5]
+
+
+def _refuse(*args, **kwargs):
+    import errno
+    import os
+
+    raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))

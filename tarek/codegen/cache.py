@@ -18,7 +18,10 @@ into them. :func:`cached_entry` returns one, building it first if needed:
 * **Checked when used.** An entry is used only if every file of its manifest has the recorded
   size and SHA-256 (all of it, always; measured in a run of ch7_pid_test1: 6.5 ms for the 3.3 MB
   generator, 0.5 ms for the arm's functions, 0.7 ms for the loop library, 8 ms of a 2.5 s run,
-  so checking only sizes and times would save too little to leave a loaded binary unchecked).
+  so checking only sizes and times would save too little to leave a loaded binary unchecked),
+  and a file recorded as executable (the generator) is still executable: a lost execute bit is
+  restored with one line (the content has just been verified); one that cannot be restored (a
+  read-only cache) makes the entry damaged.
   An entry that fails, or has no manifest (one written before tarek checked its cache, the
   generator's included: each is rebuilt once), is removed and built again with one line:
   ``tarek: cache entry <kind>/<key> is damaged (<file>: <why>); rebuilding``.
@@ -128,7 +131,24 @@ def verify_entry(folder: Path) -> str | None:
             return f"{name}: {actual} bytes, {size} recorded"
         if _sha256(path) != digest:
             return f"{name}: its SHA-256 differs from the recorded one"
+        if expected.get("executable") and not os.access(path, os.X_OK):
+            lost = _restore_executable(path)
+            if lost is not None:
+                return f"{name}: not executable ({lost})"
+            entry = f"{folder.parent.name}/{folder.name}"
+            print(f"tarek: cache entry {entry}: {name} had lost its execute bit; restored", file=sys.stderr)
     return None
+
+
+def _restore_executable(path: Path) -> str | None:
+    """Give ``path`` (whose content has just been verified) execute bits where it has read bits;
+    None if it is executable now, else why not."""
+    mode = path.stat().st_mode
+    try:
+        path.chmod(mode | (mode & 0o444) >> 2)
+    except OSError as exc:
+        return f"mode {mode & 0o777:o}, and it cannot be changed: {exc.strerror or exc}"
+    return None if os.access(path, os.X_OK) else f"mode {mode & 0o777:o}, and execute bits do not help"
 
 
 def _files(folder: Path) -> Iterator[Path]:
@@ -154,7 +174,7 @@ def _write_manifest(folder: Path, entry: str, expected: Iterable[str]) -> None:
             raise BuildError(
                 f"building the cache entry {entry} wrote an empty {name} (a full disk?); nothing was cached"
             )
-        files[name] = {"size": size, "sha256": _sha256(path)}
+        files[name] = {"size": size, "sha256": _sha256(path), "executable": os.access(path, os.X_OK)}
     if not files:
         raise BuildError(f"building the cache entry {entry} wrote no files; nothing was cached")
     (folder / MANIFEST).write_text(json.dumps({"files": files}, indent=1) + "\n")

@@ -69,7 +69,17 @@ def compiler_version(compiler: str) -> str:
 def run_build(cmd: list[str], what: str, env: dict[str, str] | None = None) -> None:
     """Run a compiler (or generator) command, with ``env`` added to the environment; a failure is a
     BuildError with the command and its error output."""
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=None if env is None else {**os.environ, **env})
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=None if env is None else {**os.environ, **env})
+    except OSError as exc:  # not a failure to write anything: the program itself cannot be started
+        why = exc.strerror or str(exc)
+        hint = ""
+        if isinstance(exc, PermissionError):
+            hint = (
+                "; it is not executable, or its folder is on a mount that forbids running programs "
+                "(noexec): set TAREK_CACHE_DIR to a folder where programs may run"
+            )
+        raise BuildError(f"{what}: cannot run {cmd[0]} ({why}){hint}") from None
     if proc.returncode != 0:
         raise BuildError(f"{what} failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-4000:]}")
 
