@@ -18,35 +18,35 @@ The names below are imported on first use, so ``import tarek`` stays light.
 
 from importlib import import_module
 
-from .errors import BuildError, ConfigError, DataError, FuzzyError, ModelError, TarekError
-from .model import RobotModel
+from tarek.dynamics.model import RobotModel
+from tarek.errors import BuildError, ConfigError, DataError, FuzzyError, ModelError, TarekError
 
 #: public name -> the module that defines it
 _API = {
-    "Context": "context",
-    "Experiment": "experiment",
-    "load_experiment": "experiment",
-    "Pipeline": "pipeline",
-    "Plant": "simulate",
-    "PayloadEvent": "simulate",
-    "DisturbanceEvent": "simulate",
-    "SimulationResult": "simulate",
-    "simulate": "simulate",
-    "RunStatus": "layout",
-    "Layout": "layout",
-    "Slot": "layout",
-    "PIDComputedTorque": "controllers",
-    "SlidingModeController": "controllers",
-    "SlidingModeFuzzyController": "controllers",
-    "Uncertainty": "controllers.bounds",
-    "operating_region": "controllers.bounds",
+    "Context": "simulation.context",
+    "Experiment": "simulation.experiment",
+    "load_experiment": "simulation.experiment",
+    "Pipeline": "simulation.pipeline",
+    "Plant": "simulation.simulate",
+    "PayloadEvent": "simulation.simulate",
+    "DisturbanceEvent": "simulation.simulate",
+    "SimulationResult": "simulation.simulate",
+    "simulate": "simulation.simulate",
+    "RunStatus": "blocks.layout",
+    "Layout": "blocks.layout",
+    "Slot": "blocks.layout",
+    "PIDComputedTorque": "control",
+    "SlidingModeController": "control",
+    "SlidingModeFuzzyController": "control",
+    "Uncertainty": "control.bounds",
+    "operating_region": "control.bounds",
     "ExtendedKalmanFilter": "estimation",
     "PARAMETRIZATIONS": "estimation",
-    "JointTrajectory": "trajectories",
-    "Constant": "trajectories",
-    "Difficult": "trajectories",
-    "Fourier": "trajectories",
-    "Quintic": "trajectories",
+    "JointTrajectory": "blocks.trajectories",
+    "Constant": "blocks.trajectories",
+    "Difficult": "blocks.trajectories",
+    "Fourier": "blocks.trajectories",
+    "Quintic": "blocks.trajectories",
     "build_fmu": "fmu.build",
     "cosimulate": "fmu.cosim",
 }

@@ -1,6 +1,6 @@
 """The building blocks of tarek's config schemas: strict models, per-joint numbers, fields with units.
 
-Every block's config spec lives beside the block (the trajectories' in :mod:`tarek.trajectories`,
+Every block's config spec lives beside the block (the trajectories' in :mod:`tarek.blocks.trajectories`,
 each controller's in its module, the filter's in :mod:`tarek.estimation.ekf`); the experiment's
 schema (:mod:`tarek.config.schema`) composes them, with its unions built from the blocks'
 registries. A unit is written once: a tunable's FMI spelling (``1/s2``) gives the config's

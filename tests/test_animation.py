@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tarek.animation import DISPLAY_FPS, write_animation
-from tarek.cli import main
-from tarek.results import read_timeseries
+from tarek.apps.animation import DISPLAY_FPS, write_animation
+from tarek.apps.cli import main
+from tarek.outputs.results import read_timeseries
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

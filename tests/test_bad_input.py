@@ -4,7 +4,7 @@ validation gaps it found (non-finite numbers, duplicate keys) are closed."""
 
 import pytest
 
-from tarek.cli import main
+from tarek.apps.cli import main
 
 BASE = "extends: ch7_pid_test1\n"
 FOURIER = "trajectory: {type: fourier, frequency_hz: %s, cos_deg: [5]}\n"
@@ -85,7 +85,7 @@ def test_an_invalid_config_is_one_line_and_verbose_gives_every_problem(
 
 def test_an_error_with_lines_after_its_first_is_one_line_unless_verbose():
     """e.g. a compiler's output after a BuildError's first line."""
-    from tarek.cli import error_lines
+    from tarek.apps.cli import error_lines
     from tarek.errors import BuildError
 
     exc = BuildError("compiling loop.c failed (1): cc loop.c\nloop.c:3: error: x\nloop.c:4: error: y")

@@ -7,8 +7,8 @@ base parameters equal [0.24, 0.06, 0.09, 0] to 1e-12.
 import numpy as np
 import pytest
 
-from tarek.base_parameters import base_parameters, change_of_basis
-from tarek.closed_form import PlanarArm
+from tarek.dynamics.base_parameters import base_parameters, change_of_basis
+from tarek.dynamics.closed_form import PlanarArm
 
 
 @pytest.mark.parametrize("name, count", [("two_link", 6), ("planar", 4), ("ur5", 36), ("panda", 43)])

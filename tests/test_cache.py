@@ -13,12 +13,12 @@ from pathlib import Path
 import pytest
 
 import tarek
-from tarek.cli import main
-from tarek.codegen import build_context
-from tarek.codegen.build_context import BuildContext
-from tarek.codegen.cache import MANIFEST, STALE_AFTER_S, cached_entry, verify_entry
+from tarek.apps.cli import main
 from tarek.codegen.compiler import run_build
 from tarek.errors import BuildError, StorageError
+from tarek.store import build_context
+from tarek.store.build_context import BuildContext
+from tarek.store.cache import MANIFEST, STALE_AFTER_S, cached_entry, verify_entry
 
 REPO = Path(tarek.__file__).parents[1]
 
@@ -50,7 +50,7 @@ def _wait_for(condition, what: str, timeout: float = 120.0) -> None:
 _SLOW_BUILD = """
 import sys, time
 from pathlib import Path
-from tarek.codegen.cache import cached_entry
+from tarek.store.cache import cached_entry
 
 work = Path(sys.argv[1])
 
@@ -237,7 +237,7 @@ def test_a_read_only_cache_is_one_error_line(cache):
 
 
 def test_outputs_on_a_full_disk_are_one_error_line(tmp_path, monkeypatch, capsys):
-    from tarek import results
+    from tarek.outputs import results
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(tmp_path / "timeseries.csv"))
@@ -256,7 +256,7 @@ def test_outputs_on_a_full_disk_are_one_error_line(tmp_path, monkeypatch, capsys
 
 
 def _run(cache_root: Path, out: Path) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "tarek.cli", "run", "ch7_pid_test1", "--out", str(out), "--quiet", "--no-plots"]
+    cmd = [sys.executable, "-m", "tarek.apps.cli", "run", "ch7_pid_test1", "--out", str(out), "--quiet", "--no-plots"]
     return subprocess.run(
         [*cmd, "--set", "duration=0.5"], env=_env(cache_root), capture_output=True, text=True, cwd=REPO
     )

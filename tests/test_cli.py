@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from tarek.cli import main
+from tarek.apps.cli import main
 from tarek.config import shipped_names
-from tarek.results import read_timeseries
+from tarek.outputs.results import read_timeseries
 
 SHIPPED = shipped_names()  # identification configs: tests/test_identification.py; sweeps: tests/test_sweep.py
 
@@ -116,7 +116,7 @@ def test_reproduce_regenerates_the_report(tmp_path):
         assert heading in text
     assert "150.4" in text and "99.8" in text
     # simulated numbers: the SMC and SMFC rows of section 7.2.2 are what tarek run gives for the configs
-    from tarek.experiment import load_experiment
+    from tarek.simulation.experiment import load_experiment
 
     for config, label in (("ch7_smc", "SMC"), ("ch7_smfc", "SMFC")):
         result = load_experiment(config).run()
@@ -126,7 +126,7 @@ def test_reproduce_regenerates_the_report(tmp_path):
         torques = ", ".join(f"{v:.4g}" for v in np.abs(result.tau).max(axis=0))
         row = next(line for line in text.splitlines() if line.startswith(f"| {label} (tarek) |"))
         assert f"| {errors} |" in row and row.endswith(f"| {torques} |"), row
-    for number, (_, config, png) in __import__("tarek.dissertation", fromlist=["FIGURES"]).FIGURES.items():
+    for number, (_, config, png) in __import__("tarek.apps.dissertation", fromlist=["FIGURES"]).FIGURES.items():
         assert (tmp_path / "figures" / config / png).is_file(), number
 
 
@@ -145,7 +145,7 @@ def test_a_closed_pipe_ends_tarek_info_quietly():
     import sys
 
     process = subprocess.Popen(
-        [sys.executable, "-m", "tarek.cli", "info", "ur5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-m", "tarek.apps.cli", "info", "ur5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
     process.stdout.close()  # before tarek writes its first line
     err = process.stderr.read().decode()
@@ -167,12 +167,12 @@ def test_a_closed_pipe_ends_tarek_info_quietly():
     ],
 )
 def test_an_output_that_is_a_file_is_one_error_before_any_work(tmp_path, capsys, monkeypatch, args):
-    import tarek.experiment
+    import tarek.simulation.experiment
 
     def no_work(*_, **__):
         raise AssertionError("the output was not checked first")
 
-    monkeypatch.setattr(tarek.experiment, "build", no_work)
+    monkeypatch.setattr(tarek.simulation.experiment, "build", no_work)
     file = tmp_path / "a_file"
     file.write_text("keep me")
     assert main([a.format(file=file) for a in args]) == 2
@@ -254,7 +254,7 @@ def test_ctrl_c_during_a_run_is_one_line_and_exit_130_and_keeps_the_steps_run(tm
     sets = [a for o in overrides for a in ("--set", o)]
     assert main(["run", config, "--out", str(out), "--no-plots", "--quiet", "--set", "duration=0.1"]) == 0
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tarek.cli", "run", config, *sets, "--no-plots", "--out", str(out)],
+        [sys.executable, "-m", "tarek.apps.cli", "run", config, *sets, "--no-plots", "--out", str(out)],
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
     )
@@ -293,7 +293,7 @@ def test_vm_without_a_cxx_compiler_or_cached_dynamics_is_one_error_line(tmp_path
     env.update(PATH=str(tmp_path), TAREK_CACHE_DIR=str(tmp_path / "cache"))
     assert shutil.which("g++", path=env["PATH"]) is None
     run = subprocess.run(
-        [sys.executable, "-m", "tarek.cli", "run", "ch7_pid_test1", "--set", "backend=vm", "--quiet",
+        [sys.executable, "-m", "tarek.apps.cli", "run", "ch7_pid_test1", "--set", "backend=vm", "--quiet",
          "--out", str(tmp_path / "out"), "--set", "duration=0.05"],
         capture_output=True, text=True, env=env, timeout=300,
     )  # fmt: skip

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tarek.closed_form import PlanarArm, PointMassArm
+from tarek.dynamics.closed_form import PlanarArm, PointMassArm
 
 STATES = 200
 RTOL = 1e-10

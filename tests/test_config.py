@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 
 from tarek.config import CONFIG_DIR, load_config
-from tarek.config_docs import markdown
+from tarek.config.docs import markdown
 from tarek.errors import ConfigError
-from tarek.experiment import load_experiment
+from tarek.simulation.experiment import load_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -114,7 +114,7 @@ def test_circular_extends(tmp_path):
 def test_configuration_docs_are_current():
     committed = (ROOT / "docs" / "configuration.md").read_text()
     assert committed == markdown(), (
-        "docs/configuration.md is stale: run python -m tarek.config_docs > docs/configuration.md"
+        "docs/configuration.md is stale: run python -m tarek.config.docs > docs/configuration.md"
     )
 
 
@@ -125,9 +125,9 @@ def test_every_config_type_has_exactly_one_registered_class():
     import typing
 
     from tarek import config
-    from tarek.controllers import CONTROLLERS
+    from tarek.blocks.trajectories import PROFILES
+    from tarek.control import CONTROLLERS
     from tarek.estimation import PARAMETRIZATIONS
-    from tarek.trajectories import PROFILES
 
     for registry, union in ((PROFILES, config.ProfileSpec), (CONTROLLERS, config.ControllerSpec)):
         specs = typing.get_args(typing.get_args(union)[0])
@@ -143,7 +143,7 @@ def test_every_config_type_has_exactly_one_registered_class():
 def test_the_plant_and_the_controller_model_change_the_urdf_independently(tmp_path):
     """plant.link_masses_kg / mass_scale make the true arm differ from the URDF; the controller's
     model is the URDF changed by controller_model, not the plant's truth."""
-    from tarek.model import RobotModel
+    from tarek.dynamics.model import RobotModel
 
     experiment = load_experiment(
         _write(tmp_path, GOOD),
@@ -181,7 +181,7 @@ def test_extends_resolves_like_the_cli_a_relative_path_then_a_shipped_name(tmp_p
 
 def test_a_unit_is_written_once_in_its_fmi_spelling_and_read_in_the_configs():
     """config_unit turns a tunable's FMI unit into the config's spelling (the docs show it)."""
-    from tarek.controllers import CONTROLLERS
+    from tarek.control import CONTROLLERS
     from tarek.spec import config_unit
 
     assert config_unit("1/s2") == "1/s^2" and config_unit("N.m.s/rad") == "N m s/rad"

@@ -1,5 +1,5 @@
 """Co-simulation of the exported FMUs against the in-process run: ``tarek cosim`` (the pipeline
-and plant FMUs through :func:`tarek.simulate.simulate`'s loop) equals ``tarek run`` bit for bit;
+and plant FMUs through :func:`tarek.simulation.simulate.simulate`'s loop) equals ``tarek run`` bit for bit;
 a tunable FMU parameter acts like the same config override; the example master
 (examples/fmpy_loop.py) runs and agrees with the in-process run.
 """
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from fmu_support import CONFIGS
 
-from tarek.experiment import load_experiment
 from tarek.fmu import build_fmu, cosimulate
 from tarek.fmu.cosim import FMUInstance
+from tarek.simulation.experiment import load_experiment
 
 
 @pytest.mark.parametrize("config", CONFIGS)
@@ -76,7 +76,7 @@ def test_the_cosim_command_couples_fmi3_fmus(tmp_path):
     """`tarek cosim --fmi-version 3` writes what `tarek run` writes, with the same numbers."""
     import json
 
-    from tarek.cli import main
+    from tarek.apps.cli import main
 
     overrides = ["--set", "duration=0.3"]
     assert (
@@ -139,7 +139,7 @@ def test_the_cosim_of_an_estimator_has_no_nis_column_and_no_nis_warning(tmp_path
     import csv
     import json
 
-    from tarek.cli import main
+    from tarek.apps.cli import main
 
     out = tmp_path / "c"
     assert main(["cosim", "ch9_tarek", "--out", str(out), "--no-plots", "--quiet", "--set", "duration=0.3"]) == 0

@@ -14,10 +14,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tarek.base_parameters import base_parameters
 from tarek.codegen.dynamics import Dynamics
+from tarek.dynamics.base_parameters import base_parameters
 from tarek.estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
-from tarek.experiment import load_experiment
+from tarek.simulation.experiment import load_experiment
 
 
 def _ekf(robot, param, **kw):
@@ -128,7 +128,7 @@ def test_log_cholesky_parameters_always_give_a_physical_model(ur5, panda):
     model's standard parameters are standard(theta) (1e-12); theta -> model -> theta is the
     identity (1e-9) near a real arm (away from pseudo-inertias within log_cholesky's floor of
     singular)."""
-    from tarek.inertia import physical_checks
+    from tarek.dynamics.inertia import physical_checks
 
     rng = np.random.default_rng(5)
     for robot in (ur5, panda):
@@ -184,7 +184,7 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
     (base) part of the estimate gets within 2 % of the plant in 8 s (measured: 0.5 %), while
     tracking stays within 0.1 deg. The summary's relative base error is checked against the
     base parametrization, where it is |theta - theta_true| / |theta_true| by definition."""
-    from tarek.results import summarize
+    from tarek.outputs.results import summarize
 
     experiment = load_experiment("panda_tarek_consistent")
     result = experiment.run()
@@ -267,7 +267,7 @@ def test_controller_model_shared_with_the_estimator_or_its_own_gives_the_same_ru
     """An experiment shares one model between EKF and controller; a pipeline whose controller
     keeps its own copy must give the very same torques (the generated law takes the inertias
     from theta_hat either way)."""
-    from tarek.pipeline import Pipeline
+    from tarek.simulation.pipeline import Pipeline
 
     shared = load_experiment("ch9_tarek", ["duration=0.05"])
     assert shared.pipeline.controller.model is shared.pipeline.estimator.model

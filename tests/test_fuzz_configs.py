@@ -17,7 +17,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tarek.cli import main
+from tarek.apps.cli import main
 from tarek.config import CONFIG_DIR, shipped_names
 
 #: their gain design makes ``--check`` take 10-17 s: left out (500 examples with them took 7.5 min,

@@ -1,4 +1,4 @@
-"""tarek.fuzzy: membership functions, rule tables, Mamdani/Larsen inference, look-up tables.
+"""tarek.control.fuzzy: membership functions, rule tables, Mamdani/Larsen inference, look-up tables.
 
 scikit-fuzzy is the oracle (a test dependency only): the same sets, the same rules, evaluated
 rule by rule with ``interp_membership`` (or the skfuzzy membership function at the point),
@@ -9,8 +9,7 @@ output universe.
 import numpy as np
 import pytest
 
-from tarek.errors import FuzzyError
-from tarek.fuzzy import (
+from tarek.control.fuzzy import (
     DEFAULT_TERMS,
     FuzzySystem,
     Gaussian,
@@ -23,6 +22,7 @@ from tarek.fuzzy import (
     diagonal_table,
     rules_from_table,
 )
+from tarek.errors import FuzzyError
 
 fuzz = pytest.importorskip("skfuzzy")
 

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from tarek import RobotModel
-from tarek.base_parameters import base_parameters
-from tarek.cli import main
+from tarek.apps.cli import main
+from tarek.dynamics.base_parameters import base_parameters
 from tarek.errors import ConfigError, TarekError
 from tarek.identification import (
     DataError,

@@ -5,7 +5,7 @@ fit; and the physically consistent estimate keeps friction and armature >= 0."""
 import numpy as np
 import pytest
 
-from tarek.base_parameters import base_parameters
+from tarek.dynamics.base_parameters import base_parameters
 from tarek.identification import Samples, consistent_estimate, identify, limits_from_model, random_excitation
 from tarek.identification.estimate import JointTerms, predict
 
@@ -105,7 +105,7 @@ def test_a_urdf_rotor_inertia_reaches_the_model_and_the_generated_dynamics(tmp_p
     """<dynamics armature="..."> (what identified.urdf writes) is read into the model: Pinocchio
     adds it to M's diagonal, and the generated dynamics the plant and controllers run have it too."""
     from tarek.codegen.dynamics import Dynamics
-    from tarek.model import RobotModel
+    from tarek.dynamics.model import RobotModel
 
     text = _urdf().read_text()
     marked = text.replace(
@@ -132,6 +132,6 @@ def test_a_urdf_rotor_inertia_reaches_the_model_and_the_generated_dynamics(tmp_p
 
 
 def _urdf():
-    from tarek.model import resolve_urdf
+    from tarek.dynamics.model import resolve_urdf
 
     return resolve_urdf("urdf/two_link_arm.urdf")

@@ -10,12 +10,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from tarek.blocks.layout import DRIVER_STATUSES, Layout, Slot, loop_row_layout, noise_layout, reference_layout
 from tarek.codegen.compiler import c_compiler
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header
 from tarek.codegen.loop import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources
 from tarek.errors import ModelError
-from tarek.experiment import load_experiment
-from tarek.layout import DRIVER_STATUSES, Layout, Slot, loop_row_layout, noise_layout, reference_layout
+from tarek.simulation.experiment import load_experiment
 
 
 def test_a_layout_slices_packs_and_splits_by_name():

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tarek.cli import main
+from tarek.apps.cli import main
 from tarek.errors import DataError
 from tarek.identification.logs import LogSpec, read_log
 
@@ -167,7 +167,7 @@ def test_the_tiago_recording_identifies_from_its_raw_logs(tmp_path):
     names = report["names"]
     k = names.index("armature_1")
     assert report["estimate"][k] == 0.0 and report["std"][k] is None  # absorbed by arm_1's link
-    from tarek.model import RobotModel  # the identified arm, rotor inertias included, loads for experiments
+    from tarek.dynamics.model import RobotModel  # the identified arm, rotor inertias included, loads for experiments
 
     identified = RobotModel.load(tmp_path / "identified.urdf", joints=joints)
     armature = [consistent["estimate"][names.index(f"armature_{j}")] for j in range(1, 9)]
@@ -213,7 +213,7 @@ def test_a_joint_locked_where_the_log_holds_it_and_validation_by_time_window(tmp
         },
     )
     torso = np.loadtxt(DATA / "tiago_position.csv", delimiter=",", skiprows=1, usecols=1)
-    from tarek.model import RobotModel
+    from tarek.dynamics.model import RobotModel
 
     neutral = RobotModel.load(DATA / "tiago_48_hey5.urdf", joints=arm)
     lift = run.robot.model.jointPlacements[1].translation - neutral.model.jointPlacements[1].translation

@@ -1,4 +1,4 @@
-"""The gain design is computed once per content (tarek.memo): read back bit for bit, recomputed
+"""The gain design is computed once per content (tarek.store.memo): read back bit for bit, recomputed
 when any input changes or the stored file does not verify, and never an error when the cache
 cannot be written."""
 
@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tarek.controllers.bounds import Uncertainty, operating_region, smc_gains, smfc_gains, stored_gains
-from tarek.experiment import load_experiment
+from tarek.control.bounds import Uncertainty, operating_region, smc_gains, smfc_gains, stored_gains
+from tarek.simulation.experiment import load_experiment
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_a_cache_that_cannot_be_created_only_costs_the_design(design, tmp_path, 
 def test_the_stored_fuzzy_rule_table_is_the_compiled_one_bit_for_bit(tmp_path, monkeypatch, capsys):
     """The SMFC's rule table (1.6 s of rule evaluation on a 121 x 121 grid) is stored too, and
     read back equal to the table compiled in this process."""
-    from tarek.controllers.smfc import phase_plane_table
+    from tarek.control.smfc import phase_plane_table
 
     monkeypatch.setenv("TAREK_CACHE_DIR", str(tmp_path))
     phase_plane_table.cache_clear()
@@ -95,7 +95,7 @@ def test_a_value_that_cannot_be_stored_says_so_and_leaves_no_temporary_file(faul
     import json
     import os
 
-    from tarek import memo
+    from tarek.store import memo
 
     monkeypatch.setenv("TAREK_CACHE_DIR", str(tmp_path))
     folder = tmp_path / "memo"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tarek import ModelError, RobotModel
-from tarek.closed_form import PointMassArm
+from tarek.dynamics.closed_form import PointMassArm
 
 
 def _scale_close(a, b, rtol=1e-9):
@@ -64,7 +64,7 @@ def test_payload_of_section_7_2_3(two_link):
 def test_payload_at_given_position_adds_point_mass_dynamics(planar):
     loaded = planar.with_payload(2, 0.5, position=[0.25, 0.0, 0.0])
     # a point mass at the link end: extra p1 = m l1^2, p2 = m l2^2, p3 = m l1 l2
-    from tarek.closed_form import PlanarArm
+    from tarek.dynamics.closed_form import PlanarArm
 
     cf = PlanarArm((0.24 + 0.5 * 0.375**2, 0.06 + 0.5 * 0.25**2, 0.09 + 0.5 * 0.375 * 0.25, 0.0))
     for q, v, a in zip(*planar.random_states(20, seed=12), strict=True):

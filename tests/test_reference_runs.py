@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 from tarek.config import load_config
-from tarek.experiment import build, load_experiment
-from tarek.results import summarize
-from tarek.simulate import simulate
+from tarek.outputs.results import summarize
+from tarek.simulation.experiment import build, load_experiment
+from tarek.simulation.simulate import simulate
 
 REFERENCE = Path(__file__).parent / "reference"
 SUMMARIES = json.loads((REFERENCE / "summaries.json").read_text())

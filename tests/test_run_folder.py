@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from tarek.cli import main
+from tarek.apps.cli import main
 
 OLD = ["--set", "duration=0.4"]
 NEW = ["--set", "duration=0.6", "--set", "seed=3"]  # plots on: the writing takes a while
-RUN = [sys.executable, "-m", "tarek.cli", "run", "ch7_pid_test1"]
+RUN = [sys.executable, "-m", "tarek.apps.cli", "run", "ch7_pid_test1"]
 #: summary.json keys that differ between two runs of the same config (timings)
 TIMINGS = ("wall_time_s", "build_time_s")
 
@@ -143,7 +143,7 @@ def test_the_default_folder_of_a_run_with_overrides_names_their_values(tmp_path,
 def test_without_an_atomic_exchange_a_commit_killed_between_its_renames_is_undone(tmp_path, monkeypatch):
     """Where renameat2 cannot swap, commit renames the old folder away, then the new one in; a run
     killed between the two leaves the old one under its trash name, and the next run puts it back."""
-    import tarek.run_folder as run_folder
+    import tarek.outputs.run_folder as run_folder
 
     monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)
     out = tmp_path / "out"

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from tarek import RobotModel
-from tarek import trajectories as tr
-from tarek.closed_form import PointMassArm
-from tarek.controllers.bounds import Uncertainty, operating_region, smc_gains, smfc_gains
-from tarek.controllers.smfc import phase_plane_table
-from tarek.experiment import load_experiment
+from tarek.blocks import trajectories as tr
+from tarek.control.bounds import Uncertainty, operating_region, smc_gains, smfc_gains
+from tarek.control.smfc import phase_plane_table
+from tarek.dynamics.closed_form import PointMassArm
+from tarek.simulation.experiment import load_experiment
 
 
 def _run(config, overrides=()):

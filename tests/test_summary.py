@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-from tarek.experiment import load_experiment
-from tarek.layout import RunStatus
-from tarek.summary import Summary
+from tarek.blocks.layout import RunStatus
+from tarek.outputs.summary import Summary
+from tarek.simulation.experiment import load_experiment
 
 
 @pytest.mark.parametrize("config", ["ch7_pid_test1", "ch9_tarek"])

@@ -16,10 +16,10 @@ import pyarrow.parquet as pq
 import pytest
 from dask_cluster import wait_until
 
-from tarek.cli import main
+from tarek.apps.cli import main
 from tarek.config import format_override
 from tarek.errors import ConfigError
-from tarek.summary import Summary
+from tarek.outputs.summary import Summary
 from tarek.sweep import load_sweep, sweep
 from tarek.sweep.report import format_report
 from tarek.sweep.worker import row_of
@@ -282,7 +282,7 @@ batch_size: 4
     command = [
         sys.executable,
         "-m",
-        "tarek.cli",
+        "tarek.apps.cli",
         "sweep",
         str(path),
         "--out",

@@ -13,7 +13,7 @@ import pyarrow.parquet as pq
 import pytest
 from dask_cluster import DaskCluster, wait_until
 
-from tarek.cli import main
+from tarek.apps.cli import main
 from tarek.sweep import runner, sweep
 
 #: columns that measure time, not the run
@@ -77,7 +77,7 @@ def _check(rows: list[dict], clean: dict[int, dict], failed: dict[int, str] | No
 
 def _client(path: Path, out: Path, address: str, *args: str) -> subprocess.Popen:
     """``tarek sweep`` against the cluster, as its own process."""
-    command = [sys.executable, "-m", "tarek.cli", "sweep", str(path), "--out", str(out), "--scheduler", address]
+    command = [sys.executable, "-m", "tarek.apps.cli", "sweep", str(path), "--out", str(out), "--scheduler", address]
     return subprocess.Popen(
         [*command, "--no-plots", "--quiet", *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )

@@ -6,7 +6,7 @@ Tolerance: central differences with h = 1e-5 s agree to 1e-7 (rad/s, rad/s^2).
 import numpy as np
 import pytest
 
-from tarek import trajectories as tr
+from tarek.blocks import trajectories as tr
 
 PROFILES = [
     tr.Difficult(),
@@ -74,7 +74,7 @@ def test_symbolic_profiles_equal_the_numpy_formulas():
     """The CasADi form of every profile (runtime parameters) against NumPy, to 1e-14."""
     import casadi as ca
 
-    from tarek import trajectories as tr
+    from tarek.blocks import trajectories as tr
 
     trajectory = tr.JointTrajectory(
         [

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import tarek
-from tarek.experiment import load_experiment
+from tarek.simulation.experiment import load_experiment
 
 WALKTHROUGH = Path(__file__).resolve().parent.parent / "examples" / "walkthrough.py"
 
@@ -44,7 +44,7 @@ def test_an_experiment_from_objects_equals_the_same_experiment_from_its_config()
 
 
 def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
-    from tarek.results import write_outputs
+    from tarek.outputs.results import write_outputs
 
     robot = tarek.RobotModel.load("urdf/two_link_arm.urdf")
     pid = tarek.PIDComputedTorque(robot, kp=100.0, kd=20.0, ki=0.0, dt=1e-3)

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from tarek.experiment import load_experiment
-from tarek.results import NIS_FACTOR, format_summary, summarize, warnings
-from tarek.summary import Summary
+from tarek.outputs.results import NIS_FACTOR, format_summary, summarize, warnings
+from tarek.outputs.summary import Summary
+from tarek.simulation.experiment import load_experiment
 
 
 def _with_nis(summary, nis):
@@ -78,7 +78,7 @@ def test_every_axis_of_every_run_plot_carries_its_unit(config, overrides, tmp_pa
 
     from matplotlib.figure import Figure
 
-    from tarek.results import write_outputs
+    from tarek.outputs.results import write_outputs
 
     labels = {}
     original = Figure.savefig

@@ -23,9 +23,9 @@ import time
 from functools import cache
 from pathlib import Path
 
-from ..errors import BuildError
-from .build_context import current
-from .cache import cached_entry, content_hash
+from tarek.errors import BuildError
+from tarek.store.build_context import current
+from tarek.store.cache import cached_entry, content_hash
 
 __all__ = [
     "c_compiler",

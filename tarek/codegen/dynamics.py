@@ -1,6 +1,6 @@
 """Pinocchio's dynamics of one arm as CasADi Functions (from :mod:`tarek.codegen.generator`).
 
-``Dynamics.of(robot)`` returns the generated functions of a :class:`~tarek.model.RobotModel`'s
+``Dynamics.of(robot)`` returns the generated functions of a :class:`~tarek.dynamics.model.RobotModel`'s
 ``pin.Model`` (its joints, locked joints and gravity), with the inertial parameters ``pi``
 (10 per body, ``RobotModel.standard_parameters`` order) as a last argument:
 
@@ -27,9 +27,9 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .build_context import current
-from .cache import cached_entry, content_hash
-from .generator import FUNCTION_NAMES, generate, generator_binary
+from tarek.codegen.generator import FUNCTION_NAMES, generate, generator_binary
+from tarek.store.build_context import current
+from tarek.store.cache import cached_entry, content_hash
 
 __all__ = ["Dynamics"]
 
@@ -48,7 +48,7 @@ class Dynamics:
 
     @classmethod
     def of(cls, robot) -> Dynamics:
-        """The functions of a :class:`~tarek.model.RobotModel`, generated on first use."""
+        """The functions of a :class:`~tarek.dynamics.model.RobotModel`, generated on first use."""
         model, key = structure(robot.model)
         loaded = current().dynamics
         if key in loaded:

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from ..errors import BuildError
-from .cache import cached_entry, content_hash
-from .compiler import compiler_version, cxx_compiler, run_build
+from tarek.codegen.compiler import compiler_version, cxx_compiler, run_build
+from tarek.errors import BuildError
+from tarek.store.cache import cached_entry, content_hash
 
 __all__ = ["generator_binary", "generate", "FUNCTION_NAMES"]
 

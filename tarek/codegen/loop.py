@@ -6,7 +6,7 @@ small hand-written C files of ``c/`` (cached by content hash, :mod:`tarek.codege
 calls it:
 
 * :class:`ClosedLoop` — a whole simulation in one call (``c/driver.c``: the step order of
-  :mod:`tarek.simulate`), every row written into NumPy buffers;
+  :mod:`tarek.simulation.simulate`), every row written into NumPy buffers;
 * :class:`PipelineStep` — one pipeline step per call (``Pipeline.step``, the FMU);
 * :class:`PlantStep` — the plant's RK4 steps over one interval (``Plant.advance``, the FMU).
 
@@ -15,7 +15,7 @@ model's inertias and friction, the filter's noise and prior, the trajectory's nu
 torque limit), the plant's inertias per event segment and friction, the initial state and the
 noise. ``backend="vm"`` evaluates the same CasADi functions in CasADi's virtual machine instead
 (no compiler needed, much slower): :class:`PipelineStep` and :class:`PlantStep` do, and the
-closed loop is then :func:`tarek.simulate.simulate`'s Python loop over them.
+closed loop is then :func:`tarek.simulation.simulate.simulate`'s Python loop over them.
 """
 
 from __future__ import annotations
@@ -29,12 +29,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import BuildError
-from ..interrupt import interrupt_requested
-from ..layout import RunStatus, loop_row_layout, reference_layout
-from .build_context import current
-from .compiler import c_compiler, shared_library
-from .emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
+from tarek.blocks.layout import RunStatus, loop_row_layout, reference_layout
+from tarek.codegen.compiler import c_compiler, shared_library
+from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
+from tarek.errors import BuildError
+from tarek.interrupt import interrupt_requested
+from tarek.store.build_context import current
 
 __all__ = [
     "ClosedLoop",
@@ -265,7 +265,7 @@ CHUNK_STEPS = 10_000
 
 class ClosedLoop:
     """The compiled closed loop of ``pipeline`` and ``plant`` (the vm backend steps the
-    pipeline's and the plant's steppers from :func:`tarek.simulate.simulate`'s Python loop).
+    pipeline's and the plant's steppers from :func:`tarek.simulation.simulate.simulate`'s Python loop).
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
     library was cached). The build context keeps loop libraries by the pipeline's generated code
@@ -274,7 +274,7 @@ class ClosedLoop:
     """
 
     def __init__(self, pipeline, plant):
-        from .dynamics import Dynamics
+        from tarek.codegen.dynamics import Dynamics
 
         self.pipeline, self.plant = pipeline, plant
         self.n = pipeline.n

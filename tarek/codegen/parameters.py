@@ -12,8 +12,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..layout import Layout, Slot
+from tarek.blocks.layout import Layout, Slot
+from tarek.errors import ConfigError
 
 __all__ = ["ParameterLayout"]
 
@@ -39,7 +39,7 @@ class ParameterLayout:
 
     @property
     def layout(self) -> Layout:
-        """The slots as a :class:`~tarek.layout.Layout` named ``parameters`` (with units)."""
+        """The slots as a :class:`~tarek.blocks.layout.Layout` named ``parameters`` (with units)."""
         return Layout(
             "parameters", [Slot(name, v.size, *self._units.get(name, ("1", ""))) for name, v in self._values.items()]
         )

@@ -4,12 +4,11 @@ Three parts: the schema (:mod:`.schema`, composed of the specs that live beside 
 the loading (:mod:`.loading`: find, ``extends:``, ``--set``, validation) and the error messages
 (:mod:`.explain`). Angles are in degrees in the configuration (as in the dissertation) and
 converted to radians on load; every other quantity is SI. ``docs/configuration.md`` is
-generated from the schema (``python -m tarek.config_docs``).
+generated from the schema (``python -m tarek.config.docs``).
 """
 
-from ..spec import PerJoint, Strict, spec_field
-from .explain import explain
-from .loading import (
+from tarek.config.explain import explain
+from tarek.config.loading import (
     CONFIG_DIR,
     OTHER_KINDS,
     apply_override,
@@ -23,7 +22,7 @@ from .loading import (
     shipped_names,
     validate,
 )
-from .schema import (
+from tarek.config.schema import (
     ControllerModelSpec,
     ControllerSpec,
     DisturbanceSpec,
@@ -38,6 +37,7 @@ from .schema import (
     ProfileSpec,
     RobotFields,
 )
+from tarek.spec import PerJoint, Strict, spec_field
 
 __all__ = [
     "CONFIG_DIR",

@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from ..errors import ConfigError
+from tarek.errors import ConfigError
 
 __all__ = ["explain"]
 

@@ -6,7 +6,7 @@ to the file, or a shipped config's name; recursively; mappings merge key by key 
 controller.kp=150``; the value is parsed as YAML), and validates the result. Unknown keys, wrong
 types, missing required keys and impossible values raise one :class:`~tarek.errors.ConfigError`
 that names the file, the key and what is allowed (:mod:`.explain`). Checks that need the robot
-(list lengths, link names) happen when the experiment is built (:mod:`tarek.experiment`) and
+(list lengths, link names) happen when the experiment is built (:mod:`tarek.simulation.experiment`) and
 raise the same error.
 """
 
@@ -19,9 +19,9 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..errors import ConfigError
-from ..shipped import SHIPPED_ROOT
-from .explain import explain
+from tarek.config.explain import explain
+from tarek.errors import ConfigError
+from tarek.shipped import SHIPPED_ROOT
 
 __all__ = [
     "load_config",
@@ -60,7 +60,7 @@ def load_config(
 def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None) -> Any:
     """Validate merged config data; errors name ``file``, the key and what is allowed."""
     if schema is None:
-        from .schema import ExperimentConfig
+        from tarek.config.schema import ExperimentConfig
 
         schema = ExperimentConfig
     try:

@@ -1,6 +1,6 @@
 """The experiment's schema: the blocks' specs (each beside its block) composed into one
 :class:`ExperimentConfig`, with the unions of trajectory profiles and controllers built from
-their registries (:data:`tarek.trajectories.PROFILES`, :data:`tarek.controllers.CONTROLLERS`),
+their registries (:data:`tarek.blocks.trajectories.PROFILES`, :data:`tarek.control.CONTROLLERS`),
 and the parts that belong to the experiment itself (the models, the plant, the measurement,
 the events, the divergence limit and the outputs).
 """
@@ -11,10 +11,10 @@ from typing import TYPE_CHECKING, Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
-from ..controllers import CONTROLLERS
-from ..estimation.ekf import EKFSpec
-from ..spec import PerJoint, Strict, check_plant_step, spec_field
-from ..trajectories import PROFILES
+from tarek.blocks.trajectories import PROFILES
+from tarek.control import CONTROLLERS
+from tarek.estimation.ekf import EKFSpec
+from tarek.spec import PerJoint, Strict, check_plant_step, spec_field
 
 __all__ = [
     "ExperimentConfig",
@@ -36,10 +36,10 @@ __all__ = [
 MAX_SAMPLES = 1e7
 
 if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
-    from ..controllers.pid import PIDSpec
-    from ..controllers.smc import SMCSpec
-    from ..controllers.smfc import SMFCSpec
-    from ..trajectories import ConstantSpec, DifficultSpec, FourierSpec, QuinticSpec, SimpleSpec
+    from tarek.blocks.trajectories import ConstantSpec, DifficultSpec, FourierSpec, QuinticSpec, SimpleSpec
+    from tarek.control.pid import PIDSpec
+    from tarek.control.smc import SMCSpec
+    from tarek.control.smfc import SMFCSpec
 
     ProfileSpec = Annotated[
         DifficultSpec | SimpleSpec | QuinticSpec | FourierSpec | ConstantSpec, Field(discriminator="type")

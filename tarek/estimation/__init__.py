@@ -1,7 +1,12 @@
 """State and parameter estimation: the extended Kalman filter of chapters VIII-IX."""
 
-from .ekf import Estimator, ExtendedKalmanFilter
-from .parametrization import PARAMETRIZATIONS, LogCholeskyParametrization, Parametrization, ThetaParametrization
+from tarek.estimation.ekf import Estimator, ExtendedKalmanFilter
+from tarek.estimation.parametrization import (
+    PARAMETRIZATIONS,
+    LogCholeskyParametrization,
+    Parametrization,
+    ThetaParametrization,
+)
 
 __all__ = [
     "Estimator",

@@ -31,11 +31,11 @@ from typing import Literal, Protocol
 import numpy as np
 from pydantic import model_validator
 
-from ..errors import ModelError
-from ..layout import Layout, Signal, Slot, Tunable
-from ..model import RobotModel
-from ..spec import PerJoint, Strict, config_unit, spec_field
-from .parametrization import ThetaParametrization
+from tarek.blocks.layout import Layout, Signal, Slot, Tunable
+from tarek.dynamics.model import RobotModel
+from tarek.errors import ModelError
+from tarek.estimation.parametrization import ThetaParametrization
+from tarek.spec import PerJoint, Strict, config_unit, spec_field
 
 __all__ = ["Estimator", "ExtendedKalmanFilter"]
 

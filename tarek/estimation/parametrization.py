@@ -1,7 +1,7 @@
 """The inertial parameters an estimator works with, and how they set a robot model.
 
 A :class:`Parametrization` maps an estimated vector ``theta`` (p values) to the base
-parameters of :mod:`tarek.base_parameters`,
+parameters of :mod:`tarek.dynamics.base_parameters`,
 
     theta_b = theta_b0 + W (theta - theta0),
 
@@ -14,7 +14,7 @@ Three kinds:
 
 * :meth:`Parametrization.base` - all base parameters (``W = I``);
 * :meth:`Parametrization.planar` - p1..p4 of section 9.4 for a horizontal two-link arm
-  (``W = T^-1`` with ``p = T theta_b`` from :func:`~tarek.base_parameters.change_of_basis`);
+  (``W = T^-1`` with ``p = T theta_b`` from :func:`~tarek.dynamics.base_parameters.change_of_basis`);
 * :meth:`Parametrization.link` - the base parameters led by one link's standard parameters
   (e.g. to estimate a payload on that link), the others fixed.
 
@@ -36,11 +36,11 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from ..base_parameters import BaseParameters, base_parameters, change_of_basis
-from ..closed_form import PlanarArm
-from ..errors import ModelError
-from ..inertia import log_cholesky
-from ..model import RobotModel, parameter_unit
+from tarek.dynamics.base_parameters import BaseParameters, base_parameters, change_of_basis
+from tarek.dynamics.closed_form import PlanarArm
+from tarek.dynamics.inertia import log_cholesky
+from tarek.dynamics.model import RobotModel, parameter_unit
+from tarek.errors import ModelError
 
 __all__ = ["ThetaParametrization", "LogCholeskyParametrization", "Parametrization", "PARAMETRIZATIONS"]
 

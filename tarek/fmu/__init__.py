@@ -1,6 +1,6 @@
 """Native FMI 2.0 and 3.0 co-simulation FMUs of a config's pipeline and plant, and co-simulation with fmpy."""
 
-from .build import build_fmu
-from .cosim import cosimulate
+from tarek.fmu.build import build_fmu
+from tarek.fmu.cosim import cosimulate
 
 __all__ = ["build_fmu", "cosimulate"]

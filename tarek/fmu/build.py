@@ -25,14 +25,21 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import numpy as np
 
-from ..codegen.cache import content_hash
-from ..codegen.compiler import c_compiler, run_build
-from ..codegen.emit import layout_header, pipeline_layouts
-from ..codegen.loop import generate_sources, plant_header
-from ..errors import BuildError, ConfigError
-from ..experiment import Experiment, load_experiment
-from ..layout import Layout, VariableKind, enum_defines, pipeline_input_layout, plant_input_layout, plant_state_layout
-from .units import DISPLAY_UNITS, QUANTITIES, base_units, fmi_unit, squared_per_second
+from tarek.blocks.layout import (
+    Layout,
+    VariableKind,
+    enum_defines,
+    pipeline_input_layout,
+    plant_input_layout,
+    plant_state_layout,
+)
+from tarek.codegen.compiler import c_compiler, run_build
+from tarek.codegen.emit import layout_header, pipeline_layouts
+from tarek.codegen.loop import generate_sources, plant_header
+from tarek.errors import BuildError, ConfigError
+from tarek.fmu.units import DISPLAY_UNITS, QUANTITIES, base_units, fmi_unit, squared_per_second
+from tarek.simulation.experiment import Experiment, load_experiment
+from tarek.store.cache import content_hash
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 

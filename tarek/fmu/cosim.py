@@ -1,9 +1,9 @@
 """``tarek cosim``: co-simulate a config's pipeline FMU and plant FMU (FMI 2 or 3) with fmpy.
 
-The master is :meth:`tarek.experiment.Experiment.run` (i.e. :func:`tarek.simulate.simulate`) itself, given
-two adapters that forward to
-the FMUs: one step order, written once. The communication step is the control period; the
-plant FMU sub-steps internally. The pipeline FMU receives the references as inputs
+The master is :meth:`tarek.simulation.experiment.Experiment.run` (i.e.
+:func:`tarek.simulation.simulate.simulate`) itself, given two adapters that forward to the FMUs:
+one step order, written once. The communication step is the control period; the plant FMU
+sub-steps internally. The pipeline FMU receives the references as inputs
 (``use_reference_inputs = true``); the co-simulation equals ``tarek run`` bit for bit (tested).
 """
 
@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiment import Experiment, load_experiment
-from ..layout import pipeline_input_layout
-from ..simulate import SimulationResult
-from .build import build_fmu
+from tarek.blocks.layout import pipeline_input_layout
+from tarek.fmu.build import build_fmu
+from tarek.simulation.experiment import Experiment, load_experiment
+from tarek.simulation.simulate import SimulationResult
 
 __all__ = ["FMUInstance", "cosimulate", "jacobi"]
 

@@ -16,12 +16,12 @@ trajectory, stack the base regressor over the samples and solve by least squares
 See ``docs/identification.md``.
 """
 
-from ..errors import DataError
-from ..inertia import physical_checks
-from .consistent import ConsistentEstimate, consistent_estimate
-from .data import Recording, Samples, process
-from .estimate import Estimate, identify, least_squares, predict, stacked_regressor
-from .excitation import (
+from tarek.dynamics.inertia import physical_checks
+from tarek.errors import DataError
+from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
+from tarek.identification.data import Recording, Samples, process
+from tarek.identification.estimate import Estimate, identify, least_squares, predict, stacked_regressor
+from tarek.identification.excitation import (
     ExcitationLimits,
     ExcitationResult,
     FourierExcitation,
@@ -31,7 +31,7 @@ from .excitation import (
     random_excitation,
     trajectory_condition_number,
 )
-from .logs import LogReport, LogSpec, read_log
+from tarek.identification.logs import LogReport, LogSpec, read_log
 
 __all__ = [
     "ConsistentEstimate",

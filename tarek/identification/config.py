@@ -16,9 +16,9 @@ from typing import Literal
 
 from pydantic import model_validator
 
-from ..config import ControllerModelSpec, ControllerSpec, FrictionSpec, RobotFields, load_config
-from ..controllers.pid import PIDSpec
-from ..spec import PerJoint, Strict, check_plant_step, spec_field
+from tarek.config import ControllerModelSpec, ControllerSpec, FrictionSpec, RobotFields, load_config
+from tarek.control.pid import PIDSpec
+from tarek.spec import PerJoint, Strict, check_plant_step, spec_field
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
 
@@ -163,7 +163,7 @@ class PayloadSpec(Strict):
 
 class SimulationSpec(Strict):
     """The simulated recording: the arm tracks the exciting trajectory in closed loop
-    (tarek.simulate), with noisy position measurements and torque readings."""
+    (tarek.simulation.simulate), with noisy position measurements and torque readings."""
 
     duration_s: float | None = spec_field(
         None, "s", "length of the fitting run; null: excitation.periods / frequency_hz"

@@ -29,10 +29,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
-from ..base_parameters import BaseParameters
-from ..inertia import log_cholesky, physical_checks
-from ..model import RobotModel
-from .estimate import Estimate, JointTerms
+from tarek.dynamics.base_parameters import BaseParameters
+from tarek.dynamics.inertia import log_cholesky, physical_checks
+from tarek.dynamics.model import RobotModel
+from tarek.identification.estimate import Estimate, JointTerms
 
 __all__ = ["ConsistentEstimate", "consistent_estimate"]
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from ..errors import DataError
+from tarek.errors import DataError
 
 __all__ = ["Recording", "Samples", "process", "MIN_SAMPLES"]
 

@@ -1,7 +1,7 @@
 """Least-squares estimation of the base parameters (and joint friction) from stacked data.
 
 For samples k = 1..N of (q, v, a, tau) the rigid-body torques are linear in the base
-parameters, ``tau_k = Y_b(q_k, v_k, a_k) theta_b`` (:mod:`tarek.base_parameters`).
+parameters, ``tau_k = Y_b(q_k, v_k, a_k) theta_b`` (:mod:`tarek.dynamics.base_parameters`).
 Stacking the samples gives the overdetermined system ``y = W theta`` with
 
 * ``W`` of shape (N n, p): row ``k n + j`` is joint j at sample k (sample-major);
@@ -32,10 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..base_parameters import BaseParameters, independent_columns
-from ..errors import DataError
-from ..model import RobotModel
-from .data import Samples
+from tarek.dynamics.base_parameters import BaseParameters, independent_columns
+from tarek.dynamics.model import RobotModel
+from tarek.errors import DataError
+from tarek.identification.data import Samples
 
 __all__ = [
     "Estimate",

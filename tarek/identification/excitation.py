@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
-from ..base_parameters import BaseParameters
-from ..errors import DataError
-from ..model import RobotModel
-from ..trajectories import Fourier, FourierSpec, JointTrajectory
-from .estimate import JointTerms, stacked_regressor
+from tarek.blocks.trajectories import Fourier, FourierSpec, JointTrajectory
+from tarek.dynamics.base_parameters import BaseParameters
+from tarek.dynamics.model import RobotModel
+from tarek.errors import DataError
+from tarek.identification.estimate import JointTerms, stacked_regressor
 
 __all__ = [
     "ExcitationLimits",
@@ -137,7 +137,8 @@ class FourierExcitation:
         return 1.0 / self.frequency
 
     def trajectory(self) -> JointTrajectory:
-        """The :class:`~tarek.trajectories.JointTrajectory` of :class:`~tarek.trajectories.Fourier` profiles."""
+        """The :class:`~tarek.blocks.trajectories.JointTrajectory` of
+        :class:`~tarek.blocks.trajectories.Fourier` profiles."""
         return JointTrajectory(
             [
                 Fourier(

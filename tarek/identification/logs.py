@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
-from .data import Recording
+from tarek.errors import DataError
+from tarek.identification.data import Recording
 
 __all__ = ["LogSpec", "LogReport", "read_log", "column_names", "UNIFORM_TOLERANCE"]
 

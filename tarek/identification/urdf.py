@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ModelError
-from ..model import RobotModel, example_robot_names, example_robot_urdf, resolve_urdf
+from tarek.dynamics.model import RobotModel, example_robot_names, example_robot_urdf, resolve_urdf
+from tarek.errors import ModelError
 
 __all__ = ["source_urdf", "write_identified_urdf"]
 
@@ -61,7 +61,7 @@ def write_identified_urdf(
     """Copy ``source`` to ``path`` with the bodies' standard parameters ``standard`` (10 per
     body, Pinocchio order), optional ``friction`` (viscous then Coulomb per joint) and rotor
     inertias ``armature`` (per joint, ``<dynamics armature=...>``, which
-    :meth:`tarek.model.RobotModel.load` reads). A joint
+    :meth:`tarek.dynamics.model.RobotModel.load` reads). A joint
     of ``source`` that ``robot`` does not move (fixed, or locked) merges its child into the
     body of the joint before it."""
     tree = ET.parse(source)

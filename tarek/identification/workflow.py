@@ -6,7 +6,7 @@
 2. designs the exciting trajectory (:mod:`~tarek.identification.excitation`) — unless the
    data come from a file, which has its own motion;
 3. obtains the data: reads the CSV (fitting part, and validation part or file), or
-   simulates the arm (:mod:`tarek.simulate` with the pipeline that :mod:`tarek.experiment`
+   simulates the arm (:mod:`tarek.simulation.simulate` with the pipeline that :mod:`tarek.simulation.experiment`
    builds from the config's controller) tracking the exciting trajectory, plus a validation
    run on a random Fourier motion within the same limits; measured positions carry seeded
    Gaussian noise (the simulator's), measured torques too (seed sequence [seed, 1]);
@@ -31,17 +31,17 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..base_parameters import BaseParameters, base_parameters
-from ..config import EventSpec, ExperimentConfig, MeasurementSpec, PlantSpec, ProfileSpec
-from ..config import PayloadSpec as PayloadEvent
-from ..errors import ConfigError, DataError, ModelError
-from ..model import RobotModel
-from ..trajectories import Difficult, JointTrajectory
-from .config import IdentificationConfig
-from .consistent import ConsistentEstimate, consistent_estimate
-from .data import Recording, Samples, process
-from .estimate import Estimate, JointTerms, identify, predict
-from .excitation import (
+from tarek.blocks.trajectories import Difficult, JointTrajectory
+from tarek.config import EventSpec, ExperimentConfig, MeasurementSpec, PlantSpec, ProfileSpec
+from tarek.config import PayloadSpec as PayloadEvent
+from tarek.dynamics.base_parameters import BaseParameters, base_parameters
+from tarek.dynamics.model import RobotModel
+from tarek.errors import ConfigError, DataError, ModelError
+from tarek.identification.config import IdentificationConfig
+from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
+from tarek.identification.data import Recording, Samples, process
+from tarek.identification.estimate import Estimate, JointTerms, identify, predict
+from tarek.identification.excitation import (
     ExcitationLimits,
     ExcitationResult,
     FourierExcitation,
@@ -50,8 +50,8 @@ from .excitation import (
     random_excitation,
     trajectory_condition_number,
 )
-from .logs import LogReport, LogSpec, read_log, recorded_positions
-from .urdf import source_urdf, write_identified_urdf
+from tarek.identification.logs import LogReport, LogSpec, read_log, recorded_positions
+from tarek.identification.urdf import source_urdf, write_identified_urdf
 
 __all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
 
@@ -122,10 +122,10 @@ def simulate_recording(
     c: IdentificationConfig, file: Path, excitation: FourierExcitation, duration: float, seed: int, label: str
 ) -> tuple[Recording, RobotModel]:
     """Closed-loop run of the true arm tracking ``excitation`` with the config's controller, built
-    by :mod:`tarek.experiment` like any experiment: the plant carries the config's friction and
+    by :mod:`tarek.simulation.experiment` like any experiment: the plant carries the config's friction and
     payload (a payload event from t = 0), the controller only the nominal model. Returns the
     measured samples (noisy positions and noisy torques at the control rate) and the true arm."""
-    from ..experiment import build
+    from tarek.simulation.experiment import build
 
     s = c.simulation
     events: list[EventSpec] = (
@@ -612,7 +612,7 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
             )
         )
     if plots:
-        from .plots import plot_excitation, plot_validation
+        from tarek.identification.plots import plot_excitation, plot_validation
 
         plot_validation(run, out / "validation_torques.png")
         plot_excitation(run, out / "excitation.png")

@@ -5,7 +5,7 @@ its runs), :mod:`.runner` (the client), :mod:`.tasks` (its tasks, run by run, an
 
 from pathlib import Path
 
-from .spec import Sweep, load_sweep
+from tarek.sweep.spec import Sweep, load_sweep
 
 __all__ = ["Sweep", "load_sweep", "sweep"]
 
@@ -24,8 +24,8 @@ def sweep(
 
     The local cluster's workers are new processes that import the caller's main module: call this
     from a script under ``if __name__ == "__main__":``."""
-    from .report import write_report
-    from .runner import run_sweep
+    from tarek.sweep.report import write_report
+    from tarek.sweep.runner import run_sweep
 
     loaded = load_sweep(path)
     folder = Path(out) if out else Path("results") / loaded.name

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .runner import SweepOutcome
-from .spec import Sweep
-from .table import columns_of
+from tarek.sweep.runner import SweepOutcome
+from tarek.sweep.spec import Sweep
+from tarek.sweep.table import columns_of
 
 __all__ = ["summary_of", "write_report", "key_metrics", "format_report"]
 
@@ -314,7 +314,7 @@ def _heatmaps(sweep, ok, metrics, keys, groups, folder, plt) -> None:
 
 def _key_unit(key: str) -> str:
     """The unit of a config key from the schema (``docs/configuration.md``), '1' when it has none."""
-    from ..config_docs import unit_of
+    from tarek.config.docs import unit_of
 
     return unit_of(key) or "1"
 

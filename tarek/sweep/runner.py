@@ -19,11 +19,11 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import ConfigError, TarekError
-from .spec import Sweep
-from .table import read_runs, write_runs
-from .tasks import TaskLoop
-from .worker import Bundle, CodePlugin, WorkerSetup, robot_key
+from tarek.errors import ConfigError, TarekError
+from tarek.sweep.spec import Sweep
+from tarek.sweep.table import read_runs, write_runs
+from tarek.sweep.tasks import TaskLoop
+from tarek.sweep.worker import Bundle, CodePlugin, WorkerSetup, robot_key
 
 __all__ = ["run_sweep", "SweepOutcome"]
 
@@ -135,7 +135,7 @@ def _wait_for_workers(client, scheduler) -> None:
 
 def _mixed_processors(client) -> bool:
     """Whether some worker has another processor than this one (then libraries are built portable)."""
-    from ..codegen.compiler import processor
+    from tarek.codegen.compiler import processor
 
     mine = processor()
     return any(theirs != mine for theirs in client.run(processor).values())
@@ -153,10 +153,10 @@ class _Builder:
         """Build what ``run`` needs; returns what the bundle did not have (empty if nothing)."""
         import pickle
 
-        from ..codegen.compiler import shared_library, sources_key
-        from ..codegen.dynamics import Dynamics
-        from ..codegen.loop import loop_sources
-        from ..experiment import build, load_robot
+        from tarek.codegen.compiler import shared_library, sources_key
+        from tarek.codegen.dynamics import Dynamics
+        from tarek.codegen.loop import loop_sources
+        from tarek.simulation.experiment import build, load_robot
 
         start = time.perf_counter()
         config, file = self.sweep.config(run)

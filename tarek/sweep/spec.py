@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ..codegen.cache import content_hash
-from ..config import ExperimentConfig, explain, find_config, read_config_data, read_yaml, set_key, validate
-from ..errors import ConfigError
-from ..spec import Strict
+from tarek.config import ExperimentConfig, explain, find_config, read_config_data, read_yaml, set_key, validate
+from tarek.errors import ConfigError
+from tarek.spec import Strict
+from tarek.store.cache import content_hash
 
 __all__ = ["SweepConfig", "Sweep", "Run", "load_sweep", "DISTRIBUTIONS"]
 

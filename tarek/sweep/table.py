@@ -14,7 +14,7 @@ import json
 import math
 from pathlib import Path
 
-from ..errors import TarekError
+from tarek.errors import TarekError
 
 __all__ = ["read_runs", "write_runs", "columns_of"]
 

@@ -29,8 +29,8 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-from ..errors import TarekError
-from .worker import NEEDS_CODE, run_batch
+from tarek.errors import TarekError
+from tarek.sweep.worker import NEEDS_CODE, run_batch
 
 __all__ = ["TaskLoop", "default_timeout", "FLUSH_S", "TIMEOUT_BASE_S", "TIMEOUT_PER_STEP_S"]
 

@@ -1,7 +1,7 @@
 """What a sweep's worker runs: batches of runs on code its client built.
 
 The client registers :class:`WorkerSetup` (a Dask WorkerPlugin) on the cluster: on every
-worker it makes a :class:`~tarek.codegen.build_context.BuildContext` that forbids building and
+worker it makes a :class:`~tarek.store.build_context.BuildContext` that forbids building and
 holds the worker's state (:class:`WorkerState`: the code handed to it, the robots and the
 pipelines it built). The client collects its code in :class:`Bundle` pieces (the compiled loop
 libraries, the generated dynamics and the URDF models of its experiments) and registers each
@@ -15,7 +15,7 @@ row as it is finished, so that the client saves rows before the batch ends, know
 was running when a worker was lost and which run exceeded its time limit.
 
 Within a worker, a pipeline (controller design, filter, generated code) is built once for
-every run with the same :func:`tarek.experiment.pipeline_key`: runs that vary only the plant,
+every run with the same :func:`tarek.simulation.experiment.pipeline_key`: runs that vary only the plant,
 the events or the noise cost only their simulation (each run starts from a fresh context).
 """
 
@@ -34,11 +34,11 @@ from typing import Any
 import numpy as np
 from distributed import WorkerPlugin, get_worker
 
-from ..codegen.build_context import BuildContext, install
-from ..config import ExperimentConfig
-from ..errors import CodeNotProvided, TarekError
-from ..model import RobotModel
-from ..summary import Summary
+from tarek.config import ExperimentConfig
+from tarek.dynamics.model import RobotModel
+from tarek.errors import CodeNotProvided, TarekError
+from tarek.outputs.summary import Summary
+from tarek.store.build_context import BuildContext, install
 
 __all__ = ["Bundle", "CodePlugin", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
 
@@ -63,7 +63,7 @@ class Bundle:
 
     def key(self) -> str:
         """A name of this piece's content (the keys it holds)."""
-        from ..codegen.cache import content_hash
+        from tarek.store.cache import content_hash
 
         return content_hash([*sorted(self.libraries), *sorted(self.dynamics), *sorted(map(repr, self.robots))])
 
@@ -84,7 +84,7 @@ _ARRIVED: list[Bundle] = []
 
 
 def robot_key(config, file: Path) -> tuple:
-    """What ``tarek.experiment.load_robot`` loads depends on."""
+    """What ``tarek.simulation.experiment.load_robot`` loads depends on."""
     return (
         config.robot,
         tuple(config.locked_joints),
@@ -116,7 +116,7 @@ class WorkerState:
         self.installed += len(arrived)
 
     def _install(self, bundle: Bundle) -> None:
-        from ..codegen.dynamics import Dynamics
+        from tarek.codegen.dynamics import Dynamics
 
         for sources, data in bundle.libraries.items():
             path = self.library_dir / f"{sources}.so"
@@ -169,8 +169,8 @@ def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]]) -> lis
 
 
 def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
-    from ..experiment import build, build_pipeline, load_robot, pipeline_key
-    from ..results import summarize
+    from tarek.outputs.results import summarize
+    from tarek.simulation.experiment import build, build_pipeline, load_robot, pipeline_key
 
     start = time.perf_counter()
     try:
@@ -202,7 +202,7 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
 
 def row_of(summary: Summary) -> dict:
     """A run's summary as a row: ``status`` (ok, diverged), ``message``, ``warnings`` (joined by
-    `` | ``) and every metric (:meth:`~tarek.summary.Summary.metrics`), per joint as ``name[i]``
+    `` | ``) and every metric (:meth:`~tarek.outputs.summary.Summary.metrics`), per joint as ``name[i]``
     (1-based, as the CSV names columns), scalars as their name; None is NaN."""
     row: dict[str, Any] = {
         "status": "ok" if summary.ok else "diverged",

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from tarek.config import load_config, shipped_names
-from tarek.experiment import build
-from tarek.results import summarize
+from tarek.outputs.results import summarize
+from tarek.simulation.experiment import build
 
 HERE = Path(__file__).parent
 CONFIGS = Path(__file__).parents[2] / "configs"

@@ -1,0 +1,2 @@
+"""Rigid-body dynamics of an arm: the robot model (URDF, example-robot-data), closed forms, inertias,
+base parameters."""

@@ -1,0 +1,475 @@
+"""Robot model: one Pinocchio ``Model`` with its own ``Data``, plus joint friction.
+
+A :class:`RobotModel` is built from a URDF file or an example-robot-data name and
+answers the dynamics questions every block of tarek asks: mass matrix, nonlinear
+effects, gravity, inverse dynamics (RNEA), forward dynamics (ABA), the joint
+torque regressor and the standard inertial parameters. Modified copies (other
+link masses, a payload, friction) are new objects; the original is untouched.
+
+Units are SI: rad, rad/s, rad/s^2, N m, kg, m. Vectors have one entry per joint
+(``n = nq = nv``), in Pinocchio's joint order.
+
+Friction (eqs. 2.28-2.31 of the dissertation) is viscous plus Coulomb per joint,
+``F(v) = viscous * v + coulomb * sign(v)`` with ``sign(0) = 0``. Pinocchio's own
+algorithms know nothing of it: tarek adds it to the nonlinear effects and the
+inverse dynamics and subtracts it from the torque before ABA.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from tarek.errors import ModelError
+from tarek.shipped import SHIPPED_ROOT
+
+__all__ = [
+    "RobotModel",
+    "PARAMETER_NAMES",
+    "parameter_unit",
+    "example_robot_names",
+    "example_robot_urdf",
+    "resolve_urdf",
+]
+
+#: Names of Pinocchio's ten dynamic parameters of one body (``Inertia.toDynamicParameters``).
+PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+_PARAMETER_UNITS = {"m": "kg", "mc": "kg m", "I": "kg m^2"}
+
+
+def parameter_unit(name: str) -> str:
+    """The unit of a standard (or base) inertial parameter named like ``mcx_2`` or ``Izz_1``: a
+    base parameter has the unit of the standard parameter that leads it."""
+    kind = name.split("_")[0]
+    for prefix in ("mc", "m", "I"):
+        if kind.startswith(prefix) and kind in PARAMETER_NAMES:
+            return _PARAMETER_UNITS[prefix]
+    raise ModelError(f"not an inertial parameter name: {name!r}")
+
+
+def example_robot_names() -> list[str]:
+    """Names accepted as example-robot-data robots (``ur5``, ``panda``, ...)."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    return sorted(ROBOTS)
+
+
+def resolve_urdf(path: str | Path, base_dir: str | Path | None = None) -> Path | None:
+    """Find a URDF file: as given (absolute or relative to the working directory),
+    relative to ``base_dir`` (e.g. the folder of a config), or among tarek's shipped files
+    (:data:`~tarek.shipped.SHIPPED_ROOT`, and its ``urdf/``).
+    Returns ``None`` when no such file exists."""
+    path = Path(path)
+    candidates = [path]
+    if not path.is_absolute():
+        if base_dir is not None:
+            candidates.append(Path(base_dir) / path)
+        candidates += [SHIPPED_ROOT / path, SHIPPED_ROOT / "urdf" / path]
+    for candidate in candidates:
+        try:
+            if candidate.is_file():
+                return candidate.resolve()
+        except (OSError, ValueError):  # a name too long for the file system, or with a NUL byte
+            continue
+    return None
+
+
+def example_robot_urdf(name: str) -> Path:
+    """The URDF file of the example-robot-data robot ``name``."""
+    from example_robot_data.robots_loader import ROBOTS, getModelPath
+
+    loader = ROBOTS[name]
+    if not loader.urdf_filename:
+        raise ModelError(f"example-robot-data robot {name!r} has no URDF (only SDF); choose another robot")
+    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
+    return Path(getModelPath(str(relative))) / relative
+
+
+@contextmanager
+def _stderr_captured():
+    """Collect what C++ code writes to file descriptor 2 (urdfdom prints its parser errors there)
+    instead of letting it reach the terminal; yields a function returning the text."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        text = ""
+        try:
+            yield lambda: text
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode(errors="replace")
+
+
+def _first_parser_message(text: str) -> str:
+    """urdfdom's first error line without its source-file decoration."""
+    for line in text.splitlines():
+        line = line.strip()
+        if line.startswith("Error:"):
+            return line.removeprefix("Error:").strip()
+    return ""
+
+
+def _vector(value, n: int, name: str, what: str = "one per joint") -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (n,):
+        raise ModelError(f"{name} must be a vector of {n} values ({what}), got shape {array.shape}")
+    return array
+
+
+class RobotModel:
+    """A serial or tree arm of 1-DoF joints (revolute or prismatic), with friction.
+
+    Parameters
+    ----------
+    model:
+        The Pinocchio model. It is copied; ``RobotModel`` owns its ``Data``.
+    name:
+        A label for reports (the URDF file or example-robot-data name).
+    viscous, coulomb:
+        Friction coefficients per joint (N m s/rad and N m); default zero.
+    """
+
+    def __init__(self, model: pin.Model, name: str = "robot", viscous=None, coulomb=None):
+        _check_arm(model, name)
+        self.model = pin.Model(model)
+        self.data = self.model.createData()
+        self.name = name
+        n = self.model.nv
+        self.viscous = np.zeros(n) if viscous is None else _vector(viscous, n, "viscous friction")
+        self.coulomb = np.zeros(n) if coulomb is None else _vector(coulomb, n, "Coulomb friction")
+        if np.any(self.viscous < 0) or np.any(self.coulomb < 0):
+            raise ModelError("friction coefficients must be >= 0")
+        self.has_friction = bool(self.viscous.any() or self.coulomb.any())
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def load(
+        cls,
+        robot: str | Path,
+        *,
+        locked_joints: Sequence[str] = (),
+        gravity: Sequence[float] | None = None,
+        base_dir: str | Path | None = None,
+        joints: Sequence[str] | None = None,
+        locked_positions: Mapping[str, float] | None = None,
+    ) -> RobotModel:
+        """Build from a URDF path or an example-robot-data name.
+
+        ``robot`` is tried first as a file (see :func:`resolve_urdf`); a string that
+        names no file and does not end in ``.urdf`` is taken as an example-robot-data
+        name. ``locked_joints`` are frozen at the robot's neutral configuration
+        (e.g. the Panda's fingers), or at ``locked_positions`` (rad or m by joint name);
+        ``joints`` instead names the joints that move, and every other one is locked.
+        ``gravity`` is the gravity vector in the base frame (m/s^2); Pinocchio's default is
+        (0, 0, -9.81).
+        """
+        text = str(robot)
+        path = resolve_urdf(text, base_dir)
+        if path is None and not text.lower().endswith(".urdf") and "/" not in text:
+            names = example_robot_names()
+            if text not in names:
+                import difflib
+
+                close = difflib.get_close_matches(text, names, n=3)
+                hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+                raise ModelError(
+                    f"unknown robot {text[:80]!r}: not a URDF file and not an example-robot-data name; {hint}"
+                    f"the {len(names)} names: {', '.join(names)}"
+                )
+            path = example_robot_urdf(text)
+            label = text
+        elif path is None:
+            raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
+        else:
+            label = path.name
+        failure: Exception | None = None
+        with _stderr_captured() as parser_messages:
+            try:
+                model = pin.buildModelFromUrdf(str(path))
+            except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
+                failure = exc
+        if failure is not None:
+            detail = _first_parser_message(parser_messages())
+            raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
+        if joints is not None:
+            unknown = [j for j in joints if not model.existJointName(j)]
+            if unknown:
+                names = [model.names[j] for j in range(1, model.njoints)]
+                raise ModelError(f"no joint {', '.join(map(repr, unknown))} in {label}; joints: {', '.join(names)}")
+            moving = set(joints)
+            locked_joints = [
+                *locked_joints,
+                *(model.names[j] for j in range(1, model.njoints) if model.names[j] not in moving),
+            ]
+        if locked_joints:
+            model = _lock(model, locked_joints, label, locked_positions or {})
+        elif locked_positions:
+            raise ModelError(f"locked positions given for {', '.join(locked_positions)}, but no joint is locked")
+        for joint, inertia in _urdf_armature(path).items():
+            if model.existJointName(joint):  # a locked joint's rotor does not move
+                j = model.getJointId(joint)
+                model.armature[model.joints[j].idx_v] = inertia
+        result = cls(model, name=label)
+        if gravity is not None:
+            result.set_gravity(gravity)
+        return result
+
+    def copy(self) -> RobotModel:
+        """An independent copy (own Model and Data)."""
+        return RobotModel(self.model, self.name, self.viscous.copy(), self.coulomb.copy())
+
+    def with_link_masses(self, masses: Mapping[str | int, float]) -> RobotModel:
+        """Copy with other masses for some links.
+
+        Keys are joint names, link names or 1-based joint indices; the body moved by
+        that joint keeps its centre of mass and its rotational inertia scales with
+        the mass (uniform change of density). Point masses stay point masses.
+        """
+        out = self.copy()
+        for key, mass in masses.items():
+            j = out.joint_id(key)
+            if not np.isfinite(mass) or mass <= 0:
+                raise ModelError(f"mass of link {key!r} must be a positive number of kg, got {mass}")
+            old = out.model.inertias[j]
+            if old.mass <= 0:
+                raise ModelError(f"link {key!r} has no mass to rescale; add a payload instead")
+            out.model.inertias[j] = pin.Inertia(mass, old.lever.copy(), old.inertia * (mass / old.mass))
+        return out
+
+    def with_mass_scale(self, scale: float) -> RobotModel:
+        """Copy with every link's mass and rotational inertia multiplied by ``scale``."""
+        if not np.isfinite(scale) or scale <= 0:
+            raise ModelError(f"mass scale must be a positive number, got {scale}")
+        out = self.copy()
+        for j in range(1, out.model.njoints):
+            old = out.model.inertias[j]
+            out.model.inertias[j] = pin.Inertia(old.mass * scale, old.lever.copy(), old.inertia * scale)
+        return out
+
+    def with_payload(self, link: str | int, mass: float, position: Sequence[float] | None = None) -> RobotModel:
+        """Copy with a point mass added to a link (a negative mass removes one).
+
+        ``position`` is the payload's position in the frame of the joint moving the
+        link (m); by default the link's centre of mass, which for the dissertation's
+        point-mass arm is the link's end (section 7.2.3: link 2 gains 2.3 kg).
+        """
+        out = self.copy()
+        j = out.joint_id(link)
+        old = out.model.inertias[j]
+        where = old.lever.copy() if position is None else _vector(position, 3, "payload position")
+        new = old + pin.Inertia(float(mass), where, np.zeros((3, 3)))
+        if not new.mass > 0 or np.linalg.eigvalsh(new.inertia).min() < -1e-12 * max(1.0, new.mass):
+            raise ModelError(f"payload of {mass} kg on link {link!r} leaves a non-physical body (mass {new.mass} kg)")
+        out.model.inertias[j] = new
+        return out
+
+    def with_friction(self, viscous=None, coulomb=None) -> RobotModel:
+        """Copy with viscous (N m s/rad) and Coulomb (N m) friction per joint."""
+        n = self.n
+        return RobotModel(
+            self.model,
+            self.name,
+            self.viscous if viscous is None else np.broadcast_to(np.asarray(viscous, float), (n,)).copy(),
+            self.coulomb if coulomb is None else np.broadcast_to(np.asarray(coulomb, float), (n,)).copy(),
+        )
+
+    def set_gravity(self, gravity: Sequence[float]) -> None:
+        """Set the gravity vector (m/s^2, base frame)."""
+        g = _vector(gravity, 3, "gravity", "x, y, z in m/s^2, in the base frame")
+        self.model.gravity = pin.Motion(g, np.zeros(3))
+
+    # ------------------------------------------------------------------ description
+    @property
+    def n(self) -> int:
+        """Number of joints (= nq = nv)."""
+        return self.model.nv
+
+    @property
+    def gravity(self) -> np.ndarray:
+        return self.model.gravity.linear.copy()
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [self.model.names[j] for j in range(1, self.model.njoints)]
+
+    @property
+    def revolute(self) -> list[bool]:
+        """Whether each joint turns (its position an angle, rad) rather than slides (m)."""
+        kinds = [self.model.joints[j].shortname() for j in range(1, self.model.njoints)]
+        return [not (kind.startswith("JointModelP") and kind != "JointModelPlanar") for kind in kinds]
+
+    @property
+    def link_masses(self) -> np.ndarray:
+        """Mass moved by each joint's body (kg; fixed-joint children are merged in)."""
+        return np.array([self.model.inertias[j].mass for j in range(1, self.model.njoints)])
+
+    @property
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.model.lowerPositionLimit.copy(), self.model.upperPositionLimit.copy()
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        return self.model.velocityLimit.copy()
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        return self.model.effortLimit.copy()
+
+    def joint_id(self, key: str | int) -> int:
+        """Pinocchio joint id (1..n) of a joint name, a link name or a 1-based index."""
+        m = self.model
+        if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+            if 1 <= key <= self.n:
+                return int(key)
+            raise ModelError(f"joint index {key} out of range: {self.name} has joints 1..{self.n}")
+        if isinstance(key, str):
+            if m.existJointName(key):
+                return m.getJointId(key)
+            if m.existFrame(key):
+                joint = m.frames[m.getFrameId(key)].parentJoint
+                if joint > 0:
+                    return joint
+        links = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
+        raise ModelError(
+            f"no joint or link {key!r} in {self.name}; joints: {', '.join(self.joint_names)}; "
+            f"links: {', '.join(links)}; or a 1-based joint index"
+        )
+
+    def standard_parameters(self) -> np.ndarray:
+        """The 10 dynamic parameters of each body, stacked (``PARAMETER_NAMES`` order)."""
+        return np.concatenate([self.model.inertias[j].toDynamicParameters() for j in range(1, self.model.njoints)])
+
+    def standard_parameter_names(self) -> list[str]:
+        return [f"{p}_{j}" for j in range(1, self.model.njoints) for p in PARAMETER_NAMES]
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
+        """Joint-space inertia matrix M(q), symmetric (n x n)."""
+        q = _vector(q, self.n, "q")
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def friction_torque(self, v) -> np.ndarray:
+        """F(v) = viscous v + coulomb sign(v) (N m)."""
+        v = _vector(v, self.n, "v")
+        return self.viscous * v + self.coulomb * np.sign(v)
+
+    def coriolis(self, q, v) -> np.ndarray:
+        """Coriolis and centrifugal torques C(q, v) v (N m), without gravity and friction."""
+        q, v = _vector(q, self.n, "q"), _vector(v, self.n, "v")
+        return pin.rnea(self.model, self.data, q, v, np.zeros(self.n)) - pin.computeGeneralizedGravity(
+            self.model, self.data, q
+        )
+
+    def gravity_torque(self, q: ArrayLike) -> np.ndarray:
+        """Gravity torques g(q) (N m)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, _vector(q, self.n, "q")).copy()
+
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
+        """N(q, v) = C(q, v) v + g(q) + F(v) (N m), eq. (2.37)."""
+        return self.inverse_dynamics(q, v, np.zeros(self.n))
+
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
+        """tau = M(q) a + N(q, v) (RNEA plus friction), N m."""
+        q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
+        return pin.rnea(self.model, self.data, q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
+
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
+        """a = M(q)^-1 (tau - N(q, v)) (ABA with friction), rad/s^2."""
+        q, v, tau = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(tau, self.n, "tau")
+        return pin.aba(self.model, self.data, q, v, tau - self.viscous * v - self.coulomb * np.sign(v)).copy()
+
+    def regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
+        """Joint torque regressor Y (n x 10 n): rigid-body torque = Y @ standard_parameters()."""
+        q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
+        return pin.computeJointTorqueRegressor(self.model, self.data, q, v, a).copy()
+
+    def random_states(self, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Random (q, v, a), each (count x n): q uniform within the joint limits
+        (infinite limits taken as +-pi), v and a standard normal."""
+        rng = np.random.default_rng(seed)
+        lower, upper = self.position_limits
+        lower = np.where(np.isfinite(lower) & (lower > -1e10), lower, -np.pi)
+        upper = np.where(np.isfinite(upper) & (upper < 1e10), upper, np.pi)
+        q = rng.uniform(lower, upper, size=(count, self.n))
+        return q, rng.standard_normal((count, self.n)), rng.standard_normal((count, self.n))
+
+    def describe(self) -> str:
+        """A short human-readable description."""
+        lines = [f"robot: {self.name}", f"joints ({self.n}): {', '.join(self.joint_names)}"]
+        lines.append("link masses (kg): " + ", ".join(f"{m:.6g}" for m in self.link_masses))
+        lines.append("gravity (m/s^2): " + ", ".join(f"{g:.6g}" for g in self.gravity))
+        if self.has_friction:
+            lines.append(f"viscous friction: {self.viscous}, Coulomb friction: {self.coulomb}")
+        return "\n".join(lines)
+
+
+def _check_arm(model: pin.Model, name: str) -> None:
+    if model.nv == 0:
+        raise ModelError(
+            f"{name} has no moving joint; tarek controls arms with at least one revolute or prismatic joint"
+        )
+    bad = [
+        f"{model.names[j]} ({model.joints[j].shortname()}, nq={model.joints[j].nq}, nv={model.joints[j].nv})"
+        for j in range(1, model.njoints)
+        if model.joints[j].nq != 1 or model.joints[j].nv != 1
+    ]
+    if bad or model.nq != model.nv:
+        raise ModelError(
+            f"{name} has joints tarek cannot use (each joint must be 1-DoF revolute or prismatic with nq = nv = 1; "
+            f"URDF 'continuous' joints give nq = 2, nv = 1 and floating bases nq = 7, nv = 6): {', '.join(bad)}. "
+            "Use type 'revolute' with limits, or lock these joints."
+        )
+
+
+def _urdf_armature(path: Path) -> dict[str, float]:
+    """Rotor inertias (kg m^2) a URDF gives as ``<dynamics armature="...">`` (tarek writes them
+    into identified.urdf; urdfdom reads only damping and friction). Pinocchio adds them to the
+    mass matrix's diagonal in RNEA, CRBA and ABA, so plants and controllers include them."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return {}  # Pinocchio read it; a file ElementTree cannot parse has no armature for us
+    out = {}
+    for joint in root.iter("joint"):
+        dynamics = joint.find("dynamics")
+        value = None if dynamics is None else dynamics.get("armature")
+        if value is not None:
+            try:
+                out[joint.get("name", "")] = float(value)
+            except ValueError:
+                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature {value!r} is not a number") from None
+            if out[joint.get("name", "")] < 0:
+                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature must be >= 0, got {value}")
+    return out
+
+
+def _lock(model: pin.Model, joints: Iterable[str], label: str, positions: Mapping[str, float]) -> pin.Model:
+    ids = []
+    for joint in joints:
+        if not model.existJointName(joint):
+            names = [model.names[j] for j in range(1, model.njoints)]
+            raise ModelError(f"cannot lock joint {joint!r}: {label} has joints {', '.join(names)}")
+        ids.append(model.getJointId(joint))
+    reference = pin.neutral(model)
+    for joint, value in positions.items():
+        j = model.getJointId(joint) if model.existJointName(joint) else None
+        if j is None or j not in ids:
+            raise ModelError(f"a locked position is given for {joint!r}, which is not a locked joint of {label}")
+        if model.joints[j].nq != 1:
+            raise ModelError(f"joint {joint!r} has {model.joints[j].nq} position coordinates: lock it at neutral")
+        reference[model.joints[j].idx_q] = float(value)
+    return pin.buildReducedModel(model, ids, reference)
