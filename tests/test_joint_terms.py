@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from tarek.dynamics.base_parameters import base_parameters
+from tarek.dynamics.regressor import JointTerms
 from tarek.identification import Samples, consistent_estimate, identify, limits_from_model, random_excitation
-from tarek.identification.estimate import JointTerms, predict
+from tarek.identification.estimate import predict
 
 OFFSET = np.array([0.4, -0.25])
 ARMATURE = np.array([0.05, 0.02])

@@ -17,19 +17,18 @@ See ``docs/identification.md``.
 """
 
 from tarek.dynamics.inertia import physical_checks
+from tarek.dynamics.regressor import condition_number, stacked_regressor, trajectory_condition_number
 from tarek.errors import DataError
 from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
 from tarek.identification.data import Recording, Samples, process
-from tarek.identification.estimate import Estimate, identify, least_squares, predict, stacked_regressor
+from tarek.identification.estimate import Estimate, identify, least_squares, predict
 from tarek.identification.excitation import (
     ExcitationLimits,
     ExcitationResult,
     FourierExcitation,
-    condition_number,
     limits_from_model,
     optimize_excitation,
     random_excitation,
-    trajectory_condition_number,
 )
 from tarek.identification.logs import LogReport, LogSpec, read_log
 

@@ -32,7 +32,8 @@ from scipy.optimize import least_squares
 from tarek.dynamics.base_parameters import BaseParameters
 from tarek.dynamics.inertia import log_cholesky, physical_checks
 from tarek.dynamics.model import RobotModel
-from tarek.identification.estimate import Estimate, JointTerms
+from tarek.dynamics.regressor import JointTerms
+from tarek.identification.estimate import Estimate
 
 __all__ = ["ConsistentEstimate", "consistent_estimate"]
 

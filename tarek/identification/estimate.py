@@ -6,7 +6,7 @@ Stacking the samples gives the overdetermined system ``y = W theta`` with
 
 * ``W`` of shape (N n, p): row ``k n + j`` is joint j at sample k (sample-major);
 * ``y = tau.reshape(-1)`` (N m);
-* optionally joint terms after the p_b base columns (:class:`JointTerms`), one column per
+* optionally joint terms after the p_b base columns (:class:`~tarek.dynamics.regressor.JointTerms`), one column per
   joint and kind, kind by kind: friction ``viscous_j`` (v_j, N m s/rad) and ``coulomb_j``
   (sign v_j, or the smooth tanh(v_j / v_c), N m), a Stribeck excess ``stribeck_j``
   (exp(-(v_j / v_s)^2) sign v_j, N m: static minus Coulomb friction), a constant torque
@@ -30,18 +30,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from tarek.dynamics.base_parameters import BaseParameters, independent_columns
 from tarek.dynamics.model import RobotModel
+from tarek.dynamics.regressor import JointTerms, stacked_regressor
 from tarek.errors import DataError
 from tarek.identification.data import Samples
 
 __all__ = [
     "Estimate",
-    "JointTerms",
-    "stacked_regressor",
-    "friction_names",
     "least_squares",
     "identify",
     "predict",
@@ -52,88 +49,6 @@ __all__ = [
 #: Above this condition number of the column-normalized stacked regressor the data are
 #: taken not to excite all base parameters (the estimate would be noise).
 MAX_CONDITION_NUMBER = 1e8
-
-
-@dataclass(frozen=True)
-class JointTerms:
-    """The per-joint terms identified besides the base parameters (see the module docstring):
-    ``friction`` (viscous and Coulomb), the Coulomb law (``sign``, or ``tanh`` with velocity
-    scale ``coulomb_speed`` rad/s), a ``stribeck`` excess (velocity scale ``stribeck_speed``),
-    torque ``offsets`` and ``armature``."""
-
-    friction: bool = False
-    coulomb: str = "sign"
-    coulomb_speed: float = 0.01
-    stribeck: bool = False
-    stribeck_speed: float = 0.05
-    offsets: bool = False
-    armature: bool = False
-
-    @classmethod
-    def of(cls, terms: bool | JointTerms) -> JointTerms:
-        """``terms``, or the viscous and Coulomb friction a bool asks for."""
-        return terms if isinstance(terms, JointTerms) else cls(friction=bool(terms))
-
-    @property
-    def kinds(self) -> list[str]:
-        """The kinds, in column order."""
-        out = ["viscous", "coulomb"] if self.friction else []
-        return (
-            out
-            + ["stribeck"] * (self.friction and self.stribeck)
-            + ["offset"] * self.offsets
-            + ["armature"] * self.armature
-        )
-
-    def names(self, n: int) -> list[str]:
-        """``<kind>_<joint>`` (1-based), kind by kind."""
-        return [f"{kind}_{j}" for kind in self.kinds for j in range(1, n + 1)]
-
-    def nonnegative(self, n: int) -> np.ndarray:
-        """Which terms a physical arm has >= 0 (all but the offsets)."""
-        return np.repeat(np.array([kind != "offset" for kind in self.kinds], dtype=bool), n)
-
-    def columns(self, v: np.ndarray, a: np.ndarray) -> list[np.ndarray]:
-        """One (N x n) block per kind: the torque of a unit coefficient."""
-        blocks = {
-            "viscous": lambda: v,
-            "coulomb": lambda: np.sign(v) if self.coulomb == "sign" else np.tanh(v / self.coulomb_speed),
-            "stribeck": lambda: np.exp(-((v / self.stribeck_speed) ** 2)) * np.sign(v),
-            "offset": lambda: np.ones_like(v),
-            "armature": lambda: a,
-        }
-        return [blocks[kind]() for kind in self.kinds]
-
-
-def friction_names(n: int) -> list[str]:
-    """Names of the friction parameters: ``viscous_1..n`` then ``coulomb_1..n``."""
-    return JointTerms(friction=True).names(n)
-
-
-def stacked_regressor(
-    robot: RobotModel, base: BaseParameters, q, v, a, friction: bool | JointTerms = False
-) -> np.ndarray:
-    """The stacked base regressor ``W`` (N n x p) of samples q, v, a (each N x n, SI units),
-    with the joint terms' columns appended (``friction``: a :class:`JointTerms`, or True for
-    viscous and Coulomb friction)."""
-    terms = JointTerms.of(friction)
-    q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
-    N, n = q.shape
-    if n != robot.n or v.shape != q.shape or a.shape != q.shape:
-        raise DataError(
-            f"q, v, a must each be (samples x {robot.n}) for {robot.name}, got {q.shape}, {v.shape}, {a.shape}"
-        )
-    p_b = base.count
-    blocks = terms.columns(v, a)
-    W = np.zeros((N * n, p_b + n * len(blocks)))
-    model, data, columns = robot.model, robot.data, base.independent
-    regressor = pin.computeJointTorqueRegressor
-    for k in range(N):
-        W[k * n : (k + 1) * n, :p_b] = regressor(model, data, q[k], v[k], a[k])[:, columns]
-    rows = np.arange(N)[:, None] * n + np.arange(n)[None, :]
-    for b, block in enumerate(blocks):
-        W[rows, p_b + b * n + np.arange(n)] = block
-    return W
 
 
 @dataclass

@@ -34,8 +34,8 @@ from scipy.optimize import minimize
 from tarek.blocks.trajectories import Fourier, FourierSpec, JointTrajectory
 from tarek.dynamics.base_parameters import BaseParameters
 from tarek.dynamics.model import RobotModel
+from tarek.dynamics.regressor import JointTerms, condition_number, stacked_regressor, trajectory_condition_number
 from tarek.errors import DataError
-from tarek.identification.estimate import JointTerms, stacked_regressor
 
 __all__ = [
     "ExcitationLimits",
@@ -259,27 +259,6 @@ def _constraints(par: _Parametrization, limits: ExcitationLimits, points: int):
             )
         )
     return np.vstack(blocks), np.concatenate(bounds)
-
-
-def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool | JointTerms = False) -> float:
-    """cond(W) of the stacked base regressor at samples q, v, a (N x n each): the ratio of
-    its largest to its smallest singular value (inf when rank-deficient)."""
-    W = stacked_regressor(robot, base, q, v, a, friction)
-    s = np.linalg.svd(W, compute_uv=False)
-    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
-
-
-def trajectory_condition_number(
-    robot: RobotModel,
-    base: BaseParameters,
-    trajectory,
-    duration: float,
-    samples: int = 200,
-    friction: bool | JointTerms = False,
-) -> float:
-    """cond(W) of a trajectory (callable t -> q, v, a) sampled at ``samples`` instants of [0, duration)."""
-    q, v, a = trajectory(np.linspace(0.0, duration, samples, endpoint=False))
-    return condition_number(robot, base, q, v, a, friction)
 
 
 def _center(limits: ExcitationLimits, center) -> np.ndarray:

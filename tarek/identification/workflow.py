@@ -36,11 +36,12 @@ from tarek.config import EventSpec, ExperimentConfig, MeasurementSpec, PlantSpec
 from tarek.config import PayloadSpec as PayloadEvent
 from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
+from tarek.dynamics.regressor import JointTerms, trajectory_condition_number
 from tarek.errors import ConfigError, DataError, ModelError
 from tarek.identification.config import IdentificationConfig
 from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
 from tarek.identification.data import Recording, Samples, process
-from tarek.identification.estimate import Estimate, JointTerms, identify, predict
+from tarek.identification.estimate import Estimate, identify, predict
 from tarek.identification.excitation import (
     ExcitationLimits,
     ExcitationResult,
@@ -48,7 +49,6 @@ from tarek.identification.excitation import (
     limits_from_model,
     optimize_excitation,
     random_excitation,
-    trajectory_condition_number,
 )
 from tarek.identification.logs import LogReport, LogSpec, read_log, recorded_positions
 from tarek.identification.urdf import source_urdf, write_identified_urdf

@@ -185,8 +185,8 @@ def _exciting_condition_number(arm: str) -> float | None:
     from tarek.codegen.dynamics import structure
     from tarek.config import load_config
     from tarek.dynamics.base_parameters import base_parameters
+    from tarek.dynamics.regressor import trajectory_condition_number
     from tarek.errors import ConfigError
-    from tarek.identification.excitation import trajectory_condition_number
     from tarek.simulation.experiment import build_trajectory, load_robot
 
     try:

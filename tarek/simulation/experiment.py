@@ -113,7 +113,7 @@ class Experiment:
 
     def excitation(self, trajectory: tr.JointTrajectory, duration: float) -> float:
         """The condition number of the plant's base regressor along ``trajectory`` over ``duration`` s."""
-        from tarek.identification.excitation import trajectory_condition_number
+        from tarek.dynamics.regressor import trajectory_condition_number
 
         return trajectory_condition_number(self.plant_model, self.plant_base[0], trajectory, duration)
 
