@@ -6,6 +6,7 @@ Tolerances: identities 1e-9 relative to the torque scale (floored at 1 N m).
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from tarek import ModelError, RobotModel
@@ -164,3 +165,31 @@ def test_locking_unknown_joint():
 def test_bad_arguments_raise_model_error(two_link, call, message):
     with pytest.raises(ModelError, match=message):
         call(two_link)
+
+
+def test_friction_is_one_law_for_numpy_and_casadi():
+    """F(v) = viscous v + coulomb sign(v), sign(0) = 0, the same numbers from NumPy and from CasADi
+    (evaluated through an SX function), and the model's inverse and forward dynamics add and
+    remove exactly it (to 1e-12 N m, closed form against the functions)."""
+    import casadi as ca
+
+    from tarek.dynamics.friction import add_friction, friction_torque, remove_friction
+
+    viscous, coulomb = np.array([0.3, 0.0, 2.0]), np.array([1.5, 0.7, 0.0])
+    v = np.array([-2.0, 0.0, 0.5])
+    expected = np.array([0.3 * -2.0 - 1.5, 0.0, 2.0 * 0.5])
+    np.testing.assert_allclose(friction_torque(viscous, coulomb, v), expected, atol=1e-15)
+    x = ca.SX.sym("v", 3)
+    symbolic = ca.Function("f", [x], [friction_torque(viscous, coulomb, x), add_friction(x, viscous, coulomb, x)])
+    F, plus = (np.asarray(out).ravel() for out in symbolic(v))
+    np.testing.assert_array_equal(F, friction_torque(viscous, coulomb, v))
+    np.testing.assert_array_equal(plus, add_friction(v, viscous, coulomb, v))
+    np.testing.assert_allclose(
+        remove_friction(add_friction(v, viscous, coulomb, v), viscous, coulomb, v), v, atol=1e-15
+    )
+    robot = RobotModel.load("ur5").with_friction(viscous=0.4, coulomb=1.2)
+    q, v6, a = robot.random_states(1, seed=3)
+    rigid = pin.rnea(robot.model, robot.data, q[0], v6[0], a[0])
+    tau = robot.inverse_dynamics(q[0], v6[0], a[0])
+    np.testing.assert_allclose(tau - rigid, 0.4 * v6[0] + 1.2 * np.sign(v6[0]), atol=1e-12)
+    np.testing.assert_allclose(robot.forward_dynamics(q[0], v6[0], tau), a[0], atol=1e-9)

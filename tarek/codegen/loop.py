@@ -34,6 +34,7 @@ from tarek.codegen.compiler import c_compiler, shared_library
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
 from tarek.errors import BuildError
 from tarek.interrupt import interrupt_requested
+from tarek.progress import progress_bar
 from tarek.store.build_context import current
 
 __all__ = [
@@ -334,7 +335,7 @@ class ClosedLoop:
             plant=segments,
         )
         with interrupt_requested(interruptible) as stop:  # before the bar: a Ctrl-C once it shows stops the loop
-            bar = _progress(steps, progress)
+            bar = progress_bar(steps, progress, leave=False)
             chunk = CHUNK_STEPS if bar is None else max(1, steps // 50)
             done, status, joint = 0, RunStatus.OK, 0
             start = time.perf_counter()
@@ -392,11 +393,3 @@ def _header(gen: ca.CodeGenerator) -> str:
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + "/")
         return Path(tmp, "generated.h").read_text()
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="step", desc="simulating", mininterval=0.5, leave=False)

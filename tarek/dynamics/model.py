@@ -9,10 +9,8 @@ link masses, a payload, friction) are new objects; the original is untouched.
 Units are SI: rad, rad/s, rad/s^2, N m, kg, m. Vectors have one entry per joint
 (``n = nq = nv``), in Pinocchio's joint order.
 
-Friction (eqs. 2.28-2.31 of the dissertation) is viscous plus Coulomb per joint,
-``F(v) = viscous * v + coulomb * sign(v)`` with ``sign(0) = 0``. Pinocchio's own
-algorithms know nothing of it: tarek adds it to the nonlinear effects and the
-inverse dynamics and subtracts it from the torque before ABA.
+Friction is viscous plus Coulomb per joint (:mod:`tarek.dynamics.friction`): tarek adds it to
+the nonlinear effects and the inverse dynamics and subtracts it from the torque before ABA.
 """
 
 from __future__ import annotations
@@ -28,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from tarek.dynamics.friction import add_friction, friction_torque, remove_friction
 from tarek.errors import ModelError
 from tarek.shipped import SHIPPED_ROOT
 
@@ -363,7 +362,7 @@ class RobotModel:
     def friction_torque(self, v) -> np.ndarray:
         """F(v) = viscous v + coulomb sign(v) (N m)."""
         v = _vector(v, self.n, "v")
-        return self.viscous * v + self.coulomb * np.sign(v)
+        return friction_torque(self.viscous, self.coulomb, v)
 
     def coriolis(self, q, v) -> np.ndarray:
         """Coriolis and centrifugal torques C(q, v) v (N m), without gravity and friction."""
@@ -383,12 +382,12 @@ class RobotModel:
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """tau = M(q) a + N(q, v) (RNEA plus friction), N m."""
         q, v, a = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(a, self.n, "a")
-        return pin.rnea(self.model, self.data, q, v, a) + self.viscous * v + self.coulomb * np.sign(v)
+        return add_friction(pin.rnea(self.model, self.data, q, v, a), self.viscous, self.coulomb, v)
 
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """a = M(q)^-1 (tau - N(q, v)) (ABA with friction), rad/s^2."""
         q, v, tau = _vector(q, self.n, "q"), _vector(v, self.n, "v"), _vector(tau, self.n, "tau")
-        return pin.aba(self.model, self.data, q, v, tau - self.viscous * v - self.coulomb * np.sign(v)).copy()
+        return pin.aba(self.model, self.data, q, v, remove_friction(tau, self.viscous, self.coulomb, v)).copy()
 
     def regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Joint torque regressor Y (n x 10 n): rigid-body torque = Y @ standard_parameters()."""

@@ -32,6 +32,7 @@ import numpy as np
 from pydantic import model_validator
 
 from tarek.blocks.layout import Layout, Signal, Slot, Tunable
+from tarek.dynamics.friction import remove_friction
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ModelError
 from tarek.estimation.parametrization import ThetaParametrization
@@ -294,7 +295,7 @@ class ExtendedKalmanFilter:
         viscous, coulomb = ca.SX.sym("viscous", n), ca.SX.sym("coulomb", n)
         alpha, low, high = ca.SX.sym("alpha"), ca.SX.sym("theta_min", p), ca.SX.sym("theta_max", p)
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        a = forward_dynamics(q, v, u - viscous * v - coulomb * ca.sign(v), standard(theta))
+        a = forward_dynamics(q, v, remove_friction(u, viscous, coulomb, v), standard(theta))
         f = ca.vertcat(v, a, self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta))
         return ca.Function(
             "linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)]

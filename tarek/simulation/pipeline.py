@@ -27,6 +27,7 @@ import numpy as np
 from tarek.blocks.layout import Layout, Slot, reference_layout
 from tarek.blocks.trajectories import JointTrajectory
 from tarek.control.base import Controller
+from tarek.dynamics.friction import add_friction
 from tarek.errors import ModelError
 from tarek.simulation.context import Context
 
@@ -198,7 +199,7 @@ class Pipeline:
             signals.update(zip(ekf.signal_layout.names, (q, v, theta, nis), strict=True))
 
         def inverse_dynamics(q, v, a):
-            return dyn.rnea_pi(q, v, a, pi) + viscous * v + coulomb * ca.sign(v)
+            return add_friction(dyn.rnea_pi(q, v, a, pi), viscous, coulomb, v)
 
         tau, x_c_next, law_signals = c.symbolic(P, x_c, q, v, q_ref, v_ref, a_ref, inverse_dynamics)
         signals.update(law_signals)

@@ -31,6 +31,7 @@ import numpy as np
 from tarek.blocks.layout import RunStatus, loop_row_layout, noise_layout, plant_parameter_layout, plant_state_layout
 from tarek.dynamics.model import RobotModel
 from tarek.interrupt import interrupt_requested
+from tarek.progress import progress_bar
 from tarek.simulation.context import Context
 from tarek.simulation.pipeline import Pipeline
 
@@ -121,6 +122,7 @@ class Plant:
         import casadi as ca
 
         from tarek.codegen.dynamics import Dynamics
+        from tarek.dynamics.friction import remove_friction
 
         n, dyn = self.n, Dynamics.of(self.robot)
         q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
@@ -129,7 +131,7 @@ class Plant:
         viscous, coulomb = fp[F.slice("viscous")], fp[F.slice("coulomb")]
 
         def acceleration(q, v, tau):
-            return dyn.aba_pi(q, v, tau - viscous * v - coulomb * ca.sign(v), pi)
+            return dyn.aba_pi(q, v, remove_friction(tau, viscous, coulomb, v), pi)
 
         return (q, v, tau, pi, fp), acceleration
 
@@ -309,7 +311,7 @@ def simulate(
     step, advance = pipeline.stepper(backend).advance, plant.stepper(backend)
     status, joint = RunStatus.OK, 0
     with interrupt_requested(interruptible) as stop:  # before the bar: a Ctrl-C once it shows stops the loop
-        bar = _progress(steps, progress)
+        bar = progress_bar(steps, progress, leave=False)
         start = time.perf_counter()
         for k in range(steps):
             q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
@@ -419,11 +421,3 @@ def _divergence_message(t: float, signal: str, joint: int, q, q_ref, limit: floa
         f"diverged at t = {t:.6g} s: |q[{j}] - q_ref[{j}]| = {np.rad2deg(error):.4g} deg "
         f"exceeds the limit of {np.rad2deg(limit):.4g} deg"
     )
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="step", desc="simulating", mininterval=0.5, leave=False)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tarek.errors import ConfigError, TarekError
+from tarek.progress import progress_bar
 from tarek.sweep.spec import Sweep
 from tarek.sweep.table import read_runs, write_runs
 from tarek.sweep.tasks import TaskLoop
@@ -189,7 +190,7 @@ def _batch_size(sweep: Sweep, pending: int, workers: int) -> int:
 
 def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, progress, run_timeout) -> None:
     runs = {run.index: run for run in pending}
-    bar = _progress(len(pending), progress)
+    bar = progress_bar(len(pending), progress, unit="run", desc="sweeping", smoothing=0.1)
     session = uuid.uuid4().hex[:12]
     shared: list[str] = []
 
@@ -234,11 +235,3 @@ def _execute(sweep, pending, rows, builder, client, n_workers, out, identity, pr
 def _with_values(row: dict, run) -> dict:
     """The row with the run's varied values (its columns) after ``run``."""
     return {"run": row["run"], **run.values, **{k: v for k, v in row.items() if k != "run"}}
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="run", desc="sweeping", mininterval=0.5, smoothing=0.1)
