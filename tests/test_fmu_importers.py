@@ -45,7 +45,7 @@ def test_independent_importer_libcosim_agrees_with_fmpy(fmus):
     whole 6.28 s run (libcosim counts time in integer nanoseconds, so the pipeline evaluates its
     trajectory at times that differ in the last bits). libcosim runs in its own process (its own
     C++ runtime). What the Jacobi order does to the run, against tarek run:
-    benchmarks/bench_jacobi.py and the README."""
+    benchmarks/bench_jacobi.py and docs/fmu.md."""
     import json
     import sys
 

@@ -74,7 +74,7 @@ def test_a_set_of_several_values_is_all_or_nothing(fmus):
 @pytest.mark.parametrize("version", [2, 3])
 def test_the_ranges_are_declared(fmus, fmus3, version):
     """Every ranged tunable declares min="0.0" (FMI's min is inclusive; lambda, n, phi and R must
-    also differ from 0, which the FMU checks and the README says); the others declare none."""
+    also differ from 0, which the FMU checks and docs/fmu.md says); the others declare none."""
     path = (fmus if version == 2 else fmus3)["ch9_tarek"][0]
     with zipfile.ZipFile(path) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
