@@ -13,7 +13,7 @@ import pytest
 from tarek.blocks.layout import DRIVER_STATUSES, Layout, Slot, loop_row_layout, noise_layout, reference_layout
 from tarek.codegen.compiler import c_compiler
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header
-from tarek.codegen.loop import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources
+from tarek.codegen.sources import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources
 from tarek.errors import ModelError
 from tarek.simulation.experiment import load_experiment
 

@@ -80,7 +80,7 @@ for name in ("ch7_pid_test1", "ch9_tarek_noise", "ur5_pid"):  # a URDF of urdf/ 
     load_experiment(name)
 print(" ".join(shipped_names()))
 print(sorted(p.name for p in (shipped.SHIPPED_ROOT / "data" / "tiago").iterdir()))
-from tarek.codegen.loop import LOOP_FILES, _C
+from tarek.codegen.sources import LOOP_FILES, _C
 import tarek.fmu.build as fmu
 print(all((_C / f).is_file() for f in LOOP_FILES), (fmu._C / "fmi3.c").is_file())
 """

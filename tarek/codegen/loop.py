@@ -1,9 +1,9 @@
-"""The pipeline, the plant and the closed loop as generated code.
+"""The pipeline, the plant and the closed loop as compiled code, called from Python.
 
 Each block states its law once, as CasADi expressions (``Pipeline.control_function``,
-``Plant.step_function``). This module generates C for them with CasADi, compiles it with the
-small hand-written C files of ``c/`` (cached by content hash, :mod:`tarek.codegen.compiler`) and
-calls it:
+``Plant.step_function``). This module compiles their C (:mod:`tarek.codegen.sources`: CasADi's
+code with the small hand-written files of ``c/``; cached by content hash,
+:mod:`tarek.codegen.compiler`) and calls it through ctypes:
 
 * :class:`ClosedLoop` — a whole simulation in one call (``c/driver.c``: the step order of
   :mod:`tarek.simulation.simulate`), every row written into NumPy buffers;
@@ -22,16 +22,22 @@ from __future__ import annotations
 
 import ctypes
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from tarek.blocks.layout import RunStatus, loop_row_layout, reference_layout
 from tarek.codegen.compiler import c_compiler, shared_library
-from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
+from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS
+from tarek.codegen.sources import (
+    LOOP_FILES,
+    generate_sources,
+    loop_functions,
+    loop_header,
+    pipeline_header,
+    plant_header,
+)
 from tarek.errors import BuildError
 from tarek.interrupt import interrupt_requested
 from tarek.progress import progress_bar
@@ -42,13 +48,11 @@ __all__ = [
     "PipelineStep",
     "PlantStep",
     "BACKENDS",
-    "LOOP_FILES",
-    "generate_sources",
-    "loop_sources",
+    "compile_functions",
+    "resolve_backend",
 ]
 
 BACKENDS = ("compiled", "vm")
-_C = Path(__file__).parent / "c"
 _dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _d, _vp = ctypes.c_double, ctypes.c_void_p
 _RunArgs = RUN_ARGS.ctypes_structure()
@@ -67,7 +71,6 @@ _EXPORTS = {
     "driver.c": ("tarek_run",),
 }
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
-LOOP_FILES = ("step.c", "advance.c", "driver.c")
 
 
 def resolve_backend(backend: str) -> str:
@@ -103,50 +106,6 @@ def compile_functions(
             function.restype = _RESTYPES.get(symbol, ctypes.c_int)
         libraries[path] = lib
     return lib, (time.perf_counter() - start) if compile_time else 0.0
-
-
-def pipeline_header(pipeline) -> str:
-    """``layout.h`` of a pipeline's generated step alone."""
-    return layout_header(pipeline.n, pipeline_layouts(pipeline), [pipeline.control_function])
-
-
-def plant_header(plant, step: ca.Function, *functions: ca.Function) -> str:
-    """``layout.h`` of a plant's generated step ``step`` (and other ``functions`` of the plant's
-    arguments, e.g. its derivatives for the Model Exchange FMU)."""
-    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step, *functions])
-
-
-def _loop_functions(pipeline, plant) -> list[ca.Function]:
-    return [pipeline.control_function, plant.step_function()]  # control first: _loop_header reads the plant second
-
-
-def _loop_header(pipeline, plant, functions: list[ca.Function]) -> str:
-    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, functions[1].size1_in(3))
-    return layout_header(pipeline.n, layouts, functions)
-
-
-def loop_sources(pipeline, plant) -> dict[str, str]:
-    """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
-    functions = _loop_functions(pipeline, plant)
-    return generate_sources(functions, LOOP_FILES, _loop_header(pipeline, plant, functions))
-
-
-def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...], header: str) -> dict[str, str]:
-    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h``, ``loop.h``,
-    the layout header ``header`` (``layout.h``, :func:`tarek.codegen.emit.layout_header`) and
-    ``c_files`` of ``c/``."""
-    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
-    for f in functions:
-        gen.add(f)
-    sources = {
-        "generated.c": _faster_dense_products(gen.dump()),
-        "generated.h": _header(gen),
-        "workspace.h": (_C / "workspace.h").read_text(),
-        "loop.h": (_C / "loop.h").read_text(),
-        "layout.h": header,
-    }
-    sources.update({file: (_C / file).read_text() for file in c_files})
-    return sources
 
 
 class PipelineStep:
@@ -286,9 +245,9 @@ class ClosedLoop:
         if key in loops:
             self._lib, self.build_time_s = loops[key], 0.0
         else:
-            functions = _loop_functions(pipeline, plant)
+            functions = loop_functions(pipeline, plant)
             self._lib, self.build_time_s = compile_functions(
-                functions, LOOP_FILES, "loop", _loop_header(pipeline, plant, functions)
+                functions, LOOP_FILES, "loop", loop_header(pipeline, plant, functions)
             )
             loops[key] = self._lib
 
@@ -357,39 +316,3 @@ class ClosedLoop:
         if bar is not None:
             bar.close()
         return done, state_rows[:done], control_rows[:done], status, joint, wall
-
-
-_DENSE_PRODUCT = """void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
-  if (tr) {"""
-_DENSE_PRODUCT_FAST = """void casadi_mtimes_dense(const casadi_real* restrict x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* restrict y, casadi_int ncol_y, casadi_real* restrict z, casadi_int tr) {
-  casadi_int i, j, k;
-  if (!tr) { /* tarek: column order (i, k, j), the same sum order for every entry of z */
-    for (i=0; i<ncol_y; ++i) {
-      for (k=0; k<ncol_x; ++k) {
-        casadi_real yk = y[k + i*ncol_x];
-        for (j=0; j<nrow_x; ++j) z[j + i*nrow_x] += x[j + k*nrow_x] * yk;
-      }
-    }
-    return;
-  }
-  if (tr) {"""
-
-
-def _faster_dense_products(code: str) -> str:
-    """CasADi's dense product runs its inner loop along a row of x with z re-stored at every
-    step (z may alias x and y for the compiler); for the Panda filters' 57 x 57 products that
-    loop was 80 % of a step. The same products in column order with ``restrict``: every entry
-    of z sums the same terms in the same order, so results are unchanged."""
-    if _DENSE_PRODUCT not in code:
-        return code
-    return code.replace(_DENSE_PRODUCT, _DENSE_PRODUCT_FAST)
-
-
-def _header(gen: ca.CodeGenerator) -> str:
-    """The generated header (CasADi writes it next to the C file only through generate())."""
-    with tempfile.TemporaryDirectory() as tmp:
-        gen.generate(tmp + "/")
-        return Path(tmp, "generated.h").read_text()

@@ -35,7 +35,7 @@ from tarek.blocks.layout import (
 )
 from tarek.codegen.compiler import c_compiler, run_build
 from tarek.codegen.emit import layout_header, pipeline_layouts
-from tarek.codegen.loop import generate_sources, plant_header
+from tarek.codegen.sources import generate_sources, plant_header
 from tarek.errors import BuildError, ConfigError
 from tarek.fmu.units import DISPLAY_UNITS, QUANTITIES, base_units, fmi_unit, squared_per_second
 from tarek.simulation.experiment import Experiment, load_experiment

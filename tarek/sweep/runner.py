@@ -156,7 +156,7 @@ class _Builder:
 
         from tarek.codegen.compiler import shared_library, sources_key
         from tarek.codegen.dynamics import Dynamics
-        from tarek.codegen.loop import loop_sources
+        from tarek.codegen.sources import loop_sources
         from tarek.simulation.experiment import build, load_robot
 
         start = time.perf_counter()
