@@ -133,6 +133,6 @@ def test_a_urdf_rotor_inertia_reaches_the_model_and_the_generated_dynamics(tmp_p
 
 
 def _urdf():
-    from tarek.dynamics.model import resolve_urdf
+    from tarek.dynamics.urdf import resolve_urdf
 
     return resolve_urdf("urdf/two_link_arm.urdf")

@@ -26,7 +26,8 @@ import pinocchio as pin
 import umsgpack
 
 from tarek.config import ExperimentConfig, read_yaml, validate
-from tarek.dynamics.model import RobotModel, resolve_urdf
+from tarek.dynamics.model import RobotModel
+from tarek.dynamics.urdf import resolve_urdf
 from tarek.errors import ConfigError, ModelError
 from tarek.outputs.results import TIMESERIES, read_timeseries
 from tarek.simulation.experiment import link_key
@@ -235,7 +236,7 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
     """The URDF's visual meshes on its full model (locked joints at neutral), or None without any."""
     urdf = resolve_urdf(config.robot, run_dir)
     if urdf is None:
-        from tarek.dynamics.model import example_robot_urdf
+        from tarek.dynamics.urdf import example_robot_urdf
 
         urdf = Path(example_robot_urdf(config.robot)).resolve()
     packages = [str(p) for p in Path(urdf).resolve().parents]

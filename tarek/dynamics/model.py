@@ -15,11 +15,7 @@ the nonlinear effects and the inverse dynamics and subtracts it from the torque 
 
 from __future__ import annotations
 
-import os
-import sys
-import tempfile
-from collections.abc import Iterable, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -27,16 +23,13 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from tarek.dynamics.friction import add_friction, friction_torque, remove_friction
+from tarek.dynamics.urdf import load_urdf
 from tarek.errors import ModelError
-from tarek.shipped import SHIPPED_ROOT
 
 __all__ = [
     "RobotModel",
     "PARAMETER_NAMES",
     "parameter_unit",
-    "example_robot_names",
-    "example_robot_urdf",
-    "resolve_urdf",
 ]
 
 #: Names of Pinocchio's ten dynamic parameters of one body (``Inertia.toDynamicParameters``).
@@ -52,71 +45,6 @@ def parameter_unit(name: str) -> str:
         if kind.startswith(prefix) and kind in PARAMETER_NAMES:
             return _PARAMETER_UNITS[prefix]
     raise ModelError(f"not an inertial parameter name: {name!r}")
-
-
-def example_robot_names() -> list[str]:
-    """Names accepted as example-robot-data robots (``ur5``, ``panda``, ...)."""
-    from example_robot_data.robots_loader import ROBOTS
-
-    return sorted(ROBOTS)
-
-
-def resolve_urdf(path: str | Path, base_dir: str | Path | None = None) -> Path | None:
-    """Find a URDF file: as given (absolute or relative to the working directory),
-    relative to ``base_dir`` (e.g. the folder of a config), or among tarek's shipped files
-    (:data:`~tarek.shipped.SHIPPED_ROOT`, and its ``urdf/``).
-    Returns ``None`` when no such file exists."""
-    path = Path(path)
-    candidates = [path]
-    if not path.is_absolute():
-        if base_dir is not None:
-            candidates.append(Path(base_dir) / path)
-        candidates += [SHIPPED_ROOT / path, SHIPPED_ROOT / "urdf" / path]
-    for candidate in candidates:
-        try:
-            if candidate.is_file():
-                return candidate.resolve()
-        except (OSError, ValueError):  # a name too long for the file system, or with a NUL byte
-            continue
-    return None
-
-
-def example_robot_urdf(name: str) -> Path:
-    """The URDF file of the example-robot-data robot ``name``."""
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
-
-    loader = ROBOTS[name]
-    if not loader.urdf_filename:
-        raise ModelError(f"example-robot-data robot {name!r} has no URDF (only SDF); choose another robot")
-    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
-    return Path(getModelPath(str(relative))) / relative
-
-
-@contextmanager
-def _stderr_captured():
-    """Collect what C++ code writes to file descriptor 2 (urdfdom prints its parser errors there)
-    instead of letting it reach the terminal; yields a function returning the text."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 2)
-        text = ""
-        try:
-            yield lambda: text
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            text = sink.read().decode(errors="replace")
-
-
-def _first_parser_message(text: str) -> str:
-    """urdfdom's first error line without its source-file decoration."""
-    for line in text.splitlines():
-        line = line.strip()
-        if line.startswith("Error:"):
-            return line.removeprefix("Error:").strip()
-    return ""
 
 
 def _vector(value, n: int, name: str, what: str = "one per joint") -> np.ndarray:
@@ -165,7 +93,7 @@ class RobotModel:
     ) -> RobotModel:
         """Build from a URDF path or an example-robot-data name.
 
-        ``robot`` is tried first as a file (see :func:`resolve_urdf`); a string that
+        ``robot`` is tried first as a file (see :func:`~tarek.dynamics.urdf.resolve_urdf`); a string that
         names no file and does not end in ``.urdf`` is taken as an example-robot-data
         name. ``locked_joints`` are frozen at the robot's neutral configuration
         (e.g. the Panda's fingers), or at ``locked_positions`` (rad or m by joint name);
@@ -173,52 +101,9 @@ class RobotModel:
         ``gravity`` is the gravity vector in the base frame (m/s^2); Pinocchio's default is
         (0, 0, -9.81).
         """
-        text = str(robot)
-        path = resolve_urdf(text, base_dir)
-        if path is None and not text.lower().endswith(".urdf") and "/" not in text:
-            names = example_robot_names()
-            if text not in names:
-                import difflib
-
-                close = difflib.get_close_matches(text, names, n=3)
-                hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
-                raise ModelError(
-                    f"unknown robot {text[:80]!r}: not a URDF file and not an example-robot-data name; {hint}"
-                    f"the {len(names)} names: {', '.join(names)}"
-                )
-            path = example_robot_urdf(text)
-            label = text
-        elif path is None:
-            raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
-        else:
-            label = path.name
-        failure: Exception | None = None
-        with _stderr_captured() as parser_messages:
-            try:
-                model = pin.buildModelFromUrdf(str(path))
-            except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
-                failure = exc
-        if failure is not None:
-            detail = _first_parser_message(parser_messages())
-            raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
-        if joints is not None:
-            unknown = [j for j in joints if not model.existJointName(j)]
-            if unknown:
-                names = [model.names[j] for j in range(1, model.njoints)]
-                raise ModelError(f"no joint {', '.join(map(repr, unknown))} in {label}; joints: {', '.join(names)}")
-            moving = set(joints)
-            locked_joints = [
-                *locked_joints,
-                *(model.names[j] for j in range(1, model.njoints) if model.names[j] not in moving),
-            ]
-        if locked_joints:
-            model = _lock(model, locked_joints, label, locked_positions or {})
-        elif locked_positions:
-            raise ModelError(f"locked positions given for {', '.join(locked_positions)}, but no joint is locked")
-        for joint, inertia in _urdf_armature(path).items():
-            if model.existJointName(joint):  # a locked joint's rotor does not move
-                j = model.getJointId(joint)
-                model.armature[model.joints[j].idx_v] = inertia
+        model, label = load_urdf(
+            robot, locked_joints=locked_joints, base_dir=base_dir, joints=joints, locked_positions=locked_positions
+        )
         result = cls(model, name=label)
         if gravity is not None:
             result.set_gravity(gravity)
@@ -430,45 +315,3 @@ def _check_arm(model: pin.Model, name: str) -> None:
             f"URDF 'continuous' joints give nq = 2, nv = 1 and floating bases nq = 7, nv = 6): {', '.join(bad)}. "
             "Use type 'revolute' with limits, or lock these joints."
         )
-
-
-def _urdf_armature(path: Path) -> dict[str, float]:
-    """Rotor inertias (kg m^2) a URDF gives as ``<dynamics armature="...">`` (tarek writes them
-    into identified.urdf; urdfdom reads only damping and friction). Pinocchio adds them to the
-    mass matrix's diagonal in RNEA, CRBA and ABA, so plants and controllers include them."""
-    import xml.etree.ElementTree as ET
-
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError):
-        return {}  # Pinocchio read it; a file ElementTree cannot parse has no armature for us
-    out = {}
-    for joint in root.iter("joint"):
-        dynamics = joint.find("dynamics")
-        value = None if dynamics is None else dynamics.get("armature")
-        if value is not None:
-            try:
-                out[joint.get("name", "")] = float(value)
-            except ValueError:
-                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature {value!r} is not a number") from None
-            if out[joint.get("name", "")] < 0:
-                raise ModelError(f"{path}: joint {joint.get('name')!r}: armature must be >= 0, got {value}")
-    return out
-
-
-def _lock(model: pin.Model, joints: Iterable[str], label: str, positions: Mapping[str, float]) -> pin.Model:
-    ids = []
-    for joint in joints:
-        if not model.existJointName(joint):
-            names = [model.names[j] for j in range(1, model.njoints)]
-            raise ModelError(f"cannot lock joint {joint!r}: {label} has joints {', '.join(names)}")
-        ids.append(model.getJointId(joint))
-    reference = pin.neutral(model)
-    for joint, value in positions.items():
-        j = model.getJointId(joint) if model.existJointName(joint) else None
-        if j is None or j not in ids:
-            raise ModelError(f"a locked position is given for {joint!r}, which is not a locked joint of {label}")
-        if model.joints[j].nq != 1:
-            raise ModelError(f"joint {joint!r} has {model.joints[j].nq} position coordinates: lock it at neutral")
-        reference[model.joints[j].idx_q] = float(value)
-    return pin.buildReducedModel(model, ids, reference)

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from tarek.dynamics.model import RobotModel, example_robot_names, example_robot_urdf, resolve_urdf
+from tarek.dynamics.model import RobotModel
+from tarek.dynamics.urdf import example_robot_names, example_robot_urdf, resolve_urdf
 from tarek.errors import ModelError
 
 __all__ = ["source_urdf", "write_identified_urdf"]
