@@ -32,6 +32,9 @@ from tarek.errors import ConfigError, ModelError
 from tarek.outputs.results import TIMESERIES, read_timeseries
 from tarek.simulation.experiment import link_key
 
+#: the page: MeshCat's viewer, the objects, the frames and the controls ({title}, {commands}, {data}, {viewer_js})
+_TEMPLATE = Path(__file__).with_name("animation.html")
+
 __all__ = ["write_animation", "DISPLAY_FPS"]
 
 DISPLAY_FPS = 30.0
@@ -346,7 +349,8 @@ def _page(scene: _Scene, t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, config
     viewer_js = _meshcat_viewer().read_text()
     # the template's own fields first, the viewer bundle last: no field is looked for inside inserted text
     return (
-        _TEMPLATE.replace("{title}", _escape(data["title"]))
+        _TEMPLATE.read_text()
+        .replace("{title}", _escape(data["title"]))
         .replace("{commands}", commands)
         .replace("{data}", json.dumps(data, separators=(",", ":")))
         .replace("{viewer_js}", viewer_js)
@@ -363,100 +367,3 @@ def _meshcat_viewer() -> Path:
 
 def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-_TEMPLATE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>tarek animation: {title}</title>
-<style>
-body { margin: 0; font-family: sans-serif; }
-#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
-#tarek-panel { position: absolute; left: 10px; bottom: 10px; right: 10px; background: rgba(255,255,255,0.85);
-  padding: 8px 12px; border-radius: 6px; display: flex; gap: 12px; align-items: center; font-size: 14px; }
-#tarek-slider { flex: 1; }
-#tarek-title { position: absolute; left: 10px; top: 10px; background: rgba(255,255,255,0.85); padding: 4px 8px;
-  border-radius: 4px; font-size: 13px; }
-</style></head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="tarek-title">{title} &mdash; arm (grey), reference q_ref (translucent green), payload (orange)</div>
-<div id="tarek-panel">
-  <button id="tarek-play">play</button>
-  <input id="tarek-slider" type="range" min="0" max="1000" value="0" step="1">
-  <label>speed <select id="tarek-speed">
-    <option value="0.1">0.1x</option><option value="0.25">0.25x</option><option value="0.5">0.5x</option>
-    <option value="1" selected>1x</option><option value="2">2x</option></select></label>
-  <span id="tarek-time">t = 0.000 s</span>
-  <span id="tarek-error">max |q - q_ref| = 0 deg</span>
-</div>
-<script>{viewer_js}</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-const commands = [
-{commands}
-];
-for (const c of commands) {
-  viewer.handle_command_bytearray(Uint8Array.from(atob(c), ch => ch.charCodeAt(0)));
-}
-const data = {data};
-(function () {
-  const n = data.t.length, T = data.t[n - 1];
-  const c = data.center;
-  viewer.set_transform(["Cameras", "default"], [1,0,0,0, 0,1,0,0, 0,0,1,0, c[0],c[1],c[2],1]);
-  viewer.set_property(["Cameras", "default", "rotated", "<object>"], "position", data.camera);
-  const nodes = {};
-  for (const path in data.tracks) {
-    nodes[path] = viewer.scene_tree.find(["meshcat", ...path.split("/")]);
-  }
-  const state = {time: 0, playing: false, speed: 1, frame: 0};
-  function frameAt(time) {
-    let lo = 0, hi = n - 1;
-    while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (data.t[mid] <= time + 1e-9) lo = mid; else hi = mid - 1; }
-    return lo;
-  }
-  function show(time) {
-    state.time = Math.max(0, Math.min(T, time));
-    const k = frameAt(state.time);
-    state.frame = k;
-    for (const path in data.tracks) nodes[path].set_transform(data.tracks[path][k]);
-    data.carried.forEach((span, i) => {
-      const node = nodes["tarek/payload/" + i];
-      if (node) node.object.visible = data.t[k] >= span[0] && data.t[k] < span[1];
-    });
-    viewer.set_dirty();
-    document.getElementById("tarek-time").textContent = "t = " + data.t[k].toFixed(3) + " s";
-    document.getElementById("tarek-error").textContent =
-      "max |q - q_ref| = " + data.error_deg[k].toPrecision(3) + " deg";
-    document.getElementById("tarek-slider").value = Math.round(1000 * state.time / (T || 1));
-  }
-  const play = document.getElementById("tarek-play");
-  play.onclick = () => { state.playing = !state.playing; if (state.playing && state.time >= T) show(0);
-                         play.textContent = state.playing ? "pause" : "play"; last = null; };
-  document.getElementById("tarek-slider").oninput = (e) => show(T * e.target.value / 1000);
-  document.getElementById("tarek-speed").onchange = (e) => { state.speed = parseFloat(e.target.value); };
-  let last = null;
-  function tick(now) {
-    if (state.playing) {
-      if (last !== null) show(state.time + state.speed * (now - last) / 1000);
-      last = now;
-      if (state.time >= T) { state.playing = false; play.textContent = "play"; }
-    }
-    requestAnimationFrame(tick);
-  }
-  requestAnimationFrame(tick);
-  show(0);
-  window.tarek = {
-    data: data, state: state, seek: show,
-    jointPositions: () => data.q[state.frame],
-    payloadVisible: () => data.carried.map((_, i) => nodes["tarek/payload/" + i].object.visible),
-    setRobotVisible: (v) => {
-      viewer.scene_tree.find(["meshcat", "tarek", "robot"]).object.visible = v;
-      viewer.set_dirty();
-    },
-    ready: true,
-  };
-})();
-</script>
-</body>
-</html>
-"""
