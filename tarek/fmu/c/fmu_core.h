@@ -3,6 +3,7 @@
 #ifndef TAREK_FMU_CORE_H
 #define TAREK_FMU_CORE_H
 
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -72,6 +73,10 @@ extern const int tarek_model_functions;         /* how many */
 extern const double tarek_model_period;         /* its internal grid: control period, or RK4 step */
 /* advance the instance from its time by h > 0 (0: done; 1: an error, already logged) */
 int tarek_model_advance(tarek_instance *m, double h);
+/* how many internal steps (control samples, RK4 steps) advancing by h > 0 takes, counted in
+ * double (it may exceed any integer); and what one is called in messages */
+double tarek_model_steps(const tarek_instance *m, double h);
+extern const char *const tarek_model_step_name;
 /* Model Exchange (a model with TAREK_CONTINUOUS_STATES > 0): the derivatives of x at the instance's
  * time, state and inputs (0: done; 1: an error, already logged); the discrete state in force at
  * the instance's time (an event); the time of the next time event (0: none). */
@@ -134,6 +139,14 @@ static inline int tarek_step(tarek_instance *m, double t, double h) {
   if (!isfinite(t) || fabs(t - m->d.time) > TAREK_GRID_TOL * fmax(fabs(t), period)) {
     say(m, 1, "doStep: the communication point %.17g s is not the instance's time %.17g s (the end of the "
               "previous step)", t, m->d.time);
+    return 1;
+  }
+  /* the internal steps are counted in an int: a longer step is refused at once, before any work,
+   * and the instance is unchanged (it may go on with shorter steps) */
+  const double steps = tarek_model_steps(m, h);
+  if (!(steps <= INT_MAX)) {
+    say(m, 1, "doStep: a step of %.17g s is %.17g %s of %.17g s, more than one call takes (%d)", h, steps,
+        tarek_model_step_name, period, INT_MAX);
     return 1;
   }
   if (tarek_model_advance(m, h)) {

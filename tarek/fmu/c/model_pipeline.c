@@ -5,6 +5,7 @@
 const tarek_work_fn tarek_model_work[] = {control_work};
 const int tarek_model_functions = 1;
 const double tarek_model_period = TAREK_DT;
+const char *const tarek_model_step_name = "control samples";
 
 /* A sampled controller has no continuous states: it is co-simulation only (fmi2/3 Instantiate
  * refuse Model Exchange, so these are never reached). */
@@ -16,9 +17,16 @@ int tarek_model_derivatives(tarek_instance *m, double *dx) {
 void tarek_model_event(tarek_instance *m) { (void)m; }
 int tarek_model_next_event(const tarek_instance *m, double *time) { (void)m; (void)time; return 0; }
 
+/* how many control samples [time, time + h) holds (tarek_model_advance's k) */
+double tarek_model_steps(const tarek_instance *m, double h) {
+  const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time;
+  return ceil((time + h - eps) / T) - ceil((time - eps) / T);
+}
+
 /* The control samples of [time, time + h): every grid point k T in it (T the control period),
  * each with the inputs held as set; the outputs are those of the last sample, to hold until the
- * next one. Any h > 0 is accepted (a step shorter than a period may hold no sample). */
+ * next one. Any h > 0 of at most INT_MAX samples is accepted (tarek_step refuses a longer one;
+ * a step shorter than a period may hold no sample). */
 int tarek_model_advance(tarek_instance *m, double h) {
   const int n = TAREK_N;
   const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time, end = time + h;

@@ -9,6 +9,15 @@
 const tarek_work_fn tarek_model_work[] = {plant_work, plant_ode_work};
 const int tarek_model_functions = 2;
 const double tarek_model_period = TAREK_PLANT_H;
+const char *const tarek_model_step_name = "RK4 steps";
+
+/* how many RK4 steps advancing from the instance's time by h takes: the grid steps [k h_p, (k + 1)
+ * h_p) the interval touches, whole or not (tarek_model_advance's steps, counted in double, so that
+ * tarek_step can refuse a step of more than INT_MAX before any work) */
+double tarek_model_steps(const tarek_instance *m, double h) {
+  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, time = m->d.time;
+  return fmax(ceil((time + h - eps) / hp) - floor((time + eps) / hp), 1.0);
+}
 
 /* RK4 from time to time + h holding the input torque: whole steps of the plant's grid k h_p
  * (where the event segments change), and a shorter step to reach a grid point or the end of a
@@ -38,7 +47,7 @@ int tarek_model_advance(tarek_instance *m, double h) {
       /* at least one: next <= end + eps, though (end + eps) / hp may round below k + 1 (a master
        * that adds h to its time drifts off the grid: fmuCheck -h 1e-4 at t = 1.0568999999999) */
       long long last = (long long)floor((end + eps) / hp), steps = last > k ? last - k : 1;
-      if (steps > INT_MAX) { /* hours of RK4 steps in one call: refused, not wrapped around */
+      if (steps > INT_MAX) { /* hours of RK4 steps in one call (tarek_step refuses them first): not wrapped around */
         say(m, 1, "doStep: a step of %.17g s is %lld RK4 steps of %.17g s, more than one call takes (%d)", h, steps,
             hp, INT_MAX);
         return 1;
