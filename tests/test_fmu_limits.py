@@ -1,12 +1,15 @@
 """FMUs that always return (FMI 2 and 3): a doStep of more internal steps than one call counts
 (2³¹ control samples or RK4 steps) is refused at once, before any work, and the instance goes on
-as if it had not been called.
+as if it had not been called; a torque beyond its bound (a tunable off by orders of magnitude) is
+an error, not an output.
 
 Before: a pipeline's ``doStep(t, 1e300)`` never returned (4 of 4 pipeline FMUs); a plant's was
-refused after 2–44 s with "no progress from t = 1024.0002 s"."""
+refused after 2–44 s with "no progress from t = 1024.0002 s"; ``G = 1e300`` gave ch7_smfc
+~1e301 N m with status OK."""
 
 import time
 
+import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmu_support import CONFIGS
@@ -51,3 +54,29 @@ def test_a_step_of_too_many_internal_steps_is_refused_at_once_and_changes_nothin
         fmu.do_step(k * fmu.dt, fmu.dt)
         twin.do_step(k * fmu.dt, fmu.dt)
         assert _outputs(fmu) == _outputs(twin)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_torque_beyond_its_bound_is_an_error_naming_it(fmus, fmus3, version, capfd):
+    """``G = 1e300`` is in G's range (>= 0), and the torque it gives (~1e300 N m, status OK
+    before) fails the doStep with the joint, the value and the bound (1000 times ch7_smfc's
+    200 N m effort limit). The runs with sane gains stay within it: the bit-identical FMU runs
+    (test_fmi2.py, test_fmi3.py, test_cosim.py) pass through this check at every sample."""
+    path = (fmus if version == 2 else fmus3)["ch7_smfc"][0]
+    fmu = FMUInstance(path, {"G[1]": 1e300, "G[2]": 1e300})
+    capfd.readouterr()
+    with pytest.raises(FMICallException):
+        fmu.do_step(0.0, fmu.dt)
+    message = capfd.readouterr().out
+    assert "the pipeline produced tau[1] = " in message
+    assert "beyond its bound 200000 N m (1000 times the joint's effort limit): check the tunables" in message
+
+
+def test_the_torque_bound_is_a_thousand_times_the_effort_limit_where_the_urdf_declares_one():
+    """A joint without a declared limit (0, or infinite) is bounded only by finiteness; the
+    header writes its bound as C's INFINITY."""
+    from tarek.fmu.build import _c_double, _torque_bound
+
+    bound = _torque_bound(np.array([200.0, 0.0, np.inf, 12.0]))
+    np.testing.assert_array_equal(bound, [2e5, np.inf, np.inf, 12e3])
+    assert [_c_double(x) for x in bound] == ["200000.0", "INFINITY", "INFINITY", "12000.0"]

@@ -57,6 +57,13 @@ int tarek_model_advance(tarek_instance *m, double h) {
       say(m, 1, "the pipeline produced a non-finite torque at t = %.17g s", t_k);
       return 1;
     }
+    for (int i = 0; i < n; ++i) /* an absurd torque (a tunable off by orders of magnitude) is no output */
+      if (fabs(tau[i]) > TAREK_TAU_BOUND[i]) {
+        say(m, 1, "the pipeline produced tau[%d] = %.17g N m at t = %.17g s, beyond its bound %g N m (%g times the "
+                  "joint's effort limit): check the tunables", i + 1, tau[i], t_k, TAREK_TAU_BOUND[i],
+            TAREK_TORQUE_BOUND_FACTOR);
+        return 1;
+      }
     memcpy(m->d.x, x_next, sizeof(double) * TAREK_NX);
     memcpy(m->d.y, record, sizeof(double) * TAREK_NY);
   }
