@@ -80,3 +80,37 @@ def test_the_torque_bound_is_a_thousand_times_the_effort_limit_where_the_urdf_de
     bound = _torque_bound(np.array([200.0, 0.0, np.inf, 12.0]))
     np.testing.assert_array_equal(bound, [2e5, np.inf, np.inf, 12e3])
     assert [_c_double(x) for x in bound] == ["200000.0", "INFINITY", "INFINITY", "12000.0"]
+
+
+def _started_at(path, start):
+    """An instance whose run starts at time ``start`` (setupExperiment's or
+    enterInitializationMode's startTime)."""
+    fmu = FMUInstance(path, initialize=False)
+    if fmu.version == 2:
+        fmu.slave.setupExperiment(startTime=start)
+        fmu.slave.enterInitializationMode()
+    else:
+        fmu.slave.enterInitializationMode(startTime=start)
+    fmu.slave.exitInitializationMode()
+    return fmu
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_plant_steps_on_long_after_1024_s(fmus, fmus3, version, capfd):
+    """At t = k h_p = 1030.0002 s the grid tolerance (1e-9 of h_p = 1e-13 s) was below the
+    time's resolution: the plant found itself one RK4 step behind the grid point it was on and
+    its doStep failed with "no progress" (a t += h master at 1024.0002 s, a k dt master at
+    1030.0002 s). Started at 1030 s and at 20 000 s, 2000 steps of k dt give the run started at 0 s
+    (the arm's dynamics do not depend on the time, and ch7_smfc has no events), to 1e-9 rad."""
+    path = (fmus if version == 2 else fmus3)["ch7_smfc"][1]
+    runs = {start: _started_at(path, start) for start in (0.0, 1030.0, 20000.0)}
+    ends = {}
+    for start, fmu in runs.items():
+        k0 = round(start / fmu.dt)
+        for k in range(k0, k0 + 2000):
+            fmu.set_reals(fmu.refs("tau", 2), [1.0 + 1e-3 * (k - k0), -0.5])
+            fmu.do_step(k * fmu.dt, fmu.dt)
+        ends[start] = np.array(_outputs(fmu))
+    assert "no progress" not in capfd.readouterr().out
+    np.testing.assert_allclose(ends[1030.0], ends[0.0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ends[20000.0], ends[0.0], rtol=0, atol=1e-9)

@@ -3,6 +3,7 @@
 #ifndef TAREK_FMU_CORE_H
 #define TAREK_FMU_CORE_H
 
+#include <float.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -127,6 +128,14 @@ static inline int finite_all(const double *x, int n) {
 /* Relative tolerance of the time grid: a time within TAREK_GRID_TOL periods of a grid point is on it
  * (masters accumulate t += h and end a run with a leftover of 1e-12 s). */
 #define TAREK_GRID_TOL 1e-9
+
+/* The tolerance of a grid of ``period`` at times up to t: TAREK_GRID_TOL periods, and at least a few
+ * rounding errors of t, so that a time on the grid is found on it however late (1e-13 s of a 1e-4 s
+ * grid is below the resolution of a time past 512 s: a plant at t = k h_p = 1030.0002 s computed
+ * floor((t + eps) / h_p) = k - 1, and its doStep failed with "no progress"). */
+static inline double tarek_grid_eps(double period, double t) {
+  return fmax(TAREK_GRID_TOL * period, 8 * DBL_EPSILON * fabs(t));
+}
 
 /* One doStep(t, h) of the FMU (0: done; 1: an error, already logged): t must be the instance's
  * time (the end of the previous step), h > 0. */

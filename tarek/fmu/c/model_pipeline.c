@@ -19,7 +19,7 @@ int tarek_model_next_event(const tarek_instance *m, double *time) { (void)m; (vo
 
 /* how many control samples [time, time + h) holds (tarek_model_advance's k) */
 double tarek_model_steps(const tarek_instance *m, double h) {
-  const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time;
+  const double T = TAREK_DT, time = m->d.time, eps = tarek_grid_eps(T, time + h);
   return ceil((time + h - eps) / T) - ceil((time - eps) / T);
 }
 
@@ -29,7 +29,7 @@ double tarek_model_steps(const tarek_instance *m, double h) {
  * a step shorter than a period may hold no sample). */
 int tarek_model_advance(tarek_instance *m, double h) {
   const int n = TAREK_N;
-  const double T = TAREK_DT, eps = TAREK_GRID_TOL * T, time = m->d.time, end = time + h;
+  const double T = TAREK_DT, time = m->d.time, end = time + h, eps = tarek_grid_eps(T, end);
   double *q_meas = m->d.u + TAREK_INPUT_Q_MEAS, *v_meas = m->d.u + TAREK_INPUT_V_MEAS;
   double *given = m->work, *tau = m->work + TAREK_REFERENCE_SIZE;  /* TAREK_MODEL_WORK_SIZE */
   if (!finite_all(q_meas, n) || (TAREK_USES_V_MEAS && !finite_all(v_meas, n))) {

@@ -15,7 +15,7 @@ const char *const tarek_model_step_name = "RK4 steps";
  * h_p) the interval touches, whole or not (tarek_model_advance's steps, counted in double, so that
  * tarek_step can refuse a step of more than INT_MAX before any work) */
 double tarek_model_steps(const tarek_instance *m, double h) {
-  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, time = m->d.time;
+  const double hp = TAREK_PLANT_H, time = m->d.time, eps = tarek_grid_eps(hp, time + h);
   return fmax(ceil((time + h - eps) / hp) - floor((time + eps) / hp), 1.0);
 }
 
@@ -24,7 +24,7 @@ double tarek_model_steps(const tarek_instance *m, double h) {
  * step that is not on the grid. */
 int tarek_model_advance(tarek_instance *m, double h) {
   const int n = TAREK_N;
-  const double hp = TAREK_PLANT_H, eps = TAREK_GRID_TOL * hp, end = m->d.time + h;
+  const double hp = TAREK_PLANT_H, end = m->d.time + h, eps = tarek_grid_eps(hp, end);
   const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU;
   if (!finite_all(tau, n)) { say(m, 1, "non-finite input tau at t = %.17g s", m->d.time); return 1; }
   double q[TAREK_N], v[TAREK_N], partial_p[TAREK_PLANT_PARAMETERS_SIZE];
