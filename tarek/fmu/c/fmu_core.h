@@ -3,6 +3,8 @@
 #ifndef TAREK_FMU_CORE_H
 #define TAREK_FMU_CORE_H
 
+#include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -72,6 +74,10 @@ extern const int tarek_model_functions;         /* how many */
 extern const double tarek_model_period;         /* its internal grid: control period, or RK4 step */
 /* advance the instance from its time by h > 0 (0: done; 1: an error, already logged) */
 int tarek_model_advance(tarek_instance *m, double h);
+/* how many internal steps (control samples, RK4 steps) advancing by h > 0 takes, counted in
+ * double (it may exceed any integer); and what one is called in messages */
+double tarek_model_steps(const tarek_instance *m, double h);
+extern const char *const tarek_model_step_name;
 /* Model Exchange (a model with TAREK_CONTINUOUS_STATES > 0): the derivatives of x at the instance's
  * time, state and inputs (0: done; 1: an error, already logged); the discrete state in force at
  * the instance's time (an event); the time of the next time event (0: none). */
@@ -123,6 +129,14 @@ static inline int finite_all(const double *x, int n) {
  * (masters accumulate t += h and end a run with a leftover of 1e-12 s). */
 #define TAREK_GRID_TOL 1e-9
 
+/* The tolerance of a grid of ``period`` at times up to t: TAREK_GRID_TOL periods, and at least a few
+ * rounding errors of t, so that a time on the grid is found on it however late (1e-13 s of a 1e-4 s
+ * grid is below the resolution of a time past 512 s: a plant at t = k h_p = 1030.0002 s computed
+ * floor((t + eps) / h_p) = k - 1, and its doStep failed with "no progress"). */
+static inline double tarek_grid_eps(double period, double t) {
+  return fmax(TAREK_GRID_TOL * period, 8 * DBL_EPSILON * fabs(t));
+}
+
 /* One doStep(t, h) of the FMU (0: done; 1: an error, already logged): t must be the instance's
  * time (the end of the previous step), h > 0. */
 static inline int tarek_step(tarek_instance *m, double t, double h) {
@@ -134,6 +148,14 @@ static inline int tarek_step(tarek_instance *m, double t, double h) {
   if (!isfinite(t) || fabs(t - m->d.time) > TAREK_GRID_TOL * fmax(fabs(t), period)) {
     say(m, 1, "doStep: the communication point %.17g s is not the instance's time %.17g s (the end of the "
               "previous step)", t, m->d.time);
+    return 1;
+  }
+  /* the internal steps are counted in an int: a longer step is refused at once, before any work,
+   * and the instance is unchanged (it may go on with shorter steps) */
+  const double steps = tarek_model_steps(m, h);
+  if (!(steps <= INT_MAX)) {
+    say(m, 1, "doStep: a step of %.17g s is %.17g %s of %.17g s, more than one call takes (%d)", h, steps,
+        tarek_model_step_name, period, INT_MAX);
     return 1;
   }
   if (tarek_model_advance(m, h)) {
