@@ -32,7 +32,7 @@ _API = {
     "DisturbanceEvent": "simulation.simulate",
     "SimulationResult": "simulation.simulate",
     "simulate": "simulation.simulate",
-    "RunStatus": "blocks.layout",
+    "RunStatus": "blocks.status",
     "Layout": "blocks.layout",
     "Slot": "blocks.layout",
     "PIDComputedTorque": "control",

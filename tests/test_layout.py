@@ -10,7 +10,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tarek.blocks.layout import DRIVER_STATUSES, Layout, Slot, loop_row_layout, noise_layout, reference_layout
+from tarek.blocks.layout import Layout, Slot, loop_row_layout, noise_layout, reference_layout
+from tarek.blocks.status import DRIVER_STATUSES
 from tarek.codegen.compiler import c_compiler
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header
 from tarek.codegen.sources import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from tarek.blocks.layout import RunStatus
+from tarek.blocks.status import RunStatus
 from tarek.outputs.summary import Summary
 from tarek.simulation.experiment import load_experiment
 

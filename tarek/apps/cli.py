@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from tarek.blocks.layout import RunStatus
+from tarek.blocks.status import RunStatus
 from tarek.errors import ConfigError, TarekError
 from tarek.outputs.run_folder import RunFolder
 

@@ -6,8 +6,7 @@ parameters and record; the plant's state, input and step parameters; a closed-lo
 :meth:`Layout.split`, :meth:`Layout.symbols` for CasADi vectors); the C compiled with the
 generated code gets ``#define`` s of the same offsets and sizes (:meth:`Layout.c_defines`,
 assembled into ``layout.h`` by :func:`tarek.codegen.emit.layout_header`). How a run ends is one
-:class:`RunStatus`, emitted to C the same way, and so is how an FMU's value reference maps to
-its instance (:class:`VariableKind`).
+:class:`~tarek.blocks.status.RunStatus`, emitted to C the same way.
 
 The rule: no offset into one of these vectors is written by hand anywhere else.
 """
@@ -15,9 +14,8 @@ The rule: no offset into one of these vectors is written by hand anywhere else.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -29,9 +27,6 @@ __all__ = [
     "Tunable",
     "Slot",
     "Layout",
-    "RunStatus",
-    "DRIVER_STATUSES",
-    "VariableKind",
     "reference_layout",
     "plant_state_layout",
     "plant_input_layout",
@@ -39,7 +34,6 @@ __all__ = [
     "loop_row_layout",
     "noise_layout",
     "pipeline_input_layout",
-    "enum_defines",
 ]
 
 
@@ -168,43 +162,6 @@ class Layout:
             key = f"{prefix}_{slot.name.upper()}"
             lines += [f"#define {key} {self.offset(slot.name)}", f"#define {key}_SIZE {slot.size}"]
         return lines
-
-
-class RunStatus(IntEnum):
-    """How a closed-loop run ended (``driver.c`` writes it, :func:`tarek.simulation.simulate.simulate` reads it)."""
-
-    OK = 0
-    Q_NOT_FINITE = 1
-    V_NOT_FINITE = 2
-    TAU_NOT_FINITE = 3
-    ERROR_LIMIT = 4
-    #: stopped by Ctrl-C (an interruptible run, ``tarek run``): set in Python between chunks of the
-    #: loop, never by ``driver.c``, so not among the codes emitted to C (:data:`DRIVER_STATUSES`)
-    INTERRUPTED = 5
-
-    @property
-    def signal(self) -> str:
-        """The signal that stopped the run: q, v, tau, or ``error`` (the tracking-error limit)."""
-        return {1: "q", 2: "v", 3: "tau", 4: "error"}.get(int(self), "")
-
-
-#: the statuses the compiled loop's driver writes
-DRIVER_STATUSES = [status for status in RunStatus if status is not RunStatus.INTERRUPTED]
-
-
-class VariableKind(IntEnum):
-    """Where an FMU variable's value lives in the instance (the VR table of ``model.h``)."""
-
-    INPUT = 0
-    PARAMETER = 1
-    RECORD = 2
-    STATE = 3
-    DERIVATIVE = 4  # a state's time derivative, computed when read (the plant's der(q), der(v))
-
-
-def enum_defines(members: Iterable[IntEnum], prefix: str) -> list[str]:
-    """``#define <PREFIX>_<MEMBER> value`` for every member (of an enum, or a list of them)."""
-    return [f"#define {prefix}_{member.name} {int(member)}" for member in members]
 
 
 def reference_layout(n: int) -> Layout:

@@ -11,14 +11,14 @@ its ``ctypes.Structure`` are both made from the field lists below, so the two ca
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Iterable
 from dataclasses import dataclass
+from enum import IntEnum
 from functools import cache
 
 from tarek.blocks.layout import (
-    DRIVER_STATUSES,
     Layout,
     Slot,
-    enum_defines,
     loop_row_layout,
     noise_layout,
     plant_input_layout,
@@ -26,9 +26,11 @@ from tarek.blocks.layout import (
     plant_state_layout,
     reference_layout,
 )
+from tarek.blocks.status import DRIVER_STATUSES
 
 __all__ = [
     "CStruct",
+    "enum_defines",
     "PLANT_SEGMENTS",
     "RUN_ARGS",
     "function_defines",
@@ -162,3 +164,8 @@ def layout_header(n: int, layouts: list[Layout], functions=()) -> str:
     lines += ["", PLANT_SEGMENTS.c_typedef(), "", RUN_ARGS.c_typedef()]
     lines += ["", "#endif", ""]
     return "\n".join(lines)
+
+
+def enum_defines(members: Iterable[IntEnum], prefix: str) -> list[str]:
+    """``#define <PREFIX>_<MEMBER> value`` for every member (of an enum, or a list of them)."""
+    return [f"#define {prefix}_{member.name} {int(member)}" for member in members]

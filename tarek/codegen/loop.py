@@ -27,7 +27,8 @@ import time
 import casadi as ca
 import numpy as np
 
-from tarek.blocks.layout import RunStatus, loop_row_layout, reference_layout
+from tarek.blocks.layout import loop_row_layout, reference_layout
+from tarek.blocks.status import RunStatus
 from tarek.codegen.compiler import c_compiler, shared_library
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS
 from tarek.codegen.sources import (

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from tarek.blocks.layout import RunStatus
+from tarek.blocks.status import RunStatus
 
 __all__ = ["Summary", "SurfaceSummary", "EstimatorSummary"]
 

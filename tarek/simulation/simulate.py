@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from tarek.blocks.layout import RunStatus, loop_row_layout, noise_layout, plant_parameter_layout, plant_state_layout
+from tarek.blocks.layout import loop_row_layout, noise_layout, plant_parameter_layout, plant_state_layout
+from tarek.blocks.status import RunStatus
 from tarek.dynamics.model import RobotModel
 from tarek.interrupt import interrupt_requested
 from tarek.progress import progress_bar
