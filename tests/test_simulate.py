@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from tarek.simulation.experiment import load_experiment
-from tarek.simulation.simulate import DisturbanceEvent, PayloadEvent, Plant, simulate
+from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
+from tarek.simulation.simulate import simulate
 
 EXACT = "controller_model.link_masses_kg={}"
 
@@ -173,7 +174,7 @@ def test_rk4_is_fourth_order_against_scipy(two_link):
     """Against scipy's DOP853 at rtol = atol = 1e-12: halving h divides the error by 16 +- 10 %."""
     from scipy.integrate import solve_ivp
 
-    from tarek.simulation.simulate import rk4
+    from tarek.simulation.plant import rk4
 
     q, v, tau = np.array([0.4, 0.3]), np.array([0.5, -0.2]), np.array([10.0, 2.0])
     f = lambda t, x: np.concatenate((x[2:], two_link.forward_dynamics(x[:2], x[2:], tau)))  # noqa: E731

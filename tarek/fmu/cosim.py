@@ -19,7 +19,7 @@ import numpy as np
 from tarek.blocks.layout import pipeline_input_layout
 from tarek.fmu.build import build_fmu
 from tarek.simulation.experiment import Experiment, load_experiment
-from tarek.simulation.simulate import SimulationResult
+from tarek.simulation.result import SimulationResult
 
 __all__ = ["FMUInstance", "cosimulate", "jacobi"]
 

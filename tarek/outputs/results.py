@@ -19,14 +19,13 @@ import yaml
 
 from tarek.errors import StorageError
 from tarek.outputs.summary import EstimatorSummary, Summary, SurfaceSummary
-from tarek.simulation.simulate import SimulationResult
+from tarek.simulation.result import SimulationResult
 
 if TYPE_CHECKING:
     from tarek.simulation.experiment import Experiment
 
 __all__ = [
     "summarize",
-    "timeseries_table",
     "write_timeseries",
     "read_timeseries",
     "record_every",
@@ -276,39 +275,13 @@ def _per_joint(values, empty: bool) -> list:
     return [] if empty else [float(x) for x in values]
 
 
-def _columns(result: SimulationResult) -> list[tuple[str, np.ndarray]]:
-    signals = [
-        ("q_ref", result.q_ref),
-        ("q", result.q),
-        ("v_ref", result.v_ref),
-        ("v", result.v),
-        ("tau", result.tau),
-        ("q_meas", result.q_meas),
-        ("v_meas", result.v_meas),
-        *result.signals.items(),
-    ]
-    columns = [("time", result.t)]
-    for name, values in signals:
-        columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1])]  # all (steps, width)
-    return columns
-
-
 TIMESERIES = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
-
-
-def timeseries_table(result: SimulationResult, every: int = 1):
-    """Every ``every``-th row of the run's time series as a ``pyarrow.Table`` (``time``, then one
-    column per joint and signal, ``q[1]`` ..., as in ``timeseries.csv``; ``.to_pandas()`` makes a
-    DataFrame)."""
-    import pyarrow as pa
-
-    return pa.table({name: np.ascontiguousarray(values[::every]) for name, values in _columns(result)})
 
 
 def write_timeseries(result: SimulationResult, folder: Path, format: str = "csv", every: int = 1) -> Path:
     """Every ``every``-th row of the run's time series as CSV (shortest round-trip numbers) or
     Parquet, by pyarrow's writers; returns the file."""
-    table = timeseries_table(result, every)
+    table = result.table(every)
     path = folder / TIMESERIES[format]
     if format == "csv":
         import pyarrow.csv as pcsv

@@ -26,7 +26,9 @@ from tarek.errors import ConfigError, ModelError
 from tarek.estimation import PARAMETRIZATIONS, Estimator, ExtendedKalmanFilter
 from tarek.outputs.summary import Summary
 from tarek.simulation.pipeline import Pipeline
-from tarek.simulation.simulate import DisturbanceEvent, PayloadEvent, Plant, SimulationResult, simulate
+from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
+from tarek.simulation.result import SimulationResult
+from tarek.simulation.simulate import simulate
 
 __all__ = [
     "Experiment",

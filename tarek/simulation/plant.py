@@ -1,0 +1,194 @@
+"""The plant: the exact model of the arm integrated by fixed-step RK4, with payload and disturbance
+events (the plant model switches at a payload's pick-up and release; a disturbance torque is
+added to the held input). Its step is written once, as CasADi expressions
+(:meth:`Plant.step_function`), which the compiled loop, the vm backend and the plant FMU run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from tarek.blocks.layout import plant_parameter_layout, plant_state_layout
+from tarek.dynamics.model import RobotModel
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from tarek.codegen.loop import PlantStep
+
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "rk4"]
+
+
+@dataclass(frozen=True)
+class PayloadEvent:
+    """A point mass on ``link`` from ``start`` to ``end`` seconds (``end=None``: to the end)."""
+
+    link: str | int
+    mass: float
+    start: float
+    end: float | None = None
+    position: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class DisturbanceEvent:
+    """A constant disturbance torque (N m per joint) added to the plant input on [start, end)."""
+
+    torque: tuple[float, ...]
+    start: float
+    end: float | None = None
+
+
+class Plant:
+    """The exact model integrated by fixed-step RK4 (``h`` s), with payload and disturbance events.
+
+    Event times are rounded to the nearest plant step. The step is written once, as CasADi
+    expressions (:meth:`step_function`), and runs as generated code: inside the closed loop, or
+    over an interval by :meth:`advance` (the plant FMU).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        h: float,
+        payloads: Sequence[PayloadEvent] = (),
+        disturbances: Sequence[DisturbanceEvent] = (),
+        backend: str = "compiled",
+    ):
+        self.robot = robot
+        self.h = float(h)
+        self.n = robot.n
+        self.backend = backend
+        self._payloads = list(payloads)
+        self._disturbances = list(disturbances)
+        # every time the plant changes, as a plant-step index
+        marks = {0}
+        events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
+        for e in events:
+            marks.add(self._index(e.start))
+            if e.end is not None:
+                marks.add(self._index(e.end))
+        self.change_steps = sorted(marks)
+        self.state_layout = plant_state_layout(self.n)
+        self.parameter_layout = plant_parameter_layout(self.n)
+        self._steppers: dict[str, PlantStep] = {}  # built code per backend
+
+    def _index(self, t: float) -> int:
+        return int(round(t / self.h))
+
+    def _active(self, event, step: int) -> bool:
+        return self._index(event.start) <= step and (event.end is None or step < self._index(event.end))
+
+    def segment(self, step: int) -> tuple[RobotModel, np.ndarray | None]:
+        """The model and disturbance torque in force at plant step ``step``."""
+        model = self.robot
+        for e in self._payloads:
+            if self._active(e, step):
+                model = model.with_payload(e.link, e.mass, e.position)
+        disturbance: np.ndarray | None = None
+        for d in self._disturbances:
+            if self._active(d, step):
+                torque = np.asarray(d.torque, dtype=float)
+                disturbance = torque if disturbance is None else torque + disturbance
+        return model, disturbance
+
+    def _symbols(self):
+        """The plant's CasADi symbols (q, v, tau, pi, fp) and its acceleration: Pinocchio's ABA with
+        inertial parameters ``pi`` (10 per body) on tau less the friction of ``fp``."""
+        import casadi as ca
+
+        from tarek.codegen.dynamics import Dynamics
+        from tarek.dynamics.friction import remove_friction
+
+        n, dyn = self.n, Dynamics.of(self.robot)
+        q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
+        F = self.parameter_layout
+        pi, fp = ca.SX.sym("pi", dyn.n_parameters), ca.SX.sym("fp", F.size)
+        viscous, coulomb = fp[F.slice("viscous")], fp[F.slice("coulomb")]
+
+        def acceleration(q, v, tau):
+            return dyn.aba_pi(q, v, remove_friction(tau, viscous, coulomb, v), pi)
+
+        return (q, v, tau, pi, fp), acceleration
+
+    def step_function(self) -> ca.Function:
+        """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
+        the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
+        and ``fp`` = (viscous (n), coulomb (n), h)."""
+        import casadi as ca
+
+        (q, v, tau, pi, fp), acceleration = self._symbols()
+        h = fp[self.parameter_layout.offset("h")]
+        coefficients = (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0)
+        q1, v1 = rk4(acceleration, q, v, tau, coefficients, 1)
+        return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
+
+    def derivative_function(self) -> ca.Function:
+        """``plant_ode(q, v, tau, pi, fp) -> (q_dot, v_dot)``: the continuous dynamics that
+        :meth:`step_function` integrates (q' = v, v' = ABA), for the Model Exchange FMU."""
+        import casadi as ca
+
+        (q, v, tau, pi, fp), acceleration = self._symbols()
+        return ca.Function(
+            "plant_ode",
+            [q, v, tau, pi, fp],
+            [v, acceleration(q, v, tau)],
+            ["q", "v", "tau", "pi", "fp"],
+            ["q_dot", "v_dot"],
+        )
+
+    def step_parameters(self) -> np.ndarray:
+        """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction and the step size."""
+        return self.parameter_layout.pack({"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.h})
+
+    def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The event segments: first plant step, inertial parameters (10 per body) and
+        disturbance torque of each (rows), in time order."""
+        starts = np.array(self.change_steps, dtype=np.int64)
+        pis, disturbances = [], []
+        for step in self.change_steps:
+            model, disturbance = self.segment(step)
+            pis.append(model.standard_parameters())
+            disturbances.append(np.zeros(self.n) if disturbance is None else disturbance)
+        return starts, np.array(pis), np.array(disturbances)
+
+    def advance(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, first_step: int, steps: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate ``steps`` RK4 steps from plant step ``first_step`` holding ``tau`` (new arrays)."""
+        return self.stepper()(q, v, tau, first_step, steps)
+
+    def stepper(self, backend: str | None = None) -> PlantStep:
+        """The generated plant steps for ``backend`` (default: the plant's), built once."""
+        from tarek.codegen.loop import PlantStep
+
+        backend = self.backend if backend is None else backend
+        if backend not in self._steppers:
+            self._steppers[backend] = PlantStep(self, backend)
+        return self._steppers[backend]
+
+
+def rk4(acceleration, q, v, tau, coefficients, steps):
+    """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau).
+
+    ``coefficients`` = (h/2, h, h/6, h^2/4, h^2/2, h^2/6). The textbook stages with the
+    position stages written out for q' = v: q + h/2 v,  q + h/2 v + h^2/4 a1,
+    q + h v + h^2/2 a2, and the update q + h v + h^2/6 (a1 + a2 + a3),
+    v + h/6 (a1 + 2 a2 + 2 a3 + a4): the same scheme with fewer operations. Works on NumPy
+    arrays and on CasADi expressions (the plant's generated step)."""
+    h2, h1, h6, hh4, hh2, hh6 = coefficients
+    for _ in range(steps):
+        qa = q + h2 * v
+        a1 = acceleration(q, v, tau)
+        a2 = acceleration(qa, v + h2 * a1, tau)
+        a3 = acceleration(qa + hh4 * a1, v + h2 * a2, tau)
+        qb = q + h1 * v
+        a4 = acceleration(qb + hh2 * a2, v + h1 * a3, tau)
+        a23 = a2 + a3
+        q = qb + hh6 * (a1 + a23)
+        v = v + h6 * (a1 + a4 + (a23 + a23))
+    return q, v
