@@ -10,7 +10,7 @@ import pytest
 
 from tarek.apps.animation import DISPLAY_FPS, write_animation
 from tarek.apps.cli import main
-from tarek.outputs.results import read_timeseries
+from tarek.outputs.timeseries import read_timeseries
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

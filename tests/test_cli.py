@@ -7,7 +7,7 @@ import pytest
 
 from tarek.apps.cli import main
 from tarek.config import shipped_names
-from tarek.outputs.results import read_timeseries
+from tarek.outputs.timeseries import read_timeseries
 
 SHIPPED = shipped_names()  # identification configs: tests/test_identification.py; sweeps: tests/test_sweep.py
 

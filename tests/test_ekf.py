@@ -184,7 +184,7 @@ def test_panda_log_cholesky_estimate_converges_in_the_base_parameters():
     (base) part of the estimate gets within 2 % of the plant in 8 s (measured: 0.5 %), while
     tracking stays within 0.1 deg. The summary's relative base error is checked against the
     base parametrization, where it is |theta - theta_true| / |theta_true| by definition."""
-    from tarek.outputs.results import summarize
+    from tarek.outputs.metrics import summarize
 
     experiment = load_experiment("panda_tarek_consistent")
     result = experiment.run()

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from tarek.config import load_config
-from tarek.outputs.results import summarize
+from tarek.outputs.metrics import summarize
 from tarek.simulation.experiment import build, load_experiment
 from tarek.simulation.simulate import simulate
 

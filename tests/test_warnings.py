@@ -5,8 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from tarek.outputs.results import NIS_FACTOR, format_summary, summarize, warnings
+from tarek.outputs.metrics import summarize
 from tarek.outputs.summary import Summary
+from tarek.outputs.terminal import format_summary
+from tarek.outputs.warnings import NIS_FACTOR, warnings
 from tarek.simulation.experiment import load_experiment
 
 

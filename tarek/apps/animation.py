@@ -29,7 +29,7 @@ from tarek.config import ExperimentConfig, read_yaml, validate
 from tarek.dynamics.model import RobotModel
 from tarek.dynamics.urdf import resolve_urdf
 from tarek.errors import ConfigError, ModelError
-from tarek.outputs.results import TIMESERIES, read_timeseries
+from tarek.outputs.timeseries import TIMESERIES, read_timeseries
 from tarek.simulation.experiment import link_key
 
 #: the page: MeshCat's viewer, the objects, the frames and the controls ({title}, {commands}, {data}, {viewer_js})

@@ -87,7 +87,8 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from tarek.outputs.results import format_summary, write_outputs
+    from tarek.outputs.results import write_outputs
+    from tarek.outputs.terminal import format_summary
     from tarek.simulation.experiment import build
 
     folder = RunFolder(args.out) if args.out and not args.check else None
@@ -157,7 +158,7 @@ def _animate(args: argparse.Namespace) -> int:
 
 
 def _written(out: Path, experiment, no_plots: bool) -> str:
-    from tarek.outputs.results import TIMESERIES
+    from tarek.outputs.timeseries import TIMESERIES
 
     return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml" + (
         "" if no_plots else " and plots"
@@ -191,7 +192,8 @@ def _export_fmu(args: argparse.Namespace) -> int:
 
 def _cosim(args: argparse.Namespace) -> int:
     from tarek.fmu import cosimulate
-    from tarek.outputs.results import format_summary, write_outputs
+    from tarek.outputs.results import write_outputs
+    from tarek.outputs.terminal import format_summary
     from tarek.simulation.experiment import build
 
     folder = RunFolder(args.out) if args.out else None

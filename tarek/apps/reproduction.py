@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from tarek.apps import dissertation as pub
-from tarek.outputs.results import summarize, write_plots
+from tarek.outputs.metrics import summarize
+from tarek.outputs.plots import write_plots
 from tarek.simulation.experiment import load_experiment
 
 __all__ = ["reproduce"]

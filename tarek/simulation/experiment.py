@@ -144,7 +144,7 @@ class Experiment:
     def summary(self, result: SimulationResult) -> Summary:
         """The summary of ``result``, a run of this experiment (``.to_dict()`` is what
         ``summary.json`` holds)."""
-        from tarek.outputs.results import summarize
+        from tarek.outputs.metrics import summarize
 
         return summarize(result, self)
 

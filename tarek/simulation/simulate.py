@@ -22,7 +22,6 @@ objects twice gives the same run on both backends.
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,9 +33,6 @@ from tarek.simulation.context import Context
 from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import Plant
 from tarek.simulation.result import SimulationResult
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["simulate", "check_divergence"]
 

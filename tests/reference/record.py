@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from tarek.config import load_config, shipped_names
-from tarek.outputs.results import summarize
+from tarek.outputs.metrics import summarize
 from tarek.simulation.experiment import build
 
 HERE = Path(__file__).parent
