@@ -234,7 +234,7 @@ def test_a_config_of_another_kind_names_its_command_and_an_unwritable_output_is_
     assert "`tarek sweep`" in capsys.readouterr().err
     assert main(["run", "ch7_pid_test1", "--out", "/proc/tarek-out", "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("tarek: error: --out /proc/tarek-out: cannot write there") and "running" not in err
+    assert err.startswith("tarek: error: --out /proc/tarek-out: cannot write in /proc (") and "running" not in err
 
 
 @pytest.mark.parametrize(

@@ -1,6 +1,7 @@
 """`tarek run` replaces its output folder as a whole and holds it locked while it runs: a run
 killed at any moment leaves the earlier run's folder or its own, never a mix; a second run into
-the same folder is refused at once."""
+the same folder is refused at once. The same mechanism for the outputs of `tarek animate -o`,
+`tarek identify` and `tarek reproduce`: tests/test_staged_outputs.py."""
 
 import json
 import random
@@ -34,7 +35,8 @@ def _contents(folder: Path) -> dict[str, bytes | dict]:
 
 
 def _staged(out: Path) -> list[Path]:
-    return list(out.parent.glob(f".{out.name}.tmp-*"))
+    """The folder a run into ``out`` is writing (in its staging folder ``.out.tmp-<pid>``)."""
+    return [root / out.name for root in out.parent.glob(f".{out.name}.tmp-*")]
 
 
 def _wait(proc: subprocess.Popen, ready, timeout: float = 120) -> bool:
@@ -82,7 +84,7 @@ def _kill_during_a_rewrite(tmp_path: Path, kills: int, rng: random.Random, jitte
         assert outcome != "mixed", (event, hit, sorted(now))
     # the next run takes the lock a killed one held, removes what they left and writes
     assert main(["run", "ch7_pid_test1", "--out", str(out), "--quiet", *NEW]) == 0
-    assert _contents(out) == new and not _staged(out) and not list(tmp_path.glob(".out.old-*"))
+    assert _contents(out) == new and sorted(p.name for p in tmp_path.iterdir()) == ["new", "old", "out"]
     return outcomes
 
 
@@ -140,9 +142,9 @@ def test_the_default_folder_of_a_run_with_overrides_names_their_values(tmp_path,
         assert json.loads(Path(folder, "summary.json").read_text())["duration_s"] == pytest.approx(duration)
 
 
-def test_without_an_atomic_exchange_a_commit_killed_between_its_renames_is_undone(tmp_path, monkeypatch):
-    """Where renameat2 cannot swap, commit renames the old folder away, then the new one in; a run
-    killed between the two leaves the old one under its trash name, and the next run puts it back."""
+def test_without_an_atomic_exchange_a_commit_renames_twice_and_leaves_only_the_folder(tmp_path, monkeypatch):
+    """Where renameat2 cannot swap, commit renames the old folder away, then the new one in (a run
+    killed between the two: tests/test_staged_outputs.py); nothing else is left, not the lock."""
     import tarek.outputs.run_folder as run_folder
 
     monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)
@@ -152,14 +154,4 @@ def test_without_an_atomic_exchange_a_commit_killed_between_its_renames_is_undon
     with run_folder.RunFolder(out) as folder:
         (folder.staging / "summary.json").write_text("new")
         assert folder.commit() == out
-    assert (out / "summary.json").read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == [
-        ".out.lock",
-        "out",
-    ]
-    (tmp_path / ".out.old-12345").mkdir()  # the state a kill between the renames leaves
-    (tmp_path / ".out.old-12345" / "summary.json").write_text("old")
-    (tmp_path / ".out.tmp-12345").mkdir()
-    out.rename(tmp_path / ".out.tmp-12345" / "gone")
-    with run_folder.RunFolder(out):
-        assert (out / "summary.json").read_text() == "old"
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".out.lock", "out"]
+    assert (out / "summary.json").read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["out"]

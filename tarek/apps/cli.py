@@ -11,7 +11,7 @@ from pathlib import Path
 
 from tarek.blocks.status import RunStatus
 from tarek.errors import ConfigError, TarekError
-from tarek.outputs.run_folder import RunFolder
+from tarek.outputs.run_folder import OutputFile, RunFolder, writable_folder
 
 __all__ = ["main"]
 
@@ -36,18 +36,7 @@ DEFAULT_EXPERIMENT = "ch9_tarek"
 def output_folder(path: str | Path, option: str = "--out") -> Path:
     """``path`` as a folder to write into, created now: an error before any work if it, or a
     parent, is a file, or if nothing can be written there (read-only, /proc, permissions)."""
-    path = Path(path)
-    for p in (path, *path.parents):
-        if p.exists() and not p.is_dir():
-            raise ConfigError(f"{option} {path}: {p} exists and is not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / f".tarek-write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
-    return path
+    return writable_folder(path, option)
 
 
 #: top-level keys of the configs that are not experiments, and the command that runs each
@@ -151,9 +140,12 @@ def default_out(config, file: Path, overrides: list[str], suffix: str = "") -> P
 def _animate(args: argparse.Namespace) -> int:
     from tarek.apps.animation import write_animation
 
-    if args.output:
-        output_folder(Path(args.output).parent, "-o")
-    print(f"wrote {write_animation(args.run_dir, args.output)}")
+    if not Path(args.run_dir).is_dir():  # before OutputFile, which would create it
+        raise ConfigError(f"{args.run_dir}: no such folder (give a folder written by tarek run)")
+    with OutputFile(args.output or Path(args.run_dir) / "animation.html", "-o") as output:
+        write_animation(args.run_dir, output.staging)
+        path = output.commit()
+    print(f"wrote {path}")
     return 0
 
 

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-__all__ = ["run", "format_report"]
+__all__ = ["IDENTIFY_FILES", "format_report", "identify_output", "run"]
 
 
 def format_report(content: dict) -> str:
@@ -54,18 +54,28 @@ def format_report(content: dict) -> str:
     return "\n".join(lines)
 
 
+#: the files tarek identify writes into its folder (besides PNG plots): the ones it replaces
+IDENTIFY_FILES = ("identification.json", "identified.urdf", "exciting_trajectory.yaml")
+
+
+def identify_output(name: str) -> bool:
+    """Whether ``name`` is a file ``tarek identify`` writes into its folder."""
+    return name in IDENTIFY_FILES or name.endswith(".png")
+
+
 def run(args: argparse.Namespace) -> int:
-    from tarek.apps.cli import output_folder
     from tarek.identification.config import load_identification_config
     from tarek.identification.workflow import run_identification, write_report
+    from tarek.outputs.run_folder import RunFolder
 
-    if args.out:
-        output_folder(args.out)
+    folder = RunFolder(args.out, owns=identify_output) if args.out else None
     config, file = load_identification_config(args.config, args.set)
-    out = output_folder(args.out or Path("results") / file.stem)
-    print(f"identifying {file.name} -> {out}", file=sys.stderr)
-    result = run_identification(config, file, args.data, progress=not args.quiet)
-    content = write_report(result, out, plots=not args.no_plots)
+    # the folder is replaced as a whole: a kill leaves the earlier identification or this one
+    with folder or RunFolder(Path("results") / file.stem, owns=identify_output) as folder:
+        print(f"identifying {file.name} -> {folder.path}", file=sys.stderr)
+        result = run_identification(config, file, args.data, progress=not args.quiet)
+        content = write_report(result, folder.staging, plots=not args.no_plots)
+        out = folder.commit()
     print(format_report(content))
     written = "identification.json" + (", identified.urdf" if result.consistent is not None else "")
     print(f"wrote {out}/{written}" + ("" if args.no_plots else " and plots"))

@@ -4,12 +4,11 @@
 and the bound computations, and writes the report beside the dissertation's numbers
 (:mod:`tarek.apps.dissertation`), one function per section. Every number in the report is computed
 from the runs and the configs or read from :mod:`tarek.apps.dissertation` (the published values); the
-prose around them is fixed. It rewrites only its own figure folders (``figures/<config>/``).
+prose around them is fixed. It rewrites only its own figure folders (``figures/<config>/``), as a whole with the report.
 """
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import numpy as np
 from tarek.apps import dissertation as pub
 from tarek.outputs.metrics import summarize
 from tarek.outputs.plots import write_plots
+from tarek.outputs.run_folder import StagedOutput
 from tarek.simulation.experiment import load_experiment
 
 __all__ = ["reproduce"]
@@ -61,28 +61,31 @@ def _list(values) -> str:
 
 
 def reproduce(out: Path = Path("docs"), progress: bool = True) -> Path:
-    """Run everything and write ``out/reproduction.md`` and ``out/figures/<config>/*.png``."""
-    figures = out / "figures"
-    for config in MAIN_CONFIGS + CH9_CONFIGS:  # only the folders written here: other figures in out/ stay
-        shutil.rmtree(figures / config, ignore_errors=True)
-    figures.mkdir(parents=True, exist_ok=True)
-    log = (lambda msg: print(msg, flush=True)) if progress else (lambda msg: None)
-    runs = {}
-    for config in dict.fromkeys(PID_CONFIGS + MAIN_CONFIGS + CH9_CONFIGS):
-        log(f"running {config}")
-        runs[config] = _run(config, plots_to=figures if config in MAIN_CONFIGS + CH9_CONFIGS else None)
-    rate_study = {}
-    for config in ("ch7_smc", "ch7_smfc"):
-        for rate in RATES_HZ:
-            log(f"running {config} at {rate} Hz")
-            step = min(1e-4, 1.0 / rate)
-            rate_study[config, rate] = _run(config, [f"control_rate_hz={rate}", f"plant_step_s={step}"])
-    log("running ch7_pid_test1 with the exact model in the controller")
-    exact_pid = _run("ch7_pid_test1", ["controller_model.link_masses_kg={}"])
-    text = _report(runs, rate_study, exact_pid)
+    """Run everything and write ``out/reproduction.md`` and ``out/figures/<config>/*.png``: staged
+    beside them and swapped in together at the end (:class:`~tarek.outputs.run_folder.StagedOutput`), so
+    that a kill leaves the earlier report with its figures or the new one with its own."""
+    entries = [f"figures/{config}" for config in MAIN_CONFIGS + CH9_CONFIGS] + ["reproduction.md"]
+    # only the folders written here are replaced: other figures in out/figures stay
+    with StagedOutput(out, "reproduction", entries, shown=out / "reproduction.md") as output:
+        figures = output.root / "figures"
+        figures.mkdir()
+        log = (lambda msg: print(msg, flush=True)) if progress else (lambda msg: None)
+        runs = {}
+        for config in dict.fromkeys(PID_CONFIGS + MAIN_CONFIGS + CH9_CONFIGS):
+            log(f"running {config}")
+            runs[config] = _run(config, plots_to=figures if config in MAIN_CONFIGS + CH9_CONFIGS else None)
+        rate_study = {}
+        for config in ("ch7_smc", "ch7_smfc"):
+            for rate in RATES_HZ:
+                log(f"running {config} at {rate} Hz")
+                step = min(1e-4, 1.0 / rate)
+                rate_study[config, rate] = _run(config, [f"control_rate_hz={rate}", f"plant_step_s={step}"])
+        log("running ch7_pid_test1 with the exact model in the controller")
+        exact_pid = _run("ch7_pid_test1", ["controller_model.link_masses_kg={}"])
+        (output.root / "reproduction.md").write_text(_report(runs, rate_study, exact_pid))
+        output.commit()
     path = out / "reproduction.md"
-    path.write_text(text)
-    log(f"wrote {path} and {figures}/")
+    log(f"wrote {path} and {out / 'figures'}/")
     return path
 
 
