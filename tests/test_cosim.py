@@ -72,33 +72,45 @@ def test_example_master_loop_runs(tmp_path):
     assert tau == [round(x, 4) for x in result.tau[499]]
 
 
-def test_the_cosim_command_couples_fmi3_fmus(tmp_path):
-    """`tarek cosim --fmi-version 3` writes what `tarek run` writes, with the same numbers."""
+def test_the_cosim_command_couples_fmi3_fmus(tmp_path, capsys):
+    """`tarek cosim --fmi-version 3` writes what `tarek run` writes, with the same numbers, and
+    keeps the FMUs that ran in its folder; its summary says that FMUs ran (backend fmu-fmi3)."""
     import json
+
+    from fmpy import read_model_description
 
     from tarek.apps.cli import main
 
     overrides = ["--set", "duration=0.3"]
-    assert (
-        main(
-            [
-                "cosim",
-                "ch7_pid_test1",
-                "--fmi-version",
-                "3",
-                "--out",
-                str(tmp_path / "c"),
-                "--no-plots",
-                "--quiet",
-                *overrides,
-            ]
+    for _ in range(2):  # the second replaces the first's folder, FMUs included
+        assert (
+            main(
+                [
+                    "cosim",
+                    "ch7_pid_test1",
+                    "--fmi-version",
+                    "3",
+                    "--out",
+                    str(tmp_path / "c"),
+                    "--no-plots",
+                    "--quiet",
+                    *overrides,
+                ]
+            )
+            == 0
         )
-        == 0
-    )
     assert main(["run", "ch7_pid_test1", "--out", str(tmp_path / "r"), "--no-plots", "--quiet", *overrides]) == 0
     cosim, run = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("c", "r"))
     assert cosim["max_abs_position_error_deg"] == run["max_abs_position_error_deg"]
     assert cosim["max_abs_torque_nm"] == run["max_abs_torque_nm"]
+    assert (cosim["backend"], run["backend"]) == ("fmu-fmi3", "compiled")
+    fmus = sorted((tmp_path / "c").glob("*.fmu"))
+    assert [f.name for f in fmus] == ["ch7_pid_test1_pipeline.fmu", "ch7_pid_test1_plant.fmu"]
+    assert [read_model_description(str(f)).fmiVersion for f in fmus] == ["3.0", "3.0"]
+    assert "the FMUs that ran: ch7_pid_test1_pipeline.fmu, ch7_pid_test1_plant.fmu" in capsys.readouterr().out
+    # a run does not replace a folder with FMUs in it (tarek export-fmu's fmu/ could be one)
+    assert main(["run", "ch7_pid_test1", "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 2
+    assert "holds files a run does not write (ch7_pid_test1_pipeline.fmu" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("version", [2, 3])

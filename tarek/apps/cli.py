@@ -11,7 +11,7 @@ from pathlib import Path
 
 from tarek.blocks.status import RunStatus
 from tarek.errors import ConfigError, TarekError
-from tarek.outputs.run_folder import OutputFile, RunFolder, writable_folder
+from tarek.outputs.run_folder import OutputFile, RunFolder, is_run_output, writable_folder
 
 __all__ = ["main"]
 
@@ -188,16 +188,25 @@ def _cosim(args: argparse.Namespace) -> int:
     from tarek.outputs.terminal import format_summary
     from tarek.simulation.experiment import build
 
-    folder = RunFolder(args.out) if args.out else None
+    folder = RunFolder(args.out, owns=_cosim_output) if args.out else None
     config, file = _load_run_config(args.config, args.set)
-    with folder or RunFolder(default_out(config, file, args.set, "_cosim")) as folder:
+    with folder or RunFolder(default_out(config, file, args.set, "_cosim"), owns=_cosim_output) as folder:
         experiment = build(config, file)
-        result, _ = cosimulate(experiment, progress=not args.quiet, fmi_version=args.fmi_version)
+        # the FMUs that ran stay in the run folder, beside the numbers they gave
+        result, _ = cosimulate(
+            experiment, fmu_folder=folder.staging, progress=not args.quiet, fmi_version=args.fmi_version
+        )
         summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
         out = folder.commit()
     print(format_summary(summary))
-    print(_written(out, experiment, args.no_plots))
+    fmus = ", ".join(sorted(p.name for p in out.glob("*.fmu")))
+    print(_written(out, experiment, args.no_plots) + f"; the FMUs that ran: {fmus}")
     return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _cosim_output(name: str) -> bool:
+    """Whether ``name`` is a file ``tarek cosim`` writes into its folder: a run's, and its FMUs."""
+    return is_run_output(name) or name.endswith(".fmu")
 
 
 def _sweep(args: argparse.Namespace) -> int:

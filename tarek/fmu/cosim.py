@@ -169,8 +169,9 @@ def cosimulate(
     fmi_version: int = 2,
 ) -> tuple[SimulationResult, Experiment]:
     """Export both FMUs of ``config`` (a config file or name with ``overrides``, or an
-    :class:`Experiment`) as FMI ``fmi_version`` (2 or 3) and co-simulate them; returns (result,
-    experiment)."""
+    :class:`Experiment`) as FMI ``fmi_version`` (2 or 3) into ``fmu_folder`` (default: a temporary
+    folder, removed) and co-simulate them; returns (result, experiment). The result's ``backend``
+    says what ran: ``fmu-fmi2`` or ``fmu-fmi3`` (the FMUs' generated C, stepped through fmpy)."""
     experiment = config if isinstance(config, Experiment) else load_experiment(config, list(overrides))
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
@@ -186,6 +187,7 @@ def cosimulate(
             )
             for name in _PipelineAdapter.unexported(experiment.pipeline):  # not NaN columns: absent
                 result.signals.pop(name, None)
+            result.backend = f"fmu-fmi{fmi_version}"
         finally:
             pipe.close()
             plant.close()
