@@ -34,9 +34,10 @@ def _files(folder: Path, skip_keys=()) -> dict[str, object]:
 
 def _kill_at_random_moments(command, reset, snapshot, old, new, kills: int, rng: random.Random):
     """Run ``command`` ``kills`` times over the old output (``reset()`` puts it back), each time
-    killed after a random part of the time a whole run takes (measured first; its output is the
-    new one if ``new`` is None); count what the output then holds: the old one, the new one or a
-    mix (anything else). Returns the counts and the new output."""
+    killed after 0.3 to 1.2 times (uniform) the time a whole run takes (measured first; its output
+    is the new one if ``new`` is None; a run slower than that one may still be writing at 1.2);
+    count what the output then holds: the old one, the new one or a mix (anything else). Returns
+    the counts and the new output."""
     reset()
     start = time.monotonic()
     subprocess.run(command, check=True, capture_output=True, timeout=600)
@@ -49,7 +50,7 @@ def _kill_at_random_moments(command, reset, snapshot, old, new, kills: int, rng:
         reset()
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            proc.wait(timeout=rng.uniform(0.3, 1.05) * whole)
+            proc.wait(timeout=rng.uniform(0.3, 1.2) * whole)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
