@@ -64,7 +64,7 @@ smfc = tarek.SlidingModeFuzzyController.designed(
 smfc_run = tarek.Experiment(plant, tarek.Pipeline(smfc, trajectory), duration, name="walkthrough_smfc")
 
 results = {"PID": pid_run.run(), "SMFC": smfc_run.run()}
-summaries = {"PID": pid_run.summary(results["PID"]), "SMFC": smfc_run.summary(results["SMFC"])}
+summaries = {"PID": tarek.summarize(results["PID"], pid_run), "SMFC": tarek.summarize(results["SMFC"], smfc_run)}
 for label, summary in summaries.items():
     print(f"{label:5} {summary.message}: max |e| = {summary.max_abs_position_error_deg} deg")
 
@@ -101,6 +101,6 @@ plt.close(fig)
 # %%
 fmu = tarek.build_fmu(smfc_run, OUT)
 print("wrote", fmu, f"({fmu.stat().st_size // 1024} KB)")
-cosim, _ = tarek.cosimulate(smfc_run)
+cosim = tarek.cosimulate(smfc_run).result
 worst = np.abs(cosim.q - results["SMFC"].q).max()
 print(f"co-simulation vs in-process run: max |dq| = {worst:.3g} rad")

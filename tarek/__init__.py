@@ -49,6 +49,10 @@ _API = {
     "Quintic": "blocks.trajectories",
     "build_fmu": "fmu.build",
     "cosimulate": "fmu.cosim",
+    "run": "outputs.run",
+    "Run": "outputs.run",
+    "summarize": "outputs.metrics",
+    "Summary": "outputs.summary",
 }
 
 __all__ = ["RobotModel", "TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", *_API]

@@ -19,7 +19,7 @@ from tarek.simulation.experiment import load_experiment
 @pytest.mark.parametrize("version", [2, 3])
 def test_cosimulation_equals_in_process_run(config, version):
     overrides = ["duration=0.6"]
-    cosim, _ = cosimulate(config, overrides, fmi_version=version)
+    cosim = cosimulate(config, overrides, fmi_version=version).result
     run = load_experiment(config, overrides).run()
     assert cosim.status == run.status == "ok" and cosim.steps == run.steps
     assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)  # bit for bit

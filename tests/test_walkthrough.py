@@ -38,9 +38,9 @@ def test_an_experiment_from_objects_equals_the_same_experiment_from_its_config()
     made = tarek.Experiment(tarek.Plant(robot, h=1e-4), tarek.Pipeline(pid, trajectory), 0.5)
     a, b = config.run(), made.run()
     assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
-    summary = made.summary(b)
+    summary = tarek.summarize(b, made)
     assert summary.config == "experiment" and summary.controller == "pid" and summary.ok
-    assert summary.max_abs_position_error_deg == config.summary(a).max_abs_position_error_deg
+    assert summary.max_abs_position_error_deg == tarek.summarize(a, config).max_abs_position_error_deg
 
 
 def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
@@ -64,5 +64,5 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
-    assert namespace["summary"].ok and namespace["table"].num_rows == 3000
+    assert namespace["run"].summary.ok and namespace["table"].num_rows == 3000
     assert namespace["fmu"].exists()

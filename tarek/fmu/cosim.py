@@ -18,8 +18,8 @@ import numpy as np
 
 from tarek.blocks.layout import pipeline_input_layout
 from tarek.fmu.build import build_fmu
+from tarek.outputs.run import Run
 from tarek.simulation.experiment import Experiment, load_experiment
-from tarek.simulation.result import SimulationResult
 
 __all__ = ["FMUInstance", "cosimulate", "jacobi"]
 
@@ -167,11 +167,12 @@ def cosimulate(
     fmu_folder: Path | None = None,
     progress: bool = False,
     fmi_version: int = 2,
-) -> tuple[SimulationResult, Experiment]:
+) -> Run:
     """Export both FMUs of ``config`` (a config file or name with ``overrides``, or an
     :class:`Experiment`) as FMI ``fmi_version`` (2 or 3) into ``fmu_folder`` (default: a temporary
-    folder, removed) and co-simulate them; returns (result, experiment). The result's ``backend``
-    says what ran: ``fmu-fmi2`` or ``fmu-fmi3`` (the FMUs' generated C, stepped through fmpy)."""
+    folder, removed) and co-simulate them; returns the :class:`~tarek.outputs.run.Run` (experiment,
+    result, summary). The result's ``backend`` says what ran: ``fmu-fmi2`` or ``fmu-fmi3`` (the
+    FMUs' generated C, stepped through fmpy)."""
     experiment = config if isinstance(config, Experiment) else load_experiment(config, list(overrides))
     with tempfile.TemporaryDirectory(prefix="tarek_cosim_") as tmp:
         folder = Path(tmp) if fmu_folder is None else Path(fmu_folder)
@@ -191,7 +192,7 @@ def cosimulate(
         finally:
             pipe.close()
             plant.close()
-    return result, experiment
+    return Run.of(experiment, result)
 
 
 def jacobi(pipeline_fmu: Path, plant_fmu: Path, steps: int, dt: float) -> np.ndarray:

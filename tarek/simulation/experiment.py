@@ -20,6 +20,7 @@ import numpy as np
 from tarek.blocks import trajectories as tr
 from tarek.config import ExperimentConfig, load_config
 from tarek.control import CONTROLLERS, Design
+from tarek.deprecation import deprecated
 from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ConfigError, ModelError
@@ -142,10 +143,10 @@ class Experiment:
         )
 
     def summary(self, result: SimulationResult) -> Summary:
-        """The summary of ``result``, a run of this experiment (``.to_dict()`` is what
-        ``summary.json`` holds)."""
-        from tarek.outputs.metrics import summarize
+        """Deprecated: ``tarek.run(experiment).summary``, or ``tarek.summarize(result, experiment)``."""
+        from tarek.outputs.metrics import summarize  # the deprecated spelling's one import upwards
 
+        deprecated("Experiment.summary(result)", "tarek.run(experiment).summary or tarek.summarize(result, experiment)")
         return summarize(result, self)
 
 
