@@ -14,7 +14,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-__all__ = ["Strict", "PerJoint", "spec_field", "config_unit", "check_plant_step"]
+__all__ = ["Strict", "PerJoint", "spec_field", "config_unit", "check_plant_step", "MAX_SUBSTEPS"]
 
 
 def _as_list(value):
@@ -37,13 +37,29 @@ def config_unit(fmi_unit: str) -> str:
     return re.sub(r"([A-Za-z])(\d+)", r"\1^\2", fmi_unit).replace(".", " ")
 
 
-def check_plant_step(control_rate_hz: float, plant_step_s: float, key: str = "plant_step_s") -> None:
-    """A ValueError unless the plant's RK4 step divides the control period into whole steps."""
-    ratio = 1.0 / (control_rate_hz * plant_step_s)
+#: plant steps one control period may take: a C ``int`` of the generated loop (``substeps``)
+MAX_SUBSTEPS = 2**31 - 1
+
+
+def check_plant_step(
+    control_rate_hz: float, plant_step_s: float, key: str = "plant_step_s", rate_key: str = "control_rate_hz"
+) -> None:
+    """A ValueError unless the plant's RK4 step divides the control period into whole steps, and
+    into at most :data:`MAX_SUBSTEPS` of them (a number that stays finite and fits the loop's
+    step counter: ``control_rate_hz = 1e-308`` or ``plant_step_s = 5e-324`` would make it
+    infinite)."""
+    period = 1.0 / control_rate_hz  # inf for a rate below 1/1.8e308: refused below
+    ratio = period / plant_step_s
+    if not ratio <= MAX_SUBSTEPS:
+        raise ValueError(
+            f"{rate_key} = {control_rate_hz:g} and {key} = {plant_step_s:g} make the control period "
+            f"({period:.6g} s) {ratio:.3g} plant steps, more than the {MAX_SUBSTEPS} one control step can take: "
+            f"raise {rate_key} or {key}"
+        )
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
         raise ValueError(
-            f"{key} = {plant_step_s} must divide the control period 1/control_rate_hz = "
-            f"{1.0 / control_rate_hz:.6g} s into a whole number of steps (got {ratio:.6g})"
+            f"{key} = {plant_step_s} must divide the control period 1/{rate_key} = "
+            f"{period:.6g} s into a whole number of steps (got {ratio:.6g})"
         )
 
 

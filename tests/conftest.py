@@ -10,6 +10,17 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import pytest  # noqa: E402
 from fmu_support import CONFIGS  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+#: the hypothesis profiles (docs/testing.md): "ci", the default, draws the same examples on every run
+#: (derandomized: a red run means the code changed); "explore" draws new ones on every run, to look
+#: for failures (each one found becomes an @example row of its test). TAREK_FUZZ chooses.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("explore", derandomize=False, database=None, print_blob=True)
+FUZZ_PROFILE = os.environ.get("TAREK_FUZZ", "ci")
+if FUZZ_PROFILE not in ("ci", "explore"):
+    raise pytest.UsageError(f"TAREK_FUZZ={FUZZ_PROFILE!r}: the hypothesis profiles are 'ci' and 'explore'")
+settings.load_profile(FUZZ_PROFILE)
 
 from tarek import RobotModel  # noqa: E402
 
@@ -23,6 +34,10 @@ def pytest_configure(config):
     folder = tempfile.mkdtemp(prefix="tarek-hypothesis-")
     atexit.register(shutil.rmtree, folder, True)
     set_hypothesis_home_dir(folder)
+
+
+def pytest_report_header(config):
+    return f"hypothesis profile: {FUZZ_PROFILE} (TAREK_FUZZ=ci|explore, docs/testing.md)"
 
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]

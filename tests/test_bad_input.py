@@ -97,3 +97,104 @@ def test_an_error_with_lines_after_its_first_is_one_line_unless_verbose():
         "  loop.c:3: error: x",
         "  loop.c:4: error: y",
     ]
+
+
+#: issue 26: numbers at the edges of floating point (finite, inside the schema's bounds) whose
+#: derived quantities were not finite: an inertia, a step count, a time in plant steps, a gain
+EDGES = [
+    ("ch7_smc_payload", "events.0.mass_kg=1e308", "events.0: payload of 1e+308 kg", "inertia"),
+    ("ch7_smc_payload", "events.0.mass_kg=-1e308", "events.0: payload of -1e+308 kg", "inertia"),
+    ("ch7_smc_payload", "events.0.end_s=1e308", "events.0.end_s = 1e+308 s", "plant steps"),
+    ("ch7_smc_payload", "events.0.start_s=1e300", "events.0.start_s = 1e+300 s", "plant steps"),
+    ("ch7_smc_payload", "plant_step_s=1e-308", "plant_step_s = 1e-308", "plant steps"),
+    ("ch7_pid_test1", "control_rate_hz=1e-308", "control_rate_hz = 1e-308", "plant steps"),
+    ("ch7_pid_test1", "control_rate_hz=5e-324", "control_rate_hz = 4.94066e-324", "plant steps"),
+    ("ch7_pid_test1", "plant_step_s=5e-324", "plant_step_s = 4.94066e-324", "plant steps"),
+    ("ch7_smc_payload", "plant.mass_scale=1e308", "plant: mass scale 1e+308", "inertia"),
+    ("ch7_smc_payload", "controller_model.mass_scale=1e308", "controller_model: mass scale 1e+308", "inertia"),
+    ("ch7_smc", "controller.n.0=1e-308", "n = [1e-308, 0.03]", "required_rate_hz = [inf"),
+    ("ch7_smc", "controller.n.0=1e308", "n = [1e+308, 0.03]", "Q = [inf"),
+    ("ch7_smc", "controller.lambda=1e308", "lambda = [1e+308, 1e+308]", "not finite"),
+    ("ch7_smc", "controller.k.0=-1e308", "k = [-1e+308, 70]", "required_rate_hz = [-inf"),
+    ("ch7_smc", "trajectory.amplitude_deg=1e308", "accelerations", "not finite"),
+    (
+        "ch7_smc_payload",
+        "controller.bounds.payload_kg.link2=1e308",
+        "controller.bounds: the SMC design gives numbers that are not finite",
+        "P = [nan",
+    ),
+    ("ch7_pid_test1", "output.record_rate_hz=1e-308", "output.record_rate_hz = 1e-308", "control sample"),
+    ("ch9_tarek", "controller.lambda=1e308", "lambda = 1e+308 and n = 0.025", "N_e = lambda / n = inf"),
+    ("ch9_tarek", "controller.n.1=5e-324", "n = 4.94066e-324", "N_edot = 1 / n = inf"),
+    ("ch9_tarek", "estimator.initial_estimate.2=1e308", "estimator: EKF initial estimate [0.3, 0.2, 1e+308", "finite"),
+]
+
+
+@pytest.mark.parametrize("config, override, key_and_value, what", EDGES, ids=[e[1] for e in EDGES])
+def test_a_number_at_the_edge_of_floating_point_is_one_error_line(
+    capsys, recwarn, config, override, key_and_value, what
+):
+    """``tarek run CONFIG --set KEY=VALUE --check``: exit 2 and exactly one ``tarek: error:`` line
+    naming the key and the value (no traceback, no NumPy warning)."""
+    assert main(["run", config, "--set", override, "--check"]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tarek: error: "), lines
+    assert key_and_value in lines[0] and what in lines[0], lines[0]
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in recwarn]
+
+
+def test_the_edge_commands_are_one_line_from_the_shell():
+    """The four commands of issue 26 as a user types them (a new process: its stderr is all there is)."""
+    import subprocess
+    import sys
+
+    for config, override, key_and_value, _ in EDGES[:6]:
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tarek.apps.cli",
+                "run",
+                config,
+                "--set",
+                override,
+                "--check",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        lines = done.stderr.splitlines()
+        assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("tarek: error: "), (override, lines)
+        assert key_and_value in lines[0], lines[0]
+
+
+def test_a_motion_too_large_for_the_dynamics_runs_and_says_so(tmp_path, capsys, recwarn):
+    """A finite but huge exciting motion (cos_deg 1e308): the run diverges at its first step and
+    ends like any diverged run (exit 1), the regressor's condition number is inf (it was an SVD
+    that did not converge, a traceback after the run), and no NumPy warning is printed."""
+    args = ["run", "ch9_tarek_exciting", "--set", "trajectory.0.cos_deg.0=1e308", "--set", "duration=0.001"]
+    assert main([*args, "--out", str(tmp_path / "out"), "--quiet", "--no-plots"]) == 1
+    captured = capsys.readouterr()
+    assert "status: diverged" in captured.out and "Traceback" not in captured.err
+    assert "condition number of the base regressor along it: inf" in captured.out, captured.out
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in recwarn]
+
+
+@pytest.mark.parametrize(
+    "config, override, figure",
+    [
+        ("ch9_tarek_exciting", "trajectory.0.cos_deg.1=-1e308", "parameters.png"),
+        ("ch7_pid_test1", "trajectory.amplitude_deg=1e308", "velocities.png"),
+    ],
+)
+def test_the_plots_of_a_run_that_overflowed_are_written(tmp_path, capsys, recwarn, config, override, figure):
+    """A huge motion diverges with values of 1e308 and inf: the figures leave out what no axis can
+    show (ch9_tarek_exciting's was ValueError: arange: cannot compute length in matplotlib, after the
+    run), and converting them to degrees prints no NumPy overflow warning (ch7_pid_test1's did)."""
+    out = tmp_path / "out"
+    assert main(["run", config, "--set", override, "--set", "duration=0.05", "--out", str(out), "--quiet"]) == 1
+    captured = capsys.readouterr()
+    assert "status: diverged" in captured.out and "Traceback" not in captured.err, captured.err
+    assert (out / "positions.png").stat().st_size > 0 and (out / figure).stat().st_size > 0
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in recwarn]

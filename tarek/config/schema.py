@@ -34,6 +34,9 @@ __all__ = [
 
 #: control samples one run may have: every one is recorded (row arrays), so memory bounds it
 MAX_SAMPLES = 1e7
+#: plant steps at which an event may start or end: times are counted in plant steps (int64 in the
+#: generated loop), exactly up to 2^53 (the integers a float holds)
+MAX_EVENT_STEP = 2**53
 
 if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
     from tarek.blocks.trajectories import ConstantSpec, DifficultSpec, FourierSpec, QuinticSpec, SimpleSpec
@@ -191,6 +194,12 @@ class ExperimentConfig(RobotFields):
                 f"output.record_rate_hz = {rate:g} is above control_rate_hz = {self.control_rate_hz:g}: "
                 "rows are control samples"
             )
+        if rate is not None and not self.control_rate_hz / rate <= MAX_SAMPLES:
+            raise ValueError(
+                f"output.record_rate_hz = {rate:g} keeps every {self.control_rate_hz / rate:.3g}-th control sample, "
+                f"more than the {MAX_SAMPLES:.0e} samples a run may have: the lowest rate is control_rate_hz / "
+                f"{MAX_SAMPLES:.0e} = {self.control_rate_hz / MAX_SAMPLES:.3g} Hz"
+            )
         return self
 
     @model_validator(mode="after")
@@ -221,4 +230,18 @@ class ExperimentConfig(RobotFields):
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):
         check_plant_step(self.control_rate_hz, self.plant_step_s)
+        return self
+
+    @model_validator(mode="after")
+    def _event_times_count_as_plant_steps(self):
+        h = self.plant_step_s
+        for i, event in enumerate(self.events):
+            for name in ("start_s", "end_s"):
+                t = getattr(event, name)
+                if t is not None and not t / h <= MAX_EVENT_STEP:  # a negative end_s: _events says why
+                    raise ValueError(
+                        f"events.{i}.{name} = {t:g} s is {t / h:.3g} plant steps of plant_step_s = {h:g} s, "
+                        f"more than the {MAX_EVENT_STEP:.3g} a run counts"
+                        + (" (null: never)" if name == "end_s" else "")
+                    )
         return self

@@ -111,7 +111,10 @@ class Region:
 def operating_region(trajectory: JointTrajectory, duration: float, margin: float = 0.1, samples: int = 20001) -> Region:
     """The region the trajectory visits over [0, duration]; speeds and accelerations grown by ``margin``."""
     t = np.linspace(0.0, duration, samples)
-    q, v, a = trajectory(t)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, v, a = trajectory(t)
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+        raise ModelError("the trajectory's positions, speeds or accelerations are not finite numbers over the run")
     return Region(
         q.min(axis=0), q.max(axis=0), (1 + margin) * np.abs(v).max(axis=0), (1 + margin) * np.abs(a).max(axis=0)
     )
@@ -187,19 +190,46 @@ def smc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, la
     mdot_max = np.zeros((n, n))
     dm_max = np.zeros((n, n))
     dn_max = np.zeros(n)
-    for q, v in zip(qs, vs, strict=True):
-        M_hat = estimate.mass_matrix(q)
-        N_hat = estimate.nonlinear_effects(q, v)
-        for m in models:
-            mdot_max = np.maximum(mdot_max, np.abs(_mdot(m, q, v)))
-            dm_max = np.maximum(dm_max, np.abs(m.mass_matrix(q) - M_hat))
-            dn_max = np.maximum(dn_max, np.abs(m.nonlinear_effects(q, v) - N_hat))
-    dn_max = dn_max + _torque_bound(uncertainty, n)
-    edot = 2.0 * n_layer
-    w_max = dm_max @ region.a_max
-    Q = (dm_max * lam) @ edot + w_max + dn_max
-    P = 0.5 * mdot_max.sum(axis=1) + k
+    with np.errstate(over="ignore", invalid="ignore"):  # what overflows is refused below, by name
+        for q, v in zip(qs, vs, strict=True):
+            M_hat = estimate.mass_matrix(q)
+            N_hat = estimate.nonlinear_effects(q, v)
+            for m in models:
+                mdot_max = np.maximum(mdot_max, np.abs(_mdot(m, q, v)))
+                dm_max = np.maximum(dm_max, np.abs(m.mass_matrix(q) - M_hat))
+                dn_max = np.maximum(dn_max, np.abs(m.nonlinear_effects(q, v) - N_hat))
+        dn_max = dn_max + _torque_bound(uncertainty, n)
+        edot = 2.0 * n_layer
+        w_max = dm_max @ region.a_max
+        Q = (dm_max * lam) @ edot + w_max + dn_max
+        P = 0.5 * mdot_max.sum(axis=1) + k
+        rate = (Q / n_layer + P) * _inverse_inertia(estimate, qs)
+    _finite("SMC", {"P": P, "Q": Q, "required_rate_hz": rate}, {"lambda": lam, "n": n_layer, "k": k}, region)
     return SMCGains(P, Q, mdot_max, dm_max, dn_max, w_max, edot, len(qs) * len(models))
+
+
+def _numbers(values) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in np.ravel(values)) + "]"
+
+
+def _inverse_inertia(estimate: RobotModel, qs: np.ndarray) -> np.ndarray:
+    """max over the sampled positions of the diagonal of M_hat(q)^-1, per joint."""
+    return np.max([np.diag(np.linalg.inv(estimate.mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
+
+
+def _finite(law: str, gains: dict, given: dict, region: Region) -> None:
+    """A ModelError unless the designed ``gains`` (and the rate they need) are finite numbers: a
+    huge lambda, n, k, bound or trajectory overflows them, a tiny layer n divides by almost zero.
+    Checked before the design is stored, naming the numbers it came from."""
+    if all(np.all(np.isfinite(g)) for g in gains.values()):
+        return
+    computed = ", ".join(f"{name} = {_numbers(g)}" for name, g in gains.items())
+    inputs = ", ".join(f"{name} = {_numbers(x)}" for name, x in given.items())
+    raise ModelError(
+        f"the {law} design gives numbers that are not finite ({computed}) for {inputs}, the bounds and the "
+        f"trajectory's largest speeds {_numbers(region.v_max)} rad/s and accelerations "
+        f"{_numbers(region.a_max)} rad/s^2: some of them are too large (or too small) for floating point"
+    )
 
 
 def smc_required_rate(estimate: RobotModel, region: Region, gains: SMCGains, n_layer) -> np.ndarray:
@@ -208,8 +238,7 @@ def smc_required_rate(estimate: RobotModel, region: Region, gains: SMCGains, n_l
     ``rate T`` well below 2 (below 1: no overshoot of the zero-order-hold update), so the
     control rate in Hz should be at least this number."""
     qs, _ = region.samples()
-    m_inv = np.max([np.diag(np.linalg.inv(estimate.mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
-    return (gains.Q / np.asarray(n_layer, float) + gains.P) * m_inv
+    return (gains.Q / np.asarray(n_layer, float) + gains.P) * _inverse_inertia(estimate, qs)
 
 
 def smfc_required_rate(gains: SMFCGains, n_layer) -> np.ndarray:
@@ -276,31 +305,42 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
     off = np.zeros((n, n))
     F = np.zeros(n)
     D = _torque_bound(uncertainty, n)
-    for q, v in zip(qs, vs, strict=True):
-        M_hat = estimate.mass_matrix(q)
-        N_hat = estimate.nonlinear_effects(q, v)
-        for m in models:
-            M_inv = np.linalg.inv(m.mass_matrix(q))
-            A = M_inv @ M_hat
-            d = np.diag(A)
-            b_min, b_max = np.minimum(b_min, d), np.maximum(b_max, d)
-            off = np.maximum(off, np.abs(A - np.diag(d)))
-            df = M_inv @ (m.nonlinear_effects(q, v) - N_hat)
-            F = np.maximum(F, np.abs(df) + np.abs(M_inv) @ D)
-    if np.any(b_min <= 0):
-        raise ModelError("M^-1 M_hat has a non-positive diagonal entry: the uncertainty is too large for the SMFC")
-    beta = np.sqrt(b_max / b_min)
-    G = 1.0 / np.sqrt(b_min * b_max)
-    U = region.a_max + 2.0 * lam * n_layer
-    B = beta[:, None] * off * G[None, :]
-    c = beta * (F + (beta - 1.0) * U + off @ (G * U) + eta)
-    radius = float(np.abs(np.linalg.eigvals(B)).max()) if n > 1 else 0.0
-    if radius >= 1.0:
-        raise ModelError(
-            f"the coupling between joints is too strong for the SMFC bound (spectral radius {radius:.3g} >= 1): "
-            "reduce the uncertainty or the operating region"
-        )
-    K = np.linalg.solve(np.eye(n) - B, c)
+    finite_models = True
+    given = {"lambda": lam, "n": n_layer, "eta": eta}
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # what overflows is refused below, by name
+        for q, v in zip(qs, vs, strict=True):
+            M_hat = estimate.mass_matrix(q)
+            N_hat = estimate.nonlinear_effects(q, v)
+            for m in models:
+                M = m.mass_matrix(q)
+                finite_models &= bool(np.isfinite(M).all())
+                M_inv = np.linalg.inv(M)
+                A = M_inv @ M_hat
+                d = np.diag(A)
+                b_min, b_max = np.minimum(b_min, d), np.maximum(b_max, d)
+                off = np.maximum(off, np.abs(A - np.diag(d)))
+                df = M_inv @ (m.nonlinear_effects(q, v) - N_hat)
+                F = np.maximum(F, np.abs(df) + np.abs(M_inv) @ D)
+        _finite("SMFC", {"beta_min": b_min, "beta_max": b_max, "F": F, "M_off": off}, given, region)
+        if not finite_models:
+            raise ModelError("the mass matrix of a vertex of the mass box is not finite numbers: a bound is too large")
+        if np.any(b_min <= 0):
+            raise ModelError("M^-1 M_hat has a non-positive diagonal entry: the uncertainty is too large for the SMFC")
+        beta = np.sqrt(b_max / b_min)
+        G = 1.0 / np.sqrt(b_min * b_max)
+        U = region.a_max + 2.0 * lam * n_layer
+        B = beta[:, None] * off * G[None, :]
+        c = beta * (F + (beta - 1.0) * U + off @ (G * U) + eta)
+        _finite("SMFC", {"G": G, "U": U, "B": B, "c": c}, given, region)
+        radius = float(np.abs(np.linalg.eigvals(B)).max()) if n > 1 else 0.0
+        if radius >= 1.0:
+            raise ModelError(
+                f"the coupling between joints is too strong for the SMFC bound (spectral radius {radius:.3g} >= 1): "
+                "reduce the uncertainty or the operating region"
+            )
+        K = np.linalg.solve(np.eye(n) - B, c)
+        rate = b_max * G * K / n_layer
+    _finite("SMFC", {"K_Fz_max": K, "required_rate_hz": rate}, given, region)
     return SMFCGains(b_min, b_max, beta, G, F, U, off, eta, K, radius, len(qs) * len(models))
 
 

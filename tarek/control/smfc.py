@@ -25,7 +25,9 @@ K_i = K_iFz|max and G_i come from :func:`tarek.control.bounds.smfc_gains`.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
+from itertools import product
 from pathlib import Path
 from typing import Any, Literal
 
@@ -132,6 +134,19 @@ class SMFCSpec(SlidingSpec):
             raise ValueError(f"terms must be odd (a zero term on the switching line), got {self.terms}")
         if (self.K_Fz_max is None) != (self.G is None):
             raise ValueError("give both K_Fz_max and G, or neither (then they are computed from the bounds)")
+        return self
+
+    @model_validator(mode="after")
+    def _finite_phase_plane(self):
+        """The phase plane's normalizing gains N_e = lambda / n and N_edot = 1 / n are finite numbers
+        (a layer n of 1e-308 or a slope lambda of 1e308 overflows them)."""
+        pairs = zip(self.lam, self.n, strict=True) if len(self.lam) == len(self.n) else product(self.lam, self.n)
+        for lam, n in pairs:
+            if n > 0 and not (math.isfinite(lam / n) and math.isfinite(1.0 / n)):
+                raise ValueError(
+                    f"lambda = {lam:g} and n = {n:g} make the phase plane's normalizing gains N_e = lambda / n "
+                    f"= {lam / n:g} and N_edot = 1 / n = {1.0 / n:g}: they must be finite numbers"
+                )
         return self
 
 

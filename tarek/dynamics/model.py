@@ -47,6 +47,12 @@ def parameter_unit(name: str) -> str:
     raise ModelError(f"not an inertial parameter name: {name!r}")
 
 
+def _finite_body(inertia: pin.Inertia) -> bool:
+    """Whether a body's spatial inertia (about its joint: mass, first and second moments) is finite:
+    a huge mass or scale (1e308 kg) overflows it, and the dynamics would have no numbers to work with."""
+    return bool(np.all(np.isfinite(inertia.matrix())))
+
+
 def _vector(value, n: int, name: str, what: str = "one per joint") -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (n,):
@@ -128,7 +134,10 @@ class RobotModel:
             old = out.model.inertias[j]
             if old.mass <= 0:
                 raise ModelError(f"link {key!r} has no mass to rescale; add a payload instead")
-            out.model.inertias[j] = pin.Inertia(mass, old.lever.copy(), old.inertia * (mass / old.mass))
+            new = pin.Inertia(mass, old.lever.copy(), old.inertia * (mass / old.mass))
+            if not _finite_body(new):
+                raise ModelError(f"mass {mass:g} kg of link {key!r} makes its inertia not a finite number")
+            out.model.inertias[j] = new
         return out
 
     def with_mass_scale(self, scale: float) -> RobotModel:
@@ -138,7 +147,13 @@ class RobotModel:
         out = self.copy()
         for j in range(1, out.model.njoints):
             old = out.model.inertias[j]
-            out.model.inertias[j] = pin.Inertia(old.mass * scale, old.lever.copy(), old.inertia * scale)
+            new = pin.Inertia(old.mass * scale, old.lever.copy(), old.inertia * scale)
+            if not _finite_body(new):
+                raise ModelError(
+                    f"mass scale {scale:g} makes the inertia of the link moved by {out.model.names[j]!r} "
+                    f"not a finite number (mass {old.mass * scale:g} kg)"
+                )
+            out.model.inertias[j] = new
         return out
 
     def with_payload(self, link: str | int, mass: float, position: Sequence[float] | None = None) -> RobotModel:
@@ -153,6 +168,10 @@ class RobotModel:
         old = out.model.inertias[j]
         where = old.lever.copy() if position is None else _vector(position, 3, "payload position")
         new = old + pin.Inertia(float(mass), where, np.zeros((3, 3)))
+        if not _finite_body(new):
+            raise ModelError(
+                f"payload of {mass:g} kg on link {link!r} makes the body's inertia about its joint not a finite number"
+            )
         if not new.mass > 0 or np.linalg.eigvalsh(new.inertia).min() < -1e-12 * max(1.0, new.mass):
             raise ModelError(f"payload of {mass} kg on link {link!r} leaves a non-physical body (mass {new.mass} kg)")
         out.model.inertias[j] = new

@@ -111,8 +111,11 @@ def stacked_regressor(
 
 def condition_number(robot: RobotModel, base: BaseParameters, q, v, a, friction: bool | JointTerms = False) -> float:
     """cond(W) of the stacked base regressor at samples q, v, a (N x n each): the ratio of
-    its largest to its smallest singular value (inf when rank-deficient)."""
+    its largest to its smallest singular value (inf when rank-deficient, and when the regressor
+    is not finite numbers: a motion so large that the dynamics overflow identifies nothing)."""
     W = stacked_regressor(robot, base, q, v, a, friction)
+    if not np.all(np.isfinite(W)):
+        return float("inf")
     s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 

@@ -194,6 +194,12 @@ class ExtendedKalmanFilter:
         if self.theta_min is not None and self.theta_max is not None and np.any(self.theta_min >= self.theta_max):
             raise ModelError("EKF theta_min must be below theta_max")
         self.alpha = float(alpha)
+        with np.errstate(over="ignore", invalid="ignore"):  # refused below if it overflows
+            standard = self.param.standard(self.theta0)
+        if not np.all(np.isfinite(standard)):
+            raise ModelError(
+                f"EKF initial estimate {self.theta0.tolist()} gives link inertias that are not finite numbers"
+            )
         self.param.apply(self.model, self.theta0)
 
     # ------------------------------------------------------------ compiled form

@@ -261,7 +261,12 @@ class IdentificationConfig(RobotFields):
 
     @model_validator(mode="after")
     def _plant_step_divides_control_period(self):
-        check_plant_step(self.simulation.control_rate_hz, self.simulation.plant_step_s, "simulation.plant_step_s")
+        check_plant_step(
+            self.simulation.control_rate_hz,
+            self.simulation.plant_step_s,
+            "simulation.plant_step_s",
+            "simulation.control_rate_hz",
+        )
         return self
 
 

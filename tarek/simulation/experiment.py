@@ -110,8 +110,10 @@ class Experiment:
         """|B theta_std(theta) - B theta_std,true| / |B theta_std,true|: an estimate's distance from the
         plant in the identifiable (base) parameters, comparable across parametrizations."""
         base, true = self.plant_base
-        estimate = base.from_standard(self.estimator.param.standard(theta))
-        return float(np.linalg.norm(estimate - true) / np.linalg.norm(true))
+        with np.errstate(over="ignore", invalid="ignore"):  # a huge estimate: an infinite error, said below
+            estimate = base.from_standard(self.estimator.param.standard(theta))
+            difference = estimate - true
+        return _norm_ratio(difference, true)
 
     def excitation(self, trajectory: tr.JointTrajectory, duration: float) -> float:
         """The condition number of the plant's base regressor along ``trajectory`` over ``duration`` s."""
@@ -149,6 +151,18 @@ class Experiment:
         return summarize(result, self)
 
 
+def _norm_ratio(a: np.ndarray, b: np.ndarray) -> float:
+    """|a| / |b| computed without overflow or underflow (each scaled by the largest entry of both):
+    inf when ``a`` is not finite, nan when ``b`` is zero or not finite (no relative error then)."""
+    if not np.all(np.isfinite(b)):
+        return float("nan")
+    if not np.all(np.isfinite(a)):
+        return float("inf")
+    scale = max(float(np.abs(a).max(initial=0.0)), float(np.abs(b).max(initial=0.0)))
+    size = float(np.linalg.norm(b / scale)) if scale > 0 else 0.0
+    return float(np.linalg.norm(a / scale)) / size if size > 0 else float("nan")
+
+
 def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experiment:
     """Load a config file (with ``extends:`` and ``--set`` overrides) and build it."""
     config, file = load_config(path, overrides)
@@ -172,8 +186,8 @@ def build(
     urdf = load_robot(c, file) if robot is None else robot
     n = urdf.n
     plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
+    payloads, disturbances = _events(c, plant_model, file)  # before the gain design and its notice
     built, controller_model = build_pipeline(c, file, urdf, trajectory) if pipeline is None else pipeline
-    payloads, disturbances = _events(c, plant_model, file)
     plant = Plant(plant_model, c.plant_step_s, payloads, disturbances, backend=c.backend)
     if plant.n != n:
         raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
@@ -242,6 +256,7 @@ def build_pipeline(
     c, n = config, robot.n
     controller_model = _controller_model(robot, c, file)
     trajectory = build_trajectory(c.trajectory, n, file) if trajectory is None else trajectory
+    _finite_motion(trajectory, c.duration, file)
     dt = 1.0 / c.control_rate_hz
     estimator = None
     if c.estimator is not None:
@@ -257,6 +272,23 @@ def build_pipeline(
         c.backend,
     )
     return pipeline, controller_model
+
+
+def _finite_motion(trajectory: tr.JointTrajectory, duration: float, file: Path, samples: int = 2001) -> None:
+    """A ConfigError unless the reference positions, speeds and accelerations are finite numbers
+    over the run (sampled at ``samples`` instants): a huge amplitude or frequency overflows them,
+    and neither a gain design nor the controller has numbers to work with."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, v, a = trajectory(np.linspace(0.0, duration, samples))
+    for what, values, unit in (("positions", q, "deg"), ("speeds", v, "deg/s"), ("accelerations", a, "deg/s^2")):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise ConfigError(
+                f"{file}: trajectory: its {what} are not finite numbers (joint {j + 1} at t = "
+                f"{i * duration / (samples - 1):.4g} s: {np.rad2deg(values[i, j])} {unit}): "
+                "an amplitude, frequency or duration is too large"
+            )
 
 
 def _estimator(spec, reference: RobotModel, dt: float, file: Path) -> ExtendedKalmanFilter:
