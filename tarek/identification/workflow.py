@@ -38,7 +38,7 @@ from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
 from tarek.dynamics.regressor import JointTerms, trajectory_condition_number
 from tarek.errors import ConfigError, DataError, ModelError
-from tarek.identification.config import IdentificationConfig
+from tarek.identification.config import DataSpec, DerivativeSpec, ExcitationSpec, IdentificationConfig
 from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
 from tarek.identification.data import Recording, Samples, process
 from tarek.identification.estimate import Estimate, identify, predict
@@ -214,12 +214,77 @@ def run_identification(
         stages.close()
 
 
+@dataclass
+class _Data:
+    """The fitting and validation recordings, and where they came from: a simulation (with its
+    exciting trajectory and the true parameters) or recorded logs (with how they were read)."""
+
+    fit: Recording
+    validation: Recording
+    source: str
+    true: np.ndarray | None = None
+    excitation: ExcitationResult | None = None
+    difficult_condition_number: float | None = None
+    limits: ExcitationLimits | None = None
+    log: LogReport | None = None
+    validation_log: LogReport | None = None
+
+
 def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stages) -> IdentificationRun:
-    timings = {}
+    timings: dict[str, float] = {}
     start = time.perf_counter()
-    d = c.data
-    files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(d.file)]
-    log = _log_spec(d, files)
+    files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(c.data.file)]
+    log = _log_spec(c.data, files)
+    robot = _load_robot(c, file, log, files)
+    fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
+    base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
+    terms = _joint_terms(c)
+    names = list(base.names) + terms.names(robot.n)
+    try:
+        if not files:
+            data = _simulated_data(c, file, robot, base, terms, stage, timings)
+        else:
+            stage("reading the log")
+            data = _recorded_data(c.data, log, robot, file, files)
+        fit, val = _filtered(c.data.derivatives, data, stage)
+        ols, estimate = _least_squares(c, robot, base, fit, terms, fitted, stage, timings)
+        predicted, predicted_true, predicted_nominal = _predictions(
+            robot, base, names, estimate, data.true, val, terms, fitted
+        )
+    except DataError as exc:
+        raise DataError(f"{file}: {exc}") from None
+    consistent = consistent_predicted = None
+    if c.physically_consistent.enabled:
+        consistent, consistent_predicted = _consistent(c, robot, base, estimate, val, terms, fitted, stage, timings)
+    timings["total_s"] = time.perf_counter() - start
+    return IdentificationRun(
+        config=c,
+        file=file,
+        robot=robot,
+        base=base,
+        names=names,
+        true=data.true,
+        fit=fit,
+        validation=val,
+        ols=ols,
+        estimate=estimate,
+        validation_predicted=predicted,
+        validation_predicted_true=predicted_true,
+        consistent=consistent,
+        consistent_predicted=consistent_predicted,
+        excitation=data.excitation,
+        difficult_condition_number=data.difficult_condition_number,
+        limits=data.limits,
+        source=data.source,
+        timings=timings,
+        validation_predicted_nominal=predicted_nominal,
+        log=data.log,
+        validation_log=data.validation_log,
+    )
+
+
+def _load_robot(c: IdentificationConfig, file: Path, log: LogSpec, files: list[Path]) -> RobotModel:
+    """The nominal model (the URDF), its locked joints frozen where the config (or the log: ``recorded``) says."""
     try:
         recorded = [j for j, value in c.locked_positions.items() if value == "recorded"]
         positions = {j: v for j, v in c.locked_positions.items() if v != "recorded"}
@@ -227,7 +292,7 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
             if not files:
                 raise ConfigError(f"{file}: locked_positions: recorded needs recorded data (data.file or --data)")
             positions.update(recorded_positions(log, recorded))
-        robot = RobotModel.load(
+        return RobotModel.load(
             c.robot,
             locked_joints=c.locked_joints,
             gravity=c.gravity,
@@ -239,142 +304,169 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         raise ConfigError(f"{file}: robot: {exc}") from None
     except DataError as exc:
         raise DataError(f"{file}: {exc}") from None
-    fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
-    base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
-    terms = _joint_terms(c)
-    names = list(base.names) + terms.names(robot.n)
-    excitation = difficult = None
-    true = None
-    limits = None
-    fit_log = val_log = None
-    try:
-        if not files:
-            stage("designing the excitation")
-            limits = _limits(c, robot, file)
-            ex = c.excitation
-            assert ex is not None
-            center = (
-                None
-                if ex.center_deg is None
-                else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
-            )
-            t0 = time.perf_counter()
-            if ex.optimize:
-                excitation = optimize_excitation(
-                    robot,
-                    base,
-                    limits,
-                    ex.harmonics,
-                    ex.frequency_hz,
-                    ex.samples,
-                    center,
-                    terms,
-                    ex.seed,
-                    ex.max_iterations,
-                    ex.restarts,
-                    ex.start_at_rest,
-                )
-            else:
-                motion = random_excitation(
-                    robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
-                )
-                cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, terms)
-                excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
-            timings["excitation_s"] = time.perf_counter() - t0
-            stage("simulating")
-            difficult = trajectory_condition_number(
-                robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, terms
-            )
-            t0 = time.perf_counter()
-            s, v = c.simulation, c.validation
-            duration = s.duration_s or ex.periods / ex.frequency_hz
-            fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
-            true = base.from_standard(true_model.standard_parameters())
-            true = np.concatenate([true, _true_terms(terms, true_model)])
-            val_motion = random_excitation(
-                robot.n,
-                limits,
-                ex.harmonics,
-                v.frequency_hz or ex.frequency_hz,
-                v.seed,
-                center,
-                v.fill,
-                ex.start_at_rest,
-            )
-            val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
-            timings["simulation_s"] = time.perf_counter() - t0
-            source = "simulation"
-        else:
-            stage("reading the log")
-            fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
-            source = ", ".join(str(f) for f in files)
-        der = d.derivatives
-        settings: dict[str, Any] = dict(
-            method=der.method,
-            window_s=der.window_s,
-            polyorder=der.polyorder,
-            cutoff_hz=der.cutoff_hz,
-            order=der.order,
-            decimate=der.decimate,
-        )
-        stage("filtering")
-        fit = process(fit_rec, **settings)
-        # validation samples need not be independent: keep about 20 per filter window for the plots
-        val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
-        t0 = time.perf_counter()
-        stage("least squares")
-        min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
-        ols = identify(robot, base, fit, terms, weighted=False, min_speed=min_speed, fitted=fitted)
-        estimate = (
-            identify(robot, base, fit, terms, weighted=True, min_speed=min_speed, fitted=fitted)
-            if c.estimation.weighted
-            else ols
-        )
-        timings["estimation_s"] = time.perf_counter() - t0
-        predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, terms)
-        predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, terms)
-        nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
-        predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, terms)
-        # the base set of the fitted joints' rows says nothing of the other joints' torques
-        for predicted_torque in (predicted, predicted_true, predicted_nominal):
-            if predicted_torque is not None:
-                predicted_torque[:, ~fitted] = np.nan
-    except DataError as exc:
-        raise DataError(f"{file}: {exc}") from None
-    consistent = consistent_predicted = None
-    if c.physically_consistent.enabled:
-        stage("physically consistent estimate")
-        t0 = time.perf_counter()
-        prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
-        consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
-        consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, terms)
-        consistent_predicted[:, ~fitted] = np.nan
-        timings["consistent_s"] = time.perf_counter() - t0
-    timings["total_s"] = time.perf_counter() - start
-    return IdentificationRun(
-        c,
-        file,
-        robot,
-        base,
-        names,
-        true,
-        fit,
-        val,
-        ols,
-        estimate,
-        predicted,
-        predicted_true,
-        consistent,
-        consistent_predicted,
-        excitation,
-        difficult,
-        limits,
-        source,
-        timings,
-        predicted_nominal,
-        fit_log,
-        val_log,
+
+
+def _simulated_data(
+    c: IdentificationConfig,
+    file: Path,
+    robot: RobotModel,
+    base: BaseParameters,
+    terms: JointTerms,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> _Data:
+    """Design the exciting trajectory, simulate the fitting run along it and a validation run
+    along a random motion within the same limits, and take the simulated arm's parameters as the truth."""
+    stage("designing the excitation")
+    ex = c.excitation
+    limits = _limits(c, robot, file)
+    assert ex is not None
+    center = (
+        None if ex.center_deg is None else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
     )
+    t0 = time.perf_counter()
+    excitation = _excitation(ex, robot, base, limits, center, terms)
+    timings["excitation_s"] = time.perf_counter() - t0
+    stage("simulating")
+    difficult = trajectory_condition_number(
+        robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, terms
+    )
+    t0 = time.perf_counter()
+    s, v = c.simulation, c.validation
+    duration = s.duration_s or ex.periods / ex.frequency_hz
+    fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
+    true = base.from_standard(true_model.standard_parameters())
+    true = np.concatenate([true, _true_terms(terms, true_model)])
+    val_motion = random_excitation(
+        robot.n, limits, ex.harmonics, v.frequency_hz or ex.frequency_hz, v.seed, center, v.fill, ex.start_at_rest
+    )
+    val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
+    timings["simulation_s"] = time.perf_counter() - t0
+    return _Data(fit_rec, val_rec, "simulation", true, excitation, difficult, limits)
+
+
+def _excitation(
+    ex: ExcitationSpec,
+    robot: RobotModel,
+    base: BaseParameters,
+    limits: ExcitationLimits,
+    center: np.ndarray | None,
+    terms: JointTerms,
+) -> ExcitationResult:
+    """The exciting trajectory: optimized for the condition number, or a random one (``optimize: false``)."""
+    if ex.optimize:
+        return optimize_excitation(
+            robot,
+            base,
+            limits,
+            ex.harmonics,
+            ex.frequency_hz,
+            ex.samples,
+            center,
+            terms,
+            ex.seed,
+            ex.max_iterations,
+            ex.restarts,
+            ex.start_at_rest,
+        )
+    t0 = time.perf_counter()
+    motion = random_excitation(
+        robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
+    )
+    cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, terms)
+    return ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
+
+
+def _recorded_data(d: DataSpec, log: LogSpec, robot: RobotModel, file: Path, files: list[Path]) -> _Data:
+    """The fitting and validation recordings read from the ``data:`` section's logs."""
+    fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
+    return _Data(fit_rec, val_rec, ", ".join(str(f) for f in files), log=fit_log, validation_log=val_log)
+
+
+def _filtered(der: DerivativeSpec, data: _Data, stage: _Stages) -> tuple[Samples, Samples]:
+    """The fitting and validation samples, filtered and differentiated (``data.derivatives``)."""
+    settings: dict[str, Any] = dict(
+        method=der.method,
+        window_s=der.window_s,
+        polyorder=der.polyorder,
+        cutoff_hz=der.cutoff_hz,
+        order=der.order,
+        decimate=der.decimate,
+    )
+    stage("filtering")
+    fit = process(data.fit, **settings)
+    # validation samples need not be independent: keep about 20 per filter window for the plots
+    val = process(data.validation, **{**settings, "decimate": max(1, fit.decimate // 20)})
+    return fit, val
+
+
+def _least_squares(
+    c: IdentificationConfig,
+    robot: RobotModel,
+    base: BaseParameters,
+    fit: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> tuple[Estimate, Estimate]:
+    """The OLS estimate, and the one reported: WLS (``estimation.weighted``) or the OLS."""
+    t0 = time.perf_counter()
+    stage("least squares")
+    min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
+    ols = identify(robot, base, fit, terms, weighted=False, min_speed=min_speed, fitted=fitted)
+    estimate = (
+        identify(robot, base, fit, terms, weighted=True, min_speed=min_speed, fitted=fitted)
+        if c.estimation.weighted
+        else ols
+    )
+    timings["estimation_s"] = time.perf_counter() - t0
+    return ols, estimate
+
+
+def _predictions(
+    robot: RobotModel,
+    base: BaseParameters,
+    names: list[str],
+    estimate: Estimate,
+    true: np.ndarray | None,
+    val: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """The validation torques predicted with the estimate, the true parameters (simulation) and
+    the URDF's own (no joint terms); NaN for the joints not fitted."""
+    predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, terms)
+    predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, terms)
+    nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
+    predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, terms)
+    # the base set of the fitted joints' rows says nothing of the other joints' torques
+    for predicted_torque in (predicted, predicted_true, predicted_nominal):
+        if predicted_torque is not None:
+            predicted_torque[:, ~fitted] = np.nan
+    return predicted, predicted_true, predicted_nominal
+
+
+def _consistent(
+    c: IdentificationConfig,
+    robot: RobotModel,
+    base: BaseParameters,
+    estimate: Estimate,
+    val: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> tuple[ConsistentEstimate, np.ndarray]:
+    """The physically consistent estimate and the validation torques it predicts."""
+    stage("physically consistent estimate")
+    t0 = time.perf_counter()
+    prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
+    consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
+    predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, terms)
+    predicted[:, ~fitted] = np.nan
+    timings["consistent_s"] = time.perf_counter() - t0
+    return consistent, predicted
 
 
 def _fitted_joints(names: list[str] | None, robot: RobotModel, file: Path) -> np.ndarray:
