@@ -6,50 +6,56 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from tarek.identification.report import IdentificationReport
 
 __all__ = ["run", "format_report"]
 
 
-def format_report(content: dict) -> str:
-    """A short terminal summary of identification.json."""
+def format_report(report: IdentificationReport) -> str:
+    """A short terminal summary of an identification (what identification.json holds)."""
+    import numpy as np
+
     lines = [
-        f"{content['config']}: {content['robot']}, {len(content['names'])} parameters "
-        f"({content['method']}, {content['fit_samples']} samples from {content['source']})"
+        f"{report.config}: {report.robot}, {len(report.names)} parameters "
+        f"({report.method}, {report.fit_samples} samples from {report.source})"
     ]
-    if "excitation" in content:
-        x = content["excitation"]
+    if report.excitation is not None:
+        x = report.excitation
         lines.append(
-            f"exciting trajectory: condition number {x['condition_number']:.4g} (random start "
-            f"{x['initial_condition_number']:.4g}, difficult trajectory "
-            f"{x['difficult_trajectory_condition_number']:.4g})"
+            f"exciting trajectory: condition number {x.condition_number:.4g} (random start "
+            f"{x.initial_condition_number:.4g}, difficult trajectory "
+            f"{x.difficult_trajectory_condition_number:.4g})"
         )
-    lines.append(f"condition number of the fitting data: {content['condition_number']:.4g}")
-    if content.get("true") is not None:
-        rel = [r for r in content["relative_error"] if r is not None]
+    lines.append(f"condition number of the fitting data: {report.condition_number:.4g}")
+    if report.truth is not None:
+        rel = [r for r in report.truth.relative_error if r is not None]
         lines.append(
-            f"errors: {100 * content['fraction_within_3_std']:.1f} % within 3 std; median relative error "
-            f"{float(__import__('numpy').median(rel)):.3g}"
+            f"errors: {100 * report.truth.fraction_within_3_std:.1f} % within 3 std; median relative error "
+            f"{float(np.median(rel)):.3g}"
         )
     fmt = lambda xs: ", ".join("-" if x is None else f"{x:.4g}" for x in xs)  # noqa: E731
-    lines.append(f"validation torque RMS (N m): {fmt(content['validation_torque_rms_nm'])}")
-    if content.get("validation_torque_rms_true_nm") is not None:
-        lines.append(f"  with the true parameters:  {fmt(content['validation_torque_rms_true_nm'])}")
-    lines.append(f"  with the URDF's (nominal): {fmt(content['validation_torque_rms_nominal_nm'])}")
-    lines.append(f"  moving:                    {fmt(content['validation_torque_rms_moving_nm'])}")
-    lines.append(f"  at rest:                   {fmt(content['validation_torque_rms_at_rest_nm'])}")
-    if "data" in content:
-        d = content["data"]
+    v = report.validation
+    lines.append(f"validation torque RMS (N m): {fmt(v.torque_rms_nm)}")
+    if report.truth is not None:
+        lines.append(f"  with the true parameters:  {fmt(report.truth.validation_torque_rms_nm)}")
+    lines.append(f"  with the URDF's (nominal): {fmt(v.torque_rms_nominal_nm)}")
+    lines.append(f"  moving:                    {fmt(v.torque_rms_moving_nm)}")
+    lines.append(f"  at rest:                   {fmt(v.torque_rms_at_rest_nm)}")
+    if report.recorded is not None:
+        d = report.recorded.fit
         lines.append(
-            f"data: {d['rows_read']} rows read, {d['repeats_dropped']} exact repeats dropped, steps "
-            f"{1e3 * d['step_min_s']:.3g}-{1e3 * d['step_max_s']:.3g} ms (median {1e3 * d['step_median_s']:.3g}), "
-            f"{d['gaps']} gaps; {'resampled to' if d['resampled'] else 'kept at'} {d['rate_hz']:.4g} Hz, "
-            f"{d['samples']} samples from {d['start_s']:.4g} to {d['end_s']:.4g} s"
+            f"data: {d.rows_read} rows read, {d.repeats_dropped} exact repeats dropped, steps "
+            f"{1e3 * d.step_min_s:.3g}-{1e3 * d.step_max_s:.3g} ms (median {1e3 * d.step_median_s:.3g}), "
+            f"{d.gaps} gaps; {'resampled to' if d.resampled else 'kept at'} {d.rate_hz:.4g} Hz, "
+            f"{d.samples} samples from {d.start_s:.4g} to {d.end_s:.4g} s"
         )
-    if "physically_consistent" in content:
-        k = content["physically_consistent"]
+    if report.consistent is not None:
+        k = report.consistent
         lines.append(
-            f"physically consistent: {k['consistent']}; validation torque RMS (N m): "
-            f"{fmt(k['validation_torque_rms_nm'])}"
+            f"physically consistent: {k.consistent}; validation torque RMS (N m): {fmt(k.validation_torque_rms_nm)}"
         )
     return "\n".join(lines)
 

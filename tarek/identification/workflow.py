@@ -15,7 +15,8 @@
 6. predicts the validation torques, and with ``physically_consistent.enabled`` computes the
    consistent standard parameters (:mod:`~tarek.identification.consistent`).
 
-:func:`write_report` writes ``identification.json``, ``identified.urdf``,
+:func:`report` gives what the run found, typed (:mod:`~tarek.identification.report`);
+:func:`write_report` writes it as ``identification.json``, with ``identified.urdf``,
 ``exciting_trajectory.yaml`` and the plots.
 """
 
@@ -51,9 +52,19 @@ from tarek.identification.excitation import (
     random_excitation,
 )
 from tarek.identification.logs import LogReport, LogSpec, read_log, recorded_positions
+from tarek.identification.report import (
+    ConsistentReport,
+    DerivativesReport,
+    ExcitationReport,
+    IdentificationReport,
+    RecordedData,
+    SimulationSettings,
+    SimulationTruth,
+    ValidationReport,
+)
 from tarek.identification.urdf import source_urdf, write_identified_urdf
 
-__all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
+__all__ = ["IdentificationRun", "run_identification", "report", "write_report", "simulate_recording"]
 
 
 @dataclass
@@ -571,114 +582,132 @@ def _rms_masked(x: np.ndarray, mask: np.ndarray | None) -> list[float | None]:
     return [float(np.sqrt(np.mean(x[keep[:, j], j] ** 2))) if keep[:, j].any() else None for j in range(x.shape[1])]
 
 
-def report(run: IdentificationRun) -> dict:
-    """The content of ``identification.json`` (lists per parameter or per joint, SI units)."""
+def report(run: IdentificationRun) -> IdentificationReport:
+    """What the run found, typed; its ``to_dict()`` is the content of ``identification.json``."""
     e, c = run.estimate, run.config
-    resting = np.abs(run.validation.v) < np.deg2rad(c.estimation.rest_speed_deg_s)
-    out = {
-        "config": run.file.name,
-        "description": c.description,
-        "robot": c.robot,
-        "joints": run.robot.joint_names,
-        "source": run.source,
-        "names": run.names,
-        "expressions": list(run.base.expressions) + run.names[run.base.count :],
-        "true": _floats(run.true),
-        "estimate": _floats(e.values),
-        "std": _floats(e.std),
-        "relative_std": _floats(e.relative_std),
-        "method": "wls" if e.weighted else "ols",
-        "ols_estimate": _floats(run.ols.values),
-        "ols_relative_std": _floats(run.ols.relative_std),
-        "condition_number": float(e.condition_number),
-        "fit_samples": int(run.fit.count),
-        "fit_equations": int(e.rows),
-        "fit_torque_rms_nm": _floats(e.residual_rms),
-        "sigma_joint_nm": _floats(e.sigma_joint),
-        "validation_samples": int(run.validation.count),
-        "validation_torque_rms_nm": _rms(run.validation.tau - run.validation_predicted),
-        "validation_torque_rms_true_nm": None
-        if run.validation_predicted_true is None
-        else _rms(run.validation.tau - run.validation_predicted_true),
-        "validation_torque_rms_nominal_nm": _rms(run.validation.tau - run.validation_predicted_nominal),
-        "validation_torque_rms_moving_nm": _rms_masked(run.validation.tau - run.validation_predicted, resting),
-        "validation_torque_rms_at_rest_nm": _rms_masked(run.validation.tau - run.validation_predicted, ~resting),
-        "validation_rest_share": [float(x) for x in resting.mean(axis=0)],
-        "validation_torque_rms_away_from_reversals_nm": _rms_masked(
-            run.validation.tau - run.validation_predicted, run.validation.near_reversal
+    return IdentificationReport(
+        config=run.file.name,
+        description=c.description,
+        robot=c.robot,
+        joints=run.robot.joint_names,
+        source=run.source,
+        names=run.names,
+        expressions=list(run.base.expressions) + run.names[run.base.count :],
+        estimate=_values(e.values),
+        std=_values(e.std),
+        relative_std=_values(e.relative_std),
+        method="wls" if e.weighted else "ols",
+        ols_estimate=_values(run.ols.values),
+        ols_relative_std=_values(run.ols.relative_std),
+        condition_number=float(e.condition_number),
+        fit_samples=int(run.fit.count),
+        fit_equations=int(e.rows),
+        fit_torque_rms_nm=_values(e.residual_rms),
+        sigma_joint_nm=_values(e.sigma_joint),
+        validation=_validation_report(run),
+        derivatives=DerivativesReport(
+            method=run.fit.method,
+            decimate=run.fit.decimate,
+            settings=c.data.derivatives.model_dump(mode="json", exclude={"method", "decimate"}),
         ),
-        "validation_torque_rms_measured_nm": _rms(run.validation.tau),
-        "derivatives": {
-            "method": run.fit.method,
-            "decimate": run.fit.decimate,
-            **c.data.derivatives.model_dump(mode="json", exclude={"decimate"}),
-        },
-        "timings_s": {k: round(v, 3) for k, v in run.timings.items()},
-    }
-    if run.log is not None:
-        out["data"] = run.log.as_dict()
-        if run.validation_log is not None:
-            out["validation_data"] = run.validation_log.as_dict()
-    if run.true is not None:
-        error = e.values - run.true
-        with np.errstate(divide="ignore", invalid="ignore"):
-            z = np.abs(error) / e.std
-            relative = np.abs(error) / np.abs(run.true)
-        out["error"] = _floats(error)
-        out["relative_error"] = _floats(relative)
-        out["error_over_std"] = _floats(z)
-        out["fraction_within_3_std"] = float(np.mean(z <= 3))
-        out["simulation"] = {
-            "position_noise_deg": c.simulation.position_noise_deg,
-            "torque_noise_nm": c.simulation.torque_noise_nm,
-            "seed": c.simulation.seed,
-            "payload": None if c.simulation.payload is None else c.simulation.payload.model_dump(mode="json"),
-            "controller": c.simulation.controller.type,
-        }
-    if run.excitation is not None:
-        x = run.excitation
-        peaks = x.excitation.peaks()
-        deg = np.rad2deg
-        out["excitation"] = {
-            "condition_number": float(x.condition_number),
-            "initial_condition_number": float(x.initial_condition_number),
-            "difficult_trajectory_condition_number": run.difficult_condition_number,
-            "iterations": x.iterations,
-            "evaluations": x.evaluations,
-            "optimizer": x.message,
-            "frequency_hz": float(x.excitation.frequency),
-            "harmonics": x.excitation.harmonics,
-            "limits": None if run.limits is None else run.limits.as_dict(),
-            "q_min_deg": deg(peaks["q_min"]).tolist(),
-            "q_max_deg": deg(peaks["q_max"]).tolist(),
-            "v_max_deg_s": deg(peaks["v_max"]).tolist(),
-            "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
-            "trajectory": [spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
-        }
-    if run.consistent is not None:
-        k = run.consistent
-        consistent: dict[str, Any] = {
-            "urdf": "identified.urdf",
-            "estimate": _floats(k.values),
-            "deviation_over_std": _floats(k.deviation_sigma),
-            "consistent": k.consistent,
-            "optimizer": k.message,
-            "validation_torque_rms_nm": _rms(run.validation.tau - run.consistent_predicted),
-            "bodies": k.checks,
-            "standard_parameter_names": run.robot.standard_parameter_names(),
-            "standard_parameters": _floats(k.standard),
-        }
-        if run.true is not None:
-            consistent["error"] = _floats(k.values - run.true)
-        out["physically_consistent"] = consistent
-    return out
+        timings_s={k: round(v, 3) for k, v in run.timings.items()},
+        excitation=None if run.excitation is None else _excitation_report(run, run.excitation),
+        truth=None if run.true is None else _truth(run, run.true),
+        recorded=None if run.log is None else RecordedData(run.log, run.validation_log),
+        consistent=None if run.consistent is None else _consistent_report(run, run.consistent),
+    )
 
 
-def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
-    """Write identification.json, identified.urdf (consistent estimate), exciting_trajectory.yaml
-    (the designed motion as experiment-config ``trajectory:`` entries) and the plots into ``out``."""
+def _values(x) -> list[float | None]:
+    """``_floats`` of an array that is there."""
+    values = _floats(x)
+    assert values is not None
+    return values
+
+
+def _validation_report(run: IdentificationRun) -> ValidationReport:
+    val, predicted = run.validation, run.validation_predicted
+    resting = np.abs(val.v) < np.deg2rad(run.config.estimation.rest_speed_deg_s)
+    assert run.validation_predicted_nominal is not None
+    return ValidationReport(
+        samples=int(val.count),
+        torque_rms_nm=_rms(val.tau - predicted),
+        torque_rms_nominal_nm=_rms(val.tau - run.validation_predicted_nominal),
+        torque_rms_moving_nm=_rms_masked(val.tau - predicted, resting),
+        torque_rms_at_rest_nm=_rms_masked(val.tau - predicted, ~resting),
+        rest_share=[float(x) for x in resting.mean(axis=0)],
+        torque_rms_away_from_reversals_nm=_rms_masked(val.tau - predicted, val.near_reversal),
+        torque_rms_measured_nm=_rms(val.tau),
+    )
+
+
+def _truth(run: IdentificationRun, true: np.ndarray) -> SimulationTruth:
+    e, s = run.estimate, run.config.simulation
+    error = e.values - true
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.abs(error) / e.std
+        relative = np.abs(error) / np.abs(true)
+    assert run.validation_predicted_true is not None
+    return SimulationTruth(
+        true=_values(true),
+        error=_values(error),
+        relative_error=_values(relative),
+        error_over_std=_values(z),
+        fraction_within_3_std=float(np.mean(z <= 3)),
+        validation_torque_rms_nm=_rms(run.validation.tau - run.validation_predicted_true),
+        simulation=SimulationSettings(
+            position_noise_deg=s.position_noise_deg,
+            torque_noise_nm=s.torque_noise_nm,
+            seed=s.seed,
+            payload=None if s.payload is None else s.payload.model_dump(mode="json"),
+            controller=s.controller.type,
+        ),
+    )
+
+
+def _excitation_report(run: IdentificationRun, x: ExcitationResult) -> ExcitationReport:
+    peaks = x.excitation.peaks()
+    deg = np.rad2deg
+    return ExcitationReport(
+        condition_number=float(x.condition_number),
+        initial_condition_number=float(x.initial_condition_number),
+        difficult_trajectory_condition_number=run.difficult_condition_number,
+        iterations=x.iterations,
+        evaluations=x.evaluations,
+        optimizer=x.message,
+        frequency_hz=float(x.excitation.frequency),
+        harmonics=x.excitation.harmonics,
+        limits=None if run.limits is None else run.limits.as_dict(),
+        q_min_deg=deg(peaks["q_min"]).tolist(),
+        q_max_deg=deg(peaks["q_max"]).tolist(),
+        v_max_deg_s=deg(peaks["v_max"]).tolist(),
+        a_max_deg_s2=deg(peaks["a_max"]).tolist(),
+        trajectory=[spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
+    )
+
+
+def _consistent_report(run: IdentificationRun, k: ConsistentEstimate) -> ConsistentReport:
+    assert run.consistent_predicted is not None
+    return ConsistentReport(
+        urdf="identified.urdf",
+        estimate=_values(k.values),
+        deviation_over_std=_values(k.deviation_sigma),
+        consistent=k.consistent,
+        optimizer=k.message,
+        validation_torque_rms_nm=_rms(run.validation.tau - run.consistent_predicted),
+        bodies=k.checks,
+        standard_parameter_names=run.robot.standard_parameter_names(),
+        standard_parameters=_values(k.standard),
+        error=None if run.true is None else _values(k.values - run.true),
+    )
+
+
+def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> IdentificationReport:
+    """Write identification.json (:meth:`IdentificationReport.to_dict`), identified.urdf
+    (consistent estimate), exciting_trajectory.yaml (the designed motion as experiment-config
+    ``trajectory:`` entries) and the plots into ``out``; returns the report."""
     out.mkdir(parents=True, exist_ok=True)
-    content = report(run)
+    typed = report(run)
     if run.consistent is not None:
         c = run.config
         write_identified_urdf(
@@ -708,5 +737,5 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
 
         plot_validation(run, out / "validation_torques.png")
         plot_excitation(run, out / "excitation.png")
-    (out / "identification.json").write_text(json.dumps(content, indent=2) + "\n")
-    return content
+    (out / "identification.json").write_text(json.dumps(typed.to_dict(), indent=2) + "\n")
+    return typed
