@@ -15,7 +15,8 @@
 6. predicts the validation torques, and with ``physically_consistent.enabled`` computes the
    consistent standard parameters (:mod:`~tarek.identification.consistent`).
 
-:func:`write_report` writes ``identification.json``, ``identified.urdf``,
+:func:`report` gives what the run found, typed (:mod:`~tarek.identification.report`);
+:func:`write_report` writes it as ``identification.json``, with ``identified.urdf``,
 ``exciting_trajectory.yaml`` and the plots.
 """
 
@@ -38,7 +39,7 @@ from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
 from tarek.dynamics.regressor import JointTerms, trajectory_condition_number
 from tarek.errors import ConfigError, DataError, ModelError
-from tarek.identification.config import IdentificationConfig
+from tarek.identification.config import DataSpec, DerivativeSpec, ExcitationSpec, IdentificationConfig
 from tarek.identification.consistent import ConsistentEstimate, consistent_estimate
 from tarek.identification.data import Recording, Samples, process
 from tarek.identification.estimate import Estimate, identify, predict
@@ -51,9 +52,19 @@ from tarek.identification.excitation import (
     random_excitation,
 )
 from tarek.identification.logs import LogReport, LogSpec, read_log, recorded_positions
+from tarek.identification.report import (
+    ConsistentReport,
+    DerivativesReport,
+    ExcitationReport,
+    IdentificationReport,
+    RecordedData,
+    SimulationSettings,
+    SimulationTruth,
+    ValidationReport,
+)
 from tarek.identification.urdf import source_urdf, write_identified_urdf
 
-__all__ = ["IdentificationRun", "run_identification", "write_report", "simulate_recording"]
+__all__ = ["IdentificationRun", "run_identification", "report", "write_report", "simulate_recording"]
 
 
 @dataclass
@@ -214,12 +225,77 @@ def run_identification(
         stages.close()
 
 
+@dataclass
+class _Data:
+    """The fitting and validation recordings, and where they came from: a simulation (with its
+    exciting trajectory and the true parameters) or recorded logs (with how they were read)."""
+
+    fit: Recording
+    validation: Recording
+    source: str
+    true: np.ndarray | None = None
+    excitation: ExcitationResult | None = None
+    difficult_condition_number: float | None = None
+    limits: ExcitationLimits | None = None
+    log: LogReport | None = None
+    validation_log: LogReport | None = None
+
+
 def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stages) -> IdentificationRun:
-    timings = {}
+    timings: dict[str, float] = {}
     start = time.perf_counter()
-    d = c.data
-    files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(d.file)]
-    log = _log_spec(d, files)
+    files = [Path(data_file)] if data_file is not None else [(file.parent / f).resolve() for f in _as_list(c.data.file)]
+    log = _log_spec(c.data, files)
+    robot = _load_robot(c, file, log, files)
+    fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
+    base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
+    terms = _joint_terms(c)
+    names = list(base.names) + terms.names(robot.n)
+    try:
+        if not files:
+            data = _simulated_data(c, file, robot, base, terms, stage, timings)
+        else:
+            stage("reading the log")
+            data = _recorded_data(c.data, log, robot, file, files)
+        fit, val = _filtered(c.data.derivatives, data, stage)
+        ols, estimate = _least_squares(c, robot, base, fit, terms, fitted, stage, timings)
+        predicted, predicted_true, predicted_nominal = _predictions(
+            robot, base, names, estimate, data.true, val, terms, fitted
+        )
+    except DataError as exc:
+        raise DataError(f"{file}: {exc}") from None
+    consistent = consistent_predicted = None
+    if c.physically_consistent.enabled:
+        consistent, consistent_predicted = _consistent(c, robot, base, estimate, val, terms, fitted, stage, timings)
+    timings["total_s"] = time.perf_counter() - start
+    return IdentificationRun(
+        config=c,
+        file=file,
+        robot=robot,
+        base=base,
+        names=names,
+        true=data.true,
+        fit=fit,
+        validation=val,
+        ols=ols,
+        estimate=estimate,
+        validation_predicted=predicted,
+        validation_predicted_true=predicted_true,
+        consistent=consistent,
+        consistent_predicted=consistent_predicted,
+        excitation=data.excitation,
+        difficult_condition_number=data.difficult_condition_number,
+        limits=data.limits,
+        source=data.source,
+        timings=timings,
+        validation_predicted_nominal=predicted_nominal,
+        log=data.log,
+        validation_log=data.validation_log,
+    )
+
+
+def _load_robot(c: IdentificationConfig, file: Path, log: LogSpec, files: list[Path]) -> RobotModel:
+    """The nominal model (the URDF), its locked joints frozen where the config (or the log: ``recorded``) says."""
     try:
         recorded = [j for j, value in c.locked_positions.items() if value == "recorded"]
         positions = {j: v for j, v in c.locked_positions.items() if v != "recorded"}
@@ -227,7 +303,7 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
             if not files:
                 raise ConfigError(f"{file}: locked_positions: recorded needs recorded data (data.file or --data)")
             positions.update(recorded_positions(log, recorded))
-        robot = RobotModel.load(
+        return RobotModel.load(
             c.robot,
             locked_joints=c.locked_joints,
             gravity=c.gravity,
@@ -239,142 +315,169 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         raise ConfigError(f"{file}: robot: {exc}") from None
     except DataError as exc:
         raise DataError(f"{file}: {exc}") from None
-    fitted = _fitted_joints(c.estimation.fit_joints, robot, file)
-    base = base_parameters(robot, joints=None if fitted.all() else np.flatnonzero(fitted).tolist())
-    terms = _joint_terms(c)
-    names = list(base.names) + terms.names(robot.n)
-    excitation = difficult = None
-    true = None
-    limits = None
-    fit_log = val_log = None
-    try:
-        if not files:
-            stage("designing the excitation")
-            limits = _limits(c, robot, file)
-            ex = c.excitation
-            assert ex is not None
-            center = (
-                None
-                if ex.center_deg is None
-                else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
-            )
-            t0 = time.perf_counter()
-            if ex.optimize:
-                excitation = optimize_excitation(
-                    robot,
-                    base,
-                    limits,
-                    ex.harmonics,
-                    ex.frequency_hz,
-                    ex.samples,
-                    center,
-                    terms,
-                    ex.seed,
-                    ex.max_iterations,
-                    ex.restarts,
-                    ex.start_at_rest,
-                )
-            else:
-                motion = random_excitation(
-                    robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
-                )
-                cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, terms)
-                excitation = ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
-            timings["excitation_s"] = time.perf_counter() - t0
-            stage("simulating")
-            difficult = trajectory_condition_number(
-                robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, terms
-            )
-            t0 = time.perf_counter()
-            s, v = c.simulation, c.validation
-            duration = s.duration_s or ex.periods / ex.frequency_hz
-            fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
-            true = base.from_standard(true_model.standard_parameters())
-            true = np.concatenate([true, _true_terms(terms, true_model)])
-            val_motion = random_excitation(
-                robot.n,
-                limits,
-                ex.harmonics,
-                v.frequency_hz or ex.frequency_hz,
-                v.seed,
-                center,
-                v.fill,
-                ex.start_at_rest,
-            )
-            val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
-            timings["simulation_s"] = time.perf_counter() - t0
-            source = "simulation"
-        else:
-            stage("reading the log")
-            fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
-            source = ", ".join(str(f) for f in files)
-        der = d.derivatives
-        settings: dict[str, Any] = dict(
-            method=der.method,
-            window_s=der.window_s,
-            polyorder=der.polyorder,
-            cutoff_hz=der.cutoff_hz,
-            order=der.order,
-            decimate=der.decimate,
-        )
-        stage("filtering")
-        fit = process(fit_rec, **settings)
-        # validation samples need not be independent: keep about 20 per filter window for the plots
-        val = process(val_rec, **{**settings, "decimate": max(1, fit.decimate // 20)})
-        t0 = time.perf_counter()
-        stage("least squares")
-        min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
-        ols = identify(robot, base, fit, terms, weighted=False, min_speed=min_speed, fitted=fitted)
-        estimate = (
-            identify(robot, base, fit, terms, weighted=True, min_speed=min_speed, fitted=fitted)
-            if c.estimation.weighted
-            else ols
-        )
-        timings["estimation_s"] = time.perf_counter() - t0
-        predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, terms)
-        predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, terms)
-        nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
-        predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, terms)
-        # the base set of the fitted joints' rows says nothing of the other joints' torques
-        for predicted_torque in (predicted, predicted_true, predicted_nominal):
-            if predicted_torque is not None:
-                predicted_torque[:, ~fitted] = np.nan
-    except DataError as exc:
-        raise DataError(f"{file}: {exc}") from None
-    consistent = consistent_predicted = None
-    if c.physically_consistent.enabled:
-        stage("physically consistent estimate")
-        t0 = time.perf_counter()
-        prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
-        consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
-        consistent_predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, terms)
-        consistent_predicted[:, ~fitted] = np.nan
-        timings["consistent_s"] = time.perf_counter() - t0
-    timings["total_s"] = time.perf_counter() - start
-    return IdentificationRun(
-        c,
-        file,
-        robot,
-        base,
-        names,
-        true,
-        fit,
-        val,
-        ols,
-        estimate,
-        predicted,
-        predicted_true,
-        consistent,
-        consistent_predicted,
-        excitation,
-        difficult,
-        limits,
-        source,
-        timings,
-        predicted_nominal,
-        fit_log,
-        val_log,
+
+
+def _simulated_data(
+    c: IdentificationConfig,
+    file: Path,
+    robot: RobotModel,
+    base: BaseParameters,
+    terms: JointTerms,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> _Data:
+    """Design the exciting trajectory, simulate the fitting run along it and a validation run
+    along a random motion within the same limits, and take the simulated arm's parameters as the truth."""
+    stage("designing the excitation")
+    ex = c.excitation
+    limits = _limits(c, robot, file)
+    assert ex is not None
+    center = (
+        None if ex.center_deg is None else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
     )
+    t0 = time.perf_counter()
+    excitation = _excitation(ex, robot, base, limits, center, terms)
+    timings["excitation_s"] = time.perf_counter() - t0
+    stage("simulating")
+    difficult = trajectory_condition_number(
+        robot, base, JointTrajectory([Difficult()] * robot.n), 2 * np.pi, ex.samples, terms
+    )
+    t0 = time.perf_counter()
+    s, v = c.simulation, c.validation
+    duration = s.duration_s or ex.periods / ex.frequency_hz
+    fit_rec, true_model = simulate_recording(c, file, excitation.excitation, duration, s.seed, "fitting")
+    true = base.from_standard(true_model.standard_parameters())
+    true = np.concatenate([true, _true_terms(terms, true_model)])
+    val_motion = random_excitation(
+        robot.n, limits, ex.harmonics, v.frequency_hz or ex.frequency_hz, v.seed, center, v.fill, ex.start_at_rest
+    )
+    val_rec, _ = simulate_recording(c, file, val_motion, v.duration_s, s.seed + v.seed + 1, "validation")
+    timings["simulation_s"] = time.perf_counter() - t0
+    return _Data(fit_rec, val_rec, "simulation", true, excitation, difficult, limits)
+
+
+def _excitation(
+    ex: ExcitationSpec,
+    robot: RobotModel,
+    base: BaseParameters,
+    limits: ExcitationLimits,
+    center: np.ndarray | None,
+    terms: JointTerms,
+) -> ExcitationResult:
+    """The exciting trajectory: optimized for the condition number, or a random one (``optimize: false``)."""
+    if ex.optimize:
+        return optimize_excitation(
+            robot,
+            base,
+            limits,
+            ex.harmonics,
+            ex.frequency_hz,
+            ex.samples,
+            center,
+            terms,
+            ex.seed,
+            ex.max_iterations,
+            ex.restarts,
+            ex.start_at_rest,
+        )
+    t0 = time.perf_counter()
+    motion = random_excitation(
+        robot.n, limits, ex.harmonics, ex.frequency_hz, ex.seed, center, start_at_rest=ex.start_at_rest
+    )
+    cond = trajectory_condition_number(robot, base, motion.trajectory(), motion.period, ex.samples, terms)
+    return ExcitationResult(motion, cond, cond, 0, 1, time.perf_counter() - t0, "not optimized")
+
+
+def _recorded_data(d: DataSpec, log: LogSpec, robot: RobotModel, file: Path, files: list[Path]) -> _Data:
+    """The fitting and validation recordings read from the ``data:`` section's logs."""
+    fit_rec, val_rec, fit_log, val_log = _read_recorded(d, log, robot, file)
+    return _Data(fit_rec, val_rec, ", ".join(str(f) for f in files), log=fit_log, validation_log=val_log)
+
+
+def _filtered(der: DerivativeSpec, data: _Data, stage: _Stages) -> tuple[Samples, Samples]:
+    """The fitting and validation samples, filtered and differentiated (``data.derivatives``)."""
+    settings: dict[str, Any] = dict(
+        method=der.method,
+        window_s=der.window_s,
+        polyorder=der.polyorder,
+        cutoff_hz=der.cutoff_hz,
+        order=der.order,
+        decimate=der.decimate,
+    )
+    stage("filtering")
+    fit = process(data.fit, **settings)
+    # validation samples need not be independent: keep about 20 per filter window for the plots
+    val = process(data.validation, **{**settings, "decimate": max(1, fit.decimate // 20)})
+    return fit, val
+
+
+def _least_squares(
+    c: IdentificationConfig,
+    robot: RobotModel,
+    base: BaseParameters,
+    fit: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> tuple[Estimate, Estimate]:
+    """The OLS estimate, and the one reported: WLS (``estimation.weighted``) or the OLS."""
+    t0 = time.perf_counter()
+    stage("least squares")
+    min_speed = np.deg2rad(c.estimation.friction_min_speed_deg_s)
+    ols = identify(robot, base, fit, terms, weighted=False, min_speed=min_speed, fitted=fitted)
+    estimate = (
+        identify(robot, base, fit, terms, weighted=True, min_speed=min_speed, fitted=fitted)
+        if c.estimation.weighted
+        else ols
+    )
+    timings["estimation_s"] = time.perf_counter() - t0
+    return ols, estimate
+
+
+def _predictions(
+    robot: RobotModel,
+    base: BaseParameters,
+    names: list[str],
+    estimate: Estimate,
+    true: np.ndarray | None,
+    val: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """The validation torques predicted with the estimate, the true parameters (simulation) and
+    the URDF's own (no joint terms); NaN for the joints not fitted."""
+    predicted = predict(robot, base, estimate.values, val.q, val.v, val.a, terms)
+    predicted_true = None if true is None else predict(robot, base, true, val.q, val.v, val.a, terms)
+    nominal = np.concatenate([base.from_standard(robot.standard_parameters()), np.zeros(len(names) - base.count)])
+    predicted_nominal = predict(robot, base, nominal, val.q, val.v, val.a, terms)
+    # the base set of the fitted joints' rows says nothing of the other joints' torques
+    for predicted_torque in (predicted, predicted_true, predicted_nominal):
+        if predicted_torque is not None:
+            predicted_torque[:, ~fitted] = np.nan
+    return predicted, predicted_true, predicted_nominal
+
+
+def _consistent(
+    c: IdentificationConfig,
+    robot: RobotModel,
+    base: BaseParameters,
+    estimate: Estimate,
+    val: Samples,
+    terms: JointTerms,
+    fitted: np.ndarray,
+    stage: _Stages,
+    timings: dict[str, float],
+) -> tuple[ConsistentEstimate, np.ndarray]:
+    """The physically consistent estimate and the validation torques it predicts."""
+    stage("physically consistent estimate")
+    t0 = time.perf_counter()
+    prior = robot.with_mass_scale(c.physically_consistent.prior_mass_scale)
+    consistent = consistent_estimate(robot, base, estimate, prior, c.physically_consistent.regularization)
+    predicted = predict(robot, base, consistent.values, val.q, val.v, val.a, terms)
+    predicted[:, ~fitted] = np.nan
+    timings["consistent_s"] = time.perf_counter() - t0
+    return consistent, predicted
 
 
 def _fitted_joints(names: list[str] | None, robot: RobotModel, file: Path) -> np.ndarray:
@@ -479,114 +582,132 @@ def _rms_masked(x: np.ndarray, mask: np.ndarray | None) -> list[float | None]:
     return [float(np.sqrt(np.mean(x[keep[:, j], j] ** 2))) if keep[:, j].any() else None for j in range(x.shape[1])]
 
 
-def report(run: IdentificationRun) -> dict:
-    """The content of ``identification.json`` (lists per parameter or per joint, SI units)."""
+def report(run: IdentificationRun) -> IdentificationReport:
+    """What the run found, typed; its ``to_dict()`` is the content of ``identification.json``."""
     e, c = run.estimate, run.config
-    resting = np.abs(run.validation.v) < np.deg2rad(c.estimation.rest_speed_deg_s)
-    out = {
-        "config": run.file.name,
-        "description": c.description,
-        "robot": c.robot,
-        "joints": run.robot.joint_names,
-        "source": run.source,
-        "names": run.names,
-        "expressions": list(run.base.expressions) + run.names[run.base.count :],
-        "true": _floats(run.true),
-        "estimate": _floats(e.values),
-        "std": _floats(e.std),
-        "relative_std": _floats(e.relative_std),
-        "method": "wls" if e.weighted else "ols",
-        "ols_estimate": _floats(run.ols.values),
-        "ols_relative_std": _floats(run.ols.relative_std),
-        "condition_number": float(e.condition_number),
-        "fit_samples": int(run.fit.count),
-        "fit_equations": int(e.rows),
-        "fit_torque_rms_nm": _floats(e.residual_rms),
-        "sigma_joint_nm": _floats(e.sigma_joint),
-        "validation_samples": int(run.validation.count),
-        "validation_torque_rms_nm": _rms(run.validation.tau - run.validation_predicted),
-        "validation_torque_rms_true_nm": None
-        if run.validation_predicted_true is None
-        else _rms(run.validation.tau - run.validation_predicted_true),
-        "validation_torque_rms_nominal_nm": _rms(run.validation.tau - run.validation_predicted_nominal),
-        "validation_torque_rms_moving_nm": _rms_masked(run.validation.tau - run.validation_predicted, resting),
-        "validation_torque_rms_at_rest_nm": _rms_masked(run.validation.tau - run.validation_predicted, ~resting),
-        "validation_rest_share": [float(x) for x in resting.mean(axis=0)],
-        "validation_torque_rms_away_from_reversals_nm": _rms_masked(
-            run.validation.tau - run.validation_predicted, run.validation.near_reversal
+    return IdentificationReport(
+        config=run.file.name,
+        description=c.description,
+        robot=c.robot,
+        joints=run.robot.joint_names,
+        source=run.source,
+        names=run.names,
+        expressions=list(run.base.expressions) + run.names[run.base.count :],
+        estimate=_values(e.values),
+        std=_values(e.std),
+        relative_std=_values(e.relative_std),
+        method="wls" if e.weighted else "ols",
+        ols_estimate=_values(run.ols.values),
+        ols_relative_std=_values(run.ols.relative_std),
+        condition_number=float(e.condition_number),
+        fit_samples=int(run.fit.count),
+        fit_equations=int(e.rows),
+        fit_torque_rms_nm=_values(e.residual_rms),
+        sigma_joint_nm=_values(e.sigma_joint),
+        validation=_validation_report(run),
+        derivatives=DerivativesReport(
+            method=run.fit.method,
+            decimate=run.fit.decimate,
+            settings=c.data.derivatives.model_dump(mode="json", exclude={"method", "decimate"}),
         ),
-        "validation_torque_rms_measured_nm": _rms(run.validation.tau),
-        "derivatives": {
-            "method": run.fit.method,
-            "decimate": run.fit.decimate,
-            **c.data.derivatives.model_dump(mode="json", exclude={"decimate"}),
-        },
-        "timings_s": {k: round(v, 3) for k, v in run.timings.items()},
-    }
-    if run.log is not None:
-        out["data"] = run.log.as_dict()
-        if run.validation_log is not None:
-            out["validation_data"] = run.validation_log.as_dict()
-    if run.true is not None:
-        error = e.values - run.true
-        with np.errstate(divide="ignore", invalid="ignore"):
-            z = np.abs(error) / e.std
-            relative = np.abs(error) / np.abs(run.true)
-        out["error"] = _floats(error)
-        out["relative_error"] = _floats(relative)
-        out["error_over_std"] = _floats(z)
-        out["fraction_within_3_std"] = float(np.mean(z <= 3))
-        out["simulation"] = {
-            "position_noise_deg": c.simulation.position_noise_deg,
-            "torque_noise_nm": c.simulation.torque_noise_nm,
-            "seed": c.simulation.seed,
-            "payload": None if c.simulation.payload is None else c.simulation.payload.model_dump(mode="json"),
-            "controller": c.simulation.controller.type,
-        }
-    if run.excitation is not None:
-        x = run.excitation
-        peaks = x.excitation.peaks()
-        deg = np.rad2deg
-        out["excitation"] = {
-            "condition_number": float(x.condition_number),
-            "initial_condition_number": float(x.initial_condition_number),
-            "difficult_trajectory_condition_number": run.difficult_condition_number,
-            "iterations": x.iterations,
-            "evaluations": x.evaluations,
-            "optimizer": x.message,
-            "frequency_hz": float(x.excitation.frequency),
-            "harmonics": x.excitation.harmonics,
-            "limits": None if run.limits is None else run.limits.as_dict(),
-            "q_min_deg": deg(peaks["q_min"]).tolist(),
-            "q_max_deg": deg(peaks["q_max"]).tolist(),
-            "v_max_deg_s": deg(peaks["v_max"]).tolist(),
-            "a_max_deg_s2": deg(peaks["a_max"]).tolist(),
-            "trajectory": [spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
-        }
-    if run.consistent is not None:
-        k = run.consistent
-        consistent: dict[str, Any] = {
-            "urdf": "identified.urdf",
-            "estimate": _floats(k.values),
-            "deviation_over_std": _floats(k.deviation_sigma),
-            "consistent": k.consistent,
-            "optimizer": k.message,
-            "validation_torque_rms_nm": _rms(run.validation.tau - run.consistent_predicted),
-            "bodies": k.checks,
-            "standard_parameter_names": run.robot.standard_parameter_names(),
-            "standard_parameters": _floats(k.standard),
-        }
-        if run.true is not None:
-            consistent["error"] = _floats(k.values - run.true)
-        out["physically_consistent"] = consistent
-    return out
+        timings_s={k: round(v, 3) for k, v in run.timings.items()},
+        excitation=None if run.excitation is None else _excitation_report(run, run.excitation),
+        truth=None if run.true is None else _truth(run, run.true),
+        recorded=None if run.log is None else RecordedData(run.log, run.validation_log),
+        consistent=None if run.consistent is None else _consistent_report(run, run.consistent),
+    )
 
 
-def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
-    """Write identification.json, identified.urdf (consistent estimate), exciting_trajectory.yaml
-    (the designed motion as experiment-config ``trajectory:`` entries) and the plots into ``out``."""
+def _values(x) -> list[float | None]:
+    """``_floats`` of an array that is there."""
+    values = _floats(x)
+    assert values is not None
+    return values
+
+
+def _validation_report(run: IdentificationRun) -> ValidationReport:
+    val, predicted = run.validation, run.validation_predicted
+    resting = np.abs(val.v) < np.deg2rad(run.config.estimation.rest_speed_deg_s)
+    assert run.validation_predicted_nominal is not None
+    return ValidationReport(
+        samples=int(val.count),
+        torque_rms_nm=_rms(val.tau - predicted),
+        torque_rms_nominal_nm=_rms(val.tau - run.validation_predicted_nominal),
+        torque_rms_moving_nm=_rms_masked(val.tau - predicted, resting),
+        torque_rms_at_rest_nm=_rms_masked(val.tau - predicted, ~resting),
+        rest_share=[float(x) for x in resting.mean(axis=0)],
+        torque_rms_away_from_reversals_nm=_rms_masked(val.tau - predicted, val.near_reversal),
+        torque_rms_measured_nm=_rms(val.tau),
+    )
+
+
+def _truth(run: IdentificationRun, true: np.ndarray) -> SimulationTruth:
+    e, s = run.estimate, run.config.simulation
+    error = e.values - true
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.abs(error) / e.std
+        relative = np.abs(error) / np.abs(true)
+    assert run.validation_predicted_true is not None
+    return SimulationTruth(
+        true=_values(true),
+        error=_values(error),
+        relative_error=_values(relative),
+        error_over_std=_values(z),
+        fraction_within_3_std=float(np.mean(z <= 3)),
+        validation_torque_rms_nm=_rms(run.validation.tau - run.validation_predicted_true),
+        simulation=SimulationSettings(
+            position_noise_deg=s.position_noise_deg,
+            torque_noise_nm=s.torque_noise_nm,
+            seed=s.seed,
+            payload=None if s.payload is None else s.payload.model_dump(mode="json"),
+            controller=s.controller.type,
+        ),
+    )
+
+
+def _excitation_report(run: IdentificationRun, x: ExcitationResult) -> ExcitationReport:
+    peaks = x.excitation.peaks()
+    deg = np.rad2deg
+    return ExcitationReport(
+        condition_number=float(x.condition_number),
+        initial_condition_number=float(x.initial_condition_number),
+        difficult_trajectory_condition_number=run.difficult_condition_number,
+        iterations=x.iterations,
+        evaluations=x.evaluations,
+        optimizer=x.message,
+        frequency_hz=float(x.excitation.frequency),
+        harmonics=x.excitation.harmonics,
+        limits=None if run.limits is None else run.limits.as_dict(),
+        q_min_deg=deg(peaks["q_min"]).tolist(),
+        q_max_deg=deg(peaks["q_max"]).tolist(),
+        v_max_deg_s=deg(peaks["v_max"]).tolist(),
+        a_max_deg_s2=deg(peaks["a_max"]).tolist(),
+        trajectory=[spec.model_dump(mode="json") for spec in x.excitation.profile_specs()],
+    )
+
+
+def _consistent_report(run: IdentificationRun, k: ConsistentEstimate) -> ConsistentReport:
+    assert run.consistent_predicted is not None
+    return ConsistentReport(
+        urdf="identified.urdf",
+        estimate=_values(k.values),
+        deviation_over_std=_values(k.deviation_sigma),
+        consistent=k.consistent,
+        optimizer=k.message,
+        validation_torque_rms_nm=_rms(run.validation.tau - run.consistent_predicted),
+        bodies=k.checks,
+        standard_parameter_names=run.robot.standard_parameter_names(),
+        standard_parameters=_values(k.standard),
+        error=None if run.true is None else _values(k.values - run.true),
+    )
+
+
+def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> IdentificationReport:
+    """Write identification.json (:meth:`IdentificationReport.to_dict`), identified.urdf
+    (consistent estimate), exciting_trajectory.yaml (the designed motion as experiment-config
+    ``trajectory:`` entries) and the plots into ``out``; returns the report."""
     out.mkdir(parents=True, exist_ok=True)
-    content = report(run)
+    typed = report(run)
     if run.consistent is not None:
         c = run.config
         write_identified_urdf(
@@ -616,5 +737,5 @@ def write_report(run: IdentificationRun, out: Path, plots: bool = True) -> dict:
 
         plot_validation(run, out / "validation_torques.png")
         plot_excitation(run, out / "excitation.png")
-    (out / "identification.json").write_text(json.dumps(content, indent=2) + "\n")
-    return content
+    (out / "identification.json").write_text(json.dumps(typed.to_dict(), indent=2) + "\n")
+    return typed
