@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 
 CASES = ["ch9_tarek", "panda_tarek", "panda_tarek_consistent"]
 

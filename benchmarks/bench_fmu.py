@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 from fmpy.fmi2 import fmi2Real, fmi2True, fmi2ValueReference
 
+from tarek.config.build import load_experiment
 from tarek.fmu import build_fmu
 from tarek.fmu.cosim import FMUInstance
-from tarek.simulation.experiment import load_experiment
 
 
 def best_of(repeat: int, restore, run) -> float:

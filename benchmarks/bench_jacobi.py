@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from tarek.config.build import load_experiment
 from tarek.fmu import build_fmu
 from tarek.fmu.cosim import jacobi
-from tarek.simulation.experiment import load_experiment
 
 CASES = ["ch7_pid_test1", "ch7_smc", "ch7_smfc", "ch9_tarek"]
 

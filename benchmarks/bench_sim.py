@@ -17,7 +17,7 @@ import argparse
 import time
 
 from tarek.codegen.loop import ClosedLoop
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 
 CASES = [
     ("ch7_pid_test1", "10 kHz plant / 1 kHz control", ["plant_step_s=1e-4", "control_rate_hz=1000"]),

@@ -25,7 +25,7 @@ from tarek.errors import BuildError, ConfigError, DataError, FuzzyError, ModelEr
 _API = {
     "Context": "simulation.context",
     "Experiment": "simulation.experiment",
-    "load_experiment": "simulation.experiment",
+    "load_experiment": "config.build",
     "Pipeline": "simulation.pipeline",
     "Plant": "simulation.plant",
     "PayloadEvent": "simulation.plant",

@@ -2,7 +2,7 @@
 # The README's test command: everything the tests need on a fresh Debian machine with Python and
 # a C/C++ compiler. Debian's Chromium for the browser tests of `tarek animate` (installed when
 # missing and this runs as root; otherwise the command that installs it is printed), a virtual
-# environment with tarek and its test extra, then the lint, format and type checks and pytest
+# environment with tarek and its test extra, then the lint, format, type and layer checks and pytest
 # (arguments are passed to pytest). .ci/run runs exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,4 +22,5 @@ pip install --quiet -e ".[test]"
 ruff check .
 ruff format --check .
 mypy
+lint-imports --no-cache  # the layers and no import cycle (pyproject.toml, docs/architecture.md)
 pytest "$@"

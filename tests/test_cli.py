@@ -116,7 +116,7 @@ def test_reproduce_regenerates_the_report(tmp_path):
         assert heading in text
     assert "150.4" in text and "99.8" in text
     # simulated numbers: the SMC and SMFC rows of section 7.2.2 are what tarek run gives for the configs
-    from tarek.simulation.experiment import load_experiment
+    from tarek.config.build import load_experiment
 
     for config, label in (("ch7_smc", "SMC"), ("ch7_smfc", "SMFC")):
         result = load_experiment(config).run()

@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 
 from tarek.config import CONFIG_DIR, load_config
+from tarek.config.build import load_experiment
 from tarek.config.docs import markdown
 from tarek.errors import ConfigError
-from tarek.simulation.experiment import load_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 

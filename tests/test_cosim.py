@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from fmu_support import CONFIGS
 
+from tarek.config.build import load_experiment
 from tarek.fmu import build_fmu, cosimulate
 from tarek.fmu.cosim import FMUInstance
-from tarek.simulation.experiment import load_experiment
 
 
 @pytest.mark.parametrize("config", CONFIGS)

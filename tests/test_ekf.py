@@ -15,9 +15,9 @@ import pinocchio as pin
 import pytest
 
 from tarek.codegen.dynamics import Dynamics
+from tarek.config.build import load_experiment
 from tarek.dynamics.base_parameters import base_parameters
 from tarek.estimation import ExtendedKalmanFilter, LogCholeskyParametrization, Parametrization
-from tarek.simulation.experiment import load_experiment
 
 
 def _ekf(robot, param, **kw):

@@ -24,8 +24,8 @@ from fmpy.fmi2 import fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
 from fmu_support import CONFIGS, STEPS, cosimulate_fmus
 
+from tarek.config.build import load_experiment
 from tarek.fmu.cosim import FMUInstance
-from tarek.simulation.experiment import load_experiment
 
 
 @pytest.mark.parametrize("config", CONFIGS)

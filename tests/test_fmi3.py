@@ -13,7 +13,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from fmu_support import CONFIGS, STEPS
 
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 
 
 class _FMI3:

@@ -14,8 +14,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Model
 
+from tarek.config.build import load_experiment
 from tarek.fmu import build_fmu
-from tarek.simulation.experiment import load_experiment
 
 # the payload of ch7_smc_payload moved to 0.2-0.5 s, so that a short run crosses both its events
 PAYLOAD = ["events=[{type: payload, link: link2, mass_kg: 2.3, start_s: 0.2, end_s: 0.5}]", "duration=0.6"]

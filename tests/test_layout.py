@@ -15,8 +15,8 @@ from tarek.blocks.status import DRIVER_STATUSES
 from tarek.codegen.compiler import c_compiler
 from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header
 from tarek.codegen.sources import _DENSE_PRODUCT, _DENSE_PRODUCT_FAST, _faster_dense_products, loop_sources
+from tarek.config.build import load_experiment
 from tarek.errors import ModelError
-from tarek.simulation.experiment import load_experiment
 
 
 def test_a_layout_slices_packs_and_splits_by_name():

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from tarek.config.build import load_experiment
 from tarek.control.bounds import Uncertainty, operating_region, smc_gains, smfc_gains, stored_gains
-from tarek.simulation.experiment import load_experiment
 
 
 @pytest.fixture(scope="module")

@@ -73,7 +73,7 @@ def test_an_installed_wheel_finds_every_shipped_config_urdf_and_data_file(instal
     code = """
 import tarek, tarek.shipped as shipped
 from tarek.config import shipped_names
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 print(tarek.__file__)
 print(shipped.SHIPPED_ROOT)
 for name in ("ch7_pid_test1", "ch9_tarek_noise", "ur5_pid"):  # a URDF of urdf/ and of example-robot-data

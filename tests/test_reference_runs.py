@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from tarek.config import load_config
+from tarek.config.build import build, load_experiment
 from tarek.outputs.metrics import summarize
-from tarek.simulation.experiment import build, load_experiment
 from tarek.simulation.simulate import simulate
 
 REFERENCE = Path(__file__).parent / "reference"

@@ -10,7 +10,7 @@ Numbers asserted (difficult trajectory, 1 kHz control unless stated):
 import numpy as np
 import pytest
 
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
 from tarek.simulation.simulate import simulate
 

@@ -17,10 +17,10 @@ import pytest
 
 from tarek import RobotModel
 from tarek.blocks import trajectories as tr
+from tarek.config.build import load_experiment
 from tarek.control.bounds import Uncertainty, operating_region, smc_gains, smfc_gains
 from tarek.control.smfc import phase_plane_table
 from tarek.dynamics.closed_form import PointMassArm
-from tarek.simulation.experiment import load_experiment
 
 
 def _run(config, overrides=()):

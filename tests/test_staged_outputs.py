@@ -190,7 +190,7 @@ def test_identify_refuses_a_folder_of_other_files(tmp_path, capsys):
 SMALL_REPRODUCE = """
 import sys
 import tarek.apps.reproduction as r
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 
 r.PID_CONFIGS, r.MAIN_CONFIGS, r.CH9_CONFIGS, r.RATES_HZ = [], ["ch7_pid_test1"], [], []
 r.load_experiment = lambda config, overrides: load_experiment(config, [*overrides, "duration=" + sys.argv[2]])

@@ -7,8 +7,8 @@ import pytest
 
 import tarek
 from tarek.blocks.status import RunStatus
+from tarek.config.build import load_experiment
 from tarek.outputs.summary import Summary
-from tarek.simulation.experiment import load_experiment
 
 
 @pytest.mark.parametrize("config", ["ch7_pid_test1", "ch9_tarek"])

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import tarek
-from tarek.simulation.experiment import load_experiment
+from tarek.config.build import load_experiment
 
 WALKTHROUGH = Path(__file__).resolve().parent.parent / "examples" / "walkthrough.py"
 

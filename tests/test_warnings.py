@@ -5,11 +5,11 @@ from pathlib import Path
 
 import pytest
 
+from tarek.config.build import load_experiment
 from tarek.outputs.metrics import summarize
 from tarek.outputs.summary import Summary
 from tarek.outputs.terminal import format_summary
 from tarek.outputs.warnings import NIS_FACTOR, warnings
-from tarek.simulation.experiment import load_experiment
 
 
 def _with_nis(summary, nis):

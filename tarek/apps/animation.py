@@ -26,11 +26,11 @@ import pinocchio as pin
 import umsgpack
 
 from tarek.config import ExperimentConfig, read_yaml, validate
+from tarek.config.build import link_key
 from tarek.dynamics.model import RobotModel
 from tarek.dynamics.urdf import resolve_urdf
 from tarek.errors import ConfigError, ModelError
 from tarek.outputs.timeseries import TIMESERIES, read_timeseries
-from tarek.simulation.experiment import link_key
 
 #: the page: MeshCat's viewer, the objects, the frames and the controls ({title}, {commands}, {data}, {viewer_js})
 _TEMPLATE = Path(__file__).with_name("animation.html")

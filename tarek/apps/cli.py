@@ -76,9 +76,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from tarek.config.build import build
     from tarek.outputs.results import write_outputs
     from tarek.outputs.terminal import format_summary
-    from tarek.simulation.experiment import build
 
     folder = RunFolder(args.out) if args.out and not args.check else None
     config, file = _load_run_config(args.config or DEFAULT_EXPERIMENT, args.set)
@@ -183,10 +183,10 @@ def _export_fmu(args: argparse.Namespace) -> int:
 
 
 def _cosim(args: argparse.Namespace) -> int:
+    from tarek.config.build import build
     from tarek.fmu import cosimulate
     from tarek.outputs.results import write_outputs
     from tarek.outputs.terminal import format_summary
-    from tarek.simulation.experiment import build
 
     folder = RunFolder(args.out, owns=_cosim_output) if args.out else None
     config, file = _load_run_config(args.config, args.set)

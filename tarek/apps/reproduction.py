@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from tarek.apps import dissertation as pub
+from tarek.config.build import load_experiment
 from tarek.outputs.metrics import summarize
 from tarek.outputs.plots import write_plots
 from tarek.outputs.run_folder import StagedOutput
-from tarek.simulation.experiment import load_experiment
 
 __all__ = ["reproduce"]
 

@@ -22,11 +22,12 @@ from pathlib import Path
 
 from tarek.codegen.compiler import c_compiler, run_build
 from tarek.codegen.sources import generate_sources
+from tarek.config.build import load_experiment
 from tarek.errors import BuildError, ConfigError
 from tarek.fmu.description import build_description, model_description, model_description_3
 from tarek.fmu.model_header import model_guid, model_header
 from tarek.fmu.variables import pipeline_model, plant_model
-from tarek.simulation.experiment import Experiment, load_experiment
+from tarek.simulation.experiment import Experiment
 
 __all__ = ["build_fmu", "model_identifier", "platform_folder"]
 

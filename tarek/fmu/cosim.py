@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from tarek.blocks.layout import pipeline_input_layout
+from tarek.config.build import load_experiment
 from tarek.fmu.build import build_fmu
 from tarek.outputs.run import Run
-from tarek.simulation.experiment import Experiment, load_experiment
+from tarek.simulation.experiment import Experiment
 
 __all__ = ["FMUInstance", "cosimulate", "jacobi"]
 

@@ -35,6 +35,7 @@ from pydantic import ValidationError
 from tarek.blocks.trajectories import Difficult, JointTrajectory
 from tarek.config import EventSpec, ExperimentConfig, MeasurementSpec, PlantSpec, ProfileSpec
 from tarek.config import PayloadSpec as PayloadEvent
+from tarek.config.build import per_joint
 from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
 from tarek.dynamics.regressor import JointTerms, trajectory_condition_number
@@ -95,26 +96,15 @@ class IdentificationRun:
     validation_log: LogReport | None = None
 
 
-def _per_joint(values, n: int, key: str, file: Path) -> np.ndarray:
-    if len(values) == 1:
-        return np.full(n, float(values[0]))
-    if len(values) != n:
-        raise ConfigError(
-            f"{file}: {key}: {len(values)} values given, the robot has {n} joints; "
-            f"allowed: one number for all joints or a list of {n}"
-        )
-    return np.asarray(values, dtype=float)
-
-
 def _limits(c: IdentificationConfig, robot: RobotModel, file: Path) -> ExcitationLimits:
     if c.excitation is None:
         raise ConfigError(f"{file}: excitation: required to design and simulate a run (or give data.file or --data)")
     lim, n, rad = c.excitation.limits, robot.n, np.deg2rad
 
     def radians(values, key: str) -> np.ndarray | None:
-        return None if values is None else rad(_per_joint(values, n, f"excitation.limits.{key}", file))
+        return None if values is None else rad(per_joint(values, n, f"excitation.limits.{key}", file))
 
-    acceleration = rad(_per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file))
+    acceleration = rad(per_joint(lim.acceleration_deg_s2, n, "excitation.limits.acceleration_deg_s2", file))
     try:
         limits = limits_from_model(
             robot,
@@ -136,7 +126,7 @@ def simulate_recording(
     by :mod:`tarek.simulation.experiment` like any experiment: the plant carries the config's friction and
     payload (a payload event from t = 0), the controller only the nominal model. Returns the
     measured samples (noisy positions and noisy torques at the control rate) and the true arm."""
-    from tarek.simulation.experiment import build
+    from tarek.config.build import build
 
     s = c.simulation
     events: list[EventSpec] = (
@@ -165,8 +155,8 @@ def simulate_recording(
     except ConfigError as exc:
         raise ConfigError(str(exc).replace(f"{file}: ", f"{file}: simulation: ", 1)) from None
     n = experiment.plant_model.n
-    position_noise = _per_joint(s.position_noise_deg, n, "simulation.position_noise_deg", file)
-    torque_noise = _per_joint(s.torque_noise_nm, n, "simulation.torque_noise_nm", file)
+    position_noise = per_joint(s.position_noise_deg, n, "simulation.position_noise_deg", file)
+    torque_noise = per_joint(s.torque_noise_nm, n, "simulation.torque_noise_nm", file)
     if np.any(position_noise < 0) or np.any(torque_noise < 0):
         raise ConfigError(f"{file}: simulation: noise standard deviations must be >= 0")
     result = experiment.run()
@@ -333,7 +323,7 @@ def _simulated_data(
     limits = _limits(c, robot, file)
     assert ex is not None
     center = (
-        None if ex.center_deg is None else np.deg2rad(_per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
+        None if ex.center_deg is None else np.deg2rad(per_joint(ex.center_deg, robot.n, "excitation.center_deg", file))
     )
     t0 = time.perf_counter()
     excitation = _excitation(ex, robot, base, limits, center, terms)

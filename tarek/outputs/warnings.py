@@ -130,10 +130,10 @@ def _exciting_condition_number(arm: str) -> float | None:
     process: it depends on the kinematics and gravity only, and a sweep summarizes thousands of runs)."""
     from tarek.codegen.dynamics import structure
     from tarek.config import load_config
+    from tarek.config.build import build_trajectory, load_robot
     from tarek.dynamics.base_parameters import base_parameters
     from tarek.dynamics.regressor import trajectory_condition_number
     from tarek.errors import ConfigError
-    from tarek.simulation.experiment import build_trajectory, load_robot
 
     try:
         config, file = load_config(EXCITING_EXAMPLE)

@@ -157,7 +157,7 @@ class _Builder:
         from tarek.codegen.compiler import shared_library, sources_key
         from tarek.codegen.dynamics import Dynamics
         from tarek.codegen.sources import loop_sources
-        from tarek.simulation.experiment import build, load_robot
+        from tarek.config.build import build, load_robot
 
         start = time.perf_counter()
         config, file = self.sweep.config(run)

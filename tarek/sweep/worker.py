@@ -169,8 +169,8 @@ def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]]) -> lis
 
 
 def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
+    from tarek.config.build import build, build_pipeline, load_robot, pipeline_key
     from tarek.outputs.metrics import summarize
-    from tarek.simulation.experiment import build, build_pipeline, load_robot, pipeline_key
 
     start = time.perf_counter()
     try:

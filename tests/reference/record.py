@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from tarek.config import load_config, shipped_names
+from tarek.config.build import build
 from tarek.outputs.metrics import summarize
-from tarek.simulation.experiment import build
 
 HERE = Path(__file__).parent
 CONFIGS = Path(__file__).parents[2] / "configs"

@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tarek.config.build import load_experiment
 from tarek.fmu import build_fmu
-from tarek.simulation.experiment import load_experiment
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
