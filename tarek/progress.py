@@ -7,7 +7,7 @@ from typing import Any
 __all__ = ["progress_bar"]
 
 
-def progress_bar(total: int, enabled: bool, unit: str = "step", desc: str = "simulating", **options: Any):
+def progress_bar(total: int, enabled: bool, unit: str = "step", desc: str = "simulating", **options: Any) -> Any:
     """A tqdm bar over ``total`` units (refreshed at most every 0.5 s), or None when not ``enabled``."""
     if not enabled:
         return None

@@ -15,7 +15,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal, cast
 
 import casadi as ca
 import numpy as np
@@ -43,23 +43,23 @@ class _Scalar:
     sin = staticmethod(math.sin)
 
     @staticmethod
-    def clip(x, low, high):
+    def clip(x, low, high) -> Any:
         return min(max(x, low), high)
 
     @staticmethod
-    def where(condition, x, y):
+    def where(condition, x, y) -> Any:
         return x if condition else y
 
     @staticmethod
-    def logical_and(a, b):
+    def logical_and(a, b) -> Any:
         return a and b
 
     @staticmethod
-    def full_like(t, value):
+    def full_like(t, value) -> Any:
         return value
 
     @staticmethod
-    def zeros_like(t):
+    def zeros_like(t) -> Any:
         return 0.0
 
 
@@ -70,23 +70,23 @@ class _Symbolic:
     sin = staticmethod(ca.sin)
 
     @staticmethod
-    def clip(x, low, high):
+    def clip(x, low, high) -> Any:
         return ca.fmin(ca.fmax(x, low), high)
 
     @staticmethod
-    def where(condition, x, y):
+    def where(condition, x, y) -> Any:
         return ca.if_else(condition, x, y)
 
     @staticmethod
-    def logical_and(a, b):
+    def logical_and(a, b) -> Any:
         return ca.logic_and(a, b)
 
     @staticmethod
-    def full_like(t, value):
+    def full_like(t, value) -> Any:
         return value + 0 * t
 
     @staticmethod
-    def zeros_like(t):
+    def zeros_like(t) -> Any:
         return 0 * t
 
 
@@ -126,11 +126,11 @@ class Profile:
             values.extend(x if isinstance(x, tuple) else (x,))
         return np.array(values, dtype=float)
 
-    def symbolic(self, t, p):
+    def symbolic(self, t, p) -> tuple[Any, Any, Any]:
         """(q, v, a) as CasADi expressions of time ``t`` and parameters ``p`` (``parameters()`` order)."""
         copy = object.__new__(type(self))  # skips __post_init__'s checks, which need numbers
         k = 0
-        for f in dataclasses.fields(self):
+        for f in dataclasses.fields(cast(Any, self)):  # every profile is a dataclass
             x = getattr(self, f.name)
             width = len(x) if isinstance(x, tuple) else 1
             value = tuple(p[k + i] for i in range(width)) if isinstance(x, tuple) else p[k]
@@ -335,7 +335,7 @@ class JointTrajectory:
         """The distinct profiles' parameters, then the offsets (the layout ``symbolic`` reads)."""
         return np.concatenate([*(p.parameters() for p in self._unique_profiles()), self.offsets])
 
-    def symbolic(self, t, p):
+    def symbolic(self, t, p) -> tuple[Any, Any, Any]:
         """(q_ref, v_ref, a_ref) as CasADi column vectors of time ``t`` and parameters ``p``."""
         values, k = [], 0
         for profile in self._unique_profiles():

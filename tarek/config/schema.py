@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
-from tarek.blocks.trajectories import PROFILES
+from tarek.blocks.trajectories import PROFILES, FourierSpec
 from tarek.control import CONTROLLERS
 from tarek.estimation.ekf import EKFSpec
 from tarek.spec import PerJoint, Strict, check_plant_step, spec_field
@@ -216,10 +216,9 @@ class ExperimentConfig(RobotFields):
     def _trajectories_below_the_nyquist_rate(self):
         nyquist = 0.5 * self.control_rate_hz
         for i, spec in enumerate(self.trajectory):
-            frequency = getattr(spec, "frequency_hz", None)
-            if frequency is None:
+            if not isinstance(spec, FourierSpec):  # the only profile with a frequency
                 continue
-            highest = frequency * max(1, len(spec.sin_deg), len(spec.cos_deg))
+            highest = spec.frequency_hz * max(1, len(spec.sin_deg), len(spec.cos_deg))
             if highest >= nyquist:
                 raise ValueError(
                     f"trajectory.{i}: its highest harmonic, {highest:.4g} Hz, is not below half the control rate "

@@ -5,7 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -97,7 +97,7 @@ class Controller(ABC):
         return np.zeros(self.state_size)
 
     @abstractmethod
-    def symbolic(self, p: dict, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+    def symbolic(self, p: dict, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics) -> tuple[Any, Any, dict[str, Any]]:
         """(tau, x_next, signals) as CasADi expressions.
 
         ``p``: the slots of :meth:`parameters` as symbols; ``x``: the state vector (size

@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from itertools import product
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -344,7 +345,7 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
     return SMFCGains(b_min, b_max, beta, G, F, U, off, eta, K, radius, len(qs) * len(models))
 
 
-def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region: Region, lam, n_layer, third):
+def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region: Region, lam, n_layer, third) -> Any:
     """``design(estimate, uncertainty, region, lam, n_layer, third)`` (:func:`smc_gains` with
     ``k``, :func:`smfc_gains` with ``eta``), computed once for its content and then read back bit
     for bit: the model (Pinocchio's serialization, friction), the bounds, the region, the numbers,
@@ -353,7 +354,7 @@ def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region:
 
     from tarek.store.memo import memoized
 
-    cls = SMCGains if design is smc_gains else SMFCGains
+    cls: type[SMCGains] | type[SMFCGains] = SMCGains if design is smc_gains else SMFCGains
     numbers = [np.asarray(x, float) for x in (lam, n_layer, third)]
     parts = [
         Path(__file__).read_bytes(),
@@ -370,8 +371,9 @@ def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region:
         *(x.tobytes() + repr(x.shape).encode() for x in numbers),
     ]
 
-    def decode(data):
-        return cls(**{k: np.array(v, dtype=float) if isinstance(v, list) else v for k, v in data.items()})
+    def decode(data: dict) -> Any:
+        fields: dict[str, Any] = {k: np.array(v, dtype=float) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**fields)
 
     def what() -> str:
         samples = len(region.samples()[0]) * len(uncertainty_models(estimate, uncertainty))

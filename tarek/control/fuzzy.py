@@ -509,7 +509,7 @@ class LookupTable:
         if len(x) != len(self.axes):
             raise FuzzyError(f"expected {len(self.axes)} inputs, got {len(x)}")
         if len(x) == 2 and isinstance(x[0], (float, int, np.floating)) and isinstance(x[1], (float, int, np.floating)):
-            return self.scalar(x[0], x[1])
+            return self.scalar(float(x[0]), float(x[1]))
         idx, frac = [], []
         for lo, inv, top, v in zip(
             self._lo, self._inv, self._top, np.broadcast_arrays(*map(np.asarray, x)), strict=True

@@ -13,7 +13,7 @@ Ki < Kd Kp (eq. 3.30).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import model_validator
@@ -81,7 +81,7 @@ class PIDComputedTorque(Controller):
         """The running state: the error integral eps (rad s)."""
         return self.n
 
-    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics) -> tuple[Any, Any, dict[str, Any]]:
         e = q_ref - q
         integral = x + e * self.dt
         u = a_ref + p["kd"] * (v_ref - v) + p["kp"] * e + p["ki"] * integral

@@ -13,7 +13,7 @@ Inside the boundary layer the surface obeys approximately
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -27,7 +27,7 @@ from tarek.spec import PerJoint, Strict, config_unit, spec_field
 __all__ = ["SlidingModeController", "saturation"]
 
 
-def saturation(x):
+def saturation(x) -> Any:
     """sat(x) = x clipped to [-1, 1], elementwise on a CasADi expression (NaN stays NaN)."""
     return ca.if_else(x >= 1.0, 1.0, ca.if_else(x <= -1.0, -1.0, x))
 
@@ -103,7 +103,7 @@ class SlidingModeController(Controller):
         )
         self._details = details or {}
 
-    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics) -> tuple[Any, Any, dict[str, Any]]:
         lam = p["lambda"]
         de = v - v_ref
         s = lam * (q - q_ref) + de

@@ -54,7 +54,7 @@ def phase_plane_table(
     defuzzifier: str = "centroid",
     resolution: int = 121,
     rule3_gain: float = 0.0,
-):
+) -> tuple[Any, float, Any]:
     """The compiled rule table u_N(e_N, e_dot_N) on [-1, 1]^2, its largest |u_N| and the rule
     table (computed once per process for each set of arguments, and stored for the next ones
     (:mod:`tarek.store.memo`): a sweep builds many controllers on the same table; treat the results as
@@ -257,11 +257,7 @@ class SlidingModeFuzzyController(Controller):
         self._inv_u_max = 1.0 / self.u_max
         self._details = details or {}
 
-    @property
-    def symbol_type(self):
-        return ca.SX
-
-    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics):
+    def symbolic(self, p, x, q, v, q_ref, v_ref, a_ref, inverse_dynamics) -> tuple[Any, Any, dict[str, Any]]:
         lam, n_layer = p["lambda"], p["n"]
         e, de = q - q_ref, v - v_ref
         s = lam * e + de

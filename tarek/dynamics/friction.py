@@ -11,6 +11,8 @@ sign(v)``, ``tau - viscous v - coulomb sign(v)``), so NumPy and generated C roun
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 __all__ = ["friction_torque", "add_friction", "remove_friction"]
@@ -24,16 +26,16 @@ def _sign(v):
     return np.sign(v)
 
 
-def friction_torque(viscous, coulomb, v):
+def friction_torque(viscous, coulomb, v) -> Any:
     """F(v) = viscous v + coulomb sign(v)."""
     return viscous * v + coulomb * _sign(v)
 
 
-def add_friction(tau, viscous, coulomb, v):
+def add_friction(tau, viscous, coulomb, v) -> Any:
     """tau + F(v): a rigid-body torque (RNEA's) made the joint torque of an arm with friction."""
     return tau + viscous * v + coulomb * _sign(v)
 
 
-def remove_friction(tau, viscous, coulomb, v):
+def remove_friction(tau, viscous, coulomb, v) -> Any:
     """tau - F(v): the torque that accelerates the rigid bodies (ABA's input) of a joint torque."""
     return tau - viscous * v - coulomb * _sign(v)

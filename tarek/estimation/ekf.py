@@ -26,7 +26,7 @@ The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (se
 
 from __future__ import annotations
 
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from pydantic import model_validator
@@ -121,13 +121,15 @@ class Estimator(Protocol):
         """theta's names (the parametrization's)."""
 
     @property
-    def symbol_type(self):
+    def symbol_type(self) -> Any:
         """``casadi.SX`` or ``casadi.MX``: the graph its step is built in."""
 
     def parameters(self) -> dict[str, np.ndarray]:
         """The runtime parameters of :meth:`symbolic_step`: name -> values."""
 
-    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+    def symbolic_step(
+        self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb
+    ) -> tuple[Any, Any, Any, Any, Any]:
         """(state_next, q_hat, v_hat, theta_hat, nis) as CasADi expressions."""
 
 
@@ -267,7 +269,7 @@ class ExtendedKalmanFilter:
             values["theta_max"] = self.theta_max
         return values
 
-    def symbolic_sigma(self, P: dict, theta):
+    def symbolic_sigma(self, P: dict, theta) -> Any:
         """sigma(theta) of the sigma-modification as a CasADi expression (its derivative by AD)."""
         import casadi as ca
 
@@ -284,12 +286,12 @@ class ExtendedKalmanFilter:
     MATRIX_GRAPH_FROM = 20
 
     @property
-    def symbol_type(self):
+    def symbol_type(self) -> Any:
         import casadi as ca
 
         return ca.MX if 2 * self.n + self.p >= self.MATRIX_GRAPH_FROM else ca.SX
 
-    def linearization_function(self, forward_dynamics, standard):
+    def linearization_function(self, forward_dynamics, standard) -> Any:
         """``linearize(x, u, viscous, coulomb, bounds) -> (f, F, Minv)`` in CasADi scalars:
         f = [v, a, sigma], F = df/dx by automatic differentiation and M^-1 = da/du, with
         ``a = forward_dynamics(q, v, u - viscous v - coulomb sign(v), standard(theta))`` and
@@ -307,7 +309,9 @@ class ExtendedKalmanFilter:
             "linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)]
         )
 
-    def symbolic_step(self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb):
+    def symbolic_step(
+        self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb
+    ) -> tuple[Any, Any, Any, Any, Any]:
         """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
 
         ``state``: the flat vector of :attr:`state_size` (first value 0 before the first

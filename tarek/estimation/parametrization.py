@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -67,7 +67,7 @@ class ThetaParametrization(Protocol):
     def jacobian(self, theta: np.ndarray) -> np.ndarray:
         """d standard / d theta at theta (10 N x p)."""
 
-    def symbolic_standard(self, theta):
+    def symbolic_standard(self, theta) -> Any:
         """:meth:`standard` as CasADi expressions of a symbolic theta."""
 
     def apply(self, robot: RobotModel, theta: np.ndarray) -> None:
@@ -176,7 +176,7 @@ class Parametrization:
         """d theta_std / d theta (10 N x p), constant."""
         return self.linear
 
-    def symbolic_standard(self, theta):
+    def symbolic_standard(self, theta) -> Any:
         """:meth:`standard` on a CasADi expression (the compiled pipeline)."""
         import casadi as ca
 
@@ -240,7 +240,7 @@ class LogCholeskyParametrization:
             out[10 * (j - 1) : 10 * j, 10 * i : 10 * i + 10] = body.calculateJacobian()
         return out
 
-    def symbolic_standard(self, theta):
+    def symbolic_standard(self, theta) -> Any:
         """:meth:`standard` on a CasADi expression: each body's pseudo-inertia ``J = U U^T`` with
         ``U = e^alpha [[e^d1, s12, s13, t1], [0, e^d2, s23, t2], [0, 0, e^d3, t3], [0, 0, 0, 1]]``
         gives m = J_33, m c = J_{0:3,3} and I = tr(S) I_3 - S with S = J_{0:3,0:3}

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -97,10 +97,10 @@ class _PlantAdapter:
         self._tau = fmu.refs("tau", self.n)
         self._state = [r for slot in self.state for r in fmu.refs(slot.name, slot.size)]
 
-    def stepper(self, backend: str | None = None):
+    def stepper(self, backend: str | None = None) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
         return self.advance
 
-    def advance(self, q, v, tau, first_step, steps):
+    def advance(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         fmu = self.fmu
         fmu.set_reals(self._tau, tau.tolist())
         fmu.do_step(first_step * self.h, steps * self.h)
@@ -147,10 +147,10 @@ class _PipelineAdapter:
     def new_context(self) -> _FMUContext:
         return _FMUContext(dict(self._missing))
 
-    def stepper(self, backend: str | None = None):
+    def stepper(self, backend: str | None = None) -> _PipelineAdapter:
         return self
 
-    def advance(self, context: _FMUContext, t, q_meas, v_meas, reference):
+    def advance(self, context: _FMUContext, t, q_meas, v_meas, reference) -> np.ndarray:
         fmu = self.fmu
         inputs = [q_meas, v_meas, *reference] if self._measured_velocity else [q_meas, *reference]
         fmu.set_reals(self._inputs, np.concatenate(inputs).tolist())

@@ -102,7 +102,7 @@ def _slot_reals(layout: Layout, name: str, causality: str, kind: VariableKind, v
     return _indexed(name, slot.size, causality, kind, where.start, unit, slot.description, starts, None, labels)
 
 
-def pipeline_model(experiment: Experiment):
+def pipeline_model(experiment: Experiment) -> Model:
     pipeline = experiment.pipeline
     n, ekf = pipeline.n, pipeline.estimator
     U, R, layout = pipeline_input_layout(n), pipeline.record_layout, pipeline.parameters
@@ -168,7 +168,7 @@ def _torque_bound(effort_limit: np.ndarray) -> np.ndarray:
     return np.where(declared, TORQUE_BOUND_FACTOR * np.where(declared, effort, 0.0), np.inf)
 
 
-def plant_model(experiment: Experiment):
+def plant_model(experiment: Experiment) -> Model:
     plant, n = experiment.plant, experiment.plant_model.n
     q0, v0 = experiment.initial_state()
     q0 = experiment.pipeline.trajectory(0.0)[0] if q0 is None else q0

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -130,7 +130,7 @@ class Experiment:
             interruptible=interruptible,
         )
 
-    def summary(self, result: SimulationResult):
+    def summary(self, result: SimulationResult) -> Any:
         """Deprecated: ``tarek.run(experiment).summary``, or ``tarek.summarize(result, experiment)``."""
         from tarek.outputs.metrics import summarize  # the deprecated spelling's one import upwards
 

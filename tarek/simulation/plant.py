@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -172,7 +172,7 @@ class Plant:
         return self._steppers[backend]
 
 
-def rk4(acceleration, q, v, tau, coefficients, steps):
+def rk4(acceleration, q, v, tau, coefficients, steps) -> tuple[Any, Any]:
     """``steps`` classical Runge-Kutta steps of q' = v, v' = acceleration(q, v, tau).
 
     ``coefficients`` = (h/2, h, h/6, h^2/4, h^2/2, h^2/6). The textbook stages with the

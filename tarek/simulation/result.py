@@ -4,6 +4,7 @@ ended (:class:`~tarek.blocks.status.RunStatus` and a message)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class SimulationResult:
             columns += [(f"{name}[{i + 1}]", values[:, i]) for i in range(values.shape[1])]  # all (steps, width)
         return columns
 
-    def table(self, every: int = 1):
+    def table(self, every: int = 1) -> Any:
         """Every ``every``-th row of the time series as a ``pyarrow.Table`` (:meth:`columns`;
         ``.to_pandas()`` makes a DataFrame)."""
         import pyarrow as pa

@@ -22,6 +22,8 @@ objects twice gives the same run on both backends.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -29,17 +31,50 @@ from tarek.blocks.layout import loop_row_layout, noise_layout
 from tarek.blocks.status import RunStatus
 from tarek.interrupt import interrupt_requested
 from tarek.progress import progress_bar
-from tarek.simulation.context import Context
 from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import Plant
 from tarek.simulation.result import SimulationResult
 
-__all__ = ["simulate", "check_divergence"]
+__all__ = ["simulate", "check_divergence", "SteppedPlant", "SteppedPipeline"]
+
+
+class SteppedPlant(Protocol):
+    """What :func:`simulate` advances as the plant: a :class:`~tarek.simulation.plant.Plant`, or
+    an adapter of a plant FMU (:mod:`tarek.fmu.cosim`)."""
+
+    n: int
+    h: float
+
+    def stepper(self, backend: str | None = None) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+        """``advance(q, v, tau, first_step, steps) -> (q, v)``: ``steps`` plant steps of ``h``."""
+        ...
+
+
+class SteppedPipeline(Protocol):
+    """What :func:`simulate` steps as the pipeline: a :class:`~tarek.simulation.pipeline.Pipeline`,
+    or an adapter of a pipeline FMU (:mod:`tarek.fmu.cosim`)."""
+
+    dt: float
+    n: int
+
+    @property
+    def trajectory(self) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]: ...
+
+    @property
+    def signal_names(self) -> Sequence[str]: ...
+
+    def new_context(self) -> Any:
+        """The run state a step reads and updates (a :class:`~tarek.simulation.context.Context`)."""
+        ...
+
+    def stepper(self, backend: str = "compiled") -> Any:
+        """Its ``advance(context, t, q_meas, v_meas, reference) -> tau``."""
+        ...
 
 
 def simulate(
-    plant: Plant,
-    pipeline: Pipeline,
+    plant: SteppedPlant,
+    pipeline: SteppedPipeline,
     duration: float,
     q0: np.ndarray | None = None,
     v0: np.ndarray | None = None,
@@ -48,7 +83,7 @@ def simulate(
     seed: int = 0,
     max_position_error: float = np.inf,
     progress: bool = False,
-    context: Context | None = None,
+    context: Any = None,
     interruptible: bool = False,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s (see the module docstring for the step order).
