@@ -90,7 +90,7 @@ def main() -> None:
     record = experiment.run()
     pipeline, plant = experiment.pipeline, experiment.plant
     n, estimated = experiment.plant_model.n, pipeline.estimator is not None
-    substeps = int(round(dt / plant.h))
+    substeps = int(round(dt / plant.dt))
     timed = range(args.warmup, record.steps)
     z, v = record.q_meas, record.v_meas
     q0, v0 = record.q[args.warmup], record.v[args.warmup]

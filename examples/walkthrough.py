@@ -42,7 +42,7 @@ print(robot.name, robot.n, "joints:", robot.joint_names)
 duration = 3.0
 profile = tarek.Fourier(0.5, cos=(np.deg2rad(10.0),))
 trajectory = tarek.JointTrajectory([profile] * robot.n, offsets=np.deg2rad([15.0, 15.0]))
-plant = tarek.Plant(robot, h=1e-4)
+plant = tarek.Plant(robot, dt=1e-4)
 
 # %% [markdown]
 # ## PID computed torque and sliding mode fuzzy control
@@ -55,9 +55,9 @@ pid_run = tarek.Experiment(plant, tarek.Pipeline(pid, trajectory), duration, nam
 
 smfc = tarek.SlidingModeFuzzyController.designed(
     estimate,
-    1e-4,
     lam=250.0,
     n_layer=[0.025, 0.030],
+    dt=1e-4,
     uncertainty=tarek.Uncertainty(mass_error={"link1": 0.88, "link2": 0.76}),
     region=tarek.operating_region(trajectory, duration, margin=0.1),
 )

@@ -9,7 +9,7 @@ The Python API (an experiment from objects, no YAML; see ``examples/walkthrough.
     robot = tarek.RobotModel.load("ur5")
     trajectory = tarek.JointTrajectory([tarek.Fourier(0.25, cos=(0.2,))] * robot.n)
     pid = tarek.PIDComputedTorque(robot, kp=100, kd=20, ki=500, dt=1e-3)
-    experiment = tarek.Experiment(tarek.Plant(robot, h=2e-4), tarek.Pipeline(pid, trajectory), duration=3.0)
+    experiment = tarek.Experiment(tarek.Plant(robot, dt=2e-4), tarek.Pipeline(pid, trajectory), duration=3.0)
     result = experiment.run()            # a SimulationResult; result.table() is a pyarrow Table
     summary = experiment.summary(result)  # what summary.json holds
 

@@ -64,8 +64,7 @@ def test_symbolic_inertia_functions_equal_pinocchio_on_the_modified_model(name, 
 
 def test_gravity_and_locked_joints_come_from_the_python_model(two_link, panda):
     assert Dynamics.of(panda).nq == panda.n == 7
-    tilted = two_link.copy()
-    tilted.set_gravity([0.0, 0.0, -3.0])
+    tilted = two_link.with_gravity([0.0, 0.0, -3.0])
     q = np.array([0.3, -0.2])
     pi = two_link.standard_parameters()
     _close(Dynamics.of(tilted).nle_pi(q, np.zeros(2), pi), tilted.gravity_torque(q))
@@ -76,8 +75,7 @@ def test_arms_that_differ_only_in_inertias_share_their_functions(two_link):
     heavier = two_link.with_link_masses({2: 3.0}).with_payload(1, 0.5)
     assert Dynamics.of(heavier) is Dynamics.of(two_link)
     assert structure(heavier.model)[1] == structure(two_link.model)[1]
-    tilted = two_link.copy()
-    tilted.set_gravity([0.0, 0.0, -3.0])
+    tilted = two_link.with_gravity([0.0, 0.0, -3.0])
     assert structure(tilted.model)[1] != structure(two_link.model)[1]
 
 

@@ -110,7 +110,7 @@ def test_the_derivatives_are_pinocchio_s_forward_dynamics_with_the_segment_s_pay
         x = (ctypes.c_double * (2 * n))(*q, *v)
         model.fmu.setContinuousStates(x, 2 * n)
         model.set(model.refs("tau", n), tau)
-        robot, _ = plant.segment(int(round(t / plant.h)))
+        robot, _ = plant.segment(int(round(t / plant.dt)))
         expected = np.concatenate([v, robot.forward_dynamics(q, v, tau)])
         np.testing.assert_allclose(model.derivatives(), expected, rtol=1e-9, atol=1e-9)
         declared = model.get([model.vr[f"der({name}[{i + 1}])"] for name in ("q", "v") for i in range(n)])

@@ -87,11 +87,17 @@ def test_mass_scale_scales_inertial_torques(ur5):
         _scale_close(heavy.inverse_dynamics(q, v, a), 1.2 * ur5.inverse_dynamics(q, v, a))
 
 
-def test_gravity_is_settable(two_link):
-    robot = two_link.copy()
-    robot.set_gravity([0, 0, 0])
+def test_gravity_is_changed_in_a_copy(two_link):
+    robot = two_link.with_gravity([0, 0, 0])
     assert np.allclose(robot.gravity_torque([0.1, 0.2]), 0)
-    assert np.allclose(two_link.gravity, [0, 0, -9.81])
+    assert np.allclose(two_link.gravity, [0, 0, -9.81])  # the original is untouched
+    from tarek import deprecation
+
+    deprecation._warned.clear()
+    old = two_link.copy()
+    with pytest.warns(FutureWarning, match=r"set_gravity\(g\) is deprecated .*with_gravity"):
+        old.set_gravity([0, 0, 0])  # the old spelling still changes in place, for one release
+    assert np.allclose(old.gravity_torque([0.1, 0.2]), 0)
 
 
 def test_panda_fingers_locked(panda):
@@ -159,7 +165,7 @@ def test_locking_unknown_joint():
         (lambda r: r.with_link_masses({1: -1.0}), r"must be a positive number of kg"),
         (lambda r: r.with_payload(5, 1.0), r"joint index 5 out of range"),
         (lambda r: r.with_payload(2, -3.0), r"non-physical body"),
-        (lambda r: r.set_gravity([0, -9.81]), r"gravity must be a vector of 3 values"),
+        (lambda r: r.with_gravity([0, -9.81]), r"gravity must be a vector of 3 values"),
     ],
 )
 def test_bad_arguments_raise_model_error(two_link, call, message):

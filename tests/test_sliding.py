@@ -177,3 +177,49 @@ def test_one_kilohertz_is_too_slow_for_table_7_3_gains():
 @pytest.mark.parametrize("config", ["ur5_smfc", "panda_smc"])
 def test_other_arms_keep_the_boundary_layer_bound(config):
     _assert_boundary_layer_bound(*_run(config, ["duration=1.5"]))
+
+
+def test_designed_controllers_take_the_model_the_gains_then_the_period():
+    """SMC and SMFC are designed alike: designed(model, lam, n_layer, dt=..., uncertainty=...,
+    region=...), the gains equal to those the config route designs (ch7_smc, ch7_smfc: the same
+    P, Q, K_Fz_max and G, bit for bit); the SMFC's old order designed(model, dt, lam, n_layer) warns
+    once and gives the same controller."""
+    import warnings
+
+    from tarek import deprecation
+    from tarek.config.build import link_key
+    from tarek.control.base import Design
+    from tarek.control.smc import SlidingModeController
+    from tarek.control.smfc import SlidingModeFuzzyController
+
+    for config, cls in (("ch7_smc", SlidingModeController), ("ch7_smfc", SlidingModeFuzzyController)):
+        experiment = load_experiment(config, ["duration=1.0"])
+        shipped, c = experiment.pipeline.controller, experiment.config.controller
+        n = shipped.model.n
+        design = Design(
+            shipped.model,
+            shipped.dt,
+            lambda key, values, n=n: np.broadcast_to(values, (n,)),
+            link_key,
+            experiment.pipeline.trajectory,
+            experiment.duration,
+        )
+        uncertainty, region = design.uncertainty(c.bounds), design.region(c.bounds.velocity_margin)
+        extra = {"k": c.k} if cls is SlidingModeController else {"eta": c.eta}
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # the new spelling warns of nothing
+            made = cls.designed(
+                shipped.model, c.lam, c.n, dt=shipped.dt, uncertainty=uncertainty, region=region, **extra
+            )
+        gains = ("P", "Q") if cls is SlidingModeController else ("K", "G")
+        for name in (*gains, "lam", "n_layer"):
+            np.testing.assert_array_equal(getattr(made, name), getattr(shipped, name))
+        assert made.dt == shipped.dt
+    deprecation._warned.clear()
+    with pytest.warns(FutureWarning, match=r"designed\(model, dt, lam, n_layer\) is deprecated"):
+        old = SlidingModeFuzzyController.designed(
+            shipped.model, shipped.dt, c.lam, c.n, uncertainty=uncertainty, region=region, eta=c.eta
+        )
+    np.testing.assert_array_equal(old.K, shipped.K)
+    with pytest.raises(TypeError, match="the period and the rest are keywords"):
+        SlidingModeFuzzyController.designed(shipped.model, c.lam, c.n, shipped.dt, 1.0)

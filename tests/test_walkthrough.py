@@ -35,7 +35,7 @@ def test_an_experiment_from_objects_equals_the_same_experiment_from_its_config()
     estimate = robot.with_link_masses({"link1": 2.5, "link2": 2.5})
     trajectory = tarek.JointTrajectory([tarek.Difficult(np.deg2rad(15.0), np.deg2rad(5.0))] * 2)
     pid = tarek.PIDComputedTorque(estimate, kp=100.0, kd=20.0, ki=500.0, dt=1e-3)
-    made = tarek.Experiment(tarek.Plant(robot, h=1e-4), tarek.Pipeline(pid, trajectory), 0.5)
+    made = tarek.Experiment(tarek.Plant(robot, dt=1e-4), tarek.Pipeline(pid, trajectory), 0.5)
     a, b = config.run(), made.run()
     assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
     summary = tarek.summarize(b, made)
@@ -49,7 +49,7 @@ def test_an_experiment_from_objects_writes_the_outputs_of_a_run(tmp_path):
     robot = tarek.RobotModel.load("urdf/two_link_arm.urdf")
     pid = tarek.PIDComputedTorque(robot, kp=100.0, kd=20.0, ki=0.0, dt=1e-3)
     experiment = tarek.Experiment(
-        tarek.Plant(robot, h=1e-4), tarek.Pipeline(pid, tarek.JointTrajectory([tarek.Constant(0.3)] * 2)), 0.2
+        tarek.Plant(robot, dt=1e-4), tarek.Pipeline(pid, tarek.JointTrajectory([tarek.Constant(0.3)] * 2)), 0.2
     )
     summary = write_outputs(experiment.run(), experiment, tmp_path, plots=False)
     assert summary.ok and summary.message == "ok"

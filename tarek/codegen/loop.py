@@ -285,7 +285,7 @@ class ClosedLoop:
         args = _RunArgs(
             k0=0,
             steps=0,
-            substeps=int(round(self.pipeline.dt / self.plant.h)),
+            substeps=int(round(self.pipeline.dt / self.plant.dt)),
             T=self.pipeline.dt,
             max_error=max_error,
             p=p.ctypes.data,

@@ -104,7 +104,7 @@ def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
         raise ConfigError(f"{file}: robot: {exc}") from None
     if config.gravity is not None:
         try:
-            robot.set_gravity(config.gravity)
+            robot = robot.with_gravity(config.gravity)
         except ModelError as exc:
             raise ConfigError(f"{file}: {exc}") from None
     return robot

@@ -13,9 +13,10 @@ import numpy as np
 from tarek.blocks.layout import Signal, Tunable
 from tarek.blocks.trajectories import JointTrajectory
 from tarek.control.bounds import Region, Uncertainty, operating_region
+from tarek.deprecation import deprecated
 from tarek.dynamics.model import RobotModel
 
-__all__ = ["Controller", "Design", "Signal", "Tunable", "SLIDING_SURFACE"]
+__all__ = ["Controller", "Design", "Signal", "Tunable", "SLIDING_SURFACE", "designed_arguments"]
 
 
 #: the sliding surfaces of the sliding-mode laws
@@ -108,3 +109,23 @@ class Controller(ABC):
     def describe(self) -> dict:
         """Parameters worth reporting in summary.json (JSON-serializable)."""
         return {}
+
+
+def designed_arguments(args: tuple, lam, n_layer, dt, name: str) -> tuple:
+    """(lam, n_layer, dt) of a ``designed(model, ...)`` call: the gains then the period as a keyword
+    (``designed(model, lam, n_layer, dt=...)``), or the deprecated order with the period first
+    (``designed(model, dt, lam, n_layer)``, also with lam and n_layer as keywords)."""
+    if dt is None and args and (len(args) == 3 or (len(args) == 1 and lam is not None)):
+        deprecated(f"{name}.designed(model, dt, lam, n_layer)", f"{name}.designed(model, lam, n_layer, dt=...)")
+        dt, rest = args[0], list(args[1:])
+        lam = rest.pop(0) if lam is None else lam
+        n_layer = rest.pop(0) if n_layer is None else n_layer
+    else:
+        given = list(args)
+        if len(given) > 2:
+            raise TypeError(f"{name}.designed(model, lam, n_layer, dt=..., ...): the period and the rest are keywords")
+        lam = given.pop(0) if given and lam is None else lam
+        n_layer = given.pop(0) if given and n_layer is None else n_layer
+    if lam is None or n_layer is None or dt is None:
+        raise TypeError(f"{name}.designed needs lam, n_layer and dt")
+    return lam, n_layer, dt

@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import ConfigDict, Field, model_validator
 
 from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable
-from tarek.control.bounds import BoundsSpec, smc_gains, smc_required_rate, stored_gains
+from tarek.control.bounds import BoundsSpec, Region, Uncertainty, smc_gains, smc_required_rate, stored_gains
 from tarek.dynamics.model import RobotModel
 from tarek.spec import PerJoint, Strict, config_unit, spec_field
 
@@ -86,13 +86,31 @@ class SlidingModeController(Controller):
     @classmethod
     def from_spec(cls, spec, design: Design) -> SlidingModeController:
         """P and Q computed from the bounds (:func:`~tarek.control.bounds.smc_gains`)."""
-        lam, n_layer = design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n)
-        region = design.region(spec.bounds.velocity_margin)
-        uncertainty, k = design.uncertainty(spec.bounds), design.per_joint("k", spec.k)
-        gains = stored_gains(smc_gains, design.model, uncertainty, region, lam, n_layer, k)
-        rate = smc_required_rate(design.model, region, gains, n_layer)
+        return cls.designed(
+            design.model,
+            design.per_joint("lambda", spec.lam),
+            design.per_joint("n", spec.n),
+            dt=design.dt,
+            uncertainty=design.uncertainty(spec.bounds),
+            region=design.region(spec.bounds.velocity_margin),
+            k=design.per_joint("k", spec.k),
+        )
+
+    @classmethod
+    def designed(
+        cls, model: RobotModel, lam, n_layer, *, dt: float, uncertainty: Uncertainty, region: Region, k=1.0
+    ) -> SlidingModeController:
+        """The SMC on ``model`` with slope ``lam`` (1/s) and layers ``n_layer`` (rad/s), sampled every
+        ``dt`` s, its gains P and Q computed for ``uncertainty`` over the operating ``region`` with
+        reaching margin ``k`` (N m) (:func:`~tarek.control.bounds.smc_gains`), as
+        :meth:`SlidingModeFuzzyController.designed <tarek.control.smfc.SlidingModeFuzzyController.designed>`."""
+        lam = np.broadcast_to(np.asarray(lam, float), (model.n,)).copy()
+        n_layer = np.broadcast_to(np.asarray(n_layer, float), (model.n,)).copy()
+        k = np.broadcast_to(np.asarray(k, float), (model.n,)).copy()
+        gains = stored_gains(smc_gains, model, uncertainty, region, lam, n_layer, k)
+        rate = smc_required_rate(model, region, gains, n_layer)
         details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
-        return cls(design.model, lam, n_layer, gains.P, gains.Q, design.dt, details)
+        return cls(model, lam, n_layer, gains.P, gains.Q, dt, details)
 
     def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
         self.model = model

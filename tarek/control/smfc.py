@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import model_validator
 
 from tarek.control import fuzzy
-from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable
+from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable, designed_arguments
 from tarek.control.bounds import Region, Uncertainty, smfc_gains, smfc_required_rate, stored_gains
 from tarek.control.smc import LAMBDA, LAYER, SlidingSpec, saturation
 from tarek.dynamics.model import RobotModel
@@ -171,9 +171,9 @@ class SlidingModeFuzzyController(Controller):
         given = None if spec.K_Fz_max is None else (per_joint("K_Fz_max", spec.K_Fz_max), per_joint("G", spec.G))
         return cls.designed(
             design.model,
-            design.dt,
             per_joint("lambda", spec.lam),
             per_joint("n", spec.n),
+            dt=design.dt,
             uncertainty=None if given else design.uncertainty(spec.bounds),
             region=None if given else design.region(spec.bounds.velocity_margin),
             eta=per_joint("eta", spec.eta),
@@ -191,10 +191,10 @@ class SlidingModeFuzzyController(Controller):
     def designed(
         cls,
         model: RobotModel,
-        dt: float,
-        lam,
-        n_layer,
-        *,
+        *gains_then_old_order,
+        lam=None,
+        n_layer=None,
+        dt: float | None = None,
         uncertainty: Uncertainty | None = None,
         region: Region | None = None,
         eta=1.0,
@@ -211,7 +211,12 @@ class SlidingModeFuzzyController(Controller):
         ``n_layer`` (rad/s): ``gains = (K_Fz_max, G)`` given, or computed for ``uncertainty`` over
         the operating ``region`` with reaching margin ``eta`` (rad/s^2); ``phi`` defaults to n/3;
         ``switching`` "fuzzy" (the rule table of ``terms``, ``implication``, ``defuzzifier``,
-        ``table_resolution``, ``rule3_gain``) or "sat" (eq. 6.16)."""
+        ``table_resolution``, ``rule3_gain``) or "sat" (eq. 6.16).
+
+        As every controller: the model, the law's gains, then the period:
+        ``designed(model, lam, n_layer, dt=1e-4, ...)``; the old order ``designed(model, dt, lam,
+        n_layer, ...)`` is deprecated."""
+        lam, n_layer, dt = designed_arguments(gains_then_old_order, lam, n_layer, dt, "SlidingModeFuzzyController")
         lam = np.broadcast_to(np.asarray(lam, float), (model.n,)).copy()
         n_layer = np.broadcast_to(np.asarray(n_layer, float), (model.n,)).copy()
         details: dict[str, Any]

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from tarek.deprecation import deprecated
 from tarek.dynamics.friction import add_friction, friction_torque, remove_friction
 from tarek.dynamics.urdf import load_urdf
 from tarek.errors import ModelError
@@ -112,7 +113,7 @@ class RobotModel:
         )
         result = cls(model, name=label)
         if gravity is not None:
-            result.set_gravity(gravity)
+            result = result.with_gravity(gravity)
         return result
 
     def copy(self) -> RobotModel:
@@ -187,8 +188,16 @@ class RobotModel:
             self.coulomb if coulomb is None else np.broadcast_to(np.asarray(coulomb, float), (n,)).copy(),
         )
 
+    def with_gravity(self, gravity: Sequence[float]) -> RobotModel:
+        """Copy with the gravity vector ``gravity`` (m/s^2, base frame)."""
+        g = _vector(gravity, 3, "gravity", "x, y, z in m/s^2, in the base frame")
+        out = self.copy()
+        out.model.gravity = pin.Motion(g, np.zeros(3))
+        return out
+
     def set_gravity(self, gravity: Sequence[float]) -> None:
-        """Set the gravity vector (m/s^2, base frame)."""
+        """Deprecated (the one method that changed a model in place): :meth:`with_gravity`."""
+        deprecated("RobotModel.set_gravity(g)", "robot = robot.with_gravity(g), a copy as every other change")
         g = _vector(gravity, 3, "gravity", "x, y, z in m/s^2, in the base frame")
         self.model.gravity = pin.Motion(g, np.zeros(3))
 

@@ -98,7 +98,7 @@ def build_fmu(
     source = experiment.file.name if experiment.file is not None else experiment.name
     args = (identifier, guid, f"tarek {what} FMU of {source}", model, experiment.duration, experiment.pipeline.dt)
     # the internal grid: the control period (pipeline), the RK4 step (plant)
-    internal = experiment.plant.h if plant else experiment.pipeline.dt
+    internal = experiment.plant.dt if plant else experiment.pipeline.dt
     c_files = sorted(f for f in sources if f.endswith(".c"))
     xml = model_description(*args, c_files) if fmi_version == 2 else model_description_3(*args, internal)
     with tempfile.TemporaryDirectory(prefix="tarek_fmu_") as tmp:

@@ -92,7 +92,7 @@ class _PlantAdapter:
     one getReal per control period)."""
 
     def __init__(self, fmu: FMUInstance, plant):
-        self.fmu, self.n, self.h = fmu, plant.n, plant.h
+        self.fmu, self.n, self.dt = fmu, plant.n, plant.dt
         self.state = plant.state_layout
         self._tau = fmu.refs("tau", self.n)
         self._state = [r for slot in self.state for r in fmu.refs(slot.name, slot.size)]
@@ -103,7 +103,7 @@ class _PlantAdapter:
     def advance(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         fmu = self.fmu
         fmu.set_reals(self._tau, tau.tolist())
-        fmu.do_step(first_step * self.h, steps * self.h)
+        fmu.do_step(first_step * self.dt, steps * self.dt)
         state = self.state.split(np.array(fmu.get_reals(self._state)))
         return state["q"], state["v"]
 

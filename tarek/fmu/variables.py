@@ -207,7 +207,7 @@ def plant_model(experiment: Experiment) -> Model:
     }
     defines = {
         "TAREK_PIPELINE": 0,
-        "TAREK_PLANT_H": repr(plant.h),
+        "TAREK_PLANT_H": repr(plant.dt),
         "TAREK_NSEG": len(starts),
         "TAREK_MODEL_WORK_SIZE": "TAREK_ADVANCE_SCRATCH_SIZE",
         "TAREK_CONTINUOUS_STATES": X.size,

@@ -33,7 +33,7 @@ def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
         controller_parameters=experiment.pipeline.controller.describe(),
         duration_s=float(result.t[-1] + experiment.pipeline.dt) if not empty else 0.0,
         control_rate_hz=experiment.control_rate_hz,
-        plant_step_s=experiment.plant.h,
+        plant_step_s=experiment.plant.dt,
         max_abs_position_error_deg=_per_joint(_max_abs(e), empty),
         rms_position_error_deg=_per_joint(np.sqrt(np.mean(e**2, axis=1)), empty),
         max_abs_velocity_error_deg_s=_per_joint(_max_abs(de), empty),

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from tarek.blocks.layout import plant_parameter_layout, plant_state_layout
+from tarek.deprecation import deprecated
 from tarek.dynamics.model import RobotModel
 
 if TYPE_CHECKING:
@@ -44,7 +45,7 @@ class DisturbanceEvent:
 
 
 class Plant:
-    """The exact model integrated by fixed-step RK4 (``h`` s), with payload and disturbance events.
+    """The exact model integrated by fixed-step RK4 (steps of ``dt`` s), with payload and disturbance events.
 
     Event times are rounded to the nearest plant step. The step is written once, as CasADi
     expressions (:meth:`step_function`), and runs as generated code: inside the closed loop, or
@@ -54,13 +55,20 @@ class Plant:
     def __init__(
         self,
         robot: RobotModel,
-        h: float,
+        dt: float | None = None,
         payloads: Sequence[PayloadEvent] = (),
         disturbances: Sequence[DisturbanceEvent] = (),
         backend: str = "compiled",
+        *,
+        h: float | None = None,
     ):
+        if h is not None:  # the old name of the step, as a keyword
+            deprecated("Plant(robot, h=...)", "Plant(robot, dt=...), the name of every period in tarek")
+            dt = h if dt is None else dt
+        if dt is None:
+            raise TypeError("Plant() needs dt, its integration step (s)")
         self.robot = robot
-        self.h = float(h)
+        self.dt = float(dt)
         self.n = robot.n
         self.backend = backend
         self._payloads = list(payloads)
@@ -77,8 +85,14 @@ class Plant:
         self.parameter_layout = plant_parameter_layout(self.n)
         self._steppers: dict[str, PlantStep] = {}  # built code per backend
 
+    @property
+    def h(self) -> float:
+        """Deprecated: :attr:`dt`."""
+        deprecated("Plant.h", "Plant.dt")
+        return self.dt
+
     def _index(self, t: float) -> int:
-        return int(round(t / self.h))
+        return int(round(t / self.dt))
 
     def _active(self, event, step: int) -> bool:
         return self._index(event.start) <= step and (event.end is None or step < self._index(event.end))
@@ -143,7 +157,7 @@ class Plant:
 
     def step_parameters(self) -> np.ndarray:
         """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction and the step size."""
-        return self.parameter_layout.pack({"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.h})
+        return self.parameter_layout.pack({"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.dt})
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, inertial parameters (10 per body) and

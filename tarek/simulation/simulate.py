@@ -43,10 +43,10 @@ class SteppedPlant(Protocol):
     an adapter of a plant FMU (:mod:`tarek.fmu.cosim`)."""
 
     n: int
-    h: float
+    dt: float
 
     def stepper(self, backend: str | None = None) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
-        """``advance(q, v, tau, first_step, steps) -> (q, v)``: ``steps`` plant steps of ``h``."""
+        """``advance(q, v, tau, first_step, steps) -> (q, v)``: ``steps`` plant steps of ``dt``."""
         ...
 
 
@@ -100,7 +100,7 @@ def simulate(
     Python: with backend "vm" (or no C compiler) the pipeline's and the plant's steppers evaluate
     the same functions in CasADi's virtual machine; the co-simulation passes adapters to its FMUs.
     """
-    n, T, h = plant.n, pipeline.dt, plant.h
+    n, T, h = plant.n, pipeline.dt, plant.dt
     substeps = int(round(T / h))
     steps = int(np.ceil(duration / T - 1e-9))
     t = np.arange(steps) * T
