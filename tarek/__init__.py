@@ -17,11 +17,32 @@ The names below are imported on first use, so ``import tarek`` stays light.
 """
 
 from importlib import import_module
+from typing import TYPE_CHECKING
 
 from tarek.dynamics.model import RobotModel
 from tarek.errors import BuildError, ConfigError, DataError, FuzzyError, ModelError, TarekError
 
-#: public name -> the module that defines it
+if TYPE_CHECKING:  # the same names for type checkers and IDEs (tests/test_api.py: they agree with _API)
+    from tarek.blocks.layout import Layout, Slot
+    from tarek.blocks.status import RunStatus
+    from tarek.blocks.trajectories import Constant, Difficult, Fourier, JointTrajectory, Quintic
+    from tarek.config.build import load_experiment
+    from tarek.control import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
+    from tarek.control.bounds import Uncertainty, operating_region
+    from tarek.estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
+    from tarek.fmu.build import build_fmu
+    from tarek.fmu.cosim import cosimulate
+    from tarek.outputs.metrics import summarize
+    from tarek.outputs.run import Run, run
+    from tarek.outputs.summary import Summary
+    from tarek.simulation.context import Context
+    from tarek.simulation.experiment import Experiment
+    from tarek.simulation.pipeline import Pipeline
+    from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
+    from tarek.simulation.result import SimulationResult
+    from tarek.simulation.simulate import simulate
+
+#: public name -> the module that defines it (imported on first use)
 _API = {
     "Context": "simulation.context",
     "Experiment": "simulation.experiment",
@@ -55,7 +76,45 @@ _API = {
     "Summary": "outputs.summary",
 }
 
-__all__ = ["RobotModel", "TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", *_API]
+__all__ = [
+    "RobotModel",
+    "TarekError",
+    "ConfigError",
+    "ModelError",
+    "FuzzyError",
+    "DataError",
+    "BuildError",
+    "Context",
+    "Experiment",
+    "load_experiment",
+    "Pipeline",
+    "Plant",
+    "PayloadEvent",
+    "DisturbanceEvent",
+    "SimulationResult",
+    "simulate",
+    "RunStatus",
+    "Layout",
+    "Slot",
+    "PIDComputedTorque",
+    "SlidingModeController",
+    "SlidingModeFuzzyController",
+    "Uncertainty",
+    "operating_region",
+    "ExtendedKalmanFilter",
+    "PARAMETRIZATIONS",
+    "JointTrajectory",
+    "Constant",
+    "Difficult",
+    "Fourier",
+    "Quintic",
+    "build_fmu",
+    "cosimulate",
+    "run",
+    "Run",
+    "summarize",
+    "Summary",
+]
 __version__ = "0.1.0"
 
 
