@@ -192,6 +192,18 @@ def test_an_executable_that_lost_its_execute_bit_is_restored_and_runs(cache, cap
     message = str(error.value)
     assert message.startswith(f"running prog: cannot run {folder / 'prog'} (Permission denied); it is not executable")
     assert "TAREK_CACHE_DIR" in message and "writing" not in message
+    # an entry whose manifest predates the record (the generator of an older tarek): its caller
+    # names the program, which is restored all the same
+    import json
+
+    manifest = json.loads((folder / MANIFEST).read_text())
+    manifest["files"]["prog"].pop("executable")
+    (folder / MANIFEST).write_text(json.dumps(manifest))
+    assert cached_entry("test", "k", build) == (folder, False) and not os.access(folder / "prog", os.X_OK)
+    capsys.readouterr()
+    assert cached_entry("test", "k", build, executables=["prog"]) == (folder, False)
+    assert "prog had lost its execute bit; restored" in capsys.readouterr().err
+    assert os.access(folder / "prog", os.X_OK)
 
 
 def test_a_full_disk_during_a_build_is_one_error_line(cache):

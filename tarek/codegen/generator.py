@@ -78,7 +78,8 @@ def generator_binary() -> Path:
     sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
     flags = _flags(Path("<cmeel>"), Path("<casadi>"))  # the flags, without this environment's paths
     key = content_hash([*sources, version, *_versions(), *flags, *_LIBS, sys.platform])
-    folder, _ = cached_entry("generator", key, lambda tmp: _build(cxx, cmeel, casadi_dir, tmp), ["tarek-dyngen"])
+    build = lambda tmp: _build(cxx, cmeel, casadi_dir, tmp)  # noqa: E731
+    folder, _ = cached_entry("generator", key, build, ["tarek-dyngen"], executables=["tarek-dyngen"])
     return folder / "tarek-dyngen"
 
 

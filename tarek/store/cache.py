@@ -73,21 +73,25 @@ def content_hash(parts: Iterable[bytes | str]) -> str:
     return digest.hexdigest()[:20]
 
 
-def cached_entry(kind: str, key: str, build: Callable[[Path], None], files: Iterable[str] = ()) -> tuple[Path, bool]:
+def cached_entry(
+    kind: str, key: str, build: Callable[[Path], None], files: Iterable[str] = (), executables: Iterable[str] = ()
+) -> tuple[Path, bool]:
     """The folder ``<cache>/<kind>/<key>``, built by ``build(tmp_folder)`` if absent or damaged
-    (see the module docstring); ``files``: names the build must write.
+    (see the module docstring); ``files``: names the build must write; ``executables``: those of
+    them that must stay executable (also in entries whose manifest does not say so).
 
     Returns the folder and whether it was built now (False: it was cached).
     """
     final = cache_dir() / kind / key
-    if final.is_dir() and verify_entry(final) is None:
+    executables = tuple(executables)
+    if final.is_dir() and verify_entry(final, executables) is None:
         return final, False
     current().check_builds_allowed(f"{kind} {key}")
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         with _lock(final, f"{kind} {key}"):
             if final.exists() or final.is_symlink():  # built meanwhile by the lock's holder, or damaged
-                damage = verify_entry(final)
+                damage = verify_entry(final, executables)
                 if damage is None:
                     return final, False
                 print(f"tarek: cache entry {kind}/{key} is damaged ({damage}); rebuilding", file=sys.stderr, flush=True)
@@ -107,9 +111,11 @@ def cached_entry(kind: str, key: str, build: Callable[[Path], None], files: Iter
     return final, True
 
 
-def verify_entry(folder: Path) -> str | None:
+def verify_entry(folder: Path, executables: Iterable[str] = ()) -> str | None:
     """Why ``folder`` is not a sound cache entry (``"<file>: <why>"``), or None if every file of
-    its manifest has the recorded size and SHA-256."""
+    its manifest has the recorded size and SHA-256, and those recorded as executable, or named in
+    ``executables``, are (a lost execute bit is restored)."""
+    executables = set(executables)
     try:
         recorded = json.loads((folder / MANIFEST).read_text())["files"]
     except FileNotFoundError:
@@ -131,7 +137,7 @@ def verify_entry(folder: Path) -> str | None:
             return f"{name}: {actual} bytes, {size} recorded"
         if _sha256(path) != digest:
             return f"{name}: its SHA-256 differs from the recorded one"
-        if expected.get("executable") and not os.access(path, os.X_OK):
+        if (expected.get("executable") or name in executables) and not os.access(path, os.X_OK):
             lost = _restore_executable(path)
             if lost is not None:
                 return f"{name}: not executable ({lost})"
