@@ -167,12 +167,12 @@ def test_a_closed_pipe_ends_tarek_info_quietly():
     ],
 )
 def test_an_output_that_is_a_file_is_one_error_before_any_work(tmp_path, capsys, monkeypatch, args):
-    import tarek.simulation.experiment
+    import tarek.config.build
 
     def no_work(*_, **__):
         raise AssertionError("the output was not checked first")
 
-    monkeypatch.setattr(tarek.simulation.experiment, "build", no_work)
+    monkeypatch.setattr(tarek.config.build, "build", no_work)
     file = tmp_path / "a_file"
     file.write_text("keep me")
     assert main([a.format(file=file) for a in args]) == 2
