@@ -16,9 +16,11 @@ The Python API (an experiment from objects, no YAML; see ``examples/walkthrough.
 The names below are imported on first use, so ``import tarek`` stays light.
 """
 
+import sys
 from importlib import import_module
 from typing import TYPE_CHECKING
 
+from tarek.deprecation import OldModules
 from tarek.dynamics.model import RobotModel
 from tarek.errors import BuildError, ConfigError, DataError, FuzzyError, ModelError, TarekError
 
@@ -116,6 +118,10 @@ __all__ = [
     "Summary",
 ]
 __version__ = "0.1.0"
+
+# the module paths of before the layers import for one more release, with a warning (tarek/deprecation.py)
+if not any(isinstance(finder, OldModules) for finder in sys.meta_path):
+    sys.meta_path.append(OldModules())
 
 
 def __getattr__(name: str):
