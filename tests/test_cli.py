@@ -1,6 +1,7 @@
 """The tarek command: every shipped config runs, outputs agree with each other, errors are clean."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -97,6 +98,18 @@ def test_bad_config_is_one_line_error_not_traceback(tmp_path, capsys):
     assert main(["run", "ch7_pid_test1", "--set", "controller.kq=1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "tarek: error:" in err and "controller.kq: unknown key" in err and "Traceback" not in err
+
+
+def test_info_prints_the_limits_in_the_configs_units_and_the_total_mass(capsys):
+    """tarek info: the URDF's limits per joint in degrees (revolute) or metres (prismatic), '-'
+    where none is given, and the arm's total mass (two-link arm: 3 + 2 kg, limits of the URDF:
+    +-pi rad = +-180 deg, 10 rad/s = 573 deg/s, 200 N m; the Panda's fingers: 0 .. 0.04 m)."""
+    assert main(["info", "urdf/two_link_arm.urdf"]) == 0
+    out = capsys.readouterr().out
+    assert "total mass (kg): 5\n" in out
+    assert re.search(r"joint1 +-180 \.\. 180 deg +573 deg/s +200 N m", out), out
+    assert main(["info", "panda"]) == 0
+    assert re.search(r"panda_finger_joint1 +0 \.\. 0\.04 m +0\.2 m/s +100 N\n", capsys.readouterr().out)
 
 
 def test_info_prints_base_parameters(capsys):

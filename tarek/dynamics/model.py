@@ -321,10 +321,43 @@ class RobotModel:
         """A short human-readable description."""
         lines = [f"robot: {self.name}", f"joints ({self.n}): {', '.join(self.joint_names)}"]
         lines.append("link masses (kg): " + ", ".join(f"{m:.6g}" for m in self.link_masses))
+        lines.append(f"total mass (kg): {float(np.sum(self.link_masses)):.6g}")
         lines.append("gravity (m/s^2): " + ", ".join(f"{g:.6g}" for g in self.gravity))
         if self.has_friction:
             lines.append(f"viscous friction: {self.viscous}, Coulomb friction: {self.coulomb}")
-        return "\n".join(lines)
+        return "\n".join([*lines, *self._limit_lines()])
+
+    def _limit_lines(self) -> list[str]:
+        """The URDF's limits per joint, in the config's units (deg, deg/s and N m for a revolute
+        joint, m, m/s and N for a prismatic one); ``-`` where the URDF gives none (0 or unbounded)."""
+
+        def shown(x: float, scale: float, zero_is_none: bool = True) -> str:
+            x = float(x)
+            none = not np.isfinite(x) or abs(x) > 1e10 or (zero_is_none and x == 0.0)
+            return "-" if none else f"{x * scale:.4g}"
+
+        lower, upper = self.position_limits
+        rows = [("joint", "position", "velocity", "effort")]
+        for j, (name, revolute) in enumerate(zip(self.joint_names, self.revolute, strict=True)):
+            scale, units = (180.0 / np.pi, ("deg", "deg/s", "N m")) if revolute else (1.0, ("m", "m/s", "N"))
+            low, high = shown(lower[j], scale, False), shown(upper[j], scale, False)
+            position = "-" if low == high == "-" else f"{low} .. {high} {units[0]}"
+            velocity, effort = shown(self.velocity_limit[j], scale), shown(self.effort_limit[j], 1.0)
+            rows.append(
+                (
+                    name,
+                    position,
+                    velocity if velocity == "-" else f"{velocity} {units[1]}",
+                    effort if effort == "-" else f"{effort} {units[2]}",
+                )
+            )
+        widths = [max(len(row[k]) for row in rows) for k in range(3)]
+        lines = ["joint limits (URDF):"]
+        lines += [
+            "  " + "  ".join(f"{cell:<{w}}" for cell, w in zip(row[:3], widths, strict=True)) + "  " + row[3]
+            for row in rows
+        ]
+        return lines
 
 
 def _check_arm(model: pin.Model, name: str) -> None:
