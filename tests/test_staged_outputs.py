@@ -34,10 +34,13 @@ def _files(folder: Path, skip_keys=()) -> dict[str, object]:
 
 def _kill_at_random_moments(command, reset, snapshot, old, new, kills: int, rng: random.Random):
     """Run ``command`` ``kills`` times over the old output (``reset()`` puts it back), each time
-    killed after 0.3 to 1.2 times (uniform) the time a whole run takes (measured first; its output
-    is the new one if ``new`` is None; a run slower than that one may still be writing at 1.2);
-    count what the output then holds: the old one, the new one or a mix (anything else). Returns
-    the counts and the new output."""
+    killed after a multiple of the time a whole run takes (measured first; its output is the new
+    one if ``new`` is None): the first kill at 0.1 (early: the old output must be there), the second
+    at 3 (the run has ended: the new one), the others at 0.3 to 1.2 (uniform; a run slower than the
+    measured one may still be writing at 1.2). Count what the output then holds: the old one, the
+    new one or a mix (anything else). The first two make the counts of old and new at least 1 on
+    any machine (timing alone made them flaky: a reproduce run faster than the measured one left
+    three kills that all came after its end). Returns the counts and the new output."""
     reset()
     start = time.monotonic()
     subprocess.run(command, check=True, capture_output=True, timeout=600)
@@ -46,11 +49,13 @@ def _kill_at_random_moments(command, reset, snapshot, old, new, kills: int, rng:
         new = snapshot()
     assert old != new and snapshot() == new, "an uninterrupted run does not give the new output"
     outcomes: Counter = Counter()
-    for _ in range(kills):
+    assert kills >= 2, "the first two kills are the early and the late one"
+    for k in range(kills):
         reset()
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        moment = 0.1 if k == 0 else 3.0 if k == 1 else rng.uniform(0.3, 1.2)
         try:
-            proc.wait(timeout=rng.uniform(0.3, 1.2) * whole)
+            proc.wait(timeout=moment * whole)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
