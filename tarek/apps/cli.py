@@ -193,10 +193,9 @@ def _cosim(args: argparse.Namespace) -> int:
     with folder or RunFolder(default_out(config, file, args.set, "_cosim"), owns=_cosim_output) as folder:
         experiment = build(config, file)
         # the FMUs that ran stay in the run folder, beside the numbers they gave
-        result = cosimulate(
-            experiment, fmu_folder=folder.staging, progress=not args.quiet, fmi_version=args.fmi_version
-        ).result
-        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
+        run = cosimulate(experiment, fmu_folder=folder.staging, progress=not args.quiet, fmi_version=args.fmi_version)
+        result = run.result
+        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path, run.summary)
         out = folder.commit()
     print(format_summary(summary))
     fmus = ", ".join(sorted(p.name for p in out.glob("*.fmu")))

@@ -29,20 +29,28 @@ __all__ = ["write_outputs"]
 
 
 def write_outputs(
-    result: SimulationResult, experiment: Experiment, folder: Path, plots: bool = True, named: Path | None = None
+    result: SimulationResult,
+    experiment: Experiment,
+    folder: Path,
+    plots: bool = True,
+    named: Path | None = None,
+    summary: Summary | None = None,
 ) -> Summary:
     """Write summary.json, the time series, config.yaml (the resolved config) and plots into ``folder``
     (a StorageError if the folder cannot be written, e.g. on a full disk; it names ``named``, the
-    run's folder, when ``folder`` is the temporary one it is written into)."""
+    run's folder, when ``folder`` is the temporary one it is written into); ``summary``: the run's,
+    when the caller has it (else it is computed)."""
     try:
-        return _write_outputs(result, experiment, folder, plots)
+        return _write_outputs(result, experiment, folder, plots, summary)
     except OSError as exc:
         raise StorageError.of(f"writing the outputs into {named or folder}", exc) from None
 
 
-def _write_outputs(result: SimulationResult, experiment: Experiment, folder: Path, plots: bool) -> Summary:
+def _write_outputs(
+    result: SimulationResult, experiment: Experiment, folder: Path, plots: bool, summary: Summary | None
+) -> Summary:
     folder.mkdir(parents=True, exist_ok=True)
-    summary = summarize(result, experiment)
+    summary = summarize(result, experiment) if summary is None else summary
     (folder / "summary.json").write_text(json.dumps(summary.to_dict(), indent=2) + "\n")
     for stale in TIMESERIES.values():  # a rerun in another format leaves one time series
         (folder / stale).unlink(missing_ok=True)

@@ -39,8 +39,7 @@ class Run:
     def write(self, folder: str | Path, plots: bool = True) -> Path:
         """Write summary.json, the time series, config.yaml and the plots into ``folder``; returns it."""
         path = Path(folder)
-        path.mkdir(parents=True, exist_ok=True)
-        write_outputs(self.result, self.experiment, path, plots)
+        write_outputs(self.result, self.experiment, path, plots, summary=self.summary)
         return path
 
     def __iter__(self) -> Iterator:
