@@ -78,45 +78,7 @@ _API = {
     "Summary": "outputs.summary",
 }
 
-__all__ = [
-    "RobotModel",
-    "TarekError",
-    "ConfigError",
-    "ModelError",
-    "FuzzyError",
-    "DataError",
-    "BuildError",
-    "Context",
-    "Experiment",
-    "load_experiment",
-    "Pipeline",
-    "Plant",
-    "PayloadEvent",
-    "DisturbanceEvent",
-    "SimulationResult",
-    "simulate",
-    "RunStatus",
-    "Layout",
-    "Slot",
-    "PIDComputedTorque",
-    "SlidingModeController",
-    "SlidingModeFuzzyController",
-    "Uncertainty",
-    "operating_region",
-    "ExtendedKalmanFilter",
-    "PARAMETRIZATIONS",
-    "JointTrajectory",
-    "Constant",
-    "Difficult",
-    "Fourier",
-    "Quintic",
-    "build_fmu",
-    "cosimulate",
-    "run",
-    "Run",
-    "summarize",
-    "Summary",
-]
+__all__ = ["RobotModel", "TarekError", "ConfigError", "ModelError", "FuzzyError", "DataError", "BuildError", *_API]
 __version__ = "0.1.0"
 
 # the module paths of before the layers import for one more release, with a warning (tarek/deprecation.py)
