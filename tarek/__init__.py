@@ -27,7 +27,19 @@ from tarek.errors import BuildError, ConfigError, DataError, FuzzyError, ModelEr
 if TYPE_CHECKING:  # the same names for type checkers and IDEs (tests/test_api.py: they agree with _API)
     from tarek.blocks.layout import Layout, Slot
     from tarek.blocks.status import RunStatus
-    from tarek.blocks.trajectories import Constant, Difficult, Fourier, JointTrajectory, Quintic
+    from tarek.blocks.trajectories import (
+        Chirp,
+        Constant,
+        Difficult,
+        ExponentialChirp,
+        Fourier,
+        JointTrajectory,
+        Quintic,
+        Ramp,
+        Step,
+        TrapezoidalWaypoints,
+        Waypoints,
+    )
     from tarek.config.build import load_experiment
     from tarek.control import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
     from tarek.control.bounds import Uncertainty, operating_region
@@ -70,6 +82,12 @@ _API = {
     "Difficult": "blocks.trajectories",
     "Fourier": "blocks.trajectories",
     "Quintic": "blocks.trajectories",
+    "Step": "blocks.trajectories",
+    "Ramp": "blocks.trajectories",
+    "Waypoints": "blocks.trajectories",
+    "TrapezoidalWaypoints": "blocks.trajectories",
+    "Chirp": "blocks.trajectories",
+    "ExponentialChirp": "blocks.trajectories",
     "build_fmu": "fmu.build",
     "cosimulate": "fmu.cosim",
     "run": "outputs.run",

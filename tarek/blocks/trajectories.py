@@ -19,6 +19,7 @@ from typing import Any, ClassVar, Literal, cast
 
 import casadi as ca
 import numpy as np
+from pydantic import model_validator
 
 from tarek.errors import ModelError
 from tarek.spec import PerJoint, Strict, spec_field
@@ -30,6 +31,12 @@ __all__ = [
     "Fourier",
     "Constant",
     "Simple",
+    "Step",
+    "Ramp",
+    "Waypoints",
+    "TrapezoidalWaypoints",
+    "Chirp",
+    "ExponentialChirp",
     "JointTrajectory",
     "simple_trajectory",
     "PROFILES",
@@ -41,6 +48,8 @@ class _Scalar:
 
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
+    exp = staticmethod(math.exp)
+    log = staticmethod(math.log)
 
     @staticmethod
     def clip(x, low, high) -> Any:
@@ -68,6 +77,8 @@ class _Symbolic:
 
     cos = staticmethod(ca.cos)
     sin = staticmethod(ca.sin)
+    exp = staticmethod(ca.exp)
+    log = staticmethod(ca.log)
 
     @staticmethod
     def clip(x, low, high) -> Any:
@@ -117,6 +128,12 @@ class Profile:
 
     def _evaluate(self, t, xp):
         raise NotImplementedError
+
+    def last_move(self) -> tuple[float, float, float] | None:
+        """The profile's last move from rest to rest as (when it begins (s), from, to (rad)), for the
+        step-response metrics (:mod:`tarek.outputs.step_response`); None: the profile has none
+        (only steps and waypoints do)."""
+        return None
 
     def parameters(self) -> np.ndarray:
         """Every number of the profile, in field order (tuples flattened)."""
@@ -184,6 +201,110 @@ class ConstantSpec(_ProfileBase):
     value_deg: float = spec_field(0.0, "deg", "the set-point")
 
 
+class StepSpec(_ProfileBase):
+    """A timed step from initial_deg to final_deg at time_s. With rise_s = 0 q_ref jumps (v_ref and
+    a_ref stay 0: the controller sees the jump in q_ref only); rise_s > 0 makes it a quintic of
+    that duration from time_s (zero velocity and acceleration at both ends)."""
+
+    type: Literal["step"]
+    initial_deg: float = spec_field(0.0, "deg", "position before the step")
+    final_deg: float = spec_field(..., "deg", "position after the step")
+    time_s: float = spec_field(
+        ..., "s", "when the step begins (the position is final_deg from then on if rise_s = 0)", ge=0
+    )
+    rise_s: float = spec_field(0.0, "s", "0: a jump; > 0: a quintic rise of this duration", ge=0)
+
+
+class RampSpec(_ProfileBase):
+    """Constant velocity from start_time_s, for duration_s or until end_deg, holding before and
+    after (a_ref = 0: the velocity jumps at both ends)."""
+
+    type: Literal["ramp"]
+    start_deg: float = spec_field(0.0, "deg", "position before the ramp")
+    velocity_deg_s: float = spec_field(..., "deg/s", "the constant velocity (negative: downwards)")
+    start_time_s: float = spec_field(0.0, "s", "when the ramp begins", ge=0)
+    duration_s: float | None = spec_field(None, "s", "how long it moves; null: until end_deg", gt=0)
+    end_deg: float | None = spec_field(None, "deg", "where it stops (instead of duration_s)")
+
+    @model_validator(mode="after")
+    def _duration_or_end(self):
+        if (self.duration_s is None) == (self.end_deg is None):
+            raise ValueError("a ramp takes one of duration_s and end_deg")
+        if self.end_deg is not None and not (self.end_deg - self.start_deg) * self.velocity_deg_s > 0:
+            raise ValueError(
+                f"a ramp from start_deg = {self.start_deg:g} at velocity_deg_s = {self.velocity_deg_s:g} never reaches "
+                f"end_deg = {self.end_deg:g}: give the velocity the sign of end_deg - start_deg"
+            )
+        return self
+
+
+class WaypointsSpec(_ProfileBase):
+    """Positions at given times, joined by point-to-point moves that stop at every waypoint
+    (zero velocity there): quintic (zero acceleration too) or trapezoidal velocity profiles
+    (accelerating at max_acceleration_deg_s2, cruising at the speed that arrives on time, which
+    must be within max_velocity_deg_s). Before the first time the joint holds the first
+    position, after the last the last."""
+
+    type: Literal["waypoints"]
+    times_s: list[float] = spec_field(..., "s", "when the joint is at each waypoint (increasing, >= 0)")
+    positions_deg: list[float] = spec_field(..., "deg", "the waypoints, one per time")
+    blend: Literal["quintic", "trapezoidal"] = spec_field("quintic", "", "the moves between waypoints")
+    max_velocity_deg_s: float | None = spec_field(
+        None, "deg/s", "trapezoidal: the highest cruise speed; null: the URDF's velocity limit of the joint", gt=0
+    )
+    max_acceleration_deg_s2: float | None = spec_field(
+        None,
+        "deg/s^2",
+        "trapezoidal: the acceleration of every blend (required: a URDF has no acceleration limit)",
+        gt=0,
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        times = self.times_s
+        if len(times) < 2 or len(times) != len(self.positions_deg):
+            raise ValueError(
+                f"waypoints need at least two times and one position per time, got {len(times)} times and "
+                f"{len(self.positions_deg)} positions"
+            )
+        if times[0] < 0 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ValueError(f"waypoints' times_s must be >= 0 and increasing, got {times}")
+        if self.blend == "trapezoidal" and self.max_acceleration_deg_s2 is None:
+            raise ValueError("trapezoidal waypoints need max_acceleration_deg_s2 (a URDF has no acceleration limit)")
+        return self
+
+
+class ChirpSpec(_ProfileBase):
+    """A frequency sweep amplitude sin(phi(t)) from start_time_s for duration_s, its frequency going
+    from start_frequency_hz to end_frequency_hz linearly or exponentially in time; 0 before, the
+    last position held after (the velocity jumps at both ends)."""
+
+    type: Literal["chirp"]
+    start_frequency_hz: float = spec_field(..., "Hz", "frequency at the start (> 0 for an exponential sweep)", ge=0)
+    end_frequency_hz: float = spec_field(..., "Hz", "frequency at the end", gt=0)
+    duration_s: float = spec_field(..., "s", "how long the sweep lasts", gt=0)
+    amplitude_deg: float = spec_field(..., "deg", "amplitude of the sine")
+    start_time_s: float = spec_field(0.0, "s", "when the sweep begins", ge=0)
+    sweep: Literal["linear", "exponential"] = spec_field(
+        "linear", "", "linear: f(t) = f0 + (f1 - f0) t / T; exponential: f(t) = f0 (f1 / f0)^(t / T)"
+    )
+
+    @model_validator(mode="after")
+    def _exponential_needs_two_frequencies(self):
+        if self.sweep == "exponential" and not (
+            self.start_frequency_hz > 0 and self.start_frequency_hz != self.end_frequency_hz
+        ):
+            raise ValueError(
+                "an exponential chirp needs start_frequency_hz > 0 and different from end_frequency_hz "
+                f"(got {self.start_frequency_hz:g} and {self.end_frequency_hz:g}); a constant frequency is a linear one"
+            )
+        return self
+
+    @property
+    def highest_frequency_hz(self) -> float:
+        return max(self.start_frequency_hz, self.end_frequency_hz)
+
+
 @dataclass(frozen=True)
 class Difficult(Profile):
     """The "difficult trajectory" of eqs. (7.1)-(7.3): center + amplitude (cos t + cos 3t).
@@ -232,14 +353,19 @@ class Quintic(Profile):
             raise ModelError(f"quintic duration must be > 0 s, got {self.duration}")
 
     def _evaluate(self, t, xp):
-        T = self.duration
-        s = xp.clip((t - self.t0) / T, 0.0, 1.0)
-        inside = xp.logical_and((t - self.t0) > 0, (t - self.t0) < T)
-        d = self.end - self.start
-        q = self.start + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
-        v = xp.where(inside, d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
-        a = xp.where(inside, d * (60 * s - 180 * s**2 + 120 * s**3) / T**2, 0.0)
-        return q, v, a
+        return _quintic(t, self.t0, self.duration, self.start, self.end, xp)
+
+
+def _quintic(t, t0, T, start, end, xp):
+    """From ``start`` to ``end`` in ``T`` > 0 s from ``t0``, zero velocity and acceleration at both
+    ends; ``start`` before, ``end`` after (q, v, a)."""
+    s = xp.clip((t - t0) / T, 0.0, 1.0)
+    inside = xp.logical_and((t - t0) > 0, (t - t0) < T)
+    d = end - start
+    q = start + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    v = xp.where(inside, d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
+    a = xp.where(inside, d * (60 * s - 180 * s**2 + 120 * s**3) / T**2, 0.0)
+    return q, v, a
 
 
 @dataclass(frozen=True)
@@ -309,8 +435,259 @@ class Constant(Profile):
         return xp.full_like(t, self.value), xp.zeros_like(t), xp.zeros_like(t)
 
 
+#: the divisor a step's rise of 0 s is replaced by in the quintic (the jump itself is a ``where``)
+_INSTANT = 1e-100
+
+
+@dataclass(frozen=True)
+class Step(Profile):
+    """From ``initial`` to ``final`` (rad) at ``time`` (s). With ``rise = 0`` the position jumps
+    there (it is ``final`` from ``time`` on) and the velocity and acceleration stay 0 (a jump's are
+    impulses, which no feed-forward can apply: the controller sees the jump in q_ref); with
+    ``rise > 0`` it is a quintic of ``rise`` s from ``time`` (zero velocity and acceleration at both ends)."""
+
+    initial: float
+    final: float
+    time: float
+    rise: float = 0.0
+    kind: ClassVar[str] = "step"
+    spec: ClassVar[type] = StepSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> Step:
+        return cls(np.deg2rad(spec.initial_deg), np.deg2rad(spec.final_deg), spec.time_s, spec.rise_s)
+
+    def __post_init__(self):
+        if not self.rise >= 0:
+            raise ModelError(f"a step's rise must be >= 0 s, got {self.rise}")
+
+    def _evaluate(self, t, xp):
+        q, v, a = _quintic(t, self.time, xp.clip(self.rise, _INSTANT, math.inf), self.initial, self.final, xp)
+        return xp.where(t >= self.time + self.rise, self.final, q), v, a
+
+    def last_move(self) -> tuple[float, float, float]:
+        return self.time, self.initial, self.final
+
+
+@dataclass(frozen=True)
+class Ramp(Profile):
+    """``start`` (rad) until ``t0`` (s), then constant ``velocity`` (rad/s) for ``duration`` s,
+    then holding (the acceleration is 0: the velocity jumps at both ends)."""
+
+    start: float
+    velocity: float
+    duration: float
+    t0: float = 0.0
+    kind: ClassVar[str] = "ramp"
+    spec: ClassVar[type] = RampSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> Ramp:
+        duration = spec.duration_s
+        if duration is None:
+            duration = (spec.end_deg - spec.start_deg) / spec.velocity_deg_s
+        return cls(np.deg2rad(spec.start_deg), np.deg2rad(spec.velocity_deg_s), duration, spec.start_time_s)
+
+    def __post_init__(self):
+        if not self.duration > 0:
+            raise ModelError(f"a ramp's duration must be > 0 s, got {self.duration}")
+
+    def _evaluate(self, t, xp):
+        moving = xp.logical_and(t >= self.t0, t < self.t0 + self.duration)
+        q = self.start + self.velocity * xp.clip(t - self.t0, 0.0, self.duration)
+        return q, xp.where(moving, self.velocity, 0.0), xp.zeros_like(t)
+
+
+@dataclass(frozen=True)
+class Waypoints(Profile):
+    """At ``positions[i]`` (rad) at ``times[i]`` (s), stopping at each: quintic moves between
+    consecutive waypoints (zero velocity and acceleration at every waypoint); the first position
+    before the first time, the last after the last. Each move adds its displacement to the first
+    position, so one formula covers every time."""
+
+    times: tuple[float, ...]
+    positions: tuple[float, ...]
+    kind: ClassVar[str] = "waypoints"
+    spec: ClassVar[type] = WaypointsSpec
+
+    @classmethod
+    def from_spec(cls, spec, max_velocity: float = math.inf) -> Waypoints:
+        """The waypoints of ``spec``; a trapezoidal blend cruises at most at ``max_velocity``
+        (rad/s; the spec's ``max_velocity_deg_s`` if it gives one)."""
+        times, positions = (
+            tuple(float(x) for x in spec.times_s),
+            tuple(float(x) for x in np.deg2rad(spec.positions_deg)),
+        )
+        if spec.blend == "quintic":
+            return cls(times, positions)
+        limit = max_velocity if spec.max_velocity_deg_s is None else float(np.deg2rad(spec.max_velocity_deg_s))
+        return TrapezoidalWaypoints.within(times, positions, limit, float(np.deg2rad(spec.max_acceleration_deg_s2)))
+
+    def __post_init__(self):
+        times = self.times
+        if len(times) < 2 or len(times) != len(self.positions):
+            raise ModelError(
+                f"waypoints need at least two times and one position per time, got {len(times)} and "
+                f"{len(self.positions)}"
+            )
+        if any(not b > a for a, b in zip(times, times[1:], strict=False)):
+            raise ModelError(f"the waypoints' times must increase, got {times}")
+
+    def _evaluate(self, t, xp):
+        q, v, a = xp.full_like(t, self.positions[0]), xp.zeros_like(t), xp.zeros_like(t)
+        for i in range(len(self.times) - 1):
+            dq, dv, da = self._move(t, i, xp)
+            q, v, a = q + dq, v + dv, a + da
+        return q, v, a
+
+    def _move(self, t, i, xp):
+        """Move ``i``'s (q, v, a): 0 before it begins, its displacement after it ends."""
+        return _quintic(
+            t, self.times[i], self.times[i + 1] - self.times[i], 0.0, self.positions[i + 1] - self.positions[i], xp
+        )
+
+    def last_move(self) -> tuple[float, float, float] | None:
+        """The last move that changes the position, until the end (the later ones hold it)."""
+        for i in reversed(range(len(self.times) - 1)):
+            if self.positions[i + 1] != self.positions[i]:
+                return self.times[i], self.positions[i], self.positions[-1]
+        return None
+
+
+@dataclass(frozen=True)
+class TrapezoidalWaypoints(Waypoints):
+    """Waypoints joined by trapezoidal velocity profiles: move ``i`` accelerates at
+    ``accelerations[i]`` (rad/s^2, signed; 0 for a move that holds) for ``blend_times[i]`` s,
+    cruises, and decelerates for as long before the next waypoint. :meth:`within` makes them from
+    velocity and acceleration limits."""
+
+    accelerations: tuple[float, ...]
+    blend_times: tuple[float, ...]
+
+    @classmethod
+    def within(
+        cls, times: Sequence[float], positions: Sequence[float], max_velocity: float, max_acceleration: float
+    ) -> TrapezoidalWaypoints:
+        """Each move accelerating at ``max_acceleration`` (rad/s^2) and cruising at the speed that
+        arrives on time (the slowest trapezoid that does: blend time t_b = (T - sqrt(T^2 - 4 D / a)) / 2
+        for a distance D in T s); a ModelError when a move cannot be done in its time without
+        cruising faster than ``max_velocity`` (rad/s) or accelerating faster."""
+        if not max_acceleration > 0 or not max_velocity > 0:
+            raise ModelError(
+                f"trapezoidal waypoints need limits > 0, got {max_velocity} rad/s and {max_acceleration} rad/s^2"
+            )
+        accelerations, blends = [], []
+        for i in range(len(times) - 1):
+            T, d = times[i + 1] - times[i], positions[i + 1] - positions[i]
+            D, a, v = abs(d), max_acceleration, max_velocity
+            fastest = D / v + v / a if D >= v * v / a else 2 * math.sqrt(D / a)  # full speed reached, or not
+            if T < fastest * (1 - 1e-12):
+                raise ModelError(
+                    f"waypoint move {i + 1} ({times[i]:g} s to {times[i + 1]:g} s, {np.rad2deg(d):+.4g} deg) takes "
+                    f"{T:g} s, but within {np.rad2deg(v):.4g} deg/s and {np.rad2deg(a):.4g} deg/s^2 it needs at least "
+                    f"{fastest:.4g} s: give it more time or raise the limits"
+                )
+            blend = min(0.5 * (T - math.sqrt(max(0.0, T * T - 4 * D / a))), 0.5 * T)
+            accelerations.append(math.copysign(a, d) if D > 0 else 0.0)
+            blends.append(blend if D > 0 else 0.0)
+        return cls(tuple(times), tuple(positions), tuple(accelerations), tuple(blends))
+
+    def __post_init__(self):
+        super().__post_init__()
+        moves = len(self.times) - 1
+        if len(self.accelerations) != moves or len(self.blend_times) != moves:
+            raise ModelError(f"{moves} moves need {moves} accelerations and blend times")
+        for i in range(moves):
+            T, d = self.times[i + 1] - self.times[i], self.positions[i + 1] - self.positions[i]
+            a, blend = self.accelerations[i], self.blend_times[i]
+            if not 0 <= blend <= 0.5 * T or abs(a * blend * (T - blend) - d) > 1e-9 * max(1.0, abs(d)):
+                raise ModelError(
+                    f"move {i + 1}: accelerating at {a} rad/s^2 for {blend} s of {T} s does not go {d} rad "
+                    "(TrapezoidalWaypoints.within makes consistent moves)"
+                )
+
+    def _move(self, t, i, xp):
+        """Speed a min(tau, t_b, T - tau) in the move (tau = t - t_i), integrated piece by piece."""
+        T = self.times[i + 1] - self.times[i]
+        a, blend = self.accelerations[i], self.blend_times[i]
+        tau = t - self.times[i]
+        up = xp.clip(tau, 0.0, blend)
+        cruise = xp.clip(tau - blend, 0.0, T - 2 * blend)
+        down = xp.clip(tau - (T - blend), 0.0, blend)
+        q = a * (0.5 * up**2 + blend * cruise + blend * down - 0.5 * down**2)
+        accelerating = xp.where(xp.logical_and(tau > 0, tau < blend), 1.0, 0.0)
+        braking = xp.where(xp.logical_and(tau > T - blend, tau < T), 1.0, 0.0)
+        return q, a * (up - down), a * (accelerating - braking)
+
+
+@dataclass(frozen=True)
+class Chirp(Profile):
+    """A linear frequency sweep: ``amplitude sin(phi(tau))``, tau = t - t0 in [0, duration], the
+    frequency f(tau) = phi'(tau) / (2 pi) going from ``f0`` to ``f1`` (Hz) linearly,
+    phi = 2 pi (f0 tau + (f1 - f0) tau^2 / (2 duration)); 0 before ``t0``, the last position held
+    after (the velocity jumps at both ends)."""
+
+    f0: float
+    f1: float
+    duration: float
+    amplitude: float
+    t0: float = 0.0
+    kind: ClassVar[str] = "chirp"
+    spec: ClassVar[type] = ChirpSpec
+
+    @classmethod
+    def from_spec(cls, spec) -> Chirp:
+        kind = ExponentialChirp if spec.sweep == "exponential" else Chirp
+        return kind(
+            spec.start_frequency_hz,
+            spec.end_frequency_hz,
+            spec.duration_s,
+            np.deg2rad(spec.amplitude_deg),
+            spec.start_time_s,
+        )
+
+    def __post_init__(self):
+        if not (self.duration > 0 and self.f0 >= 0 and self.f1 >= 0):
+            raise ModelError(
+                f"a chirp needs a duration > 0 s and frequencies >= 0 Hz, got {self.duration}, {self.f0}, {self.f1}"
+            )
+
+    def _phase(self, tau, xp):
+        """phi, phi' and phi'' at ``tau`` s into the sweep."""
+        rate = (self.f1 - self.f0) / self.duration
+        return 2 * np.pi * (self.f0 * tau + 0.5 * rate * tau**2), 2 * np.pi * (self.f0 + rate * tau), 2 * np.pi * rate
+
+    def _evaluate(self, t, xp):
+        sweeping = xp.logical_and(t > self.t0, t < self.t0 + self.duration)
+        phi, w, dw = self._phase(xp.clip(t - self.t0, 0.0, self.duration), xp)
+        s, c = xp.sin(phi), xp.cos(phi)
+        A = self.amplitude
+        return A * s, xp.where(sweeping, A * c * w, 0.0), xp.where(sweeping, A * (c * dw - s * w**2), 0.0)
+
+
+@dataclass(frozen=True)
+class ExponentialChirp(Chirp):
+    """A chirp whose frequency grows (or falls) exponentially: f(tau) = f0 (f1 / f0)^(tau / duration),
+    phi = 2 pi f0 duration ((f1 / f0)^(tau / duration) - 1) / ln(f1 / f0); needs f0, f1 > 0, f0 != f1."""
+
+    def __post_init__(self):
+        if not (self.duration > 0 and self.f0 > 0 and self.f1 > 0 and self.f0 != self.f1):
+            raise ModelError(
+                f"an exponential chirp needs a duration > 0 s and two different frequencies > 0 Hz, got "
+                f"{self.duration}, {self.f0}, {self.f1}"
+            )
+
+    def _phase(self, tau, xp):
+        log_ratio = xp.log(self.f1 / self.f0)
+        growth = xp.exp(log_ratio * tau / self.duration)
+        w = 2 * np.pi * self.f0 * growth
+        return 2 * np.pi * self.f0 * self.duration * (growth - 1) / log_ratio, w, w * log_ratio / self.duration
+
+
 #: Every profile kind by its config ``type:``.
-PROFILES: dict[str, type[Profile]] = {cls.kind: cls for cls in (Difficult, Simple, Quintic, Fourier, Constant)}
+PROFILES: dict[str, type[Profile]] = {
+    cls.kind: cls for cls in (Difficult, Simple, Quintic, Fourier, Constant, Step, Ramp, Waypoints, Chirp)
+}
 
 
 class JointTrajectory:

@@ -128,7 +128,7 @@ def build_pipeline(
     (``trajectory``: the motion as an object instead of the config's ``trajectory:``)."""
     c, n = config, robot.n
     controller_model = _controller_model(robot, c, file)
-    trajectory = build_trajectory(c.trajectory, n, file) if trajectory is None else trajectory
+    trajectory = build_trajectory(c.trajectory, n, file, robot) if trajectory is None else trajectory
     _finite_motion(trajectory, c.duration, file)
     dt = 1.0 / c.control_rate_hz
     estimator = None
@@ -229,16 +229,32 @@ def _controller_model(robot: RobotModel, c: ExperimentConfig, file: Path) -> Rob
     return _with_friction(model, c.controller_model.friction, "controller_model.friction", file)
 
 
-def _profile(spec) -> tr.Profile:
-    return tr.PROFILES[spec.type].from_spec(spec)
+def _profile(spec, key: str, file: Path, robot: RobotModel | None, joints: Sequence[int]) -> tr.Profile:
+    """The profile of ``spec`` for ``joints`` (0-based) of ``robot``: trapezoidal waypoints cruise
+    within the lowest URDF velocity limit of those joints (none without a robot or a limit)."""
+    limits = [np.inf] * len(joints) if robot is None else [robot.velocity_limit[j] for j in joints]
+    limits = [limit if limit > 0 else np.inf for limit in limits]  # 0: the URDF gives none
+    binding = int(np.argmin(limits))
+    try:
+        if isinstance(spec, tr.WaypointsSpec):
+            return tr.Waypoints.from_spec(spec, float(limits[binding]))
+        return tr.PROFILES[spec.type].from_spec(spec)
+    except ModelError as exc:  # numbers the schema lets through but the profile cannot use
+        whose = (
+            f" (the velocity limit is joint {robot.joint_names[joints[binding]]}'s in the URDF)"
+            if isinstance(spec, tr.WaypointsSpec) and robot is not None and spec.max_velocity_deg_s is None
+            else ""
+        )
+        raise ConfigError(f"{file}: {key}: {exc}{whose}") from None
 
 
-def build_trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
+def build_trajectory(specs, n: int, file: Path, robot: RobotModel | None = None) -> tr.JointTrajectory:
     """The trajectory of a config's ``trajectory:`` entries (one profile for every joint, or one
-    per joint) for ``n`` joints; errors name ``file``."""
+    per joint) for ``n`` joints of ``robot`` (its URDF's velocity limits bound trapezoidal waypoints);
+    errors name ``file``."""
     if len(specs) == 1:
         offsets = np.deg2rad(per_joint(specs[0].offset_deg, n, "trajectory.offset_deg", file))
-        return tr.JointTrajectory([_profile(specs[0])] * n, offsets)
+        return tr.JointTrajectory([_profile(specs[0], "trajectory", file, robot, range(n))] * n, offsets)
     if len(specs) != n:
         raise ConfigError(
             f"{file}: trajectory: {len(specs)} profiles given, the robot has {n} joints; allowed: one profile "
@@ -251,7 +267,7 @@ def build_trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
                 f"{file}: trajectory.{i}.offset_deg: a per-joint profile takes one offset, got {len(spec.offset_deg)}"
             )
         offsets.append(np.deg2rad(spec.offset_deg[0]))
-    return tr.JointTrajectory([_profile(s) for s in specs], offsets)
+    return tr.JointTrajectory([_profile(s, f"trajectory.{i}", file, robot, [i]) for i, s in enumerate(specs)], offsets)
 
 
 def _controller(

@@ -6,6 +6,7 @@ committed file differs from what this prints.
 
 from __future__ import annotations
 
+import inspect
 import typing
 
 from pydantic import BaseModel
@@ -115,7 +116,7 @@ def markdown() -> str:
         title = f"`{key}`" + (f" with `type: {typing.get_args(tag.annotation)[0]}`" if tag else "")
         lines += ["", f"## {title}", ""]
         if model.__doc__:
-            lines += [model.__doc__.strip(), ""]
+            lines += [inspect.cleandoc(model.__doc__), ""]
         lines += _table(model, f"{key}.", sections)
     return "\n".join(lines) + "\n"
 

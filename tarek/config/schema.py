@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
-from tarek.blocks.trajectories import PROFILES, FourierSpec
+from tarek.blocks.trajectories import PROFILES, ChirpSpec, FourierSpec
 from tarek.control import CONTROLLERS
 from tarek.estimation.ekf import EKFSpec
 from tarek.spec import PerJoint, Strict, check_plant_step, spec_field
@@ -39,13 +39,30 @@ MAX_SAMPLES = 1e7
 MAX_EVENT_STEP = 2**53
 
 if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
-    from tarek.blocks.trajectories import ConstantSpec, DifficultSpec, FourierSpec, QuinticSpec, SimpleSpec
+    from tarek.blocks.trajectories import (
+        ConstantSpec,
+        DifficultSpec,
+        QuinticSpec,
+        RampSpec,
+        SimpleSpec,
+        StepSpec,
+        WaypointsSpec,
+    )
     from tarek.control.pid import PIDSpec
     from tarek.control.smc import SMCSpec
     from tarek.control.smfc import SMFCSpec
 
     ProfileSpec = Annotated[
-        DifficultSpec | SimpleSpec | QuinticSpec | FourierSpec | ConstantSpec, Field(discriminator="type")
+        DifficultSpec
+        | SimpleSpec
+        | QuinticSpec
+        | FourierSpec
+        | ConstantSpec
+        | StepSpec
+        | RampSpec
+        | WaypointsSpec
+        | ChirpSpec,
+        Field(discriminator="type"),
     ]
     ControllerSpec = Annotated[PIDSpec | SMCSpec | SMFCSpec, Field(discriminator="type")]
 else:  # one profile or controller kind more is one registry entry more
@@ -216,12 +233,15 @@ class ExperimentConfig(RobotFields):
     def _trajectories_below_the_nyquist_rate(self):
         nyquist = 0.5 * self.control_rate_hz
         for i, spec in enumerate(self.trajectory):
-            if not isinstance(spec, FourierSpec):  # the only profile with a frequency
+            if isinstance(spec, FourierSpec):
+                highest, what = spec.frequency_hz * max(1, len(spec.sin_deg), len(spec.cos_deg)), "harmonic"
+            elif isinstance(spec, ChirpSpec):
+                highest, what = spec.highest_frequency_hz, "frequency"
+            else:  # the only profiles with a frequency
                 continue
-            highest = spec.frequency_hz * max(1, len(spec.sin_deg), len(spec.cos_deg))
             if highest >= nyquist:
                 raise ValueError(
-                    f"trajectory.{i}: its highest harmonic, {highest:.4g} Hz, is not below half the control rate "
+                    f"trajectory.{i}: its highest {what}, {highest:.4g} Hz, is not below half the control rate "
                     f"({nyquist:.4g} Hz): the controller could not follow it"
                 )
         return self

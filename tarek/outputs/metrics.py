@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from tarek.outputs.step_response import step_response_summary
 from tarek.outputs.summary import EstimatorSummary, Summary, SurfaceSummary
 from tarek.simulation.result import SimulationResult
 
@@ -46,6 +47,7 @@ def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
         message=result.status,
         surface=_surface_summary(result, experiment.pipeline.controller),
         estimator=_estimator_summary(result, experiment),
+        step_response=step_response_summary(result, experiment),
     )
     summary.warnings = warnings(result, experiment, summary)
     return summary

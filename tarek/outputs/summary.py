@@ -18,7 +18,7 @@ from typing import Any
 
 from tarek.blocks.status import RunStatus
 
-__all__ = ["Summary", "SurfaceSummary", "EstimatorSummary"]
+__all__ = ["Summary", "SurfaceSummary", "EstimatorSummary", "StepResponseSummary"]
 
 
 def _metric(**kwargs) -> Any:
@@ -60,6 +60,21 @@ class EstimatorSummary:
 
 
 @dataclass
+class StepResponseSummary:
+    """Of a step or waypoints reference, per joint (None for a joint without a move, or a metric
+    the response never reached): the response to the last move (:mod:`tarek.outputs.step_response`),
+    which begins at ``step_time_s``; rise time 10-90 % and settling time (2 % band, from the move's
+    start) in s, overshoot in % of the move, steady-state error q - target (deg, the mean over the
+    last 10 % of the response)."""
+
+    step_time_s: list[float | None] = _metric()
+    step_rise_time_s: list[float | None] = _metric()
+    step_overshoot_percent: list[float | None] = _metric()
+    step_settling_time_s: list[float | None] = _metric()
+    step_steady_state_error_deg: list[float | None] = _metric()
+
+
+@dataclass
 class Summary:
     """One run's summary (lists have one value per joint; errors in degrees)."""
 
@@ -83,9 +98,10 @@ class Summary:
     message: str = "ok"
     surface: SurfaceSummary | None = None
     estimator: EstimatorSummary | None = None
+    step_response: StepResponseSummary | None = None
     warnings: list[str] = field(default_factory=list)
 
-    _SECTIONS = ("surface", "estimator")
+    _SECTIONS = ("surface", "estimator", "step_response")
     _NOT_IN_JSON = ("run_status", "message", "warnings", *_SECTIONS)
 
     @property
@@ -110,7 +126,11 @@ class Summary:
         """Read back :meth:`to_dict` (a ``summary.json``)."""
         own = {f.name for f in fields(cls)} - set(cls._NOT_IN_JSON)
         sections: dict[str, Any] = {}
-        for name, kind in (("surface", SurfaceSummary), ("estimator", EstimatorSummary)):
+        for name, kind in (
+            ("surface", SurfaceSummary),
+            ("estimator", EstimatorSummary),
+            ("step_response", StepResponseSummary),
+        ):
             keys = [f.name for f in fields(kind)]
             if keys[0] in data:
                 sections[name] = kind(**{k: data[k] for k in keys})

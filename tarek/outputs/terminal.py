@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from tarek.outputs.summary import Summary
 
 __all__ = ["format_summary"]
@@ -9,7 +11,7 @@ __all__ = ["format_summary"]
 
 def format_summary(summary: Summary) -> str:
     """A short table for the terminal."""
-    rows = [
+    rows: list[tuple[str, Sequence[float | None]]] = [
         ("max |q - q_ref| (deg)", summary.max_abs_position_error_deg),
         ("rms  q - q_ref  (deg)", summary.rms_position_error_deg),
         ("max |v - v_ref| (deg/s)", summary.max_abs_velocity_error_deg_s),
@@ -21,6 +23,14 @@ def format_summary(summary: Summary) -> str:
             ("max |q_hat - q| after 1 s (deg)", filtered.max_abs_filter_position_error_after_1s_deg),
             ("max |v_hat - v| after 1 s (deg/s)", filtered.max_abs_filter_velocity_error_after_1s_deg_s or []),
         ]
+    response = summary.step_response
+    if response is not None:
+        rows += [
+            ("step rise time 10-90 % (s)", response.step_rise_time_s),
+            ("step overshoot (%)", response.step_overshoot_percent),
+            ("step settling time 2 % (s)", response.step_settling_time_s),
+            ("step steady-state error (deg)", response.step_steady_state_error_deg),
+        ]
     width = max(len(label) for label, _ in rows)
     lines = [
         f"{summary.config}: {summary.robot}, {summary.controller}, {summary.duration_s:.4g} s at "
@@ -28,7 +38,7 @@ def format_summary(summary: Summary) -> str:
     ]
     lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in summary.joints))
     for label, values in rows:
-        lines.append(f"{label:<{width}}" + "".join(f"{x:>13.4g}" for x in values))
+        lines.append(f"{label:<{width}}" + "".join(f"{'-' if x is None else format(x, '.4g'):>13}" for x in values))
     parameters = summary.controller_parameters
     for key, label in (
         ("P", "P (N m s/rad)"),
