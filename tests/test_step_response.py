@@ -117,3 +117,17 @@ def test_references_without_a_step_have_no_step_response_section():
     summary = summarize(experiment.run(), experiment)
     assert summary.step_response is None
     assert not any(key.startswith("step_") for key in summary.to_dict())
+
+
+def test_moves_the_run_does_not_reach_or_gone_non_finite_have_no_metrics():
+    experiment = load_experiment("two_link_step_waypoints", ["duration=2.5"])
+    result = experiment.run()
+    response = summarize(result, experiment).step_response
+    assert response is not None and response.step_time_s == [0.5, 2.0]
+    assert response.step_overshoot_percent[0] > 0 and response.step_overshoot_percent[1] is not None
+    result.q[-1, 1] = np.nan
+    response = summarize(result, experiment).step_response
+    assert response is not None and response.step_overshoot_percent[1] is None
+    short = load_experiment("two_link_step_waypoints", ["duration=0.5"])
+    response = summarize(short.run(), short).step_response
+    assert response is not None and response.step_time_s == [None, None]  # 0.5 s: the step's sample is not run

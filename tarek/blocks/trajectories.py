@@ -587,7 +587,8 @@ class TrapezoidalWaypoints(Waypoints):
                     f"{T:g} s, but within {np.rad2deg(v):.4g} deg/s and {np.rad2deg(a):.4g} deg/s^2 it needs at least "
                     f"{fastest:.4g} s: give it more time or raise the limits"
                 )
-            blend = min(0.5 * (T - math.sqrt(max(0.0, T * T - 4 * D / a))), 0.5 * T)
+            # (T - sqrt(T^2 - 4 D / a)) / 2 without its cancellation for short moves or overflow for long times
+            blend = min(2 * D / a / (T * (1 + math.sqrt(max(0.0, 1 - 4 * D / a / T / T)))), 0.5 * T)
             accelerations.append(math.copysign(a, d) if D > 0 else 0.0)
             blends.append(blend if D > 0 else 0.0)
         return cls(tuple(times), tuple(positions), tuple(accelerations), tuple(blends))

@@ -92,8 +92,9 @@ def steady_state_error(t, y, t0: float, target: float, fraction: float = STEADY_
 
 
 def step_response_summary(result: SimulationResult, experiment: Experiment) -> StepResponseSummary | None:
-    """The metrics of every joint whose reference has a last move (None for the others), from the
-    recorded positions (deg); None for a run without such a joint, or without samples."""
+    """The metrics of every joint whose reference has a last move (None for the others, and for a
+    move the run does not reach or whose positions are not all finite), from the recorded
+    positions (deg); None for a run without such a joint, or without samples."""
     trajectory = experiment.pipeline.trajectory
     moves = [profile.last_move() for profile in trajectory.profiles]
     if result.steps == 0 or all(move is None for move in moves):
@@ -107,9 +108,9 @@ def step_response_summary(result: SimulationResult, experiment: Experiment) -> S
         t0 = move[0]
         start, target = (float(np.rad2deg(x + trajectory.offsets[j])) for x in move[1:])
         window = result.t >= t0 - half_period
-        if window.sum() < 2:  # the move begins at the end of the run or after
-            continue
         t, y = result.t[window], np.rad2deg(result.q[window, j])
+        if len(t) < 2 or not np.isfinite(y).all():  # the move begins at the end of the run or after; a run gone NaN
+            continue
         section.step_time_s[j] = float(t0)
         section.step_rise_time_s[j] = rise_time(t, y, start, target)
         section.step_overshoot_percent[j] = overshoot_percent(y, start, target)
