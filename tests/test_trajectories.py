@@ -278,3 +278,23 @@ def test_bad_references_are_config_errors_that_say_what_to_change(sets, message)
 
     with pytest.raises(ConfigError, match=message):
         load_experiment("two_link_step_waypoints", sets)
+
+
+def test_one_trapezoidal_profile_for_every_joint_cruises_within_the_lowest_urdf_limit():
+    """The UR5's URDF allows 180.5 deg/s on its first three joints and 183.3 deg/s on the wrist:
+    90 deg in 0.4945 s needs ~182 deg/s (accelerating at 1e5 deg/s^2), refused for every joint
+    by the lowest limit, named; on a wrist joint alone it is within its own limit."""
+    from tarek.config.build import load_experiment
+    from tarek.errors import ConfigError
+
+    move = (
+        "type: waypoints, times_s: [0, 0.4945], positions_deg: [0, 90], blend: trapezoidal, "
+        "max_acceleration_deg_s2: 1e5"
+    )
+    with pytest.raises(ConfigError, match=r"within 180.5 deg/s .*joint shoulder_pan_joint's in the URDF"):
+        load_experiment("generic_pid", ["robot=ur5", f"trajectory={{{move}}}"])
+    still = "{type: constant}"
+    per_joint = f"trajectory=[{', '.join([still] * 5)}, {{{move}}}]"
+    experiment = load_experiment("generic_pid", ["robot=ur5", per_joint])
+    _, v, _ = experiment.pipeline.trajectory(np.linspace(0, 0.5, 5001))
+    assert 180.5 < np.rad2deg(np.abs(v[:, 5]).max()) < 183.3

@@ -250,7 +250,11 @@ class WaypointsSpec(_ProfileBase):
     positions_deg: list[float] = spec_field(..., "deg", "the waypoints, one per time")
     blend: Literal["quintic", "trapezoidal"] = spec_field("quintic", "", "the moves between waypoints")
     max_velocity_deg_s: float | None = spec_field(
-        None, "deg/s", "trapezoidal: the highest cruise speed; null: the URDF's velocity limit of the joint", gt=0
+        None,
+        "deg/s",
+        "trapezoidal: the highest cruise speed; null: the URDF's velocity limit of the joint (of a profile "
+        "for every joint: the lowest)",
+        gt=0,
     )
     max_acceleration_deg_s2: float | None = spec_field(
         None,
