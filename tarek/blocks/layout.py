@@ -186,16 +186,23 @@ def plant_input_layout(n: int) -> Layout:
     return Layout("plant_input", [Slot("tau", n, "N.m", "applied joint torque")])
 
 
-def plant_parameter_layout(n: int) -> Layout:
-    """``fp`` of the plant's step: friction and the RK4 step size."""
-    return Layout(
-        "plant_parameters",
-        [
-            Slot("viscous", n, "N.m.s/rad", "viscous friction"),
-            Slot("coulomb", n, "N.m", "Coulomb friction"),
-            Slot("h", 1, "s", "RK4 step size"),
-        ],
-    )
+def plant_parameter_layout(n: int, torque_limited: bool = False, hard_stops: bool = False) -> Layout:
+    """``fp`` of the plant's step: friction and the RK4 step size; then the actuators' torque limit
+    when they saturate (``torque_limited``) and the position limits when the joints stop at them
+    (``hard_stops``; a joint without limits has zeros there, not read)."""
+    slots = [
+        Slot("viscous", n, "N.m.s/rad", "viscous friction"),
+        Slot("coulomb", n, "N.m", "Coulomb friction"),
+        Slot("h", 1, "s", "RK4 step size"),
+    ]
+    if torque_limited:
+        slots.append(Slot("torque_limit", n, "N.m", "symmetric limit of the torque the actuators apply"))
+    if hard_stops:
+        slots += [
+            Slot("q_min", n, "rad", "lower position limit (hard stop)"),
+            Slot("q_max", n, "rad", "upper position limit (hard stop)"),
+        ]
+    return Layout("plant_parameters", slots)
 
 
 def loop_row_layout(n: int) -> Layout:

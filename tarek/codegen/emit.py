@@ -22,7 +22,6 @@ from tarek.blocks.layout import (
     loop_row_layout,
     noise_layout,
     plant_input_layout,
-    plant_parameter_layout,
     plant_state_layout,
     reference_layout,
 )
@@ -129,7 +128,7 @@ def plant_layouts(plant, n_parameters: int) -> list[Layout]:
     return [
         plant_state_layout(n),
         plant_input_layout(n),
-        plant_parameter_layout(n),
+        plant.parameter_layout,
         inertia,
         loop_row_layout(n),
         noise_layout(n),

@@ -202,7 +202,7 @@ class PlantStep:
             segment = int(np.searchsorted(self.starts, step, side="right")) - 1
             q, v = (
                 np.asarray(r, float).ravel()
-                for r in self.step(q, v, tau + self.disturbances[segment], self.pis[segment], self.plant_p)
+                for r in self.step(q, v, tau, self.pis[segment], self.plant_p, self.disturbances[segment])
             )
         return q, v
 
@@ -230,8 +230,8 @@ class ClosedLoop:
 
     ``build_time_s`` is the code generation plus compilation spent building it (0 when the
     library was cached). The build context keeps loop libraries by the pipeline's generated code
-    and the plant's structure, so runs on plants that differ only in their numbers (a sweep)
-    generate no code again.
+    and the plant's structure (its model's dynamics and which limits it has), so runs on plants
+    that differ only in their numbers (a sweep) generate no code again.
     """
 
     def __init__(self, pipeline, plant):
@@ -242,7 +242,7 @@ class ClosedLoop:
         self.record = pipeline.record_layout
         self.row = loop_row_layout(self.n)
         loops = current().loops
-        key = (pipeline.code_key, Dynamics.of(plant.robot).key)
+        key = (pipeline.code_key, Dynamics.of(plant.robot).key, plant.structure)
         if key in loops:
             self._lib, self.build_time_s = loops[key], 0.0
         else:

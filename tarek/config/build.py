@@ -33,6 +33,7 @@ __all__ = [
     "per_joint",
     "pipeline_key",
     "PLANT_KEYS",
+    "torque_limit",
 ]
 
 
@@ -61,7 +62,15 @@ def build(
     plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
     payloads, disturbances = _events(c, plant_model, file)  # before the gain design and its notice
     built, controller_model = build_pipeline(c, file, urdf, trajectory) if pipeline is None else pipeline
-    plant = Plant(plant_model, c.plant_step_s, payloads, disturbances, backend=c.backend)
+    plant = Plant(
+        plant_model,
+        c.plant_step_s,
+        payloads,
+        disturbances,
+        backend=c.backend,
+        torque_limit=torque_limit(c.plant.torque_limit_nm, urdf, "plant.torque_limit_nm", file),
+        hard_stops=c.plant.joint_limits == "stop",
+    )
     if plant.n != n:
         raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
     if controller_model is not built.controller.model:
@@ -110,15 +119,19 @@ def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:
     return robot
 
 
-#: what only the plant's side of a run or its outputs depend on (the pipeline does not)
+#: what only the plant's side of a run or its outputs depend on (the pipeline does not), but for
+#: ``plant.torque_limit_nm``: the limit a PID's anti-windup clamps at when it has none of its own
 PLANT_KEYS = ("description", "plant", "plant_step_s", "seed", "measurement", "events", "divergence", "output")
 
 
 def pipeline_key(config: ExperimentConfig) -> str:
-    """Equal for two configs whose pipelines are the same (everything but :data:`PLANT_KEYS`)."""
+    """Equal for two configs whose pipelines are the same (everything but :data:`PLANT_KEYS`, with
+    the plant's torque limit)."""
     import json
 
-    return json.dumps(config.model_dump(mode="json", exclude=set(PLANT_KEYS)), sort_keys=True)
+    values = config.model_dump(mode="json", exclude=set(PLANT_KEYS))
+    values["plant.torque_limit_nm"] = config.plant.torque_limit_nm
+    return json.dumps(values, sort_keys=True)
 
 
 def build_pipeline(
@@ -135,16 +148,30 @@ def build_pipeline(
     if c.estimator is not None:
         estimator = _estimator(c.estimator, controller_model, dt, file)
         controller_model = estimator.model  # the filter's model, at theta_0: the controller's gains are designed on it
-    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
-    limit = c.controller.torque_limit_nm
-    pipeline = Pipeline(
-        controller,
-        trajectory,
-        None if limit is None else per_joint(limit, n, "controller.torque_limit_nm", file),
-        estimator,
-        c.backend,
-    )
+    limit = torque_limit(c.controller.torque_limit_nm, robot, "controller.torque_limit_nm", file)
+    plant_limit = torque_limit(c.plant.torque_limit_nm, robot, "plant.torque_limit_nm", file)
+    saturation = limit if limit is not None else plant_limit  # what the controller's output meets
+    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration, saturation)
+    pipeline = Pipeline(controller, trajectory, limit, estimator, c.backend)
     return pipeline, controller_model
+
+
+def torque_limit(value, robot: RobotModel, key: str, file: Path) -> np.ndarray | None:
+    """A ``torque_limit_nm`` of a config (:data:`tarek.control.base.TorqueLimit`) as N m per joint:
+    numbers as given, ``urdf`` the URDF's effort limits by joint name (a ConfigError naming a
+    joint whose URDF declares none), ``None`` as is."""
+    if value is None:
+        return None
+    if value != "urdf":
+        return per_joint(value, robot.n, key, file)
+    effort = robot.effort_limit
+    missing = [name for name, e in zip(robot.joint_names, effort, strict=True) if not (np.isfinite(e) and e > 0)]
+    if missing:
+        raise ConfigError(
+            f"{file}: {key}: urdf: the URDF declares no effort limit (0 or none) for joint(s) {', '.join(missing)}; "
+            "give the limits in N m instead (one number for all joints or one per joint)"
+        )
+    return effort
 
 
 def _finite_motion(trajectory: tr.JointTrajectory, duration: float, file: Path, samples: int = 2001) -> None:
@@ -255,14 +282,21 @@ def build_trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
 
 
 def _controller(
-    spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float
+    spec,
+    model: RobotModel,
+    dt: float,
+    n: int,
+    file: Path,
+    trajectory: tr.JointTrajectory,
+    duration: float,
+    saturation: np.ndarray | None,
 ):
     def controller_values(key: str, values) -> np.ndarray:
         return per_joint(values, n, f"controller.{key}", file)
 
     try:
         return CONTROLLERS[spec.type].from_spec(
-            spec, Design(model, dt, controller_values, link_key, trajectory, duration)
+            spec, Design(model, dt, controller_values, link_key, trajectory, duration, saturation)
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None

@@ -34,7 +34,7 @@ def _type_name(field) -> str:
     for noise in ("tarek.config.", "<class '", "'>", "NoneType"):
         text = text.replace(noise, "null" if noise == "NoneType" else "")
     if "BeforeValidator" in text:
-        text = "per-joint number(s) | null"
+        text = ("urdf | " if "Literal['urdf']" in text else "") + "per-joint number(s) | null"
     if "Literal[" in text:
         text = text.replace("Literal[", "").rstrip("]").replace("'", "")
     return text.replace("|", "or")

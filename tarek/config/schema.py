@@ -13,6 +13,7 @@ from pydantic import Field, model_validator
 
 from tarek.blocks.trajectories import PROFILES, FourierSpec
 from tarek.control import CONTROLLERS
+from tarek.control.base import TorqueLimit, torque_limit_field
 from tarek.estimation.ekf import EKFSpec
 from tarek.spec import PerJoint, Strict, check_plant_step, spec_field
 
@@ -80,6 +81,16 @@ class PlantSpec(_ArmSpec):
     friction: FrictionSpec = spec_field(FrictionSpec(), "", "the plant's joint friction")
     initial_q_deg: list[float] | None = spec_field(None, "deg", "initial positions; null: on the trajectory at t = 0")
     initial_v_deg_s: list[float] | None = spec_field(None, "deg/s", "initial velocities; null: at rest")
+    torque_limit_nm: TorqueLimit = torque_limit_field(
+        "the actuators' symmetric torque limit: the joints get at most this, whatever they are sent (then the "
+        "events' disturbance is added)"
+    )
+    joint_limits: Literal["stop", "warn"] = spec_field(
+        "warn",
+        "",
+        "at the URDF's position limits: stop (an inelastic hard stop; joints without limits never stop) or warn "
+        "(the joint moves on and the run warns)",
+    )
 
 
 class MeasurementSpec(Strict):

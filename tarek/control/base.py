@@ -5,18 +5,48 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar, Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import AfterValidator
 
 from tarek.blocks.layout import Signal, Tunable
 from tarek.blocks.trajectories import JointTrajectory
 from tarek.control.bounds import Region, Uncertainty, operating_region
 from tarek.deprecation import deprecated
 from tarek.dynamics.model import RobotModel
+from tarek.spec import PerJoint, spec_field
 
-__all__ = ["Controller", "Design", "Signal", "Tunable", "SLIDING_SURFACE", "designed_arguments"]
+__all__ = [
+    "Controller",
+    "Design",
+    "Signal",
+    "Tunable",
+    "SLIDING_SURFACE",
+    "TorqueLimit",
+    "designed_arguments",
+    "torque_limit_field",
+]
+
+
+def _positive_limits(value):
+    if isinstance(value, list) and any(t <= 0 for t in value):
+        raise ValueError("torque_limit_nm must be > 0")
+    return value
+
+
+#: a symmetric torque limit in a config: N m (one for all joints or one per joint), ``urdf`` (the
+#: URDF's effort limits, by joint name) or ``None`` (none); :func:`torque_limit_field` declares it
+TorqueLimit = Annotated[Literal["urdf"] | PerJoint | None, AfterValidator(_positive_limits)]
+
+
+def torque_limit_field(what: str = "symmetric torque saturation of the controller's output") -> Any:
+    """The ``torque_limit_nm`` field of a spec (a controller's or the plant's): a
+    :data:`TorqueLimit`, default ``None``."""
+    return spec_field(
+        None, "N m", f"{what}: one number for all joints, one per joint, or urdf (the URDF's effort limits); null: none"
+    )
 
 
 #: the sliding surfaces of the sliding-mode laws
@@ -28,7 +58,9 @@ class Design:
     """What building a controller from its config entry needs besides the entry: the model it
     controls, the control period (s), ``per_joint(key, values)`` (one value per joint, or a
     ConfigError naming the key), ``link(key)`` (a config's link key as tarek reads it) and the
-    motion it will track (trajectory over ``duration`` s, for the operating region)."""
+    motion it will track (trajectory over ``duration`` s, for the operating region).
+    ``saturation``: the torque limit the controller's output meets (N m per joint: its own
+    ``torque_limit_nm``, else the plant's), ``None`` without one (for anti-windup)."""
 
     model: RobotModel
     dt: float
@@ -36,6 +68,7 @@ class Design:
     link: Callable
     trajectory: JointTrajectory
     duration: float
+    saturation: np.ndarray | None = None
 
     def uncertainty(self, bounds) -> Uncertainty:
         """The uncertainty set of a ``bounds:`` entry."""

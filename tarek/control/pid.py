@@ -9,6 +9,18 @@ accumulated by the backward rectangle rule: at each sample ``eps += e dt`` befor
 the torque is computed. With exact model and no disturbance the error obeys
 ``e''' + Kd e'' + Kp e' + Ki e = 0`` (eq. 3.22), stable when Kd, Kp, Ki > 0 and
 Ki < Kd Kp (eq. 3.30).
+
+Anti-windup by clamping (conditional integration), when the torque meets a limit L (the
+controller's ``torque_limit_nm``, else the plant's): the step's torque is computed with the
+candidate integral ``eps + e dt`` as above, and the integral keeps its old value instead when
+that torque is beyond the limit in the direction the error pushes it,
+
+    eps_next = eps            if (tau_i > L_i and e_i > 0) or (tau_i < -L_i and e_i < 0),
+    eps_next = eps + e dt     otherwise,
+
+so it does not grow while the actuator cannot follow (per joint: M_hat's diagonal is positive, so
+a joint's integral raises its own torque). ``anti_windup: none`` integrates always (the law above
+without the condition); without a limit the two are the same law.
 """
 
 from __future__ import annotations
@@ -18,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import model_validator
 
-from tarek.control.base import Controller, Design, Tunable
+from tarek.control.base import Controller, Design, TorqueLimit, Tunable, torque_limit_field
 from tarek.dynamics.model import RobotModel
 from tarek.spec import PerJoint, Strict, config_unit, spec_field
 
@@ -38,13 +50,13 @@ class PIDSpec(Strict):
     kp: PerJoint = spec_field(..., config_unit(KP.unit), "proportional gain (Table 7.2 k_p)")
     kd: PerJoint = spec_field(..., config_unit(KD.unit), "derivative gain (Table 7.2 k_d, k_v of eq. 3.21)")
     ki: PerJoint = spec_field(0.0, config_unit(KI.unit), "integral gain (Table 7.2 k_i)")
-    torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
-
-    @model_validator(mode="after")
-    def _limits_positive(self):
-        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
-            raise ValueError("torque_limit_nm must be > 0")
-        return self
+    torque_limit_nm: TorqueLimit = torque_limit_field()
+    anti_windup: Literal["clamping", "none"] = spec_field(
+        "clamping",
+        "",
+        "with a torque limit (the controller's or the plant's): clamping stops integrating while the torque "
+        "is beyond the limit in the error's direction; none: integrate always",
+    )
 
     @model_validator(mode="after")
     def _gains_positive(self):
@@ -68,13 +80,26 @@ class PIDComputedTorque(Controller):
     @classmethod
     def from_spec(cls, spec, design: Design) -> PIDComputedTorque:
         gains = {k: design.per_joint(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
-        return cls(design.model, dt=design.dt, **gains)
+        windup = design.saturation if spec.anti_windup == "clamping" else None
+        return cls(design.model, dt=design.dt, windup_limit=windup, **gains)
 
-    def __init__(self, model: RobotModel, kp, kd, ki, dt: float):
+    def __init__(self, model: RobotModel, kp, kd, ki, dt: float, windup_limit=None):
+        """``windup_limit``: the torque limit (N m per joint) of the clamping anti-windup, ``None``
+        for none (the integral always integrates)."""
         self.model = model
         self.n = model.n
         self.dt = float(dt)
         self.kp, self.kd, self.ki = (np.broadcast_to(np.asarray(g, float), (self.n,)).copy() for g in (kp, kd, ki))
+        self.windup_limit = (
+            None if windup_limit is None else np.broadcast_to(np.asarray(windup_limit, float), (self.n,)).copy()
+        )
+
+    def parameters(self) -> dict[str, np.ndarray]:
+        """The gains and, with anti-windup, its limit ``windup_limit`` (N m)."""
+        values = super().parameters()
+        if self.windup_limit is not None:
+            values["windup_limit"] = self.windup_limit
+        return values
 
     @property
     def state_size(self) -> int:
@@ -85,7 +110,17 @@ class PIDComputedTorque(Controller):
         e = q_ref - q
         integral = x + e * self.dt
         u = a_ref + p["kd"] * (v_ref - v) + p["kp"] * e + p["ki"] * integral
-        return inverse_dynamics(q, v, u), integral, {}
+        tau = inverse_dynamics(q, v, u)
+        if self.windup_limit is not None:  # clamping: NaN compares false and integrates (stays NaN)
+            import casadi as ca
+
+            limit = p["windup_limit"]
+            pushed_on = ca.logic_or(ca.logic_and(tau > limit, e > 0), ca.logic_and(tau < -limit, e < 0))
+            integral = ca.if_else(pushed_on, x, integral)
+        return tau, integral, {}
 
     def describe(self) -> dict:
-        return {"kp": self.kp.tolist(), "kd": self.kd.tolist(), "ki": self.ki.tolist()}
+        out = {"kp": self.kp.tolist(), "kd": self.kd.tolist(), "ki": self.ki.tolist()}
+        if self.windup_limit is not None:
+            out["anti_windup"] = {"method": "clamping", "limit_nm": self.windup_limit.tolist()}
+        return out

@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 from pydantic import ConfigDict, Field, model_validator
 
-from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable
+from tarek.control.base import SLIDING_SURFACE, Controller, Design, TorqueLimit, Tunable, torque_limit_field
 from tarek.control.bounds import BoundsSpec, Region, Uncertainty, smc_gains, smc_required_rate, stored_gains
 from tarek.dynamics.model import RobotModel
 from tarek.spec import PerJoint, Strict, config_unit, spec_field
@@ -50,14 +50,12 @@ class SlidingSpec(Strict):
     )
     n: PerJoint = spec_field(..., config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3)")
     bounds: BoundsSpec = spec_field(BoundsSpec(), "", "the uncertainty the gains are computed for")
-    torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
+    torque_limit_nm: TorqueLimit = torque_limit_field()
 
     @model_validator(mode="after")
     def _positive(self):
         if any(x <= 0 for x in self.lam) or any(x <= 0 for x in self.n):
             raise ValueError("lambda and n must be > 0")
-        if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
-            raise ValueError("torque_limit_nm must be > 0")
         return self
 
 

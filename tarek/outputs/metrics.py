@@ -1,6 +1,7 @@
 """The metrics of a run, per joint: position and velocity errors (actual minus desired, in degrees),
-torques, the sliding surfaces against their boundary layers, the filter's errors; :func:`summarize`
-makes the run's :class:`~tarek.outputs.summary.Summary` of them, with its warnings."""
+torques, the sliding surfaces against their boundary layers, the filter's errors, the torque
+beyond the actuators' limits and the contacts with hard stops; :func:`summarize` makes the run's
+:class:`~tarek.outputs.summary.Summary` of them, with its warnings."""
 
 from __future__ import annotations
 
@@ -8,14 +9,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from tarek.outputs.summary import EstimatorSummary, Summary, SurfaceSummary
+from tarek.outputs.summary import EstimatorSummary, LimitsSummary, Summary, SurfaceSummary
 from tarek.simulation.result import SimulationResult
 
 if TYPE_CHECKING:
     from tarek.simulation.experiment import Experiment
 from tarek.outputs.warnings import warnings
 
-__all__ = ["summarize", "parameter_error"]
+__all__ = ["summarize", "parameter_error", "hard_stop_contacts"]
 
 
 def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
@@ -46,6 +47,7 @@ def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
         message=result.status,
         surface=_surface_summary(result, experiment.pipeline.controller),
         estimator=_estimator_summary(result, experiment),
+        limits=_limits_summary(result, experiment),
     )
     summary.warnings = warnings(result, experiment, summary)
     return summary
@@ -110,6 +112,51 @@ def _surface_summary(result: SimulationResult, controller) -> SurfaceSummary | N
         return SurfaceSummary(None, None, layer_n)
     k = int(np.argmin(outside))
     return SurfaceSummary(float(result.t[k]), [float(x) for x in _max_abs(s[:, k:])], layer_n)
+
+
+def _limits_summary(result: SimulationResult, experiment: Experiment) -> LimitsSummary | None:
+    """The torque beyond the plant's actuator limit, the time at the controller's limit and the
+    hard-stop contacts (:class:`~tarek.outputs.summary.LimitsSummary`); ``None`` for a run without limits."""
+    plant, pipeline = experiment.plant, experiment.pipeline
+    if plant.torque_limit is None and pipeline.torque_limit is None and not plant.hard_stops:
+        return None
+    limits = LimitsSummary()
+    T, steps = pipeline.dt, result.steps
+    tau = np.abs(_by_joint(result.tau))
+    if plant.torque_limit is not None:
+        excess = np.maximum(tau - plant.torque_limit[:, None], 0.0)  # NaN where tau is
+        over = (excess > 0).sum(axis=1)
+        limits.plant_torque_limit_nm = [float(x) for x in plant.torque_limit]
+        limits.torque_over_limit_time_s = [float(k * T) for k in over]
+        limits.torque_over_limit_fraction = [float(k / steps) if steps else 0.0 for k in over]
+        limits.max_torque_excess_nm = [float(x) for x in excess.max(axis=1)] if steps else [0.0] * plant.n
+        limits.rms_torque_excess_nm = (
+            [float(x) for x in np.sqrt(np.mean(excess**2, axis=1))] if steps else [0.0] * plant.n
+        )
+    if pipeline.torque_limit is not None:
+        at_limit = (tau >= pipeline.torque_limit[:, None] * (1.0 - 1e-12)).sum(axis=1)
+        limits.controller_saturation_time_s = [float(k * T) for k in at_limit]
+    if plant.hard_stops:
+        contacts, times, first = hard_stop_contacts(result.t, result.q, plant)
+        limits.hard_stop_contacts, limits.hard_stop_contact_time_s = contacts, [k * T for k in times]
+        limits.hard_stop_first_contact_s = first
+    return limits
+
+
+def hard_stop_contacts(t: np.ndarray, q: np.ndarray, plant) -> tuple[list[int], list[int], list[float | None]]:
+    """Per joint: the contacts with a hard stop at the samples ``q`` (steps, n) taken at ``t`` (a
+    contact: a run of samples exactly at a position limit, where the stop puts a joint), the
+    samples at a limit and the first contact's time (``None``: none). A contact shorter than the
+    sampling period between two samples is not seen."""
+    lower, upper = plant.robot.position_limits
+    contacts, samples, first = [], [], []
+    for j in range(plant.n):
+        at = (q[:, j] == lower[j]) | (q[:, j] == upper[j]) if plant.stopped[j] else np.zeros(len(q), dtype=bool)
+        starts = np.flatnonzero(at & ~np.concatenate(([False], at[:-1])))
+        contacts.append(int(starts.size))
+        samples.append(int(at.sum()))
+        first.append(float(t[starts[0]]) if starts.size else None)
+    return contacts, samples, first
 
 
 def _by_joint(x: np.ndarray) -> np.ndarray:

@@ -4,7 +4,8 @@ A :class:`Summary` has the run's description (config, robot, joints, controller 
 parameters, backend), its metrics (errors, torques, timings; declared with
 ``metadata={"metric": True}``), how it ended (a :class:`~tarek.blocks.layout.RunStatus` and a message)
 and its warnings, with one section per block that has more to say: :class:`SurfaceSummary` for
-sliding controllers and :class:`EstimatorSummary` for a filter. :meth:`Summary.to_dict` writes
+sliding controllers, :class:`EstimatorSummary` for a filter and :class:`LimitsSummary` for a run
+with torque limits or hard stops. :meth:`Summary.to_dict` writes
 ``summary.json`` (its keys and their order are a contract: the ``status`` key holds the
 message, ``ok`` or why the run stopped, and ``run_status`` the status's name, e.g.
 ``error_limit``); :meth:`Summary.metrics` gives the sweep its columns, so a new text field can
@@ -18,7 +19,7 @@ from typing import Any
 
 from tarek.blocks.status import RunStatus
 
-__all__ = ["Summary", "SurfaceSummary", "EstimatorSummary"]
+__all__ = ["Summary", "SurfaceSummary", "EstimatorSummary", "LimitsSummary"]
 
 
 def _metric(**kwargs) -> Any:
@@ -60,6 +61,27 @@ class EstimatorSummary:
 
 
 @dataclass
+class LimitsSummary:
+    """Of a run with limits (per joint; ``None`` where the run does not have that limit), from the
+    recorded samples (every control period T): the plant's actuator limit (N m) and how long
+    (s, and the fraction of the samples) and by how much (max and RMS over the run of
+    max(|tau| - limit, 0), N m) the torque sent to the plant exceeded it; how long the
+    controller's output was at its own ``torque_limit_nm``; with hard stops, the contacts with
+    the position limits (a contact: a run of samples at a limit), the time at a limit and the first
+    contact's time (``None``: none)."""
+
+    plant_torque_limit_nm: list[float] | None = _metric(default=None)
+    torque_over_limit_time_s: list[float] | None = _metric(default=None)
+    torque_over_limit_fraction: list[float] | None = _metric(default=None)
+    max_torque_excess_nm: list[float] | None = _metric(default=None)
+    rms_torque_excess_nm: list[float] | None = _metric(default=None)
+    controller_saturation_time_s: list[float] | None = _metric(default=None)
+    hard_stop_contacts: list[int] | None = _metric(default=None)
+    hard_stop_contact_time_s: list[float] | None = _metric(default=None)
+    hard_stop_first_contact_s: list[float | None] | None = _metric(default=None)
+
+
+@dataclass
 class Summary:
     """One run's summary (lists have one value per joint; errors in degrees)."""
 
@@ -83,9 +105,10 @@ class Summary:
     message: str = "ok"
     surface: SurfaceSummary | None = None
     estimator: EstimatorSummary | None = None
+    limits: LimitsSummary | None = None
     warnings: list[str] = field(default_factory=list)
 
-    _SECTIONS = ("surface", "estimator")
+    _SECTIONS = ("surface", "estimator", "limits")
     _NOT_IN_JSON = ("run_status", "message", "warnings", *_SECTIONS)
 
     @property
@@ -110,7 +133,7 @@ class Summary:
         """Read back :meth:`to_dict` (a ``summary.json``)."""
         own = {f.name for f in fields(cls)} - set(cls._NOT_IN_JSON)
         sections: dict[str, Any] = {}
-        for name, kind in (("surface", SurfaceSummary), ("estimator", EstimatorSummary)):
+        for name, kind in (("surface", SurfaceSummary), ("estimator", EstimatorSummary), ("limits", LimitsSummary)):
             keys = [f.name for f in fields(kind)]
             if keys[0] in data:
                 sections[name] = kind(**{k: data[k] for k in keys})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from tarek.outputs.summary import Summary
+from tarek.outputs.warnings import LIMITS
 
 __all__ = ["format_summary"]
 
@@ -50,4 +51,10 @@ def format_summary(summary: Summary) -> str:
     built = f", built in {summary.build_time_s:.3g} s" if summary.build_time_s else ""
     lines.append(f"wall time {summary.wall_time_s:.3g} s ({summary.backend}{built})")
     lines += [f"warning: {w}" for w in summary.warnings]
+    beyond = sum(w.startswith(LIMITS) for w in summary.warnings)
+    if beyond:
+        lines.append(
+            f"status {summary.message}, but beyond limits: {beyond} 'limits:' warning(s) above say where the run "
+            "went beyond its arm's URDF limits or its actuators' (docs/limits.md)"
+        )
     return "\n".join(lines)

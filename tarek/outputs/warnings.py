@@ -1,7 +1,8 @@
 """What a run's numbers mean for its user, as warnings in ``summary.json`` and on the terminal: a
-run beyond the URDF's limits, a filter whose estimates diverge from the truth or whose NIS is
-far from its expected value, a trajectory that excites the parameters weakly (with the
-condition number, and a shipped config where they converge)."""
+run beyond the URDF's limits or its actuators' (those warnings start with :data:`LIMITS`), a
+filter whose estimates diverge from the truth or whose NIS is far from its expected value, a
+trajectory that excites the parameters weakly (with the condition number, and a shipped config
+where they converge)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,10 @@ from tarek.simulation.result import SimulationResult
 if TYPE_CHECKING:
     from tarek.simulation.experiment import Experiment
 
-__all__ = ["warnings", "NIS_FACTOR", "EXCITING_EXAMPLE"]
+__all__ = ["warnings", "NIS_FACTOR", "EXCITING_EXAMPLE", "LIMITS"]
+
+#: how a warning about a limit the run went beyond begins (the terminal counts them)
+LIMITS = "limits: "
 
 
 NIS_FACTOR = 3.0
@@ -44,7 +48,8 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
                 f"({100 * share:.3g} % of the samples, first at t = {result.t[np.argmax(at_limit[:, j])]:.4g} s)"
             )
     if result.steps:
-        out += _urdf_limit_warnings(result, experiment.plant_model)
+        out += _actuator_warnings(summary, experiment.plant_model.joint_names)
+        out += _urdf_limit_warnings(result, experiment)
     surface = summary.surface
     if surface is not None and surface.max_abs_s_after_reaching is not None:
         for k, (s, n) in enumerate(zip(surface.max_abs_s_after_reaching, surface.boundary_layer_n, strict=True)):
@@ -91,9 +96,52 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
     return out
 
 
-def _urdf_limit_warnings(result: SimulationResult, arm) -> list[str]:
-    """A torque, speed or position beyond the URDF's own limits (those it gives: finite, > 0)."""
+def _actuator_warnings(summary: Summary, joints: list[str]) -> list[str]:
+    """The torque sent beyond the plant's actuator limit, and the hard stops hit."""
+    limits, out = summary.limits, list[str]()
+    if limits is None:
+        return out
+    if limits.plant_torque_limit_nm is not None:
+        rows = zip(
+            joints,
+            limits.plant_torque_limit_nm,
+            limits.torque_over_limit_time_s or [],
+            limits.torque_over_limit_fraction or [],
+            limits.max_torque_excess_nm or [],
+            limits.rms_torque_excess_nm or [],
+            strict=True,
+        )
+        for name, limit, time, share, worst, rms in rows:
+            if time > 0:
+                out.append(
+                    f"{LIMITS}joint {name}'s actuator saturated at {limit:.3g} N m for {time:.4g} s "
+                    f"({100 * share:.3g} % of the run): the torque sent exceeded it by up to {worst:.3g} N m "
+                    f"(RMS over the run {rms:.3g} N m)"
+                )
+    if limits.hard_stop_contacts is not None:
+        rows_stop = zip(
+            joints,
+            limits.hard_stop_contacts,
+            limits.hard_stop_contact_time_s or [],
+            limits.hard_stop_first_contact_s or [],
+            strict=True,
+        )
+        for name, contacts, time, first in rows_stop:
+            if contacts:
+                out.append(
+                    f"{LIMITS}joint {name} hit its hard stop {contacts} time(s), first at t = {first:.4g} s, "
+                    f"{time:.4g} s at the limit in all"
+                )
+    return out
+
+
+def _urdf_limit_warnings(result: SimulationResult, experiment: Experiment) -> list[str]:
+    """A torque, speed or position beyond the URDF's own limits (those it gives: finite, > 0); a
+    torque only where the plant's actuators do not saturate at or below the URDF's limit (there
+    :func:`_actuator_warnings` says how much), a position only without hard stops."""
+    plant, arm = experiment.plant, experiment.plant_model
     model, out = arm.model, []
+    saturated = np.zeros(arm.n) if plant.torque_limit is None else plant.torque_limit
     checks = (
         ("torque", np.abs(result.tau).max(axis=0), model.effortLimit, ("N m", "N")),
         ("speed", np.abs(result.v).max(axis=0), model.velocityLimit, ("rad/s", "m/s")),
@@ -101,17 +149,27 @@ def _urdf_limit_warnings(result: SimulationResult, arm) -> list[str]:
     for j, (name, revolute) in enumerate(zip(arm.joint_names, arm.revolute, strict=True)):
         for what, reached, limits, units in checks:
             limit, unit = float(limits[j]), units[0 if revolute else 1]
+            if what == "torque" and plant.torque_limit is not None and saturated[j] <= limit:
+                continue
             if np.isfinite(limit) and 0 < limit < reached[j]:
+                hint = (
+                    " (the plant applies it; plant.torque_limit_nm: urdf saturates it there)"
+                    if what == "torque"
+                    else ""
+                )
                 out.append(
-                    f"joint {name}'s {what} reached {reached[j]:.3g} {unit}, above its URDF limit {limit:.3g} {unit}"
+                    f"{LIMITS}joint {name}'s {what} reached {reached[j]:.3g} {unit}, above its URDF limit "
+                    f"{limit:.3g} {unit}{hint}"
                 )
         low, high = float(model.lowerPositionLimit[j]), float(model.upperPositionLimit[j])
         q = result.q[:, j]
+        if plant.stopped[j]:
+            continue
         if np.isfinite(low) and np.isfinite(high) and low < high and (q.min() < low or q.max() > high):
             unit = "rad" if revolute else "m"
             out.append(
-                f"joint {name} left its URDF position range [{low:.4g}, {high:.4g}] {unit} "
-                f"(reached {q.min():.4g} to {q.max():.4g} {unit})"
+                f"{LIMITS}joint {name} left its URDF position range [{low:.4g}, {high:.4g}] {unit} "
+                f"(reached {q.min():.4g} to {q.max():.4g} {unit}; plant.joint_limits: stop holds it there)"
             )
     return out
 

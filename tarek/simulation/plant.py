@@ -2,6 +2,19 @@
 events (the plant model switches at a payload's pick-up and release; a disturbance torque is
 added to the held input). Its step is written once, as CasADi expressions
 (:meth:`Plant.step_function`), which the compiled loop, the vm backend and the plant FMU run.
+
+Limits, when asked for (``torque_limit``, ``hard_stops``), are part of that step:
+
+* the actuators saturate: the torque applied is ``clip(tau, -L, L) + d``, the commanded torque
+  clipped to the actuators' limit L, then the disturbance d added: a disturbance is an external
+  force on the joint, which no actuator limits;
+* a hard stop is inelastic: after each RK4 step a joint beyond its position limit is put on it,
+  and its velocity into the limit is set to 0 (away from it is kept). Joints without position
+  limits (continuous joints, an unbounded URDF range) are never stopped.
+
+Both keep NaN as NaN (``if_else`` on comparisons, not C's fmin/fmax, which would return the other
+argument and hide a divergence). Without limits the step is the same function as before they
+existed: those runs are unchanged bit for bit.
 """
 
 from __future__ import annotations
@@ -21,7 +34,33 @@ if TYPE_CHECKING:
 
     from tarek.codegen.loop import PlantStep
 
-__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "rk4"]
+__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "rk4", "clip", "hard_stop", "has_position_limits"]
+
+
+def clip(x, limit) -> Any:
+    """``x`` clipped to [-limit, limit] elementwise on CasADi expressions, as ``np.clip``: NaN stays NaN."""
+    import casadi as ca
+
+    return ca.if_else(x > limit, limit, ca.if_else(x < -limit, -limit, x))
+
+
+def hard_stop(q, v, lower, upper) -> tuple[Any, Any]:
+    """An inelastic stop at [lower, upper] (CasADi expressions, one joint or elementwise): q beyond
+    a limit is put on it and the velocity into the limit set to 0; NaN stays NaN."""
+    import casadi as ca
+
+    above, below = q > upper, q < lower
+    q_stopped = ca.if_else(above, upper, ca.if_else(below, lower, q))
+    v_stopped = ca.if_else(ca.logic_and(above, v > 0), 0.0, ca.if_else(ca.logic_and(below, v < 0), 0.0, v))
+    return q_stopped, v_stopped
+
+
+def has_position_limits(robot: RobotModel) -> np.ndarray:
+    """Whether each joint has a position range a hard stop can hold (finite, below 1e10, lower <
+    upper: not a continuous joint or an unbounded URDF range)."""
+    lower, upper = robot.position_limits
+    bounded = np.isfinite(lower) & np.isfinite(upper) & (np.abs(lower) < 1e10) & (np.abs(upper) < 1e10)
+    return bounded & (lower < upper)
 
 
 @dataclass(frozen=True)
@@ -50,6 +89,10 @@ class Plant:
     Event times are rounded to the nearest plant step. The step is written once, as CasADi
     expressions (:meth:`step_function`), and runs as generated code: inside the closed loop, or
     over an interval by :meth:`advance` (the plant FMU).
+
+    ``torque_limit``: the actuators' symmetric limit (N m per joint; ``None``: they apply any
+    torque). ``hard_stops``: the joints stop at the URDF's position limits (inelastic; the
+    joints without limits never stop). See the module docstring.
     """
 
     def __init__(
@@ -61,6 +104,8 @@ class Plant:
         backend: str = "compiled",
         *,
         h: float | None = None,
+        torque_limit=None,
+        hard_stops: bool = False,
     ):
         if h is not None:  # the old name of the step, as a keyword
             deprecated("Plant(robot, h=...)", "Plant(robot, dt=...), the name of every period in tarek")
@@ -81,8 +126,14 @@ class Plant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
+        self.torque_limit = (
+            None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
+        )
+        #: the joints a hard stop holds (none without ``hard_stops``)
+        self.stopped = has_position_limits(robot) if hard_stops else np.zeros(self.n, dtype=bool)
+        self.hard_stops = bool(hard_stops)
         self.state_layout = plant_state_layout(self.n)
-        self.parameter_layout = plant_parameter_layout(self.n)
+        self.parameter_layout = plant_parameter_layout(self.n, self.torque_limit is not None, self.hard_stops)
         self._steppers: dict[str, PlantStep] = {}  # built code per backend
 
     @property
@@ -129,35 +180,74 @@ class Plant:
 
         return (q, v, tau, pi, fp), acceleration
 
+    @property
+    def structure(self) -> tuple:
+        """What the generated step's code depends on besides the model: whether the actuators
+        saturate and which joints stop (two plants of equal structure share one build)."""
+        return (self.torque_limit is not None, tuple(np.flatnonzero(self.stopped).tolist()))
+
+    def _applied(self, tau, disturbance, fp):
+        """The torque the joints get: the actuators' (clipped when they saturate) plus the disturbance."""
+        if self.torque_limit is not None:
+            tau = clip(tau, fp[self.parameter_layout.slice("torque_limit")])
+        return tau + disturbance
+
     def step_function(self) -> ca.Function:
-        """``plant(q, v, tau, pi, fp) -> (q, v)``: one RK4 step of size h as a CasADi Function,
-        the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per body)
-        and ``fp`` = (viscous (n), coulomb (n), h)."""
+        """``plant(q, v, tau, pi, fp, disturbance) -> (q, v)``: one RK4 step of size h as a CasADi
+        Function, the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per
+        body), holding the actuators' torque ``tau`` plus the ``disturbance`` (N m), and ``fp`` =
+        :attr:`parameter_layout` (friction, h, and the limits when the plant has them: the torque
+        saturates before the disturbance is added, a hard stop acts after the step)."""
         import casadi as ca
 
         (q, v, tau, pi, fp), acceleration = self._symbols()
-        h = fp[self.parameter_layout.offset("h")]
+        disturbance = ca.SX.sym("disturbance", self.n)
+        F = self.parameter_layout
+        h = fp[F.offset("h")]
         coefficients = (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0)
-        q1, v1 = rk4(acceleration, q, v, tau, coefficients, 1)
-        return ca.Function("plant", [q, v, tau, pi, fp], [q1, v1], ["q", "v", "tau", "pi", "fp"], ["q_next", "v_next"])
+        q1, v1 = rk4(acceleration, q, v, self._applied(tau, disturbance, fp), coefficients, 1)
+        if self.stopped.any():
+            lower, upper = fp[F.slice("q_min")], fp[F.slice("q_max")]
+            q_rows, v_rows = [], []
+            for j in range(self.n):
+                qj, vj = hard_stop(q1[j], v1[j], lower[j], upper[j]) if self.stopped[j] else (q1[j], v1[j])
+                q_rows.append(qj)
+                v_rows.append(vj)
+            q1, v1 = ca.vertcat(*q_rows), ca.vertcat(*v_rows)
+        return ca.Function(
+            "plant",
+            [q, v, tau, pi, fp, disturbance],
+            [q1, v1],
+            ["q", "v", "tau", "pi", "fp", "disturbance"],
+            ["q_next", "v_next"],
+        )
 
     def derivative_function(self) -> ca.Function:
-        """``plant_ode(q, v, tau, pi, fp) -> (q_dot, v_dot)``: the continuous dynamics that
-        :meth:`step_function` integrates (q' = v, v' = ABA), for the Model Exchange FMU."""
+        """``plant_ode(q, v, tau, pi, fp, disturbance) -> (q_dot, v_dot)``: the continuous
+        dynamics that :meth:`step_function` integrates (q' = v, v' = ABA, the torque saturated as
+        there), for the Model Exchange FMU. A hard stop is not part of them (it is a jump of the
+        state after a step, which an importer's solver does not take)."""
         import casadi as ca
 
         (q, v, tau, pi, fp), acceleration = self._symbols()
+        disturbance = ca.SX.sym("disturbance", self.n)
         return ca.Function(
             "plant_ode",
-            [q, v, tau, pi, fp],
-            [v, acceleration(q, v, tau)],
-            ["q", "v", "tau", "pi", "fp"],
+            [q, v, tau, pi, fp, disturbance],
+            [v, acceleration(q, v, self._applied(tau, disturbance, fp))],
+            ["q", "v", "tau", "pi", "fp", "disturbance"],
             ["q_dot", "v_dot"],
         )
 
     def step_parameters(self) -> np.ndarray:
-        """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction and the step size."""
-        return self.parameter_layout.pack({"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.dt})
+        """``fp`` of :meth:`step_function` (:attr:`parameter_layout`): friction, the step size and the limits."""
+        values: dict[str, object] = {"viscous": self.robot.viscous, "coulomb": self.robot.coulomb, "h": self.dt}
+        if self.torque_limit is not None:
+            values["torque_limit"] = self.torque_limit
+        if self.hard_stops:
+            lower, upper = self.robot.position_limits
+            values.update(q_min=np.where(self.stopped, lower, 0.0), q_max=np.where(self.stopped, upper, 0.0))
+        return self.parameter_layout.pack(values)
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, inertial parameters (10 per body) and

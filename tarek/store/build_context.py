@@ -37,8 +37,8 @@ class BuildContext:
     libraries: dict[Path, Any] = field(default_factory=dict)
     #: loaded generated dynamics (``Dynamics``) by arm structure key
     dynamics: dict[str, Any] = field(default_factory=dict)
-    #: closed-loop libraries by (the pipeline's ``code_key``, the plant's structure key)
-    loops: dict[tuple[str, str], Any] = field(default_factory=dict)
+    #: closed-loop libraries by (the pipeline's ``code_key``, the plant's dynamics key, its ``structure``)
+    loops: dict[tuple[str, str, tuple], Any] = field(default_factory=dict)
 
     def cache_dir(self) -> Path:
         """The cache root, created on demand (a StorageError if it cannot be)."""

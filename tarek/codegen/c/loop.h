@@ -7,8 +7,8 @@
 #include "workspace.h"
 #include "layout.h"
 
-/* scratch doubles tarek_advance_steps needs: the applied torque and the RK4 step's q and v */
-#define TAREK_ADVANCE_SCRATCH_SIZE (3 * TAREK_N)
+/* scratch doubles tarek_advance_steps needs: the RK4 step's q and v */
+#define TAREK_ADVANCE_SCRATCH_SIZE (2 * TAREK_N)
 
 /* One pipeline step: control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record), with
  * reference, x and record laid out as TAREK_REFERENCE_*, TAREK_STATE_* and TAREK_RECORD_*. */

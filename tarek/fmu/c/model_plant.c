@@ -95,17 +95,16 @@ int tarek_model_next_event(const tarek_instance *m, double *time) {
   return 1;
 }
 
-/* q' = v, v' = ABA(q, v, tau + disturbance - friction) with the segment's inertial parameters */
+/* q' = v, v' = ABA(q, v, tau (saturated when the actuators are) + disturbance - friction) with the
+ * segment's inertial parameters */
 int tarek_model_derivatives(tarek_instance *m, double *dx) {
-  const double *tau = m->d.u + TAREK_PLANT_INPUT_TAU, *d = TAREK_SEG_DIST + (size_t)m->d.segment * TAREK_N;
-  double *applied = m->work;
-  for (int i = 0; i < TAREK_N; ++i) applied[i] = tau[i] + d[i];
   tarek_workspace *ws = &m->ws;
   ws->arg[TAREK_PLANT_ODE_IN_Q] = m->d.x + TAREK_PLANT_STATE_Q;
   ws->arg[TAREK_PLANT_ODE_IN_V] = m->d.x + TAREK_PLANT_STATE_V;
-  ws->arg[TAREK_PLANT_ODE_IN_TAU] = applied;
+  ws->arg[TAREK_PLANT_ODE_IN_TAU] = m->d.u + TAREK_PLANT_INPUT_TAU;
   ws->arg[TAREK_PLANT_ODE_IN_PI] = TAREK_SEG_PI + (size_t)m->d.segment * TAREK_NPI;
   ws->arg[TAREK_PLANT_ODE_IN_FP] = TAREK_PLANT_P;
+  ws->arg[TAREK_PLANT_ODE_IN_DISTURBANCE] = TAREK_SEG_DIST + (size_t)m->d.segment * TAREK_N;
   ws->res[TAREK_PLANT_ODE_OUT_Q_DOT] = dx + TAREK_PLANT_STATE_Q;
   ws->res[TAREK_PLANT_ODE_OUT_V_DOT] = dx + TAREK_PLANT_STATE_V;
   if (plant_ode(ws->arg, ws->res, ws->iw, ws->w, 0) || !finite_all(dx, TAREK_NX)) {
