@@ -13,6 +13,7 @@ import pytest
 from tarek.config.build import load_experiment
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ConfigError
+from tarek.outputs.feasibility import reference_excesses
 from tarek.outputs.metrics import summarize
 from tarek.simulation.plant import DisturbanceEvent, Plant
 
@@ -20,7 +21,9 @@ INERTIA = 0.5
 DT = 1e-3
 
 
-def _one_joint(tmp_path, limit: str = 'lower="-1" upper="0.1"', effort: float = 10.0) -> RobotModel:
+def _one_joint(
+    tmp_path, limit: str = 'lower="-1" upper="0.1"', effort: float = 10.0, speed: float = 10.0
+) -> RobotModel:
     urdf = tmp_path / "one_joint.urdf"
     urdf.write_text(
         f"""<?xml version="1.0"?>
@@ -29,7 +32,7 @@ def _one_joint(tmp_path, limit: str = 'lower="-1" upper="0.1"', effort: float = 
   <joint name="spin" type="revolute">
     <parent link="base"/><child link="rotor"/>
     <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit {limit} effort="{effort}" velocity="10"/>
+    <limit {limit} effort="{effort}" velocity="{speed}"/>
   </joint>
   <link name="rotor">
     <inertial>
@@ -137,3 +140,123 @@ def test_the_plant_limit_applies_what_the_controller_limit_would_and_the_summary
     assert np.allclose(controller.controller_saturation_time_s, (np.abs(a.tau) >= 20 * (1 - 1e-12)).sum(axis=0) * T)
     warnings = summarize(b, by_plant).warnings
     assert any(w.startswith("limits: joint joint1's actuator saturated at 20 N m") for w in warnings)
+
+
+STEP = ["duration=3", "trajectory={type: constant, value_deg: 20}", "plant.initial_q_deg=[0, 0]"]
+
+
+def test_clamping_anti_windup_overshoots_less_on_a_saturated_step():
+    """A 20 deg step of both joints with the torque limited to 40 N m: the PID saturates for the
+    first tenths of a second; without anti-windup its integral winds up and joint 1 overshoots
+    17.6 deg, with clamping 12.0 deg (the limit from the controller or from the plant alike)."""
+    overshoot = {}
+    for limit in ("controller", "plant"):
+        for method in ("clamping", "none"):
+            sets = [*STEP, f"{limit}.torque_limit_nm=40", f"controller.anti_windup={method}"]
+            result = load_experiment("ch7_pid_test1", sets).run()
+            assert result.status == "ok"
+            overshoot[limit, method] = np.rad2deg(result.q[:, 0].max()) - 20.0
+    for limit in ("controller", "plant"):
+        assert overshoot[limit, "clamping"] < 0.8 * overshoot[limit, "none"], overshoot
+    free = load_experiment("ch7_pid_test1", STEP).pipeline.controller
+    assert free.windup_limit is None  # no limit: no anti-windup, the law of eq. (3.21)
+
+
+def test_the_generated_pid_law_with_clamping_is_the_numpy_law():
+    """The generated step (Pipeline.step, the compiled pipeline) against the discrete law written
+    in NumPy on the controller model's RNEA: e = q_ref - q, candidate eps + e dt, tau = M u + N,
+    the integral kept where tau is beyond the limit in e's direction, the output clipped; over
+    400 samples of measurements that saturate both ways (tolerance 1e-9 N m, 1e-15 rad s)."""
+    experiment = load_experiment("ch7_pid_test1", [*STEP, "controller.torque_limit_nm=[40, 10]"])
+    pipeline = experiment.pipeline
+    c, model, limit, dt = pipeline.controller, pipeline.controller.model, pipeline.torque_limit, pipeline.dt
+    assert c.windup_limit.tolist() == [40.0, 10.0]
+    context = pipeline.new_context()
+    rng = np.random.default_rng(1)
+    eps = np.zeros(2)
+    frozen_seen = np.zeros(2, dtype=bool)
+    for k in range(400):
+        t = k * dt
+        q, v = rng.normal(0.35, 0.4, 2), rng.normal(0.0, 1.0, 2)
+        tau = pipeline.step(context, t, q, v)
+        q_ref, v_ref, a_ref = (x.ravel() for x in pipeline.trajectory(t))
+        e = q_ref - q
+        candidate = eps + e * dt
+        u = a_ref + c.kd * (v_ref - v) + c.kp * e + c.ki * candidate
+        law = model.inverse_dynamics(q, v, u)
+        frozen = ((law > limit) & (e > 0)) | ((law < -limit) & (e < 0))
+        frozen_seen |= frozen
+        eps = np.where(frozen, eps, candidate)
+        assert np.abs(tau - np.clip(law, -limit, limit)).max() <= 1e-9, k
+        assert np.abs(context.state - eps).max() <= 1e-15, k
+    assert frozen_seen.all() and np.abs(eps).max() > 0
+
+
+def test_a_joint_driven_into_its_stop_stays_there_and_the_contact_is_recorded(tmp_path):
+    """The one-joint arm (upper limit 0.1 rad) asked by a PD to hold 30 deg with at most 1 N m:
+    it accelerates at 2 rad/s^2 until the stop (t* = 0.316 s), then stays at 0.1 rad with v = 0:
+    one contact, first seen at the first sample after t*, the rest of the run at the limit."""
+    _one_joint(tmp_path)
+    config = tmp_path / "stop.yaml"
+    config.write_text(
+        "robot: one_joint.urdf\nduration: 1.0\ncontrol_rate_hz: 1000\nplant_step_s: 1.0e-4\n"
+        "trajectory: {type: constant, value_deg: 30}\nplant: {initial_q_deg: [0], joint_limits: stop, "
+        "torque_limit_nm: 1}\ncontroller: {type: pid, kp: 400, kd: 40}\ndivergence: {max_position_error_deg: 90}\n"
+    )
+    experiment = load_experiment(config)
+    result = experiment.run()
+    limits = summarize(result, experiment).limits
+    first = np.sqrt(2 * 0.1 / 2.0)
+    k = int(np.ceil(first / 1e-3 - 1e-9))  # the first control sample at or after t*
+    assert limits.hard_stop_contacts == [1]
+    assert limits.hard_stop_first_contact_s[0] == pytest.approx(k * 1e-3, abs=1.01e-3)
+    assert limits.hard_stop_contact_time_s[0] == pytest.approx(1.0 - limits.hard_stop_first_contact_s[0], abs=1e-9)
+    after = result.t >= limits.hard_stop_first_contact_s[0]
+    assert np.all(result.q[after, 0] == 0.1) and np.all(result.v[after, 0] == 0.0)
+    assert np.all(result.q[~after, 0] < 0.1)
+    assert np.abs(result.q[~after, 0] - 0.5 * 2.0 * result.t[~after] ** 2).max() <= 1e-9  # saturated from t = 0
+    assert not [w for w in summarize(result, experiment).warnings if "position range" in w]
+
+
+def test_check_finds_the_speed_and_torque_a_quintic_needs_beyond_the_urdf(tmp_path):
+    """A quintic of D = 1 rad in T = 1 s peaks at v = 15 D / (8 T) = 1.875 rad/s (t = 0.5 s) and
+    |a| = 10 D / (sqrt(3) T^2) = 5.7735 rad/s^2 (t = 0.5 -+ 0.2887 s), so at tau = I a = 2.8868
+    N m on the one-joint arm; limits 1 rad/s and 2 N m are exceeded by those, 2 rad/s and 3 N m
+    are not (1e-5 relative: the 1 ms grid misses the acceleration peak by less)."""
+    from tarek.blocks import trajectories as tr
+
+    quintic = tr.JointTrajectory([tr.Quintic(0.0, 1.0, 1.0, 0.0)], [0.0])
+    tight = _one_joint(tmp_path, 'lower="-10" upper="10"', effort=2.0, speed=1.0)
+    found = {e.quantity: e for e in reference_excesses(quintic, tight, 1.0)}
+    assert set(found) == {"speed", "torque"}
+    speed, torque = found["speed"], found["torque"]
+    assert speed.needed == pytest.approx(np.rad2deg(1.875), rel=1e-12) and speed.time_s == pytest.approx(0.5)
+    assert (speed.limit, speed.unit) == (pytest.approx(np.rad2deg(1.0)), "deg/s")
+    assert torque.needed == pytest.approx(INERTIA * 10 / np.sqrt(3), rel=1e-5) and torque.limit == 2.0
+    assert min(abs(torque.time_s - 0.5 + w) for w in (0.5 / np.sqrt(3), -0.5 / np.sqrt(3))) <= 1e-3  # either peak
+    assert torque.unit == "N m"
+    assert "2.887 N m of torque on joint spin" in str(torque) and "above its URDF limit 2 N m" in str(torque)
+    assert reference_excesses(quintic, _one_joint(tmp_path, 'lower="-10" upper="10"', 3.0, 2.0), 1.0) == []
+    plant = reference_excesses(quintic, _one_joint(tmp_path, 'lower="-10" upper="10"', 3.0, 2.0), 1.0, np.array([2.5]))
+    assert [(e.quantity, e.source, e.limit) for e in plant] == [("torque", "plant", 2.5)]
+    beyond = reference_excesses(quintic, _one_joint(tmp_path, 'lower="-0.5" upper="0.5"', 3.0, 2.0), 1.0)
+    assert [(e.quantity, e.needed, e.limit) for e in beyond] == [
+        ("position", pytest.approx(np.rad2deg(1.0)), pytest.approx(np.rad2deg(0.5)))
+    ]
+
+
+def test_check_warns_about_the_gravity_torque_of_a_held_reference(capsys):
+    """The two-link arm held horizontal (q = 0) needs tau_1 = g (m1 l1 + m2 (l1 + l2)) = 9.81 x
+    2.375 = 23.30 N m and tau_2 = g m2 l2 = 4.905 N m: with actuators of 20 N m only joint 1 is
+    beyond, which ``tarek run --check`` says in N m."""
+    from tarek.apps.cli import main
+
+    sets = ["--set", "trajectory={type: constant, value_deg: 0}", "--set", "plant.torque_limit_nm=20"]
+    assert main(["run", "ch7_pid_test1", "--check", *sets]) == 0
+    out = capsys.readouterr().out
+    lines = [line for line in out.splitlines() if line.startswith("warning:")]
+    assert lines == [
+        f"warning: the reference needs {9.81 * 2.375:.4g} N m of torque on joint joint1 (at t = 0 s), above its plant "
+        "limit 20 N m"
+    ]
+    assert "reference within the arm's limits: no" in out and "no acceleration limits" in out

@@ -75,6 +75,18 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_reference(experiment) -> None:
+    """``--check``'s warnings: the reference beyond the arm's limits (tarek.outputs.feasibility)."""
+    from tarek.outputs.feasibility import NO_ACCELERATION_LIMITS, reference_excesses
+
+    excesses = reference_excesses(
+        experiment.pipeline.trajectory, experiment.plant_model, experiment.duration, experiment.plant.torque_limit
+    )
+    for excess in excesses:
+        print(f"warning: {excess}")
+    print(f"reference within the arm's limits: {'no' if excesses else 'yes'} ({NO_ACCELERATION_LIMITS})")
+
+
 def _run(args: argparse.Namespace) -> int:
     from tarek.config.build import build
     from tarek.outputs.results import write_outputs
@@ -86,6 +98,7 @@ def _run(args: argparse.Namespace) -> int:
         experiment = build(config, file)
         steps = int(round(experiment.duration * experiment.control_rate_hz))
         print(f"{file.name}: valid: {experiment.robot}, {experiment.pipeline.controller.kind}, {steps} control steps")
+        _check_reference(experiment)
         return 0
     with folder or RunFolder(default_out(config, file, args.set)) as folder:
         experiment = build(config, file)
@@ -273,8 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--check",
         action="store_true",
-        help="validate the config and build the experiment (robot, gains, events), then stop: no simulation, "
-        "nothing written",
+        help="validate the config and build the experiment (robot, gains, events), warn where the reference "
+        "needs more speed or torque than the arm's limits allow, then stop: no simulation, nothing written",
     )
     run.set_defaults(func=_run)
     animate = commands.add_parser(
