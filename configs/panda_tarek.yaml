@@ -10,7 +10,14 @@
 # Q2 = 3e-8 after 4.1 s). In 8 s the relative parameter error falls only from 30 % to 29.6 %.
 # panda_tarek_consistent.yaml estimates the same arm's parameters in a physically
 # consistent (log-Cholesky) form and gets to 0.5 %.
-description: "Panda, EKF over all 43 base parameters + SMC, initial model 30 % heavier"
+# Beyond the Panda's limits, on purpose: from t = 2.5 s the SMC on those estimates commands up to
+# 122 N m on the wrist (joints 5-7, URDF effort 12 N m; joint 6 beyond it 28 % of the run), 94 N m
+# on joint 4 (87 N m), and joint 7 turns at up to 10 rad/s (URDF 2.61 rad/s): this config shows
+# what the slowly converging 43-parameter filter does to the controller, not a motion a real
+# Panda could make. With
+# plant.torque_limit_nm: urdf the run still ends ok, with joint 6's error up to 8.7 deg (1.1 deg
+# without); panda_tarek_consistent stays within every limit.
+description: "Panda, EKF over all 43 base parameters + SMC, initial model 30 % heavier; explores beyond the wrist's torque and speed limits (up to 122 N m against 12 N m from t = 2.5 s, the cost of the slow estimate)"
 robot: panda
 locked_joints: [panda_finger_joint1, panda_finger_joint2]
 duration: 8.0
