@@ -260,3 +260,28 @@ def test_check_warns_about_the_gravity_torque_of_a_held_reference(capsys):
         "limit 20 N m"
     ]
     assert "reference within the arm's limits: no" in out and "no acceleration limits" in out
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_plant_fmu_saturates_and_stops_like_the_in_process_plant(version):
+    """``tarek cosim`` (the plant FMU's generated step) equals ``tarek run`` bit for bit with the
+    actuators saturated, a disturbance added after the clip and both joints driven into their hard
+    stops at 180 deg (the PID's overshoot from 170 deg to a set-point of 179.5 deg)."""
+    from tarek.fmu import cosimulate
+
+    sets = [
+        "duration=0.6",
+        "trajectory={type: constant, value_deg: 179.5}",
+        "plant.initial_q_deg=[170, 170]",
+        "controller.kp=900",
+        "plant.torque_limit_nm=[20, 5]",
+        "plant.joint_limits=stop",
+        "events=[{type: disturbance, torque_nm: [2.0, 1.0], start_s: 0.1, end_s: 0.3}]",
+    ]
+    experiment = load_experiment("ch7_pid_test1", sets)
+    run = experiment.run()
+    limits = summarize(run, experiment).limits
+    assert min(limits.hard_stop_contacts) >= 1 and min(limits.torque_over_limit_time_s) > 0
+    cosim = cosimulate("ch7_pid_test1", sets, fmi_version=version).result
+    assert cosim.status == run.status == "ok" and cosim.steps == run.steps
+    assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)
