@@ -15,6 +15,8 @@ from tarek.dynamics.model import RobotModel
 from tarek.errors import ConfigError
 from tarek.outputs.feasibility import reference_excesses
 from tarek.outputs.metrics import summarize
+from tarek.outputs.summary import Summary
+from tarek.outputs.terminal import format_summary
 from tarek.simulation.plant import DisturbanceEvent, Plant
 
 INERTIA = 0.5
@@ -138,8 +140,15 @@ def test_the_plant_limit_applies_what_the_controller_limit_would_and_the_summary
     controller = summarize(a, by_controller).limits
     assert controller.plant_torque_limit_nm is None
     assert np.allclose(controller.controller_saturation_time_s, (np.abs(a.tau) >= 20 * (1 - 1e-12)).sum(axis=0) * T)
-    warnings = summarize(b, by_plant).warnings
-    assert any(w.startswith("limits: joint joint1's actuator saturated at 20 N m") for w in warnings)
+    summary = summarize(b, by_plant)
+    assert any(w.startswith("limits: joint joint1's actuator saturated at 20 N m") for w in summary.warnings)
+    assert Summary.from_dict(summary.to_dict()) == summary  # summary.json reads back, limits included
+    assert b.status.startswith("diverged")  # without anti-windup, near the end of the second
+    assert format_summary(summary).splitlines()[-1].startswith("beyond limits: 1 'limits:' warning(s) above")
+    unlimited = load_experiment("ch7_pid_test1", ["duration=0.2"])
+    plain = summarize(unlimited.run(), unlimited)
+    assert plain.limits is None and "plant_torque_limit_nm" not in plain.to_dict()
+    assert "beyond limits" not in format_summary(plain)
 
 
 STEP = ["duration=3", "trajectory={type: constant, value_deg: 20}", "plant.initial_q_deg=[0, 0]"]
@@ -215,7 +224,13 @@ def test_a_joint_driven_into_its_stop_stays_there_and_the_contact_is_recorded(tm
     assert np.all(result.q[after, 0] == 0.1) and np.all(result.v[after, 0] == 0.0)
     assert np.all(result.q[~after, 0] < 0.1)
     assert np.abs(result.q[~after, 0] - 0.5 * 2.0 * result.t[~after] ** 2).max() <= 1e-9  # saturated from t = 0
-    assert not [w for w in summarize(result, experiment).warnings if "position range" in w]
+    summary = summarize(result, experiment)
+    assert not [w for w in summary.warnings if "position range" in w]
+    assert [w for w in summary.warnings if "hard stop" in w] == [
+        f"limits: joint spin hit its hard stop 1 time(s), first at t = {limits.hard_stop_first_contact_s[0]:.4g} s, "
+        f"{limits.hard_stop_contact_time_s[0]:.4g} s at the limit in all"
+    ]
+    assert format_summary(summary).splitlines()[-1].startswith("status ok, but beyond limits: 2 'limits:' warning")
 
 
 def test_check_finds_the_speed_and_torque_a_quintic_needs_beyond_the_urdf(tmp_path):

@@ -20,7 +20,8 @@ that torque is beyond the limit in the direction the error pushes it,
 
 so it does not grow while the actuator cannot follow (per joint: M_hat's diagonal is positive, so
 a joint's integral raises its own torque). ``anti_windup: none`` integrates always (the law above
-without the condition); without a limit the two are the same law.
+without the condition); without a limit the two are the same law. L is the runtime parameter
+``windup_limit`` of the generated code, set from the config with the pipeline's ``torque_limit``.
 """
 
 from __future__ import annotations

@@ -54,7 +54,8 @@ def format_summary(summary: Summary) -> str:
     beyond = sum(w.startswith(LIMITS) for w in summary.warnings)
     if beyond:
         lines.append(
-            f"status {summary.message}, but beyond limits: {beyond} 'limits:' warning(s) above say where the run "
-            "went beyond its arm's URDF limits or its actuators' (docs/limits.md)"
+            ("status ok, but " if summary.ok else "")
+            + f"beyond limits: {beyond} 'limits:' warning(s) above say where the run went beyond its arm's URDF "
+            "limits or its actuators' (docs/limits.md)"
         )
     return "\n".join(lines)
