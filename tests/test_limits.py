@@ -300,3 +300,37 @@ def test_the_plant_fmu_saturates_and_stops_like_the_in_process_plant(version):
     cosim = cosimulate("ch7_pid_test1", sets, fmi_version=version).result
     assert cosim.status == run.status == "ok" and cosim.steps == run.steps
     assert np.array_equal(cosim.q, run.q) and np.array_equal(cosim.tau, run.tau)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_model_exchange_plant_saturates_its_derivatives(tmp_path, version):
+    """The plant FMU's Model Exchange derivatives with actuators of [20, 5] N m and a disturbance
+    of [2, -1] N m: v' = forward dynamics of clip(tau) + d, against RobotModel (pin.aba) at
+    random states and torques up to 60 N m (1e-9 relative)."""
+    import ctypes
+
+    from test_fmu_model_exchange import _Model
+
+    from tarek.fmu import build_fmu
+
+    sets = [
+        "duration=0.2",
+        "plant.torque_limit_nm=[20, 5]",
+        "events=[{type: disturbance, torque_nm: [2.0, -1.0], start_s: 0.0}]",
+    ]
+    experiment = load_experiment("ch7_pid_test1", sets)
+    model = _Model(build_fmu(experiment, tmp_path / "plant.fmu", plant=True, fmi_version=version), version)
+    n, robot = 2, experiment.plant_model
+    model.start()
+    model.update()
+    model.fmu.enterContinuousTimeMode()
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q, v, tau = rng.uniform(-2, 2, n), rng.uniform(-3, 3, n), rng.uniform(-60, 60, n)
+        model.fmu.setContinuousStates((ctypes.c_double * (2 * n))(*q, *v), 2 * n)
+        model.set(model.refs("tau", n), tau)
+        applied = np.clip(tau, [-20, -5], [20, 5]) + [2.0, -1.0]
+        expected = np.concatenate([v, robot.forward_dynamics(q, v, applied)])
+        np.testing.assert_allclose(model.derivatives(), expected, rtol=1e-9, atol=1e-9)
+    model.fmu.terminate()
+    model.fmu.freeInstance()
