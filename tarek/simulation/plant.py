@@ -9,8 +9,9 @@ Limits, when asked for (``torque_limit``, ``hard_stops``), are part of that step
   clipped to the actuators' limit L, then the disturbance d added: a disturbance is an external
   force on the joint, which no actuator limits;
 * a hard stop is inelastic: after each RK4 step a joint beyond its position limit is put on it,
-  and its velocity into the limit is set to 0 (away from it is kept). Joints without position
-  limits (continuous joints, an unbounded URDF range) are never stopped.
+  and its velocity into the limit is set to 0 (away from it is kept); the other joints keep
+  theirs (no impulse through the mass matrix). Joints without position limits (continuous
+  joints, an unbounded URDF range) are never stopped.
 
 Both keep NaN as NaN (``if_else`` on comparisons, not C's fmin/fmax, which would return the other
 argument and hide a divergence). Without limits the step is the same function as before they
