@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from tarek.outputs.summary import Summary
+from tarek.outputs.warnings import LIMITS
 
 __all__ = ["format_summary"]
 
@@ -60,4 +61,11 @@ def format_summary(summary: Summary) -> str:
     built = f", built in {summary.build_time_s:.3g} s" if summary.build_time_s else ""
     lines.append(f"wall time {summary.wall_time_s:.3g} s ({summary.backend}{built})")
     lines += [f"warning: {w}" for w in summary.warnings]
+    beyond = sum(w.startswith(LIMITS) for w in summary.warnings)
+    if beyond:
+        lines.append(
+            ("status ok, but " if summary.ok else "")
+            + f"beyond limits: {beyond} 'limits:' warning(s) above say where the run went beyond its arm's URDF "
+            "limits or its actuators' (docs/limits.md)"
+        )
     return "\n".join(lines)
