@@ -3,8 +3,10 @@
 What a robot PC records is not what the least squares needs. :func:`read_log` turns it into a
 uniformly sampled :class:`~tarek.identification.data.Recording` of joint positions and torques:
 
-1. **Files and columns.** One CSV, or several (one per signal, as ROS exports write them), each
-   with a header line and a time column (``time_column``). Columns are found by joint name: a
+1. **Files and columns.** One log file, or several (one per signal, as ROS exports write them),
+   each with a time column (``time_column``): CSV of any common dialect, Parquet, or a ROS bag
+   (:mod:`~tarek.identification.log_files`; a bag is read alone, its JointState messages give
+   the columns and the time). Columns are found by joint name: a
    pattern with ``{joint}`` (the URDF joint name) or ``{i}`` (1-based joint index), e.g.
    ``- {joint}_position``; a pattern without either is a prefix, ``q`` meaning ``q[1]..q[n]``
    (tarek's own ``timeseries.csv``). Other columns are ignored.
@@ -29,13 +31,14 @@ uniformly sampled :class:`~tarek.identification.data.Recording` of joint positio
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from tarek.errors import DataError
 from tarek.identification.data import Recording
+from tarek.identification.log_files import BAG_COLUMNS, log_format, read_columns
 
 __all__ = ["LogSpec", "LogReport", "read_log", "column_names", "UNIFORM_TOLERANCE"]
 
@@ -61,6 +64,8 @@ class LogSpec:
     window_s: tuple[float, float] | None = None
     torque_gain: np.ndarray | None = None
     transmission: np.ndarray | None = None
+    format: str = "auto"  # csv, parquet, rosbag; auto: by the file's name
+    topic: str | None = None  # a bag's JointState topic; None: its only one
 
 
 @dataclass
@@ -80,6 +85,8 @@ class LogReport:
     start_s: float
     end_s: float
     columns: dict[str, list[str]] = field(default_factory=dict)
+    format: str = "csv"
+    clock: str = ""  # where the time came from (a bag: header stamps or receive times)
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -103,32 +110,34 @@ def column_names(pattern: str, joints: Sequence[str]) -> list[str]:
 @dataclass
 class _Table:
     path: Path
-    header: list[str]
+    header: list[str]  # every column name of the file
+    names: list[str]  # the columns of ``values``
     values: np.ndarray  # (rows, columns)
     time: np.ndarray
     repeats: int
+    format: str = "csv"
+    clock: str = ""
 
 
-def _read_table(path: Path, time_column: str) -> _Table:
-    if not path.is_file():
-        raise DataError(f"data file not found: {str(path)!r}")
-    with open(path) as f:
-        header = [h.strip() for h in f.readline().rstrip("\r\n").split(",")]
+def _read_table(
+    path: Path, time_column: str, wanted: set[str], fmt: str = "auto", topic: str | None = None, joints=()
+) -> _Table:
+    log = read_columns(path, wanted | {time_column}, fmt, topic, list(joints))
+    header = log.header
     if time_column not in header:
         shown = ", ".join(header[:12]) + (", ..." if len(header) > 12 else "")
-        raise DataError(f"{path}: no time column {time_column!r} (data.time_column); the header has {shown}")
-    try:
-        values = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2, invalid_raise=True)
-    except ValueError as exc:
-        raise DataError(f"{path}: cannot read the numbers: {exc}") from None
-    if values.size == 0:
+        raise DataError(f"{path}: no time column {time_column!r} (data.time_column); the columns are {shown}")
+    names = list(log.values)
+    values = np.column_stack([log.values[k] for k in names])
+    if values.shape[0] == 0:
         raise DataError(f"{path}: no data rows")
-    if values.shape[1] != len(header):
-        raise DataError(f"{path}: {values.shape[1]} values per row but {len(header)} header names")
-    time = values[:, header.index(time_column)]
+    time = log.values[time_column]
     repeat = np.zeros(len(time), dtype=bool)
     repeat[1:] = np.all(values[1:] == values[:-1], axis=1)
     kept, time = values[~repeat], time[~repeat]
+    if not np.isfinite(time).all():
+        k = int(np.flatnonzero(~np.isfinite(time))[0])
+        raise DataError(f"{path}: time column {time_column!r} has a missing or non-finite value (kept row {k + 1})")
     step = np.diff(time)
     if np.any(step <= 0):
         k = int(np.flatnonzero(step <= 0)[0])
@@ -137,21 +146,40 @@ def _read_table(path: Path, time_column: str) -> _Table:
             f"{path}: time must increase; data row {raw[k + 1] + 1} (t = {time[k + 1]:.9g} s) does not come after "
             f"row {raw[k] + 1} (t = {time[k]:.9g} s) and is not an exact repeat of it"
         )
-    return _Table(path, header, kept, time, int(repeat.sum()))
+    return _Table(path, header, names, kept, time, int(repeat.sum()), log.format, log.clock)
+
+
+def _tables(spec: LogSpec, joints: Sequence[str], wanted: set[str]) -> tuple[list[_Table], LogSpec]:
+    """The spec's files read, and the spec their columns are found with: a bag's own patterns."""
+    paths = [Path(f) for f in spec.files]
+    if any(p.exists() and log_format(p, spec.format) == "rosbag" for p in paths):
+        if len(paths) > 1:
+            raise DataError(f"a ROS bag is read alone: give one bag as data.file, not {len(paths)} files")
+        table = _read_table(paths[0], "time", set(), "rosbag", spec.topic, joints)
+        velocity = BAG_COLUMNS["velocity"] if f"velocity[{joints[0]}]" in table.header else None
+        return [table], replace(
+            spec,
+            time_column="time",
+            position=BAG_COLUMNS["position"],
+            torque=BAG_COLUMNS["torque"],
+            velocity=velocity,
+            acceleration=None,
+        )
+    return [_read_table(p, spec.time_column, wanted, spec.format) for p in paths], spec
 
 
 def _columns(tables: list[_Table], names: list[str], what: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """Which table holds each column (index) and its values."""
     where, values = [], []
     for name in names:
-        hits = [k for k, t in enumerate(tables) if name in t.header]
+        hits = [k for k, t in enumerate(tables) if name in t.names]
         if not hits:
             headers = "; ".join(
                 f"{t.path.name}: {', '.join(t.header[:10])}{', ...' if len(t.header) > 10 else ''}" for t in tables
             )
             raise DataError(f"no {what} column {name!r} in the data files (headers: {headers})")
         k = hits[0]
-        column = tables[k].values[:, tables[k].header.index(name)]
+        column = tables[k].values[:, tables[k].names.index(name)]
         bad = ~np.isfinite(column)
         if bad.any():
             raise DataError(
@@ -172,19 +200,24 @@ def read_log(
     if not spec.files:
         raise DataError("no data file given")
     n = len(joints)
-    tables = [_read_table(Path(f), spec.time_column) for f in spec.files]
-    signals: dict[str, list[str] | None] = {
-        "position": column_names(spec.position, joints),
-        "torque": column_names(spec.torque, joints),
-        "velocity": None if spec.velocity is None else column_names(spec.velocity, joints),
-        "acceleration": None if spec.acceleration is None else column_names(spec.acceleration, joints),
-    }
+
+    def signal_columns(spec: LogSpec) -> dict[str, list[str] | None]:
+        return {
+            "position": column_names(spec.position, joints),
+            "torque": column_names(spec.torque, joints),
+            "velocity": None if spec.velocity is None else column_names(spec.velocity, joints),
+            "acceleration": None if spec.acceleration is None else column_names(spec.acceleration, joints),
+        }
+
+    wanted = {name for names in signal_columns(spec).values() for name in names or []}
+    tables, spec = _tables(spec, joints, wanted)
+    signals = signal_columns(spec)
     found: dict[str, tuple[np.ndarray, list[np.ndarray]]] = {}
     for what, names in signals.items():
         if names is None:
             continue
         prefix_only = not _is_template(getattr(spec, what))
-        present = all(any(name in t.header for t in tables) for name in names)
+        present = all(any(name in t.names for t in tables) for name in names)
         if what in ("velocity", "acceleration") and prefix_only and not present:
             signals[what] = None  # a prefix such as tarek's own v[i]: used when present
             continue
@@ -267,6 +300,8 @@ def read_log(
         start_s=float(t[0]),
         end_s=float(t[-1]),
         columns={k: v for k, v in signals.items() if v is not None and k in found},
+        format=tables[0].format,
+        clock=tables[0].clock or f"time column {spec.time_column!r}",
     )
     source = ", ".join(str(f) for f in spec.files)
     return Recording(t, q, tau, v, acc, source), report
@@ -276,16 +311,16 @@ def recorded_positions(spec: LogSpec, joints: Sequence[str]) -> dict[str, float]
     """The mean recorded position of each of ``joints`` over the whole log (every row of its
     files: ``rows`` and ``window_s`` do not apply), for joints the model locks where the robot
     held them; the position pattern must name joints."""
-    if not _is_template(spec.position):
+    tables, used = _tables(spec, joints, set(column_names(spec.position, joints)))
+    if not _is_template(used.position):
         raise DataError(
             f"locked_positions: recorded needs data.position_column with {{joint}} (got {spec.position!r}): "
             "the locked joints' columns are found by name"
         )
-    if "{i}" in spec.position:
+    if "{i}" in used.position:
         raise DataError("locked_positions: recorded needs {joint} in data.position_column, not {i}")
-    tables = [_read_table(Path(f), spec.time_column) for f in spec.files]
     out = {}
-    for name, column in zip(joints, column_names(spec.position, joints), strict=True):
+    for name, column in zip(joints, column_names(used.position, joints), strict=True):
         _, (values,) = _columns(tables, [column], "position")
         out[name] = float(np.mean(values))
     return out
