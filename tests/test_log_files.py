@@ -5,10 +5,9 @@ written: CSV numbers are written with repr (exact round trip), Parquet and bags 
 so positions and torques must come back bit for bit; a bag's time is integer nanoseconds, so its
 clock agrees to 1e-12 s. Bad logs are one error naming what was found."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from bag_support import write_bag
 
 from tarek.errors import DataError
 from tarek.identification.logs import LogSpec, read_log
@@ -144,30 +143,6 @@ def _joint_states(typestore, stamps_ns, receive_ns, names, velocity=True):
                 effort=pick(tau, k),
             ),
         )
-
-
-def write_bag(path: Path, kind: str, topics: dict[str, list], msgtype="sensor_msgs/msg/JointState"):
-    """A bag of ``kind`` (ros1, sqlite3, mcap) with (receive time ns, message) lists per topic."""
-    from rosbags.rosbag1 import Writer as Writer1
-    from rosbags.rosbag2 import StoragePlugin
-    from rosbags.rosbag2 import Writer as Writer2
-    from rosbags.typesys import Stores, get_typestore
-
-    if kind == "ros1":
-        ts = get_typestore(Stores.ROS1_NOETIC)
-        with Writer1(path) as writer:
-            for topic, messages in topics.items():
-                connection = writer.add_connection(topic, msgtype, typestore=ts)
-                for ns, msg in messages:
-                    writer.write(connection, ns, ts.serialize_ros1(msg, msgtype))
-        return
-    ts = get_typestore(Stores.ROS2_HUMBLE)
-    plugin = StoragePlugin.MCAP if kind == "mcap" else StoragePlugin.SQLITE3
-    with Writer2(path, version=9, storage_plugin=plugin) as writer:
-        for topic, messages in topics.items():
-            connection = writer.add_connection(topic, msgtype, typestore=ts)
-            for ns, msg in messages:
-                writer.write(connection, ns, ts.serialize_cdr(msg, msgtype))
 
 
 def _typestore(kind):

@@ -1,4 +1,4 @@
-"""``tarek identify CONFIG.yaml [--data FILE.csv] [--out DIR] [--set KEY=VALUE ...] [--no-plots]``
+"""``tarek identify CONFIG.yaml [--data LOG] [--out DIR] [--set KEY=VALUE ...] [--no-plots]``
 (the arguments are declared in :mod:`tarek.apps.cli`)."""
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ def format_report(report: IdentificationReport) -> str:
 
     lines = [
         f"{report.config}: {report.robot}, {len(report.names)} parameters "
-        f"({report.method}, {report.fit_samples} samples from {report.source})"
+        f"({report.method}, {report.fit_samples} samples, one every {report.derivatives.decimate}, "
+        f"from {report.source})"
     ]
     if report.excitation is not None:
         x = report.excitation
@@ -29,7 +30,14 @@ def format_report(report: IdentificationReport) -> str:
             f"{x.initial_condition_number:.4g}, difficult trajectory "
             f"{x.difficult_trajectory_condition_number:.4g})"
         )
-    lines.append(f"condition number of the fitting data: {report.condition_number:.4g}")
+    lines.append(
+        f"condition number of the fitting data: {report.condition_number:.4g}"
+        + (
+            ""
+            if report.normalized_condition_number is None
+            else f" (column-normalized: {report.normalized_condition_number:.4g})"
+        )
+    )
     if report.truth is not None:
         rel = [r for r in report.truth.relative_error if r is not None]
         lines.append(
@@ -51,12 +59,14 @@ def format_report(report: IdentificationReport) -> str:
             f"{1e3 * d.step_min_s:.3g}-{1e3 * d.step_max_s:.3g} ms (median {1e3 * d.step_median_s:.3g}), "
             f"{d.gaps} gaps; {'resampled to' if d.resampled else 'kept at'} {d.rate_hz:.4g} Hz, "
             f"{d.samples} samples from {d.start_s:.4g} to {d.end_s:.4g} s"
+            + ("" if d.format == "csv" else f" ({d.format}; time: {d.clock})")
         )
     if report.consistent is not None:
         k = report.consistent
         lines.append(
             f"physically consistent: {k.consistent}; validation torque RMS (N m): {fmt(k.validation_torque_rms_nm)}"
         )
+    lines += [f"warning: {w}" for w in report.warnings]
     return "\n".join(lines)
 
 

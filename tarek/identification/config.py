@@ -76,7 +76,11 @@ class DerivativeSpec(Strict):
     cutoff_hz: float = spec_field(10.0, "Hz", "Butterworth cutoff", gt=0)
     order: int = spec_field(4, "", "Butterworth order", ge=1)
     decimate: int | None = spec_field(
-        None, "", "keep every k-th filtered sample; null: one per filter window (independent rows)", ge=1
+        None,
+        "",
+        "keep every k-th filtered sample; null: one per filter window (independent rows), or more when that "
+        "would give fewer than 10 equations (samples x fitted joints) per parameter",
+        ge=1,
     )
 
 
@@ -86,18 +90,30 @@ def _pair(values, key: str, kind=float):
 
 
 class DataSpec(Strict):
-    """Recorded data (instead of simulating): one CSV or several (one per signal) joined on their
-    time column, columns found by joint name, resampled, windowed and converted to joint torques
-    (``tarek.identification.logs``)."""
+    """Recorded data (instead of simulating): one log (CSV, Parquet or ROS bag) or several CSV or
+    Parquet files (one per signal) joined on their time column, columns found by joint name,
+    resampled, windowed and converted to joint torques (``tarek.identification.logs``)."""
 
     file: str | list[str] | None = spec_field(
         None,
         "",
-        "CSV to identify from, or a list of CSVs joined on their time column (relative to this config); "
-        "null: simulate; --data overrides",
+        "log to identify from (CSV, Parquet or ROS bag), or a list of CSV or Parquet files joined on their time "
+        "column (relative to this config); null: simulate; --data overrides",
     )
-    time_column: str = spec_field("time", "", "the time column of every file (s)")
-    validation_file: str | None = spec_field(None, "", "CSV to validate on; null: validation_window_s or fraction")
+    format: Literal["auto", "csv", "parquet", "rosbag"] = spec_field(
+        "auto",
+        "",
+        "the log's format; auto: by its name (.parquet/.pq: Parquet; .bag, .mcap, .db3 or a folder with "
+        "metadata.yaml: ROS bag; anything else: CSV, with ',', ';' or tab, quotes and # comment lines)",
+    )
+    topic: str | None = spec_field(
+        None,
+        "",
+        "a ROS bag's sensor_msgs/JointState topic (joints matched by name, effort as torque); null: the bag's "
+        "only JointState topic",
+    )
+    time_column: str = spec_field("time", "", "the time column of every file (s); a ROS bag has its own clock")
+    validation_file: str | None = spec_field(None, "", "log to validate on; null: validation_window_s or fraction")
     validation_window_s: list[float] | None = spec_field(
         None, "s", "[start, end] of the log kept for validation (outside window_s); null: validation_fraction"
     )
@@ -217,6 +233,14 @@ class EstimationSpec(Strict):
         "",
         "the joints whose torques are fitted (all recorded joints still move the model; e.g. leave out a joint "
         "whose effort is not a torque); null: every joint",
+    )
+    max_condition_number: float = spec_field(
+        100.0,
+        "",
+        "stop when the column-normalized stacked regressor's condition number is above this: the log does not "
+        "excite every parameter (a 1 % torque error could move the least excited combination by more than this "
+        "many %); designed excitations give 5 to 30",
+        gt=1,
     )
     friction_min_speed_deg_s: float = spec_field(
         1.0,

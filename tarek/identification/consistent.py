@@ -98,7 +98,9 @@ def consistent_estimate(
 ) -> ConsistentEstimate:
     """The physically consistent standard parameters nearest to ``estimate`` (module docstring).
 
-    ``prior`` (default: ``robot``) gives the starting point and the regularization target."""
+    ``prior`` (default: ``robot``) gives the starting point and the regularization target. Raises
+    ``FloatingPointError`` when the optimizer ends at non-finite parameters and
+    ``numpy.linalg.LinAlgError`` when the estimate's covariance cannot be inverted."""
     prior = robot if prior is None else prior
     bodies = robot.model.njoints - 1
     p_b = base.count
@@ -180,7 +182,21 @@ def consistent_estimate(
         if floor < smallest_std:
             break
     xi, f = split(result.x)
-    theta, _ = phi(xi)
+    with np.errstate(over="ignore", invalid="ignore"):
+        theta, _ = phi(xi)
+    if not np.isfinite(theta).all():
+        raise FloatingPointError(
+            f"its optimizer ended at non-finite standard parameters (the log-Cholesky exponentials overflowed; "
+            f"scipy: {result.message})"
+        )
+    masses = theta.reshape(bodies, 10)[:, 0]
+    if not np.all(masses > 1e-300):
+        body = int(np.flatnonzero(~(masses > 1e-300))[0])
+        raise FloatingPointError(
+            f"its optimizer drove the mass of body {body + 1} ({robot.model.names[body + 1]}) to "
+            f"{masses[body]:.3g} kg, below what a float can divide by (the log-Cholesky exponential "
+            "underflowed): the data pull that body's parameters away from any mass distribution"
+        )
     base_values = B @ theta
     values = np.concatenate([base_values, f])
     with np.errstate(divide="ignore", invalid="ignore"):

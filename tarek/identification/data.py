@@ -19,7 +19,11 @@ derivative (a is then differentiated from them). The first and last half window 
 where the filter sees only one side, are dropped. Finally the samples are decimated (every
 ``decimate``-th kept; default: one per filter window, so that no two kept samples share raw
 data) so that the rows of the least squares are independent, as its covariance assumes:
-with a quarter window the reported standard deviations came out about 2x too small.
+with a quarter window the reported standard deviations came out about 2x too small. A short
+log would keep too few samples that way (3 s with a 0.2 s window: 11, for a 7-joint arm's 43
+parameters): with ``min_kept`` the default step shrinks until at least that many samples are
+kept (down to every sample); rows then share filter windows and the standard deviations are
+too small by about sqrt(window / step).
 ``near_reversal`` marks, per joint, the samples within half a window of a velocity reversal
 (where the filter smooths the jump of Coulomb friction; the friction fit leaves them out).
 
@@ -39,7 +43,7 @@ from scipy import signal
 
 from tarek.errors import DataError
 
-__all__ = ["Recording", "Samples", "process", "MIN_SAMPLES"]
+__all__ = ["Recording", "Samples", "process", "default_step", "MIN_SAMPLES"]
 
 #: Fewest raw samples a recording must have (before filtering and decimation).
 MIN_SAMPLES = 20
@@ -154,6 +158,14 @@ def _odd_window(window_s: float, dt: float, polyorder: int) -> int:
     return w
 
 
+def default_step(window: int, available: int, min_kept: int = 0) -> int:
+    """The default decimation: one sample per filter window of ``window`` samples, or the largest
+    step that still keeps ``min_kept`` of the ``available`` samples (at least 1: every sample)."""
+    if min_kept <= 0:
+        return window
+    return max(1, min(window, available // min_kept))
+
+
 def process(
     rec: Recording,
     method: str = "savgol",
@@ -162,8 +174,10 @@ def process(
     cutoff_hz: float = 10.0,
     order: int = 4,
     decimate: int | None = None,
+    min_kept: int = 0,
 ) -> Samples:
-    """Filter, differentiate, trim the edges and decimate a recording (module docstring)."""
+    """Filter, differentiate, trim the edges and decimate a recording (module docstring);
+    ``min_kept``: the fewest samples the default decimation (``decimate=None``) keeps."""
     dt, N = rec.dt, len(rec.t)
     if method == "savgol":
         w = _odd_window(window_s, dt, polyorder)
@@ -206,7 +220,7 @@ def process(
         w = 2 * edge + 1
     else:
         raise DataError(f"unknown differentiation method {method!r}; allowed: savgol, butterworth")
-    step = w if decimate is None else int(decimate)
+    step = default_step(w, N - 2 * edge, min_kept) if decimate is None else int(decimate)
     if step < 1:
         raise DataError(f"decimate must be >= 1, got {decimate}")
     keep = slice(edge, N - edge, step)

@@ -43,6 +43,7 @@ __all__ = [
     "identify",
     "predict",
     "check_excitation",
+    "least_excited",
     "MAX_CONDITION_NUMBER",
 ]
 
@@ -82,6 +83,7 @@ class Estimate:
     weighted: bool
     rows: int
     terms: JointTerms = JointTerms()
+    normalized_condition_number: float = float("nan")  # of the column-normalized stacked regressor
 
     @property
     def count(self) -> int:
@@ -90,6 +92,18 @@ class Estimate:
     @property
     def friction(self) -> bool:
         return self.terms.friction
+
+
+def least_excited(W: np.ndarray, names: list[str]) -> tuple[float, list[str]]:
+    """The condition number of the column-normalized ``W`` (its columns scaled to unit length: no
+    units) and the parameters of its least excited combination (the last right singular vector's
+    largest components, at most 4); ``W`` has no zero column."""
+    _, s, vt = np.linalg.svd(W / np.linalg.norm(W, axis=0), full_matrices=False)
+    if not np.isfinite(s).all():
+        raise DataError("the data give a non-finite regressor (check the samples for NaN or huge values)")
+    direction = vt[-1]
+    worst = [names[i] for i in np.argsort(-np.abs(direction))[:4] if abs(direction[i]) > 0.1]
+    return (float(s[0] / s[-1]) if s[-1] > 0 else np.inf), worst
 
 
 def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") -> float:
@@ -107,13 +121,10 @@ def check_excitation(W: np.ndarray, names: list[str], what: str = "the data") ->
             f"{what} do not excite the parameters {', '.join(zero)} at all (their regressor columns are zero): "
             "the motion must move every joint, with varying speeds and accelerations"
         )
-    _, s, vt = np.linalg.svd(W / norms, full_matrices=False)
-    if not np.isfinite(s).all():
+    if not np.isfinite(W).all():
         raise DataError(f"{what} give a non-finite regressor (check the samples for NaN or huge values)")
-    normalized = s[0] / s[-1] if s[-1] > 0 else np.inf
+    normalized, worst = least_excited(W, names)
     if normalized > MAX_CONDITION_NUMBER:
-        direction = vt[-1]
-        worst = [names[i] for i in np.argsort(-np.abs(direction))[:4] if abs(direction[i]) > 0.1]
         raise DataError(
             f"{what} do not excite all {len(names)} parameters: the column-normalized stacked regressor has "
             f"condition number {normalized:.3g} (> {MAX_CONDITION_NUMBER:.0e}); the least excited combination involves "
@@ -143,6 +154,7 @@ def least_squares(
     if rows <= p:
         raise DataError(f"too few samples: {rows} equations for {p} parameters; record a longer motion")
     condition = check_excitation(W, names)
+    normalized, _ = least_excited(W, names)
     theta = np.linalg.lstsq(W, y, rcond=None)[0]
     r = y - W @ theta
     counts = np.bincount(joint_of_row, minlength=n_joints).astype(float)
@@ -177,6 +189,7 @@ def least_squares(
         weighted,
         rows,
         JointTerms.of(friction),
+        normalized,
     )
 
 
@@ -267,6 +280,7 @@ def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], 
         estimate.weighted,
         estimate.rows,
         estimate.terms,
+        estimate.normalized_condition_number,
     )
 
 

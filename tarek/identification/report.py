@@ -170,6 +170,9 @@ class IdentificationReport:
     truth: SimulationTruth | None = None  # simulated data
     recorded: RecordedData | None = None  # recorded data
     consistent: ConsistentReport | None = None  # physically_consistent.enabled
+    normalized_condition_number: float | None = None  # of the column-normalized regressor (the stop's)
+    warnings: tuple[str, ...] = ()  # e.g. a joint predicted worse than by the URDF, a failed consistent step
+    consistent_failed: str | None = None  # why the enabled consistent step failed (its cause)
 
     def to_dict(self) -> dict[str, Any]:
         """The content of ``identification.json``: these keys, in this order."""
@@ -220,4 +223,8 @@ class IdentificationReport:
             out["excitation"] = self.excitation.to_dict()
         if self.consistent is not None:
             out["physically_consistent"] = self.consistent.to_dict()
+        if self.consistent_failed is not None:
+            out["physically_consistent_failed"] = self.consistent_failed
+        out["condition_number_normalized"] = self.normalized_condition_number
+        out["warnings"] = list(self.warnings)
         return out

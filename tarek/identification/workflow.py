@@ -15,6 +15,13 @@
 6. predicts the validation torques, and with ``physically_consistent.enabled`` computes the
    consistent standard parameters (:mod:`~tarek.identification.consistent`).
 
+It stops with a :class:`~tarek.errors.DataError` saying what to do when the fitting data keep
+fewer samples than there are parameters, or when the column-normalized stacked regressor's
+condition number is above ``estimation.max_condition_number``. It warns (``warnings`` of the
+run and of the report) when a joint's validation torque RMS is worse than the nominal URDF's,
+and when the consistent step fails numerically: the failure and its cause are reported and the
+least-squares estimate is still the result.
+
 :func:`report` gives what the run found, typed (:mod:`~tarek.identification.report`);
 :func:`write_report` writes it as ``identification.json``, with ``identified.urdf``,
 ``exciting_trajectory.yaml`` and the plots.
@@ -23,6 +30,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -94,6 +102,8 @@ class IdentificationRun:
     validation_predicted_nominal: np.ndarray | None = None  # the URDF's own parameters, no friction
     log: LogReport | None = None  # how recorded data were read (None: simulated)
     validation_log: LogReport | None = None
+    warnings: list[str] = field(default_factory=list)
+    consistent_failure: str | None = None  # why the consistent step failed (it was enabled)
 
 
 def _limits(c: IdentificationConfig, robot: RobotModel, file: Path) -> ExcitationLimits:
@@ -247,16 +257,33 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         else:
             stage("reading the log")
             data = _recorded_data(c.data, log, robot, file, files)
-        fit, val = _filtered(c.data.derivatives, data, stage)
+        min_kept = math.ceil(EQUATIONS_PER_PARAMETER * len(names) / int(fitted.sum()))
+        fit, val = _filtered(c.data.derivatives, data, stage, min_kept)
+        _check_samples(fit, data.fit, len(names), c.data.derivatives)
         ols, estimate = _least_squares(c, robot, base, fit, terms, fitted, stage, timings)
+        _check_condition(estimate, c.estimation.max_condition_number)
         predicted, predicted_true, predicted_nominal = _predictions(
             robot, base, names, estimate, data.true, val, terms, fitted
         )
     except DataError as exc:
         raise DataError(f"{file}: {exc}") from None
-    consistent = consistent_predicted = None
+    warnings = _worse_than_nominal(robot.joint_names, val, predicted, predicted_nominal)
+    consistent = consistent_predicted = failure = None
     if c.physically_consistent.enabled:
-        consistent, consistent_predicted = _consistent(c, robot, base, estimate, val, terms, fitted, stage, timings)
+        try:
+            consistent, consistent_predicted = _consistent(c, robot, base, estimate, val, terms, fitted, stage, timings)
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+            kind = (
+                type(exc).__name__
+                if type(exc).__module__ == "builtins"
+                else f"{type(exc).__module__}.{type(exc).__name__}"
+            )
+            failure = f"{kind}: {exc}"
+            warnings.append(
+                f"the physically consistent estimate failed ({failure}); identified.urdf is not written, the "
+                "least-squares estimate is the result (try physically_consistent.regularization: 0.1, or "
+                "physically_consistent.enabled: false)"
+            )
     timings["total_s"] = time.perf_counter() - start
     return IdentificationRun(
         config=c,
@@ -281,7 +308,56 @@ def _identification(c: IdentificationConfig, file: Path, data_file, stage: _Stag
         validation_predicted_nominal=predicted_nominal,
         log=data.log,
         validation_log=data.validation_log,
+        warnings=warnings,
+        consistent_failure=failure,
     )
+
+
+#: the default decimation keeps at least this many equations (samples x fitted joints) per parameter
+EQUATIONS_PER_PARAMETER = 10
+
+
+def _check_samples(fit: Samples, raw: Recording, parameters: int, der: DerivativeSpec) -> None:
+    """Stop when the fitting data keep fewer samples than there are parameters."""
+    if fit.count >= parameters:
+        return
+    raise DataError(
+        f"{fit.count} samples are kept for {parameters} parameters (the fitting part's {len(raw.t)} samples, "
+        f"{raw.t[-1] - raw.t[0]:.3g} s, filtered over {der.window_s:g} s and decimated by {fit.decimate}): too few. "
+        "Record a longer or more exciting log (`tarek identify` with an excitation: section and no data "
+        "designs an exciting trajectory within your limits and writes it as exciting_trajectory.yaml: run that on "
+        "the arm), or keep more samples: a smaller data.derivatives.decimate (1: every sample) or window_s"
+    )
+
+
+def _check_condition(estimate: Estimate, limit: float) -> None:
+    """Stop when the column-normalized stacked regressor is worse conditioned than ``limit``."""
+    if not estimate.normalized_condition_number > limit:
+        return
+    raise DataError(
+        f"the log does not excite every parameter: the column-normalized stacked regressor's condition number is "
+        f"{estimate.normalized_condition_number:.3g}, above estimation.max_condition_number = {limit:g} (a 1 % "
+        "torque error could move the least excited combination of parameters by more than that many %). Record "
+        "a more exciting log: `tarek identify` with an excitation: section and no data designs one within your "
+        "limits (exciting_trajectory.yaml: run it on the arm and log it); a longer log of the same motion, or a "
+        "smaller data.derivatives.decimate, helps little"
+    )
+
+
+def _worse_than_nominal(joints: list[str], val: Samples, predicted: np.ndarray, nominal: np.ndarray) -> list[str]:
+    """A warning when some joints' validation torque RMS is worse than the nominal URDF's."""
+    worse = [
+        f"{joints[j]} ({ours:.3g} against {urdf:.3g} N m)"
+        for j, (ours, urdf) in enumerate(zip(_rms(val.tau - predicted), _rms(val.tau - nominal), strict=True))
+        if ours is not None and urdf is not None and ours > urdf
+    ]
+    if not worse:
+        return []
+    return [
+        f"the estimate predicts the validation torques worse than the nominal URDF on {', '.join(worse)}: the log "
+        "does not determine these joints' parameters better than the URDF does (record a longer or more exciting "
+        "log; `tarek identify` with an excitation: section designs one)"
+    ]
 
 
 def _load_robot(c: IdentificationConfig, file: Path, log: LogSpec, files: list[Path]) -> RobotModel:
@@ -384,8 +460,9 @@ def _recorded_data(d: DataSpec, log: LogSpec, robot: RobotModel, file: Path, fil
     return _Data(fit_rec, val_rec, ", ".join(str(f) for f in files), log=fit_log, validation_log=val_log)
 
 
-def _filtered(der: DerivativeSpec, data: _Data, stage: _Stages) -> tuple[Samples, Samples]:
-    """The fitting and validation samples, filtered and differentiated (``data.derivatives``)."""
+def _filtered(der: DerivativeSpec, data: _Data, stage: _Stages, min_kept: int) -> tuple[Samples, Samples]:
+    """The fitting and validation samples, filtered and differentiated (``data.derivatives``); the
+    default decimation keeps at least ``min_kept`` fitting samples."""
     settings: dict[str, Any] = dict(
         method=der.method,
         window_s=der.window_s,
@@ -395,7 +472,7 @@ def _filtered(der: DerivativeSpec, data: _Data, stage: _Stages) -> tuple[Samples
         decimate=der.decimate,
     )
     stage("filtering")
-    fit = process(data.fit, **settings)
+    fit = process(data.fit, **settings, min_kept=min_kept)
     # validation samples need not be independent: keep about 20 per filter window for the plots
     val = process(data.validation, **{**settings, "decimate": max(1, fit.decimate // 20)})
     return fit, val
@@ -527,6 +604,8 @@ def _log_spec(d, files: list[Path]) -> LogSpec:
         window_s=None if d.window_s is None else (d.window_s[0], d.window_s[1]),
         torque_gain=None if d.torque_gain == [1.0] else np.asarray(d.torque_gain, float),
         transmission=None if d.transmission is None else np.asarray(d.transmission, float),
+        format=d.format,
+        topic=d.topic,
     )
 
 
@@ -605,6 +684,9 @@ def report(run: IdentificationRun) -> IdentificationReport:
         truth=None if run.true is None else _truth(run, run.true),
         recorded=None if run.log is None else RecordedData(run.log, run.validation_log),
         consistent=None if run.consistent is None else _consistent_report(run, run.consistent),
+        normalized_condition_number=float(e.normalized_condition_number),
+        warnings=tuple(run.warnings),
+        consistent_failed=run.consistent_failure,
     )
 
 
