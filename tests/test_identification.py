@@ -330,3 +330,15 @@ def test_sticking_samples_biased_the_friction_fit(tmp_path):
     report = json.loads((tmp_path / "identification.json").read_text())
     z = dict(zip(report["names"], report["error_over_std"], strict=True))
     assert z["coulomb_6"] > 3
+
+
+def test_identification_configuration_docs_are_current():
+    from pathlib import Path
+
+    from tarek.identification.docs import markdown
+
+    committed = (Path(__file__).resolve().parents[1] / "docs" / "identification-configuration.md").read_text()
+    assert committed == markdown(), (
+        "docs/identification-configuration.md is stale: run "
+        "python -m tarek.identification.docs > docs/identification-configuration.md"
+    )

@@ -13,7 +13,7 @@ from pydantic_core import PydanticUndefined
 
 from tarek.config import ExperimentConfig
 
-__all__ = ["markdown", "unit_of"]
+__all__ = ["markdown", "reference", "unit_of"]
 
 
 def _models_in(annotation) -> list[type[BaseModel]]:
@@ -100,11 +100,18 @@ def markdown() -> str:
         "keys, wrong types, missing required keys and impossible values are errors naming the file and key.",
         "A per-joint value is a number (every joint) or a list with one number per joint.",
         "",
-        "## Top level",
+        "The identification config of `tarek identify` has its own reference: "
+        "[identification-configuration.md](identification-configuration.md).",
         "",
     ]
+    return "\n".join(lines + reference(ExperimentConfig)) + "\n"
+
+
+def reference(schema: type[BaseModel]) -> list[str]:
+    """The Markdown lines of a schema's keys: a top-level table, then one section per nested mapping."""
+    lines = ["## Top level", ""]
     sections: list = []
-    lines += _table(ExperimentConfig, "", sections)
+    lines += _table(schema, "", sections)
     done = set()
     while sections:
         key, model = sections.pop(0)
@@ -117,7 +124,7 @@ def markdown() -> str:
         if model.__doc__:
             lines += [model.__doc__.strip(), ""]
         lines += _table(model, f"{key}.", sections)
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 if __name__ == "__main__":
