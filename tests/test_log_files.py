@@ -206,3 +206,14 @@ def test_bag_topics_and_joints_are_chosen_by_name_with_errors_that_list_what_is_
     (tmp_path / "empty").mkdir()
     with pytest.raises(DataError, match="a folder without metadata.yaml"):
         read_log(LogSpec((tmp_path / "empty",)), JOINTS)
+
+
+def test_a_locked_joint_at_its_recorded_position_in_a_bag(tmp_path):
+    """locked_positions: recorded reads a bag's joint by name (the mean over every message)."""
+    from tarek.identification.logs import recorded_positions
+
+    stamps = START_NS + np.arange(N) * 1_000_000
+    write_bag(tmp_path / "b.bag", "ros1", {"/joint_states": list(_joint_states(_typestore("ros1"), stamps, stamps,
+                                                                                 ["elbow", "shoulder"]))})  # fmt: skip
+    means = recorded_positions(LogSpec((tmp_path / "b.bag",)), ["elbow"])
+    assert means == {"elbow": pytest.approx(float(np.mean(_expected()[1][:, 1])), rel=1e-15)}

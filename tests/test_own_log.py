@@ -96,6 +96,10 @@ def test_the_default_decimation_keeps_ten_equations_per_parameter(own_log):
     raw = 2250 - 2 * 100  # the fitting part without the filter's half windows
     assert len(run.names) == PARAMETERS and run.fit.decimate == raw // 62 == 33
     assert run.fit.count == -(-raw // 33) >= 62 and run.estimate.rows == 7 * run.fit.count
+    (folder / "xarm7.log").write_bytes((folder / "xarm7.parquet").read_bytes())  # Parquet by data.format
+    sets = ["estimation.max_condition_number=1000", "physically_consistent.enabled=false", "data.format=parquet"]
+    same = run_identification(*load_identification_config(config, sets), folder / "xarm7.log")
+    assert np.array_equal(same.estimate.values, run.estimate.values)
     c, file = load_identification_config(config, ["data.derivatives.decimate=201"])
     with pytest.raises(DataError, match=r"11 samples are kept for 43 parameters .*decimated by 201\): too few\."):
         run_identification(c, file, folder / "xarm7.csv")

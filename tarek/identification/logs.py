@@ -10,7 +10,7 @@ uniformly sampled :class:`~tarek.identification.data.Recording` of joint positio
    pattern with ``{joint}`` (the URDF joint name) or ``{i}`` (1-based joint index), e.g.
    ``- {joint}_position``; a pattern without either is a prefix, ``q`` meaning ``q[1]..q[n]``
    (tarek's own ``timeseries.csv``). Other columns are ignored.
-2. **Clean rows.** Rows that repeat the previous row exactly (time and values) are dropped;
+2. **Clean rows.** Rows that repeat the previous row exactly (time and the columns used) are dropped;
    time must then increase strictly. NaN or infinite values are an error naming the file, the
    column and the row.
 3. **Window.** ``rows = [first, last]`` (1-based data rows of the first file, inclusive) and
