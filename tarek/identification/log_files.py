@@ -158,7 +158,8 @@ def _read_csv(path: Path, wanted: set[str]) -> Columns:
         message = str(exc).splitlines()[0]
         for k, name in enumerate(header):  # pyarrow names the column c<k>: give its header name
             message = message.replace(f"column #{k}", f"column {name!r}")
-        raise DataError(f"{path}: cannot read the numbers ({message})") from None
+        hint = "; decimal commas? tarek reads numbers with '.'" if delimiter != "," and "," in message else ""
+        raise DataError(f"{path}: cannot read the numbers ({message}{hint})") from None
     columns = {name: table.column(f"c{header.index(name)}").to_numpy(zero_copy_only=False) for name in names}
     return Columns(path, header, {k: np.asarray(v, dtype=float) for k, v in columns.items()}, "csv", "")
 
