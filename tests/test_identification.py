@@ -342,3 +342,15 @@ def test_identification_configuration_docs_are_current():
         "docs/identification-configuration.md is stale: run "
         "python -m tarek.identification.docs > docs/identification-configuration.md"
     )
+
+
+def test_the_normalized_condition_number_against_the_angle_between_two_columns():
+    """Two columns at an angle theta, scaled by 1e3 apart: normalized, the Gram matrix is
+    [[1, cos theta], [cos theta, 1]], so the condition number is sqrt((1 + cos) / (1 - cos)) =
+    cot(theta / 2), whatever the scales (1e-9 relative); both columns make the worst combination."""
+    from tarek.identification.estimate import least_excited
+
+    theta = 0.01
+    W = np.array([[1.0, 1e3 * np.cos(theta)], [0.0, 1e3 * np.sin(theta)], [0.0, 0.0]])
+    cond, worst = least_excited(W, ["a", "b"])
+    assert cond == pytest.approx(1 / np.tan(theta / 2), rel=1e-9) and sorted(worst) == ["a", "b"]

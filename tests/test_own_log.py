@@ -81,6 +81,7 @@ def test_the_issues_log_ends_with_a_message_that_says_what_to_do(own_log, tmp_pa
     assert "Traceback" not in err and err.count("\n") == 2  # 'identifying ...' and the one-line error
     assert "tarek: error:" in err and "the log does not excite every parameter" in err
     assert "above estimation.max_condition_number = 100" in err and "`tarek identify` with an excitation:" in err
+    assert "least excited combination of parameters, here of mcx_3, " in err
     assert float(err.split("condition number is ")[1].split(",")[0]) > 100  # measured 640
     assert not (tmp_path / "id").exists()
 

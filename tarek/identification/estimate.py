@@ -70,6 +70,8 @@ class Estimate:
     rows: number of equations (N n).
     terms: the joint terms after the base parameters (:attr:`friction`: whether they include
     viscous and Coulomb friction).
+    normalized_condition_number: of the column-normalized stacked regressor (no units;
+    :func:`least_excited`), and least_excited_parameters: its least excited combination's.
     """
 
     names: list[str]
@@ -84,6 +86,7 @@ class Estimate:
     rows: int
     terms: JointTerms = JointTerms()
     normalized_condition_number: float = float("nan")  # of the column-normalized stacked regressor
+    least_excited_parameters: tuple[str, ...] = ()  # those of its least excited combination
 
     @property
     def count(self) -> int:
@@ -154,7 +157,7 @@ def least_squares(
     if rows <= p:
         raise DataError(f"too few samples: {rows} equations for {p} parameters; record a longer motion")
     condition = check_excitation(W, names)
-    normalized, _ = least_excited(W, names)
+    normalized, worst = least_excited(W, names)
     theta = np.linalg.lstsq(W, y, rcond=None)[0]
     r = y - W @ theta
     counts = np.bincount(joint_of_row, minlength=n_joints).astype(float)
@@ -190,6 +193,7 @@ def least_squares(
         rows,
         JointTerms.of(friction),
         normalized,
+        tuple(worst),
     )
 
 
@@ -281,6 +285,7 @@ def _with_unobserved(estimate: Estimate, columns: np.ndarray, names: list[str], 
         estimate.rows,
         estimate.terms,
         estimate.normalized_condition_number,
+        estimate.least_excited_parameters,
     )
 
 

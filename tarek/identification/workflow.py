@@ -337,7 +337,8 @@ def _check_condition(estimate: Estimate, limit: float) -> None:
     raise DataError(
         f"the log does not excite every parameter: the column-normalized stacked regressor's condition number is "
         f"{estimate.normalized_condition_number:.3g}, above estimation.max_condition_number = {limit:g} (a 1 % "
-        "torque error could move the least excited combination of parameters by more than that many %). Record "
+        "torque error could move the least excited combination of parameters, here of "
+        f"{', '.join(estimate.least_excited_parameters)}, by more than that many %). Record "
         "a more exciting log: `tarek identify` with an excitation: section and no data designs one within your "
         "limits (exciting_trajectory.yaml: run it on the arm and log it); a longer log of the same motion, or a "
         "smaller data.derivatives.decimate, helps little"
