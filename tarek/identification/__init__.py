@@ -5,7 +5,9 @@ trajectory, stack the base regressor over the samples and solve by least squares
 
 * :mod:`.excitation` — finite Fourier series per joint within joint limits, coefficients
   optimized for the condition number of the stacked base regressor;
-* :mod:`.data` — recordings (CSV of ``tarek run`` or your own), zero-phase filtering and
+* :mod:`.logs`, :mod:`.log_files` — robot logs as recorded (CSV of any common dialect, Parquet,
+  ROS 1 and ROS 2 bags), joined, cleaned and resampled into recordings;
+* :mod:`.data` — recordings (``tarek run``'s time series or your own), zero-phase filtering and
   differentiation (Savitzky-Golay or Butterworth filtfilt), decimation;
 * :mod:`.estimate` — OLS / WLS with the standard deviation of every base parameter,
   optional viscous and Coulomb friction;
