@@ -330,3 +330,27 @@ def test_sticking_samples_biased_the_friction_fit(tmp_path):
     report = json.loads((tmp_path / "identification.json").read_text())
     z = dict(zip(report["names"], report["error_over_std"], strict=True))
     assert z["coulomb_6"] > 3
+
+
+def test_identification_configuration_docs_are_current():
+    from pathlib import Path
+
+    from tarek.identification.docs import markdown
+
+    committed = (Path(__file__).resolve().parents[1] / "docs" / "identification-configuration.md").read_text()
+    assert committed == markdown(), (
+        "docs/identification-configuration.md is stale: run "
+        "python -m tarek.identification.docs > docs/identification-configuration.md"
+    )
+
+
+def test_the_normalized_condition_number_against_the_angle_between_two_columns():
+    """Two columns at an angle theta, scaled by 1e3 apart: normalized, the Gram matrix is
+    [[1, cos theta], [cos theta, 1]], so the condition number is sqrt((1 + cos) / (1 - cos)) =
+    cot(theta / 2), whatever the scales (1e-9 relative); both columns make the worst combination."""
+    from tarek.identification.estimate import least_excited
+
+    theta = 0.01
+    W = np.array([[1.0, 1e3 * np.cos(theta)], [0.0, 1e3 * np.sin(theta)], [0.0, 0.0]])
+    cond, worst = least_excited(W, ["a", "b"])
+    assert cond == pytest.approx(1 / np.tan(theta / 2), rel=1e-9) and sorted(worst) == ["a", "b"]
