@@ -29,7 +29,7 @@ if TYPE_CHECKING:  # the same names for type checkers and IDEs (tests/test_api.p
     from tarek.blocks.status import RunStatus
     from tarek.blocks.trajectories import Constant, Difficult, Fourier, JointTrajectory, Quintic
     from tarek.config.build import load_experiment
-    from tarek.control import PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
+    from tarek.control import PDGravity, PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
     from tarek.control.bounds import Uncertainty, operating_region
     from tarek.estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
     from tarek.fmu.build import build_fmu
@@ -59,6 +59,7 @@ _API = {
     "Layout": "blocks.layout",
     "Slot": "blocks.layout",
     "PIDComputedTorque": "control",
+    "PDGravity": "control",
     "SlidingModeController": "control",
     "SlidingModeFuzzyController": "control",
     "Uncertainty": "control.bounds",

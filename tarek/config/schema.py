@@ -40,6 +40,7 @@ MAX_EVENT_STEP = 2**53
 
 if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
     from tarek.blocks.trajectories import ConstantSpec, DifficultSpec, FourierSpec, QuinticSpec, SimpleSpec
+    from tarek.control.pd_gravity import PDGravitySpec
     from tarek.control.pid import PIDSpec
     from tarek.control.smc import SMCSpec
     from tarek.control.smfc import SMFCSpec
@@ -47,7 +48,7 @@ if TYPE_CHECKING:  # what the registries hold, spelled out for the type checker
     ProfileSpec = Annotated[
         DifficultSpec | SimpleSpec | QuinticSpec | FourierSpec | ConstantSpec, Field(discriminator="type")
     ]
-    ControllerSpec = Annotated[PIDSpec | SMCSpec | SMFCSpec, Field(discriminator="type")]
+    ControllerSpec = Annotated[PIDSpec | PDGravitySpec | SMCSpec | SMFCSpec, Field(discriminator="type")]
 else:  # one profile or controller kind more is one registry entry more
     ProfileSpec = Annotated[Union[tuple(p.spec for p in PROFILES.values())], Field(discriminator="type")]  # noqa: UP007
     ControllerSpec = Annotated[Union[tuple(c.spec for c in CONTROLLERS.values())], Field(discriminator="type")]  # noqa: UP007
