@@ -233,6 +233,21 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0 if summary["complete"] else 130
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from tarek.apps.tune import format_tuning, tune, tuned_config
+
+    output = OutputFile(args.output, "-o") if args.output else None
+    config, file = _load_run_config(args.config, args.set)
+    tuning, experiment = tune(config, file, args.bandwidth_hz, args.damping)
+    print(format_tuning(tuning, experiment.controller_model.joint_names, experiment.control_rate_hz))
+    if output is not None:
+        with output:
+            output.staging.write_text(tuned_config(config, file, tuning))
+            path = output.commit()
+        print(f"wrote {path} (tarek run {path})")
+    return 0
+
+
 def _identify(args: argparse.Namespace) -> int:
     from tarek.apps.identify import run  # imported on use: identification pulls in scipy.optimize
 
@@ -331,6 +346,25 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)
+    tune = commands.add_parser(
+        "tune",
+        help="propose per-joint gains for a config's controller from the model, the control rate and the noise; "
+        "print them and (-o) write the config with them",
+    )
+    tune.add_argument("config", help="config file or shipped config name")
+    tune.add_argument("-o", "--output", help="write the config with the proposed gains to this YAML file")
+    tune.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
+    tune.add_argument(
+        "--bandwidth-hz",
+        type=float,
+        help="PID and pd_gravity: the closed-loop bandwidth asked (the rules' limits still apply)",
+    )
+    tune.add_argument(
+        "--damping", type=float, default=1.0, help="PID and pd_gravity: the damping ratio zeta (default 1)"
+    )
+    tune.set_defaults(func=_tune)
     ident = commands.add_parser(
         "identify", help="identify the inertial (base) parameters of an arm from simulated or recorded data"
     )

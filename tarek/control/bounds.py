@@ -45,7 +45,9 @@ __all__ = [
     "uncertainty_models",
     "smc_gains",
     "smc_required_rate",
+    "smc_switching_gain",
     "smfc_gains",
+    "smfc_switching_gain",
     "smfc_required_rate",
     "SMCGains",
     "SMFCGains",
@@ -202,11 +204,17 @@ def smc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, la
         dn_max = dn_max + _torque_bound(uncertainty, n)
         edot = 2.0 * n_layer
         w_max = dm_max @ region.a_max
-        Q = (dm_max * lam) @ edot + w_max + dn_max
+        Q = smc_switching_gain(dm_max, w_max, dn_max, lam, n_layer)
         P = 0.5 * mdot_max.sum(axis=1) + k
         rate = (Q / n_layer + P) * _inverse_inertia(estimate, qs)
     _finite("SMC", {"P": P, "Q": Q, "required_rate_hz": rate}, {"lambda": lam, "n": n_layer, "k": k}, region)
     return SMCGains(P, Q, mdot_max, dm_max, dn_max, w_max, edot, len(qs) * len(models))
+
+
+def smc_switching_gain(delta_m_max, w_max, delta_n_max, lam, n_layer) -> np.ndarray:
+    """Q of eq. (4.51) from the bounds of :func:`smc_gains` (which do not depend on the surface):
+    ``(dM^max Lambda) |e_dot|^max + W^max + dN^max`` with ``|e_dot|^max = 2 n``."""
+    return (delta_m_max * lam) @ (2.0 * np.asarray(n_layer, float)) + w_max + delta_n_max
 
 
 def _numbers(values) -> str:
@@ -330,8 +338,7 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
         beta = np.sqrt(b_max / b_min)
         G = 1.0 / np.sqrt(b_min * b_max)
         U = region.a_max + 2.0 * lam * n_layer
-        B = beta[:, None] * off * G[None, :]
-        c = beta * (F + (beta - 1.0) * U + off @ (G * U) + eta)
+        B, c = _smfc_system(beta, G, F, off, eta, U)
         _finite("SMFC", {"G": G, "U": U, "B": B, "c": c}, given, region)
         radius = float(np.abs(np.linalg.eigvals(B)).max()) if n > 1 else 0.0
         if radius >= 1.0:
@@ -343,6 +350,21 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
         rate = b_max * G * K / n_layer
     _finite("SMFC", {"K_Fz_max": K, "required_rate_hz": rate}, given, region)
     return SMFCGains(b_min, b_max, beta, G, F, U, off, eta, K, radius, len(qs) * len(models))
+
+
+def _smfc_system(beta, G, F, off, eta, U) -> tuple[np.ndarray, np.ndarray]:
+    """``B`` and ``c`` of the least solution ``K = (I - B)^-1 c`` of :func:`smfc_gains`."""
+    B = beta[:, None] * off * G[None, :]
+    c = beta * (F + (beta - 1.0) * U + off @ (G * U) + eta)
+    return B, c
+
+
+def smfc_switching_gain(gains: SMFCGains, a_max, lam, n_layer) -> np.ndarray:
+    """K_iFz|max of :func:`smfc_gains` for another slope ``lam`` and layer ``n_layer`` on the same
+    bounds (beta, G, F, M_off and eta do not depend on the surface; U = a_max + 2 lambda n does)."""
+    U = np.asarray(a_max, float) + 2.0 * np.asarray(lam, float) * np.asarray(n_layer, float)
+    B, c = _smfc_system(gains.beta, gains.G, gains.F, gains.M_off, gains.eta, U)
+    return np.linalg.solve(np.eye(len(c)) - B, c)
 
 
 def stored_gains(design, estimate: RobotModel, uncertainty: Uncertainty, region: Region, lam, n_layer, third) -> Any:

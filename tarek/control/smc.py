@@ -22,6 +22,7 @@ from pydantic import ConfigDict, Field, model_validator
 from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable
 from tarek.control.bounds import BoundsSpec, Region, Uncertainty, smc_gains, smc_required_rate, stored_gains
 from tarek.dynamics.model import RobotModel
+from tarek.errors import ModelError
 from tarek.spec import PerJoint, Strict, config_unit, spec_field
 
 __all__ = ["SlidingModeController", "saturation"]
@@ -98,19 +99,34 @@ class SlidingModeController(Controller):
 
     @classmethod
     def designed(
-        cls, model: RobotModel, lam, n_layer, *, dt: float, uncertainty: Uncertainty, region: Region, k=1.0
+        cls,
+        model: RobotModel,
+        lam,
+        n_layer,
+        *,
+        dt: float,
+        uncertainty: Uncertainty | None = None,
+        region: Region | None = None,
+        k=1.0,
+        gains: tuple | None = None,
     ) -> SlidingModeController:
         """The SMC on ``model`` with slope ``lam`` (1/s) and layers ``n_layer`` (rad/s), sampled every
-        ``dt`` s, its gains P and Q computed for ``uncertainty`` over the operating ``region`` with
-        reaching margin ``k`` (N m) (:func:`~tarek.control.bounds.smc_gains`), as
+        ``dt`` s: ``gains = (P, Q)`` given (N m s/rad, N m), or computed for ``uncertainty`` over the
+        operating ``region`` with reaching margin ``k`` (N m s/rad) (:func:`~tarek.control.bounds.smc_gains`),
+        with the control rate they need (``required_rate_hz``), as
         :meth:`SlidingModeFuzzyController.designed <tarek.control.smfc.SlidingModeFuzzyController.designed>`."""
         lam = np.broadcast_to(np.asarray(lam, float), (model.n,)).copy()
         n_layer = np.broadcast_to(np.asarray(n_layer, float), (model.n,)).copy()
+        if gains is not None:
+            P, Q = gains
+            return cls(model, lam, n_layer, P, Q, dt, {"gains": "given"})
+        if uncertainty is None or region is None:
+            raise ModelError("give the gains (P, Q), or the uncertainty and region to compute them")
         k = np.broadcast_to(np.asarray(k, float), (model.n,)).copy()
-        gains = stored_gains(smc_gains, model, uncertainty, region, lam, n_layer, k)
-        rate = smc_required_rate(model, region, gains, n_layer)
-        details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
-        return cls(model, lam, n_layer, gains.P, gains.Q, dt, details)
+        computed = stored_gains(smc_gains, model, uncertainty, region, lam, n_layer, k)
+        rate = smc_required_rate(model, region, computed, n_layer)
+        details = {"gains": "computed", "bounds": computed.as_dict(), "required_rate_hz": rate.tolist()}
+        return cls(model, lam, n_layer, computed.P, computed.Q, dt, details)
 
     def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
         self.model = model

@@ -6,7 +6,7 @@ condition number, and a shipped config where they converge)."""
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,14 +27,8 @@ EXCITING_EXAMPLE = "ch9_tarek_exciting"
 def warnings(result: SimulationResult, experiment: Experiment, summary: Summary) -> list[str]:
     """What a user should know about a run that the status does not say (empty when nothing)."""
     out = []
-    pipeline, rate = experiment.pipeline, experiment.control_rate_hz
-    required = summary.controller_parameters.get("required_rate_hz")
-    if required and rate < max(required):
-        out.append(
-            f"the control rate {rate:g} Hz is below the rate the {pipeline.controller.kind.upper()} needs, "
-            f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
-            "boundary layer and the torque rises; raise control_rate_hz"
-        )
+    pipeline = experiment.pipeline
+    out += _rate_warning(experiment, summary)
     if pipeline.torque_limit is not None and result.steps:
         at_limit = np.abs(result.tau) >= pipeline.torque_limit * (1.0 - 1e-12)
         for j in np.flatnonzero(at_limit.any(axis=0)):
@@ -89,6 +83,38 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
             text += "; an exciting trajectory (tarek identify designs one) lets them converge"
         out.append(text)
     return out
+
+
+def _rate_warning(experiment: Experiment, summary: Summary) -> list[str]:
+    """A control rate below the sliding law's required rate, with what else would fix it per joint:
+    a wider layer n or a gentler slope lambda (:func:`tarek.control.tuning.rate_fixes`), or ``tarek tune``."""
+    from tarek.control.tuning import LayerRates, rate_fixes
+
+    controller: Any = experiment.pipeline.controller  # a sliding law: lam, n_layer
+    rate = experiment.control_rate_hz
+    required = summary.controller_parameters.get("required_rate_hz")
+    if not required or rate >= max(required):
+        return []
+    text = (
+        f"the control rate {rate:g} Hz is below the rate the {controller.kind.upper()} needs, "
+        f"{max(required):.3g} 1/s (controller_parameters.required_rate_hz): the sampled loop can leave the "
+        f"boundary layer and the torque rises; raise control_rate_hz to {max(required):.3g} Hz"
+    )
+    wider, gentler = rate_fixes(LayerRates.of(controller), controller.lam, controller.n_layer, rate)
+    names = experiment.controller_model.joint_names
+    slow = [j for j in range(len(names)) if required[j] > rate]
+    text += ", or widen the layer: " + ", ".join(
+        f"{names[j]} n >= {wider[j]:.3g} rad/s (now {controller.n_layer[j]:.3g})" for j in slow
+    )
+    gentle = [j for j in slow if gentler[j] == gentler[j]]
+    if gentle:
+        text += ", or lower the slope: " + ", ".join(
+            f"{names[j]} lambda <= {gentler[j]:.3g} 1/s (now {controller.lam[j]:.3g})" for j in gentle
+        )
+    if len(gentle) < len(slow):
+        text += " (no lambda is enough on " + ", ".join(names[j] for j in slow if j not in gentle) + ")"
+    where = f" {experiment.file}" if experiment.file is not None else ""
+    return [f"{text}; or let tarek tune{where} propose lambda and n per joint"]
 
 
 def _urdf_limit_warnings(result: SimulationResult, arm) -> list[str]:
