@@ -308,3 +308,66 @@ def test_tarek_tune_of_a_pid_and_its_errors(tmp_path, capsys):
     assert "tarek: error:" in capsys.readouterr().err
     assert main(["tune", "ch7_pid_test1", "--damping", "0"]) == 2
     assert "damping ratio must be > 0" in capsys.readouterr().err
+
+
+#: ch7_pid_test1 without its controller (extends would merge its kp, kd, ki into the block)
+TWO_LINK = """robot: urdf/two_link_arm.urdf
+duration: 6.28
+control_rate_hz: 1000
+trajectory: {type: difficult, center_deg: 15, amplitude_deg: 5}
+controller_model: {link_masses_kg: {link1: 2.5, link2: 2.5}}
+"""
+
+
+def _auto(tmp_path, controller: str, extra: str = "") -> str:
+    path = tmp_path / "auto.yaml"
+    path.write_text(f"{TWO_LINK}{extra}controller:\n{controller}")
+    return str(path)
+
+
+def test_gains_auto_builds_the_gains_tarek_tune_proposes(tmp_path):
+    """``controller.gains: auto`` (the gain keys left out) gives the controller tarek tune proposes for the
+    same config; the measurement noise is part of the pipeline's key then (it sets the gains)."""
+    from tarek.apps.tune import tune
+    from tarek.config import load_config
+    from tarek.config.build import pipeline_key
+
+    noise = "measurement: {position_noise_deg: 0.01, velocity_noise_deg_s: 0.5}\n"
+    cases = {
+        "pid": "  type: pid\n  gains: auto\n",
+        "pd_gravity": "  type: pd_gravity\n  gains: auto\n",
+        "smfc": "  type: smfc\n  gains: auto\n  bounds: {mass_error_kg: {link1: 0.88, link2: 0.76}}\n",
+        "smc": "  type: smc\n  gains: auto\n  k: [120, 70]\n  bounds: {mass_error_kg: {link1: 0.88, link2: 0.76}}\n",
+    }
+    for kind, block in cases.items():
+        path = tmp_path / f"{kind}.yaml"
+        path.write_text(f"{TWO_LINK}{noise}controller:\n{block}")
+        controller = load_experiment(path).pipeline.controller
+        if kind in ("pid", "pd_gravity"):
+            explicit = path.read_text().replace("  gains: auto\n", "  kp: 1\n  kd: 1\n" + "  ki: 0\n" * (kind == "pid"))
+        else:
+            explicit = path.read_text().replace("  gains: auto\n", "  lambda: 10\n  n: 0.1\n")
+        given = tmp_path / f"{kind}_given.yaml"
+        given.write_text(explicit)
+        config, file = load_config(given)
+        proposed, _ = tune(config, file)
+        for key, values in proposed.gains.items():
+            attribute = {"lambda": "lam", "n": "n_layer", "k": "P"}.get(key, key)
+            if key == "k":
+                continue  # enters P; P is compared through the required rate below
+            np.testing.assert_allclose(getattr(controller, attribute), values, rtol=1e-9, err_msg=f"{kind} {key}")
+        if kind in ("smc", "smfc"):
+            np.testing.assert_allclose(controller.describe()["required_rate_hz"], proposed.required_rate_hz, rtol=1e-6)
+        quiet, _ = load_config(path, ["measurement.velocity_noise_deg_s=0"])
+        assert pipeline_key(quiet) != pipeline_key(load_config(path)[0])
+
+
+def test_gains_auto_and_given_gain_keys_do_not_mix(tmp_path):
+    from tarek.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"controller: gains: auto computes kp, kd, ki: leave out kp"):
+        load_experiment(_auto(tmp_path, "  type: pid\n  gains: auto\n  kp: 5\n"))
+    with pytest.raises(ConfigError, match=r"controller: kd: required key is missing \(or gains: auto"):
+        load_experiment(_auto(tmp_path, "  type: pd_gravity\n  kp: 5\n"))
+    with pytest.raises(ConfigError, match=r"leave out K_Fz_max and G"):
+        load_experiment(_auto(tmp_path, "  type: smfc\n  gains: auto\n  K_Fz_max: 5\n  G: 1\n"))

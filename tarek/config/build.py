@@ -118,7 +118,10 @@ def pipeline_key(config: ExperimentConfig) -> str:
     """Equal for two configs whose pipelines are the same (everything but :data:`PLANT_KEYS`)."""
     import json
 
-    return json.dumps(config.model_dump(mode="json", exclude=set(PLANT_KEYS)), sort_keys=True)
+    exclude = set(PLANT_KEYS)
+    if getattr(config.controller, "gains", None) == "auto":
+        exclude.discard("measurement")  # the noise sets the gains
+    return json.dumps(config.model_dump(mode="json", exclude=exclude), sort_keys=True)
 
 
 def build_pipeline(
@@ -135,7 +138,11 @@ def build_pipeline(
     if c.estimator is not None:
         estimator = _estimator(c.estimator, controller_model, dt, file)
         controller_model = estimator.model  # the filter's model, at theta_0: the controller's gains are designed on it
-    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration)
+    noise = (
+        np.deg2rad(per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", file)),
+        np.deg2rad(per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", file)),
+    )
+    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration, noise)
     limit = c.controller.torque_limit_nm
     pipeline = Pipeline(
         controller,
@@ -255,14 +262,21 @@ def build_trajectory(specs, n: int, file: Path) -> tr.JointTrajectory:
 
 
 def _controller(
-    spec, model: RobotModel, dt: float, n: int, file: Path, trajectory: tr.JointTrajectory, duration: float
+    spec,
+    model: RobotModel,
+    dt: float,
+    n: int,
+    file: Path,
+    trajectory: tr.JointTrajectory,
+    duration: float,
+    noise: tuple = (0.0, 0.0),
 ):
     def controller_values(key: str, values) -> np.ndarray:
         return per_joint(values, n, f"controller.{key}", file)
 
     try:
         return CONTROLLERS[spec.type].from_spec(
-            spec, Design(model, dt, controller_values, link_key, trajectory, duration)
+            spec, Design(model, dt, controller_values, link_key, trajectory, duration, *noise)
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None

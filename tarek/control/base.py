@@ -27,8 +27,9 @@ SLIDING_SURFACE = Signal("s", "rad/s", "sliding surface s = lambda e + e_dot")
 class Design:
     """What building a controller from its config entry needs besides the entry: the model it
     controls, the control period (s), ``per_joint(key, values)`` (one value per joint, or a
-    ConfigError naming the key), ``link(key)`` (a config's link key as tarek reads it) and the
-    motion it will track (trajectory over ``duration`` s, for the operating region)."""
+    ConfigError naming the key), ``link(key)`` (a config's link key as tarek reads it), the
+    motion it will track (trajectory over ``duration`` s, for the operating region) and the
+    measurement noise's standard deviations (rad, rad/s: for ``gains: auto``)."""
 
     model: RobotModel
     dt: float
@@ -36,6 +37,8 @@ class Design:
     link: Callable
     trajectory: JointTrajectory
     duration: float
+    position_noise: np.ndarray | float = 0.0
+    velocity_noise: np.ndarray | float = 0.0
 
     def uncertainty(self, bounds) -> Uncertainty:
         """The uncertainty set of a ``bounds:`` entry."""

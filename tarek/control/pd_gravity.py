@@ -21,8 +21,9 @@ import numpy as np
 from pydantic import model_validator
 
 from tarek.control.base import Controller, Design, Tunable
+from tarek.control.tuning import AUTO_MARGIN, AutoGainsSpec, tune_pd_gravity
 from tarek.dynamics.model import RobotModel
-from tarek.spec import PerJoint, Strict, config_unit, spec_field
+from tarek.spec import PerJoint, config_unit, spec_field
 
 __all__ = ["PDGravity"]
 
@@ -32,12 +33,16 @@ KP = Tunable("kp", "kp", "N.m/rad", "proportional gain (stiffness)", minimum=0.0
 KD = Tunable("kd", "kd", "N.m.s/rad", "derivative gain (damping)", minimum=0.0)
 
 
-class PDGravitySpec(Strict):
+class PDGravitySpec(AutoGainsSpec):
     """Independent-joint PD with gravity compensation: tau = Kp e + Kd e_dot + g_hat(q) + F_hat(v)."""
 
     type: Literal["pd_gravity"]
-    kp: PerJoint = spec_field(..., config_unit(KP.unit), "proportional gain per joint (a joint stiffness)")
-    kd: PerJoint = spec_field(..., config_unit(KD.unit), "derivative gain per joint (a joint damping)")
+    kp: PerJoint | None = spec_field(
+        None, config_unit(KP.unit), "proportional gain per joint (a joint stiffness); required unless gains: auto"
+    )
+    kd: PerJoint | None = spec_field(
+        None, config_unit(KD.unit), "derivative gain per joint (a joint damping); required unless gains: auto"
+    )
     torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
 
     @model_validator(mode="after")
@@ -48,8 +53,9 @@ class PDGravitySpec(Strict):
 
     @model_validator(mode="after")
     def _gains_positive(self):
+        self._gain_keys(("kp", "kd"))
         for name in ("kp", "kd"):
-            if any(g < 0 for g in getattr(self, name)):
+            if any(g < 0 for g in getattr(self, name) or []):
                 raise ValueError(f"{name} must be >= 0")
         return self
 
@@ -62,6 +68,11 @@ class PDGravity(Controller):
 
     @classmethod
     def from_spec(cls, spec, design: Design) -> PDGravity:
+        if spec.gains == "auto":
+            region = design.region(AUTO_MARGIN)
+            rate = 1.0 / design.dt
+            tuned = tune_pd_gravity(design.model, region, rate, design.position_noise, design.velocity_noise)
+            return cls(design.model, tuned.gains["kp"], tuned.gains["kd"], dt=design.dt)
         return cls(design.model, design.per_joint("kp", spec.kp), design.per_joint("kd", spec.kd), dt=design.dt)
 
     def __init__(self, model: RobotModel, kp, kd, dt: float):

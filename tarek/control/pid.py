@@ -19,8 +19,9 @@ import numpy as np
 from pydantic import model_validator
 
 from tarek.control.base import Controller, Design, Tunable
+from tarek.control.tuning import AUTO_MARGIN, AutoGainsSpec, tune_pid
 from tarek.dynamics.model import RobotModel
-from tarek.spec import PerJoint, Strict, config_unit, spec_field
+from tarek.spec import PerJoint, config_unit, spec_field
 
 __all__ = ["PIDComputedTorque"]
 
@@ -31,12 +32,16 @@ KD = Tunable("kd", "kd", "1/s", "derivative gain", minimum=0.0)
 KI = Tunable("ki", "ki", "1/s3", "integral gain", minimum=0.0)
 
 
-class PIDSpec(Strict):
+class PIDSpec(AutoGainsSpec):
     """PID computed torque, eq. (3.21)."""
 
     type: Literal["pid"]
-    kp: PerJoint = spec_field(..., config_unit(KP.unit), "proportional gain (Table 7.2 k_p)")
-    kd: PerJoint = spec_field(..., config_unit(KD.unit), "derivative gain (Table 7.2 k_d, k_v of eq. 3.21)")
+    kp: PerJoint | None = spec_field(
+        None, config_unit(KP.unit), "proportional gain (Table 7.2 k_p); required unless gains: auto"
+    )
+    kd: PerJoint | None = spec_field(
+        None, config_unit(KD.unit), "derivative gain (Table 7.2 k_d, k_v of eq. 3.21); required unless gains: auto"
+    )
     ki: PerJoint = spec_field(0.0, config_unit(KI.unit), "integral gain (Table 7.2 k_i)")
     torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
 
@@ -48,8 +53,9 @@ class PIDSpec(Strict):
 
     @model_validator(mode="after")
     def _gains_positive(self):
+        self._gain_keys(("kp", "kd", "ki"))
         for name in ("kp", "kd", "ki"):
-            values = getattr(self, name)
+            values = getattr(self, name) or []
             if any(g < 0 for g in values):
                 raise ValueError(f"{name} must be >= 0")
         return self
@@ -67,6 +73,10 @@ class PIDComputedTorque(Controller):
 
     @classmethod
     def from_spec(cls, spec, design: Design) -> PIDComputedTorque:
+        if spec.gains == "auto":
+            region = design.region(AUTO_MARGIN)
+            tuned = tune_pid(design.model, region, 1.0 / design.dt, design.position_noise, design.velocity_noise)
+            return cls(design.model, dt=design.dt, **tuned.gains)
         gains = {k: design.per_joint(k, getattr(spec, k)) for k in ("kp", "kd", "ki")}
         return cls(design.model, dt=design.dt, **gains)
 

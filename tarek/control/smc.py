@@ -21,9 +21,10 @@ from pydantic import ConfigDict, Field, model_validator
 
 from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable
 from tarek.control.bounds import BoundsSpec, Region, Uncertainty, smc_gains, smc_required_rate, stored_gains
+from tarek.control.tuning import AutoGainsSpec, auto_sliding
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ModelError
-from tarek.spec import PerJoint, Strict, config_unit, spec_field
+from tarek.spec import PerJoint, config_unit, spec_field
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -38,24 +39,27 @@ LAMBDA = Tunable("lambda", "lam", "1/s", "sliding surface slope lambda", minimum
 LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n", minimum=0.0, positive=True)
 
 
-class SlidingSpec(Strict):
+class SlidingSpec(AutoGainsSpec):
     """What the sliding laws (SMC, SMFC) share: the surface, its layer, the bounds and the limit."""
 
     model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True, allow_inf_nan=False)
 
-    lam: PerJoint = Field(
-        ...,
+    lam: PerJoint | None = Field(
+        None,
         alias="lambda",
-        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
+        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3); required unless gains: auto",
         json_schema_extra={"unit": config_unit(LAMBDA.unit)},
     )
-    n: PerJoint = spec_field(..., config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3)")
+    n: PerJoint | None = spec_field(
+        None, config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3); required unless gains: auto"
+    )
     bounds: BoundsSpec = spec_field(BoundsSpec(), "", "the uncertainty the gains are computed for")
     torque_limit_nm: PerJoint | None = spec_field(None, "N m", "symmetric torque saturation; null: none")
 
     @model_validator(mode="after")
     def _positive(self):
-        if any(x <= 0 for x in self.lam) or any(x <= 0 for x in self.n):
+        self._gain_keys(("lam", "n"))
+        if any(x <= 0 for x in self.lam or []) or any(x <= 0 for x in self.n or []):
             raise ValueError("lambda and n must be > 0")
         if self.torque_limit_nm is not None and any(t <= 0 for t in self.torque_limit_nm):
             raise ValueError("torque_limit_nm must be > 0")
@@ -86,16 +90,18 @@ class SlidingModeController(Controller):
 
     @classmethod
     def from_spec(cls, spec, design: Design) -> SlidingModeController:
-        """P and Q computed from the bounds (:func:`~tarek.control.bounds.smc_gains`)."""
-        return cls.designed(
-            design.model,
-            design.per_joint("lambda", spec.lam),
-            design.per_joint("n", spec.n),
-            dt=design.dt,
-            uncertainty=design.uncertainty(spec.bounds),
-            region=design.region(spec.bounds.velocity_margin),
-            k=design.per_joint("k", spec.k),
-        )
+        """P and Q computed from the bounds (:func:`~tarek.control.bounds.smc_gains`); lambda and n
+        given, or (``gains: auto``) the tuning rules' (:func:`~tarek.control.tuning.auto_sliding`)."""
+        uncertainty, region = design.uncertainty(spec.bounds), design.region(spec.bounds.velocity_margin)
+        k = design.per_joint("k", spec.k)
+
+        def at(lam, n_layer, k=k):
+            return cls.designed(design.model, lam, n_layer, dt=design.dt, uncertainty=uncertainty, region=region, k=k)
+
+        if spec.gains == "auto":
+            lam, n_layer, extra = auto_sliding(at, design)
+            return at(lam, n_layer, extra.get("k", k))
+        return at(design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n))
 
     @classmethod
     def designed(

@@ -39,6 +39,7 @@ from tarek.control import fuzzy
 from tarek.control.base import SLIDING_SURFACE, Controller, Design, Tunable, designed_arguments
 from tarek.control.bounds import Region, Uncertainty, smfc_gains, smfc_required_rate, stored_gains
 from tarek.control.smc import LAMBDA, LAYER, SlidingSpec, saturation
+from tarek.control.tuning import auto_sliding
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ModelError
 from tarek.spec import PerJoint, config_unit, spec_field
@@ -134,12 +135,16 @@ class SMFCSpec(SlidingSpec):
             raise ValueError(f"terms must be odd (a zero term on the switching line), got {self.terms}")
         if (self.K_Fz_max is None) != (self.G is None):
             raise ValueError("give both K_Fz_max and G, or neither (then they are computed from the bounds)")
+        if self.gains == "auto" and self.K_Fz_max is not None:
+            raise ValueError("gains: auto tunes lambda and n on the bounds: leave out K_Fz_max and G")
         return self
 
     @model_validator(mode="after")
     def _finite_phase_plane(self):
         """The phase plane's normalizing gains N_e = lambda / n and N_edot = 1 / n are finite numbers
         (a layer n of 1e-308 or a slope lambda of 1e308 overflows them)."""
+        if self.lam is None or self.n is None:  # gains: auto: the rules' numbers are finite
+            return self
         pairs = zip(self.lam, self.n, strict=True) if len(self.lam) == len(self.n) else product(self.lam, self.n)
         for lam, n in pairs:
             if n > 0 and not (math.isfinite(lam / n) and math.isfinite(1.0 / n)):
@@ -169,23 +174,31 @@ class SlidingModeFuzzyController(Controller):
         """K_Fz_max and G given, or computed from the bounds (:func:`~tarek.control.bounds.smfc_gains`)."""
         per_joint = design.per_joint
         given = None if spec.K_Fz_max is None else (per_joint("K_Fz_max", spec.K_Fz_max), per_joint("G", spec.G))
-        return cls.designed(
-            design.model,
-            per_joint("lambda", spec.lam),
-            per_joint("n", spec.n),
-            dt=design.dt,
-            uncertainty=None if given else design.uncertainty(spec.bounds),
-            region=None if given else design.region(spec.bounds.velocity_margin),
-            eta=per_joint("eta", spec.eta),
-            gains=given,
-            phi=None if spec.phi is None else per_joint("phi", spec.phi),
-            switching=spec.switching,
-            terms=spec.terms,
-            implication=spec.implication,
-            defuzzifier=spec.defuzzifier,
-            table_resolution=spec.table_resolution,
-            rule3_gain=spec.rule3_gain,
-        )
+        uncertainty = None if given else design.uncertainty(spec.bounds)
+        region = None if given else design.region(spec.bounds.velocity_margin)
+
+        def at(lam, n_layer):
+            return cls.designed(
+                design.model,
+                lam,
+                n_layer,
+                dt=design.dt,
+                uncertainty=uncertainty,
+                region=region,
+                eta=per_joint("eta", spec.eta),
+                gains=given,
+                phi=None if spec.phi is None else per_joint("phi", spec.phi),
+                switching=spec.switching,
+                terms=spec.terms,
+                implication=spec.implication,
+                defuzzifier=spec.defuzzifier,
+                table_resolution=spec.table_resolution,
+                rule3_gain=spec.rule3_gain,
+            )
+
+        if spec.gains == "auto":
+            return at(*auto_sliding(at, design)[:2])
+        return at(per_joint("lambda", spec.lam), per_joint("n", spec.n))
 
     @classmethod
     def designed(

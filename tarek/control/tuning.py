@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -71,6 +71,7 @@ from tarek.control.bounds import (
 )
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ModelError
+from tarek.spec import Strict, spec_field
 
 __all__ = [
     "RATE_FACTOR",
@@ -89,6 +90,9 @@ __all__ = [
     "chatter_free",
     "propose",
     "rate_fixes",
+    "AutoGainsSpec",
+    "AUTO_MARGIN",
+    "auto_sliding",
 ]
 
 RATE_FACTOR = 20.0
@@ -96,6 +100,8 @@ NOISE_TORQUE_SHARE = 0.05
 KAPPA_T = 0.5
 LAMBDA_T = 0.1
 NOISE_LAYERS = 3.0
+#: the growth of the trajectory's speeds for the operating region of ``gains: auto``
+AUTO_MARGIN = 0.1
 
 
 @dataclass
@@ -444,3 +450,34 @@ def _bisect(fits, low: float, high: float, grow: bool, steps: int = 100) -> floa
         else:
             a = mid
     return math.exp(b if grow else a)
+
+
+class AutoGainsSpec(Strict):
+    """What a controller spec with tunable gains shares: ``gains: auto``."""
+
+    gains: Literal["auto"] | None = spec_field(
+        None,
+        "",
+        "auto: the gains tarek tune proposes (docs/tuning.md), computed from the model, the control rate and "
+        "the measurement noise when the run is built; the gain keys are then left out. null: the keys give them",
+    )
+
+    def _gain_keys(self, keys: tuple[str, ...]) -> None:
+        """A ValueError unless the gain ``keys`` (field names) are all given, or all left to ``gains: auto``."""
+        shown = [type(self).model_fields[k].alias or k for k in keys]
+        given = [name for k, name in zip(keys, shown, strict=True) if k in self.model_fields_set]
+        if self.gains == "auto" and given:
+            raise ValueError(f"gains: auto computes {', '.join(shown)}: leave out {', '.join(given)}")
+        missing = [name for k, name in zip(keys, shown, strict=True) if getattr(self, k) is None]
+        if self.gains is None and missing:
+            raise ValueError(f"{missing[0]}: required key is missing (or gains: auto, the gains tarek tune proposes)")
+
+
+def auto_sliding(design_at, design) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(lambda, n, extra gains) of ``gains: auto`` for a sliding law: ``design_at(lam, n)`` is the
+    law designed from its bounds (first at lambda = n = 1, for the bounds, which do not depend on
+    them), ``design`` the :class:`~tarek.control.base.Design` (rate, noise)."""
+    nominal = design_at(np.ones(design.model.n), np.ones(design.model.n))
+    tuned = tune_sliding(LayerRates.of(nominal), 1.0 / design.dt, design.position_noise, design.velocity_noise)
+    extra = {k: v for k, v in tuned.gains.items() if k not in ("lambda", "n")}
+    return tuned.gains["lambda"], tuned.gains["n"], extra
