@@ -67,13 +67,21 @@ def format_tuning(tuning: Tuning, joints, rate_hz: float) -> str:
         rows.append(("required rate (1/s)", [f"{x:.4g}" for x in tuning.required_rate_hz]))
     if tuning.current_required_rate_hz is not None:
         rows.append(("  with the config's gains", [f"{x:.4g}" for x in tuning.current_required_rate_hz]))
-    rows.append(("limited by", tuning.limited_by))
     width = max(len(label) for label, _ in rows)
-    column = max(13, *(len(x) + 2 for _, values in rows for x in values))
     lines = [f"{tuning.kind} gains for {rate_hz:g} Hz control:"]
-    lines.append(" " * width + "".join(f"{j[: column - 1]:>{column}}" for j in joints))
-    lines += [f"{label:<{width}}" + "".join(f"{x:>{column}}" for x in values) for label, values in rows]
+    lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in joints))
+    lines += [f"{label:<{width}}" + "".join(f"{x:>13}" for x in values) for label, values in rows]
+    lines += [f"limited by {reason}" for reason in _reasons(tuning, joints)]
     return "\n".join(lines + [f"note: {note}" for note in tuning.notes])
+
+
+def _reasons(tuning: Tuning, joints) -> list[str]:
+    """What limited the choice, once per reason: ``(<joints>): <reason>`` (``every joint`` if all)."""
+    out = []
+    for reason in dict.fromkeys(tuning.limited_by):
+        which = [j for j, r in zip(joints, tuning.limited_by, strict=True) if r == reason]
+        out.append(f"({'every joint' if len(which) == len(joints) else ', '.join(which)}): {reason}")
+    return out
 
 
 def _rounded(x: float, up: bool | None) -> float:
@@ -99,9 +107,11 @@ def tuned_config(config, file: Path, tuning: Tuning) -> str:
     robot = Path(config.robot)
     if not robot.is_absolute() and (file.parent / robot).is_file():
         data["robot"] = str((file.parent / robot).resolve())
+    rate = f"{config.control_rate_hz:g} Hz"
+    data["description"] = f"tuned by tarek tune for {rate}: {config.description}".rstrip(": ")
+    joints = [f"joint {j + 1}" for j in range(len(tuning.limited_by))]
     header = [
-        f"# {file.name} with the gains `tarek tune` proposes ({tuning.kind}, {config.control_rate_hz:g} Hz control).",
-        "# What limited each joint's choice: " + "; ".join(tuning.limited_by) + ".",
-        "# The rules: docs/tuning.md.",
+        f"# {file.name} with the gains `tarek tune` proposes ({tuning.kind}, {rate} control; docs/tuning.md).",
+        *(f"# limited by {reason}" for reason in _reasons(tuning, joints)),
     ]
     return "\n".join(header) + "\n" + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)

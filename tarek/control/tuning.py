@@ -354,8 +354,8 @@ def tune_sliding(
         if n_layer is None:
             raise ModelError("the joints' layers do not fit the control rate together; raise control_rate_hz")
     limited = [
-        ("n: noise" if n_layer[j] <= floor[j] * (1 + 1e-9) else "n: rate")
-        + (", lambda: rate" if lam[j] >= lam_max * (1 - 1e-9) else ", lambda: n/lambda")
+        ("n: noise" if n_layer[j] <= floor[j] * (1 + 1e-9) else "n: control rate")
+        + (", lambda: control rate" if lam[j] >= lam_max * (1 - 1e-9) else ", lambda: least n/lambda")
         for j in range(n)
     ]
     tuning = Tuning(
