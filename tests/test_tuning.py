@@ -371,3 +371,37 @@ def test_gains_auto_and_given_gain_keys_do_not_mix(tmp_path):
         load_experiment(_auto(tmp_path, "  type: pd_gravity\n  kp: 5\n"))
     with pytest.raises(ConfigError, match=r"leave out K_Fz_max and G"):
         load_experiment(_auto(tmp_path, "  type: smfc\n  gains: auto\n  K_Fz_max: 5\n  G: 1\n"))
+
+
+def _chatter(result) -> np.ndarray:
+    """The torque's RMS above 50 Hz per joint (N m): docs/tuning.md's chatter metric."""
+    tau = result.tau - result.tau.mean(axis=0)
+    spectrum = np.fft.rfft(tau, axis=0)
+    spectrum[np.fft.rfftfreq(len(tau), result.t[1] - result.t[0]) < 50.0] = 0.0
+    return np.sqrt(np.mean(np.fft.irfft(spectrum, n=len(tau), axis=0) ** 2, axis=0))
+
+
+def test_the_xarm7_with_tuned_gains_does_not_chatter_and_with_the_ur5_s_it_does():
+    """xarm7_smfc (tarek tune's lambda, n; noisy encoders) against the same run with ur5_smfc's
+    lambda = 50, n = 0.1: no rate warning, torques within the URDF's effort limits and the torque's
+    content above 50 Hz at most what the noise makes through the layer's linear gain and the
+    inertia matrix, |M_hat (kappa sigma_s)| per joint with sigma_s = sqrt(sigma_v^2 + lambda^2
+    sigma_q^2); with the old gains 10 times more on every joint and beyond the limits."""
+    from tarek.outputs.metrics import summarize
+
+    tuned = load_experiment("xarm7_smfc", ["duration=2.0"])
+    old = load_experiment("xarm7_smfc", ["duration=2.0", "controller.lambda=50", "controller.n=0.1"])
+    results = [e.run() for e in (tuned, old)]
+    assert [r.status for r in results] == ["ok", "ok"]
+    chatter = [_chatter(r) for r in results]
+    effort = np.asarray(tuned.plant_model.model.effortLimit)
+    assert not any("below the rate" in w for w in summarize(results[0], tuned).warnings)
+    assert np.all(np.abs(results[0].tau).max(axis=0) < effort)
+    controller = tuned.pipeline.controller
+    kappa = np.array(controller.describe()["required_rate_hz"])
+    surface_noise = np.sqrt(tuned.velocity_noise**2 + (controller.lam * tuned.position_noise) ** 2)
+    M = controller.model.mass_matrix(tuned.pipeline.trajectory(0.0)[0])
+    noise = np.sqrt(((M * (kappa * surface_noise)[None, :]) ** 2).sum(axis=1))
+    assert np.all(chatter[0] <= noise), (chatter[0], noise)  # 0.18 to 0.66 of it measured
+    assert np.all(chatter[1] >= 10 * chatter[0]), chatter  # 13 to 190 times over these 2 s
+    assert np.any(np.abs(results[1].tau).max(axis=0) > effort)

@@ -256,7 +256,11 @@ class LayerRates:
         ``bounds`` and ``required_rate_hz``)."""
         details = controller.describe()
         if "bounds" not in details:
-            raise ModelError(f"the {controller.kind.upper()}'s gains were given, not computed from bounds")
+            given = "P and Q" if controller.kind == "smc" else "K_Fz_max and G"
+            raise ModelError(
+                f"the {controller.kind.upper()}'s gains were given, not computed from bounds: the tuning rules "
+                f"need the bounds (leave out {given})"
+            )
         data: dict[str, Any] = {
             k: np.array(v, float) if isinstance(v, list) else v for k, v in details["bounds"].items()
         }
