@@ -276,7 +276,17 @@ def _controller(
 
     try:
         return CONTROLLERS[spec.type].from_spec(
-            spec, Design(model, dt, controller_values, link_key, trajectory, duration, *noise)
+            spec,
+            Design(
+                model,
+                dt,
+                controller_values,
+                link_key,
+                trajectory,
+                duration,
+                position_noise=noise[0],
+                velocity_noise=noise[1],
+            ),
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None
