@@ -44,12 +44,12 @@ def tune(config, file: Path, bandwidth_hz=None, damping: float = 1.0) -> tuple[T
     return tuning, experiment
 
 
-#: how each proposed gain is shown: config key -> (label, factor from SI to the shown unit)
-_SHOWN = {
-    "pid": {"kp": ("kp (1/s^2)", 1.0), "kd": ("kd (1/s)", 1.0), "ki": ("ki (1/s^3)", 1.0)},
-    "pd_gravity": {"kp": ("kp (N m/rad)", 1.0), "kd": ("kd (N m s/rad)", 1.0)},
-    "smc": {"lambda": ("lambda (1/s)", 1.0), "n": ("n (rad/s)", 1.0), "k": ("k (N m s/rad)", 1.0)},
-    "smfc": {"lambda": ("lambda (1/s)", 1.0), "n": ("n (rad/s)", 1.0)},
+#: each proposed gain's label (config key -> label with its unit)
+_LABELS = {
+    "pid": {"kp": "kp (1/s^2)", "kd": "kd (1/s)", "ki": "ki (1/s^3)"},
+    "pd_gravity": {"kp": "kp (N m/rad)", "kd": "kd (N m s/rad)"},
+    "smc": {"lambda": "lambda (1/s)", "n": "n (rad/s)", "k": "k (N m s/rad)"},
+    "smfc": {"lambda": "lambda (1/s)", "n": "n (rad/s)"},
 }
 
 
@@ -57,8 +57,7 @@ def format_tuning(tuning: Tuning, joints, rate_hz: float) -> str:
     """The per-joint table of a tuning for the terminal."""
     rows: list[tuple[str, list[str]]] = []
     for key, values in tuning.gains.items():
-        label, factor = _SHOWN[tuning.kind][key]
-        rows.append((label, [f"{factor * x:.4g}" for x in values]))
+        rows.append((_LABELS[tuning.kind][key], [f"{x:.4g}" for x in values]))
     if tuning.bandwidth_hz is not None:
         rows.append(("bandwidth (Hz)", [f"{x:.4g}" for x in tuning.bandwidth_hz]))
     if tuning.error_bound is not None:

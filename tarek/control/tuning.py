@@ -396,7 +396,7 @@ def propose(
     *,
     bandwidth_hz=None,
     damping: float = 1.0,
-    margin: float = 0.1,
+    margin: float = AUTO_MARGIN,
 ) -> Tuning:
     """The rules' gains for a built ``controller`` (its kind, model and, for the sliding laws, the
     bounds its gains were designed on) tracking ``trajectory`` over ``duration`` s at ``rate_hz``
