@@ -131,6 +131,8 @@ def pipeline_key(config: ExperimentConfig) -> str:
 
     values = config.model_dump(mode="json", exclude=set(PLANT_KEYS))
     values["plant.torque_limit_nm"] = config.plant.torque_limit_nm
+    if getattr(config.controller, "gains", None) == "auto":
+        values["measurement"] = config.measurement.model_dump(mode="json")  # the noise sets the gains
     return json.dumps(values, sort_keys=True)
 
 
@@ -151,7 +153,11 @@ def build_pipeline(
     limit = torque_limit(c.controller.torque_limit_nm, robot, "controller.torque_limit_nm", file)
     plant_limit = torque_limit(c.plant.torque_limit_nm, robot, "plant.torque_limit_nm", file)
     saturation = limit if limit is not None else plant_limit  # what the controller's output meets
-    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration, saturation)
+    noise = (
+        np.deg2rad(per_joint(c.measurement.position_noise_deg, n, "measurement.position_noise_deg", file)),
+        np.deg2rad(per_joint(c.measurement.velocity_noise_deg_s, n, "measurement.velocity_noise_deg_s", file)),
+    )
+    controller = _controller(c.controller, controller_model, dt, n, file, trajectory, c.duration, saturation, noise)
     pipeline = Pipeline(controller, trajectory, limit, estimator, c.backend)
     return pipeline, controller_model
 
@@ -306,13 +312,25 @@ def _controller(
     trajectory: tr.JointTrajectory,
     duration: float,
     saturation: np.ndarray | None,
+    noise: tuple = (0.0, 0.0),
 ):
     def controller_values(key: str, values) -> np.ndarray:
         return per_joint(values, n, f"controller.{key}", file)
 
     try:
         return CONTROLLERS[spec.type].from_spec(
-            spec, Design(model, dt, controller_values, link_key, trajectory, duration, saturation)
+            spec,
+            Design(
+                model,
+                dt,
+                controller_values,
+                link_key,
+                trajectory,
+                duration,
+                saturation,
+                position_noise=noise[0],
+                velocity_noise=noise[1],
+            ),
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: controller.bounds: {exc}") from None

@@ -21,8 +21,10 @@ from pydantic import ConfigDict, Field, model_validator
 
 from tarek.control.base import SLIDING_SURFACE, Controller, Design, TorqueLimit, Tunable, torque_limit_field
 from tarek.control.bounds import BoundsSpec, Region, Uncertainty, smc_gains, smc_required_rate, stored_gains
+from tarek.control.tuning import AutoGainsSpec, auto_sliding
 from tarek.dynamics.model import RobotModel
-from tarek.spec import PerJoint, Strict, config_unit, spec_field
+from tarek.errors import ModelError
+from tarek.spec import PerJoint, config_unit, spec_field
 
 __all__ = ["SlidingModeController", "saturation"]
 
@@ -37,24 +39,27 @@ LAMBDA = Tunable("lambda", "lam", "1/s", "sliding surface slope lambda", minimum
 LAYER = Tunable("n", "n_layer", "rad/s", "boundary layer half-width n", minimum=0.0, positive=True)
 
 
-class SlidingSpec(Strict):
+class SlidingSpec(AutoGainsSpec):
     """What the sliding laws (SMC, SMFC) share: the surface, its layer, the bounds and the limit."""
 
     model_config = ConfigDict(extra="forbid", validate_default=True, populate_by_name=True, allow_inf_nan=False)
 
-    lam: PerJoint = Field(
-        ...,
+    lam: PerJoint | None = Field(
+        None,
         alias="lambda",
-        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3)",
+        description="slope of the sliding surface s = lambda e + e_dot (Table 7.3); required unless gains: auto",
         json_schema_extra={"unit": config_unit(LAMBDA.unit)},
     )
-    n: PerJoint = spec_field(..., config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3)")
+    n: PerJoint | None = spec_field(
+        None, config_unit(LAYER.unit), "boundary layer half-width of s (Table 7.3); required unless gains: auto"
+    )
     bounds: BoundsSpec = spec_field(BoundsSpec(), "", "the uncertainty the gains are computed for")
     torque_limit_nm: TorqueLimit = torque_limit_field()
 
     @model_validator(mode="after")
     def _positive(self):
-        if any(x <= 0 for x in self.lam) or any(x <= 0 for x in self.n):
+        self._gain_keys(("lam", "n"))
+        if any(x <= 0 for x in self.lam or []) or any(x <= 0 for x in self.n or []):
             raise ValueError("lambda and n must be > 0")
         return self
 
@@ -83,32 +88,49 @@ class SlidingModeController(Controller):
 
     @classmethod
     def from_spec(cls, spec, design: Design) -> SlidingModeController:
-        """P and Q computed from the bounds (:func:`~tarek.control.bounds.smc_gains`)."""
-        return cls.designed(
-            design.model,
-            design.per_joint("lambda", spec.lam),
-            design.per_joint("n", spec.n),
-            dt=design.dt,
-            uncertainty=design.uncertainty(spec.bounds),
-            region=design.region(spec.bounds.velocity_margin),
-            k=design.per_joint("k", spec.k),
-        )
+        """P and Q computed from the bounds (:func:`~tarek.control.bounds.smc_gains`); lambda and n
+        given, or (``gains: auto``) the tuning rules' (:func:`~tarek.control.tuning.auto_sliding`)."""
+        uncertainty, region = design.uncertainty(spec.bounds), design.region(spec.bounds.velocity_margin)
+        k = design.per_joint("k", spec.k)
+
+        def at(lam, n_layer, k=k):
+            return cls.designed(design.model, lam, n_layer, dt=design.dt, uncertainty=uncertainty, region=region, k=k)
+
+        if spec.gains == "auto":
+            lam, n_layer, extra = auto_sliding(at, design)
+            return at(lam, n_layer, extra.get("k", k))
+        return at(design.per_joint("lambda", spec.lam), design.per_joint("n", spec.n))
 
     @classmethod
     def designed(
-        cls, model: RobotModel, lam, n_layer, *, dt: float, uncertainty: Uncertainty, region: Region, k=1.0
+        cls,
+        model: RobotModel,
+        lam,
+        n_layer,
+        *,
+        dt: float,
+        uncertainty: Uncertainty | None = None,
+        region: Region | None = None,
+        k=1.0,
+        gains: tuple | None = None,
     ) -> SlidingModeController:
         """The SMC on ``model`` with slope ``lam`` (1/s) and layers ``n_layer`` (rad/s), sampled every
-        ``dt`` s, its gains P and Q computed for ``uncertainty`` over the operating ``region`` with
-        reaching margin ``k`` (N m) (:func:`~tarek.control.bounds.smc_gains`), as
+        ``dt`` s: ``gains = (P, Q)`` given (N m s/rad, N m), or computed for ``uncertainty`` over the
+        operating ``region`` with reaching margin ``k`` (N m s/rad) (:func:`~tarek.control.bounds.smc_gains`),
+        with the control rate they need (``required_rate_hz``), as
         :meth:`SlidingModeFuzzyController.designed <tarek.control.smfc.SlidingModeFuzzyController.designed>`."""
         lam = np.broadcast_to(np.asarray(lam, float), (model.n,)).copy()
         n_layer = np.broadcast_to(np.asarray(n_layer, float), (model.n,)).copy()
+        if gains is not None:
+            P, Q = gains
+            return cls(model, lam, n_layer, P, Q, dt, {"gains": "given"})
+        if uncertainty is None or region is None:
+            raise ModelError("give the gains (P, Q), or the uncertainty and region to compute them")
         k = np.broadcast_to(np.asarray(k, float), (model.n,)).copy()
-        gains = stored_gains(smc_gains, model, uncertainty, region, lam, n_layer, k)
-        rate = smc_required_rate(model, region, gains, n_layer)
-        details = {"bounds": gains.as_dict(), "required_rate_hz": rate.tolist()}
-        return cls(model, lam, n_layer, gains.P, gains.Q, dt, details)
+        computed = stored_gains(smc_gains, model, uncertainty, region, lam, n_layer, k)
+        rate = smc_required_rate(model, region, computed, n_layer)
+        details = {"gains": "computed", "bounds": computed.as_dict(), "required_rate_hz": rate.tolist()}
+        return cls(model, lam, n_layer, computed.P, computed.Q, dt, details)
 
     def __init__(self, model: RobotModel, lam, n_layer, P, Q, dt: float, details: dict | None = None):
         self.model = model
