@@ -140,9 +140,12 @@ def _write_arm(tmp_path, joint_type):
     return path
 
 
-def test_continuous_joint_rejected(tmp_path):
-    with pytest.raises(ModelError, match=r"'continuous' joints give nq = 2.*: j1 \(JointModelRUBZ, nq=2, nv=1\)"):
-        RobotModel.load(_write_arm(tmp_path, "continuous"))
+def test_pinocchios_own_continuous_joint_is_rejected_and_points_to_load(tmp_path):
+    """A continuous joint loads through RobotModel.load (tests/test_continuous_joints.py); Pinocchio's
+    own model of it (nq = 2) given as a model is refused."""
+    native = pin.buildModelFromUrdf(str(_write_arm(tmp_path, "continuous")))
+    with pytest.raises(ModelError, match=r"j1 \(JointModelRUBZ, nq=2, nv=1\).*through RobotModel.load"):
+        RobotModel(native)
 
 
 def test_robot_without_moving_joint_rejected(tmp_path):

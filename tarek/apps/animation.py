@@ -28,7 +28,7 @@ import umsgpack
 from tarek.config import ExperimentConfig, read_yaml, validate
 from tarek.config.build import link_key
 from tarek.dynamics.model import RobotModel
-from tarek.dynamics.urdf import resolve_urdf
+from tarek.dynamics.urdf import read_urdf, resolve_urdf
 from tarek.errors import ConfigError, ModelError
 from tarek.outputs.timeseries import TIMESERIES, read_timeseries
 
@@ -244,9 +244,13 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
         urdf = Path(example_robot_urdf(config.robot)).resolve()
     packages = [str(p) for p in Path(urdf).resolve().parents]
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
-        geometry = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=packages)
-    except (ValueError, RuntimeError) as exc:
+        model, text = read_urdf(urdf)  # continuous joints as revolute: one position per joint, as the robot's
+        visual = pin.GeometryType.VISUAL
+        if text is None:
+            geometry = pin.buildGeomFromUrdf(model, str(urdf), visual, package_dirs=packages)
+        else:
+            geometry = pin.buildGeomFromUrdfString(model, text, visual, package_dirs=packages)
+    except (ValueError, RuntimeError, ModelError) as exc:
         reason = str(exc).strip().splitlines()[0][:200]
         _warn(f"the visual meshes of {urdf.name} cannot be read ({reason}): the arm is drawn as a skeleton")
         return None

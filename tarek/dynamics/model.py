@@ -372,7 +372,8 @@ def _check_arm(model: pin.Model, name: str) -> None:
     ]
     if bad or model.nq != model.nv:
         raise ModelError(
-            f"{name} has joints tarek cannot use (each joint must be 1-DoF revolute or prismatic with nq = nv = 1; "
-            f"URDF 'continuous' joints give nq = 2, nv = 1 and floating bases nq = 7, nv = 6): {', '.join(bad)}. "
-            "Use type 'revolute' with limits, or lock these joints."
+            f"{name} has joints tarek cannot use (each joint must be 1-DoF revolute or prismatic with nq = nv = 1): "
+            f"{', '.join(bad)}. Lock floating, planar or spherical joints; a URDF's continuous joints load as revolute "
+            "joints without position limits through RobotModel.load (tarek.dynamics.urdf.read_urdf), not from "
+            "Pinocchio's own model of them (nq = 2, nv = 1)."
         )

@@ -5,6 +5,15 @@ URDFs; a name that is no file is an example-robot-data robot. urdfdom's parser m
 captured from file descriptor 2 and given in the one error line. Joints can be locked (frozen at
 neutral or at given positions; ``buildReducedModel``), and the ``<dynamics armature="...">`` that
 urdfdom ignores is read here as the joints' rotor inertia.
+
+A ``continuous`` joint (a revolute joint without position limits: kinova's, bravo7's) is read as a
+``revolute`` joint whose position limits are -inf and +inf (:func:`read_urdf` rewrites its type
+in the XML that Pinocchio parses, keeping its axis, origin, effort and velocity limits). Pinocchio
+would give it two position coordinates (cos, sin) and one velocity (nq = 2, nv = 1); tarek's
+generated dynamics, layouts, controllers, EKF and FMU variables have one position per joint, and
+the angle as one number is what a tracking controller needs (it does not wrap at +-pi). The
+dynamics are the same: RNEA, ABA and the mass matrix at q equal Pinocchio's continuous-joint
+model's at (cos q, sin q) (tests/test_continuous_joints.py).
 """
 
 from __future__ import annotations
@@ -16,12 +25,13 @@ from collections.abc import Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 from tarek.errors import ModelError
 from tarek.shipped import SHIPPED_ROOT
 
-__all__ = ["load_urdf", "example_robot_names", "example_robot_urdf", "resolve_urdf"]
+__all__ = ["load_urdf", "read_urdf", "continuous_joints", "example_robot_names", "example_robot_urdf", "resolve_urdf"]
 
 
 def example_robot_names() -> list[str]:
@@ -119,15 +129,7 @@ def load_urdf(
         raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
     else:
         label = path.name
-    failure: Exception | None = None
-    with _stderr_captured() as parser_messages:
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
-            failure = exc
-    if failure is not None:
-        detail = _first_parser_message(parser_messages())
-        raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
+    model, _ = read_urdf(path)
     if joints is not None:
         unknown = [j for j in joints if not model.existJointName(j)]
         if unknown:
@@ -147,6 +149,56 @@ def load_urdf(
             j = model.getJointId(joint)
             model.armature[model.joints[j].idx_v] = inertia
     return model, label
+
+
+def continuous_joints(root) -> list[str]:
+    """The names of the ``continuous`` joints of a parsed URDF (an ElementTree root)."""
+    return [joint.get("name", "") for joint in root.iter("joint") if joint.get("type") == "continuous"]
+
+
+def read_urdf(path: str | Path) -> tuple[pin.Model, str | None]:
+    """Pinocchio's model of the URDF file ``path``, its ``continuous`` joints as revolute joints
+    without position limits (-inf, +inf), and the XML text it was built from when that is not the
+    file's own (``None``: the file as it is; else the text with those joints rewritten, which
+    :func:`pinocchio.buildGeomFromUrdfString` takes for the same model). One ModelError if
+    Pinocchio cannot read it (urdfdom's own message in it)."""
+    import xml.etree.ElementTree as ET
+
+    path = Path(path)
+    text: str | None = None
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        root = None  # Pinocchio's parser says what is wrong with it
+    continuous = [] if root is None else continuous_joints(root)
+    unlimited = []  # continuous joints without <limit>: no effort or speed limit either (inf, as Pinocchio's)
+    if root is not None and continuous:
+        for joint in root.iter("joint"):
+            if joint.get("type") == "continuous":
+                joint.set("type", "revolute")
+                limit = joint.find("limit")
+                if limit is None:  # urdfdom requires one on a revolute joint
+                    limit = ET.SubElement(joint, "limit", {"effort": "0", "velocity": "0"})
+                    unlimited.append(joint.get("name", ""))
+                limit.attrib.pop("lower", None)  # a continuous joint's lower/upper mean nothing (URDF spec)
+                limit.attrib.pop("upper", None)
+        text = ET.tostring(root, encoding="unicode")
+    failure: Exception | None = None
+    with _stderr_captured() as parser_messages:
+        try:
+            model = pin.buildModelFromUrdf(str(path)) if text is None else pin.buildModelFromXML(text)
+        except Exception as exc:  # Pinocchio raises bare ValueError/RuntimeError on bad XML
+            failure = exc
+    if failure is not None:
+        detail = _first_parser_message(parser_messages())
+        raise ModelError(f"cannot read URDF {path}: {failure}" + (f" ({detail})" if detail else "")) from None
+    for name in continuous:
+        joint = model.joints[model.getJointId(name)]
+        model.lowerPositionLimit[joint.idx_q] = -np.inf
+        model.upperPositionLimit[joint.idx_q] = np.inf
+        if name in unlimited:
+            model.effortLimit[joint.idx_v] = model.velocityLimit[joint.idx_v] = np.inf
+    return model, text
 
 
 def _urdf_armature(path: Path) -> dict[str, float]:
