@@ -63,6 +63,8 @@ def _kind_hint(config: str | Path) -> str:
 def _list(args: argparse.Namespace) -> int:
     from tarek.config import CONFIG_DIR, read_yaml, shipped_names
 
+    if args.robots:
+        return _list_robots()
     for title, pattern, command in (
         ("experiments", "*.yaml", "run"),
         ("identifications", "identify_*.yaml", "identify"),
@@ -72,6 +74,27 @@ def _list(args: argparse.Namespace) -> int:
         for name in shipped_names(pattern):
             data = read_yaml(CONFIG_DIR / f"{name}.yaml") or {}
             print(f"  {name:<24} {data.get('description', '') if isinstance(data, dict) else ''}")
+    return 0
+
+
+def _list_robots() -> int:
+    """example-robot-data's robots by kind, arms first, each with its moving joints as tarek loads it."""
+    from tarek.dynamics.robot_kinds import robots_by_kind
+    from tarek.dynamics.urdf import example_robot_names, example_robot_urdf, read_urdf
+    from tarek.errors import ModelError
+
+    print("example-robot-data robots by kind (tarek info NAME; in a config: robot: NAME):")
+    for kind, names in robots_by_kind(example_robot_names()).items():
+        if not names:
+            continue
+        print(f"{kind}:")
+        for name in names:
+            try:
+                n = read_urdf(example_robot_urdf(name))[0].nv
+                shown = f"{n} joint{'s' * (n != 1)}" if n else "no moving joint"
+            except ModelError as exc:
+                shown = str(exc).split(";")[0].removeprefix(f"example-robot-data robot {name!r} ")
+            print(f"  {name:<28} {shown}")
     return 0
 
 
@@ -252,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_parser = commands.add_parser
     commands.add_parser = lambda *a, **k: add_parser(*a, parents=[verbose], **k)  # type: ignore[method-assign]
     listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
+    listing.add_argument(
+        "--robots", action="store_true", help="list example-robot-data's robots instead, by kind (arms first)"
+    )
     listing.set_defaults(func=_list)
     info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
     info.add_argument("robot", help="URDF path or example-robot-data name (e.g. urdf/two_link_arm.urdf, ur5)")
