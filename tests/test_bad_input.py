@@ -57,7 +57,7 @@ SMFC = "extends: ch7_smfc\n"
         (SMFC + "controller: {type: smfc, lamda: 3}\n", [], "controller.lamda: unknown key; allowed keys", 1, None),
         ("robot: urdf/two_link_arm.urdf\n", [], "duration: required key is missing; 2 more problems", 3, "trajectory"),
         (SMFC + "duration: -1\ncontrol_rate_hz: x\nseed: 1.5\nfoo: 1\n", [], "(got -1); 3 more problems", 4, "foo"),
-        (SMFC, ["controller.kq=1", "duration=abc"], "; 1 more problem", 2, "controller.kq: unknown key"),
+        (SMFC, ["controller.kq=1", "duration=abc"], "; 1 more problem", 2, "--set controller.kq=1: controller.kq"),
         (SMFC, ["duration"], "--set 'duration': expected KEY=VALUE", 1, None),
     ],
     ids=["wrong type", "unknown key", "missing keys", "several problems", "bad --set", "--set without ="],
@@ -71,7 +71,8 @@ def test_an_invalid_config_is_one_line_and_verbose_gives_every_problem(
     args = ["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-plots", *sets]
     assert main(args) == 2
     lines = capsys.readouterr().err.splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"tarek: error: {path}: ") and first in lines[0], lines
+    origin = "--set duration=abc" if overrides == ["controller.kq=1", "duration=abc"] else path  # the first problem's
+    assert len(lines) == 1 and lines[0].startswith(f"tarek: error: {origin}: ") and first in lines[0], lines
     assert lines[0].endswith(", run with --verbose for all") == (problems > 1)
     for verbose in (["--verbose", *args], [*args, "-v"]):  # before or after the command
         assert main(verbose) == 2

@@ -99,6 +99,21 @@ def _list_robots() -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    """``tarek run``; an error found when the experiment is built that a ``--set`` caused names it."""
+    from tarek.config import find_config
+    from tarek.config.loading import named_by_override
+
+    try:
+        return _run_config(args)
+    except ConfigError as exc:
+        try:
+            file = find_config(args.config or DEFAULT_EXPERIMENT)
+        except ConfigError:
+            raise exc from None
+        raise named_by_override(exc, file, args.set) from None
+
+
+def _run_config(args: argparse.Namespace) -> int:
     from tarek.config.build import build
     from tarek.outputs.results import write_outputs
     from tarek.outputs.terminal import format_summary

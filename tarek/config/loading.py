@@ -3,11 +3,14 @@
 :func:`load_config` reads a YAML file, merges it onto the file it ``extends:`` (a path relative
 to the file, or a shipped config's name; recursively; mappings merge key by key unless their
 ``type`` differs, everything else is replaced), applies command-line overrides (``--set
-controller.kp=150``; the value is parsed as YAML), and validates the result. Unknown keys, wrong
+controller.kp=150``; the value is parsed as YAML; ``--set trajectory.type=X`` with another type
+than the block's replaces the block, as ``extends:`` does: the keys of the old type are dropped,
+those other ``--set`` give are kept), and validates the result. Unknown keys, wrong
 types, missing required keys and impossible values raise one :class:`~tarek.errors.ConfigError`
-that names the file, the key and what is allowed (:mod:`.explain`). Checks that need the robot
-(list lengths, link names) happen when the experiment is built (:mod:`tarek.simulation.experiment`) and
-raise the same error.
+that names the file (or the ``--set`` that caused it), the key and what is allowed
+(:mod:`.explain`). Checks that need the robot (list lengths, link names) happen when the
+experiment is built (:mod:`tarek.simulation.experiment`) and raise the same error
+(:func:`named_by_override` makes those a ``--set`` caused name it).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from tarek.config.explain import explain
+from tarek.config.explain import Override, explain
 from tarek.errors import ConfigError
 from tarek.shipped import SHIPPED_ROOT
 
@@ -30,6 +33,8 @@ __all__ = [
     "read_config_data",
     "validate",
     "apply_override",
+    "apply_overrides",
+    "named_by_override",
     "set_key",
     "format_override",
     "shipped_names",
@@ -52,13 +57,15 @@ def load_config(
     pattern listing them in the not-found message.
     """
     data, file = read_config_data(path, shipped)
-    for override in overrides:
-        apply_override(data, override, file)
-    return validate(data, file, schema), file
+    applied = apply_overrides(data, overrides, file)
+    return validate(data, file, schema, applied), file
 
 
-def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None) -> Any:
-    """Validate merged config data; errors name ``file``, the key and what is allowed."""
+def validate(
+    data: dict, file: Path | str, schema: type[BaseModel] | None = None, overrides: Sequence[Override] = ()
+) -> Any:
+    """Validate merged config data; errors name ``file`` (or the one of ``overrides`` that caused
+    them), the key and what is allowed."""
     if schema is None:
         from tarek.config.schema import ExperimentConfig
 
@@ -66,7 +73,62 @@ def validate(data: dict, file: Path | str, schema: type[BaseModel] | None = None
     try:
         return schema.model_validate(data)
     except ValidationError as exc:
-        raise explain(exc, data, file, schema) from None
+        raise explain(exc, data, file, schema, overrides) from None
+
+
+def apply_overrides(data: dict, overrides: Sequence[str], file: Path | str = "<command line>") -> list[Override]:
+    """Apply ``--set`` overrides in order (:func:`apply_override`); one that gives a block's
+    ``type`` another value than it has replaces the block by one of the new type (the block's
+    other keys are dropped, except those earlier overrides set). Returns them as applied."""
+    applied: list[Override] = []
+    for override in overrides:
+        parts = tuple(override.partition("=")[0].split("."))
+        block = _node(data, parts[:-1]) if parts[-1] == "type" and len(parts) > 1 else None
+        old_type = block.get("type") if isinstance(block, dict) else None
+        apply_override(data, override, file)
+        replaced = isinstance(block, dict) and old_type is not None and block.get("type") != old_type
+        if replaced:
+            assert isinstance(block, dict)
+            depth = len(parts) - 1
+            given = {o.key[depth] for o in applied if len(o.key) > depth and o.key[:depth] == parts[:-1]}
+            kept = {key: block[key] for key in given if key in block and key != "type"}
+            new_type = block["type"]
+            block.clear()
+            block.update({"type": new_type, **kept})
+        applied.append(Override(override, parts, replaced))
+    return applied
+
+
+def named_by_override(exc: ConfigError, file: Path | str, overrides: Sequence[str]) -> ConfigError:
+    """``exc``, a ``{file}: KEY: ...`` error found when the experiment is built (a list length, a
+    link name, the robot), naming the ``--set`` that set KEY or a key above it instead of the file
+    (the last such ``--set``); else ``exc`` itself."""
+    text, prefix = str(exc), f"{file}: "
+    if not text.startswith(prefix):
+        return exc
+    rest = text[len(prefix) :]
+    key = rest.split(": ", 1)[0]
+    if not key or " " in key:
+        return exc
+    keys = tuple(key.split("."))
+    for override in reversed(overrides):
+        parts = tuple(override.partition("=")[0].split("."))
+        if keys[: len(parts)] == parts:
+            return ConfigError(f"{Override(override, parts).shown()}: {rest}", exc.details)
+    return exc
+
+
+def _node(data: Any, parts: Sequence[str]) -> Any:
+    """What the dotted key ``parts`` names in ``data`` (list items by index), or None."""
+    node = data
+    for part in parts:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and part.lstrip("-").isdigit() and -len(node) <= int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return node
 
 
 class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
