@@ -24,13 +24,14 @@ TIMINGS = ("wall_time_s", "build_time_s")
 
 
 def _contents(folder: Path) -> dict[str, bytes | dict]:
-    """Every file of a run folder, summary.json without its timings."""
+    """Every file of a run folder (robot/ too), summary.json without its timings."""
     out: dict[str, bytes | dict] = {}
-    for file in sorted(folder.iterdir()):
-        if file.name == "summary.json":
-            out[file.name] = {k: v for k, v in json.loads(file.read_text()).items() if k not in TIMINGS}
+    for file in sorted(p for p in folder.rglob("*") if p.is_file()):
+        name = file.relative_to(folder).as_posix()
+        if name == "summary.json":
+            out[name] = {k: v for k, v in json.loads(file.read_text()).items() if k not in TIMINGS}
         else:
-            out[file.name] = file.read_bytes()
+            out[name] = file.read_bytes()
     return out
 
 

@@ -129,7 +129,8 @@ def test_animate_into_its_run_folder_leaves_no_lock_and_the_folder_stays_a_run(t
     run = tmp_path / "run"
     shutil.copytree(two_runs / "new", run)
     assert main(["animate", str(run)]) == 0
-    assert sorted(p.name for p in run.iterdir()) == ["animation.html", "config.yaml", "summary.json", "timeseries.csv"]
+    listing = ["animation.html", "config.yaml", "robot", "summary.json", "timeseries.csv"]
+    assert sorted(p.name for p in run.iterdir()) == listing
     # what a killed animate leaves in the run folder does not make tarek run refuse the folder
     (run / ".animation.html.tmp-99999").mkdir()
     (run / ".animation.html.lock").write_text("99999\n")

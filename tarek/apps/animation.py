@@ -46,6 +46,9 @@ def write_animation(run_dir: str | Path, out: str | Path | None = None, fps: flo
     ``out`` (default ``run_dir/animation.html``); returns the file."""
     run_dir = Path(run_dir)
     config = _config(run_dir)
+    copied = run_dir / config.robot
+    if copied.is_file():  # the run folder's own copy (robot/...), whatever the working folder holds
+        config = config.model_copy(update={"robot": str(copied.resolve())})
     series = _timeseries(run_dir)
     robot = RobotModel.load(config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=run_dir)
     n = robot.n

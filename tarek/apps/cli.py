@@ -11,7 +11,7 @@ from pathlib import Path
 
 from tarek.blocks.status import RunStatus
 from tarek.errors import ConfigError, TarekError
-from tarek.outputs.run_folder import OutputFile, RunFolder, is_run_output, writable_folder
+from tarek.outputs.run_folder import ROBOT_FOLDER, OutputFile, RunFolder, is_run_output, writable_folder
 
 __all__ = ["main"]
 
@@ -115,7 +115,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _run_config(args: argparse.Namespace) -> int:
     from tarek.config.build import build
-    from tarek.outputs.results import write_outputs
+    from tarek.outputs.results import OptionalSteps, write_outputs
     from tarek.outputs.terminal import format_summary
 
     folder = RunFolder(args.out) if args.out and not args.check else None
@@ -132,20 +132,37 @@ def _run_config(args: argparse.Namespace) -> int:
         interrupted = result.run_status is RunStatus.INTERRUPTED
         if interrupted and not result.steps:
             raise KeyboardInterrupt  # nothing computed to keep
-        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
+        optional = OptionalSteps()  # the plots and the animation: the run is written without them if they fail
+        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path, optional=optional)
         if args.animate:
-            from tarek.apps.animation import write_animation
-
-            write_animation(folder.staging)
+            optional.attempt("--animate", lambda: _animation(folder.staging), lambda: _unlink_page(folder.staging))
         out = folder.commit()
     print(format_summary(summary))
-    print(_written(out, experiment, args.no_plots))
-    if args.animate:
+    print(_written(out, experiment, args.no_plots or "the plots" in optional.skipped))
+    if args.animate and "--animate" not in optional.skipped:
         print(f"wrote {out / 'animation.html'}")
+    for failure in optional.failures:
+        print(f"tarek: error: {failure}; the run is written in {out}", file=sys.stderr)
+    if optional.interrupted:
+        without = " and ".join(optional.skipped)
+        print(f"tarek: interrupted in {optional.interrupted}: kept the run without {without} in {out}", file=sys.stderr)
+        return 130
     if interrupted:
         print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
         return 130
+    if optional.failures:
+        return 2
     return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _animation(run_dir: Path) -> None:
+    from tarek.apps.animation import write_animation
+
+    write_animation(run_dir)
+
+
+def _unlink_page(run_dir: Path) -> None:
+    (run_dir / "animation.html").unlink(missing_ok=True)
 
 
 def _load_run_config(config: str, overrides: list[str]):
@@ -190,7 +207,8 @@ def _animate(args: argparse.Namespace) -> int:
 def _written(out: Path, experiment, no_plots: bool) -> str:
     from tarek.outputs.timeseries import TIMESERIES
 
-    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml" + (
+    robot = ", robot/" if (out / ROBOT_FOLDER).is_dir() else ""
+    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml{robot}" + (
         "" if no_plots else " and plots"
     )
 

@@ -19,6 +19,7 @@ model's at (cos q, sin q) (tests/test_continuous_joints.py).
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 import tempfile
 from collections.abc import Iterable, Mapping, Sequence
@@ -31,7 +32,16 @@ import pinocchio as pin
 from tarek.errors import ModelError
 from tarek.shipped import SHIPPED_ROOT
 
-__all__ = ["load_urdf", "read_urdf", "continuous_joints", "example_robot_names", "example_robot_urdf", "resolve_urdf"]
+__all__ = [
+    "load_urdf",
+    "read_urdf",
+    "copy_urdf",
+    "mesh_file",
+    "continuous_joints",
+    "example_robot_names",
+    "example_robot_urdf",
+    "resolve_urdf",
+]
 
 
 def example_robot_names() -> list[str]:
@@ -199,6 +209,57 @@ def read_urdf(path: str | Path) -> tuple[pin.Model, str | None]:
         if name in unlimited:
             model.effortLimit[joint.idx_v] = model.velocityLimit[joint.idx_v] = np.inf
     return model, text
+
+
+def mesh_file(filename: str, urdf: Path) -> Path | None:
+    """The file a URDF's ``<mesh filename="...">`` names, found as Pinocchio finds it with the
+    URDF's folder and its parents as package folders (what ``tarek animate`` gives it):
+    ``package://NAME/PATH`` as ``FOLDER/NAME/PATH``, ``file://PATH`` and absolute paths as they are,
+    a relative path below one of those folders; None if there is no such file."""
+    folders = list(Path(urdf).resolve().parents)
+    if filename.startswith("file://"):
+        candidates = [Path(filename.removeprefix("file://"))]
+    else:
+        rest = filename.removeprefix("package://")
+        candidates = [Path(rest)] if Path(rest).is_absolute() else [folder / rest for folder in folders]
+    return next((c.resolve() for c in candidates if c.is_file()), None)
+
+
+def copy_urdf(urdf: Path, folder: Path) -> Path:
+    """Copy the URDF file ``urdf`` into ``folder`` (created) with the visual meshes it names that
+    exist (into ``folder/meshes/``, their ``filename`` rewritten to ``meshes/NAME``, which Pinocchio
+    finds with ``folder`` as a package folder); returns the copy. Collision meshes are not copied
+    (neither the dynamics nor the animation read them) and keep their filename, as does a visual
+    mesh that cannot be found (the animation says it is missing, as it would for the original)."""
+    import xml.etree.ElementTree as ET
+
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / urdf.name
+    text = urdf.read_text(encoding="utf-8", errors="replace")
+    try:
+        tree = ET.ElementTree(ET.fromstring(text))
+    except ET.ParseError:
+        target.write_text(text)  # Pinocchio read it; ElementTree cannot: copied as it is, without meshes
+        return target
+    copied: dict[Path, str] = {}
+    for mesh in (m for visual in tree.iter("visual") for m in visual.iter("mesh")):
+        source = mesh_file(mesh.get("filename", ""), urdf)
+        if source is None:
+            continue
+        if source not in copied:
+            name, k = source.name, 1
+            while name in copied.values():
+                k += 1
+                name = f"{source.stem}-{k}{source.suffix}"
+            (folder / "meshes").mkdir(exist_ok=True)
+            shutil.copyfile(source, folder / "meshes" / name)
+            copied[source] = name
+        mesh.set("filename", f"meshes/{copied[source]}")
+    if copied:
+        tree.write(target, encoding="unicode", xml_declaration=True)
+    else:
+        target.write_text(text)
+    return target
 
 
 def _urdf_armature(path: Path) -> dict[str, float]:

@@ -40,17 +40,21 @@ from pathlib import Path
 
 from tarek.errors import ConfigError
 
-__all__ = ["OutputFile", "RunFolder", "StagedOutput", "is_run_output", "writable_folder"]
+__all__ = ["OutputFile", "RunFolder", "StagedOutput", "is_run_output", "writable_folder", "ROBOT_FOLDER"]
 
 #: files a run writes besides the time series (results.TIMESERIES) and the PNG plots
 _RUN_FILES = ("summary.json", "config.yaml", "timeseries.csv", "timeseries.parquet", "animation.html")
+#: the folder of a run folder that holds the robot's URDF and meshes (:mod:`.results`)
+ROBOT_FOLDER = "robot"
+#: folders a run writes
+_RUN_FOLDERS = (ROBOT_FOLDER,)
 #: what killed commands leave beside an output named NAME: its lock, staging and commit folders
 _LEFTOVER = re.compile(r"\.(?P<name>.+)\.(lock|tmp-\d+|commit-\d+)")
 
 
 def is_run_output(name: str) -> bool:
-    """Whether ``name`` is a file ``tarek run`` writes into its folder."""
-    return name in _RUN_FILES or name.endswith(".png")
+    """Whether ``name`` is a file (or folder: ``robot``) ``tarek run`` writes into its folder."""
+    return name in _RUN_FILES or name in _RUN_FOLDERS or name.endswith(".png")
 
 
 def writable_folder(folder: str | Path, option: str, shown: str | Path | None = None) -> Path:
@@ -217,8 +221,9 @@ class RunFolder(StagedOutput):
 
 
 def _owned(entry: Path, owns: Callable[[str], bool]) -> bool:
-    """A file of the command's, or what a killed one left of a staged file output (``tarek animate``'s)."""
-    if entry.is_file() and owns(entry.name):
+    """A file (or run folder) of the command's, or what a killed one left of a staged file output
+    (``tarek animate``'s)."""
+    if (entry.is_file() or entry.is_dir() and entry.name in _RUN_FOLDERS) and owns(entry.name):
         return True
     left = _LEFTOVER.fullmatch(entry.name)
     return left is not None and owns(left["name"])
