@@ -55,10 +55,11 @@ def _my_arm(folder: Path) -> Path:
 def test_a_run_carries_its_urdf_and_meshes_and_animates_and_replays_from_anywhere(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     config = _my_arm(tmp_path)
-    assert main(["run", "my/my_arm_pid.yaml", "--out", "runs/a", "--quiet", "--no-plots"]) == 0
+    assert main(["run", "my/my_arm_pid.yaml", "--out", "runs/a", "--quiet", "--no-plots", "--animate"]) == 0
     run = tmp_path / "runs" / "a"
     saved = (run / "config.yaml").read_text()
     assert "robot: robot/my_arm.urdf\n" in saved
+    assert (run / "animation.html").is_file()  # the case: the animation failed and no run was written
     assert sorted(p.relative_to(run).as_posix() for p in (run / "robot").rglob("*") if p.is_file()) == [
         "robot/meshes/link-2.stl",
         "robot/meshes/link.stl",
@@ -75,9 +76,10 @@ def test_a_run_carries_its_urdf_and_meshes_and_animates_and_replays_from_anywher
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
     capsys.readouterr()
+    (run / "animation.html").unlink()
     assert main(["animate", str(run)]) == 0
     assert "warning" not in capsys.readouterr().err  # both meshes were found in the copy
-    assert (run / "animation.html").stat().st_size > 0
+    assert (run / "animation.html").is_file()
     from tarek.apps.animation import _Scene
     from tarek.config import read_yaml, validate
 
