@@ -220,3 +220,21 @@ def test_ctrl_c_while_the_time_series_is_written_keeps_the_old_run_within_a_seco
     assert err.decode().splitlines()[-1] == "tarek: interrupted"
     assert {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()} == old
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_tarek_cosim_also_keeps_its_run_when_the_plots_fail(tmp_path, monkeypatch, capsys):
+    import tarek.outputs.results as results
+
+    def broken(*args):
+        raise ValueError("no plots today")
+
+    monkeypatch.setattr(results, "write_plots", broken)
+    out = tmp_path / "cosim"
+    assert main(["cosim", "ch7_pid_test1", "--set", "duration=0.2", "--out", str(out), "--quiet"]) == 2
+    line = _only_error_line(capsys.readouterr().err)
+    assert line == f"tarek: error: the plots failed: ValueError: no plots today; the run is written in {out}"
+    names = {p.name for p in out.iterdir()}
+    assert {"summary.json", "timeseries.csv", "config.yaml", "robot"} <= names and any(
+        n.endswith(".fmu") for n in names
+    )
+    assert not any(n.endswith(".png") for n in names)

@@ -141,18 +141,25 @@ def _run_config(args: argparse.Namespace) -> int:
     print(_written(out, experiment, args.no_plots or "the plots" in optional.skipped))
     if args.animate and "--animate" not in optional.skipped:
         print(f"wrote {out / 'animation.html'}")
+    outcome = _optional_outcome(optional, out)
+    if interrupted:
+        print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
+        return 130
+    if outcome is not None:
+        return outcome
+    return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _optional_outcome(optional, out: Path) -> int | None:
+    """Print the failures of the steps after the simulation that the run was written without, and
+    a Ctrl-C that stopped them; the exit status they give (130 interrupted, 2 failed), else None."""
     for failure in optional.failures:
         print(f"tarek: error: {failure}; the run is written in {out}", file=sys.stderr)
     if optional.interrupted:
         without = " and ".join(optional.skipped)
         print(f"tarek: interrupted in {optional.interrupted}: kept the run without {without} in {out}", file=sys.stderr)
         return 130
-    if interrupted:
-        print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
-        return 130
-    if optional.failures:
-        return 2
-    return 0 if result.run_status is RunStatus.OK else 1
+    return 2 if optional.failures else None
 
 
 def _animation(run_dir: Path) -> None:
@@ -241,7 +248,7 @@ def _export_fmu(args: argparse.Namespace) -> int:
 def _cosim(args: argparse.Namespace) -> int:
     from tarek.config.build import build
     from tarek.fmu import cosimulate
-    from tarek.outputs.results import write_outputs
+    from tarek.outputs.results import OptionalSteps, write_outputs
     from tarek.outputs.terminal import format_summary
 
     folder = RunFolder(args.out, owns=_cosim_output) if args.out else None
@@ -251,11 +258,16 @@ def _cosim(args: argparse.Namespace) -> int:
         # the FMUs that ran stay in the run folder, beside the numbers they gave
         run = cosimulate(experiment, fmu_folder=folder.staging, progress=not args.quiet, fmi_version=args.fmi_version)
         result = run.result
-        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path, run.summary)
+        optional = OptionalSteps()  # the plots: the run is written without them if they fail
+        staging, plots = folder.staging, not args.no_plots
+        summary = write_outputs(result, experiment, staging, plots, folder.path, run.summary, optional)
         out = folder.commit()
     print(format_summary(summary))
     fmus = ", ".join(sorted(p.name for p in out.glob("*.fmu")))
-    print(_written(out, experiment, args.no_plots) + f"; the FMUs that ran: {fmus}")
+    print(_written(out, experiment, args.no_plots or "the plots" in optional.skipped) + f"; the FMUs that ran: {fmus}")
+    outcome = _optional_outcome(optional, out)
+    if outcome is not None:
+        return outcome
     return 0 if result.run_status is RunStatus.OK else 1
 
 
