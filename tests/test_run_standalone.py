@@ -238,3 +238,22 @@ def test_tarek_cosim_also_keeps_its_run_when_the_plots_fail(tmp_path, monkeypatc
         n.endswith(".fmu") for n in names
     )
     assert not any(n.endswith(".png") for n in names)
+
+
+def test_ctrl_c_while_a_long_csv_is_written_acts_within_a_second(tmp_path):
+    """600 000 rows (ch7_smfc for 60 s, a 200 MB CSV written in 2 s): the CSV is written in slices,
+    so Ctrl-C acts between two (before, in one pyarrow call, it waited 1.1 to 1.4 s for its end)."""
+    out = tmp_path / "run"
+    old = _old_run(out)
+    command = [*TAREK, "run", "ch7_smfc", "--set", "duration=60", "--out", str(out), "--quiet", "--no-plots"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_for(lambda: any((s / "timeseries.csv").exists() for s in _staged(out)), proc)
+    time.sleep(0.3)  # well into the file
+    assert proc.poll() is None, "the CSV was written already"
+    proc.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 1.0 and proc.returncode == 130
+    assert err.decode().splitlines()[-1] == "tarek: interrupted"
+    assert {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()} == old
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

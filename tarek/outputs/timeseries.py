@@ -16,6 +16,10 @@ __all__ = ["TIMESERIES", "write_timeseries", "read_timeseries", "record_every"]
 TIMESERIES = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
 
 
+#: rows of the CSV written per call into pyarrow
+_SLICE = 65536
+
+
 def write_timeseries(result: SimulationResult, folder: Path, format: str = "csv", every: int = 1) -> Path:
     """Every ``every``-th row of the run's time series as CSV (shortest round-trip numbers) or
     Parquet, by pyarrow's writers; returns the file."""
@@ -24,7 +28,12 @@ def write_timeseries(result: SimulationResult, folder: Path, format: str = "csv"
     if format == "csv":
         import pyarrow.csv as pcsv
 
-        pcsv.write_csv(table, path, pcsv.WriteOptions(quoting_style="none", quoting_header="none", batch_size=65536))
+        # in slices of 65 536 rows (0.25 s each): Ctrl-C acts between two, not after the whole
+        # file (1.8 s for 600 000 rows); the bytes are those of one write_csv call
+        options = pcsv.WriteOptions(quoting_style="none", quoting_header="none", batch_size=_SLICE)
+        with pcsv.CSVWriter(path, table.schema, write_options=options) as writer:
+            for start in range(0, table.num_rows, _SLICE):
+                writer.write_table(table.slice(start, _SLICE))
     else:
         import pyarrow.parquet as pq
 
