@@ -257,3 +257,17 @@ def test_ctrl_c_while_a_long_csv_is_written_acts_within_a_second(tmp_path):
     assert err.decode().splitlines()[-1] == "tarek: interrupted"
     assert {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()} == old
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_an_older_run_folder_without_its_urdf_says_where_to_animate_it_from(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    _my_arm(tmp_path)
+    assert main(["run", "my/my_arm_pid.yaml", "--out", "old", "--quiet", "--no-plots"]) == 0
+    shutil.rmtree(tmp_path / "old" / "robot")  # as tarek wrote it before: the config's relative path
+    config = tmp_path / "old" / "config.yaml"
+    config.write_text(config.read_text().replace("robot: robot/my_arm.urdf", "robot: my_arm.urdf"))
+    capsys.readouterr()
+    assert main(["animate", "old"]) == 2
+    err = capsys.readouterr().err
+    assert _only_error_line(err).startswith("tarek: error: old: URDF file not found: 'my_arm.urdf' (looked in")
+    assert "run tarek animate from the folder that run was started in" in err

@@ -50,7 +50,17 @@ def write_animation(run_dir: str | Path, out: str | Path | None = None, fps: flo
     if copied.is_file():  # the run folder's own copy (robot/...), whatever the working folder holds
         config = config.model_copy(update={"robot": str(copied.resolve())})
     series = _timeseries(run_dir)
-    robot = RobotModel.load(config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=run_dir)
+    try:
+        robot = RobotModel.load(
+            config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=run_dir
+        )
+    except ModelError as exc:
+        if not str(exc).startswith("URDF file not found"):
+            raise
+        raise ModelError(
+            f"{run_dir}: {exc}; a run folder written before tarek copied the URDF into it (robot/) keeps the "
+            "config's relative path: run tarek animate from the folder that run was started in"
+        ) from None
     n = robot.n
     missing = [
         name for name in ("time", *(f"{s}[{i + 1}]" for s in ("q", "q_ref") for i in range(n))) if name not in series

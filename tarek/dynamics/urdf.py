@@ -136,7 +136,10 @@ def load_urdf(
         path = example_robot_urdf(text)
         label = text
     elif path is None:
-        raise ModelError(f"URDF file not found: {text!r} (looked in the working directory and in tarek's urdf/)")
+        beside = "" if base_dir is None else f", in {base_dir}"
+        raise ModelError(
+            f"URDF file not found: {text!r} (looked in the working directory{beside} and in tarek's urdf/)"
+        )
     else:
         label = path.name
     model, _ = read_urdf(path)
