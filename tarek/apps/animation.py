@@ -28,7 +28,7 @@ import umsgpack
 from tarek.config import ExperimentConfig, read_yaml, validate
 from tarek.config.build import link_key
 from tarek.dynamics.model import RobotModel
-from tarek.dynamics.urdf import resolve_urdf
+from tarek.dynamics.urdf import read_urdf, resolve_urdf
 from tarek.errors import ConfigError, ModelError
 from tarek.outputs.timeseries import TIMESERIES, read_timeseries
 
@@ -46,8 +46,21 @@ def write_animation(run_dir: str | Path, out: str | Path | None = None, fps: flo
     ``out`` (default ``run_dir/animation.html``); returns the file."""
     run_dir = Path(run_dir)
     config = _config(run_dir)
+    copied = run_dir / config.robot
+    if copied.is_file():  # the run folder's own copy (robot/...), whatever the working folder holds
+        config = config.model_copy(update={"robot": str(copied.resolve())})
     series = _timeseries(run_dir)
-    robot = RobotModel.load(config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=run_dir)
+    try:
+        robot = RobotModel.load(
+            config.robot, locked_joints=config.locked_joints, gravity=config.gravity, base_dir=run_dir
+        )
+    except ModelError as exc:
+        if not str(exc).startswith("URDF file not found"):
+            raise
+        raise ModelError(
+            f"{run_dir}: {exc}; a run folder written before tarek copied the URDF into it (robot/) keeps the "
+            "config's relative path: run tarek animate from the folder that run was started in"
+        ) from None
     n = robot.n
     missing = [
         name for name in ("time", *(f"{s}[{i + 1}]" for s in ("q", "q_ref") for i in range(n))) if name not in series
@@ -244,9 +257,13 @@ def _visual_meshes(robot: RobotModel, config: ExperimentConfig, run_dir: Path) -
         urdf = Path(example_robot_urdf(config.robot)).resolve()
     packages = [str(p) for p in Path(urdf).resolve().parents]
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
-        geometry = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=packages)
-    except (ValueError, RuntimeError) as exc:
+        model, text = read_urdf(urdf)  # continuous joints as revolute: one position per joint, as the robot's
+        visual = pin.GeometryType.VISUAL
+        if text is None:
+            geometry = pin.buildGeomFromUrdf(model, str(urdf), visual, package_dirs=packages)
+        else:
+            geometry = pin.buildGeomFromUrdfString(model, text, visual, package_dirs=packages)
+    except (ValueError, RuntimeError, ModelError) as exc:
         reason = str(exc).strip().splitlines()[0][:200]
         _warn(f"the visual meshes of {urdf.name} cannot be read ({reason}): the arm is drawn as a skeleton")
         return None

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from tarek.blocks.status import RunStatus
 from tarek.errors import ConfigError, TarekError
-from tarek.outputs.run_folder import OutputFile, RunFolder, is_run_output, writable_folder
+from tarek.outputs.run_folder import ROBOT_FOLDER, OutputFile, RunFolder, is_run_output, writable_folder
 
 __all__ = ["main"]
 
@@ -63,6 +63,8 @@ def _kind_hint(config: str | Path) -> str:
 def _list(args: argparse.Namespace) -> int:
     from tarek.config import CONFIG_DIR, read_yaml, shipped_names
 
+    if args.robots:
+        return _list_robots()
     for title, pattern, command in (
         ("experiments", "*.yaml", "run"),
         ("identifications", "identify_*.yaml", "identify"),
@@ -87,9 +89,45 @@ def _check_reference(experiment) -> None:
     print(f"reference within the arm's limits: {'no' if excesses else 'yes'} ({NO_ACCELERATION_LIMITS})")
 
 
+def _list_robots() -> int:
+    """example-robot-data's robots by kind, arms first, each with its moving joints as tarek loads it."""
+    from tarek.dynamics.robot_kinds import robots_by_kind
+    from tarek.dynamics.urdf import example_robot_names, example_robot_urdf, read_urdf
+    from tarek.errors import ModelError
+
+    print("example-robot-data robots by kind (tarek info NAME; in a config: robot: NAME):")
+    for kind, names in robots_by_kind(example_robot_names()).items():
+        if not names:
+            continue
+        print(f"{kind}:")
+        for name in names:
+            try:
+                n = read_urdf(example_robot_urdf(name))[0].nv
+                shown = f"{n} joint{'s' * (n != 1)}" if n else "no moving joint"
+            except ModelError as exc:
+                shown = str(exc).split(";")[0].removeprefix(f"example-robot-data robot {name!r} ")
+            print(f"  {name:<28} {shown}")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
+    """``tarek run``; an error found when the experiment is built that a ``--set`` caused names it."""
+    from tarek.config import find_config
+    from tarek.config.loading import named_by_override
+
+    try:
+        return _run_config(args)
+    except ConfigError as exc:
+        try:
+            file = find_config(args.config or DEFAULT_EXPERIMENT)
+        except ConfigError:
+            raise exc from None
+        raise named_by_override(exc, file, args.set) from None
+
+
+def _run_config(args: argparse.Namespace) -> int:
     from tarek.config.build import build
-    from tarek.outputs.results import write_outputs
+    from tarek.outputs.results import OptionalSteps, write_outputs
     from tarek.outputs.terminal import format_summary
 
     folder = RunFolder(args.out) if args.out and not args.check else None
@@ -107,20 +145,44 @@ def _run(args: argparse.Namespace) -> int:
         interrupted = result.run_status is RunStatus.INTERRUPTED
         if interrupted and not result.steps:
             raise KeyboardInterrupt  # nothing computed to keep
-        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path)
+        optional = OptionalSteps()  # the plots and the animation: the run is written without them if they fail
+        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path, optional=optional)
         if args.animate:
-            from tarek.apps.animation import write_animation
-
-            write_animation(folder.staging)
+            optional.attempt("--animate", lambda: _animation(folder.staging), lambda: _unlink_page(folder.staging))
         out = folder.commit()
     print(format_summary(summary))
-    print(_written(out, experiment, args.no_plots))
-    if args.animate:
+    print(_written(out, experiment, args.no_plots or "the plots" in optional.skipped))
+    if args.animate and "--animate" not in optional.skipped:
         print(f"wrote {out / 'animation.html'}")
+    outcome = _optional_outcome(optional, out)
     if interrupted:
         print(f"tarek: interrupted: kept the {result.steps} steps run in {out}", file=sys.stderr)
         return 130
+    if outcome is not None:
+        return outcome
     return 0 if result.run_status is RunStatus.OK else 1
+
+
+def _optional_outcome(optional, out: Path) -> int | None:
+    """Print the failures of the steps after the simulation that the run was written without, and
+    a Ctrl-C that stopped them; the exit status they give (130 interrupted, 2 failed), else None."""
+    for failure in optional.failures:
+        print(f"tarek: error: {failure}; the run is written in {out}", file=sys.stderr)
+    if optional.interrupted:
+        without = " and ".join(optional.skipped)
+        print(f"tarek: interrupted in {optional.interrupted}: kept the run without {without} in {out}", file=sys.stderr)
+        return 130
+    return 2 if optional.failures else None
+
+
+def _animation(run_dir: Path) -> None:
+    from tarek.apps.animation import write_animation
+
+    write_animation(run_dir)
+
+
+def _unlink_page(run_dir: Path) -> None:
+    (run_dir / "animation.html").unlink(missing_ok=True)
 
 
 def _load_run_config(config: str, overrides: list[str]):
@@ -165,7 +227,8 @@ def _animate(args: argparse.Namespace) -> int:
 def _written(out: Path, experiment, no_plots: bool) -> str:
     from tarek.outputs.timeseries import TIMESERIES
 
-    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml" + (
+    robot = ", robot/" if (out / ROBOT_FOLDER).is_dir() else ""
+    return f"wrote {out}/summary.json, {TIMESERIES[experiment.config.output.format]}, config.yaml{robot}" + (
         "" if no_plots else " and plots"
     )
 
@@ -198,7 +261,7 @@ def _export_fmu(args: argparse.Namespace) -> int:
 def _cosim(args: argparse.Namespace) -> int:
     from tarek.config.build import build
     from tarek.fmu import cosimulate
-    from tarek.outputs.results import write_outputs
+    from tarek.outputs.results import OptionalSteps, write_outputs
     from tarek.outputs.terminal import format_summary
 
     folder = RunFolder(args.out, owns=_cosim_output) if args.out else None
@@ -208,11 +271,16 @@ def _cosim(args: argparse.Namespace) -> int:
         # the FMUs that ran stay in the run folder, beside the numbers they gave
         run = cosimulate(experiment, fmu_folder=folder.staging, progress=not args.quiet, fmi_version=args.fmi_version)
         result = run.result
-        summary = write_outputs(result, experiment, folder.staging, not args.no_plots, folder.path, run.summary)
+        optional = OptionalSteps()  # the plots: the run is written without them if they fail
+        staging, plots = folder.staging, not args.no_plots
+        summary = write_outputs(result, experiment, staging, plots, folder.path, run.summary, optional)
         out = folder.commit()
     print(format_summary(summary))
     fmus = ", ".join(sorted(p.name for p in out.glob("*.fmu")))
-    print(_written(out, experiment, args.no_plots) + f"; the FMUs that ran: {fmus}")
+    print(_written(out, experiment, args.no_plots or "the plots" in optional.skipped) + f"; the FMUs that ran: {fmus}")
+    outcome = _optional_outcome(optional, out)
+    if outcome is not None:
+        return outcome
     return 0 if result.run_status is RunStatus.OK else 1
 
 
@@ -280,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_parser = commands.add_parser
     commands.add_parser = lambda *a, **k: add_parser(*a, parents=[verbose], **k)  # type: ignore[method-assign]
     listing = commands.add_parser("list", help="the shipped configs: experiments, identifications, sweeps")
+    listing.add_argument(
+        "--robots", action="store_true", help="list example-robot-data's robots instead, by kind (arms first)"
+    )
     listing.set_defaults(func=_list)
     info = commands.add_parser("info", help="describe a robot: joints, masses, base inertial parameters")
     info.add_argument("robot", help="URDF path or example-robot-data name (e.g. urdf/two_link_arm.urdf, ur5)")

@@ -97,8 +97,11 @@ def markdown() -> str:
         "An experiment is one YAML file. `extends: other.yaml` (relative to the file) merges the file onto",
         "another: mappings merge key by key (unless their `type` differs), everything else is replaced; a",
         "relative `robot:` path keeps naming the file beside the config that wrote it. `tarek run --set KEY=VALUE`",
-        "overrides any key after that (`--set controller.kp=150`, `--set events.0.mass_kg=1.0`). Unknown",
-        "keys, wrong types, missing required keys and impossible values are errors naming the file and key.",
+        "overrides any key after that (`--set controller.kp=150`, `--set events.0.mass_kg=1.0`); a `--set`",
+        "that changes a block's type (`--set trajectory.type=constant`) replaces the block, as `extends:`",
+        "does: the old type's keys are dropped, those other `--set` give are kept. Unknown keys (with a",
+        "did-you-mean; a misspelt required key is one problem, not also a missing one), wrong types, missing",
+        "required keys and impossible values are errors naming the file (or the `--set` that caused them) and key.",
         "A per-joint value is a number (every joint) or a list with one number per joint.",
         "",
         "The identification config of `tarek identify` has its own reference: "
