@@ -26,8 +26,8 @@ def test_a_misspelled_required_key_is_the_one_problem_shown_with_did_you_mean(tm
     """The issue's case: `kdd:` reported "controller.kd: required key is missing; 1 more problem"."""
     exc = _error(tmp_path, PID.replace("  kd: 20", "  kdd: 20"))
     assert re.fullmatch(
-        rf"{re.escape(str(tmp_path / 'exp.yaml'))}: controller\.kdd: unknown key; allowed keys here: kd, ki, kp, .*; "
-        r"did you mean kd\? \(kd: required, missing\)",
+        rf"{re.escape(str(tmp_path / 'exp.yaml'))}: controller\.kdd: unknown key; allowed keys here: anti_windup, gains, kd, ki, kp, .*; "
+        r"did you mean kd\?",  # kd is required unless gains: auto, which a model check says once the keys are known
         str(exc),
     ), str(exc)
     assert exc.details == ()  # one problem: the missing kd is its consequence
@@ -94,7 +94,10 @@ def test_an_error_a_set_caused_names_the_set_not_the_file():
     )
     with pytest.raises(ConfigError, match=r"^--set trajectory\.type=constnt: trajectory: unknown type 'constnt'"):
         load_config("ch7_pid_test1", ["trajectory.type=constnt"])
-    with pytest.raises(ConfigError, match=r"^--set controller=\{type: pid, kp: 1\}: controller\.kd: required key"):
+    with pytest.raises(
+        ConfigError,
+        match=r"^--set controller=\{type: pid, kp: 1\}: controller: kd: required key is missing \(or gains: auto",
+    ):
         load_config("ch7_pid_test1", ["controller={type: pid, kp: 1}"])
 
 

@@ -114,7 +114,7 @@ def test_a_missing_column_names_the_columns_found_without_quotes(tmp_path):
     assert '"' not in message and "\n" not in message
     with pytest.raises(DataError, match=r"no time column 'stamp' \(data.time_column\); the columns are time, q\[1\]"):
         read_log(LogSpec((tmp_path / "arrow.csv",), time_column="stamp"), JOINTS)
-    (tmp_path / "text.csv").write_text("time;q[1];q[2];tau[1];tau[2]\n0;1;2;3;4\n0,1;x;2;3;4\n")
+    (tmp_path / "text.csv").write_text("time;q[1];q[2];tau[1];tau[2]\n0;1;2;3;4\n0,1;1;2;3;4\n")
     with pytest.raises(DataError, match=r"text.csv: cannot read the numbers \(.*column 'time'.*'0,1'; decimal commas"):
         read_log(LogSpec((tmp_path / "text.csv",)), JOINTS)
 

@@ -60,7 +60,15 @@ def reference_excesses(
 ) -> list[Excess]:
     """Every joint and quantity where the reference over [0, ``duration``] s needs more than
     ``model``'s URDF limits allow (``torque_limit``: the plant's actuator limit in N m, which
-    replaces the URDF's effort limit); the largest excess of each, in joint order."""
+    replaces the URDF's effort limit); the largest excess of each, in joint order (a reference too
+    large for floats to hold in the config's units shows as inf)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _excesses(trajectory, model, duration, torque_limit)
+
+
+def _excesses(
+    trajectory: JointTrajectory, model: RobotModel, duration: float, torque_limit: np.ndarray | None
+) -> list[Excess]:
     samples = int(min(MAX_SAMPLES, max(2, np.ceil(duration / 1e-3) + 1)))
     t = np.linspace(0.0, duration, samples)
     q, v, a = (np.asarray(x, dtype=float).reshape(samples, model.n) for x in trajectory(t))
