@@ -101,9 +101,13 @@ def sources_key(sources: dict[str, str]) -> str:
     return content_hash([f"{k}\n{v}" for k, v in sorted(sources.items())])
 
 
-def shared_library(sources: dict[str, str], name: str = "loop", portable: bool = False) -> tuple[Path, float]:
-    """Compile ``sources`` (file name -> C text) into ``<name>.so``; returns its path and the
-    seconds spent compiling now (0.0 when it was cached or provided)."""
+def shared_library(
+    sources: dict[str, str], name: str = "loop", portable: bool = False, flags: tuple[str, ...] = ()
+) -> tuple[Path, float]:
+    """Compile ``sources`` (file name -> C text) into ``<name>.so`` (with the extra ``flags``:
+    include folders and libraries it links, part of the key); returns its path and the seconds
+    spent compiling now (0.0 when it was cached or provided)."""
+    extra = tuple(flags)
     context = current()
     given = context.provided.get(sources_key(sources))
     if given is not None:
@@ -112,8 +116,10 @@ def shared_library(sources: dict[str, str], name: str = "loop", portable: bool =
     if cc is None:
         context.check_builds_allowed(f"the compiled {name}")
         raise BuildError("no C compiler found (set CC or install gcc), or run with backend: vm")
-    flags = PORTABLE_FLAGS if portable else FLAGS
-    key = content_hash([sources_key(sources), *flags, compiler_version(cc), "portable" if portable else processor()])
+    options = PORTABLE_FLAGS if portable else FLAGS
+    key = content_hash(
+        [sources_key(sources), *options, *extra, compiler_version(cc), "portable" if portable else processor()]
+    )
     spent = 0.0
 
     def build(folder: Path) -> None:
@@ -128,7 +134,9 @@ def shared_library(sources: dict[str, str], name: str = "loop", portable: bool =
         for file, text in sources.items():
             (folder / file).write_text(text)
         c_files = [str(folder / f) for f in sources if f.endswith(".c")]
-        run_build([cc, *flags, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), "-lm"], "C compilation")
+        run_build(
+            [cc, *options, f"-I{folder}", *c_files, "-o", str(folder / f"{name}.so"), *extra, "-lm"], "C compilation"
+        )
         spent = time.perf_counter() - start
 
     folder, _ = cached_entry("lib", key, build, [f"{name}.so"])

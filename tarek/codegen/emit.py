@@ -45,6 +45,7 @@ _CTYPES = {
     "const double *": ctypes.c_void_p,
     "double *": ctypes.c_void_p,
     "const long long *": ctypes.c_void_p,
+    "void *": ctypes.c_void_p,
 }
 
 

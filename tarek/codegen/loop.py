@@ -30,7 +30,7 @@ import numpy as np
 from tarek.blocks.layout import loop_row_layout, reference_layout
 from tarek.blocks.status import RunStatus
 from tarek.codegen.compiler import c_compiler, shared_library
-from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS
+from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
 from tarek.codegen.sources import (
     LOOP_FILES,
     generate_sources,
@@ -64,12 +64,14 @@ _SIGNATURES = {
     "tarek_control_new": [],
     "tarek_control_free": [_vp],
     "tarek_advance": [_dp, _dp, _dp, ctypes.c_longlong, ctypes.c_int, ctypes.POINTER(_PlantSegments)],
+    "tarek_mujoco_run": [ctypes.POINTER(_RunArgs), _vp],
 }
 #: the functions each C file of ``c/`` exports
 _EXPORTS = {
     "step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"),
     "advance.c": ("tarek_advance",),
     "driver.c": ("tarek_run",),
+    "mujoco.c": ("tarek_mujoco_run",),
 }
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}
 
@@ -90,13 +92,13 @@ def resolve_backend(backend: str) -> str:
 
 
 def compile_functions(
-    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str
+    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str, flags: tuple[str, ...] = ()
 ) -> tuple[ctypes.CDLL, float]:
     """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and the layout header
-    ``header`` and load it; returns the library and the seconds spent generating and compiling
-    (0.0 when it was cached)."""
+    ``header`` (and the compiler's extra ``flags``) and load it; returns the library and the
+    seconds spent generating and compiling (0.0 when it was cached)."""
     start = time.perf_counter()
-    path, compile_time = shared_library(generate_sources(functions, c_files, header), name)
+    path, compile_time = shared_library(generate_sources(functions, c_files, header), name, flags=flags)
     libraries = current().libraries
     lib = libraries.get(path)
     if lib is None:
@@ -234,21 +236,39 @@ class ClosedLoop:
     that differ only in their numbers (a sweep) generate no code again.
     """
 
-    def __init__(self, pipeline, plant):
-        from tarek.codegen.dynamics import Dynamics
-
-        self.pipeline, self.plant = pipeline, plant
+    def __init__(self, pipeline, plant, engine=None):
+        self.pipeline, self.plant, self.engine = pipeline, plant, engine
         self.n = pipeline.n
         self.record = pipeline.record_layout
         self.row = loop_row_layout(self.n)
+        #: the engine's run state of the last :meth:`run` (a MuJoCo plant's data and clipping counts)
+        self.engine_run = None
         loops = current().loops
-        key = (pipeline.code_key, Dynamics.of(plant.robot).key, plant.structure)
+        if engine is None:
+            from tarek.codegen.dynamics import Dynamics
+
+            key = (pipeline.code_key, Dynamics.of(plant.robot).key, plant.structure)
+        else:
+            key = (pipeline.code_key, engine.c_file, plant.structure)
         if key in loops:
             self._lib, self.build_time_s = loops[key], 0.0
-        else:
+        elif engine is None:
             functions = loop_functions(pipeline, plant)
             self._lib, self.build_time_s = compile_functions(
                 functions, LOOP_FILES, "loop", loop_header(pipeline, plant, functions)
+            )
+            loops[key] = self._lib
+        else:  # an engine's C file in place of the generated plant step (advance.c)
+            functions = [pipeline.control_function]
+            layouts = pipeline_layouts(pipeline) + plant_layouts(plant, engine.n_parameters)
+            header = layout_header(pipeline.n, layouts, functions)
+            head, tail = header.rsplit("#endif", 1)
+            self._lib, self.build_time_s = compile_functions(
+                functions,
+                ("step.c", engine.c_file, "driver.c"),
+                "loop",
+                head + engine.header() + "\n\n#endif" + tail,
+                tuple(engine.flags()),
             )
             loops[key] = self._lib
 
@@ -282,6 +302,7 @@ class ClosedLoop:
         p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
         starts, pis, disturbances = self.plant.segments()
         segments, arrays = segments_struct(starts, pis, disturbances, self.plant.step_parameters())
+        engine_args, engine_arrays = (None, []) if self.engine is None else self.engine.arguments()
         args = _RunArgs(
             k0=0,
             steps=0,
@@ -304,7 +325,14 @@ class ClosedLoop:
                 args.k0, args.steps = done, count
                 args.noise = noise[done:].ctypes.data
                 args.rec_state, args.rec_control = state_rows[done:].ctypes.data, control_rows[done:].ctypes.data
-                if self._lib.tarek_run(ctypes.byref(args)):
+                failed = (
+                    self._lib.tarek_run(ctypes.byref(args))
+                    if engine_args is None
+                    else self._lib.tarek_mujoco_run(ctypes.byref(args), ctypes.addressof(engine_args))
+                )
+                if failed == 2:
+                    raise BuildError("the compiled loop was built for another MuJoCo than the one loaded")
+                if failed:
                     raise BuildError("the compiled loop failed to evaluate a generated function")
                 status, joint = RunStatus(args.status), int(args.joint)
                 done += int(args.rows)
@@ -313,7 +341,9 @@ class ClosedLoop:
                 if stop[0] and status is RunStatus.OK and done < steps:
                     status = RunStatus.INTERRUPTED
         wall = time.perf_counter() - start
-        del arrays  # the struct pointed into them until here
+        if self.engine is not None:
+            self.engine_run = self.engine.finish(engine_args, engine_arrays)
+        del arrays, engine_arrays  # the structs pointed into them until here
         if bar is not None:
             bar.close()
         return done, state_rows[:done], control_rows[:done], status, joint, wall

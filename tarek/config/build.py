@@ -20,8 +20,10 @@ from tarek.dynamics.model import RobotModel
 from tarek.errors import ConfigError, ModelError
 from tarek.estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
 from tarek.simulation.experiment import Experiment
+from tarek.simulation.mujoco_plant import MujocoPlant
 from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
+from tarek.spec import check_plant_step
 
 __all__ = [
     "build",
@@ -62,15 +64,19 @@ def build(
     plant_model = _with_friction(_changed(urdf, c.plant, "plant", file), c.plant.friction, "plant.friction", file)
     payloads, disturbances = _events(c, plant_model, file)  # before the gain design and its notice
     built, controller_model = build_pipeline(c, file, urdf, trajectory) if pipeline is None else pipeline
-    plant = Plant(
-        plant_model,
-        c.plant_step_s,
-        payloads,
-        disturbances,
-        backend=c.backend,
-        torque_limit=torque_limit(c.plant.torque_limit_nm, urdf, "plant.torque_limit_nm", file),
-        hard_stops=c.plant.joint_limits == "stop",
-    )
+    plant: Plant | MujocoPlant
+    if c.plant.engine == "mujoco":
+        plant = _mujoco_plant(c, file, urdf, payloads, disturbances)
+    else:
+        plant = Plant(
+            plant_model,
+            c.plant_step_s,
+            payloads,
+            disturbances,
+            backend=c.backend,
+            torque_limit=torque_limit(c.plant.torque_limit_nm, urdf, "plant.torque_limit_nm", file),
+            hard_stops=c.plant.joint_limits == "stop",
+        )
     if plant.n != n:
         raise ConfigError(f"{file}: the plant has {plant.n} joints, the pipeline {n}")
     if controller_model is not built.controller.model:
@@ -103,6 +109,47 @@ def build(
         config=c,
         file=file,
     )
+
+
+def _mujoco_plant(c: ExperimentConfig, file: Path, robot: RobotModel, payloads, disturbances) -> MujocoPlant:
+    """The MuJoCo plant of ``plant: {engine: mujoco, model: ...}`` (its path relative like ``robot:``);
+    what only the Pinocchio plant has is refused, naming the key and what MuJoCo has instead."""
+    from tarek.dynamics.mujoco_model import resolve_model_path
+
+    spec = c.plant
+    refused = {
+        "joint_limits: stop": (spec.joint_limits == "stop", "give the MuJoCo model's joints range and limited"),
+        "friction": (
+            any(spec.friction.viscous) or any(spec.friction.coulomb),
+            "give the MuJoCo model's joints damping and frictionloss",
+        ),
+        "link_masses_kg": (bool(spec.link_masses_kg), "change the masses in the MuJoCo model"),
+        "mass_scale": (spec.mass_scale != 1.0, "change the masses in the MuJoCo model"),
+    }
+    for key, (given, instead) in refused.items():
+        if given:
+            raise ConfigError(f"{file}: plant.{key} is not for plant.engine: mujoco: {instead}")
+    try:
+        path = resolve_model_path(str(spec.model), file.parent)
+        plant = MujocoPlant(
+            path,
+            robot,
+            None if spec.keep_model_timestep else c.plant_step_s,
+            payloads,
+            disturbances,
+            integrator=spec.integrator,
+            keep_timestep=spec.keep_model_timestep,
+            torque_limit=torque_limit(spec.torque_limit_nm, robot, "plant.torque_limit_nm", file),
+            locked_joints=c.locked_joints,
+        )
+    except ModelError as exc:
+        raise ConfigError(f"{file}: plant.model: {exc}") from None
+    if spec.keep_model_timestep:
+        try:
+            check_plant_step(c.control_rate_hz, plant.dt, "the model's timestep")
+        except ValueError as exc:
+            raise ConfigError(f"{file}: plant.keep_model_timestep: {exc}") from None
+    return plant
 
 
 def load_robot(config: ExperimentConfig, file: Path) -> RobotModel:

@@ -94,7 +94,7 @@ class ControllerModelSpec(_ArmSpec):
 
 class PlantSpec(_ArmSpec):
     """The simulated arm: the URDF's model changed as given here (the true arm), integrated by
-    fixed-step RK4."""
+    fixed-step RK4; or (``engine: mujoco``) the MuJoCo model at ``model``, stepped by MuJoCo."""
 
     friction: FrictionSpec = spec_field(FrictionSpec(), "", "the plant's joint friction")
     initial_q_deg: list[float] | None = spec_field(None, "deg", "initial positions; null: on the trajectory at t = 0")
@@ -109,6 +109,37 @@ class PlantSpec(_ArmSpec):
         "at the URDF's position limits: stop (an inelastic hard stop; joints without limits never stop) or warn "
         "(the joint moves on and the run warns)",
     )
+    engine: Literal["pinocchio", "mujoco"] = spec_field(
+        "pinocchio",
+        "",
+        "pinocchio: the URDF's model by tarek's RK4; mujoco: the MuJoCo model at plant.model, its joints matched by "
+        "name (docs/mujoco.md)",
+    )
+    model: str | None = spec_field(
+        None, "", "engine mujoco: the MJCF (.xml) or URDF MuJoCo simulates (relative like robot:)"
+    )
+    integrator: Literal["RK4", "Euler", "implicit", "implicitfast"] | None = spec_field(
+        None, "", "engine mujoco: MuJoCo's integrator; null: the model's (<option integrator>)"
+    )
+    keep_model_timestep: bool = spec_field(
+        False,
+        "",
+        "engine mujoco: step with the model's own <option timestep> instead of plant_step_s (it must divide the "
+        "control period)",
+    )
+
+    @model_validator(mode="after")
+    def _a_model_for_mujoco(self):
+        if self.engine == "mujoco" and self.model is None:
+            raise ValueError("plant.engine: mujoco needs plant.model, the MJCF or URDF MuJoCo simulates")
+        if self.engine == "pinocchio":
+            given = [k for k in ("model", "integrator") if getattr(self, k) is not None]
+            given += ["keep_model_timestep"] if self.keep_model_timestep else []
+            if given:
+                raise ValueError(
+                    f"plant.{given[0]} is for plant.engine: mujoco; the pinocchio plant is the URDF's model by RK4"
+                )
+        return self
 
 
 class MeasurementSpec(Strict):

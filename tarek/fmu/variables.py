@@ -19,8 +19,10 @@ from tarek.blocks.layout import (
 )
 from tarek.codegen.emit import layout_header, pipeline_layouts
 from tarek.codegen.sources import plant_header
+from tarek.errors import ConfigError
 from tarek.fmu.units import fmi_unit, squared_per_second
 from tarek.simulation.experiment import Experiment
+from tarek.simulation.plant import Plant
 
 __all__ = ["VariableKind", "Real", "Model", "pipeline_model", "plant_model", "TORQUE_BOUND_FACTOR"]
 
@@ -170,6 +172,11 @@ def _torque_bound(effort_limit: np.ndarray) -> np.ndarray:
 
 def plant_model(experiment: Experiment) -> Model:
     plant, n = experiment.plant, experiment.plant_model.n
+    if not isinstance(plant, Plant):
+        raise ConfigError(
+            f"{experiment.file or experiment.name}: a plant FMU is tarek's own plant (plant.engine: pinocchio); "
+            "a MuJoCo plant has none: export the pipeline FMU and step it against MuJoCo"
+        )
     q0, v0 = experiment.initial_state()
     q0 = experiment.pipeline.trajectory(0.0)[0] if q0 is None else q0
     v0 = np.zeros(n) if v0 is None else v0

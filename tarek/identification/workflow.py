@@ -72,6 +72,7 @@ from tarek.identification.report import (
     ValidationReport,
 )
 from tarek.identification.urdf import source_urdf, write_identified_urdf
+from tarek.simulation.plant import Plant
 
 __all__ = ["IdentificationRun", "run_identification", "report", "write_report", "simulate_recording"]
 
@@ -182,7 +183,10 @@ def simulate_recording(
     tau = np.vstack([held[:1], 0.5 * (held[1:] + held[:-1])])
     rng = np.random.default_rng([seed, 1])
     tau = tau + torque_noise * rng.standard_normal(tau.shape)
-    true_arm, _ = experiment.plant.segment(0)  # the plant's model with the payload and friction
+    plant = experiment.plant
+    if not isinstance(plant, Plant):  # an identification config has no plant.engine
+        raise ModelError("identification simulates tarek's own plant, not a MuJoCo plant")
+    true_arm, _ = plant.segment(0)  # the plant's model with the payload and friction
     return Recording(result.t, result.q_meas, tau, None, None, f"simulated {label} run"), true_arm
 
 

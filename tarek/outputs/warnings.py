@@ -33,6 +33,7 @@ def warnings(result: SimulationResult, experiment: Experiment, summary: Summary)
     out = []
     pipeline = experiment.pipeline
     out += _rate_warning(experiment, summary)
+    out += result.plant_warnings  # what a MuJoCo plant clipped, or why MuJoCo stopped
     if pipeline.torque_limit is not None and result.steps:
         at_limit = np.abs(result.tau) >= pipeline.torque_limit * (1.0 - 1e-12)
         for j in np.flatnonzero(at_limit.any(axis=0)):

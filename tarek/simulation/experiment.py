@@ -19,6 +19,7 @@ from tarek.dynamics.base_parameters import BaseParameters, base_parameters
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ConfigError, ModelError
 from tarek.estimation import Estimator
+from tarek.simulation.mujoco_plant import MujocoPlant
 from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import Plant
 from tarek.simulation.result import SimulationResult
@@ -38,7 +39,7 @@ class Experiment:
     divergence limit on |q - q_ref| (rad). ``config`` and ``file`` are set when it was built from
     a config (``tarek run`` writes them back); an experiment made from objects has neither."""
 
-    plant: Plant
+    plant: Plant | MujocoPlant
     pipeline: Pipeline
     duration: float
     q0: np.ndarray | None = None

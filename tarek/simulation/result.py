@@ -32,6 +32,8 @@ class SimulationResult:
     backend: str = "compiled"
     build_time_s: float = 0.0
     run_status: RunStatus = RunStatus.OK
+    #: what the plant engine reports of the run (a MuJoCo plant: how much it clipped, why it stopped)
+    plant_warnings: list[str] = field(default_factory=list)
 
     @property
     def steps(self) -> int:

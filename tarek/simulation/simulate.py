@@ -31,6 +31,7 @@ from tarek.blocks.layout import loop_row_layout, noise_layout
 from tarek.blocks.status import RunStatus
 from tarek.interrupt import interrupt_requested
 from tarek.progress import progress_bar
+from tarek.simulation.mujoco_plant import MujocoLoop, MujocoPlant, MujocoStep
 from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import Plant
 from tarek.simulation.result import SimulationResult
@@ -116,7 +117,20 @@ def simulate(
         noise_q = noise_v = np.zeros((steps, n))
     context = pipeline.new_context() if context is None else context.copy()
     backend = "compiled"  # an FMU adapter's: the FMUs run the generated code
-    if isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
+    engine_run = None
+    if isinstance(plant, MujocoPlant) and isinstance(pipeline, Pipeline):
+        from tarek.codegen.loop import resolve_backend
+
+        backend = resolve_backend(pipeline.backend)
+        if backend == "compiled" and plant.backend == "compiled":
+            noise_rows = noise_layout(n)
+            noise = np.zeros((steps, noise_rows.size))
+            if noisy:
+                noise[:, noise_rows.slice("q")], noise[:, noise_rows.slice("v")] = noise_q, noise_v
+            return _simulate_generated(
+                plant, pipeline, context, t, q, v, noise, max_position_error, progress, interruptible
+            )
+    elif isinstance(plant, Plant) and isinstance(pipeline, Pipeline):
         from tarek.codegen.loop import resolve_backend
 
         backend = resolve_backend(pipeline.backend)
@@ -167,6 +181,8 @@ def simulate(
         bar.close()
     stack = lambda values: np.array(values).reshape(len(values), -1)  # noqa: E731
     q_rows = stack(rows_q)
+    if isinstance(advance, MujocoStep):
+        engine_run = advance.run  # the run it started at step 0
     return SimulationResult(
         t=t[:done],
         q_ref=q_ref[:done],
@@ -181,6 +197,7 @@ def simulate(
         wall_time_s=wall,
         backend=backend,
         run_status=status,
+        plant_warnings=[] if engine_run is None else engine_run.warnings(),
     )
 
 
@@ -189,7 +206,7 @@ def _simulate_generated(
 ) -> SimulationResult:
     from tarek.codegen.loop import ClosedLoop
 
-    loop = ClosedLoop(pipeline, plant)
+    loop = MujocoLoop(pipeline, plant) if isinstance(plant, MujocoPlant) else ClosedLoop(pipeline, plant)
     done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress, context, interruptible)
     S, R = loop_row_layout(plant.n).split(states), pipeline.record_layout.split(records)
     return SimulationResult(
@@ -207,6 +224,7 @@ def _simulate_generated(
         backend="compiled",
         build_time_s=loop.build_time_s,
         run_status=status,
+        plant_warnings=[] if loop.engine_run is None else loop.engine_run.warnings(),
     )
 
 
