@@ -104,3 +104,17 @@ print("wrote", fmu, f"({fmu.stat().st_size // 1024} KB)")
 cosim = tarek.cosimulate(smfc_run).result
 worst = np.abs(cosim.q - results["SMFC"].q).max()
 print(f"co-simulation vs in-process run: max |dq| = {worst:.3g} rad")
+
+# %% [markdown]
+# ## The same pipeline against MuJoCo
+# `MujocoPlant` stands where `Plant` does: MuJoCo steps the arm (here the same URDF, its point
+# masses kept exactly, MuJoCo's RK4 at the same step), the pipeline is unchanged, and the closed
+# loop is still one compiled call ([docs/mujoco.md](../docs/mujoco.md)). On the same arm the two
+# engines agree to round-off; an MJCF with armature, damping or motor limits is a plant the
+# design never saw.
+
+# %%
+mujoco_plant = tarek.MujocoPlant("urdf/two_link_arm.urdf", robot, dt=1e-4, integrator="RK4")
+mujoco_run = tarek.Experiment(mujoco_plant, smfc_run.pipeline, duration, name="walkthrough_smfc_mujoco").run()
+engines = np.abs(mujoco_run.q - results["SMFC"].q).max()
+print(f"SMFC on MuJoCo vs on tarek's plant: max |dq| = {engines:.3g} rad ({mujoco_run.wall_time_s:.3g} s)")

@@ -51,6 +51,7 @@ if TYPE_CHECKING:  # the same names for type checkers and IDEs (tests/test_api.p
     from tarek.outputs.summary import Summary
     from tarek.simulation.context import Context
     from tarek.simulation.experiment import Experiment
+    from tarek.simulation.mujoco_plant import MujocoPlant
     from tarek.simulation.pipeline import Pipeline
     from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, Plant
     from tarek.simulation.result import SimulationResult
@@ -63,6 +64,7 @@ _API = {
     "load_experiment": "config.build",
     "Pipeline": "simulation.pipeline",
     "Plant": "simulation.plant",
+    "MujocoPlant": "simulation.mujoco_plant",
     "PayloadEvent": "simulation.plant",
     "DisturbanceEvent": "simulation.plant",
     "SimulationResult": "simulation.result",

@@ -21,6 +21,7 @@ def test_the_walkthrough_runs_and_its_claims_hold(tmp_path, monkeypatch):
     pid, smfc = (max(summaries[k].max_abs_position_error_deg) for k in ("PID", "SMFC"))
     assert smfc < pid / 100  # the SMFC tracks two orders of magnitude better here
     assert np.array_equal(namespace["cosim"].q, results["SMFC"].q)  # the FMUs give the same run
+    assert namespace["mujoco_run"].backend == "compiled" and namespace["engines"] < 1e-6  # MuJoCo: the same arm
     assert (tmp_path / "position_errors.png").stat().st_size > 10_000
     assert (tmp_path / "walkthrough_smfc_pipeline.fmu").exists()
     assert namespace["table"].num_rows == results["SMFC"].steps
