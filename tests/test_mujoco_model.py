@@ -3,8 +3,8 @@ locked joints welded, the pipeline's joints matched by name, armature and dampin
 
 The oracle is Pinocchio (tarek's RobotModel of the same file): its mass matrix and nonlinear
 effects at random states must equal MuJoCo's (mj_fullM, qfrc_bias) to 1e-12 relative, which only
-holds when every body's mass, centre of mass and inertia are the same in both. The two-engine
-comparison of every arm the tests load is tests/test_two_engines.py."""
+holds when every body's mass, centre of mass and inertia are the same in both. The same
+comparison on every arm the tests load, and runs of both engines, are tests/test_two_engines.py."""
 
 from __future__ import annotations
 
@@ -81,19 +81,6 @@ def test_point_masses_of_the_chapter_vii_arm_are_exact():
     np.testing.assert_allclose(model.body_ipos[link2], [0.25, 0, 0], atol=1e-15)
     assert model.body_subtreemass[link1] == 5.0  # mj_setConst recomputed what MuJoCo derives
     _assert_same_dynamics(RobotModel.load("two_link_arm.urdf"), model)
-
-
-@pytest.mark.parametrize(
-    "robot, locked",
-    [
-        ("two_link_planar.urdf", ()),
-        ("ur5", ()),
-        ("xarm7", ()),
-        ("panda", ("panda_finger_joint1", "panda_finger_joint2")),
-    ],
-)
-def test_urdf_dynamics_equal_pinocchio(robot, locked):
-    _assert_same_dynamics(RobotModel.load(robot, locked_joints=locked), mujoco_model(robot, locked_joints=locked))
 
 
 def test_urdf_joints_are_as_tarek_plant_has_them():

@@ -31,6 +31,11 @@ MuJoCo's message and the file. ``locked_joints`` are welded in both cases: the j
 and its body fixed at the locked position (default: the joint's reference, 0 for a URDF), as
 Pinocchio's ``buildReducedModel`` does.
 
+The returned model is the one to simulate: values set after compiling (exact inertials, the URDF's
+joints, :func:`apply_overrides`) are not in any XML, so compiled code gets this model as MuJoCo's
+binary MJB (``mujoco.mj_saveModel(model, path, None)``, ``mj_loadModel`` in C), never by
+re-reading the file.
+
 :func:`match_joints` pairs the pipeline's joints with the model's by name (:class:`JointMap`);
 :func:`apply_overrides` sets armature and damping of the matched joints after loading (the
 config's ``plant.armature`` / ``plant.damping``, so that a sweep can vary them).

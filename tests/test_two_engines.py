@@ -1,0 +1,93 @@
+"""Two engines nobody shares code between: MuJoCo's dynamics of an arm equal Pinocchio's.
+
+MuJoCo's mass matrix (``mj_fullM`` after ``mj_forward``) and bias forces (``qfrc_bias``: Coriolis,
+centrifugal and gravity) against tarek's RobotModel (Pinocchio's CRBA and RNEA(q, v, 0)) at
+random states, for every arm the tests load: the two shipped planar arms, ur5, the Panda with
+its fingers locked, the xArm7, and the shipped geared MJCFs with their armature and damping set
+to 0 (then they are the URDFs' arms). Tolerance 1e-9 relative to the largest entry, the issue's;
+measured over 200 states: at most 3.6e-15 on the URDFs and the planar MJCF, 4.4e-10 on the mass
+matrix of the vertical geared MJCF (its point masses carry 1e-10 kg m^2 each, since an MJCF
+cannot have MuJoCo compile a zero inertia; the URDF loader sets them exactly).
+
+With armature, MuJoCo's M is CRBA + diag(armature), which is Pinocchio's with ``model.armature``:
+also checked. The continuous-joint arms of example-robot-data (kinova) load into MuJoCo (a
+continuous joint is an unlimited hinge) but not into tarek (nq = 2 per joint is refused), so
+there is nothing to compare them with.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from tarek.dynamics.model import RobotModel  # noqa: E402
+from tarek.dynamics.mujoco_model import apply_overrides, match_joints, mujoco_model  # noqa: E402
+from tarek.errors import ModelError  # noqa: E402
+
+PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
+#: (the MuJoCo model, the URDF tarek's RobotModel reads, locked joints, relative tolerance)
+ARMS = [
+    ("two_link_arm.urdf", "two_link_arm.urdf", (), 1e-12),
+    ("two_link_planar.urdf", "two_link_planar.urdf", (), 1e-12),
+    ("ur5", "ur5", (), 1e-12),
+    ("panda", "panda", PANDA_FINGERS, 1e-12),
+    ("xarm7", "xarm7", (), 1e-12),
+    ("two_link_arm_geared.xml", "two_link_arm.urdf", (), 1e-9),
+    ("two_link_planar_geared.xml", "two_link_planar.urdf", (), 1e-9),
+]
+
+
+def mujoco_dynamics(model, joints, q, v):
+    """MuJoCo's mass matrix and bias forces of the matched joints at (q, v)."""
+    data = mujoco.MjData(model)
+    data.qpos[list(joints.qpos)] = q
+    data.qvel[list(joints.dof)] = v
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    dof = list(joints.dof)
+    return full[np.ix_(dof, dof)], data.qfrc_bias[dof].copy()
+
+
+def worst_relative_errors(robot: RobotModel, model, states: int = 25, seed: int = 11) -> tuple[float, float]:
+    """The largest |M_mujoco - M_pin| / max|M_pin| and |bias - nle| / max(1, max|nle|) over random states."""
+    joints = match_joints(model, robot.joint_names)
+    q, v, _ = robot.random_states(states, seed=seed)
+    worst_mass = worst_bias = 0.0
+    for qi, vi in zip(q, v, strict=True):
+        mass, bias = mujoco_dynamics(model, joints, qi, vi)
+        expected_mass, expected_bias = robot.mass_matrix(qi), robot.nonlinear_effects(qi, vi)
+        worst_mass = max(worst_mass, np.abs(mass - expected_mass).max() / np.abs(expected_mass).max())
+        worst_bias = max(worst_bias, np.abs(bias - expected_bias).max() / max(1.0, np.abs(expected_bias).max()))
+    return worst_mass, worst_bias
+
+
+@pytest.mark.parametrize("source, urdf, locked, tol", ARMS, ids=[a[0] for a in ARMS])
+def test_mass_matrix_and_bias_forces_equal_pinocchio(source, urdf, locked, tol):
+    robot = RobotModel.load(urdf, locked_joints=locked)
+    model = mujoco_model(source, locked_joints=locked)
+    apply_overrides(model, match_joints(model, robot.joint_names), armature=0.0, damping=0.0)
+    mass, bias = worst_relative_errors(robot, model)
+    assert mass <= tol and bias <= tol, (mass, bias)
+
+
+def test_armature_is_pinocchio_armature():
+    """The geared MJCF's armature as it is against Pinocchio's model with the same
+    ``model.armature`` (added to the CRBA's diagonal by both)."""
+    model = mujoco_model("two_link_arm_geared.xml")
+    robot = RobotModel.load("two_link_arm.urdf")
+    robot.model.armature[:] = model.dof_armature
+    robot.data = robot.model.createData()
+    mass, bias = worst_relative_errors(robot, model)
+    assert mass <= 1e-9 and bias <= 1e-9, (mass, bias)
+
+
+def test_continuous_joint_arm_loads_in_mujoco_only():
+    """kinova's continuous joints: MuJoCo makes them unlimited hinges; tarek refuses nq = 2 joints."""
+    model = mujoco_model("kinova")
+    assert model.nq == model.nv == model.njnt
+    with pytest.raises(ModelError, match="continuous"):
+        RobotModel.load("kinova")
