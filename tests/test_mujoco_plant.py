@@ -345,3 +345,25 @@ def test_a_plant_fmu_of_a_mujoco_config_is_refused(tmp_path):
     mjcf(tmp_path)
     with pytest.raises(ConfigError, match="a MuJoCo plant has none"):
         build_fmu(write_config(tmp_path, "planar.xml"), tmp_path / "fmu", plant=True)
+
+
+def test_a_sweep_of_a_mujoco_config_equals_its_runs(tmp_path):
+    """``tarek sweep`` over the MuJoCo plant's integrator: the workers run the library the client
+    built (they may not build) and each row equals ``tarek run --set`` of it."""
+    import pyarrow.parquet as pq
+
+    from tarek.sweep import sweep
+
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text(
+        "description: MuJoCo's integrators\nexperiment: ch7_smfc_mujoco\nset: {duration: 0.2}\n"
+        "grid:\n  plant.integrator: [RK4, implicitfast]\n"
+    )
+    summary, out = sweep(spec, tmp_path / "out", workers=2, plots=False, progress=False)
+    rows = {row["plant.integrator"]: row for row in pq.read_table(out / "runs.parquet").to_pylist()}
+    assert summary["complete"] and {row["status"] for row in rows.values()} == {"ok"}
+    for integrator, row in rows.items():
+        alone = load_experiment("ch7_smfc_mujoco", ["duration=0.2", f"plant.integrator={integrator}"]).run()
+        errors = np.abs(np.rad2deg(alone.q - alone.q_ref)).max(axis=0)
+        assert [row["max_abs_position_error_deg[1]"], row["max_abs_position_error_deg[2]"]] == errors.tolist()
+    assert rows["RK4"]["max_abs_position_error_deg[1]"] != rows["implicitfast"]["max_abs_position_error_deg[1]"]

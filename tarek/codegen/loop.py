@@ -30,12 +30,13 @@ import numpy as np
 from tarek.blocks.layout import loop_row_layout, reference_layout
 from tarek.blocks.status import RunStatus
 from tarek.codegen.compiler import c_compiler, shared_library
-from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS, layout_header, pipeline_layouts, plant_layouts
+from tarek.codegen.emit import PLANT_SEGMENTS, RUN_ARGS
 from tarek.codegen.sources import (
     LOOP_FILES,
     generate_sources,
     loop_functions,
     loop_header,
+    loop_sources,
     pipeline_header,
     plant_header,
 )
@@ -92,13 +93,18 @@ def resolve_backend(backend: str) -> str:
 
 
 def compile_functions(
-    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str, flags: tuple[str, ...] = ()
+    functions: list[ca.Function], c_files: tuple[str, ...], name: str, header: str
 ) -> tuple[ctypes.CDLL, float]:
     """Generate C for ``functions``, compile it with ``c_files`` of ``c/`` and the layout header
-    ``header`` (and the compiler's extra ``flags``) and load it; returns the library and the
-    seconds spent generating and compiling (0.0 when it was cached)."""
+    ``header`` and load it; returns the library and the seconds spent generating and compiling
+    (0.0 when it was cached)."""
     start = time.perf_counter()
-    path, compile_time = shared_library(generate_sources(functions, c_files, header), name, flags=flags)
+    path, compile_time = shared_library(generate_sources(functions, c_files, header), name)
+    return load_library(path, c_files), (time.perf_counter() - start) if compile_time else 0.0
+
+
+def load_library(path, c_files: tuple[str, ...]) -> ctypes.CDLL:
+    """The compiled library at ``path`` (of ``c_files`` of ``c/``), loaded once, its exports typed."""
     libraries = current().libraries
     lib = libraries.get(path)
     if lib is None:
@@ -108,7 +114,7 @@ def compile_functions(
             function.argtypes = _SIGNATURES[symbol]
             function.restype = _RESTYPES.get(symbol, ctypes.c_int)
         libraries[path] = lib
-    return lib, (time.perf_counter() - start) if compile_time else 0.0
+    return lib
 
 
 class PipelineStep:
@@ -259,17 +265,10 @@ class ClosedLoop:
             )
             loops[key] = self._lib
         else:  # an engine's C file in place of the generated plant step (advance.c)
-            functions = [pipeline.control_function]
-            layouts = pipeline_layouts(pipeline) + plant_layouts(plant, engine.n_parameters)
-            header = layout_header(pipeline.n, layouts, functions)
-            head, tail = header.rsplit("#endif", 1)
-            self._lib, self.build_time_s = compile_functions(
-                functions,
-                ("step.c", engine.c_file, "driver.c"),
-                "loop",
-                head + engine.header() + "\n\n#endif" + tail,
-                tuple(engine.flags()),
-            )
+            start = time.perf_counter()
+            path, compiled = shared_library(loop_sources(pipeline, plant, engine), "loop", flags=tuple(engine.flags()))
+            self._lib = load_library(path, ("step.c", engine.c_file, "driver.c"))
+            self.build_time_s = time.perf_counter() - start if compiled else 0.0
             loops[key] = self._lib
 
     def run(

@@ -51,10 +51,20 @@ def loop_header(pipeline, plant, functions: list[ca.Function]) -> str:
     return layout_header(pipeline.n, layouts, functions)
 
 
-def loop_sources(pipeline, plant) -> dict[str, str]:
-    """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles)."""
-    functions = loop_functions(pipeline, plant)
-    return generate_sources(functions, LOOP_FILES, loop_header(pipeline, plant, functions))
+def loop_sources(pipeline, plant, engine=None) -> dict[str, str]:
+    """The C of the closed loop of ``pipeline`` and ``plant`` (what :class:`ClosedLoop` compiles).
+
+    ``engine``: a plant stepped by other code than a generated step (a MuJoCo plant's, in
+    :mod:`tarek.simulation.mujoco_plant`): its ``c_file`` of ``c/`` takes the place of
+    ``advance.c``, its ``header()`` joins ``layout.h`` and ``n_parameters`` sizes a segment's row."""
+    if engine is None:
+        functions = loop_functions(pipeline, plant)
+        return generate_sources(functions, LOOP_FILES, loop_header(pipeline, plant, functions))
+    functions = [pipeline.control_function]
+    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, engine.n_parameters)
+    head, tail = layout_header(pipeline.n, layouts, functions).rsplit("#endif", 1)
+    header = head + engine.header() + "\n\n#endif" + tail
+    return generate_sources(functions, ("step.c", engine.c_file, "driver.c"), header)
 
 
 def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...], header: str) -> dict[str, str]:

@@ -259,6 +259,10 @@ class MujocoPlant:
         """A run's MuJoCo state: its data, a scratch data for mj_setConst and the clipping counts."""
         return MujocoRun(self)
 
+    def loop_engine(self) -> _Engine:
+        """What the compiled loop needs of this plant (:func:`tarek.codegen.sources.loop_sources`)."""
+        return _Engine(self)
+
     def stepper(self, backend: str | None = None) -> MujocoStep:
         """The Python path's plant steps (MuJoCo's bindings), one run's state each."""
         return MujocoStep(self)

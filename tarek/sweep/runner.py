@@ -158,16 +158,20 @@ class _Builder:
         from tarek.codegen.dynamics import Dynamics
         from tarek.codegen.sources import loop_sources
         from tarek.config.build import build, load_robot
+        from tarek.simulation.mujoco_plant import MujocoPlant
 
         start = time.perf_counter()
         config, file = self.sweep.config(run)
         robot = load_robot(config, file)
         experiment = build(config, file, robot)
-        sources = loop_sources(experiment.pipeline, experiment.plant)
+        plant = experiment.plant
+        engine = plant.loop_engine() if isinstance(plant, MujocoPlant) else None  # a MuJoCo plant's C
+        sources = loop_sources(experiment.pipeline, plant, engine)
         key = sources_key(sources)
         piece = Bundle()
         if key not in self.bundle.libraries:
-            path, _ = shared_library(sources, "loop", portable=self.portable)
+            flags = () if engine is None else tuple(engine.flags())
+            path, _ = shared_library(sources, "loop", portable=self.portable, flags=flags)
             piece.libraries[key] = path.read_bytes()
         for model in (experiment.controller_model, experiment.plant_model):
             dyn = Dynamics.of(model)
