@@ -122,11 +122,20 @@ def test_a_disturbance_is_a_generalized_force_as_on_tarek_plant(experiment, tmp_
     assert np.abs(mujoco.q - tarek.q).max() < 1e-9
 
 
-def test_a_payload_changes_the_body_as_on_tarek_plant(experiment, tmp_path):
-    """A 0.7 kg point mass on link 2 from 0.1 s to 0.35 s, off the link's axis: MuJoCo's body
-    (mass, centre of mass and principal inertia recombined, mj_setConst) moves as Pinocchio's."""
-    payloads = [PayloadEvent("joint2", 0.7, 0.1, 0.35, (0.25, 0.03, 0.0))]
-    mujoco = mujoco_run(experiment, mjcf(tmp_path), payloads=payloads)
+# link 2's body 0.1 m short of its joint, which sits at pos 0.1 in it: the same arm
+SHIFTED = """<body name="link2" pos="0.275 0 0">
+        <joint name="joint2" type="hinge" axis="0 0 1" pos="0.1 0 0"/>
+        <inertial pos="0.3 0 0" mass="1.2" diaginertia="0.001 0.012 0.012"/>
+      </body>"""
+
+
+@pytest.mark.parametrize("link2", [LINK2, SHIFTED], ids=["joint at the body", "joint inside the body"])
+def test_a_payload_changes_the_body_as_on_tarek_plant(experiment, tmp_path, link2):
+    """A 0.7 kg point mass on link 2 from 0.1 s to 0.35 s, off the link's axis (its position in the
+    joint's frame): MuJoCo's body (mass, centre of mass and principal inertia recombined,
+    mj_setConst) moves as Pinocchio's; with a second one at link 1's centre of mass from 0.2 s on."""
+    payloads = [PayloadEvent("joint2", 0.7, 0.1, 0.35, (0.25, 0.03, 0.0)), PayloadEvent("link1", 0.4, 0.2)]
+    mujoco = mujoco_run(experiment, mjcf(tmp_path, link2=link2), payloads=payloads)
     tarek = pinocchio_run(experiment, payloads=payloads)
     unloaded = pinocchio_run(experiment)
     assert np.abs(tarek.q - unloaded.q).max() > 1e-5  # it acts

@@ -224,7 +224,7 @@ class MujocoPlant:
             for e in self._payloads:
                 if self._index(e.start) <= step and (e.end is None or step < self._index(e.end)):
                     b = self._bodies[self._body_of(e)]
-                    body = payload_body(*values[b], e.mass, e.position)
+                    body = payload_body(*values[b], e.mass, self._payload_position(e))
                     values[b] = (float(body[0]), body[1:4], body[4:8], body[8:11])
             row = [np.concatenate([[mass], ipos, iquat, inertia]) for mass, ipos, iquat, inertia in values.values()]
             rows.append(np.concatenate(row) if row else np.zeros(1))
@@ -234,6 +234,16 @@ class MujocoPlant:
                     disturbance = np.asarray(d.torque, float) + disturbance
             disturbances.append(disturbance)
         return np.array(self.change_steps, dtype=np.int64), np.array(rows), np.array(disturbances)
+
+    def _payload_position(self, event: PayloadEvent) -> np.ndarray | None:
+        """A payload's position in its MuJoCo body's frame: given in the joint's frame (as for
+        tarek's plant), so shifted by where the joint sits in the body (``jnt_pos``; 0 for a URDF)."""
+        import mujoco
+
+        if event.position is None:
+            return None
+        jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, self._joint_name(event.link))
+        return self.model.jnt_pos[jid] + np.asarray(event.position, float)
 
     def _body_of(self, event: PayloadEvent) -> int:
         import mujoco
