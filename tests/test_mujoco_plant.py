@@ -304,8 +304,10 @@ def test_tarek_run_of_a_mujoco_config_and_set_plant_model(tmp_path, capsys):
     config = write_config(tmp_path, "elsewhere.xml")
     out = tmp_path / "out"
     assert main(["run", config, "--set", "plant.model=planar.xml", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    assert "two_link_planar.urdf on MuJoCo: planar.xml, pid," in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["backend"] == "compiled" and summary["steps"] == 200
+    assert summary["plant_engine"] == "mujoco: planar.xml"
     reference = load_experiment(config, ["plant.engine=pinocchio", "plant.model=null", "plant.integrator=null"])
     assert np.abs(load_experiment(config, ["plant.model=planar.xml"]).run().q - reference.run().q).max() < 1e-9
 

@@ -43,6 +43,7 @@ def summarize(result: SimulationResult, experiment: Experiment) -> Summary:
         steps=result.steps,
         wall_time_s=result.wall_time_s,
         backend=result.backend,
+        plant_engine=experiment.plant.engine,
         build_time_s=result.build_time_s,
         run_status=result.run_status,
         message=result.status,

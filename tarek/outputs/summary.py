@@ -115,6 +115,8 @@ class Summary:
     steps: int = _metric()
     wall_time_s: float = _metric()
     backend: str = "compiled"
+    #: what stepped the plant: ``pinocchio`` (tarek's own) or ``mujoco: <model file>``
+    plant_engine: str = "pinocchio"
     build_time_s: float = _metric(default=0.0)
     run_status: RunStatus = RunStatus.OK
     message: str = "ok"

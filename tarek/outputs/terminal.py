@@ -33,8 +33,9 @@ def format_summary(summary: Summary) -> str:
             ("step steady-state error (deg)", response.step_steady_state_error_deg),
         ]
     width = max(len(label) for label, _ in rows)
+    on = "" if summary.plant_engine == "pinocchio" else f" on {summary.plant_engine.replace('mujoco', 'MuJoCo', 1)}"
     lines = [
-        f"{summary.config}: {summary.robot}, {summary.controller}, {summary.duration_s:.4g} s at "
+        f"{summary.config}: {summary.robot}{on}, {summary.controller}, {summary.duration_s:.4g} s at "
         f"{summary.control_rate_hz:g} Hz (plant step {summary.plant_step_s:g} s), status: {summary.message}"
     ]
     lines.append(" " * width + "".join(f"{j[:12]:>13}" for j in summary.joints))

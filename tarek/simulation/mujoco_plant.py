@@ -141,6 +141,8 @@ class MujocoPlant:
         if backend not in BACKENDS:
             raise ModelError(f"a MuJoCo plant's backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
         self.model_path = Path(model_path)
+        #: what steps it (a summary's ``plant_engine``)
+        self.engine = f"mujoco: {self.model_path.name}"
         self.robot = robot
         self.n = robot.n
         self.backend = backend

@@ -133,6 +133,8 @@ class Plant:
         #: the joints a hard stop holds (none without ``hard_stops``)
         self.stopped = has_position_limits(robot) if hard_stops else np.zeros(self.n, dtype=bool)
         self.hard_stops = bool(hard_stops)
+        #: what steps it (a summary's ``plant_engine``)
+        self.engine = "pinocchio"
         self.state_layout = plant_state_layout(self.n)
         self.parameter_layout = plant_parameter_layout(self.n, self.torque_limit is not None, self.hard_stops)
         self._steppers: dict[str, PlantStep] = {}  # built code per backend
