@@ -378,3 +378,25 @@ def test_a_sweep_of_a_mujoco_config_equals_its_runs(tmp_path):
         errors = np.abs(np.rad2deg(alone.q - alone.q_ref)).max(axis=0)
         assert [row["max_abs_position_error_deg[1]"], row["max_abs_position_error_deg[2]"]] == errors.tolist()
     assert rows["RK4"]["max_abs_position_error_deg[1]"] != rows["implicitfast"]["max_abs_position_error_deg[1]"]
+
+
+def test_the_timestep_and_integrator_are_plant_step_s_and_the_config_s_unless_told(tmp_path):
+    """The MJCF says Euler at 2 ms: by default the step is plant_step_s and the integrator the
+    model's; plant.integrator names another; keep_model_timestep keeps the 2 ms (which must divide
+    the control period: 500 Hz here)."""
+    mjcf(tmp_path)
+    config = write_config(tmp_path, "", "plant: {engine: mujoco, model: planar.xml}\n")
+    default = load_experiment(config).plant
+    assert (default.dt, default.integrator, default.model.opt.timestep) == (1e-4, "EULER", 1e-4)
+    assert load_experiment(config, ["plant.integrator=implicitfast"]).plant.integrator == "IMPLICITFAST"
+    kept = load_experiment(config, ["plant.keep_model_timestep=true", "control_rate_hz=500"])
+    assert kept.plant.dt == 0.002 and kept.run().steps == 100
+
+
+def test_backend_vm_steps_the_vm_pipeline_against_the_bindings(experiment, tmp_path):
+    """backend: vm (no C compiler needed): CasADi's virtual machine for the pipeline, MuJoCo's
+    bindings for the plant; the same run as the compiled loop to rounding (1e-12 rad)."""
+    path = write_config(tmp_path, mjcf(tmp_path).name)
+    compiled = load_experiment(path).run()
+    vm = load_experiment(path, ["backend=vm"]).run()
+    assert vm.backend == "vm" and np.abs(vm.q - compiled.q).max() < 1e-12
