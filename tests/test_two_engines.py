@@ -1,4 +1,5 @@
-"""Two engines nobody shares code between: MuJoCo's dynamics of an arm equal Pinocchio's.
+"""Two engines nobody shares code between: MuJoCo's dynamics of an arm equal Pinocchio's, and a
+closed-loop run on ``plant.engine: mujoco`` equals the run on tarek's own plant.
 
 MuJoCo's mass matrix (``mj_fullM`` after ``mj_forward``) and bias forces (``qfrc_bias``: Coriolis,
 centrifugal and gravity) against tarek's RobotModel (Pinocchio's CRBA and RNEA(q, v, 0)) at
@@ -13,6 +14,20 @@ With armature, MuJoCo's M is CRBA + diag(armature), which is Pinocchio's with ``
 also checked. The continuous-joint arms of example-robot-data (kinova) load into MuJoCo (a
 continuous joint is an unlimited hinge) but not into tarek (nq = 2 per joint is refused), so
 there is nothing to compare them with.
+
+Runs: the shipped configs of the two planar arms, ur5 and the Panda (fingers locked), once on
+tarek's plant and once with ``plant: {engine: mujoco, model: <the same URDF>, integrator: RK4}``
+(armature and damping 0: the URDF has none, and the loader sets MuJoCo's to the URDF's), the
+same plant step. Max |dq| over the whole run must be <= 1e-6 rad (the issue's); measured over the
+full durations: 3.2e-15 (ch7_pid_test1), 7.2e-16 (ch7_smfc), 2.0e-15 (ch9_tarek), 1.6e-14
+(ur5_pid), 6.7e-15 rad (panda_smc). The two engines integrate the same equations by the same
+method: MuJoCo's RK4 (mj_RungeKutta) is the classical four-stage Butcher tableau on the state
+(qpos, qvel) with stage derivatives (qvel_i, qacc_i), which for hinge joints is exactly tarek's
+RK4 of q' = v, v' = ABA(q, v, tau), the torque held over the step in both. What differs is how
+qacc is computed: MuJoCo factorizes M = L^T D L (mj_factorM) and solves with the bias forces of
+its RNE, Pinocchio runs the articulated-body algorithm; the same numbers up to rounding (1e-15
+relative), which the closed loop neither amplifies nor damps over these runs. The test runs
+shortened durations to stay fast; benchmarks are not tests.
 """
 
 from __future__ import annotations
@@ -91,3 +106,27 @@ def test_continuous_joint_arm_loads_in_mujoco_only():
     assert model.nq == model.nv == model.njnt
     with pytest.raises(ModelError, match="continuous"):
         RobotModel.load("kinova")
+
+
+#: (config, the MuJoCo plant's model, overrides that shorten the run)
+RUNS = [
+    ("ch7_pid_test1", "urdf/two_link_arm.urdf", ["duration=2.0"]),
+    ("ch7_smfc", "urdf/two_link_arm.urdf", ["duration=0.5"]),
+    ("ch9_tarek", "urdf/two_link_planar.urdf", ["duration=0.5"]),
+    ("ur5_pid", "ur5", ["duration=1.0"]),
+    ("panda_smc", "panda", ["duration=0.5"]),
+]
+
+
+@pytest.mark.parametrize("config, model, sets", RUNS, ids=[r[0] for r in RUNS])
+def test_mujoco_and_pinocchio_engines_give_the_same_run(config, model, sets):
+    from tarek.config.build import load_experiment
+
+    tarek_plant = load_experiment(config, sets).run()
+    mujoco_plant = load_experiment(
+        config, [*sets, "plant.engine=mujoco", f"plant.model={model}", "plant.integrator=RK4"]
+    ).run()
+    assert tarek_plant.status == mujoco_plant.status == "ok"
+    assert tarek_plant.steps == mujoco_plant.steps
+    assert np.abs(tarek_plant.q - mujoco_plant.q).max() <= 1e-6
+    assert np.abs(tarek_plant.q - mujoco_plant.q).max() <= 1e-12  # what it is: rounding (docstring)

@@ -141,6 +141,8 @@ def _mujoco_plant(c: ExperimentConfig, file: Path, robot: RobotModel, payloads, 
             keep_timestep=spec.keep_model_timestep,
             torque_limit=torque_limit(spec.torque_limit_nm, robot, "plant.torque_limit_nm", file),
             locked_joints=c.locked_joints,
+            armature=spec.armature,
+            damping=spec.damping,
         )
     except ModelError as exc:
         raise ConfigError(f"{file}: plant.model: {exc}") from None

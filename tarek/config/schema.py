@@ -127,13 +127,25 @@ class PlantSpec(_ArmSpec):
         "engine mujoco: step with the model's own <option timestep> instead of plant_step_s (it must divide the "
         "control period)",
     )
+    armature: PerJoint | None = spec_field(
+        None,
+        "kg m^2",
+        "engine mujoco: rotor inertia of the driven joints (one for all or one per joint), set after loading; null: "
+        "the model's (kg for a slide joint)",
+    )
+    damping: PerJoint | None = spec_field(
+        None,
+        "N m s/rad",
+        "engine mujoco: viscous damping of the driven joints (one for all or one per joint), set after loading; "
+        "null: the model's (N s/m for a slide joint)",
+    )
 
     @model_validator(mode="after")
     def _a_model_for_mujoco(self):
         if self.engine == "mujoco" and self.model is None:
             raise ValueError("plant.engine: mujoco needs plant.model, the MJCF or URDF MuJoCo simulates")
         if self.engine == "pinocchio":
-            given = [k for k in ("model", "integrator") if getattr(self, k) is not None]
+            given = [k for k in ("model", "integrator", "armature", "damping") if getattr(self, k) is not None]
             given += ["keep_model_timestep"] if self.keep_model_timestep else []
             if given:
                 raise ValueError(

@@ -443,19 +443,19 @@ def _motors(model, ids: list[int], names: list[str]) -> tuple[tuple[int, ...], t
 
 def apply_overrides(model, joints: JointMap, *, armature=None, damping=None):
     """Set the rotor inertia (kg m^2 or kg) and viscous damping (N m s/rad or N s/m) of the
-    matched joints: ``None`` keeps the model's, a number sets every joint, a sequence one per
-    pipeline joint. Changes ``model`` in place, recomputes MuJoCo's derived constants and
+    matched joints: ``None`` keeps the model's, a number (or a list of one) sets every joint, a
+    sequence one per pipeline joint. Changes ``model`` in place, recomputes MuJoCo's derived constants and
     returns it."""
     import mujoco
 
     for label, values, field in (("armature", armature, model.dof_armature), ("damping", damping, model.dof_damping)):
         if values is None:
             continue
-        array = np.broadcast_to(np.asarray(values, dtype=float), (joints.n,)) if np.ndim(values) == 0 else None
-        if array is None:
-            array = np.asarray(values, dtype=float)
-            if array.shape != (joints.n,):
-                raise ModelError(f"{label} must be one number or {joints.n} (one per joint: {', '.join(joints.names)})")
+        array = np.asarray(values, dtype=float).reshape(-1)
+        if array.size == 1:
+            array = np.full(joints.n, array[0])
+        if array.shape != (joints.n,):
+            raise ModelError(f"{label} must be one number or {joints.n} (one per joint: {', '.join(joints.names)})")
         if not np.all(np.isfinite(array)) or np.any(array < 0):
             raise ModelError(f"{label} must be finite and >= 0, got {array.tolist()}")
         field[list(joints.dof)] = array

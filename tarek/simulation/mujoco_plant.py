@@ -116,7 +116,10 @@ class MujocoPlant:
     ``torque_limit``: N m per joint, clipped before MuJoCo applies the torque (its own ctrlrange
     and forcerange act after). ``locked_joints``: joints of the MuJoCo model the pipeline does not
     drive, welded at ``locked_positions`` (rad or m by name; default the joint's reference, 0 for a
-    URDF, as the pipeline's locked joints). ``backend``: see the module docstring.
+    URDF, as the pipeline's locked joints). ``armature`` (kg m^2) and ``damping`` (N m s/rad): the
+    driven joints' rotor inertia and viscous damping set after loading, one number or one per joint
+    (:func:`~tarek.dynamics.mujoco_model.apply_overrides`; ``None``: the model's). ``backend``: see
+    the module docstring.
     """
 
     def __init__(
@@ -133,10 +136,12 @@ class MujocoPlant:
         torque_limit=None,
         locked_joints: Sequence[str] = (),
         locked_positions: Mapping[str, float] | None = None,
+        armature=None,
+        damping=None,
     ):
         import mujoco
 
-        from tarek.dynamics.mujoco_model import match_joints, mujoco_model
+        from tarek.dynamics.mujoco_model import apply_overrides, match_joints, mujoco_model
 
         if backend not in BACKENDS:
             raise ModelError(f"a MuJoCo plant's backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -148,6 +153,8 @@ class MujocoPlant:
             self.model_path, locked_joints=locked_joints, locked_positions=locked_positions
         )
         self.joints = joints = match_joints(model, list(robot.joint_names), list(locked_joints))
+        if armature is not None or damping is not None:
+            apply_overrides(model, joints, armature=armature, damping=damping)
         if keep_timestep:
             self.dt = float(model.opt.timestep)
         elif dt is None:

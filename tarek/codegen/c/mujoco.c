@@ -96,15 +96,21 @@ int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, d
 }
 
 /* tarek_run (driver.c) on the MuJoCo plant `plant`; MuJoCo's warning printer is silenced for the
- * call (it would write MUJOCO_LOG.TXT into the working directory). Returns 1 on failure, 2 when
- * the library runs another MuJoCo than the headers it was compiled with. */
+ * call (it would write MUJOCO_LOG.TXT into the working directory), and its timer callback is
+ * unset: importing the `mujoco` Python bindings installs an mjcb_time, and mj_step then reads
+ * the clock at every one of its timers (d->timer, which tarek does not use): that doubled the
+ * cost of a two-link arm's step (benchmarks/bench_mujoco.py). Returns 1 on failure, 2 when the
+ * library runs another MuJoCo than the headers it was compiled with. */
 TAREK_EXPORT int tarek_mujoco_run(tarek_run_args *a, tarek_mujoco *plant) {
   if (mj_version() != mjVERSION_HEADER) return 2;
   void (*printer)(const char *) = mju_user_warning;
+  mjfTime clock = mjcb_time;
   mju_user_warning = quiet;
+  mjcb_time = 0;
   bound = plant;
   int failed = tarek_run(a);
   bound = 0;
+  mjcb_time = clock;
   mju_user_warning = printer;
   return failed;
 }
