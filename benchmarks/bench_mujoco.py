@@ -24,10 +24,10 @@ import tempfile
 from pathlib import Path
 
 CASES = [
-    ("PID", "mujoco_ch7_pid", []),
-    ("SMC", "mujoco_ch7_smc", []),
-    ("SMFC", "mujoco_ch7_smfc", []),
-    ("TAREK (EKF 8 states + SMFC)", "mujoco_ch9_tarek", []),
+    ("PID", "ch7_pid_mujoco", []),
+    ("SMC", "ch7_smc_mujoco", []),
+    ("SMFC", "ch7_smfc_mujoco", []),
+    ("TAREK (EKF 8 states + SMFC)", "ch9_tarek_mujoco", []),
     ("PID, UR5 URDF in MuJoCo", "ur5_pid", ["plant.engine=mujoco", "plant.model=ur5", "plant.integrator=RK4"]),
 ]
 LOOP_C = Path(__file__).with_name("mujoco_loop.c")
