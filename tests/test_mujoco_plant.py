@@ -400,3 +400,31 @@ def test_backend_vm_steps_the_vm_pipeline_against_the_bindings(experiment, tmp_p
     compiled = load_experiment(path).run()
     vm = load_experiment(path, ["backend=vm"]).run()
     assert vm.backend == "vm" and np.abs(vm.q - compiled.q).max() < 1e-12
+
+
+@pytest.mark.parametrize("position", [None, 0.3])
+def test_a_locked_joint_is_welded_as_in_tarek_plant(tmp_path, position):
+    """The tree's middle joint ja2 locked (at its neutral 0, or at 0.3 rad): the MuJoCo plant of
+    the URDF (welded by mujoco_model) runs as tarek's reduced plant (1e-9 rad); the same MJCF
+    without the lock is refused, naming the joint."""
+    from tarek.dynamics.model import RobotModel
+    from tarek.simulation.pipeline import Pipeline
+
+    urdf = tree_urdf(tmp_path)
+    positions = None if position is None else {"ja2": position}
+    robot = RobotModel.load(urdf, locked_joints=["ja2"], locked_positions=positions)
+    base = load_experiment(
+        "generic_pid", [f"robot={urdf}", "locked_joints=[ja2]", f"duration={DURATION}", f"plant_step_s={STEP}"]
+    )
+    assert robot.joint_names == ["ja", "jb"]
+    pipeline = Pipeline(base.pipeline.controller, base.pipeline.trajectory)
+    exp = Experiment(Plant(robot, STEP), pipeline, DURATION)
+    plant = MujocoPlant(urdf, robot, STEP, integrator="RK4", locked_joints=["ja2"], locked_positions=positions)
+    mujoco, tarek = run_on(exp, plant), exp.run()
+    assert mujoco.status == tarek.status == "ok"
+    assert np.abs(mujoco.q - tarek.q).max() < 1e-9
+    if position is not None:  # the lock's position matters
+        unlocked = run_on(exp, Plant(RobotModel.load(urdf, locked_joints=["ja2"]), STEP))
+        assert np.abs(unlocked.q - tarek.q).max() > 1e-6
+    with pytest.raises(ModelError, match="ja2"):
+        MujocoPlant(urdf, robot, STEP)
