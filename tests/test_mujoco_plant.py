@@ -428,3 +428,20 @@ def test_a_locked_joint_is_welded_as_in_tarek_plant(tmp_path, position):
         assert np.abs(unlocked.q - tarek.q).max() > 1e-6
     with pytest.raises(ModelError, match="ja2"):
         MujocoPlant(urdf, robot, STEP)
+
+
+def test_a_run_with_a_payload_leaves_the_model_as_it_was(experiment, tmp_path):
+    """A payload to the end of the run changes the MuJoCo body during it only: the next run of the
+    same plant is the same run, on both paths, and the model's body is the MJCF's again."""
+    for backend in ("compiled", "python"):
+        plant = MujocoPlant(
+            mjcf(tmp_path),
+            experiment.plant.robot,
+            STEP,
+            integrator="RK4",
+            backend=backend,
+            payloads=[PayloadEvent("joint2", 0.7, 0.2)],
+        )
+        first, second = run_on(experiment, plant), run_on(experiment, plant)
+        assert np.array_equal(first.q, second.q)
+        assert plant.model.body_mass[2] == 1.2 and np.array_equal(plant.model.body_ipos[2], [0.2, 0, 0])

@@ -191,6 +191,16 @@ class MujocoPlant:
         self.stopped = np.zeros(self.n, dtype=bool)
         self._payloads, self._disturbances = list(payloads), list(disturbances)
         self._bodies = self._payload_bodies()
+        #: the payload bodies as the model has them (a run's payloads change the model and restore them)
+        self._unloaded = {
+            b: (
+                float(model.body_mass[b]),
+                model.body_ipos[b].copy(),
+                model.body_iquat[b].copy(),
+                model.body_inertia[b].copy(),
+            )
+            for b in self._bodies
+        }
         marks = {0}
         events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
         for e in events:
@@ -223,13 +233,9 @@ class MujocoPlant:
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, the payload bodies' values (rows of
         :data:`BODY_VALUES` per body) and the disturbance torque of each, in time order."""
-        m = self.model
         rows, disturbances = [], []
         for step in self.change_steps:
-            values = {
-                b: (float(m.body_mass[b]), m.body_ipos[b].copy(), m.body_iquat[b].copy(), m.body_inertia[b].copy())
-                for b in self._bodies
-            }
+            values = dict(self._unloaded)
             for e in self._payloads:
                 if self._index(e.start) <= step and (e.end is None or step < self._index(e.end)):
                     b = self._bodies[self._body_of(e)]
@@ -253,6 +259,16 @@ class MujocoPlant:
             return None
         jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, self._joint_name(event.link))
         return self.model.jnt_pos[jid] + np.asarray(event.position, float)
+
+    def restore(self) -> None:
+        """Give the payload bodies back their values without payload (after a run)."""
+        import mujoco
+
+        m = self.model
+        for b, (mass, ipos, iquat, inertia) in self._unloaded.items():
+            m.body_mass[b], m.body_ipos[b], m.body_iquat[b], m.body_inertia[b] = mass, ipos, iquat, inertia
+        if self._unloaded:
+            mujoco.mj_setConst(m, mujoco.MjData(m))
 
     def _body_of(self, event: PayloadEvent) -> int:
         import mujoco
@@ -331,7 +347,8 @@ _UNSTABLE = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 class MujocoStep:
     """The Python path: ``advance(q, v, tau, first_step, steps) -> (q, v)`` through MuJoCo's
-    bindings, the operations of ``c/mujoco.c`` in its order. A fresh run at ``first_step == 0``."""
+    bindings, the operations of ``c/mujoco.c`` in its order. A fresh run at ``first_step == 0``;
+    :meth:`finish` ends it."""
 
     def __init__(self, plant: MujocoPlant):
         self.plant = plant
@@ -355,6 +372,11 @@ class MujocoStep:
         if p._bodies:
             mujoco.mj_setConst(m, self.run.scratch)
         self._applied = segment
+
+    def finish(self) -> MujocoRun:
+        """The run's MuJoCo state; the model's payload bodies restored."""
+        self.plant.restore()
+        return self.run
 
     def __call__(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         import mujoco
@@ -484,6 +506,7 @@ class _Engine:
     def finish(self, struct, keep: list) -> MujocoRun:
         run = keep[0]
         run.warning, run.warning_step = int(struct.warning), int(struct.warning_step)
+        self.plant.restore()
         return run
 
 

@@ -182,7 +182,7 @@ def simulate(
     stack = lambda values: np.array(values).reshape(len(values), -1)  # noqa: E731
     q_rows = stack(rows_q)
     if isinstance(advance, MujocoStep):
-        engine_run = advance.run  # the run it started at step 0
+        engine_run = advance.finish()  # the run it started at step 0
     return SimulationResult(
         t=t[:done],
         q_ref=q_ref[:done],
