@@ -299,12 +299,15 @@ def write_config(tmp_path, model, plant: str = "") -> str:
 
 
 def test_tarek_run_of_a_mujoco_config_and_set_plant_model(tmp_path, capsys):
-    """The model path is relative to the config; --set plant.model swaps it; summary.json as usual."""
+    """The model path is relative to the config; --set plant.model swaps it; summary.json as usual;
+    --animate replays it."""
     mjcf(tmp_path)
     config = write_config(tmp_path, "elsewhere.xml")
     out = tmp_path / "out"
-    assert main(["run", config, "--set", "plant.model=planar.xml", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    args = ["run", config, "--set", "plant.model=planar.xml", "--out", str(out), "--quiet", "--no-plots", "--animate"]
+    assert main(args) == 0
     assert "two_link_planar.urdf on MuJoCo: planar.xml, pid," in capsys.readouterr().out
+    assert (out / "animation.html").stat().st_size > 10_000  # the arm drawn from the pipeline's URDF
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["backend"] == "compiled" and summary["steps"] == 200
     assert summary["plant_engine"] == "mujoco: planar.xml"
