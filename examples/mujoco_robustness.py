@@ -69,7 +69,8 @@ def main() -> None:
     overrides = [] if args.duration is None else [f"duration={args.duration}"]
     runs = {label: (measure(own, overrides), measure(mj, overrides)) for label, own, mj in CASES}
 
-    print("| controller | plant | max \\|e\\| (deg) | rms e (deg) | max \\|τ\\| (N m) | rms τ (N m) | max \\|s\\|/n | max \\|e\\| in the layer vs n/λ (deg) |")
+    columns = ["max \\|e\\| (deg)", "rms e (deg)", "max \\|τ\\| (N m)", "rms τ (N m)", "max \\|s\\|/n"]
+    print(f"| controller | plant | {' | '.join(columns)} | max \\|e\\| in the layer vs n/λ (deg) |")
     print("|---|---|---|---|---|---|---|---|")
     for label, pair in runs.items():
         for plant, r in zip(("tarek (URDF)", "MuJoCo (geared)"), pair, strict=True):

@@ -130,3 +130,49 @@ def test_mujoco_and_pinocchio_engines_give_the_same_run(config, model, sets):
     assert tarek_plant.steps == mujoco_plant.steps
     assert np.abs(tarek_plant.q - mujoco_plant.q).max() <= 1e-6
     assert np.abs(tarek_plant.q - mujoco_plant.q).max() <= 1e-12  # what it is: rounding (docstring)
+
+
+def test_benchmark_mujoco_loop_steps_the_model_as_the_bindings_do(tmp_path):
+    """benchmarks/mujoco_loop.c (MuJoCo's own loop of benchmarks/bench_mujoco.py) compiles
+    against the wheel and runs the given model: its final qpos after 2000 steps of its PD, the
+    torque held 10 steps, equals the same loop through MuJoCo's Python bindings (printed to 6
+    digits)."""
+    import importlib.util
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_mujoco", root / "benchmarks" / "bench_mujoco.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    try:
+        loop = bench.mujoco_loop(tmp_path)
+    except subprocess.CalledProcessError:
+        pytest.skip("no C compiler for the benchmark's loop")
+    model = mujoco_model("two_link_arm_geared.xml")
+    model_file = tmp_path / "arm.mjb"
+    mujoco.mj_saveModel(model, str(model_file), None)
+    out = subprocess.run([str(loop), str(model_file), "2000", "10", "50", "5", "1"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    data = mujoco.MjData(model)
+    for k in range(2000):
+        if k % 10 == 0:
+            data.ctrl[:] = (50 * (0.3 - data.qpos) - 5 * data.qvel) / model.actuator_gear[:, 0]
+        mujoco.mj_step(model, data)
+    np.testing.assert_allclose([float(x) for x in out.stdout.split()[1:]], data.qpos, rtol=1e-5)
+
+
+def test_robustness_example_runs(tmp_path):
+    """examples/mujoco_robustness.py (docs/robustness.md's table and figure), shortened."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "mujoco_robustness.py"
+    figure = tmp_path / "figure.png"
+    out = subprocess.run(
+        [sys.executable, str(script), "--duration", "0.05", "--out", str(figure)], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    rows = [line for line in out.stdout.splitlines() if line.startswith("| SMC |")]
+    assert len(rows) == 2 and figure.stat().st_size > 10_000
