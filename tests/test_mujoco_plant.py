@@ -353,12 +353,14 @@ def test_names_on_both_sides_when_the_joints_do_not_match(experiment, tmp_path):
     assert all(name in str(error.value) for name in ("joint1", "joint2", "elbow"))
 
 
-def test_a_plant_fmu_of_a_mujoco_config_is_refused(tmp_path):
+def test_the_pipeline_fmu_of_a_mujoco_config_builds_and_its_plant_fmu_is_refused(tmp_path):
     from tarek.fmu.build import build_fmu
 
     mjcf(tmp_path)
+    config = write_config(tmp_path, "planar.xml")
+    assert build_fmu(config, tmp_path / "fmu").stat().st_size > 10_000
     with pytest.raises(ConfigError, match="a MuJoCo plant has none"):
-        build_fmu(write_config(tmp_path, "planar.xml"), tmp_path / "fmu", plant=True)
+        build_fmu(config, tmp_path / "fmu", plant=True)
 
 
 def test_a_sweep_of_a_mujoco_config_equals_its_runs(tmp_path):
