@@ -208,27 +208,26 @@ class MujocoPlant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
-        self._steppers: dict[str, Any] = {}
 
     # ------------------------------------------------------------------ the model's side
     def _index(self, t: float) -> int:
         return int(round(t / self.dt))
 
     def _payload_bodies(self) -> list[int]:
-        import mujoco
-
-        bodies = []
+        """The MuJoCo bodies payload events change, each once."""
+        bodies: list[int] = []
         for e in self._payloads:
-            joint = self._joint_name(e.link)
-            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, joint)
-            body = int(self.model.jnt_bodyid[jid])
+            body = int(self.model.jnt_bodyid[self._joint_of(e)])
             if body not in bodies:
                 bodies.append(body)
         return bodies
 
-    def _joint_name(self, link: str | int) -> str:
-        """The pipeline's joint moving ``link`` (a joint or link name, or a 1-based index)."""
-        return self.robot.joint_names[self.robot.joint_id(link) - 1]
+    def _joint_of(self, event: PayloadEvent) -> int:
+        """The MuJoCo joint moving a payload's link (a joint or link name, or a 1-based index)."""
+        import mujoco
+
+        name = self.robot.joint_names[self.robot.joint_id(event.link) - 1]
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, the payload bodies' values (rows of
@@ -238,7 +237,7 @@ class MujocoPlant:
             values = dict(self._unloaded)
             for e in self._payloads:
                 if self._index(e.start) <= step and (e.end is None or step < self._index(e.end)):
-                    b = self._bodies[self._body_of(e)]
+                    b = int(self.model.jnt_bodyid[self._joint_of(e)])
                     body = payload_body(*values[b], e.mass, self._payload_position(e))
                     values[b] = (float(body[0]), body[1:4], body[4:8], body[8:11])
             row = [np.concatenate([[mass], ipos, iquat, inertia]) for mass, ipos, iquat, inertia in values.values()]
@@ -253,12 +252,9 @@ class MujocoPlant:
     def _payload_position(self, event: PayloadEvent) -> np.ndarray | None:
         """A payload's position in its MuJoCo body's frame: given in the joint's frame (as for
         tarek's plant), so shifted by where the joint sits in the body (``jnt_pos``; 0 for a URDF)."""
-        import mujoco
-
         if event.position is None:
             return None
-        jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, self._joint_name(event.link))
-        return self.model.jnt_pos[jid] + np.asarray(event.position, float)
+        return self.model.jnt_pos[self._joint_of(event)] + np.asarray(event.position, float)
 
     def restore(self) -> None:
         """Give the payload bodies back their values without payload (after a run)."""
@@ -269,12 +265,6 @@ class MujocoPlant:
             m.body_mass[b], m.body_ipos[b], m.body_iquat[b], m.body_inertia[b] = mass, ipos, iquat, inertia
         if self._unloaded:
             mujoco.mj_setConst(m, mujoco.MjData(m))
-
-    def _body_of(self, event: PayloadEvent) -> int:
-        import mujoco
-
-        jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, self._joint_name(event.link))
-        return self._bodies.index(int(self.model.jnt_bodyid[jid]))
 
     def step_parameters(self) -> np.ndarray:
         """The plant's parameters (:func:`parameter_layout`)."""
@@ -301,11 +291,6 @@ class MujocoPlant:
     def stepper(self, backend: str | None = None) -> MujocoStep:
         """The Python path's plant steps (MuJoCo's bindings), one run's state each."""
         return MujocoStep(self)
-
-    def advance(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
-        """``steps`` plant steps from plant step ``first_step`` holding ``tau`` (a fresh run at step 0)."""
-        stepper = self._steppers.setdefault("python", self.stepper())
-        return stepper(q, v, tau, first_step, steps)
 
 
 class MujocoRun:
