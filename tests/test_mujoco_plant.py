@@ -450,3 +450,26 @@ def test_a_run_with_a_payload_leaves_the_model_as_it_was(experiment, tmp_path):
         first, second = run_on(experiment, plant), run_on(experiment, plant)
         assert np.array_equal(first.q, second.q)
         assert plant.model.body_mass[2] == 1.2 and np.array_equal(plant.model.body_ipos[2], [0.2, 0, 0])
+
+
+def test_runs_in_threads_at_once_equal_their_serial_runs_and_restore_mujoco_s_printer(experiment, tmp_path):
+    """Four compiled runs in two threads (ctypes releases the GIL: they overlap): each equals its
+    run alone; MuJoCo's warning printer, silenced while any runs, is the one set before."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import mujoco
+
+    path = mjcf(tmp_path)
+    limits = [None, [0.4, 0.2], [0.3, 0.3], [1.0, 0.1]]
+    plants = [MujocoPlant(path, experiment.plant.robot, STEP, integrator="RK4", torque_limit=t) for t in limits]
+    alone = [run_on(experiment, plant).q for plant in plants]
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            together = list(pool.map(lambda plant: run_on(experiment, plant).q, plants))
+        assert mujoco.get_mju_user_warning() == messages.append
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    assert all(np.array_equal(a, b) for a, b in zip(alone, together, strict=True))

@@ -99,18 +99,28 @@ int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, d
  * call (it would write MUJOCO_LOG.TXT into the working directory), and its timer callback is
  * unset: importing the `mujoco` Python bindings installs an mjcb_time, and mj_step then reads
  * the clock at every one of its timers (d->timer, which tarek does not use): that doubled the
- * cost of a two-link arm's step (benchmarks/bench_mujoco.py). Returns 1 on failure, 2 when the
- * library runs another MuJoCo than the headers it was compiled with. */
+ * cost of a two-link arm's step (benchmarks/bench_mujoco.py). Both are process-wide: runs in
+ * several threads at once share one change, made by the first to start and undone by the last to
+ * end. Returns 1 on failure, 2 when the library runs another MuJoCo than the headers it was
+ * compiled with. */
+static int running = 0;
+static void (*saved_printer)(const char *) = 0;
+static mjfTime saved_clock = 0;
+
 TAREK_EXPORT int tarek_mujoco_run(tarek_run_args *a, tarek_mujoco *plant) {
   if (mj_version() != mjVERSION_HEADER) return 2;
-  void (*printer)(const char *) = mju_user_warning;
-  mjfTime clock = mjcb_time;
-  mju_user_warning = quiet;
-  mjcb_time = 0;
+  if (__sync_fetch_and_add(&running, 1) == 0) {
+    saved_printer = mju_user_warning;
+    saved_clock = mjcb_time;
+    mju_user_warning = quiet;
+    mjcb_time = 0;
+  }
   bound = plant;
   int failed = tarek_run(a);
   bound = 0;
-  mjcb_time = clock;
-  mju_user_warning = printer;
+  if (__sync_sub_and_fetch(&running, 1) == 0) {
+    mjcb_time = saved_clock;
+    mju_user_warning = saved_printer;
+  }
   return failed;
 }
