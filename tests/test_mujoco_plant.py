@@ -473,3 +473,14 @@ def test_runs_in_threads_at_once_equal_their_serial_runs_and_restore_mujoco_s_pr
     finally:
         mujoco.set_mju_user_warning(previous)
     assert all(np.array_equal(a, b) for a, b in zip(alone, together, strict=True))
+
+
+def test_the_initial_state_is_the_config_s_as_on_tarek_plant(tmp_path):
+    """plant.initial_q_deg / initial_v_deg_s off the trajectory: MuJoCo starts there (row 0) and
+    runs as tarek's plant (1e-9 rad)."""
+    mjcf(tmp_path)
+    sets = ["plant.initial_q_deg=[20, -10]", "plant.initial_v_deg_s=[30, 0]"]
+    mujoco = load_experiment(write_config(tmp_path, "planar.xml"), sets).run()
+    tarek = load_experiment("generic_pid", [f"robot={PLANAR}", "duration=0.2", "plant_step_s=1.0e-4", *sets]).run()
+    assert np.allclose(np.rad2deg(mujoco.q[0]), [20, -10]) and np.allclose(np.rad2deg(mujoco.v[0]), [30, 0])
+    assert np.abs(mujoco.q - tarek.q).max() < 1e-9
