@@ -4,11 +4,12 @@ closed-loop run on ``plant.engine: mujoco`` equals the run on tarek's own plant.
 MuJoCo's mass matrix (``mj_fullM`` after ``mj_forward``) and bias forces (``qfrc_bias``: Coriolis,
 centrifugal and gravity) against tarek's RobotModel (Pinocchio's CRBA and RNEA(q, v, 0)) at
 random states, for every arm the tests load: the two shipped planar arms, ur5, the Panda with
-its fingers locked, the xArm7, and the shipped geared MJCFs with their armature and damping set
-to 0 (then they are the URDFs' arms). Tolerance 1e-9 relative to the largest entry, the issue's;
-measured over 200 states: at most 3.6e-15 on the URDFs and the planar MJCF, 4.4e-10 on the mass
-matrix of the vertical geared MJCF (its point masses carry 1e-10 kg m^2 each, since an MJCF
-cannot have MuJoCo compile a zero inertia; the URDF loader sets them exactly).
+its fingers locked, the xArm7, identify_tiago's TIAGo arm, and the shipped geared MJCFs with
+their armature and damping set to 0 (then they are the URDFs' arms). Tolerance 1e-9 relative
+to the largest entry, the issue's. Measured over 200 states: at most 3.6e-15 on the URDFs and
+the planar MJCF, 4.4e-10 on the mass matrix of the vertical geared MJCF (its point masses
+carry 1e-10 kg m^2 each, since an MJCF cannot have MuJoCo compile a zero inertia; the URDF
+loader sets them exactly).
 
 With armature, MuJoCo's M is CRBA + diag(armature), which is Pinocchio's with ``model.armature``:
 also checked. The continuous-joint arms of example-robot-data (kinova) load into MuJoCo (a
@@ -87,6 +88,22 @@ def test_mass_matrix_and_bias_forces_equal_pinocchio(source, urdf, locked, tol):
     apply_overrides(model, match_joints(model, robot.joint_names), armature=0.0, damping=0.0)
     mass, bias = worst_relative_errors(robot, model)
     assert mass <= tol and bias <= tol, (mass, bias)
+
+
+def test_tiago_arm_with_fifty_locked_joints_equals_pinocchio():
+    """identify_tiago's arm (torso and 7 arm joints) in the 58-joint TIAGo URDF: the base's
+    continuous wheels, the casters, the head and the mimic-coupled hand welded at 0, their links
+    fused (static links with inertias MuJoCo refuses, too). Measured: 2e-16 / 5e-16."""
+    from tarek.shipped import SHIPPED_ROOT
+
+    path = SHIPPED_ROOT / "data" / "tiago" / "tiago_48_hey5.urdf"
+    moving = ["torso_lift_joint", *(f"arm_{i}_joint" for i in range(1, 8))]
+    robot = RobotModel.load(path, joints=moving)
+    everything = mujoco_model(path)
+    names = [mujoco.mj_id2name(everything, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(everything.njnt)]
+    model = mujoco_model(path, locked_joints=[n for n in names if n not in moving])
+    mass, bias = worst_relative_errors(robot, model)
+    assert len(names) == 58 and mass <= 1e-12 and bias <= 1e-12, (mass, bias)
 
 
 def test_armature_is_pinocchio_armature():

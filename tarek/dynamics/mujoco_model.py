@@ -280,8 +280,11 @@ def _placeholders(spec) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
             position = local @ position + np.array(root.pos, dtype=float)
             rotation = local @ rotation
             root = root.parent
-        if root.first_joint() is None:
-            continue  # welded to the world: static, no dynamics
+        if root.first_joint() is None:  # welded to the world: static, its inertia is no dynamics
+            mass, _, tensor = _body_inertial(body)
+            if body.explicitinertial and not _accepted(max(mass, 1.0), tensor):
+                body.fullinertia = np.array([_PLACEHOLDER_INERTIA] * 3 + [0.0] * 3)
+            continue
         groups.setdefault(root.name, []).append((body, rotation, position))
     exact = {}
     for root, members in groups.items():
