@@ -164,7 +164,7 @@ def test_benchmark_mujoco_loop_steps_the_model_as_the_bindings_do(tmp_path):
     spec.loader.exec_module(bench)
     try:
         loop = bench.mujoco_loop(tmp_path)
-    except subprocess.CalledProcessError:
+    except (subprocess.CalledProcessError, FileNotFoundError):
         pytest.skip("no C compiler for the benchmark's loop")
     model = mujoco_model("two_link_arm_geared.xml")
     model_file = tmp_path / "arm.mjb"
