@@ -122,11 +122,20 @@ def test_a_disturbance_is_a_generalized_force_as_on_tarek_plant(experiment, tmp_
     assert np.abs(mujoco.q - tarek.q).max() < 1e-9
 
 
-def test_a_payload_changes_the_body_as_on_tarek_plant(experiment, tmp_path):
-    """A 0.7 kg point mass on link 2 from 0.1 s to 0.35 s, off the link's axis: MuJoCo's body
-    (mass, centre of mass and principal inertia recombined, mj_setConst) moves as Pinocchio's."""
-    payloads = [PayloadEvent("joint2", 0.7, 0.1, 0.35, (0.25, 0.03, 0.0))]
-    mujoco = mujoco_run(experiment, mjcf(tmp_path), payloads=payloads)
+# link 2's body 0.1 m short of its joint, which sits at pos 0.1 in it: the same arm
+SHIFTED = """<body name="link2" pos="0.275 0 0">
+        <joint name="joint2" type="hinge" axis="0 0 1" pos="0.1 0 0"/>
+        <inertial pos="0.3 0 0" mass="1.2" diaginertia="0.001 0.012 0.012"/>
+      </body>"""
+
+
+@pytest.mark.parametrize("link2", [LINK2, SHIFTED], ids=["joint at the body", "joint inside the body"])
+def test_a_payload_changes_the_body_as_on_tarek_plant(experiment, tmp_path, link2):
+    """A 0.7 kg point mass on link 2 from 0.1 s to 0.35 s, off the link's axis (its position in the
+    joint's frame): MuJoCo's body (mass, centre of mass and principal inertia recombined,
+    mj_setConst) moves as Pinocchio's; with a second one at link 1's centre of mass from 0.2 s on."""
+    payloads = [PayloadEvent("joint2", 0.7, 0.1, 0.35, (0.25, 0.03, 0.0)), PayloadEvent("link1", 0.4, 0.2)]
+    mujoco = mujoco_run(experiment, mjcf(tmp_path, link2=link2), payloads=payloads)
     tarek = pinocchio_run(experiment, payloads=payloads)
     unloaded = pinocchio_run(experiment)
     assert np.abs(tarek.q - unloaded.q).max() > 1e-5  # it acts
@@ -290,13 +299,18 @@ def write_config(tmp_path, model, plant: str = "") -> str:
 
 
 def test_tarek_run_of_a_mujoco_config_and_set_plant_model(tmp_path, capsys):
-    """The model path is relative to the config; --set plant.model swaps it; summary.json as usual."""
+    """The model path is relative to the config; --set plant.model swaps it; summary.json as usual;
+    --animate replays it."""
     mjcf(tmp_path)
     config = write_config(tmp_path, "elsewhere.xml")
     out = tmp_path / "out"
-    assert main(["run", config, "--set", "plant.model=planar.xml", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    args = ["run", config, "--set", "plant.model=planar.xml", "--out", str(out), "--quiet", "--no-plots", "--animate"]
+    assert main(args) == 0
+    assert "two_link_planar.urdf on MuJoCo: planar.xml, pid," in capsys.readouterr().out
+    assert (out / "animation.html").stat().st_size > 10_000  # the arm drawn from the pipeline's URDF
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["backend"] == "compiled" and summary["steps"] == 200
+    assert summary["plant_engine"] == "mujoco: planar.xml"
     reference = load_experiment(config, ["plant.engine=pinocchio", "plant.model=null", "plant.integrator=null"])
     assert np.abs(load_experiment(config, ["plant.model=planar.xml"]).run().q - reference.run().q).max() < 1e-9
 
@@ -339,12 +353,14 @@ def test_names_on_both_sides_when_the_joints_do_not_match(experiment, tmp_path):
     assert all(name in str(error.value) for name in ("joint1", "joint2", "elbow"))
 
 
-def test_a_plant_fmu_of_a_mujoco_config_is_refused(tmp_path):
+def test_the_pipeline_fmu_of_a_mujoco_config_builds_and_its_plant_fmu_is_refused(tmp_path):
     from tarek.fmu.build import build_fmu
 
     mjcf(tmp_path)
+    config = write_config(tmp_path, "planar.xml")
+    assert build_fmu(config, tmp_path / "fmu").stat().st_size > 10_000
     with pytest.raises(ConfigError, match="a MuJoCo plant has none"):
-        build_fmu(write_config(tmp_path, "planar.xml"), tmp_path / "fmu", plant=True)
+        build_fmu(config, tmp_path / "fmu", plant=True)
 
 
 def test_a_sweep_of_a_mujoco_config_equals_its_runs(tmp_path):
@@ -367,3 +383,70 @@ def test_a_sweep_of_a_mujoco_config_equals_its_runs(tmp_path):
         errors = np.abs(np.rad2deg(alone.q - alone.q_ref)).max(axis=0)
         assert [row["max_abs_position_error_deg[1]"], row["max_abs_position_error_deg[2]"]] == errors.tolist()
     assert rows["RK4"]["max_abs_position_error_deg[1]"] != rows["implicitfast"]["max_abs_position_error_deg[1]"]
+
+
+def test_the_timestep_and_integrator_are_plant_step_s_and_the_config_s_unless_told(tmp_path):
+    """The MJCF says Euler at 2 ms: by default the step is plant_step_s and the integrator the
+    model's; plant.integrator names another; keep_model_timestep keeps the 2 ms (which must divide
+    the control period: 500 Hz here)."""
+    mjcf(tmp_path)
+    config = write_config(tmp_path, "", "plant: {engine: mujoco, model: planar.xml}\n")
+    default = load_experiment(config).plant
+    assert (default.dt, default.integrator, default.model.opt.timestep) == (1e-4, "EULER", 1e-4)
+    assert load_experiment(config, ["plant.integrator=implicitfast"]).plant.integrator == "IMPLICITFAST"
+    kept = load_experiment(config, ["plant.keep_model_timestep=true", "control_rate_hz=500"])
+    assert kept.plant.dt == 0.002 and kept.run().steps == 100
+
+
+def test_backend_vm_steps_the_vm_pipeline_against_the_bindings(experiment, tmp_path):
+    """backend: vm (no C compiler needed): CasADi's virtual machine for the pipeline, MuJoCo's
+    bindings for the plant; the same run as the compiled loop to rounding (1e-12 rad)."""
+    path = write_config(tmp_path, mjcf(tmp_path).name)
+    compiled = load_experiment(path).run()
+    vm = load_experiment(path, ["backend=vm"]).run()
+    assert vm.backend == "vm" and np.abs(vm.q - compiled.q).max() < 1e-12
+
+
+@pytest.mark.parametrize("position", [None, 0.3])
+def test_a_locked_joint_is_welded_as_in_tarek_plant(tmp_path, position):
+    """The tree's middle joint ja2 locked (at its neutral 0, or at 0.3 rad): the MuJoCo plant of
+    the URDF (welded by mujoco_model) runs as tarek's reduced plant (1e-9 rad); the same MJCF
+    without the lock is refused, naming the joint."""
+    from tarek.dynamics.model import RobotModel
+    from tarek.simulation.pipeline import Pipeline
+
+    urdf = tree_urdf(tmp_path)
+    positions = None if position is None else {"ja2": position}
+    robot = RobotModel.load(urdf, locked_joints=["ja2"], locked_positions=positions)
+    base = load_experiment(
+        "generic_pid", [f"robot={urdf}", "locked_joints=[ja2]", f"duration={DURATION}", f"plant_step_s={STEP}"]
+    )
+    assert robot.joint_names == ["ja", "jb"]
+    pipeline = Pipeline(base.pipeline.controller, base.pipeline.trajectory)
+    exp = Experiment(Plant(robot, STEP), pipeline, DURATION)
+    plant = MujocoPlant(urdf, robot, STEP, integrator="RK4", locked_joints=["ja2"], locked_positions=positions)
+    mujoco, tarek = run_on(exp, plant), exp.run()
+    assert mujoco.status == tarek.status == "ok"
+    assert np.abs(mujoco.q - tarek.q).max() < 1e-9
+    if position is not None:  # the lock's position matters
+        unlocked = run_on(exp, Plant(RobotModel.load(urdf, locked_joints=["ja2"]), STEP))
+        assert np.abs(unlocked.q - tarek.q).max() > 1e-6
+    with pytest.raises(ModelError, match="ja2"):
+        MujocoPlant(urdf, robot, STEP)
+
+
+def test_a_run_with_a_payload_leaves_the_model_as_it_was(experiment, tmp_path):
+    """A payload to the end of the run changes the MuJoCo body during it only: the next run of the
+    same plant is the same run, on both paths, and the model's body is the MJCF's again."""
+    for backend in ("compiled", "python"):
+        plant = MujocoPlant(
+            mjcf(tmp_path),
+            experiment.plant.robot,
+            STEP,
+            integrator="RK4",
+            backend=backend,
+            payloads=[PayloadEvent("joint2", 0.7, 0.2)],
+        )
+        first, second = run_on(experiment, plant), run_on(experiment, plant)
+        assert np.array_equal(first.q, second.q)
+        assert plant.model.body_mass[2] == 1.2 and np.array_equal(plant.model.body_ipos[2], [0.2, 0, 0])

@@ -146,6 +146,8 @@ class MujocoPlant:
         if backend not in BACKENDS:
             raise ModelError(f"a MuJoCo plant's backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
         self.model_path = Path(model_path)
+        #: what steps it (a summary's ``plant_engine``)
+        self.engine = f"mujoco: {self.model_path.name}"
         self.robot = robot
         self.n = robot.n
         self.backend = backend
@@ -189,6 +191,16 @@ class MujocoPlant:
         self.stopped = np.zeros(self.n, dtype=bool)
         self._payloads, self._disturbances = list(payloads), list(disturbances)
         self._bodies = self._payload_bodies()
+        #: the payload bodies as the model has them (a run's payloads change the model and restore them)
+        self._unloaded = {
+            b: (
+                float(model.body_mass[b]),
+                model.body_ipos[b].copy(),
+                model.body_iquat[b].copy(),
+                model.body_inertia[b].copy(),
+            )
+            for b in self._bodies
+        }
         marks = {0}
         events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
         for e in events:
@@ -196,42 +208,37 @@ class MujocoPlant:
             if e.end is not None:
                 marks.add(self._index(e.end))
         self.change_steps = sorted(marks)
-        self._steppers: dict[str, Any] = {}
 
     # ------------------------------------------------------------------ the model's side
     def _index(self, t: float) -> int:
         return int(round(t / self.dt))
 
     def _payload_bodies(self) -> list[int]:
-        import mujoco
-
-        bodies = []
+        """The MuJoCo bodies payload events change, each once."""
+        bodies: list[int] = []
         for e in self._payloads:
-            joint = self._joint_name(e.link)
-            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, joint)
-            body = int(self.model.jnt_bodyid[jid])
+            body = int(self.model.jnt_bodyid[self._joint_of(e)])
             if body not in bodies:
                 bodies.append(body)
         return bodies
 
-    def _joint_name(self, link: str | int) -> str:
-        """The pipeline's joint moving ``link`` (a joint or link name, or a 1-based index)."""
-        return self.robot.joint_names[self.robot.joint_id(link) - 1]
+    def _joint_of(self, event: PayloadEvent) -> int:
+        """The MuJoCo joint moving a payload's link (a joint or link name, or a 1-based index)."""
+        import mujoco
+
+        name = self.robot.joint_names[self.robot.joint_id(event.link) - 1]
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The event segments: first plant step, the payload bodies' values (rows of
         :data:`BODY_VALUES` per body) and the disturbance torque of each, in time order."""
-        m = self.model
         rows, disturbances = [], []
         for step in self.change_steps:
-            values = {
-                b: (float(m.body_mass[b]), m.body_ipos[b].copy(), m.body_iquat[b].copy(), m.body_inertia[b].copy())
-                for b in self._bodies
-            }
+            values = dict(self._unloaded)
             for e in self._payloads:
                 if self._index(e.start) <= step and (e.end is None or step < self._index(e.end)):
-                    b = self._bodies[self._body_of(e)]
-                    body = payload_body(*values[b], e.mass, e.position)
+                    b = int(self.model.jnt_bodyid[self._joint_of(e)])
+                    body = payload_body(*values[b], e.mass, self._payload_position(e))
                     values[b] = (float(body[0]), body[1:4], body[4:8], body[8:11])
             row = [np.concatenate([[mass], ipos, iquat, inertia]) for mass, ipos, iquat, inertia in values.values()]
             rows.append(np.concatenate(row) if row else np.zeros(1))
@@ -242,11 +249,22 @@ class MujocoPlant:
             disturbances.append(disturbance)
         return np.array(self.change_steps, dtype=np.int64), np.array(rows), np.array(disturbances)
 
-    def _body_of(self, event: PayloadEvent) -> int:
+    def _payload_position(self, event: PayloadEvent) -> np.ndarray | None:
+        """A payload's position in its MuJoCo body's frame: given in the joint's frame (as for
+        tarek's plant), so shifted by where the joint sits in the body (``jnt_pos``; 0 for a URDF)."""
+        if event.position is None:
+            return None
+        return self.model.jnt_pos[self._joint_of(event)] + np.asarray(event.position, float)
+
+    def restore(self) -> None:
+        """Give the payload bodies back their values without payload (after a run)."""
         import mujoco
 
-        jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, self._joint_name(event.link))
-        return self._bodies.index(int(self.model.jnt_bodyid[jid]))
+        m = self.model
+        for b, (mass, ipos, iquat, inertia) in self._unloaded.items():
+            m.body_mass[b], m.body_ipos[b], m.body_iquat[b], m.body_inertia[b] = mass, ipos, iquat, inertia
+        if self._unloaded:
+            mujoco.mj_setConst(m, mujoco.MjData(m))
 
     def step_parameters(self) -> np.ndarray:
         """The plant's parameters (:func:`parameter_layout`)."""
@@ -273,11 +291,6 @@ class MujocoPlant:
     def stepper(self, backend: str | None = None) -> MujocoStep:
         """The Python path's plant steps (MuJoCo's bindings), one run's state each."""
         return MujocoStep(self)
-
-    def advance(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
-        """``steps`` plant steps from plant step ``first_step`` holding ``tau`` (a fresh run at step 0)."""
-        stepper = self._steppers.setdefault("python", self.stepper())
-        return stepper(q, v, tau, first_step, steps)
 
 
 class MujocoRun:
@@ -319,7 +332,8 @@ _UNSTABLE = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 class MujocoStep:
     """The Python path: ``advance(q, v, tau, first_step, steps) -> (q, v)`` through MuJoCo's
-    bindings, the operations of ``c/mujoco.c`` in its order. A fresh run at ``first_step == 0``."""
+    bindings, the operations of ``c/mujoco.c`` in its order. A fresh run at ``first_step == 0``;
+    :meth:`finish` ends it."""
 
     def __init__(self, plant: MujocoPlant):
         self.plant = plant
@@ -343,6 +357,11 @@ class MujocoStep:
         if p._bodies:
             mujoco.mj_setConst(m, self.run.scratch)
         self._applied = segment
+
+    def finish(self) -> MujocoRun:
+        """The run's MuJoCo state; the model's payload bodies restored."""
+        self.plant.restore()
+        return self.run
 
     def __call__(self, q, v, tau, first_step: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         import mujoco
@@ -472,6 +491,7 @@ class _Engine:
     def finish(self, struct, keep: list) -> MujocoRun:
         run = keep[0]
         run.warning, run.warning_step = int(struct.warning), int(struct.warning_step)
+        self.plant.restore()
         return run
 
 
