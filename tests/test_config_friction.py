@@ -26,7 +26,8 @@ def test_a_misspelled_required_key_is_the_one_problem_shown_with_did_you_mean(tm
     """The issue's case: `kdd:` reported "controller.kd: required key is missing; 1 more problem"."""
     exc = _error(tmp_path, PID.replace("  kd: 20", "  kdd: 20"))
     assert re.fullmatch(
-        rf"{re.escape(str(tmp_path / 'exp.yaml'))}: controller\.kdd: unknown key; allowed keys here: anti_windup, gains, kd, ki, kp, .*; "
+        rf"{re.escape(str(tmp_path / 'exp.yaml'))}: controller\.kdd: unknown key; "
+        r"allowed keys here: anti_windup, gains, kd, ki, kp, .*; "
         r"did you mean kd\?",  # kd is required unless gains: auto, which a model check says once the keys are known
         str(exc),
     ), str(exc)

@@ -4,16 +4,16 @@ closed-loop run on ``plant.engine: mujoco`` equals the run on tarek's own plant.
 MuJoCo's mass matrix (``mj_fullM`` after ``mj_forward``) and bias forces (``qfrc_bias``: Coriolis,
 centrifugal and gravity) against tarek's RobotModel (Pinocchio's CRBA and RNEA(q, v, 0)) at
 random states, for every arm the tests load: the two shipped planar arms, ur5, the Panda with
-its fingers locked, the xArm7, and the shipped geared MJCFs with their armature and damping set
-to 0 (then they are the URDFs' arms). Tolerance 1e-9 relative to the largest entry, the issue's;
-measured over 200 states: at most 3.6e-15 on the URDFs and the planar MJCF, 4.4e-10 on the mass
-matrix of the vertical geared MJCF (its point masses carry 1e-10 kg m^2 each, since an MJCF
-cannot have MuJoCo compile a zero inertia; the URDF loader sets them exactly).
+its fingers locked, the xArm7, identify_tiago's TIAGo arm, and the shipped geared MJCFs with
+their armature and damping set to 0 (then they are the URDFs' arms). Tolerance 1e-9 relative
+to the largest entry, the issue's. Measured over 200 states: at most 3.6e-15 on the URDFs and
+the planar MJCF, 4.4e-10 on the mass matrix of the vertical geared MJCF (its point masses
+carry 1e-10 kg m^2 each, since an MJCF cannot have MuJoCo compile a zero inertia; the URDF
+loader sets them exactly).
 
 With armature, MuJoCo's M is CRBA + diag(armature), which is Pinocchio's with ``model.armature``:
-also checked. The continuous-joint arms of example-robot-data (kinova) load into MuJoCo (a
-continuous joint is an unlimited hinge) but not into tarek (nq = 2 per joint is refused), so
-there is nothing to compare them with.
+also checked. A continuous-joint arm of example-robot-data (kinova) is an unlimited hinge in
+MuJoCo and a revolute joint without limits in tarek (one position per joint): compared too.
 
 Runs: the shipped configs of the two planar arms, ur5 and the Panda (fingers locked), once on
 tarek's plant and once with ``plant: {engine: mujoco, model: <the same URDF>, integrator: RK4}``
@@ -39,7 +39,6 @@ mujoco = pytest.importorskip("mujoco")
 
 from tarek.dynamics.model import RobotModel  # noqa: E402
 from tarek.dynamics.mujoco_model import apply_overrides, match_joints, mujoco_model  # noqa: E402
-from tarek.errors import ModelError  # noqa: E402
 
 PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
@@ -50,6 +49,7 @@ ARMS = [
     ("ur5", "ur5", (), 1e-12),
     ("panda", "panda", PANDA_FINGERS, 1e-12),
     ("xarm7", "xarm7", (), 1e-12),
+    ("kinova", "kinova", (), 1e-12),  # continuous joints: unlimited hinges in MuJoCo, limitless revolute in tarek
     ("two_link_arm_geared.xml", "two_link_arm.urdf", (), 1e-9),
     ("two_link_planar_geared.xml", "two_link_planar.urdf", (), 1e-9),
 ]
@@ -89,6 +89,22 @@ def test_mass_matrix_and_bias_forces_equal_pinocchio(source, urdf, locked, tol):
     assert mass <= tol and bias <= tol, (mass, bias)
 
 
+def test_tiago_arm_with_fifty_locked_joints_equals_pinocchio():
+    """identify_tiago's arm (torso and 7 arm joints) in the 58-joint TIAGo URDF: the base's
+    continuous wheels, the casters, the head and the mimic-coupled hand welded at 0, their links
+    fused (static links with inertias MuJoCo refuses, too). Measured: 2e-16 / 5e-16."""
+    from tarek.shipped import SHIPPED_ROOT
+
+    path = SHIPPED_ROOT / "data" / "tiago" / "tiago_48_hey5.urdf"
+    moving = ["torso_lift_joint", *(f"arm_{i}_joint" for i in range(1, 8))]
+    robot = RobotModel.load(path, joints=moving)
+    everything = mujoco_model(path)
+    names = [mujoco.mj_id2name(everything, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(everything.njnt)]
+    model = mujoco_model(path, locked_joints=[n for n in names if n not in moving])
+    mass, bias = worst_relative_errors(robot, model)
+    assert len(names) == 58 and mass <= 1e-12 and bias <= 1e-12, (mass, bias)
+
+
 def test_armature_is_pinocchio_armature():
     """The geared MJCF's armature as it is against Pinocchio's model with the same
     ``model.armature`` (added to the CRBA's diagonal by both)."""
@@ -98,14 +114,6 @@ def test_armature_is_pinocchio_armature():
     robot.data = robot.model.createData()
     mass, bias = worst_relative_errors(robot, model)
     assert mass <= 1e-9 and bias <= 1e-9, (mass, bias)
-
-
-def test_continuous_joint_arm_loads_in_mujoco_only():
-    """kinova's continuous joints: MuJoCo makes them unlimited hinges; tarek refuses nq = 2 joints."""
-    model = mujoco_model("kinova")
-    assert model.nq == model.nv == model.njnt
-    with pytest.raises(ModelError, match="continuous"):
-        RobotModel.load("kinova")
 
 
 #: (config, the MuJoCo plant's model, overrides that shorten the run)
@@ -147,7 +155,7 @@ def test_benchmark_mujoco_loop_steps_the_model_as_the_bindings_do(tmp_path):
     spec.loader.exec_module(bench)
     try:
         loop = bench.mujoco_loop(tmp_path)
-    except subprocess.CalledProcessError:
+    except (subprocess.CalledProcessError, FileNotFoundError):
         pytest.skip("no C compiler for the benchmark's loop")
     model = mujoco_model("two_link_arm_geared.xml")
     model_file = tmp_path / "arm.mjb"
