@@ -105,6 +105,38 @@ def test_an_example_robot_data_name_stays_a_name_and_a_shipped_urdf_is_copied(tm
     assert main(["run", "ch7_pid_test1", "--set", "duration=0.1", "--out", str(tmp_path / "a"), "--quiet"]) == 0
 
 
+def test_a_mujoco_plant_model_is_carried_too(tmp_path, monkeypatch):
+    """A MuJoCo plant's MJCF beside the config is copied into robot/ (config.yaml's plant.model points
+    there) and the run replays from elsewhere after the config's folder moved; an MJCF that names
+    other files keeps its absolute path."""
+    monkeypatch.chdir(tmp_path)
+    my = tmp_path / "my"
+    my.mkdir()
+    shutil.copyfile(SHIPPED_ROOT / "urdf" / "two_link_arm_geared.xml", my / "geared.xml")
+    config = (CONFIG_DIR / "ch7_pid_mujoco.yaml").read_text()
+    config = config.replace("extends: ch7_pid_test1.yaml", f"extends: {CONFIG_DIR / 'ch7_pid_test1.yaml'}")
+    (my / "exp.yaml").write_text(config.replace("urdf/two_link_arm_geared.xml", "geared.xml") + "duration: 0.2\n")
+    assert main(["run", "my/exp.yaml", "--out", "runs/a", "--quiet", "--no-plots"]) == 0
+    run = tmp_path / "runs" / "a"
+    saved = (run / "config.yaml").read_text()
+    assert "model: robot/geared.xml\n" in saved and (run / "robot" / "geared.xml").is_file()
+    summary = json.loads((run / "summary.json").read_text())
+    shutil.move(my, tmp_path / "moved")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert main(["run", str(run / "config.yaml"), "--out", "replay", "--quiet", "--no-plots"]) == 0
+    again = json.loads((elsewhere / "replay" / "summary.json").read_text())
+    assert again["max_abs_position_error_deg"] == summary["max_abs_position_error_deg"]
+
+    from tarek.outputs.results import _standalone_plant_model
+
+    with_mesh = tmp_path / "mesh.xml"
+    with_mesh.write_text('<mujoco><asset><mesh name="m" file="part.stl"/></asset></mujoco>')
+    assert _standalone_plant_model(str(with_mesh), None, tmp_path / "b") == str(with_mesh.resolve())
+    assert _standalone_plant_model("ur5", None, tmp_path / "b") == "ur5"
+
+
 def _only_error_line(err: str) -> str:
     lines = [line for line in err.splitlines() if line.startswith("tarek: error:")]
     assert len(lines) == 1 and "Traceback" not in err, err

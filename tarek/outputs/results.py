@@ -6,7 +6,9 @@ into ``robot/`` with the meshes it names (:func:`~tarek.dynamics.urdf.copy_urdf`
 ``config.yaml``'s ``robot`` is ``robot/<file name>``, relative to the folder: ``tarek animate
 RUN`` and ``tarek run RUN/config.yaml`` work from any working folder, after the config or the
 URDF moved or changed, on another machine. An example-robot-data name stays a name (tarek
-depends on that package; its meshes are not copied).
+depends on that package; its meshes are not copied). A MuJoCo plant's ``plant.model`` file is copied
+into ``robot/`` too (a URDF with its meshes; an MJCF as it is, unless it names other files —
+meshes, includes —: then ``config.yaml`` keeps its absolute path, where those files are).
 
 The plots (and, in ``tarek run``, the animation) are :class:`OptionalSteps`: when one fails, or
 Ctrl-C stops it, what it wrote is removed and the run is still written without it.
@@ -113,6 +115,8 @@ def _write_outputs(
         urdf = resolve_urdf(c.robot, None if experiment.file is None else experiment.file.parent)
         if urdf is not None:  # the file the run loaded (the same search), copied with its meshes
             data["robot"] = _standalone(urdf, folder)
+        if c.plant.engine == "mujoco" and c.plant.model is not None:
+            data["plant"]["model"] = _standalone_plant_model(str(c.plant.model), experiment.file, folder)
         (folder / "config.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     if plots and result.steps > 1:
         plot = lambda: _plots(result, experiment, folder, summary)  # noqa: E731
@@ -131,6 +135,28 @@ def _standalone(urdf: Path, folder: Path) -> str:
     if where in urdf.parents:
         return urdf.relative_to(where).as_posix()
     return f"{ROBOT_FOLDER}/{copy_urdf(urdf, folder / ROBOT_FOLDER).name}"
+
+
+def _standalone_plant_model(model: str, file: Path | None, folder: Path) -> str:
+    """``config.yaml``'s ``plant.model`` (module docstring): an example-robot-data name as it is, a
+    file copied into ``folder/robot/`` (relative to ``folder``), or the absolute path of an MJCF
+    that names other files."""
+    import re
+    import shutil
+
+    path = resolve_urdf(model, None if file is None else file.parent)
+    if path is None:  # an example-robot-data name
+        return model
+    where = folder.resolve()
+    if where in path.parents:
+        return path.relative_to(where).as_posix()
+    if path.suffix.lower() == ".urdf":
+        return _standalone(path, folder)
+    if re.search(r"\b(file|meshdir|texturedir|assetdir)\s*=", path.read_text(encoding="utf-8", errors="replace")):
+        return str(path.resolve())
+    (folder / ROBOT_FOLDER).mkdir(exist_ok=True)
+    shutil.copyfile(path, folder / ROBOT_FOLDER / path.name)
+    return f"{ROBOT_FOLDER}/{path.name}"
 
 
 def _remove_plots(folder: Path) -> None:
