@@ -317,3 +317,79 @@ def test_every_parametrization_meets_the_contract_the_filter_relies_on(kind, pla
     assert np.allclose(param.standard(param.theta0), planar.standard_parameters(), atol=1e-9)
     assert np.allclose(param.of_model(planar), param.theta0, atol=1e-9)
     assert param.jacobian(param.theta0).shape == (planar.standard_parameters().size, param.p)
+
+
+@pytest.mark.parametrize(
+    "case, graph, bounded",
+    [("planar", "SX", False), ("planar", "SX", True), ("planar", "MX", True), ("ur5", "MX", False)],
+)
+def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounded, planar, ur5):
+    """The step's block algebra (Phi's rows applied without forming Phi, H as a slice, the Joseph
+    form as P + C + C^T) against the textbook dense algebra in NumPy on the same linearization:
+    Phi = I + F T + (F T)^2 / 2, P- = Phi P Phi^T + G Q G^T T, P+ = (I - K H) P- (I - K H)^T + K R K^T
+    (the product form of Joseph's), from a random positive-definite P, with and without the
+    sigma-modification active on some parameters. 1e-12 relative; P+ exactly symmetric."""
+    import casadi as ca
+
+    robot = planar if case == "planar" else ur5
+    param = Parametrization.planar(planar) if case == "planar" else Parametrization.link(ur5, 6)
+    p = param.p
+    bounds = {}
+    if bounded:  # the first parameter above its bound, the second below, the others inside
+        bounds = dict(
+            theta_min=param.theta0 - 0.5 * np.abs(param.theta0) - 1e-3,
+            theta_max=param.theta0 + 0.5 * np.abs(param.theta0) + 1e-3,
+            alpha=40.0,
+        )
+    ekf = _ekf(robot, param, dt=1e-3, Q1=0.02, Q2=1e-3, R=1e-5, **bounds)
+    ekf.MATRIX_GRAPH_FROM = 0 if graph == "MX" else 10**6
+    assert ekf.symbol_type is getattr(ca, graph)
+    n, N = robot.n, 2 * robot.n + p
+    rng = np.random.default_rng(11)
+    theta = param.theta0 * (1 + 0.05 * rng.normal(size=p))
+    if bounded:
+        theta[0], theta[1] = bounds["theta_max"][0] + 0.01, bounds["theta_min"][1] - 0.01
+    x = np.concatenate([rng.uniform(-1, 1, n), rng.normal(0, 1, n), theta])
+    root = rng.normal(size=(N, N)) * np.concatenate([np.full(2 * n, 1e-2), np.full(p, 1e-3)])
+    P0 = root @ root.T + 1e-6 * np.eye(N)
+    P0 = 0.5 * (P0 + P0.T)  # exactly symmetric, as the filter keeps it
+    z, u = x[:n] + 1e-3 * rng.normal(size=n), rng.normal(0, 2, n)
+    values = {key: ca.DM(value) for key, value in ekf.parameters().items()}
+    flat = np.concatenate([[1.0], x, P0.ravel(order="F"), [0.0]])
+    sym = ekf.symbol_type
+    s, zs, us = sym.sym("s", flat.size), sym.sym("z", n), sym.sym("u", n)
+    dynamics = Dynamics.of(ekf.model).aba_pi
+    step = ca.Function(
+        "step",
+        [s, zs, us],
+        [
+            ekf.symbolic_step(
+                values, s, zs, us, dynamics, param.symbolic_standard, ca.DM(ekf.model.viscous), ca.DM(ekf.model.coulomb)
+            )[0]
+        ],
+    )
+    out = ekf.state_layout.split(np.array(step(flat, z, u)).ravel())
+    # the reference: the same linearization, the dense algebra
+    f, F, Minv = _linearization(ekf)(x, u)
+    T = ekf.dt
+    FT = F * T
+    Phi = np.eye(N) + FT + FT @ FT / 2
+    Q = np.zeros((N, N))
+    Q[n : 2 * n, n : 2 * n] = Minv @ np.diag(ekf.Q1 * T) @ Minv.T
+    Q[2 * n :, 2 * n :] = np.diag(ekf.Q2 * T)
+    P_pred = Phi @ P0 @ Phi.T + Q
+    x_pred = x + T * f + T * T / 2 * F @ f
+    H = np.eye(N)[:n]
+    S = H @ P_pred @ H.T + np.diag(ekf.R)
+    K = P_pred @ H.T @ np.linalg.inv(S)
+    I_KH = np.eye(N) - K @ H
+    P_new = I_KH @ P_pred @ I_KH.T + K @ np.diag(ekf.R) @ K.T
+    x_new = x_pred + K @ (z - x_pred[:n])
+    P_out = out["covariance"].reshape(N, N, order="F")
+    assert np.array_equal(P_out, P_out.T)
+    assert np.abs(P_out - P_new).max() <= 1e-12 * np.abs(P_new).max()
+    assert np.abs(out["mean"] - x_new).max() <= 1e-12 * np.abs(x_new).max()
+    innovation = z - x_pred[:n]
+    assert out["nis"][0] == pytest.approx(innovation @ np.linalg.solve(S, innovation), rel=1e-10)
+    if bounded:  # the sigma-modification's slope is in Phi's theta rows
+        assert np.count_nonzero(np.diag(F)[2 * n :]) == 2

@@ -22,6 +22,15 @@ per 0.1 ms step on the two-link arm), and the covariance the discretized transit
 ``Phi = I + F T + (F T)^2 / 2``, ``P- = Phi P Phi^T + G Q G^T T``; the update uses the Joseph
 form ``P+ = (I - K H) P- (I - K H)^T + K R K^T``, which keeps P symmetric positive definite.
 The first measurement starts the filter at ``x0 = [z0, 0, theta_0]``, ``P0`` (section 9.3.1).
+
+The covariance algebra uses the structure instead of dense N x N products (N = 2n + p):
+Phi = [[A, B], [0, D]] with D diagonal (the parameters are constant up to the
+sigma-modification), so ``[A B] P`` takes one product with the n x N block ``J = da/dx``
+(:class:`_Transition`), the parameter block of ``Phi P Phi^T`` is ``D P D`` and its parameter
+rows ``D (P [A B]^T)``, no product; H selects q, so ``W = P- H^T`` is a column slice and ``H P-
+H^T`` a block; the Joseph form, expanded as ``P- - K W^T - W K^T + K S K^T`` (the same function
+of K, so as insensitive to K's rounding to first order), is ``P- + C + C^T`` with ``C = K (K S
+/ 2 - W)^T``: one N x n x N product, and P+ exactly symmetric without a symmetrizing pass.
 """
 
 from __future__ import annotations
@@ -331,28 +340,26 @@ class ExtendedKalmanFilter:
         f, F, Minv = self.linearization_function(forward_dynamics, standard)(
             x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset)
         )
-        # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T
+        # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T (see _transition)
         x_pred = x + T * f + (0.5 * T * T) * ca.mtimes(F, f)
-        # Phi = I + E with E = FT (FT / 2) + FT, nonzero only in the 2n rows of q and v (dense)
-        # and on the diagonal of theta's rows (the sigma-modification's slope): Phi P Phi^T is
-        # computed as B = P + E P, B + B E^T, two products with a 2n x N dense block
-        FT = F * T
-        E = ca.mtimes(FT, 0.5 * FT) + FT
-        top = ca.densify(E[: 2 * n, :])
-        bottom = E[2 * n :, :]
-        B = Pm + ca.vertcat(ca.mtimes(top, Pm), ca.mtimes(bottom, Pm))
-        P_pred = B + ca.horzcat(ca.mtimes(B, top.T), ca.mtimes(B, bottom.T))
+        transition = _Transition(F, n, T, dense=self.symbol_type is ca.MX)
+        Y = transition.dynamic_columns(Pm)  # P [A B]^T, N x 2n
         GQG = ca.mtimes(ca.mtimes(Minv, ca.diag(P["Q1"] * T)), Minv.T)
-        P_pred = P_pred + ca.diagcat(ca.DM.zeros(n, n), GQG, ca.diag(P["Q2"] * T))
-        # update with z = q + noise (Joseph form, symmetrized)
+        P_xx = transition.dynamic_columns(Y.T) + ca.diagcat(ca.DM.zeros(n, n), GQG)  # [A B] P [A B]^T + ...
+        P_xx = 0.5 * (P_xx + P_xx.T)  # then P_pred, and P + C + C^T below, are exactly symmetric
+        P_tx, P_tt = transition.parameter_blocks(Y[2 * n :, :], Pm[2 * n :, 2 * n :])
+        P_tt = P_tt + ca.diag(P["Q2"] * T)
+        P_pred = ca.blockcat([[P_xx, P_tx.T], [P_tx, P_tt]])
+        # update with z = q + noise, H = [I 0 0]: H P^T a column slice, H P H^T a block; the Joseph
+        # form P - K W^T - W K^T + K S K^T (W = P H^T) as P + C + C^T with C = K (K S / 2 - W)^T
         S = P_pred[:n, :n] + ca.diag(P["R"])
         S_inv = _spd_inverse_function(n)(S)
-        K = ca.mtimes(P_pred[:, :n], S_inv)
+        W = P_pred[:, :n]
+        K = ca.mtimes(W, S_inv)
         innovation = z - x_pred[:n]
         x_new = x_pred + ca.mtimes(K, innovation)
-        KP = ca.mtimes(K, P_pred[:n, :])
-        P_new = P_pred - KP - KP.T + ca.mtimes(ca.mtimes(K, S), K.T)
-        P_new = 0.5 * (P_new + P_new.T)
+        C = ca.mtimes(K, (0.5 * ca.mtimes(K, S) - W).T)
+        P_new = P_pred + (C + C.T)
         nis = ca.mtimes(ca.mtimes(innovation.T, S_inv), innovation)
         x0 = ca.vertcat(z, ca.DM.zeros(n), P["theta_0"])
         x_out = ca.if_else(started, x_new, x0)
@@ -360,6 +367,52 @@ class ExtendedKalmanFilter:
         nis_out = ca.if_else(started, nis, 0.0)
         state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)  # the order of state_layout
         return state_next, x_out[:n], x_out[n : 2 * n], x_out[2 * n :], nis_out
+
+
+class _Transition:
+    """The blocks of Phi = I + F T + (F T)^2 / 2 = [[A, B], [0, D]] applied to a matrix without
+    forming Phi. F's rows are [0 I 0] (q), J = [F_q F_v F_theta] = da/dx (v) and [0 0 Sigma]
+    (theta: the sigma-modification's diagonal slope, often structurally zero), so F X = [X_v;
+    J X; Sigma X_theta] and [A B] X = [X_q + T X_v + T^2/2 J X; X_v + T J X + T^2/2 J F X] with
+    J F X = F_q X_v + F_v J X + F_theta Sigma X_theta: one product with the n x N block J and
+    n x n ones, instead of a dense 2n x N one; D = 1 + T Sigma + (T Sigma)^2 / 2 is diagonal.
+    Applied from the right (X [A B]^T, the transpose) so that the long dimension of X is the
+    inner loop of the generated products."""
+
+    def __init__(self, F, n: int, T: float, dense: bool):
+        import casadi as ca
+
+        if F[2 * n :, : 2 * n].nnz() or F[:n, :].nnz() != n:
+            raise ModelError("the EKF's transition needs F = [[0, I, 0], [J], [0, 0, Sigma]]")
+        self.n, self.T = n, T
+        J = ca.densify(F[n : 2 * n, :]) if dense else F[n : 2 * n, :]  # MX: dense products are plain loops
+        self.J_T = J.T
+        self.F_q_T, self.F_v_T, self.F_t_T = J[:, :n].T, J[:, n : 2 * n].T, J[:, 2 * n :].T
+        self.sigma = F[2 * n :, 2 * n :]
+        s = ca.diag(self.sigma)
+        self.D = None if self.sigma.nnz() == 0 else 1 + T * s * (1 + 0.5 * T * s)
+
+    def dynamic_columns(self, X):
+        """X [A B]^T (c x 2n) for X of N columns."""
+        import casadi as ca
+
+        n, T = self.n, self.T
+        X_q, X_v, X_t = X[:, :n], X[:, n : 2 * n], X[:, 2 * n :]
+        XJ = ca.mtimes(X, self.J_T)
+        XJF = ca.mtimes(X_v, self.F_q_T) + ca.mtimes(XJ, self.F_v_T)
+        if self.D is not None:
+            XJF = XJF + ca.mtimes(ca.mtimes(X_t, self.sigma), self.F_t_T)
+        return ca.horzcat(X_q + T * X_v + (0.5 * T * T) * XJ, X_v + T * XJ + (0.5 * T * T) * XJF)
+
+    def parameter_blocks(self, Y_t, P_tt):
+        """(Phi P Phi^T)'s rows of theta, from Y_t = (P [A B]^T)'s rows of theta and P's theta
+        block: D Y_t and D P_tt D (no product: theta's rows of Phi are D's diagonal), the latter as
+        P_tt times the symmetric D D^T so that it stays exactly symmetric."""
+        import casadi as ca
+
+        if self.D is None:
+            return Y_t, P_tt
+        return ca.mtimes(ca.diag(self.D), Y_t), P_tt * ca.mtimes(self.D, self.D.T)
 
 
 def _spd_inverse_function(n: int):
