@@ -2,12 +2,14 @@
 versions of the filter's algebra.
 
 Usage:
-    python benchmarks/ekf_estimates.py record OUT.npz [CONFIG ...]
+    python benchmarks/ekf_estimates.py record OUT.npz [CONFIG ...] [--perturb-q0 RAD]
     python benchmarks/ekf_estimates.py compare OLD.npz NEW.npz [--until-s NAME=S ...]
 
 ``record`` runs each config over its full duration and stores q_hat, v_hat, theta_hat at every
 control step and, from a replay of the run's measurements through ``Pipeline.step`` (the same
-generated step), the filter's mean and the diagonal of P at the end. ``compare`` prints, per
+generated step), the filter's mean and the diagonal of P at the end; ``--perturb-q0`` moves the
+plant's initial position by RAD (as ``tests/test_reference_runs.py`` does to show how much a run
+amplifies rounding) and records the signals only. ``compare`` prints, per
 config and signal, the largest deviation relative to the signal's scale (max |new - old| /
 max |old|, per column), over the whole run or up to ``--until-s`` seconds.
 """
@@ -24,8 +26,22 @@ CONFIGS = ["ch9_tarek", "ch9_tarek_noise", "ch9_tarek_exciting", "panda_tarek", 
 SIGNALS = ("q_hat", "v_hat", "theta_hat")
 
 
-def record(config: str) -> dict[str, np.ndarray]:
+def record(config: str, perturb_q0: float = 0.0) -> dict[str, np.ndarray]:
     experiment = load_experiment(config)
+    if perturb_q0:
+        from tarek.simulation.simulate import simulate
+
+        c = experiment.config
+        result = simulate(
+            experiment.plant,
+            experiment.pipeline,
+            c.duration,
+            q0=experiment.pipeline.trajectory(0.0)[0] + perturb_q0,
+            seed=c.seed,
+            position_noise=np.deg2rad(c.measurement.position_noise_deg),
+            velocity_noise=np.deg2rad(c.measurement.velocity_noise_deg_s),
+        )
+        return {f"{config}/t": result.t, **{f"{config}/{name}": result.signals[name] for name in SIGNALS}}
     result = experiment.run()
     pipeline, ekf = experiment.pipeline, experiment.pipeline.estimator
     N = 2 * ekf.n + ekf.p
@@ -60,7 +76,7 @@ def compare(old_file: str, new_file: str, until: dict[str, float]) -> None:
         t = old[f"{config}/t"]
         keep = t <= until.get(config, np.inf)
         cells = [relative(new[f"{config}/{s}"][keep], old[f"{config}/{s}"][keep]) for s in SIGNALS]
-        full = config not in until
+        full = config not in until and f"{config}/mean_end" in old.files
         cells += [
             relative(new[f"{config}/{s}"], old[f"{config}/{s}"]) if full else float("nan")
             for s in ("mean_end", "P_diag_end")
@@ -75,6 +91,7 @@ def main() -> None:
     rec = sub.add_parser("record")
     rec.add_argument("out")
     rec.add_argument("configs", nargs="*", default=CONFIGS)
+    rec.add_argument("--perturb-q0", type=float, default=0.0, help="move q0 by this many rad (signals only)")
     cmp = sub.add_parser("compare")
     cmp.add_argument("old")
     cmp.add_argument("new")
@@ -83,7 +100,7 @@ def main() -> None:
     if args.command == "record":
         out: dict[str, np.ndarray] = {}
         for config in args.configs:
-            out.update(record(config))
+            out.update(record(config, args.perturb_q0))
         np.savez(args.out, **out)
     else:
         until = {item.split("=")[0]: float(item.split("=")[1]) for item in args.until_s}
