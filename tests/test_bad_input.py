@@ -121,7 +121,7 @@ EDGES = [
         "ch7_smc_payload",
         "controller.bounds.payload_kg.link2=1e308",
         "controller.bounds: the SMC design gives numbers that are not finite",
-        "P = [nan",
+        "Q = [inf, inf]",
     ),
     ("ch7_pid_test1", "output.record_rate_hz=1e-308", "output.record_rate_hz = 1e-308", "control sample"),
     ("ch9_tarek", "controller.lambda=1e308", "lambda = 1e+308 and n = 0.025", "N_e = lambda / n = inf"),

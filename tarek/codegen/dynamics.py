@@ -5,7 +5,10 @@
 (10 per body, ``RobotModel.standard_parameters`` order) as a last argument:
 
 * ``aba_pi(q, v, tau, pi) -> a``, ``rnea_pi(q, v, a, pi) -> tau``, ``nle_pi(q, v, pi) -> h``,
-  ``crba_pi(q, pi) -> M`` (rigid body only: friction is added by the blocks that use them).
+  ``crba_pi(q, pi) -> M`` (rigid body only: friction is added by the blocks that use them);
+* derived from them, :attr:`Dynamics.body_terms` ``(q, v, pi) -> (M_b, Mdot_b, h_b)``: every
+  body's share of M, of its time derivative along v and of h (the dynamics are linear in pi), for
+  the gain design's batched bounds (:mod:`tarek.control.bounds`).
 
 Masses, payloads and estimates are runtime values, so the functions depend only on the arm's
 structure: they are cached by the serialized model with its inertias replaced by a canonical
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import tempfile
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -63,6 +67,28 @@ class Dynamics:
         dyn = cls(nq=model.nq, n_parameters=10 * (model.njoints - 1), key=key, **functions)
         loaded[key] = dyn
         return dyn
+
+    @cached_property
+    def body_terms(self) -> ca.Function:
+        """``body_terms(q, v, pi) -> (M, Mdot, h)``, one column per body b (``nb = n_parameters / 10``):
+        ``M[:, b]`` is ``vec(crba_pi(q, pi_b))`` (n*n, column-major), ``Mdot[:, b]`` its derivative
+        along ``q' = v`` (``sum_k dM_b/dq_k v_k``, = C_b + C_b^T), ``h[:, b] = nle_pi(q, v, pi_b)``,
+        where ``pi_b`` keeps body b's 10 parameters of ``pi`` and zeroes the others. The dynamics are
+        linear in pi, so the shares of any ``pi`` scaled per body by ``s`` add up to ``sum_b s_b M_b``.
+        Built once per structure and process (an SX graph, evaluated by CasADi's virtual machine:
+        no compiler, so a sweep's worker has it too); ``.map(S)`` evaluates it at S states in one call."""
+        q, v, pi = ca.SX.sym("q", self.nq), ca.SX.sym("v", self.nq), ca.SX.sym("pi", self.n_parameters)
+        shares: list[list[ca.SX]] = [[], [], []]
+        for b in range(self.n_parameters // 10):
+            mask = np.zeros(self.n_parameters)
+            mask[10 * b : 10 * b + 10] = 1.0
+            pi_b = pi * ca.DM(mask)
+            M = self.crba_pi(q, pi_b)
+            for out, value in zip(shares, (M, ca.jtimes(M, q, v), self.nle_pi(q, v, pi_b)), strict=True):
+                out.append(ca.vec(value))
+        return ca.Function(
+            "body_terms", [q, v, pi], [ca.horzcat(*out) for out in shares], ["q", "v", "pi"], ["M", "Mdot", "h"]
+        )
 
     def export(self) -> dict:
         """Everything :meth:`install` needs, as plain data (serialized CasADi functions)."""

@@ -153,9 +153,80 @@ def _torque_bound(uncertainty: Uncertainty, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(uncertainty.torque_bound, float), (n,)).copy()
 
 
-def _mdot(model: RobotModel, q, v) -> np.ndarray:
-    C = pin.computeCoriolisMatrix(model.model, model.data, q, v)
-    return C + C.T  # Mdot = C + C^T for Pinocchio's Christoffel-consistent C
+#: values per block of the (samples, vertices, n, n) arrays of the vertex sums (80 MB of floats)
+BLOCK_VALUES = 10_000_000
+
+
+@dataclass(frozen=True)
+class BodyTerms:
+    """Each body's share of the estimate's dynamics at S sampled states (rigid body, no friction):
+    ``M`` (S, nb, n, n), ``Mdot`` (S, nb, n, n) and ``h`` (S, nb, n), from the generated
+    dynamics (:attr:`~tarek.codegen.dynamics.Dynamics.body_terms`) in one mapped call. A model
+    whose body b has its inertia scaled by ``s_b`` (a vertex of the mass box) has
+    ``M = sum_b s_b M_b``, and so on: the dynamics are linear in the inertias."""
+
+    M: np.ndarray
+    Mdot: np.ndarray
+    h: np.ndarray
+
+
+def body_terms(estimate: RobotModel, qs: np.ndarray, vs: np.ndarray) -> BodyTerms:
+    """:class:`BodyTerms` of ``estimate`` at the states ``(qs[i], vs[i])`` (rad, rad/s; S x n)."""
+    from tarek.codegen.dynamics import Dynamics
+
+    dyn = Dynamics.of(estimate)
+    count, n, bodies = len(qs), estimate.n, dyn.n_parameters // 10
+    M, Mdot, h = mapped(dyn.body_terms, count, [qs, vs, estimate.standard_parameters()], repeated=[2])
+    # each output's nonzeros: state by state, body by body, vec(value) (column-major): transpose
+    return BodyTerms(
+        M.reshape(count, bodies, n, n).swapaxes(-1, -2),
+        Mdot.reshape(count, bodies, n, n).swapaxes(-1, -2),
+        h.reshape(count, bodies, n),
+    )
+
+
+def mapped(function, count: int, inputs: Sequence[np.ndarray], repeated: Sequence[int] = ()) -> list[np.ndarray]:
+    """``function`` (a CasADi Function of column-vector inputs) evaluated at ``count`` points in one
+    call of its map: ``inputs[i]`` holds one row per point (count x size), or, for the indices in
+    ``repeated``, one vector for all. Returns each output's nonzeros, point by point (column-major
+    within a point), as flat arrays (through a FunctionBuffer: no conversion of CasADi matrices)."""
+    many = function.map(f"{function.name()}_map", "serial", count, list(repeated), [])
+    buffer, evaluate = many.buffer()
+    arguments = [np.ascontiguousarray(x, dtype=float).ravel() for x in inputs]
+    results = [np.empty(many.nnz_out(i)) for i in range(many.n_out())]
+    for i, x in enumerate(arguments):
+        buffer.set_arg(i, x.data)
+    for i, x in enumerate(results):
+        buffer.set_res(i, x.data)
+    evaluate()
+    if buffer.ret() != 0:
+        raise ModelError(f"evaluating {function.name()} at {count} points failed")  # a bug, not an input
+    return results
+
+
+def vertex_scales(estimate: RobotModel, models: Sequence[RobotModel]) -> np.ndarray:
+    """(V, nb): the factor each vertex model (:func:`uncertainty_models`) scales each body's
+    inertia by, ``mass / estimated mass`` (1 for the bodies it leaves alone)."""
+    masses = estimate.link_masses
+    vertices = np.array([m.link_masses for m in models])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(vertices == masses, 1.0, vertices / masses)
+
+
+def _blocks(count: int, per_state: int):
+    """Slices of the sample axis whose vertex sums hold at most :data:`BLOCK_VALUES` numbers."""
+    size = max(1, BLOCK_VALUES // max(1, per_state))
+    return [slice(i, min(i + size, count)) for i in range(0, count, size)]
+
+
+def _largest(shares: np.ndarray, scales: np.ndarray) -> np.ndarray:
+    """``max over states and vertices of |sum_b scales[v, b] shares[s, b]|``, per entry."""
+    S, nb = shares.shape[:2]
+    flat = shares.reshape(S, nb, -1)
+    largest = np.zeros(flat.shape[2])
+    for block in _blocks(S, len(scales) * flat.shape[2]):
+        largest = np.maximum(largest, np.abs(scales @ flat[block]).max(axis=(0, 1)))
+    return largest.reshape(shares.shape[2:])
 
 
 @dataclass
@@ -190,18 +261,12 @@ def smc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, la
     lam, n_layer, k = (np.broadcast_to(np.asarray(x, float), (n,)) for x in (lam, n_layer, k))
     models = uncertainty_models(estimate, uncertainty)
     qs, vs = region.samples()
-    mdot_max = np.zeros((n, n))
-    dm_max = np.zeros((n, n))
-    dn_max = np.zeros(n)
     with np.errstate(over="ignore", invalid="ignore"):  # what overflows is refused below, by name
-        for q, v in zip(qs, vs, strict=True):
-            M_hat = estimate.mass_matrix(q)
-            N_hat = estimate.nonlinear_effects(q, v)
-            for m in models:
-                mdot_max = np.maximum(mdot_max, np.abs(_mdot(m, q, v)))
-                dm_max = np.maximum(dm_max, np.abs(m.mass_matrix(q) - M_hat))
-                dn_max = np.maximum(dn_max, np.abs(m.nonlinear_effects(q, v) - N_hat))
-        dn_max = dn_max + _torque_bound(uncertainty, n)
+        terms = body_terms(estimate, qs, vs)
+        scales = vertex_scales(estimate, models)
+        mdot_max = _largest(terms.Mdot, scales)
+        dm_max = _largest(terms.M, scales - 1.0)  # M - M_hat = sum_b (s_b - 1) M_b
+        dn_max = _largest(terms.h, scales - 1.0) + _torque_bound(uncertainty, n)  # friction cancels
         edot = 2.0 * n_layer
         w_max = dm_max @ region.a_max
         Q = smc_switching_gain(dm_max, w_max, dn_max, lam, n_layer)
@@ -223,7 +288,13 @@ def _numbers(values) -> str:
 
 def _inverse_inertia(estimate: RobotModel, qs: np.ndarray) -> np.ndarray:
     """max over the sampled positions of the diagonal of M_hat(q)^-1, per joint."""
-    return np.max([np.diag(np.linalg.inv(estimate.mass_matrix(q))) for q in np.unique(qs, axis=0)], axis=0)
+    from tarek.codegen.dynamics import Dynamics
+
+    unique = np.unique(qs, axis=0)
+    n = estimate.n
+    (M,) = mapped(Dynamics.of(estimate).crba_pi, len(unique), [unique, estimate.standard_parameters()], repeated=[1])
+    inverse = np.linalg.inv(M.reshape(len(unique), n, n).swapaxes(-1, -2))
+    return np.diagonal(inverse, axis1=1, axis2=2).max(axis=0)
 
 
 def _finite(law: str, gains: dict, given: dict, region: Region) -> None:
@@ -316,20 +387,23 @@ def smfc_gains(estimate: RobotModel, uncertainty: Uncertainty, region: Region, l
     D = _torque_bound(uncertainty, n)
     finite_models = True
     given = {"lambda": lam, "n": n_layer, "eta": eta}
+    diagonal = np.arange(n)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # what overflows is refused below, by name
-        for q, v in zip(qs, vs, strict=True):
-            M_hat = estimate.mass_matrix(q)
-            N_hat = estimate.nonlinear_effects(q, v)
-            for m in models:
-                M = m.mass_matrix(q)
-                finite_models &= bool(np.isfinite(M).all())
-                M_inv = np.linalg.inv(M)
-                A = M_inv @ M_hat
-                d = np.diag(A)
-                b_min, b_max = np.minimum(b_min, d), np.maximum(b_max, d)
-                off = np.maximum(off, np.abs(A - np.diag(d)))
-                df = M_inv @ (m.nonlinear_effects(q, v) - N_hat)
-                F = np.maximum(F, np.abs(df) + np.abs(M_inv) @ D)
+        terms = body_terms(estimate, qs, vs)
+        scales = vertex_scales(estimate, models)
+        for block in _blocks(len(qs), len(models) * n * n):
+            shares = terms.M[block].reshape(-1, terms.M.shape[1], n * n)
+            M = (scales @ shares).reshape(-1, len(models), n, n)  # (states, vertices, n, n)
+            finite_models &= bool(np.isfinite(M).all())
+            M_inv = np.linalg.inv(M)
+            A = M_inv @ terms.M[block].sum(axis=1)[:, None]  # M^-1 M_hat
+            d = np.diagonal(A, axis1=2, axis2=3)
+            b_min, b_max = np.minimum(b_min, d.min(axis=(0, 1))), np.maximum(b_max, d.max(axis=(0, 1)))
+            A_off = np.abs(A)
+            A_off[..., diagonal, diagonal] = np.abs(d - d)
+            off = np.maximum(off, A_off.max(axis=(0, 1)))
+            df = M_inv @ ((scales - 1.0) @ terms.h[block])[..., None]  # M^-1 (N - N_hat): friction cancels
+            F = np.maximum(F, (np.abs(df) + np.abs(M_inv) @ D[:, None])[..., 0].max(axis=(0, 1)))
         _finite("SMFC", {"beta_min": b_min, "beta_max": b_max, "F": F, "M_off": off}, given, region)
         if not finite_models:
             raise ModelError("the mass matrix of a vertex of the mass box is not finite numbers: a bound is too large")
