@@ -16,6 +16,12 @@ from the controller's model. tarek computes them instead of taking typed numbers
   |e| <= n / lambda and |e_dot| <= |s| + lambda |e| <= 2 n there. This bounds the
   velocity error used in Q (eq. 4.51) and U (section 6.4).
 
+The bounds are maxima over every sampled state and every vertex, evaluated in one batch: the
+dynamics are linear in the inertias, so a vertex's M, Mdot and N are sums of each body's share
+(:func:`body_terms`: the generated dynamics mapped over the states in one call) scaled by the
+vertex's mass factors (:func:`vertex_scales`), summed with NumPy for all vertices at once
+(M - M_hat = sum_b (s_b - 1) M_b, and N - N_hat likewise: the friction cancels).
+
 :func:`smc_gains` gives P and Q of eqs. (4.49)-(4.52); :func:`smfc_gains` the
 maximum fuzzy gains K_iFz|max of section 6.4, with the derivation redone (see its
 docstring for where the dissertation's print is inconsistent). :func:`stored_gains` computes
@@ -51,6 +57,10 @@ __all__ = [
     "smfc_required_rate",
     "SMCGains",
     "SMFCGains",
+    "BodyTerms",
+    "body_terms",
+    "vertex_scales",
+    "mapped",
 ]
 
 

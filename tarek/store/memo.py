@@ -2,11 +2,11 @@
 by a content hash of everything it depends on, and checked by a SHA-256 of its own text.
 
 Two uses: the SMC and SMFC gain design, which evaluates M(q) and N(q, v) over the operating
-region for every vertex of the mass box (2.3 s of a 2.9 s ``load_experiment("ch7_smfc")``, 81 s
-for a 3-joint arm) and depends only on the model, the bounds and the design's numbers; and the
-SMFC's compiled fuzzy rule table (1.6 s of rule evaluation on its 121 x 121 grid). A stored value
-that does not verify (a damaged or hand-edited file) is recomputed with a one-line notice; a cache
-that cannot be written only costs the recomputation next time.
+region for every vertex of the mass box (in one batch: 11 ms for ch7_smfc, 0.2 s for the Panda's
+128 vertices, against under 1 ms to read it back) and depends only on the model, the bounds and the
+design's numbers; and the SMFC's compiled fuzzy rule table (1.6 s of rule evaluation on its
+121 x 121 grid). A stored value that does not verify (a damaged or hand-edited file) is recomputed
+with a one-line notice; a cache that cannot be written only costs the recomputation next time.
 """
 
 from __future__ import annotations
