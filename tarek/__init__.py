@@ -43,6 +43,8 @@ if TYPE_CHECKING:  # the same names for type checkers and IDEs (tests/test_api.p
     from tarek.config.build import load_experiment
     from tarek.control import PDGravity, PIDComputedTorque, SlidingModeController, SlidingModeFuzzyController
     from tarek.control.bounds import Uncertainty, operating_region
+    from tarek.deploy.bench import bench_controller
+    from tarek.deploy.export import export_controller
     from tarek.estimation import PARAMETRIZATIONS, ExtendedKalmanFilter
     from tarek.fmu.build import build_fmu
     from tarek.fmu.cosim import cosimulate
@@ -92,6 +94,8 @@ _API = {
     "Chirp": "blocks.trajectories",
     "ExponentialChirp": "blocks.trajectories",
     "build_fmu": "fmu.build",
+    "export_controller": "deploy.export",
+    "bench_controller": "deploy.bench",
     "cosimulate": "fmu.cosim",
     "run": "outputs.run",
     "Run": "outputs.run",

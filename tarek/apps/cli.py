@@ -258,6 +258,27 @@ def _export_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_controller(args: argparse.Namespace) -> int:
+    from tarek.deploy import export_controller
+
+    path = export_controller(args.config, output_folder(args.output, "-o"), overrides=args.set)
+    print(f"wrote {path}")
+    return 0
+
+
+def _bench_controller(args: argparse.Namespace) -> int:
+    from tarek.deploy import bench_controller
+
+    t = bench_controller(args.folder)
+    print(
+        f"{t['calls']} do_step calls on {t['cpu']} ({t['machine']}): p50 {t['p50_us']:.2f} us, "
+        f"p99 {t['p99_us']:.2f} us, p99.9 {t['p99_9_us']:.2f} us, max {t['max_us']:.2f} us"
+    )
+    for note in t["notes"]:
+        print(note)
+    return 0
+
+
 def _cosim(args: argparse.Namespace) -> int:
     from tarek.config.build import build
     from tarek.fmu import cosimulate
@@ -396,6 +417,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     fmu.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, help="FMI 2.0 (default) or FMI 3.0")
     fmu.set_defaults(func=_export_fmu)
+    controller = commands.add_parser(
+        "export-controller",
+        help="write a config's pipeline as a real-time C library (caller-owned memory, four calls, a manifest)",
+    )
+    controller.add_argument("config", help="config file or shipped config name")
+    controller.add_argument("-o", "--output", required=True, help="the folder to write")
+    controller.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
+    controller.set_defaults(func=_export_controller)
+    bench = commands.add_parser(
+        "bench-controller", help="time 10^6 do_step calls of an exported controller (into its manifest.json)"
+    )
+    bench.add_argument("folder", help="a folder written by tarek export-controller")
+    bench.set_defaults(func=_bench_controller)
     cosim = commands.add_parser("cosim", help="export pipeline and plant FMUs and co-simulate them with fmpy")
     cosim.add_argument("config", help="config file or shipped config name")
     cosim.add_argument("--out", help="output folder (default: results/<config name>_cosim)")
