@@ -62,6 +62,8 @@ def _sources(experiment: Experiment, name: str) -> tuple[dict[str, str], str, Bl
     generated = generate_sources([function], (), header)
     # CasADi leaves its functions' memory argument unused: said so, for -Wextra -Werror
     generated["generated.c"] = re.sub(r"(\bint mem\) \{)", r"\1 (void)mem;", generated["generated.c"])
+    for file in ("generated.c", "generated.h"):  # CasADi's helpers under the block's prefix, as its functions
+        generated[file] = re.sub(r"\bgenerated_", f"{name}_", generated[file])
     block = block_of(experiment, name, function)
     sources = {
         f"include/{name}.h": public_header(block),
