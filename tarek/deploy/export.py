@@ -202,9 +202,10 @@ def export_controller(config: str | Path | Experiment, out: str | Path, override
         "build_flags": list(BUILD_FLAGS),
         "check_flags": list(CHECK_FLAGS),
         "stack_bytes": stack,
-        # a bound on one do_step's stack: do_step, then at most every function of src/ once (no recursion)
-        "do_step_stack_bytes": sum(v for k, v in stack.items() if k == f"{name}_do_step" or not k.startswith(name))
-        + stack.get(f"{name}_control", 0),
+        # a bound on one do_step's stack: every function of src/ but the other three calls, once each (no recursion)
+        "do_step_stack_bytes": sum(
+            v for k, v in stack.items() if k not in {f"{name}_{call}" for call in ("startup", "recalibrate", "reinit")}
+        ),
         "timing": None,
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
@@ -283,7 +284,7 @@ int main(void) {{
     wait_next_period();
     read_joints(u.q_meas, u.v_meas);
     int status = {name}_do_step(&block, &u, &y);
-    if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED | {N}_ESTIMATOR_SUSPECT)) {{
+    if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED)) {{
       command_torque(y.tau); /* the last good torque, for this sample */
       stop_robot();          /* then brake: see docs/deployment.md */
       return 1;
