@@ -370,3 +370,15 @@ def test_manifest_maps_every_field(ch9):
 def test_export_refuses_overrides_for_an_experiment():
     with pytest.raises(ConfigError, match="overrides"):
         export_controller(load_experiment("configs/ch7_smfc.yaml"), "unused", overrides=["duration=1"])
+
+
+def test_a_pipeline_without_a_casadi_law_is_one_clear_error(tmp_path, monkeypatch):
+    from tarek.simulation.pipeline import Pipeline
+
+    def python_only(self):
+        raise NotImplementedError("the controller's law is Python code")
+
+    monkeypatch.setattr(Pipeline, "control_function", property(python_only))
+    with pytest.raises(ConfigError, match=r"cannot be exported as C \(SlidingModeFuzzyController: the controller's"):
+        export_controller("configs/ch7_smfc.yaml", tmp_path / "x")
+    assert not (tmp_path / "x").exists()  # refused before anything is written

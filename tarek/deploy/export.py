@@ -55,8 +55,12 @@ def _sources(experiment: Experiment, name: str) -> tuple[dict[str, str], str, Bl
     pipeline = experiment.pipeline
     try:
         control = pipeline.control_function
-    except Exception as error:  # a block without a CasADi law (a Python-only controller or estimator)
-        raise ConfigError(f"{experiment.name}: its pipeline cannot be exported as C: {error}") from error
+    except (NotImplementedError, TypeError) as error:  # a block without a CasADi law (Python-only)
+        raise ConfigError(
+            f"{experiment.name}: its pipeline cannot be exported as C ({type(pipeline.controller).__name__}"
+            f"{'' if pipeline.estimator is None else ' + ' + type(pipeline.estimator).__name__}: {error}); "
+            "export-controller needs every block's law as CasADi expressions"
+        ) from error
     function = _renamed(control, f"{name}_control")
     header = layout_header(pipeline.n, pipeline_layouts(pipeline), [control])
     generated = generate_sources([function], (), header)
