@@ -382,3 +382,12 @@ def test_a_pipeline_without_a_casadi_law_is_one_clear_error(tmp_path, monkeypatc
     with pytest.raises(ConfigError, match=r"cannot be exported as C \(SlidingModeFuzzyController: the controller's"):
         export_controller("configs/ch7_smfc.yaml", tmp_path / "x")
     assert not (tmp_path / "x").exists()  # refused before anything is written
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_the_makefile_builds_the_library(ch7, tmp_path):
+    folder = tmp_path / "copy"
+    shutil.copytree(ch7, folder)
+    _run(["make", "-s", "-C", folder])
+    assert (folder / "libch7_smfc.a").is_file()
+    assert "ch7_smfc_do_step" in _run(["nm", folder / "libch7_smfc.a"])
