@@ -391,3 +391,13 @@ def test_the_makefile_builds_the_library(ch7, tmp_path):
     _run(["make", "-s", "-C", folder])
     assert (folder / "libch7_smfc.a").is_file()
     assert "ch7_smfc_do_step" in _run(["nm", folder / "libch7_smfc.a"])
+
+
+def test_cli_export_and_bench_errors(tmp_path, capsys):
+    from tarek.apps.cli import main
+
+    assert main(["export-controller", "ch7_smfc", "-o", str(tmp_path / "rt"), "--set", "duration=0.1"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert json.loads((tmp_path / "rt" / "manifest.json").read_text())["timing"] is None
+    assert main(["bench-controller", str(tmp_path)]) == 2  # no manifest: a one-line error, no traceback
+    assert "no manifest.json" in capsys.readouterr().err
