@@ -295,7 +295,7 @@ int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, cons
 """
 
 
-def _harness(folder: Path, experiment, tmp: Path) -> ctypes.CDLL:
+def _harness(folder: Path, experiment, tmp: Path, library_flags=None) -> ctypes.CDLL:
     name = json.loads((folder / "manifest.json").read_text())["name"]
     loop = tmp / "loop"
     loop.mkdir()
@@ -310,19 +310,19 @@ def _harness(folder: Path, experiment, tmp: Path) -> ctypes.CDLL:
         if file.endswith(".c"):
             objects.append(loop / f"{file}.o")
             _run([CC, *flags, f"-I{loop}", f"-I{folder / 'include'}", "-c", loop / file, "-o", objects[-1]])
-    objects += _objects(folder, tmp, CC, flags)
+    objects += _objects(folder, tmp, CC, flags if library_flags is None else library_flags)
     _run([CC, *FLAGS, *objects, "-o", tmp / "harness.so", "-lm"])
     return ctypes.CDLL(str(tmp / "harness.so"))
 
 
-def _equivalent(config: str, duration: float, tmp: Path, monkeypatch):
+def _equivalent(config: str, duration: float, tmp: Path, monkeypatch, library_flags=None, tolerance=0.0):
     import tarek.codegen.loop as loop_module
 
     overrides = [f"duration={duration}"]
     folder = export_controller(config, tmp / "block", overrides=overrides)
     experiment = load_experiment(config, overrides)
     reference = experiment.run()
-    harness = _harness(folder, experiment, tmp)
+    harness = _harness(folder, experiment, tmp, library_flags)
     harness.tarek_run.argtypes = loop_module._SIGNATURES["tarek_run"]
 
     class Harnessed(loop_module.ClosedLoop):
@@ -338,6 +338,9 @@ def _equivalent(config: str, duration: float, tmp: Path, monkeypatch):
     result = load_experiment(config, overrides).run()
     harness.harness_steps.restype = ctypes.c_longlong
     assert harness.harness_steps() == len(result.t) == len(reference.t) > 10  # the library took every step
+    if tolerance:  # other flags: the joint positions within tolerance (rad)
+        assert np.max(np.abs(result.q - reference.q)) <= tolerance
+        return
     for what in ("q", "v", "tau", "q_ref", "q_meas", "v_meas"):
         a, b = getattr(result, what), getattr(reference, what)
         assert np.array_equal(a, b), (what, float(np.max(np.abs(a - b))))
@@ -348,6 +351,11 @@ def _equivalent(config: str, duration: float, tmp: Path, monkeypatch):
 @pytest.mark.parametrize(("config", "duration"), [("ch7_smfc", 0.2), ("ch9_tarek", 0.2), ("ur5_smfc", 0.2)])
 def test_library_reproduces_tarek_run_bit_for_bit(config, duration, tmp_path, monkeypatch):
     _equivalent(f"configs/{config}.yaml", duration, tmp_path, monkeypatch)
+
+
+def test_library_with_other_flags_is_within_1e_12_rad(tmp_path, monkeypatch):
+    # the library at -O1 without -march=native, the loop's driver and plant at the loop's flags
+    _equivalent("configs/ch9_tarek.yaml", 0.2, tmp_path, monkeypatch, ["-O1", "-std=c99", "-fPIC"], 1e-12)
 
 
 @pytest.mark.slow
