@@ -1,0 +1,156 @@
+"""The ros2_control package around an exported real-time block (``tarek export-controller
+--ros2-control``).
+
+:func:`write_package` writes ``<dir>/ros2/<name>_controller/``: ``package.xml``, an ament
+``CMakeLists.txt``, the pluginlib description, a ``controller_interface::ControllerInterface``
+subclass (``include/<package>/<package>.hpp``, ``src/<package>.cpp``) and a controller
+manager YAML, with a copy of the block's ``include/`` and ``src/`` in ``block/`` so that the
+package builds on its own in a colcon workspace. The templates are in ``ros2_templates/``;
+this module only fills in what the block's :class:`BlockApi` says (its name, joints, sample
+period, tunables and the C field names of its structs).
+
+The adapter is written against ros2_control's Jazzy API (``get_optional``/``set_value`` of the
+loaned interfaces, ``update`` returning ``return_type::ERROR`` on an error status, which makes
+Jazzy's controller manager deactivate the controller).
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from tarek.errors import ConfigError
+
+__all__ = ["BlockApi", "Tunable", "write_package"]
+
+_TEMPLATES = "tarek.deploy.ros2_templates"
+
+
+@dataclass(frozen=True)
+class Tunable:
+    """One field of ``<name>_tunables``: a ``double`` (``size`` 0) or ``double[size]``, its
+    default the exported config's value(s); it becomes the ROS parameter ``field``."""
+
+    field: str
+    default: tuple[float, ...]
+    size: int = 0
+
+
+@dataclass(frozen=True)
+class BlockApi:
+    """What the adapter needs to know of the block ``include/<name>.h``."""
+
+    name: str
+    joints: tuple[str, ...]
+    sample_period: float
+    tunables: tuple[Tunable, ...]
+    input_q: str = "q"
+    input_v: str = "v"
+    output_tau: str = "tau"
+    #: a C expression of the status bits that stop the controller (the others are reported)
+    error_mask: str = ""
+
+    @property
+    def package(self) -> str:
+        return f"{self.name}_controller"
+
+    @property
+    def class_name(self) -> str:
+        return "".join(part.capitalize() for part in self.package.split("_"))
+
+
+def _cpp_double(x: float) -> str:
+    return repr(float(x))
+
+
+def _declare(t: Tunable) -> str:
+    if t.size == 0:
+        return f'  auto_declare<double>("{t.field}", {_cpp_double(t.default[0])});'
+    values = ", ".join(_cpp_double(x) for x in t.default)
+    return f'  auto_declare<std::vector<double>>("{t.field}", std::vector<double>{{{values}}});'
+
+
+def _read(t: Tunable) -> str:
+    if t.size == 0:
+        return f'  tunables_.{t.field} = node->get_parameter("{t.field}").as_double();'
+    return "\n".join(
+        [
+            "  {",
+            f'    const std::vector<double> values = node->get_parameter("{t.field}").as_double_array();',
+            f"    if (values.size() != {t.size}u) {{",
+            "      RCLCPP_ERROR(",
+            f'        node->get_logger(), "parameter {t.field} needs {t.size} values, got %zu", values.size());',
+            "      return controller_interface::CallbackReturn::ERROR;",
+            "    }",
+            f"    for (std::size_t i = 0; i < {t.size}u; ++i) {{",
+            f"      tunables_.{t.field}[i] = values[i];",
+            "    }",
+            "  }",
+        ]
+    )
+
+
+def _yaml(t: Tunable) -> str:
+    value = repr(float(t.default[0])) if t.size == 0 else "[" + ", ".join(repr(float(x)) for x in t.default) + "]"
+    return f"    {t.field}: {value}"
+
+
+def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
+    rate = 1.0 / api.sample_period
+    return {
+        "@PACKAGE@": api.package,
+        "@CLASS@": api.class_name,
+        "@NAME@": api.name,
+        "@GUARD@": f"{api.package.upper()}__{api.package.upper()}_HPP_",
+        "@VERSION@": version,
+        "@CONFIG@": config,
+        "@JOINTS@": str(len(api.joints)),
+        "@JOINT_NAMES@": ", ".join(f'"{j}"' for j in api.joints),
+        "@SAMPLE_PERIOD@": _cpp_double(api.sample_period),
+        "@RATE@": str(round(rate)) if abs(rate - round(rate)) < 1e-9 else repr(rate),
+        "@CONTROLLER@": api.package,
+        "@ERROR_MASK@": api.error_mask or f"{api.name.upper()}_STATUS_ERRORS",
+        "@INPUT_Q@": api.input_q,
+        "@INPUT_V@": api.input_v,
+        "@OUTPUT_TAU@": api.output_tau,
+        "@DECLARE_PARAMETERS@": "\n".join(_declare(t) for t in api.tunables),
+        "@READ_PARAMETERS@": "\n".join(_read(t) for t in api.tunables),
+        "@YAML_PARAMETERS@": "\n".join(_yaml(t) for t in api.tunables) or "    {}",
+    }
+
+
+def _fill(template: str, substitutions: dict[str, str]) -> str:
+    text = resources.files(_TEMPLATES).joinpath(template).read_text()
+    for key, value in substitutions.items():
+        text = text.replace(key, value)
+    return text
+
+
+def write_package(api: BlockApi, block_dir: str | Path, version: str, config: str) -> Path:
+    """Write the ros2_control package of the block exported in ``block_dir`` (its ``include/``
+    and ``src/``) to ``block_dir/ros2/<name>_controller``; returns that folder."""
+    block_dir = Path(block_dir)
+    header = block_dir / "include" / f"{api.name}.h"
+    if not header.is_file():
+        raise ConfigError(f"no block header {header}: run tarek export-controller first")
+    if api.sample_period <= 0 or not api.joints:
+        raise ConfigError(f"block {api.name}: needs joints and a positive sample period")
+    subs = _substitutions(api, version, config)
+    package = block_dir / "ros2" / api.package
+    for sub in ("include/" + api.package, "src", "block"):
+        (package / sub).mkdir(parents=True, exist_ok=True)
+    files = {
+        "package.xml": "package.xml",
+        "CMakeLists.txt": "CMakeLists.txt",
+        f"{api.package}.xml": "plugin.xml",
+        f"include/{api.package}/{api.package}.hpp": "controller.hpp",
+        f"src/{api.package}.cpp": "controller.cpp",
+        "controllers.yaml": "controllers.yaml",
+    }
+    for target, template in files.items():
+        (package / target).write_text(_fill(template, subs))
+    for sub in ("include", "src"):
+        shutil.copytree(block_dir / sub, package / "block" / sub, dirs_exist_ok=True)
+    return package

@@ -1,0 +1,223 @@
+"""The ros2_control adapter (``tarek.deploy.ros2``), compiled and replayed without ROS.
+
+ROS 2's C++ packages are not installable here, so the generated controller is compiled with
+g++ (-std=c++17 -Wall -Wextra -Werror) against ``tests/ros2_standin/include``: a minimal
+stand-in of the ros2_control / rclcpp / rclcpp_lifecycle / pluginlib headers it uses, with the
+names and signatures of ROS 2 Jazzy (ros-controls/ros2_control, branch jazzy). The replay
+(``ros2_standin/replay.cpp``) plays the controller manager: init -> configure -> activate ->
+update x N -> deactivate, the hardware being tarek's compiled plant step, and counts the
+allocations made inside ``update``. The block inside the controller is the test fixture
+``ros2_standin/pipeline_block.c.in``: the export's four-call API around tarek's compiled
+pipeline step, so the replay must equal ``tarek run`` of the same config bit for bit.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tarek.config.build import load_experiment
+from tarek.deploy.ros2 import BlockApi, Tunable, write_package
+
+STANDIN = Path(__file__).parent / "ros2_standin"
+CONFIGS = Path(__file__).parents[1] / "configs"
+CXXFLAGS = ["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC"]
+
+pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("gcc") is None, reason="needs gcc/g++")
+
+
+def _fill(template: Path, subs: dict[str, str]) -> str:
+    text = template.read_text()
+    for key, value in subs.items():
+        text = text.replace(key, value)
+    return text
+
+
+def _export_fixture(experiment, name: str, out: Path):
+    """The fixture block of ``experiment`` in ``out`` (include/, src/) and its BlockApi."""
+    from tarek.codegen.loop import PipelineStep
+
+    pipeline = experiment.pipeline
+    step = PipelineStep(pipeline)
+    context = pipeline.new_context()
+    p = np.asarray(context.parameters.vector(), float)
+    nx = max(1, step.state_size)
+    x0 = np.zeros(nx)
+    x0[: step.state_size] = context.state
+    subs = {
+        "@NAME@": name,
+        "@UPPER@": name.upper(),
+        "@N@": str(pipeline.n),
+        "@NP@": str(p.size),
+        "@NX@": str(nx),
+        "@NREF@": str(step.reference.size),
+        "@NREC@": str(step.n_record),
+        "@T@": repr(float(pipeline.dt)),
+    }
+    (out / "include").mkdir(parents=True)
+    (out / "src").mkdir()
+    (out / "include" / f"{name}.h").write_text(_fill(STANDIN / "pipeline_block.h.in", subs))
+    (out / "src" / f"{name}.c").write_text(_fill(STANDIN / "pipeline_block.c.in", subs))
+    api = BlockApi(
+        name=name,
+        joints=tuple(pipeline.controller.model.joint_names),
+        sample_period=float(pipeline.dt),
+        tunables=(Tunable("p", tuple(p), p.size), Tunable("x0", tuple(x0), nx)),
+    )
+    return api, Path(step._lib._name)
+
+
+def _build(package: Path, api: BlockApi, tmp: Path) -> Path:
+    """The controller plugin (.so): the package's block copy and its C++ class, against the stand-in."""
+    block = package / "block"
+    obj = tmp / "block.o"
+    c_src = block / "src" / f"{api.name}.c"
+    subprocess.run(
+        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC", f"-I{block / 'include'}"]
+        + ["-c", str(c_src), "-o", str(obj)],
+        check=True,
+    )
+    plugin = tmp / f"lib{api.package}.so"
+    subprocess.run(
+        ["g++", *CXXFLAGS, "-shared", f"-I{STANDIN / 'include'}", f"-I{package / 'include'}", f"-I{block / 'include'}"]
+        + [str(package / "src" / f"{api.package}.cpp"), str(obj), "-o", str(plugin), "-ldl"],
+        check=True,
+    )
+    return plugin
+
+
+@pytest.fixture(scope="module")
+def replay_exe(tmp_path_factory) -> Path:
+    exe = tmp_path_factory.mktemp("replay") / "replay"
+    subprocess.run(
+        ["g++", *CXXFLAGS, "-rdynamic", f"-I{STANDIN / 'include'}", str(STANDIN / "replay.cpp")]
+        + ["-o", str(exe), "-ldl"],
+        check=True,
+    )
+    return exe
+
+
+def _case(experiment, steps: int, nan_step: int = -1) -> tuple[str, Path]:
+    from tarek.codegen.loop import PlantStep
+
+    plant, pipeline = experiment.plant, experiment.pipeline
+    assert not np.any(experiment.position_noise) and not np.any(experiment.velocity_noise)
+    q0 = pipeline.trajectory(np.zeros(1))[0][0] if experiment.q0 is None else experiment.q0
+    v0 = np.zeros(plant.n) if experiment.v0 is None else experiment.v0
+    starts, pis, disturbances = plant.segments()
+    plant_p = np.asarray(plant.step_parameters(), float)
+    rate = round(1.0 / pipeline.dt)
+    substeps = round(pipeline.dt / plant.dt)
+    fmt = lambda a: " ".join(repr(float(x)) for x in np.ravel(a))  # noqa: E731
+    pis = np.asarray(pis, float)
+    lines = [
+        f"{plant.n} {steps} {substeps} {rate}",
+        fmt(q0),
+        fmt(v0),
+        fmt(np.zeros((steps, 2 * plant.n))),
+        str(len(starts)),
+        " ".join(str(int(s)) for s in starts),
+        str(pis.shape[1]),
+        fmt(pis),
+        fmt(disturbances),
+        str(plant_p.size),
+        fmt(plant_p),
+        str(nan_step),
+    ]
+    return "\n".join(lines) + "\n", Path(PlantStep(plant)._lib._name)
+
+
+def _replay(exe, plugin, plant_so, pipeline_so, case: str, tmp: Path):
+    (tmp / "case.txt").write_text(case)
+    env = dict(os.environ, TAREK_TEST_PIPELINE=str(pipeline_so))
+    command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt"]
+    run = subprocess.run(command, env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    lines = (tmp / "out.txt").read_text().splitlines()
+    rows = np.array([[float(x) for x in line.split()] for line in lines[:-2]])
+    deactivated = np.array([float(x) for x in lines[-2].split()[1:]])
+    allocations, configure_allocations = (int(x) for x in lines[-1].split()[1:])
+    assert configure_allocations > 0  # the counter counts (configure copies parameters, calloc's the work memory)
+    return rows, deactivated, allocations, run.stderr
+
+
+@pytest.fixture(scope="module")
+def ch7(tmp_path_factory):
+    experiment = load_experiment(CONFIGS / "ch7_smfc.yaml", ["duration=0.5"])
+    out = tmp_path_factory.mktemp("export")
+    api, pipeline_so = _export_fixture(experiment, "ch7_smfc", out)
+    package = write_package(api, out, "test", "ch7_smfc.yaml")
+    plugin = _build(package, api, out)
+    return experiment, api, package, plugin, pipeline_so
+
+
+def test_replay_equals_tarek_run_without_allocation(ch7, replay_exe, tmp_path):
+    """init -> configure -> activate -> update x 500 -> deactivate equals tarek run bit for bit
+    (q, v before each plant interval and the effort written), with 0 allocations in update."""
+    experiment, api, package, plugin, pipeline_so = ch7
+    result = experiment.run()
+    steps = len(result.t)
+    case, plant_so = _case(experiment, steps)
+    rows, deactivated, allocations, _ = _replay(replay_exe, plugin, plant_so, pipeline_so, case, tmp_path)
+    n = experiment.plant.n
+    assert rows.shape == (steps, 1 + 3 * n)
+    assert np.all(rows[:, 0] == 0)  # return_type::OK every step
+    np.testing.assert_array_equal(rows[:, 1 : 1 + n], result.q)
+    np.testing.assert_array_equal(rows[:, 1 + n : 1 + 2 * n], result.v)
+    np.testing.assert_array_equal(rows[:, 1 + 2 * n :], result.tau)
+    assert np.any(result.tau != 0)  # a run that commands something
+    assert allocations == 0
+    np.testing.assert_array_equal(deactivated, np.zeros(n))  # on_deactivate writes zero effort
+
+
+def test_error_status_returns_error_and_zero_effort(ch7, replay_exe, tmp_path):
+    """A NaN position at step 7: do_step's non-finite-input bit -> update returns ERROR (on which
+    Jazzy's controller manager deactivates the controller) with zero effort, never NaN."""
+    experiment, api, package, plugin, pipeline_so = ch7
+    case, plant_so = _case(experiment, 20, nan_step=7)
+    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, pipeline_so, case, tmp_path)
+    n = experiment.plant.n
+    assert len(rows) == 8
+    assert np.all(rows[:7, 0] == 0) and rows[7, 0] == 1  # return_type::ERROR
+    np.testing.assert_array_equal(rows[7, 1 + 2 * n :], np.zeros(n))
+    assert allocations == 0
+
+
+def test_package_files(ch7):
+    """package.xml, the plugin description, the CMake and the YAML name the same class and joints."""
+    experiment, api, package, _, _ = ch7
+    manifest = ET.parse(package / "package.xml").getroot()
+    assert manifest.findtext("name") == api.package == "ch7_smfc_controller"
+    depends = {d.text for d in manifest.findall("depend")}
+    assert {"controller_interface", "hardware_interface", "pluginlib", "rclcpp", "rclcpp_lifecycle"} <= depends
+    assert manifest.find("export/build_type").text == "ament_cmake"
+    plugin = ET.parse(package / f"{api.package}.xml").getroot()
+    cls = plugin.find("class")
+    assert plugin.get("path") == api.package
+    assert cls.get("type") == f"{api.package}::{api.class_name}"
+    assert cls.get("base_class_type") == "controller_interface::ControllerInterface"
+    cmake = (package / "CMakeLists.txt").read_text()
+    assert f"pluginlib_export_plugin_description_file(controller_interface {api.package}.xml)" in cmake
+    source = (package / "src" / f"{api.package}.cpp").read_text()
+    export = f"PLUGINLIB_EXPORT_CLASS({api.package}::{api.class_name}, controller_interface::ControllerInterface)"
+    assert export in source
+    for joint in experiment.pipeline.controller.model.joint_names:
+        assert f'"{joint}"' in source
+    yaml_text = (package / "controllers.yaml").read_text()
+    assert f"type: {api.package}/{api.class_name}" in yaml_text
+    assert f"update_rate: {round(1 / api.sample_period)}" in yaml_text
+    assert (package / "block" / "include" / "ch7_smfc.h").is_file()
+
+
+def test_missing_block_is_one_clear_error(tmp_path):
+    from tarek.errors import ConfigError
+
+    api = BlockApi("x", ("j1",), 0.001, ())
+    with pytest.raises(ConfigError, match="run tarek export-controller first"):
+        write_package(api, tmp_path, "test", "x.yaml")
