@@ -6,14 +6,13 @@ stand-in of the ros2_control / rclcpp / rclcpp_lifecycle / pluginlib headers it 
 names and signatures of ROS 2 Jazzy (ros-controls/ros2_control, branch jazzy). The replay
 (``ros2_standin/replay.cpp``) plays the controller manager: init -> configure -> activate ->
 update x N -> deactivate, the hardware being tarek's compiled plant step, and counts the
-allocations made inside ``update``. The block inside the controller is the test fixture
-``ros2_standin/pipeline_block.c.in``: the export's four-call API around tarek's compiled
-pipeline step, so the replay must equal ``tarek run`` of the same config bit for bit.
+allocations made inside ``update``. The block inside the controller is the one
+``tarek export-controller`` writes (compiled with its BUILD_FLAGS, as the compiled loop is), so
+the replay must equal ``tarek run`` of the same config bit for bit.
 """
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -23,7 +22,9 @@ import numpy as np
 import pytest
 
 from tarek.config.build import load_experiment
-from tarek.deploy.ros2 import BlockApi, Tunable, write_package
+from tarek.deploy.export import BUILD_FLAGS, CHECK_FLAGS, export_controller
+from tarek.deploy.header import block_of
+from tarek.deploy.ros2 import BlockApi, block_api, write_package
 
 STANDIN = Path(__file__).parent / "ros2_standin"
 CONFIGS = Path(__file__).parents[1] / "configs"
@@ -32,61 +33,21 @@ CXXFLAGS = ["-std=c++17", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC"]
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("gcc") is None, reason="needs gcc/g++")
 
 
-def _fill(template: Path, subs: dict[str, str]) -> str:
-    text = template.read_text()
-    for key, value in subs.items():
-        text = text.replace(key, value)
-    return text
-
-
-def _export_fixture(experiment, name: str, out: Path):
-    """The fixture block of ``experiment`` in ``out`` (include/, src/) and its BlockApi."""
-    from tarek.codegen.loop import PipelineStep
-
-    pipeline = experiment.pipeline
-    step = PipelineStep(pipeline)
-    context = pipeline.new_context()
-    p = np.asarray(context.parameters.vector(), float)
-    nx = max(1, step.state_size)
-    x0 = np.zeros(nx)
-    x0[: step.state_size] = context.state
-    subs = {
-        "@NAME@": name,
-        "@UPPER@": name.upper(),
-        "@N@": str(pipeline.n),
-        "@NP@": str(p.size),
-        "@NX@": str(nx),
-        "@NREF@": str(step.reference.size),
-        "@NREC@": str(step.n_record),
-        "@T@": repr(float(pipeline.dt)),
-    }
-    (out / "include").mkdir(parents=True)
-    (out / "src").mkdir()
-    (out / "include" / f"{name}.h").write_text(_fill(STANDIN / "pipeline_block.h.in", subs))
-    (out / "src" / f"{name}.c").write_text(_fill(STANDIN / "pipeline_block.c.in", subs))
-    api = BlockApi(
-        name=name,
-        joints=tuple(pipeline.controller.model.joint_names),
-        sample_period=float(pipeline.dt),
-        tunables=(Tunable("p", tuple(p), p.size), Tunable("x0", tuple(x0), nx)),
-    )
-    return api, Path(step._lib._name)
-
-
 def _build(package: Path, api: BlockApi, tmp: Path) -> Path:
     """The controller plugin (.so): the package's block copy and its C++ class, against the stand-in."""
     block = package / "block"
-    obj = tmp / "block.o"
-    c_src = block / "src" / f"{api.name}.c"
-    subprocess.run(
-        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC", f"-I{block / 'include'}"]
-        + ["-c", str(c_src), "-o", str(obj)],
-        check=True,
-    )
+    objects = []
+    for c_src in sorted((block / "src").glob("*.c")):
+        objects.append(str(tmp / f"{c_src.stem}.o"))
+        subprocess.run(
+            ["gcc", *BUILD_FLAGS, *CHECK_FLAGS, "-fPIC", f"-I{block / 'include'}", f"-I{block / 'src'}"]
+            + ["-c", str(c_src), "-o", objects[-1]],
+            check=True,
+        )
     plugin = tmp / f"lib{api.package}.so"
     subprocess.run(
         ["g++", *CXXFLAGS, "-shared", f"-I{STANDIN / 'include'}", f"-I{package / 'include'}", f"-I{block / 'include'}"]
-        + [str(package / "src" / f"{api.package}.cpp"), str(obj), "-o", str(plugin), "-ldl"],
+        + [str(package / "src" / f"{api.package}.cpp"), *objects, "-o", str(plugin), "-lm"],
         check=True,
     )
     return plugin
@@ -133,11 +94,10 @@ def _case(experiment, steps: int, nan_step: int = -1) -> tuple[str, Path]:
     return "\n".join(lines) + "\n", Path(PlantStep(plant)._lib._name)
 
 
-def _replay(exe, plugin, plant_so, pipeline_so, case: str, tmp: Path):
+def _replay(exe, plugin, plant_so, case: str, tmp: Path):
     (tmp / "case.txt").write_text(case)
-    env = dict(os.environ, TAREK_TEST_PIPELINE=str(pipeline_so))
     command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt"]
-    run = subprocess.run(command, env=env, capture_output=True, text=True)
+    run = subprocess.run(command, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     lines = (tmp / "out.txt").read_text().splitlines()
     rows = np.array([[float(x) for x in line.split()] for line in lines[:-2]])
@@ -150,21 +110,23 @@ def _replay(exe, plugin, plant_so, pipeline_so, case: str, tmp: Path):
 @pytest.fixture(scope="module")
 def ch7(tmp_path_factory):
     experiment = load_experiment(CONFIGS / "ch7_smfc.yaml", ["duration=0.5"])
-    out = tmp_path_factory.mktemp("export")
-    api, pipeline_so = _export_fixture(experiment, "ch7_smfc", out)
-    package = write_package(api, out, "test", "ch7_smfc.yaml")
+    out = export_controller(experiment, tmp_path_factory.mktemp("export") / "ch7", ros2_control=True)
+    api = block_api(
+        block_of(experiment, "ch7_smfc", experiment.pipeline.control_function), experiment.controller_model.joint_names
+    )
+    package = out / "ros2" / api.package
     plugin = _build(package, api, out)
-    return experiment, api, package, plugin, pipeline_so
+    return experiment, api, package, plugin
 
 
 def test_replay_equals_tarek_run_without_allocation(ch7, replay_exe, tmp_path):
     """init -> configure -> activate -> update x 500 -> deactivate equals tarek run bit for bit
     (q, v before each plant interval and the effort written), with 0 allocations in update."""
-    experiment, api, package, plugin, pipeline_so = ch7
+    experiment, api, package, plugin = ch7
     result = experiment.run()
     steps = len(result.t)
     case, plant_so = _case(experiment, steps)
-    rows, deactivated, allocations, _ = _replay(replay_exe, plugin, plant_so, pipeline_so, case, tmp_path)
+    rows, deactivated, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path)
     n = experiment.plant.n
     assert rows.shape == (steps, 1 + 3 * n)
     assert np.all(rows[:, 0] == 0)  # return_type::OK every step
@@ -179,9 +141,9 @@ def test_replay_equals_tarek_run_without_allocation(ch7, replay_exe, tmp_path):
 def test_error_status_returns_error_and_zero_effort(ch7, replay_exe, tmp_path):
     """A NaN position at step 7: do_step's non-finite-input bit -> update returns ERROR (on which
     Jazzy's controller manager deactivates the controller) with zero effort, never NaN."""
-    experiment, api, package, plugin, pipeline_so = ch7
+    experiment, api, package, plugin = ch7
     case, plant_so = _case(experiment, 20, nan_step=7)
-    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, pipeline_so, case, tmp_path)
+    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path)
     n = experiment.plant.n
     assert len(rows) == 8
     assert np.all(rows[:7, 0] == 0) and rows[7, 0] == 1  # return_type::ERROR
@@ -191,7 +153,7 @@ def test_error_status_returns_error_and_zero_effort(ch7, replay_exe, tmp_path):
 
 def test_package_files(ch7):
     """package.xml, the plugin description, the CMake and the YAML name the same class and joints."""
-    experiment, api, package, _, _ = ch7
+    experiment, api, package, _ = ch7
     manifest = ET.parse(package / "package.xml").getroot()
     assert manifest.findtext("name") == api.package == "ch7_smfc_controller"
     depends = {d.text for d in manifest.findall("depend")}

@@ -261,7 +261,9 @@ def _export_fmu(args: argparse.Namespace) -> int:
 def _export_controller(args: argparse.Namespace) -> int:
     from tarek.deploy import export_controller
 
-    path = export_controller(args.config, output_folder(args.output, "-o"), overrides=args.set)
+    path = export_controller(
+        args.config, output_folder(args.output, "-o"), overrides=args.set, ros2_control=args.ros2_control
+    )
     print(f"wrote {path}")
     return 0
 
@@ -425,6 +427,11 @@ def build_parser() -> argparse.ArgumentParser:
     controller.add_argument("-o", "--output", required=True, help="the folder to write")
     controller.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)"
+    )
+    controller.add_argument(
+        "--ros2-control",
+        action="store_true",
+        help="add a ROS 2 (Jazzy) ros2_control controller package around it, in OUTPUT/ros2/ (docs/deployment.md)",
     )
     controller.set_defaults(func=_export_controller)
     bench = commands.add_parser(

@@ -153,9 +153,13 @@ def _variables(block: Block, offsets: dict) -> list[dict]:
     return rows
 
 
-def export_controller(config: str | Path | Experiment, out: str | Path, overrides: Sequence[str] = ()) -> Path:
+def export_controller(
+    config: str | Path | Experiment, out: str | Path, overrides: Sequence[str] = (), ros2_control: bool = False
+) -> Path:
     """Write the real-time C library of ``config``'s pipeline into the folder ``out`` (a config
-    file or name, with ``overrides``, or an :class:`Experiment`); returns the folder."""
+    file or name, with ``overrides``, or an :class:`Experiment`); returns the folder.
+    ``ros2_control``: add the ROS 2 package around it, ``out/ros2/<name>_controller``
+    (:mod:`tarek.deploy.ros2`)."""
     if isinstance(config, Experiment):
         if overrides:
             raise ConfigError("overrides apply to a config file, not to an experiment made from objects")
@@ -206,6 +210,12 @@ def export_controller(config: str | Path | Experiment, out: str | Path, override
         "timing": None,
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    if ros2_control:
+        from tarek.deploy.ros2 import block_api, write_package
+
+        write_package(
+            block_api(block, experiment.controller_model.joint_names), out, __version__, manifest["source_config"]
+        )
     return out
 
 

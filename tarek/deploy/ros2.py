@@ -21,21 +21,25 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from tarek.deploy.header import Block
 from tarek.errors import ConfigError
 
-__all__ = ["BlockApi", "Tunable", "write_package"]
+__all__ = ["BlockApi", "Tunable", "block_api", "write_package"]
 
 _TEMPLATES = "tarek.deploy.ros2_templates"
 
 
 @dataclass(frozen=True)
 class Tunable:
-    """One field of ``<name>_tunables``: a ``double`` (``size`` 0) or ``double[size]``, its
-    default the exported config's value(s); it becomes the ROS parameter ``field``."""
+    """One field ``double field[len(default)]`` of ``<name>_tunables``, its default the exported
+    config's values; it becomes the ROS parameter ``field`` (a double array)."""
 
     field: str
     default: tuple[float, ...]
-    size: int = 0
+
+    @property
+    def size(self) -> int:
+        return len(self.default)
 
 
 @dataclass(frozen=True)
@@ -46,8 +50,8 @@ class BlockApi:
     joints: tuple[str, ...]
     sample_period: float
     tunables: tuple[Tunable, ...]
-    input_q: str = "q"
-    input_v: str = "v"
+    input_q: str = "q_meas"
+    input_v: str = "v_meas"
     output_tau: str = "tau"
     #: a C expression of the status bits that stop the controller (the others are reported)
     error_mask: str = ""
@@ -61,20 +65,36 @@ class BlockApi:
         return "".join(part.capitalize() for part in self.package.split("_"))
 
 
+#: the status bits on which the adapter's update returns ERROR (the others are information)
+ERROR_BITS = ("INPUT_NOT_FINITE", "ESTIMATOR_SUSPECT", "STEP_FAILED", "BAD_ARGUMENT")
+
+
+def block_api(block: Block, joints) -> BlockApi:
+    """The adapter's view of an exported block (:func:`tarek.deploy.header.block_of`): every
+    tunable a ROS parameter (a double array, its default the config's values)."""
+    tunables = tuple(
+        Tunable(t.name, tuple(float(x) for x in block.p0[block.parameters.slice(t.name)])) for t in block.tunables
+    )
+    upper = block.name.upper()
+    return BlockApi(
+        name=block.name,
+        joints=tuple(joints),
+        sample_period=float(block.dt),
+        tunables=tunables,
+        error_mask=" | ".join(f"{upper}_{bit}" for bit in ERROR_BITS),
+    )
+
+
 def _cpp_double(x: float) -> str:
     return repr(float(x))
 
 
 def _declare(t: Tunable) -> str:
-    if t.size == 0:
-        return f'  auto_declare<double>("{t.field}", {_cpp_double(t.default[0])});'
     values = ", ".join(_cpp_double(x) for x in t.default)
     return f'  auto_declare<std::vector<double>>("{t.field}", std::vector<double>{{{values}}});'
 
 
 def _read(t: Tunable) -> str:
-    if t.size == 0:
-        return f'  tunables_.{t.field} = node->get_parameter("{t.field}").as_double();'
     return "\n".join(
         [
             "  {",
@@ -93,8 +113,7 @@ def _read(t: Tunable) -> str:
 
 
 def _yaml(t: Tunable) -> str:
-    value = repr(float(t.default[0])) if t.size == 0 else "[" + ", ".join(repr(float(x)) for x in t.default) + "]"
-    return f"    {t.field}: {value}"
+    return f"    {t.field}: [{', '.join(repr(float(x)) for x in t.default)}]"
 
 
 def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
@@ -111,7 +130,7 @@ def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
         "@SAMPLE_PERIOD@": _cpp_double(api.sample_period),
         "@RATE@": str(round(rate)) if abs(rate - round(rate)) < 1e-9 else repr(rate),
         "@CONTROLLER@": api.package,
-        "@ERROR_MASK@": api.error_mask or f"{api.name.upper()}_STATUS_ERRORS",
+        "@ERROR_MASK@": api.error_mask or "~0",
         "@INPUT_Q@": api.input_q,
         "@INPUT_V@": api.input_v,
         "@OUTPUT_TAU@": api.output_tau,
