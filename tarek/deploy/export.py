@@ -213,9 +213,8 @@ def export_controller(
     if ros2_control:
         from tarek.deploy.ros2 import block_api, write_package
 
-        write_package(
-            block_api(block, experiment.controller_model.joint_names), out, __version__, manifest["source_config"]
-        )
+        api = block_api(block, experiment.controller_model.joint_names)
+        write_package(api, out, __version__, str(manifest["source_config"]))
     return out
 
 
