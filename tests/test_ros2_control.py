@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from tarek.config.build import load_experiment
-from tarek.deploy.export import BUILD_FLAGS, CHECK_FLAGS, export_controller
+from tarek.deploy.export import BUILD_FLAGS, export_controller
 from tarek.deploy.header import block_of
 from tarek.deploy.ros2 import BlockApi, block_api, write_package
 
@@ -34,13 +34,15 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("gcc
 
 
 def _build(package: Path, api: BlockApi, tmp: Path) -> Path:
-    """The controller plugin (.so): the package's block copy and its C++ class, against the stand-in."""
+    """The controller plugin (.so): the package's block copy (with the export's BUILD_FLAGS; its
+    warnings are the export's tests' business) and its C++ class (-Wall -Wextra -Werror), against
+    the stand-in headers."""
     block = package / "block"
     objects = []
     for c_src in sorted((block / "src").glob("*.c")):
         objects.append(str(tmp / f"{c_src.stem}.o"))
         subprocess.run(
-            ["gcc", *BUILD_FLAGS, *CHECK_FLAGS, "-fPIC", f"-I{block / 'include'}", f"-I{block / 'src'}"]
+            ["gcc", *BUILD_FLAGS, "-fPIC", f"-I{block / 'include'}", f"-I{block / 'src'}"]
             + ["-c", str(c_src), "-o", objects[-1]],
             check=True,
         )
@@ -107,22 +109,38 @@ def _replay(exe, plugin, plant_so, case: str, tmp: Path):
     return rows, deactivated, allocations, run.stderr
 
 
+EQUIVALENCE_CONFIGS = ("ch7_smfc", "ch9_tarek", "ur5_smfc", "panda_tarek")
+
+
 @pytest.fixture(scope="module")
-def ch7(tmp_path_factory):
-    experiment = load_experiment(CONFIGS / "ch7_smfc.yaml", ["duration=0.5"])
-    out = export_controller(experiment, tmp_path_factory.mktemp("export") / "ch7", ros2_control=True)
-    api = block_api(
-        block_of(experiment, "ch7_smfc", experiment.pipeline.control_function), experiment.controller_model.joint_names
-    )
-    package = out / "ros2" / api.package
-    plugin = _build(package, api, out)
-    return experiment, api, package, plugin
+def exported(tmp_path_factory):
+    """config name -> (experiment, api, package, plugin): exported with --ros2-control, built once."""
+    built: dict = {}
+
+    def get(config: str):
+        if config not in built:
+            experiment = load_experiment(CONFIGS / f"{config}.yaml", ["duration=0.5"])
+            out = export_controller(experiment, tmp_path_factory.mktemp("export") / config, ros2_control=True)
+            block = block_of(experiment, config, experiment.pipeline.control_function)
+            api = block_api(block, experiment.controller_model.joint_names)
+            package = out / "ros2" / api.package
+            built[config] = experiment, api, package, _build(package, api, out)
+        return built[config]
+
+    return get
 
 
-def test_replay_equals_tarek_run_without_allocation(ch7, replay_exe, tmp_path):
-    """init -> configure -> activate -> update x 500 -> deactivate equals tarek run bit for bit
-    (q, v before each plant interval and the effort written), with 0 allocations in update."""
-    experiment, api, package, plugin = ch7
+@pytest.fixture
+def ch7(exported):
+    return exported("ch7_smfc")
+
+
+@pytest.mark.parametrize("config", EQUIVALENCE_CONFIGS)
+def test_replay_equals_tarek_run_without_allocation(config, exported, replay_exe, tmp_path):
+    """init -> configure -> activate -> update x N -> deactivate (0.5 s of the config) equals
+    tarek run bit for bit (q, v before each plant interval and the effort written), with 0
+    allocations in update."""
+    experiment, api, package, plugin = exported(config)
     result = experiment.run()
     steps = len(result.t)
     case, plant_so = _case(experiment, steps)
@@ -183,3 +201,15 @@ def test_missing_block_is_one_clear_error(tmp_path):
     api = BlockApi("x", ("j1",), 0.001, ())
     with pytest.raises(ConfigError, match="run tarek export-controller first"):
         write_package(api, tmp_path, "test", "x.yaml")
+
+
+def test_cli_option(tmp_path, capsys):
+    """``tarek export-controller CONFIG -o DIR --ros2-control`` writes the package; without the
+    option there is none."""
+    from tarek.apps.cli import main
+
+    assert main(["export-controller", "ch7_smfc", "-o", str(tmp_path / "a"), "--ros2-control"]) == 0
+    package = tmp_path / "a" / "ros2" / "ch7_smfc_controller"
+    assert (package / "package.xml").is_file() and (package / "src" / "ch7_smfc_controller.cpp").is_file()
+    assert main(["export-controller", "ch7_smfc", "-o", str(tmp_path / "b")]) == 0
+    assert not (tmp_path / "b" / "ros2").exists()
