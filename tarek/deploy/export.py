@@ -55,13 +55,19 @@ def _sources(experiment: Experiment, name: str) -> tuple[dict[str, str], str, Bl
     pipeline = experiment.pipeline
     try:
         control = pipeline.control_function
-    except Exception as error:  # a block without a CasADi law (a Python-only controller or estimator)
-        raise ConfigError(f"{experiment.name}: its pipeline cannot be exported as C: {error}") from error
+    except (NotImplementedError, TypeError) as error:  # a block without a CasADi law (Python-only)
+        raise ConfigError(
+            f"{experiment.name}: its pipeline cannot be exported as C ({type(pipeline.controller).__name__}"
+            f"{'' if pipeline.estimator is None else ' + ' + type(pipeline.estimator).__name__}: {error}); "
+            "export-controller needs every block's law as CasADi expressions"
+        ) from error
     function = _renamed(control, f"{name}_control")
     header = layout_header(pipeline.n, pipeline_layouts(pipeline), [control])
     generated = generate_sources([function], (), header)
     # CasADi leaves its functions' memory argument unused: said so, for -Wextra -Werror
     generated["generated.c"] = re.sub(r"(\bint mem\) \{)", r"\1 (void)mem;", generated["generated.c"])
+    for file in ("generated.c", "generated.h"):  # CasADi's helpers under the block's prefix, as its functions
+        generated[file] = re.sub(r"\bgenerated_", f"{name}_", generated[file])
     block = block_of(experiment, name, function)
     sources = {
         f"include/{name}.h": public_header(block),
@@ -204,9 +210,10 @@ def export_controller(
         "build_flags": list(BUILD_FLAGS),
         "check_flags": list(CHECK_FLAGS),
         "stack_bytes": stack,
-        # a bound on one do_step's stack: do_step, then at most every function of src/ once (no recursion)
-        "do_step_stack_bytes": sum(v for k, v in stack.items() if k == f"{name}_do_step" or not k.startswith(name))
-        + stack.get(f"{name}_control", 0),
+        # a bound on one do_step's stack: every function of src/ but the other three calls, once each (no recursion)
+        "do_step_stack_bytes": sum(
+            v for k, v in stack.items() if k not in {f"{name}_{call}" for call in ("startup", "recalibrate", "reinit")}
+        ),
         "timing": None,
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
@@ -290,7 +297,7 @@ int main(void) {{
     wait_next_period();
     read_joints(u.q_meas, u.v_meas);
     int status = {name}_do_step(&block, &u, &y);
-    if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED | {N}_ESTIMATOR_SUSPECT)) {{
+    if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED)) {{
       command_torque(y.tau); /* the last good torque, for this sample */
       stop_robot();          /* then brake: see docs/deployment.md */
       return 1;
