@@ -156,16 +156,19 @@ def test_replay_equals_tarek_run_without_allocation(config, exported, replay_exe
     np.testing.assert_array_equal(deactivated, np.zeros(n))  # on_deactivate writes zero effort
 
 
-def test_error_status_returns_error_and_zero_effort(ch7, replay_exe, tmp_path):
+def test_error_status_returns_error_and_holds_the_last_good_torque(ch7, replay_exe, tmp_path):
     """A NaN position at step 7: do_step's non-finite-input bit -> update returns ERROR (on which
-    Jazzy's controller manager deactivates the controller) with zero effort, never NaN."""
+    Jazzy's controller manager deactivates the controller) with the last good torque (step 6's),
+    never NaN; on_deactivate then writes zero effort."""
     experiment, api, package, plugin = ch7
     case, plant_so = _case(experiment, 20, nan_step=7)
-    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path)
+    rows, deactivated, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path)
     n = experiment.plant.n
     assert len(rows) == 8
     assert np.all(rows[:7, 0] == 0) and rows[7, 0] == 1  # return_type::ERROR
-    np.testing.assert_array_equal(rows[7, 1 + 2 * n :], np.zeros(n))
+    assert np.all(rows[6, 1 + 2 * n :] != 0)
+    np.testing.assert_array_equal(rows[7, 1 + 2 * n :], rows[6, 1 + 2 * n :])
+    np.testing.assert_array_equal(deactivated, np.zeros(n))
     assert allocations == 0
 
 

@@ -2,9 +2,10 @@
 // @VERSION@ from @CONFIG@; do not edit, regenerate with `tarek export-controller --ros2-control`).
 //
 // Real-time contract: update() calls @NAME@_do_step on buffers made in on_init (no allocation,
-// no lock, no log, no I/O on the success path); a status with an error bit (@ERROR_MASK@)
-// writes zero effort and returns return_type::ERROR, on which the Jazzy controller manager
-// deactivates this controller (and activates its fallback controllers, if any are configured).
+// no lock, no log, no I/O); a status with an error bit (@ERROR_MASK@) writes the block's last
+// good torque for that sample and returns return_type::ERROR, on which the Jazzy controller
+// manager deactivates this controller (on_deactivate writes zero effort) and activates its
+// fallback controllers, if any are configured.
 #include "@PACKAGE@/@PACKAGE@.hpp"
 
 #include <cmath>
@@ -119,15 +120,14 @@ controller_interface::CallbackReturn @CLASS@::on_deactivate(const rclcpp_lifecyc
 controller_interface::return_type @CLASS@::update(const rclcpp::Time &, const rclcpp::Duration &)
 {
   if (!read_state()) {
-    write_effort(true);
+    write_effort(false);  // the last good torque (outputs_ holds it), for this one sample
     return controller_interface::return_type::ERROR;
   }
   last_status_ = @NAME@_do_step(block_.get(), &inputs_, &outputs_);
+  write_effort(false);  // on an error status the block outputs its last good torque, never NaN
   if (last_status_ < 0 || (last_status_ & (@ERROR_MASK@)) != 0) {
-    write_effort(true);
     return controller_interface::return_type::ERROR;
   }
-  write_effort(false);
   return controller_interface::return_type::OK;
 }
 }  // namespace @PACKAGE@
