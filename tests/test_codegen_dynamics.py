@@ -90,3 +90,15 @@ def test_exported_functions_install_in_a_process_without_the_generator(two_link)
     pi = two_link.standard_parameters()
     assert np.array_equal(np.array(copy["aba_pi"](q, v, tau, pi)), np.array(dyn.aba_pi(q, v, tau, pi)))
     assert np.array_equal(np.array(copy["crba_pi"](q, pi)), np.array(dyn.crba_pi(q, pi)))
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_structure_key_is_the_hash_of_the_binary_file_pinocchio_writes(name, request, tmp_path):
+    """The in-memory serialization gives the file's bytes exactly: the keys of the dynamics cached
+    on disk (named by this hash) stay valid."""
+    from tarek.store.cache import content_hash
+
+    canonical, key = structure(request.getfixturevalue(name).model)
+    path = tmp_path / "model.bin"
+    canonical.saveToBinary(str(path))
+    assert key == content_hash([path.read_bytes()])

@@ -138,3 +138,22 @@ def test_the_design_of_a_shipped_config_is_the_recorded_one(name, tmp_path):
         else:
             _close(value, old, key)
     _close(new["required_rate_hz"], recorded["required_rate_hz"], "required_rate_hz")
+
+
+def test_a_reused_map_gives_each_call_its_own_points():
+    """mapped keeps the map it made for (function, count): a second call at other points (the next
+    run of a Monte Carlo) evaluates those, equal to the function called point by point (exact:
+    the same virtual machine, the same operations)."""
+    import casadi as ca
+
+    from tarek.control import bounds
+
+    x, c = ca.SX.sym("x", 2), ca.SX.sym("c")
+    f = ca.Function("f", [x, c], [ca.vertcat(ca.sin(x[0]) * c, x[0] * x[1] + c)])
+    rng = np.random.default_rng(3)
+    for scale in (1.0, -2.5):
+        points = rng.normal(size=(5, 2))
+        (out,) = bounds.mapped(f, 5, [points, np.array([scale])], repeated=[1])
+        expected = np.concatenate([np.asarray(f(p, scale)).ravel() for p in points])
+        assert np.array_equal(out, expected)
+    assert sum(entry[0] is f for entry in bounds._MAPS.values()) == 1

@@ -22,10 +22,8 @@ expression graph, with MX arguments they stay calls.
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -117,7 +115,12 @@ def structure(model: pin.Model) -> tuple[pin.Model, str]:
     canonical = pin.Model(model)
     for j in range(1, canonical.njoints):
         canonical.inertias[j] = pin.Inertia(1.0, np.zeros(3), np.eye(3))
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "model.bin"
-        canonical.saveToBinary(str(path))
-        return canonical, content_hash([path.read_bytes()])
+    return canonical, content_hash([binary(canonical)])
+
+
+def binary(model: pin.Model) -> bytes:
+    """``model.saveToBinary``'s bytes, serialized in memory (the same bytes as the file it writes:
+    a sweep calls this for every run, a temporary file cost milliseconds)."""
+    buffer = pin.serialization.StreamBuffer()
+    model.saveToBinary(buffer)
+    return bytes(buffer.tobytes())

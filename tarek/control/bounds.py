@@ -30,6 +30,8 @@ either once per content (:mod:`tarek.store.memo`): the controllers design throug
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from itertools import product
@@ -200,7 +202,7 @@ def mapped(function, count: int, inputs: Sequence[np.ndarray], repeated: Sequenc
     call of its map: ``inputs[i]`` holds one row per point (count x size), or, for the indices in
     ``repeated``, one vector for all. Returns each output's nonzeros, point by point (column-major
     within a point), as flat arrays (through a FunctionBuffer: no conversion of CasADi matrices)."""
-    many = function.map(f"{function.name()}_map", "serial", count, list(repeated), [])
+    many = _map(function, count, tuple(repeated))
     buffer, evaluate = many.buffer()
     arguments = [np.ascontiguousarray(x, dtype=float).ravel() for x in inputs]
     results = [np.empty(many.nnz_out(i)) for i in range(many.n_out())]
@@ -212,6 +214,27 @@ def mapped(function, count: int, inputs: Sequence[np.ndarray], repeated: Sequenc
     if buffer.ret() != 0:
         raise ModelError(f"evaluating {function.name()} at {count} points failed")  # a bug, not an input
     return results
+
+
+#: the maps :func:`mapped` made, by (id of the function, count, repeated): building one costs
+#: milliseconds, and a Monte Carlo over the controller's model designs on the same states every run
+_MAPS: OrderedDict[tuple, tuple] = OrderedDict()
+_MAPS_KEPT = 16
+_MAPS_LOCK = threading.Lock()
+
+
+def _map(function, count: int, repeated: tuple[int, ...]):
+    """``function``'s map over ``count`` points (made once, then reused)."""
+    key = (id(function), count, repeated)
+    with _MAPS_LOCK:  # a Dask worker may run tasks in threads
+        entry = _MAPS.get(key)
+        if entry is None or entry[0] is not function:
+            many = function.map(f"{function.name()}_map", "serial", count, list(repeated), [])
+            entry = _MAPS[key] = (function, many)  # the function kept: its id stays its own
+            if len(_MAPS) > _MAPS_KEPT:
+                _MAPS.popitem(last=False)
+        _MAPS.move_to_end(key)
+        return entry[1]
 
 
 def vertex_scales(estimate: RobotModel, models: Sequence[RobotModel]) -> np.ndarray:

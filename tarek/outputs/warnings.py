@@ -169,9 +169,11 @@ def _urdf_limit_warnings(result: SimulationResult, experiment: Experiment) -> li
     plant, arm = experiment.plant, experiment.plant_model
     model, out = arm.model, []
     saturated = np.zeros(arm.n) if plant.torque_limit is None else plant.torque_limit
+    # per joint rows, contiguous (the run's columns are strided views: reductions on them are slow)
+    tau, v, q_rows = (np.ascontiguousarray(x.T) for x in (result.tau, result.v, result.q))
     checks = (
-        ("torque", np.abs(result.tau).max(axis=0), model.effortLimit, ("N m", "N")),
-        ("speed", np.abs(result.v).max(axis=0), model.velocityLimit, ("rad/s", "m/s")),
+        ("torque", np.maximum(tau.max(axis=1), -tau.min(axis=1)), model.effortLimit, ("N m", "N")),
+        ("speed", np.maximum(v.max(axis=1), -v.min(axis=1)), model.velocityLimit, ("rad/s", "m/s")),
     )
     for j, (name, revolute) in enumerate(zip(arm.joint_names, arm.revolute, strict=True)):
         for what, reached, limits, units in checks:
@@ -189,7 +191,7 @@ def _urdf_limit_warnings(result: SimulationResult, experiment: Experiment) -> li
                     f"{limit:.3g} {unit}{hint}"
                 )
         low, high = float(model.lowerPositionLimit[j]), float(model.upperPositionLimit[j])
-        q = result.q[:, j]
+        q = q_rows[j]
         if plant.stopped[j]:
             continue
         if np.isfinite(low) and np.isfinite(high) and low < high and (q.min() < low or q.max() > high):
