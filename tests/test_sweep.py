@@ -305,3 +305,26 @@ batch_size: 4
     summary, _ = sweep(path, tmp_path / "out", workers=2, plots=False, progress=False)
     assert summary["kept_from_before"] == len(kept) and summary["complete"]
     assert sorted(r["run"] for r in _rows(tmp_path / "out")) == list(range(1500))
+
+
+def test_a_row_that_comes_with_the_next_start_is_finished_before_that_run_starts():
+    """A worker sends each row with the next run's start (one event per run): the client records
+    the row, forgets that run as running and follows the new one; a lone row (a batch's last)
+    finishes its run too."""
+    from tarek.sweep.tasks import TaskLoop
+
+    class NoScheduler:
+        def run_on_scheduler(self, function):
+            raise OSError("no scheduler")
+
+    rows: dict[int, dict] = {}
+    loop = TaskLoop(NoScheduler(), None, rows, lambda row: rows.update({row["run"]: row}), lambda: None, None, None)
+    loop.events.put({"start": 0, "worker": "w"})
+    loop._events()
+    assert set(loop.running) == {0} and not rows
+    loop.events.put({"start": 1, "worker": "w", "row": {"run": 0, "status": "ok"}})
+    loop._events()
+    assert set(rows) == {0} and set(loop.running) == {1} and loop.starts == {0: 1, 1: 1}
+    loop.events.put({"row": {"run": 1, "status": "ok"}})
+    loop._events()
+    assert set(rows) == {0, 1} and not loop.running and loop.unsaved

@@ -139,13 +139,13 @@ class TaskLoop:
                 event = self.events.get_nowait()
             except queue.Empty:
                 return
+            if "row" in event:  # first: a row that comes with the next run's start ended before it
+                self.finish(event["row"])
             if "start" in event:
                 index = event["start"]
                 self.starts[index] += 1
                 if index not in self.rows:
                     self.running[index] = (event["worker"], time.monotonic())
-            elif "row" in event:
-                self.finish(event["row"])
             elif event.get("action") == "remove-worker":  # what ran there runs nowhere now
                 for index, (worker, _) in list(self.running.items()):
                     if worker == event.get("worker"):

@@ -11,8 +11,9 @@ including one that joins (or is restarted) later, so no worker's loss loses the 
 piece holds comes back with status ``needs-code``, and the client builds it and sends the run
 again. Every other failure is a row with its status and message. While it runs a batch, the
 worker tells the client (a Dask event on the session's topic) when each run starts and each
-row as it is finished, so that the client saves rows before the batch ends, knows which run
-was running when a worker was lost and which run exceeded its time limit.
+row as it is finished (a row with the next run's start: one event per run), so that the client
+saves rows before the batch ends, knows which run was running when a worker was lost and which
+run exceeded its time limit.
 
 Within a worker, a pipeline (controller design, filter, generated code) is built once for
 every run with the same :func:`tarek.simulation.experiment.pipeline_key`: runs that vary only the plant,
@@ -154,17 +155,24 @@ def _state() -> WorkerState:
 def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
     """Run ``(index, validated config, experiment file)`` items (``Sweep.config``) on this worker;
     one row each (see :func:`row_of`). Each run's start (``{"start": index, "worker": address}``)
-    and each row but ``needs-code`` ones (``{"row": row}``) are also events on ``topic``."""
+    and each row but ``needs-code`` ones (``{"row": row}``) are also events on ``topic``: a row
+    finished just before a start is sent in the start's event (``{"start": ..., "row": ...}``),
+    the batch's last one alone."""
     state = _state()
     state.install()
     worker = get_worker()
-    rows = []
+    rows: list[dict] = []
+    finished = None  # the last row not sent yet: it travels with the next run's start (one event, not two)
     for index, config, file in runs:
-        worker.log_event(topic, {"start": index, "worker": worker.address})
+        event = {"start": index, "worker": worker.address}
+        if finished is not None:
+            event["row"] = finished
+        worker.log_event(topic, event)
         row = _run_one(state, index, config, file)
-        if row["status"] != NEEDS_CODE:
-            worker.log_event(topic, {"row": row})
+        finished = row if row["status"] != NEEDS_CODE else None
         rows.append(row)
+    if finished is not None:
+        worker.log_event(topic, {"row": finished})
     return rows
 
 
