@@ -42,7 +42,7 @@ import numpy as np
 from tarek.blocks.layout import Layout, Slot
 from tarek.dynamics.model import RobotModel
 from tarek.errors import BuildError, ModelError
-from tarek.simulation.plant import DisturbanceEvent, PayloadEvent
+from tarek.simulation.plant import DisturbanceEvent, PayloadEvent, change_steps, event_active
 
 __all__ = [
     "MujocoPlant",
@@ -201,18 +201,9 @@ class MujocoPlant:
             )
             for b in self._bodies
         }
-        marks = {0}
-        events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
-        for e in events:
-            marks.add(self._index(e.start))
-            if e.end is not None:
-                marks.add(self._index(e.end))
-        self.change_steps = sorted(marks)
+        self.change_steps = change_steps([*self._payloads, *self._disturbances], self.dt)
 
     # ------------------------------------------------------------------ the model's side
-    def _index(self, t: float) -> int:
-        return int(round(t / self.dt))
-
     def _payload_bodies(self) -> list[int]:
         """The MuJoCo bodies payload events change, each once."""
         bodies: list[int] = []
@@ -236,7 +227,7 @@ class MujocoPlant:
         for step in self.change_steps:
             values = dict(self._unloaded)
             for e in self._payloads:
-                if self._index(e.start) <= step and (e.end is None or step < self._index(e.end)):
+                if event_active(e, step, self.dt):
                     b = int(self.model.jnt_bodyid[self._joint_of(e)])
                     body = payload_body(*values[b], e.mass, self._payload_position(e))
                     values[b] = (float(body[0]), body[1:4], body[4:8], body[8:11])
@@ -244,7 +235,7 @@ class MujocoPlant:
             rows.append(np.concatenate(row) if row else np.zeros(1))
             disturbance = np.zeros(self.n)
             for d in self._disturbances:
-                if self._index(d.start) <= step and (d.end is None or step < self._index(d.end)):
+                if event_active(d, step, self.dt):
                     disturbance = np.asarray(d.torque, float) + disturbance
             disturbances.append(disturbance)
         return np.array(self.change_steps, dtype=np.int64), np.array(rows), np.array(disturbances)

@@ -84,6 +84,26 @@ class DisturbanceEvent:
     end: float | None = None
 
 
+def event_step(t: float, dt: float) -> int:
+    """The plant step nearest to time ``t`` (s): when an event starts or ends."""
+    return int(round(t / dt))
+
+
+def event_active(event: PayloadEvent | DisturbanceEvent, step: int, dt: float) -> bool:
+    """Whether ``event`` is in force at plant step ``step`` (from its start, up to its end)."""
+    return event_step(event.start, dt) <= step and (event.end is None or step < event_step(event.end, dt))
+
+
+def change_steps(events: Sequence[PayloadEvent | DisturbanceEvent], dt: float) -> list[int]:
+    """Every plant step at which the plant changes (0, and each event's start and end), in order."""
+    marks = {0}
+    for e in events:
+        marks.add(event_step(e.start, dt))
+        if e.end is not None:
+            marks.add(event_step(e.end, dt))
+    return sorted(marks)
+
+
 class Plant:
     """The exact model integrated by fixed-step RK4 (steps of ``dt`` s), with payload and disturbance events.
 
@@ -119,14 +139,7 @@ class Plant:
         self.backend = backend
         self._payloads = list(payloads)
         self._disturbances = list(disturbances)
-        # every time the plant changes, as a plant-step index
-        marks = {0}
-        events: list[PayloadEvent | DisturbanceEvent] = [*self._payloads, *self._disturbances]
-        for e in events:
-            marks.add(self._index(e.start))
-            if e.end is not None:
-                marks.add(self._index(e.end))
-        self.change_steps = sorted(marks)
+        self.change_steps = change_steps([*self._payloads, *self._disturbances], self.dt)
         self.torque_limit = (
             None if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (self.n,)).copy()
         )
@@ -145,11 +158,8 @@ class Plant:
         deprecated("Plant.h", "Plant.dt")
         return self.dt
 
-    def _index(self, t: float) -> int:
-        return int(round(t / self.dt))
-
     def _active(self, event, step: int) -> bool:
-        return self._index(event.start) <= step and (event.end is None or step < self._index(event.end))
+        return event_active(event, step, self.dt)
 
     def segment(self, step: int) -> tuple[RobotModel, np.ndarray | None]:
         """The model and disturbance torque in force at plant step ``step``."""
