@@ -45,6 +45,16 @@ def load_experiment(path: str | Path, overrides: Sequence[str] = ()) -> Experime
     return build(config, file)
 
 
+def experiment_of(config: str | Path | Experiment, overrides: Sequence[str] = ()) -> Experiment:
+    """``config`` as an experiment: an :class:`Experiment` as it is (``overrides`` then an error: they
+    apply to a file), a config file or name loaded with ``overrides`` (:func:`load_experiment`)."""
+    if isinstance(config, Experiment):
+        if overrides:
+            raise ConfigError("overrides apply to a config file, not to an experiment made from objects")
+        return config
+    return load_experiment(config, list(overrides))
+
+
 def build(
     config: ExperimentConfig,
     file: Path,

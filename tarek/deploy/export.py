@@ -24,7 +24,7 @@ import casadi as ca
 from tarek.codegen.compiler import FLAGS, c_compiler, run_build
 from tarek.codegen.emit import layout_header, pipeline_layouts
 from tarek.codegen.sources import generate_sources
-from tarek.config.build import load_experiment
+from tarek.config.build import experiment_of
 from tarek.deploy.header import STATUS_BITS, Block, block_config, block_of, public_header
 from tarek.errors import BuildError, ConfigError
 from tarek.simulation.experiment import Experiment
@@ -166,12 +166,7 @@ def export_controller(
     file or name, with ``overrides``, or an :class:`Experiment`); returns the folder.
     ``ros2_control``: add the ROS 2 package around it, ``out/ros2/<name>_controller``
     (:mod:`tarek.deploy.ros2`)."""
-    if isinstance(config, Experiment):
-        if overrides:
-            raise ConfigError("overrides apply to a config file, not to an experiment made from objects")
-        experiment = config
-    else:
-        experiment = load_experiment(config, list(overrides))
+    experiment = experiment_of(config, overrides)
     cc = c_compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC or install gcc): the exported controller is C")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from tarek.codegen.compiler import c_compiler, run_build
 from tarek.codegen.sources import generate_sources
-from tarek.config.build import load_experiment
+from tarek.config.build import experiment_of
 from tarek.errors import BuildError, ConfigError
 from tarek.fmu.description import build_description, model_description, model_description_3
 from tarek.fmu.model_header import model_guid, model_header
@@ -69,12 +69,7 @@ def build_fmu(
     ``out`` a folder (default ``fmu/``) or an ``.fmu`` path. Returns the FMU's path."""
     if fmi_version not in (2, 3):
         raise ConfigError(f"--fmi-version must be 2 or 3, got {fmi_version}")
-    if isinstance(config, Experiment):
-        if overrides:
-            raise ConfigError("overrides apply to a config file, not to an experiment made from objects")
-        experiment = config
-    else:
-        experiment = load_experiment(config, list(overrides))
+    experiment = experiment_of(config, overrides)
     identifier = model_identifier(experiment.file if experiment.file is not None else experiment.name, plant)
     out = Path("fmu") if out is None else Path(out)
     target = out if out.suffix == ".fmu" else out / f"{identifier}.fmu"
