@@ -449,6 +449,8 @@ class _Engine:
             f"#define TAREK_MUJOCO_BODY_VALUES {BODY_VALUES}",
             MUJOCO_STRUCT.c_typedef(),
             "int tarek_run(tarek_run_args *a);",
+            "int tarek_mujoco_advance(tarek_mujoco *p, const tarek_plant_segments *segs, double *q, double *v,",
+            "                         const double *tau, long long first_step, int steps, int *segment, double *buf);",
             "int plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);",
         ]
         return "\n".join(lines)

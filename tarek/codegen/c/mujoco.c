@@ -9,7 +9,9 @@
  * on a scratch mjData), the torque goes to ctrl (a motor: ctrl = tau / (gear gain)) or to
  * qfrc_applied, the segment's disturbance to qfrc_applied, then mj_step. A step that MuJoCo finds
  * unstable (mjWARN_BADQPOS, BADQVEL, BADQACC: it would reset the data and go on) leaves q, v NaN:
- * the driver stops the run there as diverged. */
+ * the driver stops the run there as diverged. tarek_mujoco_advance is that step on a plant passed
+ * in, and TAREK_MUJOCO_PLANT_ONLY compiles it without the loop's entry point, for a program with
+ * its own loop around an exported block (tests/mujoco_block_harness.c). */
 #include <math.h>
 #include <string.h>
 
@@ -26,8 +28,6 @@ int plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi
   return 0;
 }
 
-static void quiet(const char *message) { (void)message; }  /* tarek reports instability as a status */
-
 static void apply_segment(tarek_mujoco *p, const tarek_plant_segments *segs, int segment) {
   mjModel *m = (mjModel *)p->model;
   const double *row = segs->segment_pi + (size_t)segment * TAREK_NPI;
@@ -42,10 +42,11 @@ static void apply_segment(tarek_mujoco *p, const tarek_plant_segments *segs, int
   p->applied_segment = segment;
 }
 
-int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
-                        const double *tau, long long first_step, int steps, int *segment, double *buf) {
-  (void)ws;
-  tarek_mujoco *p = bound;
+/* tarek_advance_steps on the MuJoCo plant p: the loop's passes the plant its run bound; a program
+ * with its own loop around an exported block passes its own (tests/test_export_mujoco.py), so
+ * that both step MuJoCo with this one piece of code. */
+int tarek_mujoco_advance(tarek_mujoco *p, const tarek_plant_segments *segs, double *q, double *v,
+                         const double *tau, long long first_step, int steps, int *segment, double *buf) {
   const mjModel *m = (const mjModel *)p->model;
   mjData *d = (mjData *)p->data;
   const int n = TAREK_N;
@@ -95,6 +96,16 @@ int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, d
   return 0;
 }
 
+int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
+                        const double *tau, long long first_step, int steps, int *segment, double *buf) {
+  (void)ws;
+  return tarek_mujoco_advance(bound, segs, q, v, tau, first_step, steps, segment, buf);
+}
+
+#ifndef TAREK_MUJOCO_PLANT_ONLY /* defined: the plant's steps alone, for a program with its own loop */
+
+static void quiet(const char *message) { (void)message; }  /* tarek reports instability as a status */
+
 /* tarek_run (driver.c) on the MuJoCo plant `plant`; MuJoCo's warning printer is silenced for the
  * call (it would write MUJOCO_LOG.TXT into the working directory), and its timer callback is
  * unset: importing the `mujoco` Python bindings installs an mjcb_time, and mj_step then reads
@@ -124,3 +135,4 @@ TAREK_EXPORT int tarek_mujoco_run(tarek_run_args *a, tarek_mujoco *plant) {
   }
   return failed;
 }
+#endif
