@@ -137,7 +137,7 @@ def _equivalent(config: str, overrides: list[str], tmp: Path, monkeypatch):
     return experiment, exe, inputs, reference
 
 
-@pytest.mark.parametrize("config", ["ch7_smfc_mujoco", "ch9_tarek_mujoco"])
+@pytest.mark.parametrize("config", ["ch7_smfc_mujoco", "ch9_tarek_mujoco", "ch7_smc_mujoco", "ch7_pid_mujoco"])
 def test_block_driving_mujoco_reproduces_tarek_run_bit_for_bit(config, tmp_path, monkeypatch):
     # the whole 6.28 s run at 10 kHz (62 800 control and MuJoCo RK4 steps)
     _equivalent(f"configs/{config}.yaml", [], tmp_path, monkeypatch)
