@@ -205,7 +205,13 @@ class _Block:
     def __init__(self, folder: Path, tmp: Path):
         self.m = json.loads((folder / "manifest.json").read_text())
         lib = tmp / "block.so"
-        sources = [folder / "src" / "block.c", folder / "src" / "generated.c"]
+        offset = tmp / "x_offset.c"  # where the state x lies in the block, from the compiler
+        offset.write_text(
+            f'#include <stddef.h>\n#include "{self.m["name"]}.h"\n'
+            f"size_t block_x_offset(void) {{ return offsetof({self.m['name']}_block, x); }}\n"
+            f"size_t use_reference_offset(void) {{ return offsetof({self.m['name']}_inputs, use_reference); }}\n"
+        )
+        sources = [folder / "src" / "block.c", folder / "src" / "generated.c", offset]
         _run(
             [
                 CC,
@@ -221,6 +227,7 @@ class _Block:
             ]
         )
         self.lib = ctypes.CDLL(str(lib))
+        self.lib.block_x_offset.restype = self.lib.use_reference_offset.restype = ctypes.c_size_t
         size = self.m["sizeof"]
         self.block = ctypes.create_string_buffer(size["block"])
         self.u = ctypes.create_string_buffer(size["inputs"])
@@ -230,6 +237,11 @@ class _Block:
 
     def call(self, what, *args):
         return getattr(self.lib, f"{self.name}_{what}")(*args)
+
+    def state(self, block=None) -> np.ndarray:
+        """The block's state x (a view into its bytes)."""
+        block = self.block if block is None else block
+        return np.frombuffer(block, dtype=np.float64, count=self.m["sizes"]["state"], offset=self.lib.block_x_offset())
 
     def field(self, struct: str, name: str) -> np.ndarray:
         row = next(v for v in self.m["variables"] if v["struct"] == struct and v["name"] == name)
@@ -266,6 +278,103 @@ def test_recalibrate_is_all_or_nothing_and_nonfinite_input_holds_the_torque(ch9,
     assert b.call("do_step", b.block, b.u, b.y) & 1 == 1
     assert np.array_equal(b.field("outputs", "tau"), tau)
     assert b.call("do_step", None, b.u, b.y) == 64  # BAD_ARGUMENT
+
+
+def _tunables_at_start(b: _Block):
+    """A tunables struct holding every tunable's start value, and a numpy view of it."""
+    p = ctypes.create_string_buffer(b.m["sizeof"]["tunables"])
+    values = np.frombuffer(p, dtype=np.float64)
+    for t in (v for v in b.m["variables"] if v["struct"] == "tunables"):
+        values[t["offset"] // 8 : t["offset"] // 8 + t["size"]] = t["start"]
+    return p, values
+
+
+#: ch9_tarek with gravity in the arm's plane and the filter on the base parameters: a held arm
+#: needs a torque (the horizontal arm at rest needs none, and a test at zero torque cannot fail)
+_VERTICAL = ["gravity=[0, -9.81, 0]", "estimator.parameters=base", "estimator.initial_estimate=null"]
+
+
+def test_reinit_at_a_steady_state_gives_no_torque_jump(tmp_path):
+    folder = export_controller("configs/ch9_tarek.yaml", tmp_path / "vertical", overrides=_VERTICAL)
+    b = _Block(folder, tmp_path)
+    # the arm held at a fixed reference (given: use_reference), measured exactly there
+    ctypes.c_int.from_buffer(b.u, b.lib.use_reference_offset()).value = 1
+    q_ref = b.field("inputs", "q_ref")
+    q_ref[:] = [0.3, 0.6]
+    b.field("inputs", "q_meas")[:] = q_ref
+    assert b.call("reinit", b.block, b.u) == 0
+    for _ in range(5000):
+        assert b.call("do_step", b.block, b.u, b.y) == 0
+    steady = b.field("outputs", "tau").copy()
+    assert np.max(np.abs(steady)) > 1.0  # N m: gravity is held
+    # theta_0 changed (a restart at it would jump): the running filter does not use it
+    p, values = _tunables_at_start(b)
+    theta_0 = next(v for v in b.m["variables"] if v["struct"] == "tunables" and v["name"] == "theta_0")
+    values[theta_0["offset"] // 8 : theta_0["offset"] // 8 + theta_0["size"]] *= 1.5
+    assert b.call("recalibrate", b.block, p) == 0
+    reinit = ctypes.create_string_buffer(bytes(b.block))
+    assert b.call("reinit", reinit, b.u) == 0
+    restarted = ctypes.create_string_buffer(bytes(b.block))  # the filter restarted at theta_0 instead
+    experiment = load_experiment("configs/ch9_tarek.yaml", _VERTICAL)
+    b.state(restarted)[experiment.pipeline.state_layout.offset("estimator")] = 0.0  # "started"
+    torques = []
+    for block in (b.block, reinit, restarted):
+        assert b.call("do_step", block, b.u, b.y) == 0
+        torques.append(b.field("outputs", "tau").copy())
+    continued, after_reinit, after_restart = torques
+    scale = np.max(np.abs(continued))
+    assert np.max(np.abs(after_reinit - continued)) <= 1e-9 * scale  # measured: ~1e-16 relative
+    assert np.max(np.abs(after_restart - continued)) > 0.1 * scale  # the test can fail
+
+
+@pytest.mark.parametrize("which", ["ch9", "pid"])
+def test_reinit_starts_the_estimate_at_the_measurement_and_zeroes_the_integrators(which, request, tmp_path):
+    config = {"ch9": "configs/ch9_tarek.yaml", "pid": "configs/ur5_pid.yaml"}[which]
+    folder = request.getfixturevalue("ch9") if which == "ch9" else export_controller(config, tmp_path / "pid")
+    b = _Block(folder, tmp_path)
+    pipeline = load_experiment(config).pipeline
+    n, X, ekf = pipeline.n, pipeline.state_layout, pipeline.estimator
+    q_meas, v_meas = b.field("inputs", "q_meas"), b.field("inputs", "v_meas")
+    assert b.call("reinit", b.block, b.u) == 0
+    for _ in range(500):  # along the trajectory, 0.05 rad off it (the controller's state grows)
+        q_meas[:] = b.field("outputs", "q_ref") + 0.05
+        v_meas[:] = b.field("outputs", "v_ref")
+        b.call("do_step", b.block, b.u, b.y)
+    before = b.state().copy()
+    assert np.any(before[X.slice("controller")] != 0) or X["controller"].size == 0
+    continued = ctypes.create_string_buffer(bytes(b.block))
+    q_meas[:] += 0.5  # far from the estimate
+    v_meas[:] = np.linspace(-0.3, 0.3, n)
+    assert b.call("reinit", b.block, b.u) == 0
+    after = b.state()
+    assert np.all(after[X.slice("controller")] == 0)  # the PID's error integral zeroed
+    if ekf is not None:
+        E = X.offset("estimator")
+        S = ekf.state_layout
+        mean = after[E + S.offset("mean") :][: 2 * n + ekf.p]
+        assert after[E + S.offset("started")] == 1.0
+        assert np.array_equal(mean[:n], q_meas) and np.array_equal(mean[n : 2 * n], v_meas)
+        assert np.array_equal(mean[2 * n :], before[E + S.offset("mean") + 2 * n :][: ekf.p])  # theta kept
+        covariance = after[E + S.offset("covariance") :][: (2 * n + ekf.p) ** 2]
+        assert np.array_equal(covariance.reshape(2 * n + ekf.p, -1), np.diag(ekf.P0))
+        assert after[E + S.offset("nis")] == 0.0
+        assert np.array_equal(after[X.slice("tau_held")], before[X.slice("tau_held")])  # what is applied now
+        # the next estimate is at the measurement (P0 and R weigh the prediction and it alike)
+        assert b.call("do_step", b.block, b.u, b.y) & 1 == 0
+        q_ahead = b.field("outputs", "q_ref").copy()
+        assert np.max(np.abs(b.field("outputs", "q_hat") - q_meas)) < 1e-2
+        b.call("do_step", continued, b.u, b.y)
+        assert np.array_equal(b.field("outputs", "q_ref"), q_ahead)  # the time went on: the same reference
+        assert np.max(np.abs(b.field("outputs", "q_hat") - q_meas)) > 0.4  # without reinit: far
+        # a velocity not measured (NaN) starts at 0, a non-finite theta_hat at theta_0
+        v_meas[:] = np.nan
+        b.state()[E + S.offset("mean") + 2 * n] = np.inf
+        assert b.call("reinit", b.block, b.u) == 0
+        mean = b.state()[E + S.offset("mean") :][: 2 * n + ekf.p]
+        assert np.all(mean[n : 2 * n] == 0) and np.array_equal(mean[2 * n :], ekf.theta0)
+    else:  # no filter: the measured velocity is the controller's, NaN refused
+        v_meas[0] = np.nan
+        assert b.call("reinit", b.block, b.u) == 1  # INPUT_NOT_FINITE
 
 
 _HARNESS = r"""

@@ -267,8 +267,13 @@ struct field to its variable, unit and range; docs/deployment.md of tarek says m
 
     int {name}_startup({name}_block *b);                                  /* once, not real-time */
     int {name}_recalibrate({name}_block *b, const {name}_tunables *p);     /* between steps */
-    int {name}_reinit({name}_block *b, const {name}_inputs *u);            /* before the first step */
+    int {name}_reinit({name}_block *b, const {name}_inputs *u);            /* before the first step; to restart */
     int {name}_do_step({name}_block *b, const {name}_inputs *u, {name}_outputs *y);  /* each sample */
+
+`reinit` starts from the measured state without a torque jump: the integrators zeroed; a
+running estimator's mean at `q_meas` and at `v_meas` (when finite; NaN: 0), its parameter estimate
+kept, its covariance at the start; a filter that has not stepped yet starts at the first
+measurement, as `tarek run`. The time goes on (the built-in trajectory continues).
 
 Every call returns status bits ({N}_OK is 0): {", ".join(f"{N}_{k} {v}" for k, v, _ in STATUS_BITS)}.
 

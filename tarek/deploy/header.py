@@ -62,6 +62,8 @@ class Block:
     estimator: bool
     nis_bound: float
     surface: bool
+    ekf_state: dict[str, int]  # where the filter's started flag, mean, covariance and NIS lie in x (none: {})
+    ekf_size: int  # the filter's mean: 2 n + p (0: no filter)
     work: tuple[int, int, int, int]  # CasADi's sz_arg, sz_res, sz_iw, sz_w
 
 
@@ -95,6 +97,13 @@ def block_of(experiment, name: str, function) -> Block:
         estimator=ekf is not None,
         nis_bound=float(chi2.ppf(1 - NIS_FALSE_ALARM, measured)),
         surface="s" in record and "phi" in layout,
+        ekf_state={}
+        if ekf is None
+        else {
+            slot: pipeline.state_layout.offset("estimator") + ekf.state_layout.offset(slot)
+            for slot in ("started", "mean", "covariance", "nis")
+        },
+        ekf_size=0 if ekf is None else 2 * n + ekf.p,
         work=(int(function.sz_arg()), int(function.sz_res()), int(function.sz_iw()), int(function.sz_w())),
     )
 
@@ -167,7 +176,8 @@ def public_header(b: Block) -> str:
         f"int {name}_startup({name}_block *b);",
         "/* new tunables between steps: all applied, or none and the status TUNABLE_OUT_OF_RANGE */",
         f"int {name}_recalibrate({name}_block *b, const {name}_tunables *p);",
-        "/* start again from the measured state (the estimator at the next measurement, integrators zeroed) */",
+        "/* start again from the measured state, the time kept: a running estimator's mean at q_meas (v_meas",
+        " * when finite, else 0), its parameters kept, its covariance at the start; the integrators zeroed */",
         f"int {name}_reinit({name}_block *b, const {name}_inputs *u);",
         "/* one sample: no allocation, lock, log or I/O; returns status bits */",
         f"int {name}_do_step({name}_block *b, const {name}_inputs *u, {name}_outputs *y);",
@@ -225,6 +235,8 @@ def block_config(b: Block, function_name: str) -> str:
         f"#define TAREK_HAS_ESTIMATOR {int(b.estimator)}",
         f"#define TAREK_NIS_BOUND {b.nis_bound!r}",
         f"#define TAREK_HAS_SURFACE {int(b.surface)}",
+        *(f"#define TAREK_EKF_{slot.upper()} {offset}" for slot, offset in b.ekf_state.items()),
+        *([f"#define TAREK_EKF_SIZE {b.ekf_size}"] if b.estimator else []),
         f"#define TAREK_SATURATION(b, i) ({saturation})",
         "",
         "typedef struct { size_t offset; int index, size; } tarek_field;",

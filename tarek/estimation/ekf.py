@@ -114,6 +114,11 @@ class Estimator(Protocol):
         """Length of the flat running state (mean and covariance)."""
 
     @property
+    def state_layout(self) -> Layout:
+        """The flat running state's slots: started, mean [q, v, theta], covariance, nis (an
+        exported controller's reinit restarts the mean and covariance in place)."""
+
+    @property
     def signal_layout(self) -> Layout:
         """What it records every step, in order (its part of the pipeline's record)."""
 

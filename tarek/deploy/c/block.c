@@ -23,18 +23,12 @@ static void set_outputs(const tarek_block *b, tarek_outputs *y) {
   memcpy(y->tau, b->tau_last, sizeof y->tau); /* the torque to apply: the last good one */
 }
 
-static void start_state(tarek_block *b) {
-  for (int i = 0; i < TAREK_NX; ++i) b->x[i] = TAREK_X0[i];
-  for (int i = 0; i < TAREK_NY; ++i) b->record[i] = TAREK_Y0[i];
-  for (int i = 0; i < TAREK_N; ++i) b->tau_last[i] = 0.0;
-  b->k = 0;
-}
-
 int TAREK_API(startup)(tarek_block *b) {
   if (!b) return TAREK_BAD_ARGUMENT;
-  memset(b, 0, sizeof *b);
+  memset(b, 0, sizeof *b); /* the time, the held and last good torque at zero */
   for (int i = 0; i < TAREK_NP; ++i) b->p[i] = TAREK_P0[i];
-  start_state(b);
+  for (int i = 0; i < TAREK_NX; ++i) b->x[i] = TAREK_X0[i];
+  for (int i = 0; i < TAREK_NY; ++i) b->record[i] = TAREK_Y0[i];
   return TAREK_OK;
 }
 
@@ -59,7 +53,27 @@ int TAREK_API(reinit)(tarek_block *b, const tarek_inputs *u) {
   if (!b || !u) return TAREK_BAD_ARGUMENT;
   if (!finite_all(u->q_meas, TAREK_N) || (TAREK_USES_V_MEAS && !finite_all(u->v_meas, TAREK_N)))
     return TAREK_INPUT_NOT_FINITE;
-  start_state(b); /* the estimator starts at the next measurement, the integrators at zero */
+  /* the controller's state (a PID's error integral) back to its start: zero */
+  for (int i = TAREK_STATE_CONTROLLER; i < TAREK_STATE_CONTROLLER + TAREK_STATE_CONTROLLER_SIZE; ++i)
+    b->x[i] = TAREK_X0[i];
+#if TAREK_HAS_ESTIMATOR
+  /* a filter that has not started yet starts at the next measurement, as in tarek run; a running
+   * one restarts at this one: mean [q_meas, v_meas (0 if not finite), theta_hat kept (theta_0 if
+   * not finite)], covariance diag(P0), NIS 0. The time, the held torque and the outputs are kept. */
+  if (b->x[TAREK_EKF_STARTED] != 0.0) {
+    double *mean = b->x + TAREK_EKF_MEAN, *covariance = b->x + TAREK_EKF_COVARIANCE;
+    const int v_given = finite_all(u->v_meas, TAREK_N);
+    for (int i = 0; i < TAREK_N; ++i) {
+      mean[i] = u->q_meas[i];
+      mean[TAREK_N + i] = v_given ? u->v_meas[i] : 0.0;
+    }
+    if (!finite_all(mean + 2 * TAREK_N, TAREK_EKF_SIZE - 2 * TAREK_N))
+      memcpy(mean + 2 * TAREK_N, b->p + TAREK_PARAMETERS_THETA_0, sizeof(double) * TAREK_PARAMETERS_THETA_0_SIZE);
+    for (int i = 0; i < TAREK_EKF_SIZE * TAREK_EKF_SIZE; ++i) covariance[i] = 0.0;
+    for (int i = 0; i < TAREK_EKF_SIZE; ++i) covariance[i * (TAREK_EKF_SIZE + 1)] = b->p[TAREK_PARAMETERS_P0 + i];
+    b->x[TAREK_EKF_NIS] = 0.0;
+  }
+#endif
   return TAREK_OK;
 }
 
