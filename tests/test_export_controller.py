@@ -7,6 +7,7 @@ the compiled loop's own driver against the compiled plant, reproduces ``tarek ru
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import json
 import re
 import shutil
@@ -476,9 +477,10 @@ def test_manifest_maps_every_field(ch9):
     m = json.loads((ch9 / "manifest.json").read_text())
     assert m["sample_period_s"] == load_experiment("configs/ch9_tarek.yaml").pipeline.dt
     for rel, digest in m["files"].items():
-        import hashlib
-
         assert hashlib.sha256((ch9 / rel).read_bytes()).hexdigest() == digest, rel
+    # the URDF's bytes, found here by hand (the config's robot: relative to the repository)
+    assert m["model_sha256"] == hashlib.sha256(Path("urdf/two_link_planar.urdf").read_bytes()).hexdigest()
+    assert m["model_code_sha256"] == hashlib.sha256((ch9 / "src" / "generated.c").read_bytes()).hexdigest()
     names = {(v["struct"], v["name"]) for v in m["variables"]}
     assert {("inputs", "q_meas"), ("outputs", "tau"), ("outputs", "nis"), ("tunables", "R")} <= names
     assert m["stack_bytes"] and m["do_step_stack_bytes"] > 0

@@ -84,6 +84,20 @@ def _sha256(text: str | bytes) -> str:
     return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
 
 
+def _model_sha256(experiment: Experiment) -> str | None:
+    """The SHA-256 of the URDF the controller's model is read from (its bytes; not the meshes,
+    which carry no dynamics): the config's ``robot``, a file or an example-robot-data name,
+    found as :func:`~tarek.dynamics.urdf.load_urdf` finds it. ``None`` for an experiment
+    built without a config."""
+    if experiment.config is None:
+        return None
+    from tarek.dynamics.urdf import example_robot_urdf, resolve_urdf
+
+    robot = experiment.config.robot
+    path = resolve_urdf(robot, None if experiment.file is None else experiment.file.parent)
+    return _sha256((path or example_robot_urdf(robot)).read_bytes())
+
+
 def _struct_offsets(out: Path, name: str, block: Block, cc: str) -> dict:
     """offsetof of every field and sizeof of each struct, from the compiler (not computed here)."""
     structs = {
@@ -192,6 +206,7 @@ def export_controller(
         "tarek_version": __version__,
         "source_config": str(experiment.file.name) if experiment.file is not None else experiment.name,
         "config_sha256": _sha256(config_text),
+        "model_sha256": _model_sha256(experiment),
         "model_code_sha256": _sha256(sources["src/generated.c"]),
         "sample_period_s": block.dt,
         "joints": block.n,
