@@ -512,6 +512,73 @@ def test_the_makefile_builds_the_library(ch7, tmp_path):
     assert "ch7_smfc_do_step" in _run(["nm", folder / "libch7_smfc.a"])
 
 
+_ROBOT = r"""
+/* the README example's robot: held at q = 0.1 rad, at rest; SAMPLES periods; a NaN position at NAN_AT */
+#include <math.h>
+#include <stdio.h>
+#include "NAME.h"
+static long samples, stops, finite = 1;
+static double last[UNAME_N];
+int read_joints(double *q, double *v) {
+  for (int i = 0; i < UNAME_N; ++i) { q[i] = samples == NAN_AT ? NAN : 0.1; v[i] = 0.0; }
+  return 0;
+}
+void command_torque(const double *tau) {
+  for (int i = 0; i < UNAME_N; ++i) { finite &= isfinite(tau[i]) != 0; last[i] = tau[i]; }
+}
+int wait_next_period(void) { return samples++ < SAMPLES; }
+void stop_robot(void) {
+  ++stops;
+  printf("%ld %ld %ld", samples, stops, finite);
+  for (int i = 0; i < UNAME_N; ++i) printf(" %.17g", last[i]);
+  printf("\n");
+}
+"""
+
+
+def _readme_example(folder: Path) -> str:
+    text = (folder / "README.md").read_text()
+    blocks = re.findall(r"```c\n(.*?)```", text, re.S)
+    assert len(blocks) == 1
+    assert len(blocks[0].splitlines()) <= 30
+    return blocks[0]
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_the_readme_example_builds_with_the_makefile_and_cmake_and_runs(ch7, tmp_path):
+    folder = tmp_path / "copy"
+    shutil.copytree(ch7, folder)
+    name = json.loads((folder / "manifest.json").read_text())["name"]
+    (tmp_path / "main.c").write_text(_readme_example(folder))
+    (tmp_path / "robot.c").write_text(_ROBOT.replace("UNAME", name.upper()).replace("NAME", name))
+    _run(["make", "-s", "-C", folder])
+    libraries = {"make": folder / f"lib{name}.a"}
+    if shutil.which("cmake"):
+        build = tmp_path / "cmake-build"
+        _run(["cmake", "-S", folder, "-B", build, "-DCMAKE_BUILD_TYPE=Release"])
+        _run(["cmake", "--build", build])
+        libraries["cmake"] = build / f"lib{name}.a"
+    for how, library in libraries.items():
+        runs = {}
+        for case, nan_at in (("clean", -1), ("nan", 120)):
+            exe = tmp_path / f"example_{how}_{case}"
+            cmd = [CC, *CHECK_FLAGS, f"-I{folder / 'include'}", "-DSAMPLES=200", f"-DNAN_AT={nan_at}"]
+            _run([*cmd, tmp_path / "main.c", tmp_path / "robot.c", library, "-lm", "-o", exe])
+            done = subprocess.run([exe], capture_output=True, text=True)
+            samples, stops, finite, *tau = done.stdout.split()
+            runs[case] = (done.returncode, int(samples), int(stops), int(finite), np.array(tau, float))
+        code, samples, stops, finite, tau = runs["clean"]
+        # 200 periods and the one that ended the run; stopped once; every torque finite, one not zero
+        assert (code, samples, stops, finite) == (0, 201, 1, 1), how
+        assert np.all(np.isfinite(tau)) and np.any(tau != 0), how
+        # a NaN position at the 120th read: the status stops the run with the last good torque
+        code, samples, stops, finite, tau_nan = runs["nan"]
+        assert (code, samples, stops, finite) == (1, 120, 1, 1), how
+        assert np.all(np.isfinite(tau_nan)), how
+    if not shutil.which("cmake"):
+        pytest.skip("cmake is not installed: the example was built with the Makefile only")
+
+
 def test_cli_export_and_bench_errors(tmp_path, capsys):
     from tarek.apps.cli import main
 

@@ -299,7 +299,7 @@ static {name}_block block; /* or on the heap: it is about manifest.json's sizeof
 
 int read_joints(double *q, double *v);    /* your robot's I/O */
 void command_torque(const double *tau);
-void wait_next_period(void);              /* {N}_DT */
+int wait_next_period(void);               /* {N}_DT; 0 when the run is to end */
 void stop_robot(void);
 
 int main(void) {{
@@ -308,17 +308,17 @@ int main(void) {{
   {name}_startup(&block);
   read_joints(u.q_meas, u.v_meas);
   if ({name}_reinit(&block, &u)) return 1;
-  for (;;) {{
-    wait_next_period();
+  while (wait_next_period()) {{
     read_joints(u.q_meas, u.v_meas);
     int status = {name}_do_step(&block, &u, &y);
+    command_torque(y.tau); /* never NaN: on an error, the last good torque */
     if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED)) {{
-      command_torque(y.tau); /* the last good torque, for this sample */
-      stop_robot();          /* then brake: see docs/deployment.md */
+      stop_robot(); /* brake: see docs/deployment.md */
       return 1;
     }}
-    command_torque(y.tau);
   }}
+  stop_robot();
+  return 0;
 }}
 ```
 """
