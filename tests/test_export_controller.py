@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -75,10 +76,28 @@ def _undefined(obj: Path) -> set[str]:
     return {line.split()[-1] for line in _run(["nm", "-u", obj]).splitlines() if line.strip()}
 
 
+def _clang() -> str | None:
+    """clang on PATH, else the newest of Debian's versioned clang-NN; None: none installed."""
+    if shutil.which("clang"):
+        return "clang"
+    found = []
+    for folder in os.environ.get("PATH", "").split(os.pathsep):
+        if Path(folder).is_dir():
+            found += [(int(m[1]), m[0]) for f in os.listdir(folder) if (m := re.fullmatch(r"clang-(\d+)", f))]
+    return max(found)[1] if found else None
+
+
+@pytest.mark.parametrize("family", ["gcc", "clang"])
 @pytest.mark.parametrize("which", ["ch7", "ch9"])
-def test_c99_warning_clean_and_no_forbidden_symbols(which, request, tmp_path):
+def test_c99_warning_clean_and_no_forbidden_symbols(which, family, request, tmp_path):
+    if family == "gcc":
+        compilers = [CC] + (["gcc"] if shutil.which("gcc") and CC != "gcc" else [])
+    else:
+        clang = _clang()
+        if clang is None:
+            pytest.skip("no clang or clang-NN on PATH (tests/run.sh installs Debian's clang as root)")
+        compilers = [clang]
     folder = request.getfixturevalue(which)
-    compilers = [CC] + [c for c in ("gcc", "clang") if shutil.which(c) and c != CC]
     for compiler in compilers:
         for obj in _objects(folder, tmp_path, compiler, [*CHECK_FLAGS, "-O2"]):
             undefined = _undefined(obj)
