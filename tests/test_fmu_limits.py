@@ -75,12 +75,12 @@ def test_a_torque_beyond_its_bound_is_an_error_naming_it(fmus, fmus3, version, c
 def test_the_torque_bound_is_a_thousand_times_the_effort_limit_where_the_urdf_declares_one():
     """A joint without a declared limit (0, or infinite) is bounded only by finiteness; the
     header writes its bound as C's INFINITY."""
-    from tarek.fmu.model_header import _c_double
-    from tarek.fmu.variables import _torque_bound
+    from tarek.blocks.limits import torque_bound
+    from tarek.codegen.emit import c_double
 
-    bound = _torque_bound(np.array([200.0, 0.0, np.inf, 12.0]))
+    bound = torque_bound(np.array([200.0, 0.0, np.inf, 12.0]))
     np.testing.assert_array_equal(bound, [2e5, np.inf, np.inf, 12e3])
-    assert [_c_double(x) for x in bound] == ["200000.0", "INFINITY", "INFINITY", "12000.0"]
+    assert [c_double(x) for x in bound] == ["200000.0", "INFINITY", "INFINITY", "12000.0"]
 
 
 def _started_at(path, start):

@@ -11,6 +11,7 @@ its ``ctypes.Structure`` are both made from the field lists below, so the two ca
 from __future__ import annotations
 
 import ctypes
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import IntEnum
@@ -29,6 +30,7 @@ from tarek.blocks.status import DRIVER_STATUSES
 
 __all__ = [
     "CStruct",
+    "c_double",
     "enum_defines",
     "PLANT_SEGMENTS",
     "RUN_ARGS",
@@ -164,6 +166,14 @@ def layout_header(n: int, layouts: list[Layout], functions=()) -> str:
     lines += ["", PLANT_SEGMENTS.c_typedef(), "", RUN_ARGS.c_typedef()]
     lines += ["", "#endif", ""]
     return "\n".join(lines)
+
+
+def c_double(x) -> str:
+    """A double as a C literal (an infinity or NaN as math.h's INFINITY or NAN)."""
+    x = float(x)
+    if math.isnan(x):
+        return "NAN"
+    return repr(x) if math.isfinite(x) else ("INFINITY" if x > 0 else "-INFINITY")
 
 
 def enum_defines(members: Iterable[IntEnum], prefix: str) -> list[str]:

@@ -12,8 +12,8 @@ import numpy as np
 from scipy.stats import chi2
 
 from tarek.blocks.layout import Layout, pipeline_input_layout, reference_layout
-from tarek.fmu.model_header import _c_double
-from tarek.fmu.variables import _torque_bound
+from tarek.blocks.limits import torque_bound
+from tarek.codegen.emit import c_double
 
 __all__ = ["STATUS_BITS", "Block", "block_of", "public_header", "block_config"]
 
@@ -92,7 +92,7 @@ def block_of(experiment, name: str, function) -> Block:
         p0=pipeline.parameters.vector(),
         x0=pipeline.initial_state_vector(),
         y0=y0,
-        tau_bound=_torque_bound(experiment.plant_model.effort_limit),
+        tau_bound=torque_bound(experiment.plant_model.effort_limit),
         saturation=saturation,
         estimator=ekf is not None,
         nis_bound=float(chi2.ppf(1 - NIS_FALSE_ALARM, measured)),
@@ -192,7 +192,7 @@ def public_header(b: Block) -> str:
 
 
 def _array(ctype: str, name: str, values) -> str:
-    body = ", ".join(_c_double(x) for x in values) or "0.0"
+    body = ", ".join(c_double(x) for x in values) or "0.0"
     return f"static const {ctype} {name}[] = {{{body}}};"
 
 

@@ -9,20 +9,12 @@ import uuid
 
 import numpy as np
 
-from tarek.codegen.emit import enum_defines
+from tarek.codegen.emit import c_double, enum_defines
 from tarek.fmu.variables import VariableKind
 from tarek.simulation.experiment import Experiment
 from tarek.store.cache import content_hash
 
 __all__ = ["model_header", "model_guid"]
-
-
-def _c_double(x) -> str:
-    """A double as a C literal (an infinity or NaN as math.h's INFINITY or NAN)."""
-    x = float(x)
-    if np.isnan(x):
-        return "NAN"
-    return repr(x) if np.isfinite(x) else ("INFINITY" if x > 0 else "-INFINITY")
 
 
 def model_header(reals, arrays, defines, guid) -> str:
@@ -41,7 +33,7 @@ def model_header(reals, arrays, defines, guid) -> str:
         if np.issubdtype(values.dtype, np.integer):
             ctype, body = "long long", ", ".join(str(int(x)) for x in values) or "0"
         else:
-            ctype, body = "double", ", ".join(_c_double(x) for x in values) or "0.0"
+            ctype, body = "double", ", ".join(c_double(x) for x in values) or "0.0"
         lines.append(f"static const {ctype} TAREK_{name}[] = {{{body}}};")
     lines.append("static const int TAREK_VR_KIND[] = {" + ", ".join(str(int(r.kind)) for r in reals) + "};")
     lines.append("static const int TAREK_VR_INDEX[] = {" + ", ".join(str(r.index) for r in reals) + "};")

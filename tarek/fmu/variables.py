@@ -1,7 +1,7 @@
 """The variables of an FMU, one table for FMI 2 and FMI 3: every scalar of a pipeline or plant FMU
 with its value reference, causality, variability, unit, start value and where its value lives in
 the instance (:class:`VariableKind`), made from the blocks' declared layouts; the plant's
-dependency lists; the pipeline's torque bound.
+dependency lists; the pipeline's torque bound (:mod:`tarek.blocks.limits`).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from tarek.blocks.layout import (
     plant_input_layout,
     plant_state_layout,
 )
+from tarek.blocks.limits import TORQUE_BOUND_FACTOR, torque_bound
 from tarek.codegen.emit import layout_header, pipeline_layouts
 from tarek.codegen.sources import plant_header
 from tarek.errors import ConfigError
@@ -145,7 +146,7 @@ def pipeline_model(experiment: Experiment) -> Model:
         for r in reals[first:]:
             r.minimum, r.positive = t.minimum, t.positive
     arrays = {"U0": u0, "P0": layout.vector(), "X0": pipeline.initial_state_vector(), "Y0": y0}
-    arrays["TAU_BOUND"] = _torque_bound(experiment.plant_model.effort_limit)
+    arrays["TAU_BOUND"] = torque_bound(experiment.plant_model.effort_limit)
     defines = {"TAREK_PIPELINE": 1, "TAREK_USES_V_MEAS": int(ekf is None), "TAREK_DT": repr(pipeline.dt)}
     defines["TAREK_TORQUE_BOUND_FACTOR"] = repr(TORQUE_BOUND_FACTOR)
     header = layout_header(n, [*pipeline_layouts(pipeline), U], [pipeline.control_function])
@@ -154,20 +155,6 @@ def pipeline_model(experiment: Experiment) -> Model:
     # no output depends directly on an input: they change at the samples, in doStep
     dependencies: dict[int, list[int]] = {vr: [] for vr, r in enumerate(reals) if r.causality == "output"}
     return Model([pipeline.control_function], ("step.c",), reals, arrays, defines, header, dependencies)
-
-
-#: a pipeline FMU's torque beyond this many times its joint's effort limit is an error, not an output
-TORQUE_BOUND_FACTOR = 1000.0
-
-
-def _torque_bound(effort_limit: np.ndarray) -> np.ndarray:
-    """The largest |tau[i]| a pipeline FMU outputs (a larger one fails its doStep): a thousand
-    times the joint's effort limit, far beyond any torque the arm could be given, so that only a
-    tunable off by orders of magnitude (``G = 1e300``) reaches it; infinite (only a non-finite
-    torque fails) for a joint whose URDF declares no limit."""
-    effort = np.asarray(effort_limit, dtype=float)
-    declared = np.isfinite(effort) & (effort > 0)
-    return np.where(declared, TORQUE_BOUND_FACTOR * np.where(declared, effort, 0.0), np.inf)
 
 
 def plant_model(experiment: Experiment) -> Model:
