@@ -98,7 +98,7 @@ def _case(experiment, steps: int, nan_step: int = -1) -> tuple[str, Path]:
 
 def _replay(exe, plugin, plant_so, case: str, tmp: Path):
     (tmp / "case.txt").write_text(case)
-    command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt"]
+    command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt", tmp / "status.txt"]
     run = subprocess.run(command, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     lines = (tmp / "out.txt").read_text().splitlines()
@@ -152,8 +152,36 @@ def test_replay_equals_tarek_run_without_allocation(config, exported, replay_exe
     np.testing.assert_array_equal(rows[:, 1 + n : 1 + 2 * n], result.v)
     np.testing.assert_array_equal(rows[:, 1 + 2 * n :], result.tau)
     assert np.any(result.tau != 0)  # a run that commands something
-    assert allocations == 0
+    assert allocations == 0  # with ~/status published every sample
     np.testing.assert_array_equal(deactivated, np.zeros(n))  # on_deactivate writes zero effort
+    _check_status(experiment, api, result, tmp_path / "status.txt")
+
+
+def _check_status(experiment, api, result, path: Path):
+    """~/status: one message a sample (the stand-in's publishing thread runs between updates),
+    [status, s, nis] as the block has them, equal to tarek run's signals; the status bits
+    recomputed from them (|s| > phi, |tau| at the torque limit, NIS above the manifest's bound)."""
+    messages = np.array([[float(x) for x in line.split()] for line in path.read_text().splitlines()])
+    steps, n = len(result.t), experiment.plant.n
+    pipeline = experiment.pipeline
+    np.testing.assert_array_equal(messages[:, 0], np.arange(steps))  # published after every update
+    status, at = messages[:, 1].astype(int), 2
+    expected = np.zeros(steps, dtype=int)
+    for field, size in api.status_signals:
+        values = result.signals[field].reshape(steps, size)
+        np.testing.assert_array_equal(messages[:, at : at + size], values)
+        at += size
+        if field == "s":
+            phi = pipeline.parameters.vector()[pipeline.parameters.layout.slice("phi")]
+            expected |= 8 * np.any(np.abs(values) > phi, axis=1)
+        else:
+            from scipy.stats import chi2  # n positions measured, a false alarm rate of 1e-6 per sample
+
+            expected |= 4 * (values[:, 0] > chi2.ppf(1 - 1e-6, n))
+    assert messages.shape[1] == at
+    if pipeline.torque_limit is not None:
+        expected |= 2 * np.any(np.abs(result.tau) >= pipeline.torque_limit, axis=1)
+    np.testing.assert_array_equal(status, expected)
 
 
 def test_error_status_returns_error_and_holds_the_last_good_torque(ch7, replay_exe, tmp_path):
@@ -170,6 +198,11 @@ def test_error_status_returns_error_and_holds_the_last_good_torque(ch7, replay_e
     np.testing.assert_array_equal(rows[7, 1 + 2 * n :], rows[6, 1 + 2 * n :])
     np.testing.assert_array_equal(deactivated, np.zeros(n))
     assert allocations == 0
+    # ~/status of that sample: INPUT_NOT_FINITE (1), the surfaces held from the sample before
+    messages = np.loadtxt(tmp_path / "status.txt")
+    np.testing.assert_array_equal(messages[:, 0], np.arange(8))
+    assert np.all(messages[:7, 1] == 0) and messages[7, 1] == 1
+    np.testing.assert_array_equal(messages[7, 2:], messages[6, 2:])
 
 
 def test_package_files(ch7):
@@ -179,6 +212,7 @@ def test_package_files(ch7):
     assert manifest.findtext("name") == api.package == "ch7_smfc_controller"
     depends = {d.text for d in manifest.findall("depend")}
     assert {"controller_interface", "hardware_interface", "pluginlib", "rclcpp", "rclcpp_lifecycle"} <= depends
+    assert {"realtime_tools", "std_msgs"} <= depends  # the ~/status publisher
     assert manifest.find("export/build_type").text == "ament_cmake"
     plugin = ET.parse(package / f"{api.package}.xml").getroot()
     cls = plugin.find("class")
@@ -195,6 +229,7 @@ def test_package_files(ch7):
     yaml_text = (package / "controllers.yaml").read_text()
     assert f"type: {api.package}/{api.class_name}" in yaml_text
     assert f"update_rate: {round(1 / api.sample_period)}" in yaml_text
+    assert "publish_status: true  # ~/status, std_msgs/Float64MultiArray: [status, s[0], s[1]]" in yaml_text
     assert (package / "block" / "include" / "ch7_smfc.h").is_file()
 
 

@@ -11,7 +11,9 @@ period, tunables and the C field names of its structs).
 
 The adapter is written against ros2_control's Jazzy API (``get_optional``/``set_value`` of the
 loaned interfaces, ``update`` returning ``return_type::ERROR`` on an error status, which makes
-Jazzy's controller manager deactivate the controller).
+Jazzy's controller manager deactivate the controller) and realtime_tools' (3.x, Jazzy)
+``RealtimePublisher`` for its ``~/status`` topic: a ``std_msgs/Float64MultiArray`` of the
+status bits, then the sliding surfaces ``s`` and the filter's NIS when the block has them.
 """
 
 from __future__ import annotations
@@ -55,6 +57,8 @@ class BlockApi:
     output_tau: str = "tau"
     #: a C expression of the status bits that stop the controller (the others are reported)
     error_mask: str = ""
+    #: the output fields published on ~/status after the status: (field, size), in order
+    status_signals: tuple[tuple[str, int], ...] = ()
 
     @property
     def package(self) -> str:
@@ -82,6 +86,7 @@ def block_api(block: Block, joints) -> BlockApi:
         sample_period=float(block.dt),
         tunables=tunables,
         error_mask=" | ".join(f"{upper}_{bit}" for bit in ERROR_BITS),
+        status_signals=((("s", block.n),) if block.surface else ()) + ((("nis", 1),) if block.estimator else ()),
     )
 
 
@@ -116,6 +121,22 @@ def _yaml(t: Tunable) -> str:
     return f"    {t.field}: [{', '.join(repr(float(x)) for x in t.default)}]"
 
 
+def _status_fill(api: BlockApi) -> str:
+    """update's copy of the outputs into ~/status after data[0], the status."""
+    lines, at = [], 1
+    for field, size in api.status_signals:
+        lines.append(f"  for (std::size_t i = 0; i < {size}u; ++i) {{")
+        lines.append(f"    data[{at} + i] = outputs_.{field}[i];")
+        lines.append("  }")
+        at += size
+    return "\n".join(lines)
+
+
+def _status_label(api: BlockApi) -> str:
+    names = ["status"] + [f"{field}[{i}]" for field, size in api.status_signals for i in range(size)]
+    return ", ".join(names)
+
+
 def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
     rate = 1.0 / api.sample_period
     return {
@@ -136,7 +157,10 @@ def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
         "@OUTPUT_TAU@": api.output_tau,
         "@DECLARE_PARAMETERS@": "\n".join(_declare(t) for t in api.tunables),
         "@READ_PARAMETERS@": "\n".join(_read(t) for t in api.tunables),
-        "@YAML_PARAMETERS@": "\n".join(_yaml(t) for t in api.tunables) or "    {}",
+        "@STATUS_SIZE@": str(1 + sum(size for _, size in api.status_signals)),
+        "@STATUS_FILL@": _status_fill(api),
+        "@STATUS_LABEL@": _status_label(api),
+        "@YAML_PARAMETERS@": "\n".join(_yaml(t) for t in api.tunables),
     }
 
 

@@ -3,13 +3,16 @@
 // deactivate, with the hardware played by tarek's compiled plant step (tarek_advance of
 // tarek/codegen/c/advance.c). Counts every operator new / malloc made inside update().
 //
-// usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE
+// usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE]
 // CASE_FILE (text): n steps substeps rate; q0[n]; v0[n]; noise rows (steps x 2n: q then v);
 //   n_segments; starts[n_segments]; npi; pis[n_segments*npi]; disturbances[n_segments*n];
 //   n_plant_p; plant_p[n_plant_p]; nan_step (-1: none: a step whose position reads NaN)
 // OUT_FILE (text): one row a step: return code, q[n], v[n], tau[n]; "deactivated" and the
 //   efforts after on_deactivate; "allocations K C": in update, and in on_configure (C > 0 shows
 //   that the counter sees both operator new and the C allocator)
+// STATUS_FILE (text): every message the controller published on ~/status, one a line: the step
+//   it was published after, then its data. The realtime publisher's thread is played between
+//   two updates (realtime_tools::standin::publish_pending), outside the allocation count.
 #include <dlfcn.h>
 
 #include <cmath>
@@ -22,6 +25,8 @@
 #include <vector>
 
 #include "controller_interface/controller_interface.hpp"
+#include "realtime_tools/realtime_publisher.hpp"
+#include "std_msgs/msg/float64_multi_array.hpp"
 
 static bool g_counting = false;
 static long g_allocations = 0;
@@ -78,8 +83,8 @@ static std::vector<T> read(std::ifstream & in, std::size_t count)
 
 int main(int argc, char ** argv)
 {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE\n");
+  if (argc != 5 && argc != 6) {
+    std::fprintf(stderr, "usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE]\n");
     return 2;
   }
   void * controller_lib = dlopen(argv[1], RTLD_NOW);
@@ -119,6 +124,15 @@ int main(int argc, char ** argv)
   Segments segments{static_cast<int>(n_segments), starts.data(), pis.data(), disturbances.data(),
     plant_p.data()};
 
+  std::FILE * status_out = argc == 6 ? std::fopen(argv[5], "w") : nullptr;
+  std::size_t step = 0;
+  rclcpp::standin::sink<std_msgs::msg::Float64MultiArray>() =
+    [&](const std_msgs::msg::Float64MultiArray & msg) {
+      if (!status_out) return;
+      std::fprintf(status_out, "%zu", step);
+      for (double x : msg.data) std::fprintf(status_out, " %.17g", x);
+      std::fprintf(status_out, "\n");
+    };
   std::unique_ptr<controller_interface::ControllerInterface> controller(create());
   if (controller->init("tarek_controller", rate) != controller_interface::return_type::OK) return 3;
   const rclcpp_lifecycle::State unconfigured(1, "unconfigured"), inactive(2, "inactive"),
@@ -163,11 +177,13 @@ int main(int argc, char ** argv)
   std::FILE * out = std::fopen(argv[4], "w");
   const rclcpp::Duration period = rclcpp::Duration::from_seconds(1.0 / rate);
   for (std::size_t k = 0; k < steps; ++k) {
+    step = k;
     measure(k);
     const rclcpp::Time time(static_cast<int64_t>(k) * period.nanoseconds());
     g_counting = true;
     const auto result = controller->update(time, period);
     g_counting = false;
+    realtime_tools::standin::publish_pending();
     std::fprintf(out, "%d", static_cast<int>(result));
     for (double x : q) std::fprintf(out, " %.17g", x);
     for (double x : v) std::fprintf(out, " %.17g", x);
@@ -183,5 +199,7 @@ int main(int argc, char ** argv)
   std::fprintf(out, "\nallocations %ld %ld\n", g_allocations, configure_allocations);
   std::fclose(out);
   controller->release_interfaces();
+  controller.reset();
+  if (status_out) std::fclose(status_out);
   return 0;
 }

@@ -6,7 +6,8 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "(GNU|Clang)")
 endif()
 
 find_package(ament_cmake REQUIRED)
-set(THIS_PACKAGE_DEPENDS controller_interface hardware_interface pluginlib rclcpp rclcpp_lifecycle)
+set(THIS_PACKAGE_DEPENDS
+  controller_interface hardware_interface pluginlib rclcpp rclcpp_lifecycle realtime_tools std_msgs)
 foreach(dependency IN ITEMS ${THIS_PACKAGE_DEPENDS})
   find_package(${dependency} REQUIRED)
 endforeach()

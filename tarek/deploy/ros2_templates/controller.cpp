@@ -5,15 +5,20 @@
 // no lock, no log, no I/O); a status with an error bit (@ERROR_MASK@) writes the block's last
 // good torque for that sample and returns return_type::ERROR, on which the Jazzy controller
 // manager deactivates this controller (on_deactivate writes zero effort) and activates its
-// fallback controllers, if any are configured.
+// fallback controllers, if any are configured. With the parameter publish_status (default true)
+// every sample's status goes to ~/status through realtime_tools' RealtimePublisher: trylock (never
+// waits: a sample the publishing thread is still busy with is skipped), write into the message
+// sized in on_configure, unlockAndPublish (the copy and the publish are in its own thread).
 #include "@PACKAGE@/@PACKAGE@.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "hardware_interface/types/hardware_interface_type_values.hpp"
 #include "pluginlib/class_list_macros.hpp"
 #include "rclcpp/logging.hpp"
+#include "rclcpp/qos.hpp"
 
 namespace @PACKAGE@
 {
@@ -24,6 +29,7 @@ const std::array<const char *, @CLASS@::kJoints> @CLASS@::kJointNames = {@JOINT_
 controller_interface::CallbackReturn @CLASS@::on_init()
 {
   block_ = std::make_unique<@NAME@_block>();
+  auto_declare<bool>("publish_status", true);
   // the tunables as ROS parameters, their defaults the exported config's values
 @DECLARE_PARAMETERS@
   return controller_interface::CallbackReturn::SUCCESS;
@@ -72,6 +78,21 @@ controller_interface::CallbackReturn @CLASS@::on_configure(const rclcpp_lifecycl
       status);
     return controller_interface::CallbackReturn::ERROR;
   }
+  realtime_status_.reset();
+  status_publisher_.reset();
+  if (node->get_parameter("publish_status").as_bool()) {
+    status_publisher_ = node->create_publisher<StatusMsg>("~/status", rclcpp::SystemDefaultsQoS());
+    realtime_status_ =
+      std::make_unique<realtime_tools::RealtimePublisher<StatusMsg>>(status_publisher_);
+    realtime_status_->lock();
+    auto & msg = realtime_status_->msg_;
+    msg.layout.dim.resize(1);
+    msg.layout.dim[0].label = "@STATUS_LABEL@";
+    msg.layout.dim[0].size = static_cast<uint32_t>(kStatusSize);
+    msg.layout.dim[0].stride = static_cast<uint32_t>(kStatusSize);
+    msg.data.assign(kStatusSize, 0.0);  // sized once: update only writes into it
+    realtime_status_->unlock();
+  }
   return controller_interface::CallbackReturn::SUCCESS;
 }
 
@@ -94,6 +115,17 @@ void @CLASS@::write_effort(bool zero)
   for (std::size_t j = 0; j < kJoints; ++j) {
     (void)command_interfaces_[j].set_value(zero ? 0.0 : outputs_.@OUTPUT_TAU@[j]);
   }
+}
+
+void @CLASS@::publish_status()
+{
+  if (!realtime_status_ || !realtime_status_->trylock()) {
+    return;
+  }
+  double * data = realtime_status_->msg_.data.data();
+  data[0] = static_cast<double>(last_status_);
+@STATUS_FILL@
+  realtime_status_->unlockAndPublish();
 }
 
 controller_interface::CallbackReturn @CLASS@::on_activate(const rclcpp_lifecycle::State &)
@@ -125,6 +157,7 @@ controller_interface::return_type @CLASS@::update(const rclcpp::Time &, const rc
   }
   last_status_ = @NAME@_do_step(block_.get(), &inputs_, &outputs_);
   write_effort(false);  // on an error status the block outputs its last good torque, never NaN
+  publish_status();
   if (last_status_ < 0 || (last_status_ & (@ERROR_MASK@)) != 0) {
     return controller_interface::return_type::ERROR;
   }

@@ -10,7 +10,10 @@
 #include "controller_interface/controller_interface.hpp"
 #include "rclcpp/duration.hpp"
 #include "rclcpp/time.hpp"
+#include "rclcpp/publisher.hpp"
 #include "rclcpp_lifecycle/state.hpp"
+#include "realtime_tools/realtime_publisher.hpp"
+#include "std_msgs/msg/float64_multi_array.hpp"
 
 extern "C" {
 #include "@NAME@.h"
@@ -44,12 +47,19 @@ private:
 
   bool read_state();
   void write_effort(bool zero);
+  void publish_status();
+
+  /// ~/status (parameter publish_status): data = [@STATUS_LABEL@]
+  using StatusMsg = std_msgs::msg::Float64MultiArray;
+  static constexpr std::size_t kStatusSize = @STATUS_SIZE@;
 
   std::unique_ptr<@NAME@_block> block_;  // made in on_init, never in update
   @NAME@_inputs inputs_{};
   @NAME@_outputs outputs_{};
   @NAME@_tunables tunables_{};
   int last_status_ = 0;
+  rclcpp::Publisher<StatusMsg>::SharedPtr status_publisher_;  // made in on_configure
+  std::unique_ptr<realtime_tools::RealtimePublisher<StatusMsg>> realtime_status_;
 };
 }  // namespace @PACKAGE@
 

@@ -8,4 +8,5 @@ controller_manager:
 
 @CONTROLLER@:
   ros__parameters:
+    publish_status: true  # ~/status, std_msgs/Float64MultiArray: [@STATUS_LABEL@]
 @YAML_PARAMETERS@
