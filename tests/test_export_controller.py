@@ -7,7 +7,9 @@ the compiled loop's own driver against the compiled plant, reproduces ``tarek ru
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -74,10 +76,28 @@ def _undefined(obj: Path) -> set[str]:
     return {line.split()[-1] for line in _run(["nm", "-u", obj]).splitlines() if line.strip()}
 
 
+def _clang() -> str | None:
+    """clang on PATH, else the newest of Debian's versioned clang-NN; None: none installed."""
+    if shutil.which("clang"):
+        return "clang"
+    found = []
+    for folder in os.environ.get("PATH", "").split(os.pathsep):
+        if Path(folder).is_dir():
+            found += [(int(m[1]), m[0]) for f in os.listdir(folder) if (m := re.fullmatch(r"clang-(\d+)", f))]
+    return max(found)[1] if found else None
+
+
+@pytest.mark.parametrize("family", ["gcc", "clang"])
 @pytest.mark.parametrize("which", ["ch7", "ch9"])
-def test_c99_warning_clean_and_no_forbidden_symbols(which, request, tmp_path):
+def test_c99_warning_clean_and_no_forbidden_symbols(which, family, request, tmp_path):
+    if family == "gcc":
+        compilers = [CC] + (["gcc"] if shutil.which("gcc") and CC != "gcc" else [])
+    else:
+        clang = _clang()
+        if clang is None:
+            pytest.skip("no clang or clang-NN on PATH (tests/run.sh installs Debian's clang as root)")
+        compilers = [clang]
     folder = request.getfixturevalue(which)
-    compilers = [CC] + [c for c in ("gcc", "clang") if shutil.which(c) and c != CC]
     for compiler in compilers:
         for obj in _objects(folder, tmp_path, compiler, [*CHECK_FLAGS, "-O2"]):
             undefined = _undefined(obj)
@@ -205,7 +225,13 @@ class _Block:
     def __init__(self, folder: Path, tmp: Path):
         self.m = json.loads((folder / "manifest.json").read_text())
         lib = tmp / "block.so"
-        sources = [folder / "src" / "block.c", folder / "src" / "generated.c"]
+        offset = tmp / "x_offset.c"  # where the state x lies in the block, from the compiler
+        offset.write_text(
+            f'#include <stddef.h>\n#include "{self.m["name"]}.h"\n'
+            f"size_t block_x_offset(void) {{ return offsetof({self.m['name']}_block, x); }}\n"
+            f"size_t use_reference_offset(void) {{ return offsetof({self.m['name']}_inputs, use_reference); }}\n"
+        )
+        sources = [folder / "src" / "block.c", folder / "src" / "generated.c", offset]
         _run(
             [
                 CC,
@@ -221,6 +247,7 @@ class _Block:
             ]
         )
         self.lib = ctypes.CDLL(str(lib))
+        self.lib.block_x_offset.restype = self.lib.use_reference_offset.restype = ctypes.c_size_t
         size = self.m["sizeof"]
         self.block = ctypes.create_string_buffer(size["block"])
         self.u = ctypes.create_string_buffer(size["inputs"])
@@ -230,6 +257,11 @@ class _Block:
 
     def call(self, what, *args):
         return getattr(self.lib, f"{self.name}_{what}")(*args)
+
+    def state(self, block=None) -> np.ndarray:
+        """The block's state x (a view into its bytes)."""
+        block = self.block if block is None else block
+        return np.frombuffer(block, dtype=np.float64, count=self.m["sizes"]["state"], offset=self.lib.block_x_offset())
 
     def field(self, struct: str, name: str) -> np.ndarray:
         row = next(v for v in self.m["variables"] if v["struct"] == struct and v["name"] == name)
@@ -266,6 +298,103 @@ def test_recalibrate_is_all_or_nothing_and_nonfinite_input_holds_the_torque(ch9,
     assert b.call("do_step", b.block, b.u, b.y) & 1 == 1
     assert np.array_equal(b.field("outputs", "tau"), tau)
     assert b.call("do_step", None, b.u, b.y) == 64  # BAD_ARGUMENT
+
+
+def _tunables_at_start(b: _Block):
+    """A tunables struct holding every tunable's start value, and a numpy view of it."""
+    p = ctypes.create_string_buffer(b.m["sizeof"]["tunables"])
+    values = np.frombuffer(p, dtype=np.float64)
+    for t in (v for v in b.m["variables"] if v["struct"] == "tunables"):
+        values[t["offset"] // 8 : t["offset"] // 8 + t["size"]] = t["start"]
+    return p, values
+
+
+#: ch9_tarek with gravity in the arm's plane and the filter on the base parameters: a held arm
+#: needs a torque (the horizontal arm at rest needs none, and a test at zero torque cannot fail)
+_VERTICAL = ["gravity=[0, -9.81, 0]", "estimator.parameters=base", "estimator.initial_estimate=null"]
+
+
+def test_reinit_at_a_steady_state_gives_no_torque_jump(tmp_path):
+    folder = export_controller("configs/ch9_tarek.yaml", tmp_path / "vertical", overrides=_VERTICAL)
+    b = _Block(folder, tmp_path)
+    # the arm held at a fixed reference (given: use_reference), measured exactly there
+    ctypes.c_int.from_buffer(b.u, b.lib.use_reference_offset()).value = 1
+    q_ref = b.field("inputs", "q_ref")
+    q_ref[:] = [0.3, 0.6]
+    b.field("inputs", "q_meas")[:] = q_ref
+    assert b.call("reinit", b.block, b.u) == 0
+    for _ in range(5000):
+        assert b.call("do_step", b.block, b.u, b.y) == 0
+    steady = b.field("outputs", "tau").copy()
+    assert np.max(np.abs(steady)) > 1.0  # N m: gravity is held
+    # theta_0 changed (a restart at it would jump): the running filter does not use it
+    p, values = _tunables_at_start(b)
+    theta_0 = next(v for v in b.m["variables"] if v["struct"] == "tunables" and v["name"] == "theta_0")
+    values[theta_0["offset"] // 8 : theta_0["offset"] // 8 + theta_0["size"]] *= 1.5
+    assert b.call("recalibrate", b.block, p) == 0
+    reinit = ctypes.create_string_buffer(bytes(b.block))
+    assert b.call("reinit", reinit, b.u) == 0
+    restarted = ctypes.create_string_buffer(bytes(b.block))  # the filter restarted at theta_0 instead
+    experiment = load_experiment("configs/ch9_tarek.yaml", _VERTICAL)
+    b.state(restarted)[experiment.pipeline.state_layout.offset("estimator")] = 0.0  # "started"
+    torques = []
+    for block in (b.block, reinit, restarted):
+        assert b.call("do_step", block, b.u, b.y) == 0
+        torques.append(b.field("outputs", "tau").copy())
+    continued, after_reinit, after_restart = torques
+    scale = np.max(np.abs(continued))
+    assert np.max(np.abs(after_reinit - continued)) <= 1e-9 * scale  # measured: ~1e-16 relative
+    assert np.max(np.abs(after_restart - continued)) > 0.1 * scale  # the test can fail
+
+
+@pytest.mark.parametrize("which", ["ch9", "pid"])
+def test_reinit_starts_the_estimate_at_the_measurement_and_zeroes_the_integrators(which, request, tmp_path):
+    config = {"ch9": "configs/ch9_tarek.yaml", "pid": "configs/ur5_pid.yaml"}[which]
+    folder = request.getfixturevalue("ch9") if which == "ch9" else export_controller(config, tmp_path / "pid")
+    b = _Block(folder, tmp_path)
+    pipeline = load_experiment(config).pipeline
+    n, X, ekf = pipeline.n, pipeline.state_layout, pipeline.estimator
+    q_meas, v_meas = b.field("inputs", "q_meas"), b.field("inputs", "v_meas")
+    assert b.call("reinit", b.block, b.u) == 0
+    for _ in range(500):  # along the trajectory, 0.05 rad off it (the controller's state grows)
+        q_meas[:] = b.field("outputs", "q_ref") + 0.05
+        v_meas[:] = b.field("outputs", "v_ref")
+        b.call("do_step", b.block, b.u, b.y)
+    before = b.state().copy()
+    assert np.any(before[X.slice("controller")] != 0) or X["controller"].size == 0
+    continued = ctypes.create_string_buffer(bytes(b.block))
+    q_meas[:] += 0.5  # far from the estimate
+    v_meas[:] = np.linspace(-0.3, 0.3, n)
+    assert b.call("reinit", b.block, b.u) == 0
+    after = b.state()
+    assert np.all(after[X.slice("controller")] == 0)  # the PID's error integral zeroed
+    if ekf is not None:
+        E = X.offset("estimator")
+        S = ekf.state_layout
+        mean = after[E + S.offset("mean") :][: 2 * n + ekf.p]
+        assert after[E + S.offset("started")] == 1.0
+        assert np.array_equal(mean[:n], q_meas) and np.array_equal(mean[n : 2 * n], v_meas)
+        assert np.array_equal(mean[2 * n :], before[E + S.offset("mean") + 2 * n :][: ekf.p])  # theta kept
+        covariance = after[E + S.offset("covariance") :][: (2 * n + ekf.p) ** 2]
+        assert np.array_equal(covariance.reshape(2 * n + ekf.p, -1), np.diag(ekf.P0))
+        assert after[E + S.offset("nis")] == 0.0
+        assert np.array_equal(after[X.slice("tau_held")], before[X.slice("tau_held")])  # what is applied now
+        # the next estimate is at the measurement (P0 and R weigh the prediction and it alike)
+        assert b.call("do_step", b.block, b.u, b.y) & 1 == 0
+        q_ahead = b.field("outputs", "q_ref").copy()
+        assert np.max(np.abs(b.field("outputs", "q_hat") - q_meas)) < 1e-2
+        b.call("do_step", continued, b.u, b.y)
+        assert np.array_equal(b.field("outputs", "q_ref"), q_ahead)  # the time went on: the same reference
+        assert np.max(np.abs(b.field("outputs", "q_hat") - q_meas)) > 0.4  # without reinit: far
+        # a velocity not measured (NaN) starts at 0, a non-finite theta_hat at theta_0
+        v_meas[:] = np.nan
+        b.state()[E + S.offset("mean") + 2 * n] = np.inf
+        assert b.call("reinit", b.block, b.u) == 0
+        mean = b.state()[E + S.offset("mean") :][: 2 * n + ekf.p]
+        assert np.all(mean[n : 2 * n] == 0) and np.array_equal(mean[2 * n :], ekf.theta0)
+    else:  # no filter: the measured velocity is the controller's, NaN refused
+        v_meas[0] = np.nan
+        assert b.call("reinit", b.block, b.u) == 1  # INPUT_NOT_FINITE
 
 
 _HARNESS = r"""
@@ -367,9 +496,10 @@ def test_manifest_maps_every_field(ch9):
     m = json.loads((ch9 / "manifest.json").read_text())
     assert m["sample_period_s"] == load_experiment("configs/ch9_tarek.yaml").pipeline.dt
     for rel, digest in m["files"].items():
-        import hashlib
-
         assert hashlib.sha256((ch9 / rel).read_bytes()).hexdigest() == digest, rel
+    # the URDF's bytes, found here by hand (the config's robot: relative to the repository)
+    assert m["model_sha256"] == hashlib.sha256(Path("urdf/two_link_planar.urdf").read_bytes()).hexdigest()
+    assert m["model_code_sha256"] == hashlib.sha256((ch9 / "src" / "generated.c").read_bytes()).hexdigest()
     names = {(v["struct"], v["name"]) for v in m["variables"]}
     assert {("inputs", "q_meas"), ("outputs", "tau"), ("outputs", "nis"), ("tunables", "R")} <= names
     assert m["stack_bytes"] and m["do_step_stack_bytes"] > 0
@@ -399,6 +529,73 @@ def test_the_makefile_builds_the_library(ch7, tmp_path):
     _run(["make", "-s", "-C", folder])
     assert (folder / "libch7_smfc.a").is_file()
     assert "ch7_smfc_do_step" in _run(["nm", folder / "libch7_smfc.a"])
+
+
+_ROBOT = r"""
+/* the README example's robot: held at q = 0.1 rad, at rest; SAMPLES periods; a NaN position at NAN_AT */
+#include <math.h>
+#include <stdio.h>
+#include "NAME.h"
+static long samples, stops, finite = 1;
+static double last[UNAME_N];
+int read_joints(double *q, double *v) {
+  for (int i = 0; i < UNAME_N; ++i) { q[i] = samples == NAN_AT ? NAN : 0.1; v[i] = 0.0; }
+  return 0;
+}
+void command_torque(const double *tau) {
+  for (int i = 0; i < UNAME_N; ++i) { finite &= isfinite(tau[i]) != 0; last[i] = tau[i]; }
+}
+int wait_next_period(void) { return samples++ < SAMPLES; }
+void stop_robot(void) {
+  ++stops;
+  printf("%ld %ld %ld", samples, stops, finite);
+  for (int i = 0; i < UNAME_N; ++i) printf(" %.17g", last[i]);
+  printf("\n");
+}
+"""
+
+
+def _readme_example(folder: Path) -> str:
+    text = (folder / "README.md").read_text()
+    blocks = re.findall(r"```c\n(.*?)```", text, re.S)
+    assert len(blocks) == 1
+    assert len(blocks[0].splitlines()) <= 30
+    return blocks[0]
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_the_readme_example_builds_with_the_makefile_and_cmake_and_runs(ch7, tmp_path):
+    folder = tmp_path / "copy"
+    shutil.copytree(ch7, folder)
+    name = json.loads((folder / "manifest.json").read_text())["name"]
+    (tmp_path / "main.c").write_text(_readme_example(folder))
+    (tmp_path / "robot.c").write_text(_ROBOT.replace("UNAME", name.upper()).replace("NAME", name))
+    _run(["make", "-s", "-C", folder])
+    libraries = {"make": folder / f"lib{name}.a"}
+    if shutil.which("cmake"):
+        build = tmp_path / "cmake-build"
+        _run(["cmake", "-S", folder, "-B", build, "-DCMAKE_BUILD_TYPE=Release"])
+        _run(["cmake", "--build", build])
+        libraries["cmake"] = build / f"lib{name}.a"
+    for how, library in libraries.items():
+        runs = {}
+        for case, nan_at in (("clean", -1), ("nan", 120)):
+            exe = tmp_path / f"example_{how}_{case}"
+            cmd = [CC, *CHECK_FLAGS, f"-I{folder / 'include'}", "-DSAMPLES=200", f"-DNAN_AT={nan_at}"]
+            _run([*cmd, tmp_path / "main.c", tmp_path / "robot.c", library, "-lm", "-o", exe])
+            done = subprocess.run([exe], capture_output=True, text=True)
+            samples, stops, finite, *tau = done.stdout.split()
+            runs[case] = (done.returncode, int(samples), int(stops), int(finite), np.array(tau, float))
+        code, samples, stops, finite, tau = runs["clean"]
+        # 200 periods and the one that ended the run; stopped once; every torque finite, one not zero
+        assert (code, samples, stops, finite) == (0, 201, 1, 1), how
+        assert np.all(np.isfinite(tau)) and np.any(tau != 0), how
+        # a NaN position at the 120th read: the status stops the run with the last good torque
+        code, samples, stops, finite, tau_nan = runs["nan"]
+        assert (code, samples, stops, finite) == (1, 120, 1, 1), how
+        assert np.all(np.isfinite(tau_nan)), how
+    if not shutil.which("cmake"):
+        pytest.skip("cmake is not installed: the example was built with the Makefile only")
 
 
 def test_cli_export_and_bench_errors(tmp_path, capsys):

@@ -84,6 +84,20 @@ def _sha256(text: str | bytes) -> str:
     return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
 
 
+def _model_sha256(experiment: Experiment) -> str | None:
+    """The SHA-256 of the URDF the controller's model is read from (its bytes; not the meshes,
+    which carry no dynamics): the config's ``robot``, a file or an example-robot-data name,
+    found as :func:`~tarek.dynamics.urdf.load_urdf` finds it. ``None`` for an experiment
+    built without a config."""
+    if experiment.config is None:
+        return None
+    from tarek.dynamics.urdf import example_robot_urdf, resolve_urdf
+
+    robot = experiment.config.robot
+    path = resolve_urdf(robot, None if experiment.file is None else experiment.file.parent)
+    return _sha256((path or example_robot_urdf(robot)).read_bytes())
+
+
 def _struct_offsets(out: Path, name: str, block: Block, cc: str) -> dict:
     """offsetof of every field and sizeof of each struct, from the compiler (not computed here)."""
     structs = {
@@ -192,6 +206,7 @@ def export_controller(
         "tarek_version": __version__,
         "source_config": str(experiment.file.name) if experiment.file is not None else experiment.name,
         "config_sha256": _sha256(config_text),
+        "model_sha256": _model_sha256(experiment),
         "model_code_sha256": _sha256(sources["src/generated.c"]),
         "sample_period_s": block.dt,
         "joints": block.n,
@@ -267,8 +282,13 @@ struct field to its variable, unit and range; docs/deployment.md of tarek says m
 
     int {name}_startup({name}_block *b);                                  /* once, not real-time */
     int {name}_recalibrate({name}_block *b, const {name}_tunables *p);     /* between steps */
-    int {name}_reinit({name}_block *b, const {name}_inputs *u);            /* before the first step */
+    int {name}_reinit({name}_block *b, const {name}_inputs *u);            /* before the first step; to restart */
     int {name}_do_step({name}_block *b, const {name}_inputs *u, {name}_outputs *y);  /* each sample */
+
+`reinit` starts from the measured state without a torque jump: the integrators zeroed; a
+running estimator's mean at `q_meas` and at `v_meas` (when finite; NaN: 0), its parameter estimate
+kept, its covariance at the start; a filter that has not stepped yet starts at the first
+measurement, as `tarek run`. The time goes on (the built-in trajectory continues).
 
 Every call returns status bits ({N}_OK is 0): {", ".join(f"{N}_{k} {v}" for k, v, _ in STATUS_BITS)}.
 
@@ -279,7 +299,7 @@ static {name}_block block; /* or on the heap: it is about manifest.json's sizeof
 
 int read_joints(double *q, double *v);    /* your robot's I/O */
 void command_torque(const double *tau);
-void wait_next_period(void);              /* {N}_DT */
+int wait_next_period(void);               /* {N}_DT; 0 when the run is to end */
 void stop_robot(void);
 
 int main(void) {{
@@ -288,17 +308,17 @@ int main(void) {{
   {name}_startup(&block);
   read_joints(u.q_meas, u.v_meas);
   if ({name}_reinit(&block, &u)) return 1;
-  for (;;) {{
-    wait_next_period();
+  while (wait_next_period()) {{
     read_joints(u.q_meas, u.v_meas);
     int status = {name}_do_step(&block, &u, &y);
+    command_torque(y.tau); /* never NaN: on an error, the last good torque */
     if (status & ({N}_INPUT_NOT_FINITE | {N}_STEP_FAILED)) {{
-      command_torque(y.tau); /* the last good torque, for this sample */
-      stop_robot();          /* then brake: see docs/deployment.md */
+      stop_robot(); /* brake: see docs/deployment.md */
       return 1;
     }}
-    command_torque(y.tau);
   }}
+  stop_robot();
+  return 0;
 }}
 ```
 """
