@@ -33,9 +33,9 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, astuple, dataclass, field
 from itertools import product
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -124,7 +124,40 @@ class Region:
 
 
 def operating_region(trajectory: JointTrajectory, duration: float, margin: float = 0.1, samples: int = 20001) -> Region:
-    """The region the trajectory visits over [0, duration]; speeds and accelerations grown by ``margin``."""
+    """The region the trajectory visits over [0, duration]; speeds and accelerations grown by ``margin``.
+    Computed once per process for the trajectory's content (its profiles' kinds and numbers, its
+    offsets) and the other arguments: every run of a sweep over the controller's model tracks the
+    same trajectory, and sampling it costs 10-20 ms."""
+    key = (_trajectory_key(trajectory), float(duration), float(margin), int(samples))
+    with _REGIONS_LOCK:
+        region = _REGIONS.get(key)
+        if region is not None:
+            _REGIONS.move_to_end(key)
+    if region is None:
+        region = _operating_region(trajectory, duration, margin, samples)
+        with _REGIONS_LOCK:
+            _REGIONS[key] = region
+            if len(_REGIONS) > _REGIONS_KEPT:
+                _REGIONS.popitem(last=False)
+    return Region(*(getattr(region, name).copy() for name in ("q_min", "q_max", "v_max", "a_max")))
+
+
+#: the regions :func:`operating_region` computed, by the content of their arguments
+_REGIONS: OrderedDict[tuple, Region] = OrderedDict()
+_REGIONS_KEPT = 32
+_REGIONS_LOCK = threading.Lock()
+
+
+def _trajectory_key(trajectory: JointTrajectory) -> tuple:
+    """What a trajectory's samples depend on: each joint's profile (its class and every field, as
+    ``repr``: floats exactly) and the offsets."""
+    profiles = tuple(
+        (type(p).__module__, type(p).__qualname__, repr(astuple(cast(Any, p)))) for p in trajectory.profiles
+    )
+    return profiles, trajectory.offsets.tobytes()
+
+
+def _operating_region(trajectory: JointTrajectory, duration: float, margin: float, samples: int) -> Region:
     t = np.linspace(0.0, duration, samples)
     with np.errstate(over="ignore", invalid="ignore"):
         q, v, a = trajectory(t)
