@@ -18,6 +18,9 @@ run exceeded its time limit.
 Within a worker, a pipeline (controller design, filter, generated code) is built once for
 every run with the same :func:`tarek.simulation.experiment.pipeline_key`: runs that vary only the plant,
 the events or the noise cost only their simulation (each run starts from a fresh context).
+Runs that vary only the controller's model (a Monte Carlo over ``controller_model``) build a
+pipeline each (a new gain design), but the same generated code: its key is kept per
+:func:`code_structure`, so that the control function is not built again only to be hashed.
 """
 
 from __future__ import annotations
@@ -41,7 +44,17 @@ from tarek.errors import CodeNotProvided, TarekError
 from tarek.outputs.summary import Summary
 from tarek.store.build_context import BuildContext, install
 
-__all__ = ["Bundle", "CodePlugin", "WorkerSetup", "WorkerState", "run_batch", "row_of", "robot_key", "NEEDS_CODE"]
+__all__ = [
+    "Bundle",
+    "CodePlugin",
+    "WorkerSetup",
+    "WorkerState",
+    "run_batch",
+    "row_of",
+    "robot_key",
+    "code_structure",
+    "NEEDS_CODE",
+]
 
 NEEDS_CODE = "needs-code"
 
@@ -105,9 +118,12 @@ class WorkerState:
     installed: int = 0
     robots: dict[tuple, RobotModel] = field(default_factory=dict)
     pipelines: OrderedDict = field(default_factory=OrderedDict)
+    code_keys: OrderedDict = field(default_factory=OrderedDict)  # (robot_key, code_structure) -> Pipeline.code_key
 
     #: pipelines kept per worker (the least recently used go first)
     PIPELINES_KEPT = 8
+    #: code keys kept per worker (likewise)
+    CODE_KEYS_KEPT = 64
 
     def install(self) -> None:
         """Hand the pieces of code that arrived since the last call to this worker."""
@@ -191,6 +207,15 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
         pipeline = pipelines.get(pkey)
         if pipeline is None:
             pipeline = build_pipeline(config, file, robot)
+            ckey = (key, code_structure(config))
+            code = state.code_keys.get(ckey)
+            if code is None:
+                state.code_keys[ckey] = pipeline[0].code_key
+                if len(state.code_keys) > state.CODE_KEYS_KEPT:
+                    state.code_keys.popitem(last=False)
+            else:  # Pipeline.code_key is a cached_property: its value set, the control function is not built
+                vars(pipeline[0])["code_key"] = code
+                state.code_keys.move_to_end(ckey)
             pipelines[pkey] = pipeline
             if len(pipelines) > state.PIPELINES_KEPT:
                 pipelines.popitem(last=False)
@@ -206,6 +231,26 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
     except Exception as exc:  # a bug or a value no check foresaw: a row, never the end of the sweep
         return {"run": index, "status": "failed", "message": f"{type(exc).__name__}: {exc}"}
     return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - start}
+
+
+def code_structure(config: ExperimentConfig) -> str:
+    """What a pipeline's generated code (:attr:`~tarek.simulation.pipeline.Pipeline.code_key`)
+    depends on besides the robot: :func:`~tarek.config.build.pipeline_key`, without
+    ``controller_model`` when there is no estimator. The controller model's masses, inertias and
+    friction are then runtime parameters of the code (``pi_hat``, ``viscous_hat``,
+    ``coulomb_hat``), and so are the gains designed on it; a filter's parametrization is built on
+    the model's numbers, which change its code. ``tests/test_sweep_code_keys.py`` checks both for
+    every controller kind."""
+    import json
+
+    from tarek.config.build import pipeline_key
+
+    key = pipeline_key(config)
+    if config.estimator is not None:
+        return key
+    values = json.loads(key)
+    values.pop("controller_model")
+    return json.dumps(values, sort_keys=True)
 
 
 def row_of(summary: Summary) -> dict:
