@@ -121,12 +121,15 @@ def pipeline_layouts(pipeline) -> list[Layout]:
     return [reference_layout(pipeline.n), pipeline.state_layout, pipeline.record_layout, pipeline.parameters.layout]
 
 
-def plant_layouts(plant, n_parameters: int) -> list[Layout]:
-    """The layouts of a plant's generated step (``n_parameters``: inertial parameters, 10 a body)
-    and of a closed-loop row."""
+def plant_layouts(plant, n_parameters: int, n_terms: int = 0) -> list[Layout]:
+    """The layouts of a plant's generated step (``n_parameters``: inertial parameters, 10 a body;
+    ``n_terms``: its parameter terms, ``Plant.step_functions``; none for a plant stepped by other
+    code) and of a closed-loop row."""
     n = plant.n
     inertia = Layout("plant_inertia", [Slot("pi", n_parameters, "1", "inertial parameters, 10 per body")])
+    extra = [Layout("plant_terms", [Slot("terms", n_terms, "1", "the step's parameter terms")])] if n_terms else []
     return [
+        *extra,
         plant_state_layout(n),
         plant_input_layout(n),
         plant.parameter_layout,

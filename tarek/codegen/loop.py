@@ -188,13 +188,16 @@ class PlantStep:
 
     def __init__(self, plant, backend: str = "compiled"):
         self.plant = plant
-        self.step = plant.step_function()
+        self.terms, self.step = plant.step_functions()
         self.backend = resolve_backend(backend)
         self.starts, self.pis, self.disturbances = plant.segments()
         self.plant_p = plant.step_parameters()
         self._lib = None
+        self._segment_terms: dict[int, np.ndarray] = {}  # the vm's parameter terms by segment
         if self.backend == "compiled":
-            self._lib, _ = compile_functions([self.step], ("advance.c",), "plant", plant_header(plant, self.step))
+            functions = [self.terms, self.step]
+            header = plant_header(plant, *functions)
+            self._lib, _ = compile_functions(functions, ("advance.c",), "plant", header)
             self._segments, self._segment_arrays = segments_struct(
                 self.starts, self.pis, self.disturbances, self.plant_p
             )
@@ -208,10 +211,11 @@ class PlantStep:
             return q, v
         for step in range(first_step, first_step + steps):
             segment = int(np.searchsorted(self.starts, step, side="right")) - 1
-            q, v = (
-                np.asarray(r, float).ravel()
-                for r in self.step(q, v, tau, self.pis[segment], self.plant_p, self.disturbances[segment])
-            )
+            parameters = (self.pis[segment], self.plant_p, self.disturbances[segment])
+            if segment not in self._segment_terms:
+                self._segment_terms[segment] = np.asarray(self.terms(*parameters), float).ravel()
+            results = self.step(q, v, tau, *parameters, self._segment_terms[segment])
+            q, v = (np.asarray(r, float).ravel() for r in results)
         return q, v
 
 

@@ -36,18 +36,21 @@ def pipeline_header(pipeline) -> str:
     return layout_header(pipeline.n, pipeline_layouts(pipeline), [pipeline.control_function])
 
 
-def plant_header(plant, step: ca.Function, *functions: ca.Function) -> str:
-    """``layout.h`` of a plant's generated step ``step`` (and other ``functions`` of the plant's
-    arguments, e.g. its derivatives for the Model Exchange FMU)."""
-    return layout_header(plant.n, plant_layouts(plant, step.size1_in(3)), [step, *functions])
+def plant_header(plant, terms: ca.Function, step: ca.Function, *functions: ca.Function) -> str:
+    """``layout.h`` of a plant's generated step ``step`` and its parameter ``terms``
+    (``Plant.step_functions``), and other ``functions`` of the plant's arguments, e.g. its
+    derivatives for the Model Exchange FMU."""
+    layouts = plant_layouts(plant, step.size1_in(3), terms.size1_out(0))
+    return layout_header(plant.n, layouts, [terms, step, *functions])
 
 
 def loop_functions(pipeline, plant) -> list[ca.Function]:
-    return [pipeline.control_function, plant.step_function()]  # control first: loop_header reads the plant second
+    # control first: loop_header reads the plant's terms and step after it
+    return [pipeline.control_function, *plant.step_functions()]
 
 
 def loop_header(pipeline, plant, functions: list[ca.Function]) -> str:
-    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, functions[1].size1_in(3))
+    layouts = pipeline_layouts(pipeline) + plant_layouts(plant, functions[2].size1_in(3), functions[1].size1_out(0))
     return layout_header(pipeline.n, layouts, functions)
 
 

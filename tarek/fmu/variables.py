@@ -216,12 +216,12 @@ def plant_model(experiment: Experiment) -> Model:
         "TAREK_PIPELINE": 0,
         "TAREK_PLANT_H": repr(plant.dt),
         "TAREK_NSEG": len(starts),
-        "TAREK_MODEL_WORK_SIZE": "TAREK_ADVANCE_SCRATCH_SIZE",
+        "TAREK_MODEL_WORK_SIZE": 1,  # none: a step's scratch is its tarek_plant_run (loop.h)
         "TAREK_CONTINUOUS_STATES": X.size,
     }
-    step, ode = plant.step_function(), plant.derivative_function()
-    header, dependencies = plant_header(plant, step, ode), _plant_dependencies(ode, reals)
-    return Model([step, ode], ("advance.c",), reals, arrays, defines, header, dependencies)
+    (terms, step), ode = plant.step_functions(), plant.derivative_function()
+    header, dependencies = plant_header(plant, terms, step, ode), _plant_dependencies(ode, reals)
+    return Model([terms, step, ode], ("advance.c",), reals, arrays, defines, header, dependencies)
 
 
 def _plant_dependencies(ode, reals: list[Real]) -> dict[int, list[int]]:

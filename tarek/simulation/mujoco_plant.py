@@ -449,7 +449,6 @@ class _Engine:
             f"#define TAREK_MUJOCO_BODY_VALUES {BODY_VALUES}",
             MUJOCO_STRUCT.c_typedef(),
             "int tarek_run(tarek_run_args *a);",
-            "int plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);",
         ]
         return "\n".join(lines)
 

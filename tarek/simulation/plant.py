@@ -1,7 +1,9 @@
 """The plant: the exact model of the arm integrated by fixed-step RK4, with payload and disturbance
 events (the plant model switches at a payload's pick-up and release; a disturbance torque is
 added to the held input). Its step is written once, as CasADi expressions
-(:meth:`Plant.step_function`), which the compiled loop, the vm backend and the plant FMU run.
+(:meth:`Plant.step_function`), which the compiled loop, the vm backend and the plant FMU run
+split in two (:meth:`Plant.step_functions`): the terms that depend on the parameters alone,
+evaluated once per event segment, and the step that reads them.
 
 Limits, when asked for (``torque_limit``, ``hard_stops``), are part of that step:
 
@@ -35,7 +37,24 @@ if TYPE_CHECKING:
 
     from tarek.codegen.loop import PlantStep
 
-__all__ = ["Plant", "PayloadEvent", "DisturbanceEvent", "rk4", "clip", "hard_stop", "has_position_limits"]
+__all__ = [
+    "INLINE_STEP_LIMIT",
+    "Plant",
+    "PayloadEvent",
+    "DisturbanceEvent",
+    "rk4",
+    "clip",
+    "hard_stop",
+    "has_position_limits",
+]
+
+
+#: the inputs of the plant's generated step (:meth:`Plant.step_function`)
+_STEP_INPUTS = ("q", "v", "tau", "pi", "fp", "disturbance")
+#: the most CasADi operations of a generated RK4 step written as straight-line code (four
+#: inlined stages; :meth:`Plant.step_functions`): about 10 bytes of machine code each, 30 KB, the
+#: size of a common level-1 instruction cache (32 KB)
+INLINE_STEP_LIMIT = 3000
 
 
 def clip(x, limit) -> Any:
@@ -205,16 +224,21 @@ class Plant:
             tau = clip(tau, fp[self.parameter_layout.slice("torque_limit")])
         return tau + disturbance
 
-    def step_function(self) -> ca.Function:
-        """``plant(q, v, tau, pi, fp, disturbance) -> (q, v)``: one RK4 step of size h as a CasADi
-        Function, the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per
-        body), holding the actuators' torque ``tau`` plus the ``disturbance`` (N m), and ``fp`` =
-        :attr:`parameter_layout` (friction, h, and the limits when the plant has them: the torque
-        saturates before the disturbance is added, a hard stop acts after the step)."""
+    def _step_expressions(self) -> tuple[list, list]:
+        """The inputs (q, v, tau, pi, fp, disturbance) and outputs (q_next, v_next) of one RK4
+        step as CasADi expressions (:meth:`step_function`)."""
         import casadi as ca
 
         (q, v, tau, pi, fp), acceleration = self._symbols()
         disturbance = ca.SX.sym("disturbance", self.n)
+        q1, v1 = self._integrate(acceleration, q, v, tau, fp, disturbance)
+        return [q, v, tau, pi, fp, disturbance], [q1, v1]
+
+    def _integrate(self, acceleration, q, v, tau, fp, disturbance) -> tuple[Any, Any]:
+        """One :func:`rk4` step of size h (of ``fp``) on ``acceleration`` holding the applied
+        torque, then the hard stops: on CasADi SX or MX expressions."""
+        import casadi as ca
+
         F = self.parameter_layout
         h = fp[F.offset("h")]
         coefficients = (0.5 * h, h, h / 6.0, h * h / 4.0, h * h / 2.0, h * h / 6.0)
@@ -227,13 +251,67 @@ class Plant:
                 q_rows.append(qj)
                 v_rows.append(vj)
             q1, v1 = ca.vertcat(*q_rows), ca.vertcat(*v_rows)
-        return ca.Function(
-            "plant",
-            [q, v, tau, pi, fp, disturbance],
-            [q1, v1],
-            ["q", "v", "tau", "pi", "fp", "disturbance"],
-            ["q_next", "v_next"],
+        return q1, v1
+
+    def step_function(self) -> ca.Function:
+        """``plant(q, v, tau, pi, fp, disturbance) -> (q, v)``: one RK4 step of size h as a CasADi
+        Function, the :func:`rk4` stages on Pinocchio's ABA with inertial parameters ``pi`` (10 per
+        body), holding the actuators' torque ``tau`` plus the ``disturbance`` (N m), and ``fp`` =
+        :attr:`parameter_layout` (friction, h, and the limits when the plant has them: the torque
+        saturates before the disturbance is added, a hard stop acts after the step)."""
+        import casadi as ca
+
+        inputs, outputs = self._step_expressions()
+        return ca.Function("plant", inputs, outputs, [*_STEP_INPUTS], ["q_next", "v_next"])
+
+    def step_functions(self) -> tuple[ca.Function, ca.Function]:
+        """:meth:`step_function` as the generated code runs it, in two functions:
+
+        * ``plant_terms(pi, fp, disturbance) -> terms``: every term of the step that depends on
+          the parameters alone (the inertias' products and quotients in the ABA, h's powers;
+          CasADi's ``extract_parametric``), evaluated when they change: at the start and at each
+          event segment;
+        * ``plant(q, v, tau, pi, fp, disturbance, terms) -> (q_next, v_next)``: the RK4 step that
+          reads those terms instead of computing them again.
+
+        A step whose four inlined stages would be more than :data:`INLINE_STEP_LIMIT` CasADi
+        operations (a 6-joint arm's: about 80 KB of straight-line machine code, more than the
+        instruction cache) runs its stages as four calls of one generated acceleration function
+        (``plant_stage``), a quarter of the code; a smaller one (the two-link arm's) stays
+        inlined, where the compiler shares work between the stages (sincos of one angle).
+
+        Each number is computed by the same operations on the same values as in
+        :meth:`step_function`, so both give the same results bit for bit."""
+        import casadi as ca
+
+        (q, v, tau, pi, fp), acceleration = self._symbols()
+        rewritten, symbols, parametric = ca.extract_parametric(acceleration(q, v, tau), ca.vertcat(pi, fp))
+        w = ca.vertcat(*symbols)
+        stage = ca.Function("plant_stage", [q, v, tau, pi, fp, w], [rewritten])
+        if 4 * stage.n_instructions() <= INLINE_STEP_LIMIT:
+            return self._inline_step_functions()
+        disturbance = ca.SX.sym("disturbance", self.n)
+        terms = ca.Function(
+            "plant_terms", [pi, fp, disturbance], [ca.vertcat(*parametric)], [*_STEP_INPUTS[3:]], ["terms"]
         )
+        sizes = (self.n, self.n, self.n, pi.numel(), fp.numel(), self.n, w.numel())
+        inputs = [ca.MX.sym(name, size) for name, size in zip([*_STEP_INPUTS, "terms"], sizes, strict=True)]
+        Q, V, T, PI, FP, D, W = inputs
+        q1, v1 = self._integrate(lambda q, v, tau: stage(q, v, tau, PI, FP, W), Q, V, T, FP, D)
+        step = ca.Function("plant", inputs, [q1, v1], [*_STEP_INPUTS, "terms"], ["q_next", "v_next"])
+        return terms, step
+
+    def _inline_step_functions(self) -> tuple[ca.Function, ca.Function]:
+        """:meth:`step_functions` of a step that stays one straight-line SX function."""
+        import casadi as ca
+
+        inputs, outputs = self._step_expressions()
+        rewritten, symbols, parametric = ca.extract_parametric(outputs, ca.vertcat(*inputs[3:]))
+        terms = ca.Function("plant_terms", inputs[3:], [ca.vertcat(*parametric)], [*_STEP_INPUTS[3:]], ["terms"])
+        step = ca.Function(
+            "plant", [*inputs, ca.vertcat(*symbols)], rewritten, [*_STEP_INPUTS, "terms"], ["q_next", "v_next"]
+        )
+        return terms, step
 
     def derivative_function(self) -> ca.Function:
         """``plant_ode(q, v, tau, pi, fp, disturbance) -> (q_dot, v_dot)``: the continuous

@@ -15,7 +15,7 @@
 /* what one run keeps between steps, sized by the layouts */
 typedef struct {
   double q[TAREK_N], v[TAREK_N], qm[TAREK_N], vm[TAREK_N], tau[TAREK_N];
-  double scratch[TAREK_ADVANCE_SCRATCH_SIZE];
+  tarek_plant_run plant;  /* the plant's segment and parameter terms (advance.c) */
   double x[TAREK_STATE_SIZE + 1], x1[TAREK_STATE_SIZE + 1];
   double record[TAREK_RECORD_SIZE], reference[TAREK_REFERENCE_SIZE];
 } tarek_run_buffers;
@@ -26,7 +26,7 @@ typedef struct {
  * Returns 0 when the steps ran or stopped on divergence (a->status says which), 1 on failure. */
 TAREK_EXPORT int tarek_run(tarek_run_args *a) {
   tarek_workspace ws = {0, 0, 0, 0};
-  tarek_work_fn fns[2] = {control_work, plant_work};
+  tarek_work_fn fns[2] = {control_work, tarek_plant_work};
   if (tarek_allocate(&ws, fns, 2)) return 1;
   tarek_run_buffers *b = malloc(sizeof(tarek_run_buffers));
   if (!b) { tarek_release(&ws); return 1; }
@@ -38,7 +38,8 @@ TAREK_EXPORT int tarek_run(tarek_run_args *a) {
   a->rows = 0; a->status = TAREK_STATUS_OK; a->joint = 0;
   const double limit = a->max_error;
   const double *q_ref = b->record + TAREK_RECORD_Q_REF;
-  int segment = 0, failed = 0;
+  tarek_plant_run_start(&b->plant);
+  int failed = 0;
   for (int k = 0; k < a->steps; ++k) {
     double t = (double)(a->k0 + k) * a->T;
     const double *nq = a->noise + (size_t)k * TAREK_NOISE_SIZE + TAREK_NOISE_Q;
@@ -71,8 +72,7 @@ TAREK_EXPORT int tarek_run(tarek_run_args *a) {
       if (worst >= 0) { a->status = TAREK_STATUS_ERROR_LIMIT; a->joint = worst; goto done; }
     }
     if (nx) memcpy(b->x, b->x1, sizeof(double) * nx);
-    if (tarek_advance_steps(&ws, &a->plant, b->q, b->v, b->tau, (a->k0 + k) * a->substeps, a->substeps, &segment,
-                            b->scratch)) { failed = 1; break; }
+    if (tarek_advance_steps(&ws, &a->plant, b->q, b->v, b->tau, (a->k0 + k) * a->substeps, a->substeps, &b->plant)) { failed = 1; break; }
   }
 done:
   memcpy(a->q, b->q, sizeof b->q);

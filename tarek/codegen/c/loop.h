@@ -7,8 +7,25 @@
 #include "workspace.h"
 #include "layout.h"
 
-/* scratch doubles tarek_advance_steps needs: the RK4 step's q and v */
-#define TAREK_ADVANCE_SCRATCH_SIZE (2 * TAREK_N)
+#ifndef TAREK_PLANT_TERMS_SIZE /* a plant without a generated step (MuJoCo's) has no parameter terms */
+#define TAREK_PLANT_TERMS_SIZE 0
+#endif
+
+/* What tarek_advance_steps keeps from one call to the next of a run: the event segment in force
+ * and the parameter terms of the generated step (plant_terms: Plant.step_functions) for the
+ * segment they were evaluated for, with the RK4 step's scratch q and v. A run starts with
+ * tarek_plant_run_start; a caller that changes segs->plant_p starts again. */
+typedef struct {
+  int segment;        /* the segment in force (the search starts there) */
+  int terms_segment;  /* the segment `terms` holds the terms of; -1: none yet */
+  double q1[TAREK_N], v1[TAREK_N];
+  double terms[TAREK_PLANT_TERMS_SIZE + 1];
+} tarek_plant_run;
+
+static inline void tarek_plant_run_start(tarek_plant_run *run) {
+  run->segment = 0;
+  run->terms_segment = -1;
+}
 
 /* One pipeline step: control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record), with
  * reference, x and record laid out as TAREK_REFERENCE_*, TAREK_STATE_* and TAREK_RECORD_*. */
@@ -16,10 +33,13 @@ int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, cons
                        const double *x, const double *p, const double *reference,
                        double *tau, double *x_next, double *record);
 
-/* `steps` RK4 plant steps from plant step `first_step` holding tau: q, v in place.
- * segment: in/out index of the segment in force (the search starts there).
- * buf: TAREK_ADVANCE_SCRATCH_SIZE doubles. Returns 0 on success. */
+/* The work sizes of the generated functions tarek_advance_steps calls (advance.c: plant_terms and
+ * plant; mujoco.c: none), for tarek_allocate. */
+int tarek_plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+
+/* `steps` RK4 plant steps from plant step `first_step` holding tau: q, v in place; `run` is the
+ * run's state (above). Returns 0 on success. */
 int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
-                        const double *tau, long long first_step, int steps, int *segment, double *buf);
+                        const double *tau, long long first_step, int steps, tarek_plant_run *run);
 
 #endif

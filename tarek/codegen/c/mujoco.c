@@ -21,7 +21,7 @@
  * loops in several threads at once) */
 static __thread tarek_mujoco *bound = 0;
 
-int plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+int tarek_plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   *sz_arg = 0; *sz_res = 0; *sz_iw = 0; *sz_w = 0;  /* no generated plant step: MuJoCo steps */
   return 0;
 }
@@ -43,14 +43,14 @@ static void apply_segment(tarek_mujoco *p, const tarek_plant_segments *segs, int
 }
 
 int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
-                        const double *tau, long long first_step, int steps, int *segment, double *buf) {
+                        const double *tau, long long first_step, int steps, tarek_plant_run *run) {
   (void)ws;
   tarek_mujoco *p = bound;
   const mjModel *m = (const mjModel *)p->model;
   mjData *d = (mjData *)p->data;
   const int n = TAREK_N;
   const double *limit = segs->plant_p + TAREK_MUJOCO_PARAMETERS_TORQUE_LIMIT;
-  double *applied = buf;
+  double *applied = run->q1;
   if (first_step == 0) { mj_resetData(m, d); p->applied_segment = -1; }
   for (int i = 0; i < n; ++i) {
     d->qpos[p->qpos[i]] = q[i];
@@ -60,10 +60,10 @@ int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, d
   }
   long long plant_step = first_step;
   for (int j = 0; j < steps; ++j, ++plant_step) {
-    while (*segment + 1 < segs->n_segments && segs->segment_start[*segment + 1] <= plant_step) ++*segment;
-    while (*segment > 0 && segs->segment_start[*segment] > plant_step) --*segment;
-    if (*segment != p->applied_segment) apply_segment(p, segs, *segment);
-    const double *disturbance = segs->segment_disturbance + (size_t)*segment * TAREK_N;
+    while (run->segment + 1 < segs->n_segments && segs->segment_start[run->segment + 1] <= plant_step) ++run->segment;
+    while (run->segment > 0 && segs->segment_start[run->segment] > plant_step) --run->segment;
+    if (run->segment != p->applied_segment) apply_segment(p, segs, run->segment);
+    const double *disturbance = segs->segment_disturbance + (size_t)run->segment * TAREK_N;
     for (int i = 0; i < n; ++i) {
       if (p->actuator[i] >= 0) {
         d->ctrl[p->actuator[i]] = applied[i] * p->ctrl_scale[i];

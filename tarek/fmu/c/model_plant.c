@@ -6,7 +6,7 @@
 
 #include "fmu_core.h"
 
-const tarek_work_fn tarek_model_work[] = {plant_work, plant_ode_work};
+const tarek_work_fn tarek_model_work[] = {tarek_plant_work, plant_ode_work};
 const int tarek_model_functions = 2;
 const double tarek_model_period = TAREK_PLANT_H;
 const char *const tarek_model_step_name = "RK4 steps";
@@ -31,7 +31,8 @@ int tarek_model_advance(tarek_instance *m, double h) {
   memcpy(q, m->d.x + TAREK_PLANT_STATE_Q, sizeof q);
   memcpy(v, m->d.x + TAREK_PLANT_STATE_V, sizeof v);
   memcpy(partial_p, TAREK_PLANT_P, sizeof partial_p);
-  int segment = 0;
+  tarek_plant_run run, partial_run; /* per call: the terms of the segments it steps through */
+  tarek_plant_run_start(&run);
   const tarek_plant_segments segs = {.n_segments = TAREK_NSEG, .segment_start = TAREK_SEG_START,
                                      .segment_pi = TAREK_SEG_PI, .segment_disturbance = TAREK_SEG_DIST,
                                      .plant_p = TAREK_PLANT_P};
@@ -52,12 +53,15 @@ int tarek_model_advance(tarek_instance *m, double h) {
             hp, INT_MAX);
         return 1;
       }
-      failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &segment, m->work);
+      failed = tarek_advance_steps(&m->ws, &segs, q, v, tau, k, (int)steps, &run);
       time = (double)(k + steps) * hp;
     } else { /* to the next grid point or the end, whichever comes first */
       double stop = next < end ? next : end;
       partial_p[TAREK_PLANT_PARAMETERS_H] = stop - time;
-      failed = tarek_advance_steps(&m->ws, &partial, q, v, tau, k, 1, &segment, m->work);
+      tarek_plant_run_start(&partial_run); /* another h: the step's terms are evaluated for it */
+      partial_run.segment = run.segment;
+      failed = tarek_advance_steps(&m->ws, &partial, q, v, tau, k, 1, &partial_run);
+      run.segment = partial_run.segment;
       time = stop;
     }
     if (failed) {
