@@ -91,8 +91,10 @@ def test_a_six_joint_step_calls_one_stage_function_and_a_two_link_step_is_inline
     from tarek.codegen.sources import generate_sources
 
     code = generate_sources([big], (), "")["generated.c"]
-    assert code.count("/* plant_stage:") == 1  # generated once, called four times
-    assert code.count("casadi_f") > 0
+    assert code.count("/* plant_stage:") == 1  # generated once
+    assert code.count(" = plant_stage(") == 4  # called for each of the four RK4 stages
+    inlined = generate_sources([big_plant.step_function()], (), "")["generated.c"]
+    assert 4 * code.count("sin(") == inlined.count("sin(") > 0  # one stage's code, not four copies
 
 
 @pytest.mark.parametrize("name", ["two_link", "ur5"])
