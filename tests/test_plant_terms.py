@@ -1,7 +1,8 @@
 """The plant's generated step split into its parameter terms and the step that reads them
 (``Plant.step_functions``): the same numbers as the one-function step (``Plant.step_function``)
 bit for bit, in CasADi's virtual machine and in the compiled code, across event segments; the
-6-joint arm's stages are one called function, the two-link arm's stay inlined."""
+6-joint arm's stages are one called function reading the terms, the two-link arm's step stays
+one inlined function with its terms in it."""
 
 from __future__ import annotations
 
@@ -64,16 +65,17 @@ def test_the_split_step_equals_the_one_function_step_bit_for_bit(name, request):
                 assert _same(expected[0], got[0]) and _same(expected[1], got[1])
 
 
-def test_the_terms_differ_between_segments_and_the_step_reads_them(two_link):
+def test_the_terms_differ_between_segments_and_the_step_reads_them(ur5):
     """The terms are what changes with the parameters: a payload changes them, and the step run
     with another segment's terms gives another result (they are not dead inputs)."""
-    plant = _plants(two_link)[0]
+    plant = _plants(ur5)[0]
     terms, step = plant.step_functions()
     _, pis, disturbances = plant.segments()
     fp = plant.step_parameters()
     w0, w1 = (np.asarray(terms(pi, fp, d)).ravel() for pi, d in zip(pis[:2], disturbances[:2], strict=True))
-    assert not np.array_equal(w0, w1)
-    q, v, tau = np.array([0.3, -0.2]), np.array([0.5, 1.0]), np.array([2.0, -1.0])
+    assert w0.size > 0 and not np.array_equal(w0, w1)
+    rng = np.random.default_rng(5)
+    q, v, tau = rng.normal(size=ur5.n), rng.normal(size=ur5.n), rng.normal(0.0, 10.0, ur5.n)
     right = step(q, v, tau, pis[1], fp, disturbances[1], w1)
     wrong = step(q, v, tau, pis[1], fp, disturbances[1], w0)
     assert not _same(right[1], wrong[1])
@@ -82,8 +84,9 @@ def test_the_terms_differ_between_segments_and_the_step_reads_them(two_link):
 def test_a_six_joint_step_calls_one_stage_function_and_a_two_link_step_is_inlined(two_link, ur5):
     """The layout: the UR5's four inlined stages would be over INLINE_STEP_LIMIT operations, so its
     step is an MX function calling plant_stage; the two-link arm's stays one SX function under it."""
-    small = Plant(two_link, DT).step_functions()[1]
+    small_terms, small = Plant(two_link, DT).step_functions()
     assert small.is_a("SXFunction") and small.n_instructions() <= INLINE_STEP_LIMIT
+    assert small_terms.size1_out(0) == 0  # inlined, the terms stay in the step
     big_plant = Plant(ur5, DT)
     big = big_plant.step_functions()[1]
     assert big.is_a("MXFunction")

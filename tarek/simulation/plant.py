@@ -267,8 +267,8 @@ class Plant:
     def step_functions(self) -> tuple[ca.Function, ca.Function]:
         """:meth:`step_function` as the generated code runs it, in two functions:
 
-        * ``plant_terms(pi, fp, disturbance) -> terms``: every term of the step that depends on
-          the parameters alone (the inertias' products and quotients in the ABA, h's powers;
+        * ``plant_terms(pi, fp, disturbance) -> terms``: every term of the acceleration that
+          depends on the parameters alone (the inertias' products and quotients in the ABA;
           CasADi's ``extract_parametric``), evaluated when they change: at the start and at each
           event segment;
         * ``plant(q, v, tau, pi, fp, disturbance, terms) -> (q_next, v_next)``: the RK4 step that
@@ -277,8 +277,9 @@ class Plant:
         A step whose four inlined stages would be more than :data:`INLINE_STEP_LIMIT` CasADi
         operations (a 6-joint arm's: about 80 KB of straight-line machine code, more than the
         instruction cache) runs its stages as four calls of one generated acceleration function
-        (``plant_stage``), a quarter of the code; a smaller one (the two-link arm's) stays
-        inlined, where the compiler shares work between the stages (sincos of one angle).
+        (``plant_stage``), a quarter of the code, which reads the terms. A smaller one (the
+        two-link arm's) stays one inlined function with its terms in it (``terms`` is empty):
+        the compiler shares them between the stages, and hoisting them out was measured slower.
 
         Each number is computed by the same operations on the same values as in
         :meth:`step_function`, so both give the same results bit for bit."""
@@ -302,15 +303,16 @@ class Plant:
         return terms, step
 
     def _inline_step_functions(self) -> tuple[ca.Function, ca.Function]:
-        """:meth:`step_functions` of a step that stays one straight-line SX function."""
+        """:meth:`step_functions` of a step that stays one straight-line SX function: there the
+        parameter terms are left in the step (no terms), since the compiler already shares them
+        between the four inlined stages, and reading them as inputs was measured to cost more
+        than it saves (docs/performance.md)."""
         import casadi as ca
 
         inputs, outputs = self._step_expressions()
-        rewritten, symbols, parametric = ca.extract_parametric(outputs, ca.vertcat(*inputs[3:]))
-        terms = ca.Function("plant_terms", inputs[3:], [ca.vertcat(*parametric)], [*_STEP_INPUTS[3:]], ["terms"])
-        step = ca.Function(
-            "plant", [*inputs, ca.vertcat(*symbols)], rewritten, [*_STEP_INPUTS, "terms"], ["q_next", "v_next"]
-        )
+        none = ca.SX(0, 1)
+        terms = ca.Function("plant_terms", inputs[3:], [none], [*_STEP_INPUTS[3:]], ["terms"])
+        step = ca.Function("plant", [*inputs, none], outputs, [*_STEP_INPUTS, "terms"], ["q_next", "v_next"])
         return terms, step
 
     def derivative_function(self) -> ca.Function:
