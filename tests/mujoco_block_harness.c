@@ -72,11 +72,12 @@ int main(int argc, char **argv) {
   B(_inputs) u;
   B(_outputs) y;
   memset(&u, 0, sizeof u); /* use_reference = 0: the block's own trajectory */
-  double row[TAREK_LOOP_ROW_SIZE + TAREK_RECORD_SIZE], buf[TAREK_ADVANCE_SCRATCH_SIZE];
+  double row[TAREK_LOOP_ROW_SIZE + TAREK_RECORD_SIZE];
   FILE *out = fopen(argv[3], "wb");
   if (!out) return 2;
   if (B(_startup)(&block)) return 3;
-  int segment = 0;
+  tarek_plant_run run;
+  tarek_plant_run_start(&run);
   long long k = 0;
   for (; k < steps; ++k) {
     const double *nq = noise + k * TAREK_NOISE_SIZE + TAREK_NOISE_Q;
@@ -92,7 +93,7 @@ int main(int argc, char **argv) {
     memcpy(row + TAREK_LOOP_ROW_SIZE, block.record, RECORD_BYTES); /* every signal tarek run records */
     fwrite(row, sizeof row, 1, out);
     /* the torque held over the control period: `substeps` MuJoCo steps */
-    tarek_mujoco_advance(&plant, &segs, q, v, y.tau, k * substeps, (int)substeps, &segment, buf);
+    tarek_mujoco_advance(&plant, &segs, q, v, y.tau, k * substeps, (int)substeps, &run);
     if (plant.warning >= 0) { ++k; break; } /* MuJoCo found its step unstable */
   }
   fclose(out);
