@@ -27,6 +27,7 @@ on the import path), and the best of each is compared:
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import subprocess
@@ -40,12 +41,13 @@ CASES = ["ch9_tarek", "panda_tarek", "panda_tarek_consistent"]
 _TIMER = r"""
 #define _POSIX_C_SOURCE 199309L
 #include <time.h>
+#define TIMER_SLOTS 64
 int ekf_step(const double** arg, double** res, long long int* iw, double* w, int mem);
 int ekf_step_work(long long int* n_arg, long long int* n_res, long long int* n_iw, long long int* n_w);
 __attribute__((visibility("default"))) double ekf_timer(const double* s, const double* z, const double* u,
     const double* p, double* out, int reps, long long int* iw, double* w) {
-  const double* arg[8] = {s, z, u, p};
-  double* res[4] = {out};
+  const double* arg[TIMER_SLOTS] = {s, z, u, p};  /* the step uses the slots after its own as */
+  double* res[TIMER_SLOTS] = {out};               /* its calls' arguments (sz_arg, sz_res) */
   struct timespec t0, t1;
   clock_gettime(CLOCK_MONOTONIC, &t0);
   for (int k = 0; k < reps; ++k) ekf_step(arg, res, iw, w, 0);
@@ -116,10 +118,11 @@ def measure(config: str) -> dict:
     s, z, u, p = sym.sym("s", ekf.state_size), sym.sym("z", ekf.n), sym.sym("u", ekf.n), sym.sym("p", layout.size)
     P = layout.symbols(p)
     dynamics = Dynamics.of(pipeline.controller.model)
-    step = ekf.symbolic_step(
-        P, s, z, u, dynamics.aba_pi, ekf.param.symbolic_standard, P["viscous_hat"], P["coulomb_hat"]
-    )[0]
+    if "forward_dynamics" in inspect.signature(ekf.symbolic_step).parameters:  # before the regressor's Jacobian
+        dynamics = dynamics.aba_pi
+    step = ekf.symbolic_step(P, s, z, u, dynamics, ekf.param.symbolic_standard, P["viscous_hat"], P["coulomb_hat"])[0]
     function = ca.Function("ekf_step", [s, z, u, p], [step])
+    assert max(function.sz_arg(), function.sz_res()) <= 64, "raise the timer's TIMER_SLOTS"
     gen = ca.CodeGenerator("ekf_step.c", {"casadi_real": "double", "casadi_int": "long long int"})
     gen.add(function)
     code = _faster_dense_products(gen.dump())

@@ -22,7 +22,14 @@ import numpy as np
 
 from tarek.config.build import load_experiment
 
-CONFIGS = ["ch9_tarek", "ch9_tarek_noise", "ch9_tarek_exciting", "panda_tarek", "panda_tarek_consistent"]
+CONFIGS = [
+    "ch9_tarek",
+    "ch9_tarek_noise",
+    "ch9_tarek_exciting",
+    "ch9_tarek_mujoco",
+    "panda_tarek",
+    "panda_tarek_consistent",
+]
 SIGNALS = ("q_hat", "v_hat", "theta_hat")
 
 

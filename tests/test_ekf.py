@@ -28,7 +28,7 @@ def _ekf(robot, param, **kw):
 
 def _linearization(ekf):
     """(x, u) -> (f, F, M^-1) of the filter's generated linearization, evaluated numerically."""
-    function = ekf.linearization_function(Dynamics.of(ekf.model).aba_pi, ekf.param.symbolic_standard)
+    function = ekf.linearization_function(Dynamics.of(ekf.model), ekf.param.symbolic_standard)
     zeros = np.zeros(ekf.p)
     low = zeros if ekf.theta_min is None else ekf.theta_min
     high = zeros if ekf.theta_max is None else ekf.theta_max
@@ -38,6 +38,31 @@ def _linearization(ekf):
         return np.array(f).ravel(), np.array(F), np.array(Minv)
 
     return evaluate
+
+
+def _pinocchio_linearization(ekf, x, u):
+    """(f, F, M^-1) of the filter's model in NumPy from Pinocchio alone (ABA, its analytic
+    derivatives, the joint torque regressor), independent of the generated code."""
+    n, p, param = ekf.n, ekf.p, ekf.param
+    q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
+    model = param.model(ekf.model, theta)
+    tau = u - model.viscous * v - model.coulomb * np.sign(v)
+    da_dq, da_dv, M_inv = pin.computeABADerivatives(model.model, model.data, q, v, tau)
+    a = model.data.ddq.copy()
+    M_inv = np.triu(M_inv) + np.triu(M_inv, 1).T  # Pinocchio fills the upper triangle
+    Y = pin.computeJointTorqueRegressor(model.model, model.data, q, v, a)
+    sigma, slope = np.zeros(p), np.zeros(p)
+    if ekf.theta_max is not None:
+        above = theta > ekf.theta_max
+        sigma[above], slope[above] = -ekf.alpha * (theta - ekf.theta_max)[above], -ekf.alpha
+    if ekf.theta_min is not None:
+        below = theta < ekf.theta_min
+        sigma[below], slope[below] = -ekf.alpha * (theta - ekf.theta_min)[below], -ekf.alpha
+    F = np.zeros((2 * n + p, 2 * n + p))
+    F[:n, n : 2 * n] = np.eye(n)
+    F[n : 2 * n] = np.hstack([da_dq, da_dv - M_inv * model.viscous, -M_inv @ Y @ param.jacobian(theta)])
+    F[2 * n :, 2 * n :] = np.diag(slope)
+    return np.concatenate([v, a, sigma]), F, M_inv
 
 
 def _fd_jacobian(linearize, x, u, h=1e-6):
@@ -321,18 +346,31 @@ def test_every_parametrization_meets_the_contract_the_filter_relies_on(kind, pla
 
 @pytest.mark.parametrize(
     "case, graph, bounded",
-    [("planar", "SX", False), ("planar", "SX", True), ("planar", "MX", True), ("ur5", "MX", False)],
+    [
+        ("planar", "SX", False),
+        ("planar", "SX", True),
+        ("planar", "MX", True),
+        ("ur5", "MX", False),
+        ("panda_consistent", "MX", False),
+    ],
 )
-def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounded, planar, ur5):
-    """The step's block algebra (Phi's rows applied without forming Phi, H as a slice, the Joseph
-    form as P + C + C^T) against the textbook dense algebra in NumPy on the same linearization:
-    Phi = I + F T + (F T)^2 / 2, P- = Phi P Phi^T + G Q G^T T, P+ = (I - K H) P- (I - K H)^T + K R K^T
-    (the product form of Joseph's), from a random positive-definite P, with and without the
-    sigma-modification active on some parameters. 1e-12 relative; P+ exactly symmetric."""
+def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounded, planar, ur5, panda):
+    """The step (F from the regressor and RNEA's derivative, Phi's rows applied without forming
+    Phi, H as a slice, the Joseph form as P + C + C^T) against an independent dense filter in
+    NumPy: f, F and M^-1 from Pinocchio (pin.aba, computeABADerivatives, the joint torque
+    regressor times d standard / d theta, the sigma-modification's slope), Phi = I + F T + (F T)^2 / 2,
+    P- = Phi P Phi^T + G Q G^T T, P+ = (I - K H) P- (I - K H)^T + K R K^T (the product form of
+    Joseph's), from a random positive-definite P and state, with and without the
+    sigma-modification active on some parameters. 1e-10 relative; P+ exactly symmetric."""
     import casadi as ca
 
-    robot = planar if case == "planar" else ur5
-    param = Parametrization.planar(planar) if case == "planar" else Parametrization.link(ur5, 6)
+    robot = {"planar": planar, "ur5": ur5, "panda_consistent": panda}[case]
+    if case == "planar":
+        param = Parametrization.planar(planar)
+    elif case == "ur5":
+        param = Parametrization.link(ur5, 6)
+    else:
+        param = LogCholeskyParametrization.of(panda, "panda_joint6")
     p = param.p
     bounds = {}
     if bounded:  # the first parameter above its bound, the second below, the others inside
@@ -358,7 +396,7 @@ def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounde
     flat = np.concatenate([[1.0], x, P0.ravel(order="F"), [0.0]])
     sym = ekf.symbol_type
     s, zs, us = sym.sym("s", flat.size), sym.sym("z", n), sym.sym("u", n)
-    dynamics = Dynamics.of(ekf.model).aba_pi
+    dynamics = Dynamics.of(ekf.model)
     step = ca.Function(
         "step",
         [s, zs, us],
@@ -369,8 +407,8 @@ def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounde
         ],
     )
     out = ekf.state_layout.split(np.array(step(flat, z, u)).ravel())
-    # the reference: the same linearization, the dense algebra
-    f, F, Minv = _linearization(ekf)(x, u)
+    # the reference: Pinocchio's linearization, the dense algebra
+    f, F, Minv = _pinocchio_linearization(ekf, x, u)
     T = ekf.dt
     FT = F * T
     Phi = np.eye(N) + FT + FT @ FT / 2
@@ -387,8 +425,8 @@ def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounde
     x_new = x_pred + K @ (z - x_pred[:n])
     P_out = out["covariance"].reshape(N, N, order="F")
     assert np.array_equal(P_out, P_out.T)
-    assert np.abs(P_out - P_new).max() <= 1e-12 * np.abs(P_new).max()
-    assert np.abs(out["mean"] - x_new).max() <= 1e-12 * np.abs(x_new).max()
+    assert np.abs(P_out - P_new).max() <= 1e-10 * np.abs(P_new).max()
+    assert np.abs(out["mean"] - x_new).max() <= 1e-10 * np.abs(x_new).max()
     innovation = z - x_pred[:n]
     assert out["nis"][0] == pytest.approx(innovation @ np.linalg.solve(S, innovation), rel=1e-10)
     if bounded:  # the sigma-modification's slope is in Phi's theta rows

@@ -41,7 +41,7 @@ import numpy as np
 from pydantic import model_validator
 
 from tarek.blocks.layout import Layout, Signal, Slot, Tunable
-from tarek.dynamics.friction import remove_friction
+from tarek.dynamics.friction import add_friction, remove_friction
 from tarek.dynamics.model import RobotModel
 from tarek.errors import ModelError
 from tarek.estimation.parametrization import ThetaParametrization
@@ -137,7 +137,7 @@ class Estimator(Protocol):
         """The runtime parameters of :meth:`symbolic_step`: name -> values."""
 
     def symbolic_step(
-        self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb
+        self, P: dict, state, z, u, dynamics, standard, viscous, coulomb
     ) -> tuple[Any, Any, Any, Any, Any]:
         """(state_next, q_hat, v_hat, theta_hat, nis) as CasADi expressions."""
 
@@ -300,11 +300,16 @@ class ExtendedKalmanFilter:
 
         return ca.MX if 2 * self.n + self.p >= self.MATRIX_GRAPH_FROM else ca.SX
 
-    def linearization_function(self, forward_dynamics, standard) -> Any:
+    def linearization_function(self, dynamics, standard) -> Any:
         """``linearize(x, u, viscous, coulomb, bounds) -> (f, F, Minv)`` in CasADi scalars:
-        f = [v, a, sigma], F = df/dx by automatic differentiation and M^-1 = da/du, with
-        ``a = forward_dynamics(q, v, u - viscous v - coulomb sign(v), standard(theta))`` and
-        ``bounds`` = (alpha, theta_min, theta_max) as given."""
+        f = [v, a, sigma] with ``a = aba_pi(q, v, u - viscous v - coulomb sign(v), standard(theta))``,
+        F = df/dx and M^-1 = da/du, ``bounds`` = (alpha, theta_min, theta_max) as given
+        (``dynamics``: the arm's :class:`~tarek.codegen.dynamics.Dynamics`).
+
+        da/dx is not ABA's derivative: ``M(q) a + h(q, v) + F(v) = u`` holds along the dynamics, so
+        ``da/dx = -M^-1 dr/dx`` with ``r(x) = rnea(q, v, a, standard(theta)) + F(v)`` at the fixed
+        a (in theta's columns the regressor times d standard / d theta), M from CRBA and M^-1
+        through its Cholesky factor."""
         import casadi as ca
 
         n, p = self.n, self.p
@@ -312,22 +317,31 @@ class ExtendedKalmanFilter:
         viscous, coulomb = ca.SX.sym("viscous", n), ca.SX.sym("coulomb", n)
         alpha, low, high = ca.SX.sym("alpha"), ca.SX.sym("theta_min", p), ca.SX.sym("theta_max", p)
         q, v, theta = x[:n], x[n : 2 * n], x[2 * n :]
-        a = forward_dynamics(q, v, remove_friction(u, viscous, coulomb, v), standard(theta))
-        f = ca.vertcat(v, a, self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta))
-        return ca.Function(
-            "linearize", [x, u, viscous, coulomb, alpha, low, high], [f, ca.jacobian(f, x), ca.jacobian(a, u)]
+        pi = standard(theta)
+        a = dynamics.aba_pi(q, v, remove_friction(u, viscous, coulomb, v), pi)
+        a_fixed = ca.SX.sym("a", n)  # r's acceleration, held while differentiating in x
+        r = add_friction(dynamics.rnea_pi(q, v, a_fixed, pi), viscous, coulomb, v)
+        dr = ca.substitute(ca.jacobian(r, x), a_fixed, a)
+        Minv = _spd_inverse_function(n)(dynamics.crba_pi(q, pi))
+        sigma = self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta)
+        f = ca.vertcat(v, a, sigma)
+        F = ca.vertcat(
+            ca.horzcat(ca.SX(n, n), ca.SX.eye(n), ca.SX(n, p)),
+            -ca.mtimes(Minv, dr),
+            ca.horzcat(ca.SX(p, 2 * n), ca.jacobian(sigma, theta)),
         )
+        return ca.Function("linearize", [x, u, viscous, coulomb, alpha, low, high], [f, F, Minv])
 
     def symbolic_step(
-        self, P: dict, state, z, u, forward_dynamics, standard, viscous, coulomb
+        self, P: dict, state, z, u, dynamics, standard, viscous, coulomb
     ) -> tuple[Any, Any, Any, Any, Any]:
         """One filter step on CasADi expressions: ``(state_next, q_hat, v_hat, theta_hat, nis)``.
 
         ``state``: the flat vector of :attr:`state_size` (first value 0 before the first
         measurement: then the filter starts at [z, 0, theta_0], diag(P0), section 9.3.1);
-        ``forward_dynamics(q, v, tau, pi)``: the model's ABA with inertial parameters ``pi =
-        standard(theta)``. Otherwise the predict and update of the module docstring, with F by
-        automatic differentiation and M^-1 as d a / d u.
+        ``dynamics``: the model's generated :class:`~tarek.codegen.dynamics.Dynamics` (ABA, RNEA,
+        CRBA with the inertial parameters ``pi = standard(theta)``). Otherwise the predict and
+        update of the module docstring, with F and M^-1 of :meth:`linearization_function`.
         """
         import casadi as ca
 
@@ -337,7 +351,7 @@ class ExtendedKalmanFilter:
         started, x = state[slots["started"].start], state[slots["mean"]]
         Pm = ca.reshape(state[slots["covariance"]], N, N)
         unset = ca.DM.zeros(p)
-        f, F, Minv = self.linearization_function(forward_dynamics, standard)(
+        f, F, Minv = self.linearization_function(dynamics, standard)(
             x, u, viscous, coulomb, P["alpha"], P.get("theta_min", unset), P.get("theta_max", unset)
         )
         # predict: mean x + T f + T^2/2 F f, covariance Phi P Phi^T + G Q G^T T (see _transition)
@@ -348,8 +362,21 @@ class ExtendedKalmanFilter:
         P_xx = transition.dynamic_columns(Y.T) + ca.diagcat(ca.DM.zeros(n, n), GQG)  # [A B] P [A B]^T + ...
         P_xx = 0.5 * (P_xx + P_xx.T)  # then P_pred, and P + C + C^T below, are exactly symmetric
         P_tx, P_tt = transition.parameter_blocks(Y[2 * n :, :], Pm[2 * n :, 2 * n :])
-        P_tt = P_tt + ca.diag(P["Q2"] * T)
-        P_pred = ca.blockcat([[P_xx, P_tx.T], [P_tx, P_tt]])
+        # P_pred written over a copy of P block by block, in P's column order (a blockcat of the
+        # blocks is the transpose of a horzcat of transposes): [A B] P [A B]^T and the theta
+        # rows into the first 2n columns, their transpose into the first 2n rows of the rest
+        copy = type(Pm)
+        first = copy(Y)
+        first[: 2 * n, :] = P_xx
+        P_pred = copy(Pm)
+        if transition.D is None:  # P_tx = Y's theta rows, P_tt unchanged but for Q2 T on its diagonal
+            theta_diagonal = [(2 * n + i) * (N + 1) for i in range(p)]
+            P_pred[theta_diagonal] = P_pred[theta_diagonal] + P["Q2"] * T
+        else:
+            first[2 * n :, :] = P_tx
+            P_pred[2 * n :, 2 * n :] = P_tt + ca.diag(P["Q2"] * T)
+        P_pred[:, : 2 * n] = first
+        P_pred[: 2 * n, 2 * n :] = P_tx.T
         # update with z = q + noise, H = [I 0 0]: H P^T a column slice, H P H^T a block; the Joseph
         # form P - K W^T - W K^T + K S K^T (W = P H^T) as P + C + C^T with C = K (K S / 2 - W)^T
         S = P_pred[:n, :n] + ca.diag(P["R"])
@@ -363,7 +390,10 @@ class ExtendedKalmanFilter:
         nis = ca.mtimes(ca.mtimes(innovation.T, S_inv), innovation)
         x0 = ca.vertcat(z, ca.DM.zeros(n), P["theta_0"])
         x_out = ca.if_else(started, x_new, x0)
-        P_out = ca.if_else(started, P_new, ca.diag(P["P0"]))
+        # P_new where started, else diag(P0): one pass over P_new and one over the diagonal
+        P_out = ca.if_else(started, P_new, 0.0)
+        diagonal = [i * (N + 1) for i in range(N)]
+        P_out[diagonal] = P_out[diagonal] + ca.if_else(started, 0.0, P["P0"])
         nis_out = ca.if_else(started, nis, 0.0)
         state_next = ca.vertcat(1.0, x_out, ca.reshape(P_out, N * N, 1), nis_out)  # the order of state_layout
         return state_next, x_out[:n], x_out[n : 2 * n], x_out[2 * n :], nis_out

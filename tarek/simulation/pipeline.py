@@ -190,7 +190,7 @@ class Pipeline:
                 x[X.slice("estimator")],
                 q_meas,
                 x[X.slice("tau_held")],
-                dyn.aba_pi,
+                dyn,
                 ekf.param.symbolic_standard,
                 viscous,
                 coulomb,
