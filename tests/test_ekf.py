@@ -1,7 +1,7 @@
 """Extended Kalman filter and the TAREK pipeline (chapters VIII-IX).
 
-The filter runs as generated code (CasADi): its Jacobian (automatic differentiation of the
-generated ABA) is checked against central differences (h = 1e-6, 1e-6 relative to the block's
+The filter runs as generated code (CasADi): its Jacobian (from the generated RNEA's derivative
+and CRBA's mass matrix) is checked against central differences (h = 1e-6, 1e-6 relative to the block's
 scale) and against Pinocchio's own derivatives (ABA derivatives, regressor; 1e-9); parametrized
 models reproduce their base parameters to 1e-12; with the
 true parameters the TAREK loop matches the SMFC on true states to 2e-3 deg; on the

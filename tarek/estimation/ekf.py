@@ -12,8 +12,11 @@ third case reads "theta_i < theta_max"; it must be "theta_i > theta_max"), zero 
 
 The filter is written as CasADi expressions (:meth:`ExtendedKalmanFilter.symbolic_step`) and runs
 as generated code with the rest of the pipeline. The Jacobian F = df/dx (eqs. 9.9-9.12; 9.12 is
-F23, not a second F21) is CasADi's automatic derivative of Pinocchio's generated ABA with the
-inertial parameters as symbols (``Parametrization.symbolic_standard``), and ``M^-1 = da/du``.
+F23, not a second F21) comes from the implicit form of the dynamics, ``M(q) a + h(q, v) + F(v) =
+u``: ``da/dx = -M^-1 dr/dx`` with r Pinocchio's generated RNEA (plus friction) at the acceleration
+ABA gives, differentiated by CasADi in q, v and theta (in theta's columns the regressor times d
+standard / d theta, ``Parametrization.symbolic_standard``), and ``M^-1 = da/du`` from CRBA's M
+through its Cholesky factor: half the operations of differentiating ABA itself.
 
 Sampled measurements ``z_k = q(t_k) + v_k`` (H = [I 0 0], covariance R): between samples the
 mean follows the second-order Taylor step ``x + T f + T^2/2 F f`` (local error O(T^3), 1e-12 rad
