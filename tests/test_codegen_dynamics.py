@@ -10,6 +10,8 @@ import pinocchio as pin
 import pytest
 
 from tarek.codegen.dynamics import Dynamics, structure
+from tarek.codegen.generator import FUNCTION_NAMES, generate
+from tarek.errors import BuildError
 
 ARMS = ["two_link", "planar", "ur5", "panda"]
 
@@ -102,3 +104,58 @@ def test_structure_key_is_the_hash_of_the_binary_file_pinocchio_writes(name, req
     path = tmp_path / "model.bin"
     canonical.saveToBinary(str(path))
     assert key == content_hash([path.read_bytes()])
+
+
+def _every_joint_type_arm() -> pin.Model:
+    """A chain of one joint of every type in the generator's joint collection (generator/joints.hpp),
+    with random placements and inertias."""
+    rng = np.random.default_rng(5)
+    axis = rng.standard_normal(3)
+    joints = [
+        pin.JointModelRX(),
+        pin.JointModelRY(),
+        pin.JointModelRZ(),
+        pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis)),
+        pin.JointModelPX(),
+        pin.JointModelPY(),
+        pin.JointModelPZ(),
+        pin.JointModelPrismaticUnaligned(-axis / np.linalg.norm(axis)),
+    ]
+    model = pin.Model()
+    parent = 0
+    for k, joint in enumerate(joints):
+        placement = pin.SE3(pin.exp3(rng.uniform(-1, 1, 3)), rng.uniform(-0.3, 0.3, 3))
+        parent = model.addJoint(parent, joint, placement, f"j{k}")
+        body = pin.Inertia(rng.uniform(0.5, 2.0), rng.uniform(-0.1, 0.1, 3), np.diag(rng.uniform(0.01, 0.1, 3)))
+        model.appendBodyToJoint(parent, body, pin.SE3.Identity())
+    return model
+
+
+def _load(folder):
+    import casadi as ca
+
+    return {name: ca.Function.load(str(folder / f"{name}.casadi")) for name in FUNCTION_NAMES}
+
+
+def test_every_joint_type_of_the_generators_collection_equals_pinocchio(tmp_path):
+    model = _every_joint_type_arm()
+    generate(model, tmp_path)
+    f = _load(tmp_path)
+    data, rng = model.createData(), np.random.default_rng(13)
+    pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+    for _ in range(50):
+        q, v, a = rng.uniform(-np.pi, np.pi, (3, model.nq))
+        tau = pin.rnea(model, data, q, v, a)
+        _close(f["rnea_pi"](q, v, a, pi), tau)
+        _close(f["nle_pi"](q, v, pi), pin.nonLinearEffects(model, data, q, v))
+        M = pin.crba(model, data, q)
+        _close(f["crba_pi"](q, pi), np.triu(M) + np.triu(M, 1).T)
+        _close(f["aba_pi"](q, v, tau, pi), pin.aba(model, data, q, v, tau))
+
+
+def test_a_joint_type_outside_the_generators_collection_is_a_clear_error(tmp_path):
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelHelicalUnaligned(np.array([0.0, 0.0, 1.0]), 0.1), pin.SE3.Identity(), "h")
+    model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+    with pytest.raises(BuildError, match="only revolute and prismatic joints are supported"):
+        generate(model, tmp_path)

@@ -7,7 +7,11 @@ a progress bar. The hash covers the sources, the compiler, the flags and the lib
 but not where the wheels are installed: the binary carries no path of the environment that built
 it (no rpath) and :func:`generate` runs it with the current environment's libraries on the
 loader's path, so every virtual environment with the same wheels shares one build, and an
-upgrade rebuilds it.
+upgrade rebuilds it. What keeps the build short (measured in docs/performance.md, "The first
+run"): the algorithms are instantiated for the 8 joint types tarek's arms use (revolute and
+prismatic, ``generator/joints.hpp``) instead of Pinocchio's 25, at ``-O0`` (the generator then
+runs for tens of milliseconds per arm, as at ``-O1``), and ``main.cpp``, which reads the model
+with Pinocchio's serialization on ``double``, does not parse CasADi.
 ``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
 joints and gravity are exactly Python's) and writes one ``.casadi`` file per function:
 ``aba_pi``, ``rnea_pi``, ``nle_pi`` and ``crba_pi``, with the inertial parameters as a last
@@ -43,6 +47,7 @@ _DEFINES = (
     "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
     "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
     "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+    "-DBOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT",  # see generator/joints.hpp
 )
 _LIBS = ("pinocchio_default", "casadi", "boost_serialization", "boost_filesystem")
 
@@ -75,7 +80,7 @@ def generator_binary() -> Path:
         )
     cmeel, casadi_dir = _prefixes()
     version = compiler_version(cxx)
-    sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp")]
+    sources = [(_SOURCE_DIR / name).read_bytes() for name in (*_SOURCES, "generator.hpp", "common.hpp", "joints.hpp")]
     flags = _flags(Path("<cmeel>"), Path("<casadi>"))  # the flags, without this environment's paths
     key = content_hash([*sources, version, *_versions(), *flags, *_LIBS, sys.platform])
     build = lambda tmp: _build(cxx, cmeel, casadi_dir, tmp)  # noqa: E731
@@ -92,7 +97,7 @@ def _flags(cmeel: Path, casadi_dir: Path) -> list[str]:
     include = cmeel / "include"
     return [
         "-std=c++17",
-        "-O1",
+        "-O0",
         "-fPIC",
         *_DEFINES,
         f"-I{include}",
@@ -105,14 +110,14 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     flags = _flags(cmeel, casadi_dir)
     print(
         "tarek: building the dynamics generator from Pinocchio's C++ (once per machine, "
-        "about 2 min and 3 GB of memory on 2 cores) ...",
+        "about 1 min and 1.5 GB of memory on 2 cores) ...",
         file=sys.stderr,
         flush=True,
     )
     start = time.perf_counter()
     from tqdm import tqdm
 
-    # a bar over the translation units and the link, its elapsed time ticking (a unit takes 1-2 min)
+    # a bar over the translation units and the link, its elapsed time ticking (a unit takes 15-40 s)
     bar = tqdm(total=len(_SOURCES) + 1, desc="dynamics generator", unit="unit", mininterval=1.0, leave=False)
     stop = threading.Event()
 

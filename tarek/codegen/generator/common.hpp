@@ -1,14 +1,17 @@
 // Helpers shared by the generator's translation units (header-only).
 #pragma once
 
+#include <casadi/casadi.hpp>
+#include <pinocchio/autodiff/casadi.hpp>
+
 #include "generator.hpp"
 
 
 namespace tarek_gen {
 
 using SX = casadi::SX;
-using ADModel = pinocchio::ModelTpl<SX>;
-using ADData = pinocchio::DataTpl<SX>;
+using ADModel = pinocchio::ModelTpl<SX, 0, JointCollectionTpl>;
+using ADData = pinocchio::DataTpl<SX, 0, JointCollectionTpl>;
 using ADVector = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
 
 // A column of fresh symbols and the same symbols as an Eigen vector of SX.
@@ -34,6 +37,10 @@ inline ADModel symbolic_model(const Model & model, const Symbol & pi) {
     ad.inertias[j] = pinocchio::InertiaTpl<SX>::FromDynamicParameters(p);
   }
   return ad;
+}
+
+inline void save(const casadi::Function & f, const std::string & folder) {
+  f.save(folder + "/" + f.name() + ".casadi");
 }
 
 inline Eigen::Index n_parameters(const Model & model) { return 10 * (model.njoints - 1); }

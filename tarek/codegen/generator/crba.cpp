@@ -4,14 +4,14 @@
 
 namespace tarek_gen {
 
-std::vector<casadi::Function> make_crba(const Model & model) {
+void save_crba(const Model & model, const std::string & folder) {
   Symbol q("q", model.nq), pi("pi", n_parameters(model));
   ADModel ad = symbolic_model(model, pi);
   ADData data(ad);
   pinocchio::crba(ad, data, q.eig, pinocchio::Convention::LOCAL);
   // crba fills the upper triangle only.
   data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose().triangularView<Eigen::StrictlyLower>();
-  return {casadi::Function("crba_pi", {q.cs, pi.cs}, {to_sx(data.M)}, {"q", "pi"}, {"M"})};
+  save(casadi::Function("crba_pi", {q.cs, pi.cs}, {to_sx(data.M)}, {"q", "pi"}, {"M"}), folder);
 }
 
 }  // namespace tarek_gen

@@ -1,23 +1,22 @@
 // tarek's dynamics generator: Pinocchio's algorithms on casadi::SX, saved as CasADi Functions.
-// One translation unit per algorithm family so that they compile in parallel.
+// main.cpp reads the model (Pinocchio's serialization, on double: no CasADi); aba.cpp, rnea.cpp and
+// crba.cpp each build and save one algorithm family on SX (common.hpp): the four compile in parallel.
 #pragma once
 
-#include <casadi/casadi.hpp>
-#include <pinocchio/autodiff/casadi.hpp>
-#include <pinocchio/multibody.hpp>
+#include "joints.hpp"
 
 #include <string>
-#include <vector>
 
 namespace tarek_gen {
 
-using Model = pinocchio::Model;
+// The model in tarek's joint collection (joints.hpp): the algorithms visit its 8 joint types only.
+using Model = pinocchio::ModelTpl<double, 0, JointCollectionTpl>;
 
-// Functions of (q, v, tau, pi) / (q, v, a, pi) / (q, pi) with the inertial parameters pi
-// (10 per joint body, Pinocchio's toDynamicParameters order) as a last symbolic argument:
-// the model's own inertias do not enter, only its kinematics and gravity.
-std::vector<casadi::Function> make_aba(const Model & model);   // aba_pi
-std::vector<casadi::Function> make_rnea(const Model & model);  // rnea_pi, nle_pi
-std::vector<casadi::Function> make_crba(const Model & model);  // crba_pi
+// Each writes FOLDER/<name>.casadi for its functions of (q, v, tau, pi) / (q, v, a, pi) / (q, pi),
+// with the inertial parameters pi (10 per joint body, Pinocchio's toDynamicParameters order) as a
+// last symbolic argument: the model's own inertias do not enter, only its kinematics and gravity.
+void save_aba(const Model & model, const std::string & folder);   // aba_pi
+void save_rnea(const Model & model, const std::string & folder);  // rnea_pi, nle_pi
+void save_crba(const Model & model, const std::string & folder);  // crba_pi
 
 }  // namespace tarek_gen

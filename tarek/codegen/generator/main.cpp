@@ -13,15 +13,21 @@ int main(int argc, char ** argv) {
     return 2;
   }
   try {
-    tarek_gen::Model model;
-    model.loadFromBinary(argv[1]);
-    if (model.nq != model.nv) {
+    pinocchio::Model loaded;
+    loaded.loadFromBinary(argv[1]);
+    if (loaded.nq != loaded.nv) {
       std::cerr << "model has nq != nv (continuous or free joints): not supported\n";
       return 2;
     }
+    tarek_gen::Model model;
+    try {
+      model = loaded;  // into tarek's joint collection: throws for a joint type it does not hold
+    } catch (const std::invalid_argument & e) {
+      std::cerr << "tarek-dyngen: only revolute and prismatic joints are supported: " << e.what();
+      return 2;
+    }
     const std::string out = argv[2];
-    for (auto make : {tarek_gen::make_aba, tarek_gen::make_rnea, tarek_gen::make_crba})
-      for (const casadi::Function & f : make(model)) f.save(out + "/" + f.name() + ".casadi");
+    for (auto save : {tarek_gen::save_aba, tarek_gen::save_rnea, tarek_gen::save_crba}) save(model, out);
   } catch (const std::exception & e) {
     std::cerr << "tarek-dyngen: " << e.what() << "\n";
     return 1;

@@ -15,8 +15,9 @@ static casadi::Function rnea_function(const Model & model, bool nle) {
                           {"q", "v", "a", "pi"}, {"tau"});
 }
 
-std::vector<casadi::Function> make_rnea(const Model & model) {
-  return {rnea_function(model, false), rnea_function(model, true)};
+void save_rnea(const Model & model, const std::string & folder) {
+  save(rnea_function(model, false), folder);
+  save(rnea_function(model, true), folder);
 }
 
 }  // namespace tarek_gen
