@@ -108,7 +108,8 @@ def test_structure_key_is_the_hash_of_the_binary_file_pinocchio_writes(name, req
 
 def _every_joint_type_arm() -> pin.Model:
     """A chain of one joint of every type in the generator's joint collection (generator/joints.hpp),
-    with random placements and inertias."""
+    with random placements, inertias and armature, and a gravity of its own: all of it reaches the
+    generator as text (generator.model_text)."""
     rng = np.random.default_rng(5)
     axis = rng.standard_normal(3)
     joints = [
@@ -128,6 +129,8 @@ def _every_joint_type_arm() -> pin.Model:
         parent = model.addJoint(parent, joint, placement, f"j{k}")
         body = pin.Inertia(rng.uniform(0.5, 2.0), rng.uniform(-0.1, 0.1, 3), np.diag(rng.uniform(0.01, 0.1, 3)))
         model.appendBodyToJoint(parent, body, pin.SE3.Identity())
+    model.armature = rng.uniform(0.0, 0.2, model.nv)
+    model.gravity = pin.Motion(rng.uniform(-10, 10, 6))
     return model
 
 

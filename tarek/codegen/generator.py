@@ -10,10 +10,12 @@ loader's path, so every virtual environment with the same wheels shares one buil
 upgrade rebuilds it. What keeps the build short (measured in docs/performance.md, "The first
 run"): the algorithms are instantiated for the 8 joint types tarek's arms use (revolute and
 prismatic, ``generator/joints.hpp``) instead of Pinocchio's 25, at ``-O0`` (the generator then
-runs for tens of milliseconds per arm, as at ``-O1``), and ``main.cpp``, which reads the model
-with Pinocchio's serialization on ``double``, does not parse CasADi.
-``generate(model, folder)`` runs it on a ``pin.Model`` (saved with ``saveToBinary``, so locked
-joints and gravity are exactly Python's) and writes one ``.casadi`` file per function:
+runs for tens of milliseconds per arm, as at ``-O1``), and the model reaches it as text
+(:func:`model_text`), built there with Pinocchio's ``addJoint``: reading Pinocchio's binary
+serialization would instantiate it for all 25 joint types.
+``generate(model, folder)`` runs it on a ``pin.Model`` (its joints, placements, armature and
+gravity written exactly, so locked joints and gravity are exactly Python's) and writes one
+``.casadi`` file per function:
 ``aba_pi``, ``rnea_pi``, ``nle_pi`` and ``crba_pi``, with the inertial parameters as a last
 argument (10 per body in Pinocchio's ``toDynamicParameters`` order), so the model's own inertias
 do not enter.
@@ -31,6 +33,7 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 from tarek.codegen.compiler import compiler_version, cxx_compiler, run_build
@@ -40,7 +43,11 @@ from tarek.store.cache import cached_entry, content_hash
 __all__ = ["generator_binary", "generate", "FUNCTION_NAMES"]
 
 FUNCTION_NAMES = ("aba_pi", "rnea_pi", "nle_pi", "crba_pi")
-_SOURCES = ("main.cpp", "aba.cpp", "rnea.cpp", "crba.cpp")
+# At -O0 a source's time is mostly parsing Pinocchio's and CasADi's headers (26 of aba.cpp's 32 CPU s):
+# the four sources compile as two translation units (each includes its sources), one per core of
+# a 2-core machine, of about equal time.
+_UNITS = (("aba.cpp", "crba.cpp"), ("rnea.cpp", "main.cpp"))
+_SOURCES = tuple(name for unit in _UNITS for name in unit)
 _SOURCE_DIR = Path(__file__).parent / "generator"
 _DEFINES = (
     "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
@@ -117,8 +124,8 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     start = time.perf_counter()
     from tqdm import tqdm
 
-    # a bar over the translation units and the link, its elapsed time ticking (a unit takes 15-40 s)
-    bar = tqdm(total=len(_SOURCES) + 1, desc="dynamics generator", unit="unit", mininterval=1.0, leave=False)
+    # a bar over the translation units and the link, its elapsed time ticking (a unit takes about 35 CPU s)
+    bar = tqdm(total=len(_UNITS) + 1, desc="dynamics generator", unit="unit", mininterval=1.0, leave=False)
     stop = threading.Event()
 
     def tick() -> None:
@@ -128,16 +135,19 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     ticker = threading.Thread(target=tick, daemon=True)
     ticker.start()
 
-    def compile_one(name: str) -> Path:
-        obj = out / (name + ".o")
-        run_build([cxx, *flags, "-c", str(_SOURCE_DIR / name), "-o", str(obj)], f"compiling the generator's {name}")
+    def compile_one(unit: tuple[str, ...]) -> Path:
+        source = out / ("unit-" + "-".join(Path(name).stem for name in unit) + ".cpp")
+        source.write_text("".join(f'#include "{_SOURCE_DIR / name}"\n' for name in unit))
+        obj = source.with_suffix(".o")
+        run_build([cxx, *flags, "-c", str(source), "-o", str(obj)], f"compiling the generator's {', '.join(unit)}")
+        source.unlink()
         bar.update(1)
         return obj
 
     try:
-        jobs = max(1, min(len(_SOURCES), os.cpu_count() or 1))
+        jobs = max(1, min(len(_UNITS), os.cpu_count() or 1))
         with ThreadPoolExecutor(jobs) as pool:
-            objects = list(pool.map(compile_one, _SOURCES))
+            objects = list(pool.map(compile_one, _UNITS))
         link = [cxx, *map(str, objects), "-o", str(out / "tarek-dyngen")]
         link += [f"-L{d}" for d in _library_dirs(cmeel, casadi_dir)]  # no rpath: generate() says where
         link += [f"-l{lib}" for lib in _LIBS]
@@ -152,11 +162,32 @@ def _build(cxx: str, cmeel: Path, casadi_dir: Path, out: Path) -> None:
     print(f"tarek: dynamics generator built in {time.perf_counter() - start:.0f} s", file=sys.stderr)
 
 
+def model_text(model: pin.Model) -> str:
+    """What the dynamics depend on of ``model``, in the generator's input format (``generator/main.cpp``):
+    gravity, then per joint its parent, type, axis, placement and armature, every number exact
+    (``float.hex``)."""
+
+    def numbers(values) -> str:
+        return " ".join(float(x).hex() for x in np.ravel(values))
+
+    lines = [f"gravity {numbers(model.gravity.linear)} {numbers(model.gravity.angular)}"]
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        axis = getattr(joint.extract(), "axis", np.zeros(3))
+        armature = model.armature[model.idx_vs[j]] if model.nvs[j] else 0.0
+        placement = model.jointPlacements[j]
+        lines.append(
+            f"joint {model.parents[j]} {joint.shortname()} {numbers(axis)} {numbers(placement.rotation)} "
+            f"{numbers(placement.translation)} {numbers([armature])}"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def generate(model: pin.Model, folder: Path) -> None:
     """Write ``folder/<name>.casadi`` for every name in FUNCTION_NAMES from ``model``."""
     folder.mkdir(parents=True, exist_ok=True)
-    model_file = folder / "model.bin"
-    model.saveToBinary(str(model_file))
+    model_file = folder / "model.txt"
+    model_file.write_text(model_text(model))
     cmeel, casadi_dir = _prefixes()
     variable = "DYLD_LIBRARY_PATH" if sys.platform == "darwin" else "LD_LIBRARY_PATH"
     path = os.pathsep.join([*map(str, _library_dirs(cmeel, casadi_dir)), os.environ.get(variable, "")])
