@@ -5,6 +5,7 @@
 perturbed ones, and compared with ``pin`` on a model whose inertias were set to the same parameters.
 """
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -135,8 +136,6 @@ def _every_joint_type_arm() -> pin.Model:
 
 
 def _load(folder):
-    import casadi as ca
-
     return {name: ca.Function.load(str(folder / f"{name}.casadi")) for name in FUNCTION_NAMES}
 
 
