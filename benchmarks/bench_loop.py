@@ -1,0 +1,220 @@
+"""Speed of the compiled closed loop: an old commit against the working tree, side by side.
+
+Usage: python benchmarks/bench_loop.py [--old REV] [--rounds 5] [--repeat 3] [--configs ...]
+       [--count-duration 0.05] [--no-count]
+
+``--old`` (default: the merge base of ``HEAD`` and ``main``) is checked out into a temporary git
+worktree (removed at the end); its ``tarek`` is imported through ``PYTHONPATH`` by child processes
+of this same interpreter, the working tree's by the others, alternating old and new in every
+round (the machine's load hits both alike). Each child builds its experiment once (compiling the
+loop if the shared cache does not have it yet), then runs it ``--repeat`` times; the best loop
+wall time of all rounds gives
+
+* us/plant step: the loop's wall time over its plant (RK4) steps, control steps included;
+* RTF: simulated seconds over loop wall seconds;
+* ratio: old / new of the best us/plant step.
+
+Then the instructions (``--no-count`` leaves them out): ``perf stat`` cannot count on every
+machine (a container without hardware counters), so a child runs under ``valgrind
+--tool=callgrind`` with instrumentation off until the loop's call (a tiny library of callgrind's
+client requests, compiled here, turns it on around ``experiment.run()``) and collects only inside
+``tarek_run``, on a run of ``--count-duration`` simulated seconds:
+
+* instr/plant step: every instruction of the loop (control, RK4 steps, recording) over the plant steps;
+* plant fn: the generated ``plant`` function's instructions per call (one RK4 step);
+* libm %: the share of the loop's instructions spent in the C math library (glibc's sin/cos).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+CONFIGS = ["ch7_pid_test1", "ur5_pid", "ch7_smfc", "panda_smc"]
+HERE = Path(__file__).resolve()
+REPO = HERE.parents[1]
+
+_CLIENT = """#include <valgrind/callgrind.h>
+void bench_instrument_on(void) { CALLGRIND_START_INSTRUMENTATION; }
+void bench_instrument_off(void) { CALLGRIND_STOP_INSTRUMENTATION; }
+"""
+
+
+def _plant_steps(experiment, result) -> int:
+    return result.steps * int(round(experiment.pipeline.dt / experiment.plant.dt))
+
+
+def _child_time(name: str, repeat: int) -> dict:
+    from tarek.config.build import load_experiment
+
+    experiment = load_experiment(name, ["backend=compiled"])
+    experiment.run()  # builds (or loads) the loop
+    best = min((experiment.run() for _ in range(repeat)), key=lambda r: r.wall_time_s)
+    return {
+        "wall": best.wall_time_s,
+        "plant_steps": _plant_steps(experiment, best),
+        "duration": experiment.config.duration,
+    }
+
+
+def _child_count(name: str, duration: float, client: str) -> dict:
+    import ctypes
+
+    from tarek.config.build import load_experiment
+
+    experiment = load_experiment(name, ["backend=compiled", f"duration={duration}"])
+    experiment.run()
+    lib = ctypes.CDLL(client)
+    lib.bench_instrument_on()
+    result = experiment.run()
+    lib.bench_instrument_off()
+    return {"plant_steps": _plant_steps(experiment, result)}
+
+
+def _env(tree: Path) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+def _child(tree: Path, args: list[str], prefix: tuple[str, ...] = ()) -> dict:
+    cmd = [*prefix, sys.executable, str(HERE), "--child", *args]
+    out = subprocess.run(cmd, env=_env(tree), capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise SystemExit(f"child {args} in {tree} failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _callgrind_costs(path: Path) -> tuple[dict[str, int], dict[str, int]]:
+    """Instructions of a callgrind profile: exclusive per object file, inclusive per function name
+    (its own plus its calls', from the ``calls=`` lines of the format)."""
+    names: dict[str, dict[str, str]] = {"ob": {}, "fn": {}}
+    by_object: dict[str, int] = {}
+    inclusive: dict[str, int] = {}
+    ob = fn = ""
+    after_call = False
+    for line in path.read_text().splitlines():
+        key, eq, value = line.partition("=")
+        if eq and key in ("ob", "cob", "fn", "cfn", "fl", "fi", "fe", "cfi", "cfl"):
+            kind = key.lstrip("c") if key in ("cob", "cfn") else key
+            m = re.match(r"\((\d+)\)\s*(.*)", value)
+            name = value
+            if m and kind in names:
+                name = names[kind].setdefault(m.group(1), m.group(2)) or names[kind][m.group(1)]
+            if key == "ob":
+                ob = name
+            elif key == "fn":
+                fn = name
+            continue
+        if key == "calls" and eq:
+            after_call = True
+            continue
+        parts = line.split()
+        if len(parts) >= 2 and re.match(r"^[+*-]?\d*$", parts[0]) and parts[1].isdigit():
+            cost = int(parts[1])
+            inclusive[fn] = inclusive.get(fn, 0) + cost
+            if not after_call:
+                by_object[ob] = by_object.get(ob, 0) + cost
+            after_call = False
+    return by_object, inclusive
+
+
+def _count(tree: Path, name: str, duration: float, client: str, tmp: Path) -> dict:
+    """Instructions of the loop per plant step, of one call of ``plant``, and libm's share."""
+    out = tmp / "callgrind.out"
+    prefix = ("valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out}")
+    steps = _child(tree, ["count", name, str(duration), client], prefix)["plant_steps"]
+    by_object, inclusive = _callgrind_costs(out)
+    out.unlink()
+    loop = sum(cost for ob, cost in by_object.items() if Path(ob).name == "loop.so")
+    libm = sum(cost for ob, cost in by_object.items() if Path(ob).name.startswith("libm."))
+    total = loop + libm
+    return {"loop": total / steps, "plant": inclusive.get("plant", 0) / steps, "libm": 100.0 * libm / total}
+
+
+def _old_tree(rev: str, tmp: Path) -> Path:
+    tree = tmp / "old"
+    subprocess.run(
+        ["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), rev], check=True, capture_output=True
+    )
+    return tree
+
+
+def _client_library(tmp: Path) -> str:
+    source, lib = tmp / "client.c", tmp / "client.so"
+    source.write_text(_CLIENT)
+    subprocess.run(["cc", "-O1", "-shared", "-fPIC", "-o", str(lib), str(source)], check=True)
+    return str(lib)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--old", help="the commit to compare with (default: merge base of HEAD and main)")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--configs", nargs="*", default=CONFIGS)
+    parser.add_argument("--count-duration", type=float, default=0.05, help="simulated seconds of the counted run")
+    parser.add_argument("--no-count", action="store_true", help="leave out the instruction counts (valgrind)")
+    parser.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        kind, name, *rest = args.child
+        result = _child_time(name, int(rest[0])) if kind == "time" else _child_count(name, float(rest[0]), rest[1])
+        print(json.dumps(result))
+        return
+    rev = (
+        args.old
+        or subprocess.run(
+            ["git", "-C", str(REPO), "merge-base", "HEAD", "main"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    )
+    count = not args.no_count and shutil.which("valgrind") is not None
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        old = _old_tree(rev, tmp)
+        try:
+            sides = (("old", old), ("new", REPO))
+            print(f"old: {rev[:12]}  new: working tree of {REPO.name}")
+            print("| config | old us/plant step | new us/plant step | old RTF | new RTF | old / new |")
+            print("|---|---|---|---|---|---|")
+            for name in args.configs:
+                best: dict[str, dict] = {}
+                for _ in range(args.rounds):
+                    for side, tree in sides:
+                        r = _child(tree, ["time", name, str(args.repeat)])
+                        if side not in best or r["wall"] < best[side]["wall"]:
+                            best[side] = r
+                o, n = (best[s] for s in ("old", "new"))
+                uo, un = (1e6 * r["wall"] / r["plant_steps"] for r in (o, n))
+                print(
+                    f"| {name} | {uo:.3f} | {un:.3f} | {o['duration'] / o['wall']:.1f} | "
+                    f"{n['duration'] / n['wall']:.1f} | {uo / un:.2f} |",
+                    flush=True,
+                )
+            if count:
+                client = _client_library(tmp)
+                print(
+                    "\n| config | old instr/plant step | new instr/plant step | old / new | old plant fn | "
+                    "new plant fn | old libm % | new libm % |"
+                )
+                print("|---|---|---|---|---|---|---|---|")
+                for name in args.configs:
+                    o, n = (_count(tree, name, args.count_duration, client, tmp) for _, tree in sides)
+                    print(
+                        f"| {name} | {o['loop']:.0f} | {n['loop']:.0f} | {o['loop'] / n['loop']:.2f} | "
+                        f"{o['plant']:.0f} | {n['plant']:.0f} | {o['libm']:.0f} | {n['libm']:.0f} |",
+                        flush=True,
+                    )
+        finally:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(old)], capture_output=True)
+
+
+if __name__ == "__main__":
+    main()
