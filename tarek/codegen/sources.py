@@ -3,6 +3,10 @@ blocks' functions with the hand-written files of ``c/`` and the layout header
 (:func:`tarek.codegen.emit.layout_header`), as ``{file name: text}`` for the compiler
 (:mod:`tarek.codegen.compiler`) or an FMU (:mod:`tarek.fmu.build`).
 
+CasADi's code is generated without ``<math.h>`` and includes ``c/fast_trig.h`` instead, which
+includes it and maps the code's ``sin``/``cos`` to its own (one reduction by pi/2 and polynomial
+kernels, within 1 ulp of glibc's; glibc's beyond 16 rad).
+
 One change to CasADi's text: its dense matrix product is rewritten in column order with
 ``restrict`` (:func:`_faster_dense_products`), which sums every entry's terms in the same order.
 """
@@ -68,15 +72,18 @@ def loop_sources(pipeline, plant, engine=None) -> dict[str, str]:
 
 
 def generate_sources(functions: list[ca.Function], c_files: tuple[str, ...], header: str) -> dict[str, str]:
-    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``workspace.h``, ``loop.h``,
+    """The C of ``functions`` (``generated.c``, ``generated.h``) with ``fast_trig.h``, ``workspace.h``, ``loop.h``,
     the layout header ``header`` (``layout.h``, :func:`tarek.codegen.emit.layout_header`) and
     ``c_files`` of ``c/``."""
-    gen = ca.CodeGenerator("generated.c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
+    options = {"with_header": True, "casadi_real": "double", "casadi_int": "long long int", "include_math": False}
+    gen = ca.CodeGenerator("generated.c", options)  # type: ignore[arg-type]
+    gen.add_include("fast_trig.h", True)  # <math.h> and the sin/cos of the generated code
     for f in functions:
         gen.add(f)
     sources = {
         "generated.c": _faster_dense_products(gen.dump()),
         "generated.h": _header(gen),
+        "fast_trig.h": (_C / "fast_trig.h").read_text(),
         "workspace.h": (_C / "workspace.h").read_text(),
         "loop.h": (_C / "loop.h").read_text(),
         "layout.h": header,

@@ -73,6 +73,7 @@ def _sources(experiment: Experiment, name: str) -> tuple[dict[str, str], str, Bl
         f"include/{name}.h": public_header(block),
         "src/generated.c": generated["generated.c"],
         "src/generated.h": generated["generated.h"],
+        "src/fast_trig.h": generated["fast_trig.h"],
         "src/layout.h": generated["layout.h"],
         "src/block_config.h": block_config(block, function.name()),
         "src/block.c": (_C / "block.c").read_text(),
@@ -243,7 +244,7 @@ CFLAGS ?= {flags}
 all: lib{name}.a
 lib{name}.a: src/block.o src/generated.o
 \tar rcs $@ $^
-src/%.o: src/%.c include/{name}.h src/block_config.h src/layout.h src/generated.h
+src/%.o: src/%.c include/{name}.h src/block_config.h src/layout.h src/generated.h src/fast_trig.h
 \t$(CC) $(CFLAGS) -fPIC -Iinclude -Isrc -c $< -o $@
 {name}_bench: bench/bench.c lib{name}.a
 \t$(CC) $(CFLAGS) -Iinclude $< lib{name}.a -lm -o $@
