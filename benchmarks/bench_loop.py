@@ -11,14 +11,15 @@ loop if the shared cache does not have it yet), then runs it ``--repeat`` times;
 wall time of all rounds gives
 
 * us/plant step: the loop's wall time over its plant (RK4) steps, control steps included;
-* RTF: simulated seconds over loop wall seconds;
-* ratio: old / new of the best us/plant step.
+* CPU us: the same with the loop's clock (``tarek.codegen.loop.time.perf_counter``) made this
+  thread's CPU time for ``--repeat`` more runs: what other jobs' preemptions do not inflate;
+* RTF: simulated seconds over loop wall seconds; old / new: ratios of the bests.
 
 Then the instructions (``--no-count`` leaves them out): ``perf stat`` cannot count on every
 machine (a container without hardware counters), so a child runs under ``valgrind
---tool=callgrind`` with instrumentation off until the loop's call (a tiny library of callgrind's
-client requests, compiled here, turns it on around ``experiment.run()``) and collects only inside
-``tarek_run``, on a run of ``--count-duration`` simulated seconds:
+--tool=callgrind`` with instrumentation off until the loop's run (a tiny library of callgrind's
+client requests, compiled here, turns it on around ``experiment.run()``), on a run of
+``--count-duration`` simulated seconds; what the loop's library and libm executed counts:
 
 * instr/plant step: every instruction of the loop (control, RK4 steps, recording) over the plant steps;
 * plant fn: the generated ``plant`` function's instructions per call (one RK4 step);
@@ -52,14 +53,25 @@ def _plant_steps(experiment, result) -> int:
 
 
 def _child_time(name: str, repeat: int) -> dict:
+    import time
+    import types
+
+    import tarek.codegen.loop as loop_module
     from tarek.config.build import load_experiment
 
     experiment = load_experiment(name, ["backend=compiled"])
     experiment.run()  # builds (or loads) the loop
-    best = min((experiment.run() for _ in range(repeat)), key=lambda r: r.wall_time_s)
+    wall = min(experiment.run().wall_time_s for _ in range(repeat))
+    clock = loop_module.time
+    loop_module.time = types.SimpleNamespace(perf_counter=time.thread_time)  # type: ignore[assignment]
+    try:  # the loop's clock made this thread's CPU time: a loaded machine's preemptions left out
+        result = min((experiment.run() for _ in range(repeat)), key=lambda r: r.wall_time_s)
+    finally:
+        loop_module.time = clock
     return {
-        "wall": best.wall_time_s,
-        "plant_steps": _plant_steps(experiment, best),
+        "wall": wall,
+        "cpu": result.wall_time_s,
+        "plant_steps": _plant_steps(experiment, result),
         "duration": experiment.config.duration,
     }
 
@@ -182,20 +194,23 @@ def main() -> None:
         try:
             sides = (("old", old), ("new", REPO))
             print(f"old: {rev[:12]}  new: working tree of {REPO.name}")
-            print("| config | old us/plant step | new us/plant step | old RTF | new RTF | old / new |")
-            print("|---|---|---|---|---|---|")
+            print(
+                "| config | old us/plant step | new us/plant step | old / new | old CPU us | new CPU us | "
+                "old / new CPU | old RTF | new RTF |"
+            )
+            print("|---|---|---|---|---|---|---|---|---|")
             for name in args.configs:
                 best: dict[str, dict] = {}
                 for _ in range(args.rounds):
                     for side, tree in sides:
                         r = _child(tree, ["time", name, str(args.repeat)])
-                        if side not in best or r["wall"] < best[side]["wall"]:
-                            best[side] = r
+                        kept = best.setdefault(side, r)
+                        kept["wall"], kept["cpu"] = min(kept["wall"], r["wall"]), min(kept["cpu"], r["cpu"])
                 o, n = (best[s] for s in ("old", "new"))
-                uo, un = (1e6 * r["wall"] / r["plant_steps"] for r in (o, n))
+                uo, un, co, cn = (1e6 * r[k] / r["plant_steps"] for k in ("wall", "cpu") for r in (o, n))
                 print(
-                    f"| {name} | {uo:.3f} | {un:.3f} | {o['duration'] / o['wall']:.1f} | "
-                    f"{n['duration'] / n['wall']:.1f} | {uo / un:.2f} |",
+                    f"| {name} | {uo:.3f} | {un:.3f} | {uo / un:.2f} | {co:.3f} | {cn:.3f} | {co / cn:.2f} | "
+                    f"{o['duration'] / o['wall']:.0f} | {n['duration'] / n['wall']:.0f} |",
                     flush=True,
                 )
             if count:

@@ -155,3 +155,37 @@ def test_compiled_dynamics_equal_pinocchio(name, request, tmp_path):
         M = pin.crba(model, data, q)
         close(compiled["crba"](q, pi), np.triu(M) + np.triu(M, 1).T)
         close(compiled["aba"](q, v, tau, pi), pin.aba(model, data, q, v, tau))
+
+
+def test_python_port_equals_the_header_bit_for_bit(tmp_path):
+    """tarek.blocks.fast_trig (arrays and floats) against the header compiled with the loop's flags,
+    over 200 000 points of +-20 rad and the multiples of pi/2: the same bits."""
+    import ctypes
+
+    import numpy as np
+
+    from tarek.blocks import fast_trig
+
+    cc = c_compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    (tmp_path / "fast_trig.h").write_text(HEADER.read_text())
+    (tmp_path / "trig.c").write_text(
+        '#include "fast_trig.h"\n'
+        "void both(const double *x, double *s, double *c, long n) {\n"
+        "  for (long i = 0; i < n; ++i) { s[i] = sin(x[i]); c[i] = cos(x[i]); }\n}\n"
+    )
+    library = tmp_path / "trig.so"
+    flags = [f for f in FLAGS if f != "-fvisibility=hidden"]
+    subprocess.run([cc, *flags, str(tmp_path / "trig.c"), "-o", str(library), "-lm"], check=True)
+    both = ctypes.CDLL(str(library)).both
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(-20.0, 20.0, 200_000), np.arange(-12, 13) * (np.pi / 2), [0.0, -0.0, 16.0]])
+    s, c = np.empty_like(x), np.empty_like(x)
+    pointer = ctypes.POINTER(ctypes.c_double)
+    both(*(a.ctypes.data_as(pointer) for a in (x, s, c)), ctypes.c_long(x.size))
+    assert np.array_equal(fast_trig.sin(x).view(np.int64), s.view(np.int64))
+    assert np.array_equal(fast_trig.cos(x).view(np.int64), c.view(np.int64))
+    for i in range(0, x.size, 997):
+        assert (fast_trig.sin(float(x[i])), fast_trig.cos(float(x[i]))) == (s[i], c[i])
+    assert np.signbit(fast_trig.sin(-0.0)) and np.signbit(s[-2])

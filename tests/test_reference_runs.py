@@ -106,8 +106,13 @@ def test_compiled_and_vm_backends_give_the_same_run(name, sets):
     compiled = load_experiment(CONFIGS / f"{name}.yaml", sets).run()
     vm = load_experiment(CONFIGS / f"{name}.yaml", [*sets, "backend=vm"]).run()
     assert (compiled.backend, vm.backend) == ("compiled", "vm")
+    # the compiled loop's sin/cos are its own (tarek/codegen/c/fast_trig.h, within 1 ulp of glibc's),
+    # the vm's glibc's: the SMFC's gains near its sliding surface make a 1-ulp difference of the
+    # dynamics ~3e-12 of the torque's scale (ch7_smfc_payload: 7.8e-11 N m of 30), so: 1e-11 of its
+    # scale; q and v stay within 1e-12
     for key in ("q", "v", "tau", "q_ref", "q_meas"):
-        assert np.abs(getattr(compiled, key) - getattr(vm, key)).max() <= 1e-12, key
+        tolerance = 1e-11 * max(1.0, np.abs(vm.tau).max()) if key == "tau" else 1e-12
+        assert np.abs(getattr(compiled, key) - getattr(vm, key)).max() <= tolerance, key
 
 
 def test_a_diverging_compiled_run_stops_with_the_message_and_keeps_its_rows():

@@ -4,9 +4,11 @@ A :class:`Profile` is one joint's scalar trajectory (radians); a
 :class:`JointTrajectory` stacks one profile per joint, each with an offset.
 Calling either with a scalar time returns arrays of shape ``(n,)``; with an array
 of times ``(len(t), n)`` (a profile: ``(len(t),)``). Each profile's formulas are written once,
-in ``_evaluate(t, xp)``, for NumPy arrays (``xp = numpy``) and for one float time (``xp`` =
-:class:`_Scalar`, the same few functions from :mod:`math`: NumPy's per-call overhead made a
-single sample of the difficult trajectory cost 18 us).
+in ``_evaluate(t, xp)``, for NumPy arrays (``xp`` = :class:`_Array`, NumPy's functions) and for
+one float time (``xp`` = :class:`_Scalar`, the same few functions from :mod:`math`: NumPy's
+per-call overhead made a single sample of the difficult trajectory cost 18 us). Both take sin and
+cos from :mod:`tarek.blocks.fast_trig`, the generated code's own, so the references computed here
+(the vm backend's, a co-simulation's) equal the compiled pipeline's bit for bit.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import casadi as ca
 import numpy as np
 from pydantic import model_validator
 
+from tarek.blocks import fast_trig
 from tarek.errors import ModelError
 from tarek.spec import PerJoint, Strict, spec_field
 
@@ -43,11 +46,26 @@ __all__ = [
 ]
 
 
-class _Scalar:
-    """The NumPy functions the profiles use, for a float argument."""
+class _Array:
+    """The NumPy functions the profiles use, with the generated code's sin/cos
+    (:mod:`tarek.blocks.fast_trig`): the references equal the compiled pipeline's bit for bit."""
 
-    cos = staticmethod(math.cos)
-    sin = staticmethod(math.sin)
+    cos = staticmethod(fast_trig.cos)
+    sin = staticmethod(fast_trig.sin)
+    exp = staticmethod(np.exp)
+    log = staticmethod(np.log)
+    clip = staticmethod(np.clip)
+    where = staticmethod(np.where)
+    logical_and = staticmethod(np.logical_and)
+    full_like = staticmethod(np.full_like)
+    zeros_like = staticmethod(np.zeros_like)
+
+
+class _Scalar:
+    """The same functions for a float argument."""
+
+    cos = staticmethod(fast_trig.cos)
+    sin = staticmethod(fast_trig.sin)
     exp = staticmethod(math.exp)
     log = staticmethod(math.log)
 
@@ -120,7 +138,7 @@ class Profile:
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s)."""
-        return self._evaluate(np.asarray(t, dtype=float), np)
+        return self._evaluate(np.asarray(t, dtype=float), _Array)
 
     def at(self, t: float) -> tuple[float, float, float]:
         """Position, velocity and acceleration at one time ``t`` (s), as floats."""

@@ -36,33 +36,35 @@
 #define TAREK_C5 0x1.1ee9cf46eb804p-29
 #define TAREK_C6 -0x1.8fa09cbf37c50p-37
 
-/* sin(x + y) for |x| <= pi/4 (a little more), |y| <= ulp(x): x + S1 x^3 + x^5 P(x^2) + y (1 - x^2/2) */
-static inline double tarek_sin_kernel(double x, double y) {
-  double z = x * x, v = z * x;
-  double r = TAREK_S2 + z * (TAREK_S3 + z * (TAREK_S4 + z * (TAREK_S5 + z * TAREK_S6)));
-  return x - ((z * (0.5 * y - v * r) - y) - v * TAREK_S1);
+/* The kernels take the reduced argument as x - e (|e| <= ulp(x) or so) and evaluate their
+ * polynomials by Estrin's scheme (pairs of terms, then z^2): half of Horner's chain of dependent
+ * operations, which was the latency of the dynamics' critical path. */
+
+/* sin(x - e) for |x| <= pi/4 (a little more): x - (e (1 - x^2/2) - x^3 P(x^2)), P = S1 + S2 z + ..;
+ * in this order sin(-0) is -0 */
+static inline double tarek_sin_kernel(double x, double e) {
+  double z = x * x, z2 = z * z, v = z * x;
+  double p = (TAREK_S1 + z * TAREK_S2) + z2 * ((TAREK_S3 + z * TAREK_S4) + z2 * (TAREK_S5 + z * TAREK_S6));
+  return x - (e * (1.0 - 0.5 * z) - v * p);
 }
 
-/* cos(x + y): 1 - x^2/2 rounded, plus its rounding error (exact: 1 - w and (1 - w) - x^2/2 are
- * differences of numbers within a factor 2), plus x^4 Q(x^2) - x y */
-static inline double tarek_cos_kernel(double x, double y) {
-  double z = x * x;
-  double r = z * (TAREK_C1 + z * (TAREK_C2 + z * (TAREK_C3 + z * (TAREK_C4 + z * (TAREK_C5 + z * TAREK_C6)))));
+/* cos(x - e): 1 - x^2/2 rounded, plus its rounding error (exact: 1 - w and (1 - w) - x^2/2 are
+ * differences of numbers within a factor 2), plus x^4 Q(x^2) + x e */
+static inline double tarek_cos_kernel(double x, double e) {
+  double z = x * x, z2 = z * z;
+  double q = (TAREK_C1 + z * TAREK_C2) + z2 * ((TAREK_C3 + z * TAREK_C4) + z2 * (TAREK_C5 + z * TAREK_C6));
   double hz = 0.5 * z, w = 1.0 - hz;
-  return w + (((1.0 - w) - hz) + (z * r - x * y));
+  return w + (((1.0 - w) - hz) + (z2 * q + x * e));
 }
 
-/* x = n pi/2 + hi + lo for |x| <= TAREK_TRIG_LIMIT; returns n. x - n P1 and n P2 are exact, the
- * difference of the two is split into its rounded value and error (two-sum, the error negated so
- * that hi keeps the sign of a zero x: -0 - 0 is -0, -0 + 0 is +0) */
-static inline int tarek_trig_reduce(double x, double *hi, double *lo) {
+/* x = n pi/2 + r - e for |x| <= TAREK_TRIG_LIMIT; returns n. x - n P1 and n P2 are exact; r is
+ * their difference rounded, e minus its rounding error (two-sum) plus n P3 */
+static inline int tarek_trig_reduce(double x, double *r, double *e) {
   double fn = (x * TAREK_2_OVER_PI + TAREK_ROUND) - TAREK_ROUND;
   double t = x - fn * TAREK_PIO2_1, w = fn * TAREK_PIO2_2;
-  double r = t - w, b = r - t;
-  double ne = ((r - b) - t) + (w + b) + fn * TAREK_PIO2_3; /* -(error of r) + n P3 */
-  double h = r - ne;
-  *hi = h;
-  *lo = (r - h) - ne;
+  double d = t - w, b = d - t;
+  *r = d;
+  *e = ((d - b) - t) + (w + b) + fn * TAREK_PIO2_3;
   return (int)fn;
 }
 
@@ -70,18 +72,18 @@ static inline int tarek_trig_reduce(double x, double *hi, double *lo) {
  * which the compiler computes once for both of one angle */
 static inline double tarek_sin(double x) {
   if (!(fabs(x) <= TAREK_TRIG_LIMIT)) return sin(x);
-  double hi, lo;
-  int n = tarek_trig_reduce(x, &hi, &lo);
-  double s = tarek_sin_kernel(hi, lo), c = tarek_cos_kernel(hi, lo);
+  double r, e;
+  int n = tarek_trig_reduce(x, &r, &e);
+  double s = tarek_sin_kernel(r, e), c = tarek_cos_kernel(r, e);
   double m = (n & 1) ? c : s;
   return (n & 2) ? -m : m;
 }
 
 static inline double tarek_cos(double x) {
   if (!(fabs(x) <= TAREK_TRIG_LIMIT)) return cos(x);
-  double hi, lo;
-  int n = tarek_trig_reduce(x, &hi, &lo);
-  double s = tarek_sin_kernel(hi, lo), c = tarek_cos_kernel(hi, lo);
+  double r, e;
+  int n = tarek_trig_reduce(x, &r, &e);
+  double s = tarek_sin_kernel(r, e), c = tarek_cos_kernel(r, e);
   double m = (n & 1) ? -s : c;
   return (n & 2) ? -m : m;
 }
