@@ -19,7 +19,8 @@ Then the instructions (``--no-count`` leaves them out): ``perf stat`` cannot cou
 machine (a container without hardware counters), so a child runs under ``valgrind
 --tool=callgrind`` with instrumentation off until the loop's run (a tiny library of callgrind's
 client requests, compiled here, turns it on around ``experiment.run()``), on a run of
-``--count-duration`` simulated seconds; what the loop's library and libm executed counts:
+``--count-duration`` simulated seconds; what the loop's library executed counts, with what its
+calls into other libraries (libm) cost:
 
 * instr/plant step: every instruction of the loop (control, RK4 steps, recording) over the plant steps;
 * plant fn: the generated ``plant`` function's instructions per call (one RK4 step);
@@ -33,6 +34,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -104,13 +106,14 @@ def _child(tree: Path, args: list[str], prefix: tuple[str, ...] = ()) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _callgrind_costs(path: Path) -> tuple[dict[str, int], dict[str, int]]:
-    """Instructions of a callgrind profile: exclusive per object file, inclusive per function name
-    (its own plus its calls', from the ``calls=`` lines of the format)."""
+def _callgrind_costs(path: Path, target: str) -> tuple[int, int, dict[str, int]]:
+    """Instructions of a callgrind profile: executed in the object file named ``target`` (its own,
+    then what its functions' calls into other objects cost, libm's among them: the ``calls=``
+    lines of the format, inclusive) and inclusive per function name."""
     names: dict[str, dict[str, str]] = {"ob": {}, "fn": {}}
-    by_object: dict[str, int] = {}
+    own = called = libm = 0
     inclusive: dict[str, int] = {}
-    ob = fn = ""
+    ob = fn = callee_ob = ""
     after_call = False
     for line in path.read_text().splitlines():
         key, eq, value = line.partition("=")
@@ -121,7 +124,9 @@ def _callgrind_costs(path: Path) -> tuple[dict[str, int], dict[str, int]]:
             if m and kind in names:
                 name = names[kind].setdefault(m.group(1), m.group(2)) or names[kind][m.group(1)]
             if key == "ob":
-                ob = name
+                ob = callee_ob = name
+            elif key == "cob":
+                callee_ob = name
             elif key == "fn":
                 fn = name
             continue
@@ -132,10 +137,15 @@ def _callgrind_costs(path: Path) -> tuple[dict[str, int], dict[str, int]]:
         if len(parts) >= 2 and re.match(r"^[+*-]?\d*$", parts[0]) and parts[1].isdigit():
             cost = int(parts[1])
             inclusive[fn] = inclusive.get(fn, 0) + cost
-            if not after_call:
-                by_object[ob] = by_object.get(ob, 0) + cost
-            after_call = False
-    return by_object, inclusive
+            if Path(ob).name == target:
+                if not after_call:
+                    own += cost
+                elif Path(callee_ob).name != target:
+                    called += cost
+                    libm += cost if Path(callee_ob).name.startswith("libm.") else 0
+            if after_call:
+                callee_ob, after_call = ob, False
+    return own + called, libm, inclusive
 
 
 def _count(tree: Path, name: str, duration: float, client: str, tmp: Path) -> dict:
@@ -143,11 +153,8 @@ def _count(tree: Path, name: str, duration: float, client: str, tmp: Path) -> di
     out = tmp / "callgrind.out"
     prefix = ("valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out}")
     steps = _child(tree, ["count", name, str(duration), client], prefix)["plant_steps"]
-    by_object, inclusive = _callgrind_costs(out)
+    total, libm, inclusive = _callgrind_costs(out, "loop.so")
     out.unlink()
-    loop = sum(cost for ob, cost in by_object.items() if Path(ob).name == "loop.so")
-    libm = sum(cost for ob, cost in by_object.items() if Path(ob).name.startswith("libm."))
-    total = loop + libm
     return {"loop": total / steps, "plant": inclusive.get("plant", 0) / steps, "libm": 100.0 * libm / total}
 
 
@@ -188,6 +195,7 @@ def main() -> None:
         ).stdout.strip()
     )
     count = not args.no_count and shutil.which("valgrind") is not None
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))  # a killed benchmark still removes its worktree
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         old = _old_tree(rev, tmp)
