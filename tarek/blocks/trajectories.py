@@ -4,11 +4,12 @@ A :class:`Profile` is one joint's scalar trajectory (radians); a
 :class:`JointTrajectory` stacks one profile per joint, each with an offset.
 Calling either with a scalar time returns arrays of shape ``(n,)``; with an array
 of times ``(len(t), n)`` (a profile: ``(len(t),)``). Each profile's formulas are written once,
-in ``_evaluate(t, xp)``, for NumPy arrays (``xp`` = :class:`_Array`, NumPy's functions) and for
-one float time (``xp`` = :class:`_Scalar`, the same few functions from :mod:`math`: NumPy's
-per-call overhead made a single sample of the difficult trajectory cost 18 us). Both take sin and
-cos from :mod:`tarek.blocks.fast_trig`, the generated code's own, so the references computed here
-(the vm backend's, a co-simulation's) equal the compiled pipeline's bit for bit.
+in ``_evaluate(t, xp)``, for NumPy arrays (``xp = numpy``) and for one float time (``xp`` =
+:class:`_Scalar`, the same few functions from :mod:`math`: NumPy's per-call overhead made a
+single sample of the difficult trajectory cost 18 us). A pipeline's trajectory
+(:meth:`JointTrajectory.as_generated`) takes sin and cos from :mod:`tarek.blocks.fast_trig`, the
+generated code's own, so the references computed in Python (the vm backend's, a
+co-simulation's) equal the compiled pipeline's bit for bit.
 """
 
 from __future__ import annotations
@@ -46,26 +47,11 @@ __all__ = [
 ]
 
 
-class _Array:
-    """The NumPy functions the profiles use, with the generated code's sin/cos
-    (:mod:`tarek.blocks.fast_trig`): the references equal the compiled pipeline's bit for bit."""
-
-    cos = staticmethod(fast_trig.cos)
-    sin = staticmethod(fast_trig.sin)
-    exp = staticmethod(np.exp)
-    log = staticmethod(np.log)
-    clip = staticmethod(np.clip)
-    where = staticmethod(np.where)
-    logical_and = staticmethod(np.logical_and)
-    full_like = staticmethod(np.full_like)
-    zeros_like = staticmethod(np.zeros_like)
-
-
 class _Scalar:
-    """The same functions for a float argument."""
+    """The NumPy functions the profiles use, for a float argument."""
 
-    cos = staticmethod(fast_trig.cos)
-    sin = staticmethod(fast_trig.sin)
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
     exp = staticmethod(math.exp)
     log = staticmethod(math.log)
 
@@ -88,6 +74,27 @@ class _Scalar:
     @staticmethod
     def zeros_like(t) -> Any:
         return 0.0
+
+
+class _GeneratedScalar(_Scalar):
+    """:class:`_Scalar` with the generated code's sin/cos (:mod:`tarek.blocks.fast_trig`)."""
+
+    cos = staticmethod(fast_trig.cos)
+    sin = staticmethod(fast_trig.sin)
+
+
+class _GeneratedArray:
+    """NumPy's functions with the generated code's sin/cos (:mod:`tarek.blocks.fast_trig`)."""
+
+    cos = staticmethod(fast_trig.cos)
+    sin = staticmethod(fast_trig.sin)
+    exp = staticmethod(np.exp)
+    log = staticmethod(np.log)
+    clip = staticmethod(np.clip)
+    where = staticmethod(np.where)
+    logical_and = staticmethod(np.logical_and)
+    full_like = staticmethod(np.full_like)
+    zeros_like = staticmethod(np.zeros_like)
 
 
 class _Symbolic:
@@ -136,13 +143,14 @@ class Profile:
     def from_spec(cls, spec) -> Profile:
         raise NotImplementedError
 
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s)."""
-        return self._evaluate(np.asarray(t, dtype=float), _Array)
+    def evaluate(self, t, generated_trig: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position (rad), velocity (rad/s), acceleration (rad/s^2) at times ``t`` (s);
+        ``generated_trig``: with the generated code's sin/cos (:mod:`tarek.blocks.fast_trig`)."""
+        return self._evaluate(np.asarray(t, dtype=float), _GeneratedArray if generated_trig else np)
 
-    def at(self, t: float) -> tuple[float, float, float]:
+    def at(self, t: float, generated_trig: bool = False) -> tuple[float, float, float]:
         """Position, velocity and acceleration at one time ``t`` (s), as floats."""
-        return self._evaluate(float(t), _Scalar)
+        return self._evaluate(float(t), _GeneratedScalar if generated_trig else _Scalar)
 
     def _evaluate(self, t, xp):
         raise NotImplementedError
@@ -716,7 +724,9 @@ PROFILES: dict[str, type[Profile]] = {
 class JointTrajectory:
     """One profile per joint plus a constant offset per joint (rad)."""
 
-    def __init__(self, profiles: Sequence[Profile], offsets: Sequence[float] | None = None):
+    def __init__(self, profiles: Sequence[Profile], offsets: Sequence[float] | None = None, generated_trig=False):
+        #: evaluated with the generated code's sin/cos (:meth:`as_generated`)
+        self.generated_trig = generated_trig
         self.profiles = list(profiles)
         self.n = len(self.profiles)
         self.offsets = np.zeros(self.n) if offsets is None else np.asarray(offsets, dtype=float)
@@ -746,11 +756,18 @@ class JointTrajectory:
         q, v, a = (ca.vertcat(*(row[i] for row in rows)) for i in range(3))
         return q + p[k : k + self.n], v, a
 
+    def as_generated(self) -> JointTrajectory:
+        """This trajectory evaluated with the generated code's sin/cos (:mod:`tarek.blocks.fast_trig`):
+        what a pipeline computes in Python (the vm backend's references, a co-simulation's) then
+        equals what its compiled code computes, bit for bit."""
+        return JointTrajectory(self.profiles, self.offsets.tolist(), generated_trig=True)
+
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_ref, v_ref, a_ref) at ``t``: shape (n,) for a scalar, (len(t), n) for an array."""
         if isinstance(t, (float, int)):  # one sample (a pipeline stepping on its own, the FMU)
-            q, v, a = (np.array(x) for x in zip(*(p.at(t) for p in self.profiles), strict=True))
+            samples = (p.at(t, self.generated_trig) for p in self.profiles)
+            q, v, a = (np.array(x) for x in zip(*samples, strict=True))
             return q + self.offsets, v, a
-        parts = [p.evaluate(t) for p in self.profiles]
+        parts = [p.evaluate(t, self.generated_trig) for p in self.profiles]
         q, v, a = (np.stack([part[i] for part in parts], axis=-1) for i in range(3))
         return q + self.offsets, v, a

@@ -66,7 +66,7 @@ class Pipeline:
         if trajectory.n != controller.n:
             raise ModelError(f"trajectory has {trajectory.n} joints, controller {controller.n}")
         self.controller = controller
-        self.trajectory = trajectory
+        self.trajectory = trajectory.as_generated()  # its references in Python as its generated code's
         self.n = controller.n
         self.dt = controller.dt
         self.torque_limit = (
