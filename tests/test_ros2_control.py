@@ -221,6 +221,7 @@ def test_package_files(ch7):
     assert cls.get("base_class_type") == "controller_interface::ControllerInterface"
     cmake = (package / "CMakeLists.txt").read_text()
     assert f"pluginlib_export_plugin_description_file(controller_interface {api.package}.xml)" in cmake
+    assert "target_compile_options(ch7_smfc_block PRIVATE -ffp-contract=off -fno-tree-slp-vectorize)" in cmake
     source = (package / "src" / f"{api.package}.cpp").read_text()
     export = f"PLUGINLIB_EXPORT_CLASS({api.package}::{api.class_name}, controller_interface::ControllerInterface)"
     assert export in source

@@ -35,11 +35,27 @@ __all__ = [
     "shared_library",
     "sources_key",
     "processor",
+    "EXACT_FP_FLAGS",
     "FLAGS",
     "PORTABLE_FLAGS",
 ]
 
-FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden", "-fno-math-errno", "-std=c99")
+#: IEEE arithmetic as written, on any processor: no contraction into fused multiply-adds (clang's
+#: default with -std=c99 is to contract within an expression), and no basic-block (SLP)
+#: vectorization, whose fmaddsub/fmsubadd patterns GCC 12 emits even with -ffp-contract=off
+#: (AVX-512 or FMA processors; it made the Panda's filter differ by an ulp between two builds of
+#: the same code: tests/test_compiler_flags.py)
+EXACT_FP_FLAGS = ("-ffp-contract=off", "-fno-tree-slp-vectorize")
+FLAGS = (
+    "-O3",
+    "-march=native",
+    "-fPIC",
+    "-shared",
+    "-fvisibility=hidden",
+    "-fno-math-errno",
+    "-std=c99",
+    *EXACT_FP_FLAGS,
+)
 PORTABLE_FLAGS = tuple(flag for flag in FLAGS if flag != "-march=native")
 
 

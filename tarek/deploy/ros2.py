@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from tarek.codegen.compiler import EXACT_FP_FLAGS
 from tarek.deploy.header import Block
 from tarek.errors import ConfigError
 
@@ -161,6 +162,7 @@ def _substitutions(api: BlockApi, version: str, config: str) -> dict[str, str]:
         "@STATUS_FILL@": _status_fill(api),
         "@STATUS_LABEL@": _status_label(api),
         "@YAML_PARAMETERS@": "\n".join(_yaml(t) for t in api.tunables),
+        "@EXACT_FP_FLAGS@": " ".join(EXACT_FP_FLAGS),
     }
 
 

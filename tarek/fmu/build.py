@@ -20,7 +20,7 @@ import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from tarek.codegen.compiler import c_compiler, run_build
+from tarek.codegen.compiler import EXACT_FP_FLAGS, c_compiler, run_build
 from tarek.codegen.sources import generate_sources
 from tarek.config.build import experiment_of
 from tarek.errors import BuildError, ConfigError
@@ -114,6 +114,7 @@ def build_fmu(
             "-shared",
             "-fvisibility=hidden",
             "-fno-math-errno",
+            *EXACT_FP_FLAGS,
             "-DTAREK_EXPORT=",
             f"-I{src}",
             *(str(src / f) for f in c_files),
