@@ -96,11 +96,16 @@ def _case(experiment, steps: int, nan_step: int = -1) -> tuple[str, Path]:
     return "\n".join(lines) + "\n", Path(PlantStep(plant)._lib._name)
 
 
-def _replay(exe, plugin, plant_so, case: str, tmp: Path):
+def _replay(exe, plugin, plant_so, case: str, tmp: Path, options=(), returncode: int = 0):
+    """The replay's rows, the efforts after deactivation, update's allocations and its stderr;
+    ``options`` are the replay's (``--parameter NAME=VALUE``, ``--publish-every K``). With
+    another expected ``returncode`` (4: configure refused) only (None, None, None, stderr)."""
     (tmp / "case.txt").write_text(case)
-    command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt", tmp / "status.txt"]
+    command = [exe, plugin, plant_so, tmp / "case.txt", tmp / "out.txt", tmp / "status.txt", *options]
     run = subprocess.run(command, capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+    assert run.returncode == returncode, run.stderr
+    if returncode != 0:
+        return None, None, None, run.stderr
     lines = (tmp / "out.txt").read_text().splitlines()
     rows = np.array([[float(x) for x in line.split()] for line in lines[:-2]])
     deactivated = np.array([float(x) for x in lines[-2].split()[1:]])
@@ -203,6 +208,60 @@ def test_error_status_returns_error_and_holds_the_last_good_torque(ch7, replay_e
     np.testing.assert_array_equal(messages[:, 0], np.arange(8))
     assert np.all(messages[:7, 1] == 0) and messages[7, 1] == 1
     np.testing.assert_array_equal(messages[7, 2:], messages[6, 2:])
+
+
+def test_ros_parameters_recalibrate_the_block_all_or_nothing(exported, replay_exe, tmp_path):
+    """The tunables' ROS parameters (what the controller manager reads from controllers.yaml) go
+    to recalibrate in on_configure: the replay with K_Fz_max and R set equals tarek run with the
+    same config overrides, bit for bit; one value out of its range (R = 0: a variance must be
+    positive) refuses configure, naming the status, and nothing runs."""
+    experiment, api, package, plugin = exported("ch9_tarek")
+    assert {t.field for t in api.tunables} >= {"K_Fz_max", "R"}
+    changed = load_experiment(
+        CONFIGS / "ch9_tarek.yaml", ["duration=0.5", "controller.K_Fz_max=[100.0, 120.0]", "estimator.R=2.0e-4"]
+    )
+    result = changed.run()
+    default = experiment.run()
+    assert not np.array_equal(result.tau, default.tau)  # the parameters change the run
+    steps = len(result.t)
+    case, plant_so = _case(changed, steps)
+    options = ["--parameter", "K_Fz_max=100.0,120.0", "--parameter", "R=2.0e-4,2.0e-4"]
+    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path, options)
+    n = changed.plant.n
+    np.testing.assert_array_equal(rows[:, 1 : 1 + n], result.q)
+    np.testing.assert_array_equal(rows[:, 1 + 2 * n :], result.tau)
+    assert allocations == 0
+    refused = ["--parameter", "K_Fz_max=100.0,120.0", "--parameter", "R=2.0e-4,0.0"]
+    *_, stderr = _replay(replay_exe, plugin, plant_so, case, tmp_path, refused, returncode=4)
+    assert "ch9_tarek_recalibrate refused the parameters (status 32): none applied" in stderr
+    wrong_size = ["--parameter", "R=2.0e-4"]
+    *_, stderr = _replay(replay_exe, plugin, plant_so, case, tmp_path, wrong_size, returncode=4)
+    assert "parameter R needs 2 values, got 1" in stderr
+
+
+def test_status_publishing_off_and_busy(ch7, replay_exe, tmp_path):
+    """publish_status false: no ~/status messages, the same efforts, no allocation. A publishing
+    thread that runs only after every third update: the updates that find it busy skip their
+    sample (trylock fails, update does not wait) and still allocate nothing; each message
+    carries the status of the sample that took the lock."""
+    experiment, api, package, plugin = ch7
+    result = experiment.run()
+    steps, n = len(result.t), experiment.plant.n
+    case, plant_so = _case(experiment, steps)
+    rows, _, allocations, _ = _replay(
+        replay_exe, plugin, plant_so, case, tmp_path, ["--parameter", "publish_status=false"]
+    )
+    np.testing.assert_array_equal(rows[:, 1 + 2 * n :], result.tau)
+    assert allocations == 0
+    assert (tmp_path / "status.txt").read_text() == ""
+    rows, _, allocations, _ = _replay(replay_exe, plugin, plant_so, case, tmp_path, ["--publish-every", "3"])
+    np.testing.assert_array_equal(rows[:, 1 + 2 * n :], result.tau)
+    assert allocations == 0
+    messages = np.loadtxt(tmp_path / "status.txt", ndmin=2)
+    published_after = np.arange(2, steps, 3)  # the thread's turns: after updates 2, 5, 8, ...
+    np.testing.assert_array_equal(messages[:, 0], published_after)
+    taken = published_after - 2  # the sample that took the lock: the first after the thread's turn
+    np.testing.assert_array_equal(messages[:, 2 : 2 + n], result.signals["s"].reshape(steps, n)[taken])
 
 
 def test_package_files(ch7):

@@ -3,7 +3,10 @@
 // deactivate, with the hardware played by tarek's compiled plant step (tarek_advance of
 // tarek/codegen/c/advance.c). Counts every operator new / malloc made inside update().
 //
-// usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE]
+// usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE] [OPTION...]
+// OPTION: --parameter NAME=true|false|X[,X...] (a ROS parameter the controller manager would
+//   take from the YAML: a bool, or a double array), --publish-every K (the realtime publisher's
+//   thread runs after every K-th update only, so the updates between find it busy)
 // CASE_FILE (text): n steps substeps rate; q0[n]; v0[n]; noise rows (steps x 2n: q then v);
 //   n_segments; starts[n_segments]; npi; pis[n_segments*npi]; disturbances[n_segments*n];
 //   n_plant_p; plant_p[n_plant_p]; nan_step (-1: none: a step whose position reads NaN)
@@ -13,12 +16,16 @@
 // STATUS_FILE (text): every message the controller published on ~/status, one a line: the step
 //   it was published after, then its data. The realtime publisher's thread is played between
 //   two updates (realtime_tools::standin::publish_pending), outside the allocation count.
+// Exit status: 0 done, 2 bad usage or files, 3 init failed, 4 configure refused, 5 interface
+//   names, 6 activate refused, 7 plant step failed, 8 deactivate refused.
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <new>
 #include <string>
@@ -81,14 +88,48 @@ static std::vector<T> read(std::ifstream & in, std::size_t count)
   return values;
 }
 
+static rclcpp::Parameter parameter_value(const std::string & text)
+{
+  if (text == "true" || text == "false") return rclcpp::Parameter(text == "true");
+  std::vector<double> values;
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    values.push_back(std::stod(text.substr(at, comma - at)));
+    at = comma + 1;
+  }
+  return rclcpp::Parameter(values);
+}
+
 int main(int argc, char ** argv)
 {
-  if (argc != 5 && argc != 6) {
-    std::fprintf(stderr, "usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE]\n");
+  std::vector<std::string> files;
+  std::map<std::string, rclcpp::Parameter> parameters;
+  std::size_t publish_every = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--parameter" && i + 1 < argc) {
+      const std::string assignment = argv[++i];
+      const std::size_t equals = assignment.find('=');
+      if (equals == std::string::npos) {
+        std::fprintf(stderr, "--parameter needs NAME=VALUE, got %s\n", assignment.c_str());
+        return 2;
+      }
+      parameters[assignment.substr(0, equals)] = parameter_value(assignment.substr(equals + 1));
+    } else if (arg == "--publish-every" && i + 1 < argc) {
+      publish_every = std::stoul(argv[++i]);
+    } else {
+      files.push_back(arg);
+    }
+  }
+  if (files.size() != 4 && files.size() != 5) {
+    std::fprintf(stderr,
+      "usage: replay CONTROLLER.so PLANT.so CASE_FILE OUT_FILE [STATUS_FILE] [--parameter NAME=VALUE] "
+      "[--publish-every K]\n");
     return 2;
   }
-  void * controller_lib = dlopen(argv[1], RTLD_NOW);
-  void * plant_lib = dlopen(argv[2], RTLD_NOW);
+  void * controller_lib = dlopen(files[0].c_str(), RTLD_NOW);
+  void * plant_lib = dlopen(files[1].c_str(), RTLD_NOW);
   if (!controller_lib || !plant_lib) {
     std::fprintf(stderr, "dlopen: %s\n", dlerror());
     return 2;
@@ -100,7 +141,7 @@ int main(int argc, char ** argv)
     std::fprintf(stderr, "dlsym: %s\n", dlerror());
     return 2;
   }
-  std::ifstream in(argv[3]);
+  std::ifstream in(files[2]);
   std::size_t n, steps;
   int substeps;
   unsigned int rate;
@@ -124,7 +165,7 @@ int main(int argc, char ** argv)
   Segments segments{static_cast<int>(n_segments), starts.data(), pis.data(), disturbances.data(),
     plant_p.data()};
 
-  std::FILE * status_out = argc == 6 ? std::fopen(argv[5], "w") : nullptr;
+  std::FILE * status_out = files.size() == 5 ? std::fopen(files[4].c_str(), "w") : nullptr;
   std::size_t step = 0;
   rclcpp::standin::sink<std_msgs::msg::Float64MultiArray>() =
     [&](const std_msgs::msg::Float64MultiArray & msg) {
@@ -134,7 +175,9 @@ int main(int argc, char ** argv)
       std::fprintf(status_out, "\n");
     };
   std::unique_ptr<controller_interface::ControllerInterface> controller(create());
-  if (controller->init("tarek_controller", rate) != controller_interface::return_type::OK) return 3;
+  if (controller->init("tarek_controller", rate, parameters) != controller_interface::return_type::OK) {
+    return 3;
+  }
   const rclcpp_lifecycle::State unconfigured(1, "unconfigured"), inactive(2, "inactive"),
     active(3, "active");
   g_counting = true;  // the counter's own check: configure allocates (parameters, the block's work memory)
@@ -174,7 +217,7 @@ int main(int argc, char ** argv)
   measure(0);
   if (controller->on_activate(inactive) != controller_interface::CallbackReturn::SUCCESS) return 6;
 
-  std::FILE * out = std::fopen(argv[4], "w");
+  std::FILE * out = std::fopen(files[3].c_str(), "w");
   const rclcpp::Duration period = rclcpp::Duration::from_seconds(1.0 / rate);
   for (std::size_t k = 0; k < steps; ++k) {
     step = k;
@@ -183,7 +226,7 @@ int main(int argc, char ** argv)
     g_counting = true;
     const auto result = controller->update(time, period);
     g_counting = false;
-    realtime_tools::standin::publish_pending();
+    if ((k + 1) % publish_every == 0) realtime_tools::standin::publish_pending();
     std::fprintf(out, "%d", static_cast<int>(result));
     for (double x : q) std::fprintf(out, " %.17g", x);
     for (double x : v) std::fprintf(out, " %.17g", x);

@@ -3,6 +3,7 @@
 // node, the parameters and init are reduced to what a test drives.
 #pragma once
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -51,10 +52,15 @@ public:
     command_interfaces_.clear();
     state_interfaces_.clear();
   }
-  /// the stand-in's init: the node, the update rate, then on_init (as Jazzy's init does)
-  return_type init(const std::string & controller_name, unsigned int cm_update_rate)
+  /// the stand-in's init: the node, the update rate, then on_init (as Jazzy's init does);
+  /// parameter_overrides stands for Jazzy's node_options.parameter_overrides() (what the
+  /// controller manager takes from the parameters YAML): a declared parameter gets its value
+  return_type init(
+    const std::string & controller_name, unsigned int cm_update_rate,
+    const std::map<std::string, rclcpp::Parameter> & parameter_overrides = {})
   {
     node_ = std::make_shared<rclcpp_lifecycle::LifecycleNode>(controller_name);
+    for (const auto & [name, value] : parameter_overrides) node_->set_override(name, value);
     update_rate_ = cm_update_rate;
     return on_init() == CallbackReturn::SUCCESS ? return_type::OK : return_type::ERROR;
   }
