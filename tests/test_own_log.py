@@ -142,11 +142,25 @@ def test_a_validation_worse_than_the_urdf_is_a_warning(identified):
 
 
 def test_a_numerical_failure_of_the_consistent_step_is_reported_and_the_least_squares_result_written(
-    own_log, tmp_path, capsys
+    own_log, tmp_path, capsys, monkeypatch
 ):
-    """decimate 38 on this log: the consistent step's optimizer drives the first link's mass to 0,
-    where Pinocchio's inertia (c = mc / m) is NaN and eigvalsh raised 'Eigenvalues did not
-    converge' (the issue's traceback)."""
+    """The consistent step's optimizer ends with the first link's mass at 0 (its log-Cholesky
+    exponential underflowed), where Pinocchio's inertia (c = mc / m) is NaN and eigvalsh raised
+    'Eigenvalues did not converge' (the issue's traceback). On the issue's machine decimate 38 on
+    this log ended there by itself; whether it does depends on the processor's BLAS kernels (an
+    AMD EPYC's OpenBLAS path ends at a consistent estimate), so the optimizer's end point is put
+    there: body 1's alpha at -400, e^(2 alpha) = 0 in float64."""
+    import tarek.identification.consistent as consistent
+
+    solve = consistent.least_squares
+
+    def ends_with_body_1_massless(*args, **kwargs):
+        result = solve(*args, **kwargs)
+        result.x = result.x.copy()
+        result.x[0] = -400.0  # body 1's alpha: xi = (alpha, d1, ...) of the first body
+        return result
+
+    monkeypatch.setattr(consistent, "least_squares", ends_with_body_1_massless)
     folder, config = own_log
     sets = ("estimation.max_condition_number=1000", "data.derivatives.decimate=38")
     assert _identify(config, folder / "xarm7.csv", tmp_path, *sets) == 0
