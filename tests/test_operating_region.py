@@ -2,8 +2,9 @@
 process for its trajectory's content: checked against the region computed by hand from the
 trajectory's samples (exactly: the same floats), for the trajectory it was cached for and for
 trajectories that differ from it in one way each (a number, the profile's kind with the same
-numbers, an offset, the duration, the margin), none of them served the cached region; and a
-caller that changes the region it got does not change the next one."""
+numbers, an offset, the duration, the margin, the sin/cos), none of them served the cached
+region; a caller that changes the region it got does not change the next one; and a trajectory
+that is not a JointTrajectory (any callable, a subclass) is sampled every time."""
 
 import numpy as np
 import pytest
@@ -36,6 +37,7 @@ def _difficult(center=0.3, amplitude=0.1, offsets=(0.0, 0.0)):
         (tr.JointTrajectory([tr.Difficult(0.3, 0.1), tr.Difficult(0.3, 0.12)]), 6.28, 0.1),
         (tr.JointTrajectory([tr.Simple(0.3, 0.1, 3.0, 0.0)] * 2), 6.28, 0.1),  # Quintic's fields, Simple's kind
         (tr.JointTrajectory([tr.Quintic(0.3, 0.1, 3.0, 0.0)] * 2), 6.28, 0.1),
+        (_difficult().as_generated(), 6.28, 0.1),  # the generated code's sin/cos
     ],
 )
 def test_the_cached_region_is_the_trajectorys_own(other, duration, margin):
@@ -53,3 +55,33 @@ def test_changing_a_region_does_not_change_the_next():
     region.q_min[:] = 99.0
     region.a_max[:] *= 2.0
     assert _same(operating_region(base, 6.28), _by_hand(base, 6.28))
+
+
+class _Pose:
+    """A callable trajectory of one's own: one pose, which the test moves."""
+
+    def __init__(self, q):
+        self.q = np.asarray(q, float)
+
+    def __call__(self, t):
+        z = np.zeros((np.atleast_1d(t).size, self.q.size))
+        return self.q + z, z, z
+
+
+class _Shifted(tr.JointTrajectory):
+    shift = 0.0
+
+    def __call__(self, t):
+        q, v, a = super().__call__(t)
+        return q + self.shift, v, a
+
+
+def test_other_trajectories_are_sampled_every_time():
+    pose = _Pose([0.1, 0.2])
+    assert np.array_equal(operating_region(pose, 1.0).q_min, [0.1, 0.2])
+    pose.q = np.array([0.5, 0.6])
+    assert np.array_equal(operating_region(pose, 1.0).q_max, [0.5, 0.6])
+    shifted = _Shifted([tr.Difficult(0.3, 0.1)] * 2)
+    assert _same(operating_region(shifted, 6.28), _by_hand(shifted, 6.28))
+    shifted.shift = 1.0
+    assert _same(operating_region(shifted, 6.28), _by_hand(shifted, 6.28))

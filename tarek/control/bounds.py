@@ -125,9 +125,13 @@ class Region:
 
 def operating_region(trajectory: JointTrajectory, duration: float, margin: float = 0.1, samples: int = 20001) -> Region:
     """The region the trajectory visits over [0, duration]; speeds and accelerations grown by ``margin``.
-    Computed once per process for the trajectory's content (its profiles' kinds and numbers, its
-    offsets) and the other arguments: every run of a sweep over the controller's model tracks the
-    same trajectory, and sampling it costs 10-20 ms."""
+    For a :class:`JointTrajectory`, computed once per process for its content (its profiles' kinds
+    and numbers, its offsets, which sin/cos it evaluates with) and the other arguments: every run of
+    a sweep over the controller's model tracks the same trajectory, and sampling it costs 10-20 ms.
+    Any other callable ``t -> (q, v, a)`` (a subclass included: its evaluation may differ) is
+    sampled every time."""
+    if type(trajectory) is not JointTrajectory:
+        return _operating_region(trajectory, duration, margin, samples)
     key = (_trajectory_key(trajectory), float(duration), float(margin), int(samples))
     with _REGIONS_LOCK:
         region = _REGIONS.get(key)
@@ -150,11 +154,11 @@ _REGIONS_LOCK = threading.Lock()
 
 def _trajectory_key(trajectory: JointTrajectory) -> tuple:
     """What a trajectory's samples depend on: each joint's profile (its class and every field, as
-    ``repr``: floats exactly) and the offsets."""
+    ``repr``: floats exactly), the offsets and its sin/cos (NumPy's or the generated code's)."""
     profiles = tuple(
         (type(p).__module__, type(p).__qualname__, repr(astuple(cast(Any, p)))) for p in trajectory.profiles
     )
-    return profiles, trajectory.offsets.tobytes()
+    return profiles, trajectory.offsets.tobytes(), bool(trajectory.generated_trig)
 
 
 def _operating_region(trajectory: JointTrajectory, duration: float, margin: float, samples: int) -> Region:
