@@ -7,7 +7,8 @@ models reproduce their base parameters to 1e-12; with the
 true parameters the TAREK loop matches the SMFC on true states to 2e-3 deg; on the
 exciting trajectory p1..p4 converge to within 5e-3 kg m^2; P stays symmetric positive
 definite; the sigma-modification pulls theta back to its bounds; save/restore replays
-bit for bit.
+bit for bit; M^-1's signed Cholesky is the plain one bit for bit on positive-definite matrices
+and NumPy's inverse (1e-12) on indefinite ones, where the plain one is not finite.
 """
 
 import numpy as np
@@ -431,3 +432,32 @@ def test_structured_step_equals_the_dense_covariance_algebra(case, graph, bounde
     assert out["nis"][0] == pytest.approx(innovation @ np.linalg.solve(S, innovation), rel=1e-10)
     if bounded:  # the sigma-modification's slope is in Phi's theta rows
         assert np.count_nonzero(np.diag(F)[2 * n :]) == 2
+
+
+@pytest.mark.parametrize("n", [2, 7])
+def test_the_signed_cholesky_inverse_is_the_plain_one_and_finite_where_it_is_not(n):
+    """M(theta_hat)^-1 uses the signed factorization (a diverging estimate can make M indefinite:
+    ch9_tarek's pipeline FMU under FMUComplianceChecker's default step, inputs held, reached it
+    at t = 0.238 s and gave a NaN torque): on 50 random positive-definite matrices its bits are
+    the plain Cholesky inverse's; on 50 indefinite ones (eigenvalues of both signs, |lambda| in
+    [0.1, 10]) it equals NumPy's inverse to 1e-12 of the largest entry, and the plain one is not
+    finite."""
+    import casadi as ca
+
+    from tarek.estimation.ekf import _spd_inverse_function
+
+    plain, signed = _spd_inverse_function(n), _spd_inverse_function(n, signed=True)
+    rng = np.random.default_rng(n)
+    for _ in range(50):
+        Q, _r = np.linalg.qr(rng.standard_normal((n, n)))
+        spd = Q @ np.diag(rng.uniform(0.1, 10.0, n)) @ Q.T
+        spd = 0.5 * (spd + spd.T)
+        assert np.array_equal(np.array(signed(spd)), np.array(plain(spd)))
+        magnitudes = rng.uniform(0.1, 10.0, n)
+        signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+        indefinite = Q @ np.diag(signs * magnitudes) @ Q.T
+        indefinite = 0.5 * (indefinite + indefinite.T)
+        expected = np.linalg.inv(indefinite)
+        got = np.array(signed(ca.DM(indefinite)))
+        assert np.abs(got - expected).max() <= 1e-12 * np.abs(expected).max()
+        assert not np.all(np.isfinite(np.array(plain(ca.DM(indefinite)))))

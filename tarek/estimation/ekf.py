@@ -317,7 +317,8 @@ class ExtendedKalmanFilter:
         da/dx is not ABA's derivative: ``M(q) a + h(q, v) + F(v) = u`` holds along the dynamics, so
         ``da/dx = -M^-1 dr/dx`` with ``r(x) = rnea(q, v, a, standard(theta)) + F(v)`` at the fixed
         a (in theta's columns the regressor times d standard / d theta), M from CRBA and M^-1
-        through its Cholesky factor."""
+        through its Cholesky factor, signed (finite, as ABA is, when a diverging theta_hat makes M
+        indefinite; the same bits while M is positive definite)."""
         import casadi as ca
 
         n, p = self.n, self.p
@@ -330,7 +331,7 @@ class ExtendedKalmanFilter:
         a_fixed = ca.SX.sym("a", n)  # r's acceleration, held while differentiating in x
         r = add_friction(dynamics.rnea_pi(q, v, a_fixed, pi), viscous, coulomb, v)
         dr = ca.substitute(ca.jacobian(r, x), a_fixed, a)
-        Minv = _spd_inverse_function(n)(dynamics.crba_pi(q, pi))
+        Minv = _spd_inverse_function(n, signed=True)(dynamics.crba_pi(q, pi))
         sigma = self.symbolic_sigma({"alpha": alpha, "theta_min": low, "theta_max": high}, theta)
         f = ca.vertcat(v, a, sigma)
         F = ca.vertcat(
@@ -453,18 +454,35 @@ class _Transition:
         return ca.mtimes(ca.diag(self.D), Y_t), P_tt * ca.mtimes(self.D, self.D.T)
 
 
-def _spd_inverse_function(n: int):
-    """S^-1 of a symmetric positive-definite n x n matrix through its Cholesky factor, as a
-    CasADi scalar function (not finite when S is not positive definite)."""
+def _spd_inverse_function(n: int, signed: bool = False):
+    """S^-1 of a symmetric n x n matrix through its Cholesky factor, as a CasADi scalar function.
+
+    Plain (``signed=False``): not finite when S is not positive definite. ``signed=True``: the
+    factorization S = L diag(s) L^T with s_j = sign of the j-th pivot and L_jj = sqrt(|pivot|), so
+    the inverse stays finite for a symmetric indefinite S whose leading minors are non-zero (where
+    ABA, a factorization of the same kind, is finite too): the EKF's M(theta_hat) when a diverging
+    parameter estimate leaves the physical region. For a positive-definite S every s_j is 1.0 and
+    multiplying by it is exact: the same bits as the plain factorization."""
     import casadi as ca
 
     S = ca.SX.sym("S", n, n)
     L = [[ca.SX(0)] * n for _ in range(n)]
+    sign = [ca.SX(1)] * n
     for j in range(n):
-        d = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
-        L[j][j] = ca.sqrt(d)
+        if signed:
+            d = S[j, j] - sum((L[j][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
+            sign[j] = ca.if_else(d > 0, 1.0, -1.0)
+            L[j][j] = ca.sqrt(ca.fabs(d))
+            pivot = L[j][j] * sign[j]
+        else:
+            d = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
+            L[j][j] = pivot = ca.sqrt(d)
         for i in range(j + 1, n):
-            L[i][j] = (S[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+            if signed:
+                dot = sum((L[i][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
+            else:
+                dot = sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))
+            L[i][j] = (S[i, j] - dot) / pivot
     Linv = [[ca.SX(0)] * n for _ in range(n)]
     for j in range(n):
         Linv[j][j] = 1.0 / L[j][j]
@@ -473,5 +491,9 @@ def _spd_inverse_function(n: int):
     out = ca.SX(n, n)
     for i in range(n):
         for j in range(n):
-            out[i, j] = sum((Linv[k][i] * Linv[k][j] for k in range(max(i, j), n)), ca.SX(0))
+            if signed:
+                terms = (Linv[k][i] * Linv[k][j] * sign[k] for k in range(max(i, j), n))
+            else:
+                terms = (Linv[k][i] * Linv[k][j] for k in range(max(i, j), n))
+            out[i, j] = sum(terms, ca.SX(0))
     return ca.Function("spd_inverse", [S], [out])
