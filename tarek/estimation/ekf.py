@@ -467,21 +467,16 @@ def _spd_inverse_function(n: int, signed: bool = False):
 
     S = ca.SX.sym("S", n, n)
     L = [[ca.SX(0)] * n for _ in range(n)]
-    sign = [ca.SX(1)] * n
+    sign = [ca.SX(1)] * n  # plain: every sign the constant 1, which CasADi multiplies away
     for j in range(n):
+        d = S[j, j] - sum((L[j][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
         if signed:
-            d = S[j, j] - sum((L[j][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
             sign[j] = ca.if_else(d > 0, 1.0, -1.0)
-            L[j][j] = ca.sqrt(ca.fabs(d))
-            pivot = L[j][j] * sign[j]
-        else:
-            d = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
-            L[j][j] = pivot = ca.sqrt(d)
+            d = ca.fabs(d)
+        L[j][j] = ca.sqrt(d)
+        pivot = L[j][j] * sign[j]
         for i in range(j + 1, n):
-            if signed:
-                dot = sum((L[i][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
-            else:
-                dot = sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))
+            dot = sum((L[i][k] * L[j][k] * sign[k] for k in range(j)), ca.SX(0))
             L[i][j] = (S[i, j] - dot) / pivot
     Linv = [[ca.SX(0)] * n for _ in range(n)]
     for j in range(n):
@@ -491,9 +486,5 @@ def _spd_inverse_function(n: int, signed: bool = False):
     out = ca.SX(n, n)
     for i in range(n):
         for j in range(n):
-            if signed:
-                terms = (Linv[k][i] * Linv[k][j] * sign[k] for k in range(max(i, j), n))
-            else:
-                terms = (Linv[k][i] * Linv[k][j] for k in range(max(i, j), n))
-            out[i, j] = sum(terms, ca.SX(0))
+            out[i, j] = sum((Linv[k][i] * Linv[k][j] * sign[k] for k in range(max(i, j), n)), ca.SX(0))
     return ca.Function("spd_inverse", [S], [out])
