@@ -25,8 +25,10 @@ pipeline each (a new gain design), but the same generated code: its key is kept 
 
 from __future__ import annotations
 
+import ctypes
 import os
 import pickle
+import platform
 import shutil
 import tempfile
 import time
@@ -54,6 +56,7 @@ __all__ = [
     "robot_key",
     "code_structure",
     "NEEDS_CODE",
+    "keep_freed_memory",
 ]
 
 NEEDS_CODE = "needs-code"
@@ -147,12 +150,32 @@ class WorkerState:
                 self.robots[key] = RobotModel(pickle.loads(model), name)
 
 
+#: glibc's mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+#: allocations up to this size come from the heap, not from mmap (glibc's largest allowed: 32 MiB)
+MMAP_THRESHOLD_BYTES = 32 << 20
+#: free memory at the heap's top kept for the next run rather than given back
+TRIM_THRESHOLD_BYTES = 64 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Make this process's glibc malloc serve large arrays from its heap and keep what is freed
+    (up to :data:`TRIM_THRESHOLD_BYTES`) instead of mapping fresh pages for every array, as it does
+    under Dask's ``MALLOC_TRIM_THRESHOLD_`` setting. Returns whether it applied (False without glibc)."""
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    mallopt = ctypes.CDLL(None).mallopt
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) and mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES))
+
+
 class WorkerSetup(WorkerPlugin):
     """Sets a Dask worker up for tarek's sweeps (see the module docstring)."""
 
     name = "tarek-sweep"
 
     def setup(self, worker) -> None:
+        keep_freed_memory()
         build = BuildContext(builds_forbidden="a sweep's worker runs only what its client built")
         install(build)
         self.state = WorkerState(build, Path(tempfile.mkdtemp(prefix=f"tarek-worker-{os.getpid()}-")))
