@@ -30,6 +30,7 @@ TIMES = {"wall_time_s", "build_time_s", "run_time_s"}
 SMALL = """description: a small sweep for the tests
 experiment: [ch7_pid_test1, ch7_smc_payload]
 set: {duration: 0.3}
+batch_size: 4
 grid:
   controller.torque_limit_nm: [null, 60]
 random:
@@ -249,9 +250,9 @@ def test_the_same_sweep_on_a_dask_scheduler_with_two_workers_without_a_compiler(
             progress=False,
         )
         assert summary["complete"] and summary["workers"] == 2 and summary["scheduler"].startswith("tcp://")
-        # 2 experiments x with and without a torque limit (structure): the first of each experiment was built
-        # before any task, the other two when a worker asked for them
-        assert summary["libraries_built"] == 4
+        # 2 experiments x with and without a torque limit (structure), a loop and a lane library each: the
+        # first of each experiment was built before any task, the other two when a worker asked for them
+        assert summary["libraries_built"] == 8
         local = {r["run"]: r for r in _rows(out)}
         rows = _rows(remote)
         assert len(rows) == 8 and {r["status"] for r in rows} == {"ok"}
@@ -322,9 +323,43 @@ def test_a_row_that_comes_with_the_next_start_is_finished_before_that_run_starts
     loop.events.put({"start": 0, "worker": "w"})
     loop._events()
     assert set(loop.running) == {0} and not rows
-    loop.events.put({"start": 1, "worker": "w", "row": {"run": 0, "status": "ok"}})
+    loop.events.put({"start": 1, "worker": "w", "rows": [{"run": 0, "status": "ok"}]})
     loop._events()
     assert set(rows) == {0} and set(loop.running) == {1} and loop.starts == {0: 1, 1: 1}
-    loop.events.put({"row": {"run": 1, "status": "ok"}})
+    loop.events.put({"rows": [{"run": 1, "status": "ok"}]})
     loop._events()
     assert set(rows) == {0, 1} and not loop.running and loop.unsaved
+
+
+def test_a_lost_batch_whose_runs_ran_together_is_sent_again_one_by_one():
+    """Runs simulated together all started before their worker was lost: none is blamed, they are
+    sent again one by one; a batch where one run alone had started blames that run."""
+    from distributed.scheduler import KilledWorker
+
+    from tarek.sweep.spec import Run
+    from tarek.sweep.tasks import TaskLoop
+
+    class NoScheduler:
+        def run_on_scheduler(self, function):
+            raise OSError("no scheduler")
+
+    class Lost:
+        status = "error"
+
+        def exception(self):
+            return KilledWorker("run_batch", "tcp://w", 3)
+
+    def lost(starts: dict) -> tuple[set, list]:
+        rows: dict[int, dict] = {}
+        loop = TaskLoop(NoScheduler(), None, rows, lambda row: rows.update({row["run"]: row}), lambda: None, None, None)
+        sent: list = []
+        loop.submit = lambda runs, together=True: sent.append(([run.index for run in runs], together))  # type: ignore[method-assign]
+        future = Lost()
+        loop.futures[future] = [Run(i, "ch7_smc", {}) for i in range(3)]
+        loop.together.add(future)
+        loop.starts.update(starts)
+        loop._ended(future)
+        return set(rows), sent
+
+    assert lost({0: 4, 1: 4, 2: 4}) == (set(), [([0, 1, 2], False)])
+    assert lost({0: 4}) == ({0}, [([1, 2], False)])

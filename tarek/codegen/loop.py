@@ -61,6 +61,7 @@ _RunArgs = RUN_ARGS.ctypes_structure()
 _PlantSegments = PLANT_SEGMENTS.ctypes_structure()
 _SIGNATURES = {
     "tarek_run": [ctypes.POINTER(_RunArgs)],
+    "tarek_run_lanes": [ctypes.POINTER(_RunArgs), ctypes.c_int],
     "tarek_control": [_vp, _d, _vp, _vp, _vp, _vp, _vp, _vp, _vp, _vp],  # raw pointers (PipelineStep's buffers)
     "tarek_control_new": [],
     "tarek_control_free": [_vp],
@@ -72,6 +73,7 @@ _EXPORTS = {
     "step.c": ("tarek_control", "tarek_control_new", "tarek_control_free"),
     "advance.c": ("tarek_advance",),
     "driver.c": ("tarek_run",),
+    "driver_lanes.c": ("tarek_run_lanes",),
     "mujoco.c": ("tarek_mujoco_run",),
 }
 _RESTYPES = {"tarek_control_new": _vp, "tarek_control_free": None}

@@ -36,7 +36,15 @@ from tarek.simulation.pipeline import Pipeline
 from tarek.simulation.plant import Plant
 from tarek.simulation.result import SimulationResult
 
-__all__ = ["simulate", "check_divergence", "SteppedPlant", "SteppedPipeline"]
+__all__ = [
+    "simulate",
+    "check_divergence",
+    "compiled_result",
+    "noise_rows",
+    "run_start",
+    "SteppedPlant",
+    "SteppedPipeline",
+]
 
 
 class SteppedPlant(Protocol):
@@ -103,18 +111,8 @@ def simulate(
     """
     n, T, h = plant.n, pipeline.dt, plant.dt
     substeps = int(round(T / h))
-    steps = int(np.ceil(duration / T - 1e-9))
-    t = np.arange(steps) * T
-    q = pipeline.trajectory(t[:1])[0][0] if q0 is None else np.asarray(q0, float).copy()
-    v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
-    sigma_q, sigma_v = np.broadcast_to(position_noise, (n,)), np.broadcast_to(velocity_noise, (n,))
-    noisy = bool(np.any(sigma_q) or np.any(sigma_v))
-    if noisy:
-        rng = np.random.default_rng(seed)
-        noise_q = sigma_q * rng.standard_normal((steps, n))
-        noise_v = sigma_v * rng.standard_normal((steps, n))
-    else:  # the same zeros, without drawing them (a sweep runs thousands of noiseless runs)
-        noise_q = noise_v = np.zeros((steps, n))
+    t, q, v, noise_q, noise_v = run_start(plant, pipeline, duration, q0, v0, position_noise, velocity_noise, seed)
+    steps = len(t)  # a noiseless run has no noise arrays, not even zeros (a sweep runs thousands)
     context = pipeline.new_context() if context is None else context.copy()
     backend = "compiled"  # an FMU adapter's: the FMUs run the generated code
     engine_run = None
@@ -123,10 +121,7 @@ def simulate(
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled" and plant.backend == "compiled":
-            noise_rows = noise_layout(n)
-            noise = np.zeros((steps, noise_rows.size))
-            if noisy:
-                noise[:, noise_rows.slice("q")], noise[:, noise_rows.slice("v")] = noise_q, noise_v
+            noise = noise_rows(n, steps, noise_q, noise_v)
             return _simulate_generated(
                 plant, pipeline, context, t, q, v, noise, max_position_error, progress, interruptible
             )
@@ -135,10 +130,7 @@ def simulate(
 
         backend = resolve_backend(pipeline.backend)
         if backend == "compiled":
-            noise_rows = noise_layout(n)
-            noise = np.zeros((steps, noise_rows.size))
-            if noisy:
-                noise[:, noise_rows.slice("q")], noise[:, noise_rows.slice("v")] = noise_q, noise_v
+            noise = noise_rows(n, steps, noise_q, noise_v)
             return _simulate_generated(
                 plant, pipeline, context, t, q, v, noise, max_position_error, progress, interruptible
             )
@@ -155,7 +147,7 @@ def simulate(
         bar = progress_bar(steps, progress, leave=False)
         start = time.perf_counter()
         for k in range(steps):
-            q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noisy else (q, v)
+            q_meas, v_meas = (q + noise_q[k], v + noise_v[k]) if noise_q is not None and noise_v is not None else (q, v)
             tau = step(context, times[k], q_meas, v_meas, references[k])
             rows_q.append(q)
             rows_v.append(v)
@@ -208,7 +200,48 @@ def _simulate_generated(
 
     loop = MujocoLoop(pipeline, plant) if isinstance(plant, MujocoPlant) else ClosedLoop(pipeline, plant)
     done, states, records, status, joint, wall = loop.run(len(t), q, v, noise, limit, progress, context, interruptible)
-    S, R = loop_row_layout(plant.n).split(states), pipeline.record_layout.split(records)
+    warned = [] if loop.engine_run is None else loop.engine_run.warnings()
+    return compiled_result(pipeline, t, (done, states, records, status, joint), limit, wall, loop.build_time_s, warned)
+
+
+def run_start(
+    plant, pipeline, duration: float, q0, v0, position_noise, velocity_noise, seed: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """A run's control instants, initial state and measurement noise (see :func:`simulate`):
+    ``(t, q, v, noise_q, noise_v)``, the noise (steps, n) each or None for a noiseless run."""
+    n, T = plant.n, pipeline.dt
+    steps = control_steps(duration, T)
+    t = np.arange(steps) * T
+    q = pipeline.trajectory(t[:1])[0][0] if q0 is None else np.asarray(q0, float).copy()
+    v = np.zeros(n) if v0 is None else np.asarray(v0, float).copy()
+    sigma_q, sigma_v = np.broadcast_to(position_noise, (n,)), np.broadcast_to(velocity_noise, (n,))
+    if not (np.any(sigma_q) or np.any(sigma_v)):
+        return t, q, v, None, None
+    rng = np.random.default_rng(seed)
+    return t, q, v, sigma_q * rng.standard_normal((steps, n)), sigma_v * rng.standard_normal((steps, n))
+
+
+def control_steps(duration: float, T: float) -> int:
+    """The control steps of a run of ``duration`` s at period ``T``."""
+    return int(np.ceil(duration / T - 1e-9))
+
+
+def noise_rows(n: int, steps: int, noise_q: np.ndarray | None, noise_v: np.ndarray | None) -> np.ndarray:
+    """The compiled loop's noise argument: (steps, noise layout) rows, zeros for a noiseless run."""
+    layout = noise_layout(n)
+    noise = np.zeros((steps, layout.size))
+    if noise_q is not None:
+        noise[:, layout.slice("q")], noise[:, layout.slice("v")] = noise_q, noise_v
+    return noise
+
+
+def compiled_result(
+    pipeline, t: np.ndarray, rows: tuple, limit: float, wall: float, build_time: float, plant_warnings: list
+) -> SimulationResult:
+    """The result of a compiled run: ``rows`` is ``(rows, state_rows, control_rows, status, joint)``
+    as the compiled loops return them."""
+    done, states, records, status, joint = rows
+    S, R = loop_row_layout(pipeline.n).split(states), pipeline.record_layout.split(records)
     return SimulationResult(
         t=t[:done],
         q_ref=R["q_ref"],
@@ -222,9 +255,9 @@ def _simulate_generated(
         status=_message(status, t, S["q"], R["q_ref"], joint, limit),
         wall_time_s=wall,
         backend="compiled",
-        build_time_s=loop.build_time_s,
+        build_time_s=build_time,
         run_status=status,
-        plant_warnings=[] if loop.engine_run is None else loop.engine_run.warnings(),
+        plant_warnings=plant_warnings,
     )
 
 

@@ -45,7 +45,7 @@ class SweepOutcome:
     scheduler: str
     interrupted: bool
     build_time_s: float
-    libraries: int  # loop libraries the client built for the workers (one per structure)
+    libraries: int  # libraries the client built for the workers (per structure: its loop, and its lanes if any)
 
     @property
     def complete(self) -> bool:
@@ -156,6 +156,7 @@ class _Builder:
 
         from tarek.codegen.compiler import shared_library, sources_key
         from tarek.codegen.dynamics import Dynamics
+        from tarek.codegen.lanes import LanesUnsupported, lane_sources
         from tarek.codegen.sources import loop_sources
         from tarek.config.build import build, load_robot
         from tarek.simulation.mujoco_plant import MujocoPlant
@@ -166,13 +167,19 @@ class _Builder:
         experiment = build(config, file, robot)
         plant = experiment.plant
         engine = plant.loop_engine() if isinstance(plant, MujocoPlant) else None  # a MuJoCo plant's C
-        sources = loop_sources(experiment.pipeline, plant, engine)
-        key = sources_key(sources)
         piece = Bundle()
-        if key not in self.bundle.libraries:
-            flags = () if engine is None else tuple(engine.flags())
-            path, _ = shared_library(sources, "loop", portable=self.portable, flags=flags)
-            piece.libraries[key] = path.read_bytes()
+        libraries = [("loop", loop_sources(experiment.pipeline, plant, engine))]
+        if engine is None:
+            try:  # the runs of this structure simulated together (tarek.simulation.lanes)
+                libraries.append(("lanes", lane_sources(experiment.pipeline, plant)))
+            except LanesUnsupported:
+                pass
+        for name, sources in libraries:
+            key = sources_key(sources)
+            if key not in self.bundle.libraries:
+                flags = () if engine is None else tuple(engine.flags())
+                path, _ = shared_library(sources, name, portable=self.portable, flags=flags)
+                piece.libraries[key] = path.read_bytes()
         for model in (experiment.controller_model, experiment.plant_model):
             dyn = Dynamics.of(model)
             if dyn.key not in self.bundle.dynamics:

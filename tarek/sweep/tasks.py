@@ -1,7 +1,8 @@
 """A sweep's tasks on the cluster, followed run by run, and what the client does on a fault.
 
 The client sends batches of runs (:func:`tarek.sweep.worker.run_batch`) and follows them by
-the events their workers send: each run's start and each row as it is finished. Rows are kept
+the events their workers send: each run's start and each row as it is finished (a group of runs
+simulated together: as the group is). Rows are kept
 as they arrive and the table is written every :data:`FLUSH_S` seconds while some are unsaved,
 so a long run does not hold back the rows of the others, not even those of its own batch.
 
@@ -11,8 +12,10 @@ so a long run does not hold back the rows of the others, not even those of its o
   unfinished runs are sent again.
 * **A worker lost while it ran a batch** (killed, e.g. out of memory): the scheduler sends the
   batch to another worker, until the batch was on ``allowed-failures`` + 1 lost workers (the
-  scheduler's setting, 3 by default); then the batch fails with ``KilledWorker``. Its first run
-  without a row was the one running: if it started that many times it is a ``failed`` row
+  scheduler's setting, 3 by default); then the batch fails with ``KilledWorker``. If several of
+  its runs were running together each time (runs of one structure simulated at once,
+  :func:`~tarek.sweep.worker.run_batch`), its unfinished runs are sent again to run one by one.
+  Otherwise its first run without a row was the one running: if it started that many times it is a ``failed`` row
   "its worker was lost N times while running this run"; otherwise (the batch only waited on a lost
   worker) it is sent again. The batch's other unfinished runs are sent again. A resumed sweep
   skips the failed row, so it does not lose its workers the same way.
@@ -73,6 +76,7 @@ class TaskLoop:
         self.topic = f"tarek-sweep-{uuid.uuid4().hex}"
         self.events: queue.SimpleQueue = queue.SimpleQueue()
         self.futures: dict = {}  # outstanding future -> its runs
+        self.together: set = set()  # the futures whose runs may be simulated together
         self.batch_of: dict[int, Any] = {}  # run -> the future of its latest batch
         self.running: dict[int, tuple[str, float]] = {}  # run -> (worker, when its latest start arrived)
         self.starts: Counter = Counter()  # run -> how many times a worker started it
@@ -110,7 +114,10 @@ class TaskLoop:
             self.client.unsubscribe_topic(self.topic)
             self.client.unsubscribe_topic("all")
 
-    def submit(self, runs: list) -> None:
+    def submit(self, runs: list, together: bool = True) -> None:
+        """Send ``runs`` as one batch; ``together``: its worker may simulate runs of one structure
+        together (:func:`~tarek.sweep.worker.run_batch`), else one by one (a batch sent again after
+        a lost worker or a time limit, so that the run that was running is the one blamed)."""
         items = []
         for run in runs:
             if run.index not in self.configs:
@@ -118,8 +125,10 @@ class TaskLoop:
                 self.configs[run.index] = (config, file)
                 self.limits[run.index] = self.run_timeout or default_timeout(config)
             items.append((run.index, *self.configs[run.index]))
-        future = self.client.submit(run_batch, self.topic, items, pure=False)
+        future = self.client.submit(run_batch, self.topic, items, together, pure=False)
         self.futures[future] = runs
+        if together:
+            self.together.add(future)
         for run in runs:
             self.batch_of[run.index] = future
 
@@ -139,8 +148,8 @@ class TaskLoop:
                 event = self.events.get_nowait()
             except queue.Empty:
                 return
-            if "row" in event:  # first: a row that comes with the next run's start ended before it
-                self.finish(event["row"])
+            for row in event.get("rows", ()):  # first: rows that come with a run's start ended before it
+                self.finish(row)
             if "start" in event:
                 index = event["start"]
                 self.starts[index] += 1
@@ -155,6 +164,8 @@ class TaskLoop:
         from distributed.scheduler import KilledWorker
 
         runs = self.futures.pop(future)
+        together = future in self.together
+        self.together.discard(future)
         if future.status == "finished":
             asked = []
             for row in future.result():
@@ -172,6 +183,9 @@ class TaskLoop:
             for run in unfinished:
                 self.fail(run, f"{type(exc).__name__}: {exc}")
             return
+        if together and sum(self.starts[run.index] >= self.losses for run in unfinished) > 1:
+            self.submit(unfinished, together=False)  # several ran at once when it was lost: one by one now
+            return
         first = unfinished[0]
         starts = self.starts[first.index]
         if starts >= self.losses or self.resent_killed[first.index] >= 2 * self.losses:
@@ -184,7 +198,7 @@ class TaskLoop:
         else:
             self.resent_killed[first.index] += 1
         if unfinished:
-            self.submit(unfinished)
+            self.submit(unfinished, together=False)
 
     def _build_for(self, asked: list) -> None:
         resend = []
@@ -214,6 +228,7 @@ class TaskLoop:
                 continue
             future = self.batch_of[index]
             runs = self.futures.pop(future, None)
+            self.together.discard(future)
             del self.running[index]
             if runs is None:  # its batch ended meanwhile: its row or its failure is on the way
                 continue
@@ -227,7 +242,7 @@ class TaskLoop:
             self.fail(run, f"ran longer than its time limit of {limit:g} s (--run-timeout); its worker was {how}")
             rest = [run for run in runs if run.index not in self.rows]
             if rest:
-                self.submit(rest)
+                self.submit(rest, together=False)
 
 
 def _allowed_failures(client) -> int:

@@ -11,9 +11,15 @@ including one that joins (or is restarted) later, so no worker's loss loses the 
 piece holds comes back with status ``needs-code``, and the client builds it and sends the run
 again. Every other failure is a row with its status and message. While it runs a batch, the
 worker tells the client (a Dask event on the session's topic) when each run starts and each
-row as it is finished (a row with the next run's start: one event per run), so that the client
-saves rows before the batch ends, knows which run was running when a worker was lost and which
-run exceeded its time limit.
+row as it is finished (rows travel with the next run's start), so that the client saves rows
+before the batch ends, knows which run was running when a worker was lost and which run exceeded
+its time limit.
+
+Runs of one structure (the same generated code, differing only in their numbers: a Monte Carlo
+over the plant, the gains, the noise) are simulated :data:`~tarek.simulation.lanes.LANES` at a
+time in one C call (:mod:`tarek.simulation.lanes`): each gets the row it gets alone, and the
+client builds their lane library beside the loop library. A batch sent again after a lost worker
+or a time limit runs one by one.
 
 Within a worker, a pipeline (controller design, filter, generated code) is built once for
 every run with the same :func:`tarek.simulation.experiment.pipeline_key`: runs that vary only the plant,
@@ -44,6 +50,7 @@ from tarek.config import ExperimentConfig
 from tarek.dynamics.model import RobotModel
 from tarek.errors import CodeNotProvided, TarekError
 from tarek.outputs.summary import Summary
+from tarek.simulation.lanes import LANES
 from tarek.store.build_context import BuildContext, install
 
 __all__ = [
@@ -191,35 +198,80 @@ def _state() -> WorkerState:
     return plugin.state
 
 
-def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]]) -> list[dict]:
+def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]], together: bool = True) -> list[dict]:
     """Run ``(index, validated config, experiment file)`` items (``Sweep.config``) on this worker;
-    one row each (see :func:`row_of`). Each run's start (``{"start": index, "worker": address}``)
-    and each row but ``needs-code`` ones (``{"row": row}``) are also events on ``topic``: a row
-    finished just before a start is sent in the start's event (``{"start": ..., "row": ...}``),
-    the batch's last one alone."""
+    one row each (see :func:`row_of`). ``together``: runs of one structure
+    (:func:`~tarek.simulation.lanes.lane_key`) are simulated :data:`~tarek.simulation.lanes.LANES`
+    at a time in one C call (:func:`~tarek.simulation.lanes.simulate_lanes`: the same rows); else
+    one by one. Each run's start (``{"start": index, "worker": address}``; with ``together``, sent
+    when its experiment is built and the runs before it have their rows) and the rows but
+    ``needs-code`` ones are events on ``topic``: rows finished before a start travel in its event
+    (``"rows"``), a group's in one event as it ends."""
     state = _state()
     state.install()
     worker = get_worker()
     rows: list[dict] = []
-    finished = None  # the last row not sent yet: it travels with the next run's start (one event, not two)
-    for index, config, file in runs:
-        event = {"start": index, "worker": worker.address}
-        if finished is not None:
-            event["row"] = finished
+    unsent: list[dict] = []  # rows not sent yet: they travel with the next start
+
+    def finished(done: list[dict]) -> None:
+        rows.extend(done)
+        unsent.extend(row for row in done if row["status"] != NEEDS_CODE)
+
+    def simulate_group() -> None:  # its rows are sent at once: the next run may have started already
+        finished(_run_group(group))
+        if unsent:
+            worker.log_event(topic, {"rows": unsent[:]})
+            unsent.clear()
+        group.clear()
+
+    group: list = []  # consecutive runs of one lane key, simulated together when it ends or is full
+    group_key = None
+
+    def started(index: int) -> None:
+        event: dict[str, Any] = {"start": index, "worker": worker.address}
+        if unsent:
+            event["rows"] = unsent[:]
+            unsent.clear()
         worker.log_event(topic, event)
-        row = _run_one(state, index, config, file)
-        finished = row if row["status"] != NEEDS_CODE else None
-        rows.append(row)
-    if finished is not None:
-        worker.log_event(topic, {"row": finished})
+
+    for index, config, file in runs:
+        if not together:
+            started(index)
+            finished([_run_one(state, index, config, file)])
+            continue
+        begun = time.perf_counter()
+        prepared = _prepare(state, index, config, file)
+        key = None if isinstance(prepared, dict) else _lane_key(prepared)
+        if group and key != group_key:
+            simulate_group()
+        started(index)  # after the group before it: only the runs that run now are running
+        if isinstance(prepared, dict):  # a row already: the run failed before its simulation
+            finished([prepared])
+        elif key is None:
+            finished([_simulated(index, prepared, prepared.run, begun)])
+        else:
+            group.append((index, prepared, time.perf_counter() - begun))
+            group_key = key
+            if len(group) == LANES:
+                simulate_group()
+    if group:
+        simulate_group()
+    if unsent:
+        worker.log_event(topic, {"rows": unsent})
     return rows
 
 
 def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Path) -> dict:
-    from tarek.config.build import build, build_pipeline, load_robot, pipeline_key
-    from tarek.outputs.metrics import summarize
+    """The row of one run simulated alone."""
+    begun = time.perf_counter()
+    prepared = _prepare(state, index, config, file)
+    return prepared if isinstance(prepared, dict) else _simulated(index, prepared, prepared.run, begun)
 
-    start = time.perf_counter()
+
+def _prepare(state: WorkerState, index: int, config: ExperimentConfig, file: Path):
+    """The run's experiment (its robot and pipeline kept by the worker), or its row if it failed."""
+    from tarek.config.build import build, build_pipeline, load_robot, pipeline_key
+
     try:
         key = robot_key(config, file)
         robot = state.robots.get(key)
@@ -244,16 +296,62 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
                 pipelines.popitem(last=False)
         else:
             pipelines.move_to_end(pkey)
-        experiment = build(config, file, robot, pipeline)
-        result = experiment.run()
-        summary = summarize(result, experiment)
-    except CodeNotProvided as exc:
+        return build(config, file, robot, pipeline)
+    except Exception as exc:
+        return _failure(index, exc)
+
+
+def _failure(index: int, exc: Exception) -> dict:
+    if isinstance(exc, CodeNotProvided):
         return {"run": index, "status": NEEDS_CODE, "message": str(exc)}
-    except TarekError as exc:
+    if isinstance(exc, TarekError):
         return {"run": index, "status": "failed", "message": str(exc)}
-    except Exception as exc:  # a bug or a value no check foresaw: a row, never the end of the sweep
-        return {"run": index, "status": "failed", "message": f"{type(exc).__name__}: {exc}"}
-    return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - start}
+    # a bug or a value no check foresaw: a row, never the end of the sweep
+    return {"run": index, "status": "failed", "message": f"{type(exc).__name__}: {exc}"}
+
+
+def _simulated(index: int, experiment, simulate, begun: float, spent: float = 0.0) -> dict:
+    """The row of ``experiment`` simulated by ``simulate()``; ``run_time_s`` counts from ``begun``
+    plus ``spent`` (a group's share)."""
+    from tarek.outputs.metrics import summarize
+
+    try:
+        summary = summarize(simulate(), experiment)
+    except Exception as exc:
+        return _failure(index, exc)
+    return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - begun + spent}
+
+
+def _lane_key(experiment) -> tuple | None:
+    from tarek.simulation.lanes import lane_key
+
+    try:
+        return lane_key(experiment)
+    except Exception:  # its code is not here, or its key cannot be made: it runs alone and says why
+        return None
+
+
+def _run_group(group: list) -> list[dict]:
+    """The rows of ``(index, experiment, seconds spent preparing it)`` items of one lane key,
+    simulated together (one by one when their code cannot run in lanes)."""
+    from tarek.codegen.lanes import LanesUnsupported
+    from tarek.simulation.lanes import simulate_lanes
+
+    if len(group) > 1:
+        begun = time.perf_counter()
+        try:
+            results = simulate_lanes([experiment for _, experiment, _ in group])
+        except (LanesUnsupported, CodeNotProvided):
+            pass
+        else:
+            share = (time.perf_counter() - begun) / len(group)
+            return [
+                _simulated(index, experiment, lambda r=result: r, time.perf_counter(), spent + share)
+                for (index, experiment, spent), result in zip(group, results, strict=True)
+            ]
+    return [
+        _simulated(index, experiment, experiment.run, time.perf_counter(), spent) for index, experiment, spent in group
+    ]
 
 
 def code_structure(config: ExperimentConfig) -> str:

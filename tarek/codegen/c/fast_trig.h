@@ -38,42 +38,44 @@
 
 /* The kernels take the reduced argument as x - e (|e| <= ulp(x) or so) and evaluate their
  * polynomials by Estrin's scheme (pairs of terms, then z^2): half of Horner's chain of dependent
- * operations, which was the latency of the dynamics' critical path. */
+ * operations, which was the latency of the dynamics' critical path. They are written once for a
+ * type T: double here, a vector of doubles in lanes.h (the same operations on every lane).
+ *
+ * sin(x - e) for |x| <= pi/4 (a little more): x - (e (1 - x^2/2) - x^3 P(x^2)), P = S1 + S2 z + ..;
+ * in this order sin(-0) is -0.
+ * cos(x - e): 1 - x^2/2 rounded, plus its rounding error (exact: 1 - w and (1 - w) - x^2/2 are
+ * differences of numbers within a factor 2), plus x^4 Q(x^2) + x e.
+ * The reduction: x = n pi/2 + r - e for |x| <= TAREK_TRIG_LIMIT; returns n (integral). x - n P1
+ * and n P2 are exact; r is their difference rounded, e minus its rounding error (two-sum) plus n P3 */
+#define TAREK_TRIG_KERNELS(T, suffix)                                                                  \
+  static inline T tarek_sin_kernel##suffix(T x, T e) {                                                 \
+    T z = x * x, z2 = z * z, v = z * x;                                                                \
+    T p = (TAREK_S1 + z * TAREK_S2) + z2 * ((TAREK_S3 + z * TAREK_S4) + z2 * (TAREK_S5 + z * TAREK_S6)); \
+    return x - (e * (1.0 - 0.5 * z) - v * p);                                                          \
+  }                                                                                                    \
+  static inline T tarek_cos_kernel##suffix(T x, T e) {                                                 \
+    T z = x * x, z2 = z * z;                                                                           \
+    T q = (TAREK_C1 + z * TAREK_C2) + z2 * ((TAREK_C3 + z * TAREK_C4) + z2 * (TAREK_C5 + z * TAREK_C6)); \
+    T hz = 0.5 * z, w = 1.0 - hz;                                                                      \
+    return w + (((1.0 - w) - hz) + (z2 * q + x * e));                                                  \
+  }                                                                                                    \
+  static inline T tarek_trig_reduce##suffix(T x, T *r, T *e) {                                         \
+    T fn = (x * TAREK_2_OVER_PI + TAREK_ROUND) - TAREK_ROUND;                                          \
+    T t = x - fn * TAREK_PIO2_1, w = fn * TAREK_PIO2_2;                                                \
+    T d = t - w, b = d - t;                                                                            \
+    *r = d;                                                                                            \
+    *e = ((d - b) - t) + (w + b) + fn * TAREK_PIO2_3;                                                  \
+    return fn;                                                                                         \
+  }
 
-/* sin(x - e) for |x| <= pi/4 (a little more): x - (e (1 - x^2/2) - x^3 P(x^2)), P = S1 + S2 z + ..;
- * in this order sin(-0) is -0 */
-static inline double tarek_sin_kernel(double x, double e) {
-  double z = x * x, z2 = z * z, v = z * x;
-  double p = (TAREK_S1 + z * TAREK_S2) + z2 * ((TAREK_S3 + z * TAREK_S4) + z2 * (TAREK_S5 + z * TAREK_S6));
-  return x - (e * (1.0 - 0.5 * z) - v * p);
-}
-
-/* cos(x - e): 1 - x^2/2 rounded, plus its rounding error (exact: 1 - w and (1 - w) - x^2/2 are
- * differences of numbers within a factor 2), plus x^4 Q(x^2) + x e */
-static inline double tarek_cos_kernel(double x, double e) {
-  double z = x * x, z2 = z * z;
-  double q = (TAREK_C1 + z * TAREK_C2) + z2 * ((TAREK_C3 + z * TAREK_C4) + z2 * (TAREK_C5 + z * TAREK_C6));
-  double hz = 0.5 * z, w = 1.0 - hz;
-  return w + (((1.0 - w) - hz) + (z2 * q + x * e));
-}
-
-/* x = n pi/2 + r - e for |x| <= TAREK_TRIG_LIMIT; returns n. x - n P1 and n P2 are exact; r is
- * their difference rounded, e minus its rounding error (two-sum) plus n P3 */
-static inline int tarek_trig_reduce(double x, double *r, double *e) {
-  double fn = (x * TAREK_2_OVER_PI + TAREK_ROUND) - TAREK_ROUND;
-  double t = x - fn * TAREK_PIO2_1, w = fn * TAREK_PIO2_2;
-  double d = t - w, b = d - t;
-  *r = d;
-  *e = ((d - b) - t) + (w + b) + fn * TAREK_PIO2_3;
-  return (int)fn;
-}
+TAREK_TRIG_KERNELS(double, )
 
 /* both kernels at the reduced argument and the quadrant's choice: the same code for sin and cos,
  * which the compiler computes once for both of one angle */
 static inline double tarek_sin(double x) {
   if (!(fabs(x) <= TAREK_TRIG_LIMIT)) return sin(x);
   double r, e;
-  int n = tarek_trig_reduce(x, &r, &e);
+  int n = (int)tarek_trig_reduce(x, &r, &e);
   double s = tarek_sin_kernel(r, e), c = tarek_cos_kernel(r, e);
   double m = (n & 1) ? c : s;
   return (n & 2) ? -m : m;
@@ -82,7 +84,7 @@ static inline double tarek_sin(double x) {
 static inline double tarek_cos(double x) {
   if (!(fabs(x) <= TAREK_TRIG_LIMIT)) return cos(x);
   double r, e;
-  int n = tarek_trig_reduce(x, &r, &e);
+  int n = (int)tarek_trig_reduce(x, &r, &e);
   double s = tarek_sin_kernel(r, e), c = tarek_cos_kernel(r, e);
   double m = (n & 1) ? -s : c;
   return (n & 2) ? -m : m;

@@ -1,0 +1,296 @@
+"""Several runs of one structure in one C call, vectorized across runs.
+
+A sweep runs thousands of runs of the same generated code that differ only in their numbers
+(the plant's masses, the gains, the noise). :class:`LaneLoop` runs up to :data:`LANES` of them
+at once: every number of a run is one lane of a vector (``c/lanes.h``: GCC's and Clang's vector
+extension, one AVX-512 register for 8 doubles), and each operation of the loop's generated
+functions applies to all lanes. The lane functions are written from the same CasADi functions
+as the scalar loop (:func:`lane_source`: one C statement per instruction of the function's SX
+algorithm), and ``c/driver_lanes.c`` is ``c/driver.c``'s step order on every lane, so each run
+gets the bits ``tarek run`` gives it (tests/test_lanes.py).
+
+What cannot be written in lanes is refused with :class:`LanesUnsupported`, and the caller runs
+those runs one by one: a function that does not expand to SX (a pipeline whose code calls MX
+functions), an SX operation outside :data:`_OPERATIONS`, or a call to more than one function.
+A call (the SMFC's rule table, an interpolant) is made lane by lane through a scalar wrapper.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from tarek.blocks.status import RunStatus
+from tarek.codegen.emit import RUN_ARGS
+from tarek.errors import TarekError
+
+__all__ = ["LANES", "LaneLoop", "LanesUnsupported", "lane_source"]
+
+#: runs per call (TAREK_LANES of c/lanes.h)
+LANES = 8
+#: the hand-written files of ``c/`` a lane loop is compiled with
+LANE_FILES = ("advance.c", "driver_lanes.c", "lanes.h")
+
+
+class LanesUnsupported(TarekError):
+    """The functions cannot be run in lanes (the runs are then run one by one)."""
+
+
+def _unary(form: str):
+    return lambda a: form.format(*a)
+
+
+#: CasADi's SX operations and their lane form: ``{0}``, ``{1}`` are the operands' variables.
+#: Each gives every lane what CasADi's scalar C gives it (casadi_sq: x*x, casadi_sign, ...).
+_OPERATIONS = {
+    ca.OP_ASSIGN: "{0}",
+    ca.OP_ADD: "{0}+{1}",
+    ca.OP_SUB: "{0}-{1}",
+    ca.OP_MUL: "{0}*{1}",
+    ca.OP_DIV: "{0}/{1}",
+    ca.OP_NEG: "-{0}",
+    ca.OP_SQ: "{0}*{0}",
+    ca.OP_TWICE: "2.*{0}",
+    ca.OP_INV: "1./{0}",
+    ca.OP_FABS: "tarek_lane_fabs({0})",
+    ca.OP_SIGN: "tarek_lane_sign({0})",
+    ca.OP_SIN: "tarek_lane_trig({0}, 0)",
+    ca.OP_COS: "tarek_lane_trig({0}, 1)",
+    ca.OP_LT: "tarek_lane_bool({0}<{1})",
+    ca.OP_LE: "tarek_lane_bool({0}<={1})",
+    ca.OP_EQ: "tarek_lane_bool({0}=={1})",
+    ca.OP_NE: "tarek_lane_bool({0}!={1})",
+    ca.OP_NOT: "tarek_lane_bool({0}==0.)",
+    ca.OP_AND: "tarek_lane_bool(({0}!=0.)&({1}!=0.))",
+    ca.OP_OR: "tarek_lane_bool(({0}!=0.)|({1}!=0.))",
+    ca.OP_IF_ELSE_ZERO: "tarek_lane_if_else_zero({0}, {1})",
+}
+_NAMES = {getattr(ca, name): name for name in dir(ca) if name.startswith("OP_")}
+
+
+@dataclass(frozen=True)
+class LaneCode:
+    """The C of a function's lane version ``name``, and the scalar functions it calls lane by lane
+    (to be generated with the loop's functions, by these names)."""
+
+    name: str
+    text: str
+    calls: tuple[ca.Function, ...]
+
+
+def lane_source(function: ca.Function, name: str) -> LaneCode:
+    """``int name(const tarek_lane **arg, tarek_lane **res, tarek_workspace *ws)``: ``function``
+    on every lane (arg[i][j]: entry j of input i, dense as ``function``'s inputs; likewise res).
+    Returns 1 when a call fails. Raises :class:`LanesUnsupported` (see the module docstring)."""
+    if not function.is_a("SXFunction"):
+        try:
+            function = function.expand()
+        except RuntimeError as exc:
+            raise LanesUnsupported(f"{function.name()} does not expand to SX: {exc}") from None
+    for i in range(function.n_in()):
+        if not function.sparsity_in(i).is_dense():
+            raise LanesUnsupported(f"{function.name()}: input {i} is sparse")
+    called = function.get_function()
+    if len(called) > 1:
+        raise LanesUnsupported(f"{function.name()} calls {len(called)} functions")
+    calls: list[ca.Function] = []
+    body: list[str] = []
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        ins, outs = function.instruction_input(k), function.instruction_output(k)
+        if op == ca.OP_INPUT:
+            body.append(f"  a{outs[0]}=arg[{ins[0]}][{ins[1]}];")
+        elif op == ca.OP_OUTPUT:
+            if not function.sparsity_out(outs[0]).is_dense():
+                raise LanesUnsupported(f"{function.name()}: output {outs[0]} is sparse")
+            body.append(f"  res[{outs[0]}][{outs[1]}]=a{ins[0]};")
+        elif op == ca.OP_CONST:
+            body.append(f"  a{outs[0]}=tarek_lane_of({_c_double(function.instruction_constant(k))});")
+        elif op == ca.OP_CALL:
+            if not calls:
+                calls.append(_scalar_wrapper(function.get_function(called[0]), f"{name}_call"))
+            body.append(_call(calls[0], ins, outs))
+        elif op in _OPERATIONS:
+            body.append(f"  a{outs[0]}={_OPERATIONS[op].format(*(f'a{i}' for i in ins))};")
+        else:
+            raise LanesUnsupported(f"{function.name()}: no lane form of {_NAMES.get(op, op)}")
+    variables = function.sz_w()
+    head = [
+        f"/* {function.name()} on TAREK_LANES runs (tarek/codegen/lanes.py) */",
+        f"int {name}(const tarek_lane **arg, tarek_lane **res, tarek_workspace *ws) {{",
+    ]
+    if variables:
+        head.append("  tarek_lane " + ", ".join(f"a{i}" for i in range(variables)) + ";")
+    if not calls:
+        head.append("  (void)ws;")
+    return LaneCode(name, "\n".join([*head, *body, "  return 0;", "}", ""]), tuple(calls))
+
+
+def _c_double(x: float) -> str:
+    """A double as an exact C literal (hexadecimal), or NAN / INFINITY."""
+    x = float(x)
+    if np.isnan(x):
+        return "NAN"
+    if np.isinf(x):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return x.hex()
+
+
+def _scalar_wrapper(called: ca.Function, name: str) -> ca.Function:
+    """``called`` under a name of this lane function's own (generated with the loop's functions)."""
+    inputs = [ca.MX.sym(f"i{i}", called.sparsity_in(i)) for i in range(called.n_in())]
+    for i in range(called.n_in()):
+        if not called.sparsity_in(i).is_dense():
+            raise LanesUnsupported(f"{called.name()}: input {i} is sparse")
+    for i in range(called.n_out()):
+        if not called.sparsity_out(i).is_dense():
+            raise LanesUnsupported(f"{called.name()}: output {i} is sparse")
+    return ca.Function(name, inputs, called.call(inputs))
+
+
+def _call(wrapper: ca.Function, ins, outs) -> str:
+    """The call lane by lane: inputs gathered into scalars, the wrapper called, outputs scattered."""
+    n_in, n_out = wrapper.nnz_in(), wrapper.nnz_out()
+    if len(ins) != n_in or len(outs) != n_out:
+        raise LanesUnsupported(f"a call of {wrapper.name()} with {len(ins)} inputs and {len(outs)} outputs")
+    lines = ["  for (int l = 0; l < TAREK_LANES; ++l) {", f"    double in[{n_in}], out[{n_out}];"]
+    lines += [f"    in[{j}]=a{i}[l];" for j, i in enumerate(ins)]
+    offsets = np.cumsum([0] + [wrapper.nnz_in(i) for i in range(wrapper.n_in())])
+    lines += [f"    ws->arg[{i}]=in+{offsets[i]};" for i in range(wrapper.n_in())]
+    offsets = np.cumsum([0] + [wrapper.nnz_out(i) for i in range(wrapper.n_out())])
+    lines += [f"    ws->res[{i}]=out+{offsets[i]};" for i in range(wrapper.n_out())]
+    lines.append(f"    if ({wrapper.name()}(ws->arg, ws->res, ws->iw, ws->w, 0)) return 1;")
+    lines += [f"    a{i}[l]=out[{j}];" for j, i in enumerate(outs) if i >= 0]
+    lines.append("  }")
+    return "\n".join(lines)
+
+
+def lane_sources(pipeline, plant) -> dict[str, str]:
+    """The C of :class:`LaneLoop` for ``pipeline`` and ``plant`` (a generated plant step): the
+    loop's functions and the scalar wrappers of their calls (``generated.c``), their lane versions
+    (``lanes.c``), ``c/lanes.h`` and ``c/driver_lanes.c``. Raises :class:`LanesUnsupported`."""
+    from tarek.codegen.sources import generate_sources, loop_functions, loop_header
+
+    functions = loop_functions(pipeline, plant)
+    control, _, step = functions
+    codes = [lane_source(control, "control_lanes"), lane_source(step, "plant_lanes")]
+    calls = [call for code in codes for call in code.calls]
+    header = loop_header(pipeline, plant, functions)
+    sources = generate_sources([*functions, *calls], LANE_FILES, header)
+    work = [f"  if ({call.name()}_work(&a, &r, &i, &w)) return 1;\n  {_MAX}" for call in calls]
+    sources["lanes.c"] = "\n".join(
+        [
+            "/* Generated by tarek/codegen/lanes.py: the loop's functions on TAREK_LANES runs at once. */",
+            '#include "lanes.h"',
+            '#include "loop.h"',
+            "",
+            *(code.text for code in codes),
+            "/* the work sizes of the scalar functions the lane functions call */",
+            "int tarek_lanes_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w) {",
+            "  casadi_int a = 0, r = 0, i = 0, w = 0;",
+            "  *sz_arg = 0; *sz_res = 0; *sz_iw = 0; *sz_w = 0;",
+            *work,
+            "  (void)a; (void)r; (void)i; (void)w;",
+            "  return 0;",
+            "}",
+            "",
+        ]
+    )
+    return sources
+
+
+_MAX = (
+    "if (a > *sz_arg) *sz_arg = a;\n  if (r > *sz_res) *sz_res = r;\n"
+    "  if (i > *sz_iw) *sz_iw = i;\n  if (w > *sz_w) *sz_w = w;"
+)
+
+
+@dataclass
+class LaneRun:
+    """One run of a :meth:`LaneLoop.run` call: its plant (the segments and step parameters are
+    its own), its pipeline context (state and parameters), initial state, noise rows (steps,
+    noise layout) and divergence limit."""
+
+    plant: Any
+    context: Any
+    q0: np.ndarray
+    v0: np.ndarray
+    noise: np.ndarray
+    max_error: float
+
+
+class LaneLoop:
+    """The closed loop of one structure (``pipeline``'s generated code, ``plant``'s dynamics and
+    limits) on up to :data:`LANES` runs per C call; raises :class:`LanesUnsupported` for code
+    it cannot run so (a MuJoCo plant, functions the lanes cannot write). ``build_time_s`` as
+    :class:`~tarek.codegen.loop.ClosedLoop`'s."""
+
+    def __init__(self, pipeline, plant):
+        from tarek.codegen.compiler import shared_library
+        from tarek.codegen.dynamics import Dynamics
+        from tarek.codegen.loop import load_library
+        from tarek.store.build_context import current
+
+        if getattr(plant, "engine", "pinocchio") != "pinocchio" or not hasattr(plant, "step_functions"):
+            raise LanesUnsupported("only a generated plant step runs in lanes")
+        self.pipeline, self.plant = pipeline, plant
+        loops = current().loops
+        # the scalar loop's key with its dynamics marked: the lane library of the same structure
+        key = (pipeline.code_key, "lanes " + Dynamics.of(plant.robot).key, plant.structure)
+        self.build_time_s = 0.0
+        if key in loops:
+            self._lib = loops[key]
+            return
+        start = time.perf_counter()
+        path, compiled = shared_library(lane_sources(pipeline, plant), "lanes")
+        self._lib = load_library(path, LANE_FILES[:2])
+        self.build_time_s = time.perf_counter() - start if compiled else 0.0
+        loops[key] = self._lib
+
+    def run(self, steps: int, runs: list[LaneRun]) -> tuple[list[tuple], float]:
+        """Run ``steps`` control steps of each of ``runs`` (at most :data:`LANES`); returns, per run,
+        ``(rows, state_rows, control_rows, status, joint)`` as :meth:`ClosedLoop.run
+        <tarek.codegen.loop.ClosedLoop.run>` does, and the wall seconds of the call."""
+        from tarek.blocks.layout import loop_row_layout
+        from tarek.codegen.loop import segments_struct
+
+        if not 1 <= len(runs) <= LANES:
+            raise ValueError(f"1 to {LANES} runs per call, got {len(runs)}")
+        Args = RUN_ARGS.ctypes_structure()
+        args = (Args * len(runs))()
+        keep: list = []
+        rows = []
+        row_size, record_size = loop_row_layout(self.pipeline.n).size, self.pipeline.record_layout.size
+        for a, run in zip(args, runs, strict=True):
+            q, v = np.array(run.q0, float), np.array(run.v0, float)
+            x = np.array(run.context.state, float)
+            p = np.ascontiguousarray(run.context.parameters.vector(), dtype=float)
+            noise = np.ascontiguousarray(run.noise, dtype=float)
+            state_rows, control_rows = np.empty((steps, row_size)), np.empty((steps, record_size))
+            starts, pis, disturbances = run.plant.segments()
+            segments, arrays = segments_struct(starts, pis, disturbances, run.plant.step_parameters())
+            a.k0, a.steps, a.substeps = 0, steps, int(round(self.pipeline.dt / run.plant.dt))
+            a.T, a.max_error = self.pipeline.dt, run.max_error
+            a.p, a.q, a.v = p.ctypes.data, q.ctypes.data, v.ctypes.data
+            a.x = x.ctypes.data if x.size else None
+            a.noise, a.plant = noise.ctypes.data, segments
+            a.rec_state, a.rec_control = state_rows.ctypes.data, control_rows.ctypes.data
+            keep += [q, v, x, p, noise, arrays]
+            rows.append((state_rows, control_rows))
+        start = time.perf_counter()
+        failed = self._lib.tarek_run_lanes(args, len(runs))
+        wall = time.perf_counter() - start
+        if failed:
+            from tarek.errors import BuildError
+
+            raise BuildError("the compiled loop failed to evaluate a generated function")
+        del keep
+        out = []
+        for a, (state_rows, control_rows) in zip(args, rows, strict=True):
+            done = int(a.rows)
+            out.append((done, state_rows[:done], control_rows[:done], RunStatus(a.status), int(a.joint)))
+        return out, wall
