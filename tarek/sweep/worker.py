@@ -158,22 +158,26 @@ class WorkerState:
 
 
 #: glibc's mallopt parameters (malloc.h)
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_ARENA_MAX = -1, -3, -8
 #: allocations up to this size come from the heap, not from mmap (glibc's largest allowed: 32 MiB)
 MMAP_THRESHOLD_BYTES = 32 << 20
-#: free memory at the heap's top kept for the next run rather than given back
-TRIM_THRESHOLD_BYTES = 64 << 20
+#: free memory at the heap's top kept for the next runs rather than given back (a group of 8 ch7 runs
+#: at 10 kHz holds 80 MB of records and noise while it is summarized)
+TRIM_THRESHOLD_BYTES = 256 << 20
 
 
 def keep_freed_memory() -> bool:
-    """Make this process's glibc malloc serve large arrays from its heap and keep what is freed
+    """Make this process's glibc malloc serve large arrays from one heap and keep what is freed
     (up to :data:`TRIM_THRESHOLD_BYTES`) instead of mapping fresh pages for every array, as it does
-    under Dask's ``MALLOC_TRIM_THRESHOLD_`` setting. Returns whether it applied (False without glibc)."""
+    under Dask's ``MALLOC_TRIM_THRESHOLD_`` setting: one arena (the tasks' thread would otherwise
+    allocate from heaps of at most 64 MB, unmapped once free), allocations up to 32 MiB from the
+    heap, and a trim threshold of its own. Returns whether it applied (False without glibc)."""
     if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
         return False
     mallopt = ctypes.CDLL(None).mallopt
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) and mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES))
+    settings = ((_M_ARENA_MAX, 1), (_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES), (_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES))
+    return all([mallopt(option, value) for option, value in settings])
 
 
 class WorkerSetup(WorkerPlugin):
