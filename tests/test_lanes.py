@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from tarek.blocks.status import RunStatus
 from tarek.codegen.compiler import c_compiler, shared_library
 from tarek.codegen.lanes import LANES, LanesUnsupported, lane_source
 from tarek.codegen.sources import generate_sources
@@ -35,7 +36,7 @@ __attribute__((visibility("default"))) int compare(const double *a, const double
     if (f(ws.arg, ws.res, ws.iw, ws.w, 0)) return 1;
   }
   for (int k = 0; k < count; k += TAREK_LANES) {
-    tarek_lane x, y, out[64];
+    tarek_lane x, y, out[128];
     for (int l = 0; l < TAREK_LANES; ++l) { x[l] = a[k + l]; y[l] = b[k + l]; }
     const tarek_lane *arg[2] = {&x, &y};
     tarek_lane *res[1] = {out};
@@ -76,6 +77,23 @@ def _operations_function() -> ca.Function:
         ca.if_else(a <= b, a * 3.5, -b),  # if_else: sum of two if_else_zero
         a * 0.1 - 1e-300,  # constants printed exactly
         -0.0 * a,
+        ca.sqrt(a),
+        ca.exp(a),
+        ca.log(a),
+        ca.tan(a),
+        ca.asin(a),
+        ca.acos(a),
+        ca.atan(a),
+        ca.sinh(a),
+        ca.cosh(a),
+        ca.tanh(a),
+        ca.floor(a),
+        ca.ceil(a),
+        a**b,
+        a**3.3,  # constpow
+        ca.atan2(a, b),
+        ca.fmod(a, b),
+        ca.copysign(a, b),
     ]
     return ca.Function("f", [a, b], [ca.vertcat(*outputs)])
 
@@ -107,10 +125,14 @@ def test_every_lane_operation_gives_each_lane_the_bits_of_casadi_s_scalar_code()
     assert np.isnan(scalar).any() and (np.signbit(scalar) & (scalar == 0)).any()  # the specials reached the outputs
 
 
-def test_an_operation_without_a_lane_form_is_refused_by_name():
+def test_an_operation_without_a_lane_form_or_an_mx_function_is_refused_by_name():
     x = ca.SX.sym("x")
-    with pytest.raises(LanesUnsupported, match="OP_EXP"):
-        lane_source(ca.Function("g", [x], [ca.exp(x)]), "g_lanes")
+    for op, name in ((ca.erf, "OP_ERF"), (lambda v: ca.fmin(v, 0.0), "OP_FMIN")):
+        with pytest.raises(LanesUnsupported, match=name):
+            lane_source(ca.Function("g", [x], [op(x)]), "g_lanes")
+    y = ca.MX.sym("y")
+    with pytest.raises(LanesUnsupported, match="h is an MX function"):
+        lane_source(ca.Function("h", [y], [2 * y]), "h_lanes")
 
 
 def _experiments(name: str, cases: list[list[str]]):
@@ -126,26 +148,35 @@ _CASES = [
     ["divergence.max_position_error_deg=LIMIT"],  # diverges: the lane stops, the others run on
 ]
 #: a limit each controller's run exceeds after tens of steps
-_LIMIT = {"ch7_pid_test1": "1.0"}
+_LIMIT = {"ch7_pid_test1": "1.0", "ch9_tarek_noise": "0.012"}
 
 
-@pytest.mark.parametrize("name", ["ch7_pid_test1", "ch7_smc", "ch7_smfc", "ch7_smc_payload"])
-def test_runs_in_lanes_equal_each_run_alone_bit_for_bit(name):
-    experiments = _experiments(name, [[o.replace("LIMIT", _LIMIT.get(name, "0.0005")) for o in c] for c in _CASES])
-    assert len({lane_key(e) for e in experiments}) == 1 and len(experiments) < LANES
-    together = simulate_lanes(experiments)
-    statuses = set()
+def _equal_alone(experiments, together) -> None:
     for experiment, result in zip(experiments, together, strict=True):
         alone = experiment.run()
         assert result.steps == alone.steps and result.status == alone.status
-        statuses.add(result.run_status)
         for field in ("t", "q", "v", "tau", "q_ref", "v_ref", "q_meas", "v_meas"):
             assert np.array_equal(getattr(result, field), getattr(alone, field)), field
         assert result.signals.keys() == alone.signals.keys()
         for signal, values in alone.signals.items():
             assert np.array_equal(result.signals[signal], values), signal
-    assert len(statuses) == 2  # the limited run diverged, the others did not
-    assert 10 < together[-1].steps < together[0].steps  # after some steps of its own
+
+
+# ch9_tarek_noise: the EKF (its square roots lane by lane) with measurement noise
+@pytest.mark.parametrize("name", ["ch7_pid_test1", "ch7_smc", "ch7_smfc", "ch7_smc_payload", "ch9_tarek_noise"])
+def test_runs_in_lanes_equal_each_run_alone_bit_for_bit(name):
+    experiments = _experiments(name, [[o.replace("LIMIT", _LIMIT.get(name, "0.0005")) for o in c] for c in _CASES])
+    assert len({lane_key(e) for e in experiments}) == 1 and len(experiments) < LANES
+    together = simulate_lanes(experiments)
+    _equal_alone(experiments, together)
+    assert {r.run_status for r in together[:-1]} == {RunStatus.OK} and together[-1].run_status != RunStatus.OK
+    assert 10 < together[-1].steps < together[0].steps  # the limited run diverged after steps of its own
+
+
+def test_more_runs_than_lanes_take_several_calls_with_the_same_results():
+    masses = np.linspace(1.7, 3.3, LANES + 2)
+    experiments = _experiments("ch7_pid_test1", [[f"plant.link_masses_kg.link1={m}"] for m in masses])
+    _equal_alone(experiments, simulate_lanes(experiments))
 
 
 def test_experiments_of_another_structure_are_not_run_together():

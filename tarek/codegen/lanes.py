@@ -10,8 +10,9 @@ algorithm), and ``c/driver_lanes.c`` is ``c/driver.c``'s step order on every lan
 gets the bits ``tarek run`` gives it (tests/test_lanes.py).
 
 What cannot be written in lanes is refused with :class:`LanesUnsupported`, and the caller runs
-those runs one by one: a function that does not expand to SX (a pipeline whose code calls MX
-functions), an SX operation outside :data:`_OPERATIONS`, or a call to more than one function.
+those runs one by one: an MX function (a pipeline whose filter's products are dense matrix
+calls: expanded to SX, its sums would run in another order than the scalar code's), an SX
+operation outside :data:`_OPERATIONS`, or a call to more than one function.
 A call (the SMFC's rule table, an interpolant) is made lane by lane through a scalar wrapper.
 """
 
@@ -40,10 +41,6 @@ class LanesUnsupported(TarekError):
     """The functions cannot be run in lanes (the runs are then run one by one)."""
 
 
-def _unary(form: str):
-    return lambda a: form.format(*a)
-
-
 #: CasADi's SX operations and their lane form: ``{0}``, ``{1}`` are the operands' variables.
 #: Each gives every lane what CasADi's scalar C gives it (casadi_sq: x*x, casadi_sign, ...).
 _OPERATIONS = {
@@ -68,6 +65,35 @@ _OPERATIONS = {
     ca.OP_AND: "tarek_lane_bool(({0}!=0.)&({1}!=0.))",
     ca.OP_OR: "tarek_lane_bool(({0}!=0.)|({1}!=0.))",
     ca.OP_IF_ELSE_ZERO: "tarek_lane_if_else_zero({0}, {1})",
+    # C's math functions lane by lane. Not fmin and fmax: CasADi's call C99's, whose result for
+    # (0, -0) is either zero; the compiled lanes gave the other sign than the scalar code
+    **{
+        op: f"tarek_lane_{name}({{0}})"
+        for op, name in (
+            (ca.OP_SQRT, "sqrt"),
+            (ca.OP_EXP, "exp"),
+            (ca.OP_LOG, "log"),
+            (ca.OP_TAN, "tan"),
+            (ca.OP_ASIN, "asin"),
+            (ca.OP_ACOS, "acos"),
+            (ca.OP_ATAN, "atan"),
+            (ca.OP_SINH, "sinh"),
+            (ca.OP_COSH, "cosh"),
+            (ca.OP_TANH, "tanh"),
+            (ca.OP_FLOOR, "floor"),
+            (ca.OP_CEIL, "ceil"),
+        )
+    },
+    **{
+        op: f"tarek_lane_{name}({{0}}, {{1}})"
+        for op, name in (
+            (ca.OP_POW, "pow"),
+            (ca.OP_CONSTPOW, "pow"),
+            (ca.OP_ATAN2, "atan2"),
+            (ca.OP_FMOD, "fmod"),
+            (ca.OP_COPYSIGN, "copysign"),
+        )
+    },
 }
 _NAMES = {getattr(ca, name): name for name in dir(ca) if name.startswith("OP_")}
 
@@ -86,11 +112,8 @@ def lane_source(function: ca.Function, name: str) -> LaneCode:
     """``int name(const tarek_lane **arg, tarek_lane **res, tarek_workspace *ws)``: ``function``
     on every lane (arg[i][j]: entry j of input i, dense as ``function``'s inputs; likewise res).
     Returns 1 when a call fails. Raises :class:`LanesUnsupported` (see the module docstring)."""
-    if not function.is_a("SXFunction"):
-        try:
-            function = function.expand()
-        except RuntimeError as exc:
-            raise LanesUnsupported(f"{function.name()} does not expand to SX: {exc}") from None
+    if not function.is_a("SXFunction"):  # expanded, its sums would run in another order than its MX code's
+        raise LanesUnsupported(f"{function.name()} is an MX function")
     for i in range(function.n_in()):
         if not function.sparsity_in(i).is_dense():
             raise LanesUnsupported(f"{function.name()}: input {i} is sparse")

@@ -40,16 +40,19 @@ def lane_key(experiment: Experiment) -> tuple | None:
 
 
 def simulate_lanes(experiments: list[Experiment]) -> list[SimulationResult]:
-    """Simulate ``experiments`` (one :func:`lane_key`, at most :data:`LANES`) together; each
-    result equals ``experiment.run()``'s. Raises :class:`~tarek.codegen.lanes.LanesUnsupported`
+    """Simulate ``experiments`` (of one :func:`lane_key`) together, :data:`LANES` per C call;
+    each result equals ``experiment.run()``'s. Raises :class:`~tarek.codegen.lanes.LanesUnsupported`
     when their code cannot run in lanes (then run them one by one)."""
     if not experiments:
         return []
-    first = experiments[0]
     keys = {lane_key(experiment) for experiment in experiments}
     if None in keys or len(keys) > 1:
         raise LanesUnsupported("the experiments do not share one lane key")
-    loop = LaneLoop(first.pipeline, first.plant)
+    loop = LaneLoop(experiments[0].pipeline, experiments[0].plant)
+    return [result for k in range(0, len(experiments), LANES) for result in _call(loop, experiments[k : k + LANES])]
+
+
+def _call(loop: LaneLoop, experiments: list[Experiment]) -> list[SimulationResult]:
     runs, times = [], []
     for e in experiments:
         t, q, v, noise_q, noise_v = run_start(

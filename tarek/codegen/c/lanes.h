@@ -42,6 +42,37 @@ static inline tarek_lane tarek_lane_if_else_zero(tarek_lane c, tarek_lane x) {
   return tarek_lane_select(c != 0.0, x, tarek_lane_of(0.0));
 }
 
+/* a C math function of one or two arguments, lane by lane (the compiler vectorizes what it can,
+ * sqrt) */
+#define TAREK_LANE_MATH1(f)                                          \
+  static inline tarek_lane tarek_lane_##f(tarek_lane x) {            \
+    tarek_lane y;                                                    \
+    for (int l = 0; l < TAREK_LANES; ++l) y[l] = f(x[l]);            \
+    return y;                                                        \
+  }
+#define TAREK_LANE_MATH2(f)                                          \
+  static inline tarek_lane tarek_lane_##f(tarek_lane x, tarek_lane z) { \
+    tarek_lane y;                                                    \
+    for (int l = 0; l < TAREK_LANES; ++l) y[l] = f(x[l], z[l]);      \
+    return y;                                                        \
+  }
+TAREK_LANE_MATH1(sqrt)
+TAREK_LANE_MATH1(exp)
+TAREK_LANE_MATH1(log)
+TAREK_LANE_MATH1(tan)
+TAREK_LANE_MATH1(asin)
+TAREK_LANE_MATH1(acos)
+TAREK_LANE_MATH1(atan)
+TAREK_LANE_MATH1(sinh)
+TAREK_LANE_MATH1(cosh)
+TAREK_LANE_MATH1(tanh)
+TAREK_LANE_MATH1(floor)
+TAREK_LANE_MATH1(ceil)
+TAREK_LANE_MATH2(pow)
+TAREK_LANE_MATH2(atan2)
+TAREK_LANE_MATH2(fmod)
+TAREK_LANE_MATH2(copysign)
+
 TAREK_TRIG_KERNELS(tarek_lane, _lane)
 
 /* tarek_sin (cosine = 0) or tarek_cos (cosine = 1) of every lane: fast_trig.h's reduction and
