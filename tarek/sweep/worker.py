@@ -337,15 +337,15 @@ def _lane_key(experiment) -> tuple | None:
 
 def _run_group(group: list) -> list[dict]:
     """The rows of ``(index, experiment, seconds spent preparing it)`` items of one lane key,
-    simulated together (one by one when their code cannot run in lanes)."""
-    from tarek.codegen.lanes import LanesUnsupported
+    simulated together; one by one when their code cannot run in lanes, or the call failed (each
+    run's failure is then its own row)."""
     from tarek.simulation.lanes import simulate_lanes
 
     if len(group) > 1:
         begun = time.perf_counter()
         try:
             results = simulate_lanes([experiment for _, experiment, _ in group])
-        except (LanesUnsupported, CodeNotProvided):
+        except Exception:  # LanesUnsupported, a lane library not provided, or a failed generated function
             pass
         else:
             share = (time.perf_counter() - begun) / len(group)
