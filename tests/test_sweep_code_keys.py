@@ -61,6 +61,18 @@ def test_with_an_estimator_the_controller_model_is_part_of_the_code_structure():
     assert code_structure(base) != code_structure(changed)  # so the cache never serves one for the other
 
 
+@pytest.mark.parametrize("name", ["ch9_tarek", "ch9_tarek_noise"])
+def test_a_filter_s_initial_estimate_does_not_change_the_generated_code(name):
+    base, file = _config(name, "duration=0.2")
+    estimate = [
+        round(1.3 * float(v), 6) for v in build_pipeline(base, file, load_robot(base, file))[0].estimator.theta0
+    ]
+    changed, _ = _config(name, "duration=0.2", f"estimator.initial_estimate={estimate}")
+    assert changed.estimator.initial_estimate != base.estimator.initial_estimate
+    assert code_structure(base) == code_structure(changed)
+    assert _fresh_key(base, file) == _fresh_key(changed, file)  # theta_0 is a runtime parameter
+
+
 def test_code_structure_differs_when_anything_but_the_controller_model_does():
     base, _ = _config("ch7_smfc", "duration=0.2")
     for override in ("control_rate_hz=2000", "controller.torque_limit_nm=50", "duration=0.3"):
@@ -85,6 +97,7 @@ def test_cached_code_keys_give_the_rows_of_uncached_runs_and_are_each_pipelines_
         ("ch7_smfc", ["controller_model.mass_scale=0.95"]),  # the first structure again
         ("ch9_tarek", ["controller_model.mass_scale=0.9"]),  # with an estimator: the model is structure
         ("ch9_tarek", ["controller_model.mass_scale=1.1"]),
+        ("ch9_tarek", ["controller_model.mass_scale=1.1", "estimator.initial_estimate=[0.3, 0.2, 0.1, 0.01]"]),
     ]
     state = _state()
     for index, (name, overrides) in enumerate(runs):
@@ -92,7 +105,7 @@ def test_cached_code_keys_give_the_rows_of_uncached_runs_and_are_each_pipelines_
         cached = _run_one(state, index, config, file)
         alone = _run_one(_state(), index, config, file)
         assert cached["status"] == "ok" and _same(cached, alone), (name, overrides)
-    assert len(state.code_keys) == 5  # ch7_smfc at two rates, ch7_smc and ch9_tarek's two models
+    assert len(state.code_keys) == 5  # ch7_smfc at two rates, ch7_smc and ch9_tarek's two models (not its estimates)
     assert len(state.pipelines) == len(runs)
     for pipeline, _ in state.pipelines.values():
         served = pipeline.code_key

@@ -72,8 +72,8 @@ def _estimator_summary(result: SimulationResult, experiment: Experiment) -> Esti
     # no innovation at the first sample (initialization); none at all in a co-simulation (not an FMU output)
     nis = result.signals["nis"][1:, 0] if "nis" in result.signals else np.zeros(0)
 
-    def worst(x):
-        return [float(v) for v in np.abs(x).max(axis=0)] if len(x) else None
+    def worst(x):  # max |x| per joint, reduced along contiguous per-joint rows (as the run's metrics are)
+        return [float(v) for v in _max_abs(_by_joint(x))] if len(x) else None
 
     return EstimatorSummary(
         theta_names=list(ekf.parameter_names),

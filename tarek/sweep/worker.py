@@ -361,20 +361,22 @@ def _run_group(group: list) -> list[dict]:
 def code_structure(config: ExperimentConfig) -> str:
     """What a pipeline's generated code (:attr:`~tarek.simulation.pipeline.Pipeline.code_key`)
     depends on besides the robot: :func:`~tarek.config.build.pipeline_key`, without
-    ``controller_model`` when there is no estimator. The controller model's masses, inertias and
-    friction are then runtime parameters of the code (``pi_hat``, ``viscous_hat``,
-    ``coulomb_hat``), and so are the gains designed on it; a filter's parametrization is built on
-    the model's numbers, which change its code. ``tests/test_sweep_code_keys.py`` checks both for
-    every controller kind."""
+    ``controller_model`` when there is no estimator, without the estimator's
+    ``initial_estimate`` when there is one. The controller model's masses, inertias and friction
+    are then runtime parameters of the code (``pi_hat``, ``viscous_hat``, ``coulomb_hat``), and
+    so are the gains designed on it; a filter's parametrization is built on the model's numbers,
+    which change its code, but its initial estimate is the runtime parameter ``theta_0`` (a sweep
+    over initial estimates, ``sweep_ch9_tarek``, builds no control function per run only to hash
+    it). ``tests/test_sweep_code_keys.py`` checks all three for every controller kind."""
     import json
 
     from tarek.config.build import pipeline_key
 
-    key = pipeline_key(config)
-    if config.estimator is not None:
-        return key
-    values = json.loads(key)
-    values.pop("controller_model")
+    values = json.loads(pipeline_key(config))
+    if config.estimator is None:
+        values.pop("controller_model")
+    else:
+        values["estimator"].pop("initial_estimate")
     return json.dumps(values, sort_keys=True)
 
 
