@@ -29,7 +29,7 @@ from tarek.blocks.status import RunStatus
 from tarek.codegen.emit import RUN_ARGS
 from tarek.errors import TarekError
 
-__all__ = ["LANES", "LaneLoop", "LanesUnsupported", "lane_source"]
+__all__ = ["LANES", "LANE_FILES", "LaneLoop", "LaneRun", "LanesUnsupported", "lane_source", "lane_sources"]
 
 #: runs per call (TAREK_LANES of c/lanes.h)
 LANES = 8

@@ -56,21 +56,8 @@ TAREK_EXPORT int tarek_run(tarek_run_args *a) {
     memcpy(row + TAREK_LOOP_ROW_V_MEAS, b->vm, sizeof b->vm);
     memcpy(a->rec_control + (size_t)k * TAREK_RECORD_SIZE, b->record, sizeof b->record);
     a->rows = k + 1;
-    double dd = 0.0;
-    for (int i = 0; i < n; ++i) { double d = b->q[i] - q_ref[i]; dd += d * d; }
-    if (!(dd <= limit * limit)) {
-      const double *vecs[3] = {b->q, b->v, b->tau};
-      const int codes[3] = {TAREK_STATUS_Q_NOT_FINITE, TAREK_STATUS_V_NOT_FINITE, TAREK_STATUS_TAU_NOT_FINITE};
-      for (int c = 0; c < 3; ++c)
-        for (int i = 0; i < n; ++i)
-          if (!isfinite(vecs[c][i])) { a->status = codes[c]; a->joint = i; goto done; }
-      int worst = -1; double largest = -1.0;
-      for (int i = 0; i < n; ++i) {
-        double e = fabs(b->q[i] - q_ref[i]);
-        if (e > limit && e > largest) { largest = e; worst = i; }
-      }
-      if (worst >= 0) { a->status = TAREK_STATUS_ERROR_LIMIT; a->joint = worst; goto done; }
-    }
+    int status = tarek_divergence(b->q, b->v, b->tau, q_ref, limit, &a->joint);
+    if (status != TAREK_STATUS_OK) { a->status = status; goto done; }
     if (nx) memcpy(b->x, b->x1, sizeof(double) * nx);
     if (tarek_advance_steps(&ws, &a->plant, b->q, b->v, b->tau, (a->k0 + k) * a->substeps, a->substeps, &b->plant)) { failed = 1; break; }
   }

@@ -47,28 +47,16 @@ static int tarek_lane_segment(tarek_workspace *ws, tarek_lane_buffers *b, const 
   return 0;
 }
 
-/* lane l's divergence check of driver.c at the row just written; returns its status (OK: none) */
+/* lane l's divergence check (loop.h) at the row just written; returns its status (OK: none) */
 static int tarek_lane_diverged(const tarek_lane_buffers *b, int l, double limit, long long *joint) {
-  double dd = 0.0;
+  double q[TAREK_N], v[TAREK_N], tau[TAREK_N], q_ref[TAREK_N];
   for (int i = 0; i < TAREK_N; ++i) {
-    double d = b->q[i][l] - b->record[TAREK_RECORD_Q_REF + i][l];
-    dd += d * d;
+    q[i] = b->q[i][l];
+    v[i] = b->v[i][l];
+    tau[i] = b->tau[i][l];
+    q_ref[i] = b->record[TAREK_RECORD_Q_REF + i][l];
   }
-  if (dd <= limit * limit) return TAREK_STATUS_OK;
-  const tarek_lane *vecs[3] = {b->q, b->v, b->tau};
-  const int codes[3] = {TAREK_STATUS_Q_NOT_FINITE, TAREK_STATUS_V_NOT_FINITE, TAREK_STATUS_TAU_NOT_FINITE};
-  for (int c = 0; c < 3; ++c)
-    for (int i = 0; i < TAREK_N; ++i)
-      if (!isfinite(vecs[c][i][l])) { *joint = i; return codes[c]; }
-  int worst = -1;
-  double largest = -1.0;
-  for (int i = 0; i < TAREK_N; ++i) {
-    double e = fabs(b->q[i][l] - b->record[TAREK_RECORD_Q_REF + i][l]);
-    if (e > limit && e > largest) { largest = e; worst = i; }
-  }
-  if (worst < 0) return TAREK_STATUS_OK;
-  *joint = worst;
-  return TAREK_STATUS_ERROR_LIMIT;
+  return tarek_divergence(q, v, tau, q_ref, limit, joint);
 }
 
 /* the state a run ends with: its lane's q, v and x, into its arguments */

@@ -4,6 +4,8 @@
 #ifndef TAREK_LOOP_H
 #define TAREK_LOOP_H
 
+#include <math.h>
+
 #include "workspace.h"
 #include "layout.h"
 
@@ -25,6 +27,30 @@ typedef struct {
 static inline void tarek_plant_run_start(tarek_plant_run *run) {
   run->segment = 0;
   run->terms_segment = -1;
+}
+
+/* driver.c's divergence check of a recorded row (q, v, tau at q_ref, limit in rad): TAREK_STATUS_OK,
+ * or the first non-finite q, v or tau (in that order) or, when |q - q_ref| exceeds the limit, the
+ * joint with the largest excess, as the status it returns and *joint */
+static inline int tarek_divergence(const double *q, const double *v, const double *tau, const double *q_ref,
+                                   double limit, long long *joint) {
+  double dd = 0.0;
+  for (int i = 0; i < TAREK_N; ++i) { double d = q[i] - q_ref[i]; dd += d * d; }
+  if (dd <= limit * limit) return TAREK_STATUS_OK;
+  const double *vecs[3] = {q, v, tau};
+  const int codes[3] = {TAREK_STATUS_Q_NOT_FINITE, TAREK_STATUS_V_NOT_FINITE, TAREK_STATUS_TAU_NOT_FINITE};
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < TAREK_N; ++i)
+      if (!isfinite(vecs[c][i])) { *joint = i; return codes[c]; }
+  int worst = -1;
+  double largest = -1.0;
+  for (int i = 0; i < TAREK_N; ++i) {
+    double e = fabs(q[i] - q_ref[i]);
+    if (e > limit && e > largest) { largest = e; worst = i; }
+  }
+  if (worst < 0) return TAREK_STATUS_OK;
+  *joint = worst;
+  return TAREK_STATUS_ERROR_LIMIT;
 }
 
 /* One pipeline step: control(t, q_meas, v_meas, x, p, reference) -> (tau, x_next, record), with
