@@ -16,22 +16,27 @@ int tarek_plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, 
   return 0;
 }
 
+int tarek_plant_segment(tarek_workspace *ws, const tarek_plant_segments *segs, long long plant_step,
+                        tarek_plant_run *run) {
+  while (run->segment + 1 < segs->n_segments && segs->segment_start[run->segment + 1] <= plant_step) ++run->segment;
+  while (run->segment > 0 && segs->segment_start[run->segment] > plant_step) --run->segment;
+  if (run->terms_segment == run->segment) return 0;
+  ws->arg[TAREK_PLANT_TERMS_IN_PI] = segs->segment_pi + (size_t)run->segment * TAREK_NPI;
+  ws->arg[TAREK_PLANT_TERMS_IN_FP] = segs->plant_p;
+  ws->arg[TAREK_PLANT_TERMS_IN_DISTURBANCE] = segs->segment_disturbance + (size_t)run->segment * TAREK_N;
+  ws->res[TAREK_PLANT_TERMS_OUT_TERMS] = run->terms;
+  if (plant_terms(ws->arg, ws->res, ws->iw, ws->w, 0)) return -1;
+  run->terms_segment = run->segment;
+  return 1;
+}
+
 int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
                         const double *tau, long long first_step, int steps, tarek_plant_run *run) {
   long long plant_step = first_step;
   for (int j = 0; j < steps; ++j, ++plant_step) {
-    while (run->segment + 1 < segs->n_segments && segs->segment_start[run->segment + 1] <= plant_step) ++run->segment;
-    while (run->segment > 0 && segs->segment_start[run->segment] > plant_step) --run->segment;
+    if (tarek_plant_segment(ws, segs, plant_step, run) < 0) return 1;
     const double *pi = segs->segment_pi + (size_t)run->segment * TAREK_NPI;
     const double *disturbance = segs->segment_disturbance + (size_t)run->segment * TAREK_N;
-    if (run->terms_segment != run->segment) {
-      ws->arg[TAREK_PLANT_TERMS_IN_PI] = pi;
-      ws->arg[TAREK_PLANT_TERMS_IN_FP] = segs->plant_p;
-      ws->arg[TAREK_PLANT_TERMS_IN_DISTURBANCE] = disturbance;
-      ws->res[TAREK_PLANT_TERMS_OUT_TERMS] = run->terms;
-      if (plant_terms(ws->arg, ws->res, ws->iw, ws->w, 0)) return 1;
-      run->terms_segment = run->segment;
-    }
     ws->arg[TAREK_PLANT_IN_Q] = q;
     ws->arg[TAREK_PLANT_IN_V] = v;
     ws->arg[TAREK_PLANT_IN_TAU] = tau;

@@ -12,7 +12,8 @@
 
 int control_lanes(const tarek_lane **arg, tarek_lane **res, tarek_workspace *ws);
 int plant_lanes(const tarek_lane **arg, tarek_lane **res, tarek_workspace *ws);
-int tarek_lanes_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+extern const int tarek_lane_call_count;         /* the scalar functions the lane functions call */
+extern const tarek_work_fn tarek_lane_call_work[]; /* their work sizes */
 
 typedef struct {
   tarek_lane q[TAREK_N], v[TAREK_N], qm[TAREK_N], vm[TAREK_N], tau[TAREK_N], q1[TAREK_N], v1[TAREK_N];
@@ -20,30 +21,22 @@ typedef struct {
   tarek_lane record[TAREK_RECORD_SIZE], reference[TAREK_REFERENCE_SIZE], p[TAREK_PARAMETERS_SIZE + 1];
   tarek_lane pi[TAREK_NPI], fp[TAREK_PLANT_PARAMETERS_SIZE + 1], disturbance[TAREK_N];
   tarek_lane terms[TAREK_PLANT_TERMS_SIZE + 1], t;
-  int segment[TAREK_LANES], terms_segment[TAREK_LANES], active[TAREK_LANES];
-  double scalar_terms[TAREK_PLANT_TERMS_SIZE + 1];
+  int active[TAREK_LANES];
+  tarek_plant_run plant[TAREK_LANES]; /* each run's segment and parameter terms (loop.h) */
 } tarek_lane_buffers;
 
-/* lane l's event segment at plant step `step`, its inertias, disturbance and parameter terms in
- * its lane when the segment changed (advance.c's search and plant_terms, for one lane) */
+/* lane l's event segment at plant step `step` (advance.c's tarek_plant_segment on the lane's own
+ * run state): its inertias, disturbance and parameter terms into its lane when it changed */
 static int tarek_lane_segment(tarek_workspace *ws, tarek_lane_buffers *b, const tarek_plant_segments *segs, int l,
                               long long step) {
-  int s = b->segment[l];
-  while (s + 1 < segs->n_segments && segs->segment_start[s + 1] <= step) ++s;
-  while (s > 0 && segs->segment_start[s] > step) --s;
-  b->segment[l] = s;
-  if (b->terms_segment[l] == s) return 0;
-  const double *pi = segs->segment_pi + (size_t)s * TAREK_NPI;
-  const double *disturbance = segs->segment_disturbance + (size_t)s * TAREK_N;
+  tarek_plant_run *run = b->plant + l;
+  int changed = tarek_plant_segment(ws, segs, step, run);
+  if (changed <= 0) return changed < 0;
+  const double *pi = segs->segment_pi + (size_t)run->segment * TAREK_NPI;
+  const double *disturbance = segs->segment_disturbance + (size_t)run->segment * TAREK_N;
   for (int i = 0; i < TAREK_NPI; ++i) b->pi[i][l] = pi[i];
   for (int i = 0; i < TAREK_N; ++i) b->disturbance[i][l] = disturbance[i];
-  ws->arg[TAREK_PLANT_TERMS_IN_PI] = pi;
-  ws->arg[TAREK_PLANT_TERMS_IN_FP] = segs->plant_p;
-  ws->arg[TAREK_PLANT_TERMS_IN_DISTURBANCE] = disturbance;
-  ws->res[TAREK_PLANT_TERMS_OUT_TERMS] = b->scalar_terms;
-  if (plant_terms(ws->arg, ws->res, ws->iw, ws->w, 0)) return 1;
-  for (int i = 0; i < TAREK_PLANT_TERMS_SIZE; ++i) b->terms[i][l] = b->scalar_terms[i];
-  b->terms_segment[l] = s;
+  for (int i = 0; i < TAREK_PLANT_TERMS_SIZE; ++i) b->terms[i][l] = run->terms[i];
   return 0;
 }
 
@@ -70,8 +63,10 @@ static void tarek_lane_store(const tarek_lane_buffers *b, int l, tarek_run_args 
 TAREK_EXPORT int tarek_run_lanes(tarek_run_args *runs, int count) {
   if (count < 1 || count > TAREK_LANES) return 1;
   tarek_workspace ws = {0, 0, 0, 0};
-  tarek_work_fn fns[3] = {control_work, tarek_plant_work, tarek_lanes_work};
-  if (tarek_allocate(&ws, fns, 3)) return 1;
+  tarek_work_fn fns[4] = {control_work, tarek_plant_work}; /* and the calls': one per lane function at most */
+  int functions = 2;
+  for (int c = 0; c < tarek_lane_call_count; ++c) fns[functions++] = tarek_lane_call_work[c];
+  if (tarek_allocate(&ws, fns, functions)) return 1;
   void *memory = malloc(sizeof(tarek_lane_buffers) + 64);
   if (!memory) { tarek_release(&ws); return 1; }
   tarek_lane_buffers *b = (tarek_lane_buffers *)(((uintptr_t)memory + 63) & ~(uintptr_t)63);
@@ -83,13 +78,12 @@ TAREK_EXPORT int tarek_run_lanes(tarek_run_args *runs, int count) {
     for (int i = 0; i < TAREK_STATE_SIZE; ++i) b->x[i][l] = a->x[i];
     for (int i = 0; i < TAREK_PARAMETERS_SIZE; ++i) b->p[i][l] = a->p[i];
     for (int i = 0; i < TAREK_PLANT_PARAMETERS_SIZE; ++i) b->fp[i][l] = a->plant.plant_p[i];
-    b->segment[l] = 0;
-    b->terms_segment[l] = -1;
+    tarek_plant_run_start(b->plant + l);
     b->active[l] = l < count;
   }
   for (int l = 0; l < count; ++l) { runs[l].rows = 0; runs[l].status = TAREK_STATUS_OK; runs[l].joint = 0; }
   const tarek_lane *control_in[6], *plant_in[7];
-  tarek_lane *control_out[3] = {b->tau, b->x1, b->record}, *plant_out[2] = {b->q1, b->v1};
+  tarek_lane *control_out[3], *plant_out[2];
   control_in[TAREK_CONTROL_IN_T] = &b->t;
   control_in[TAREK_CONTROL_IN_Q_MEAS] = b->qm;
   control_in[TAREK_CONTROL_IN_V_MEAS] = b->vm;

@@ -63,6 +63,12 @@ int tarek_control_step(tarek_workspace *ws, double t, const double *q_meas, cons
  * plant; mujoco.c: none), for tarek_allocate. */
 int tarek_plant_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 
+/* The event segment in force at plant step `plant_step` into run->segment, and its parameter
+ * terms into run->terms when the segment changed (advance.c). Returns 0 (the same segment), 1
+ * (new terms) or -1 (plant_terms failed). */
+int tarek_plant_segment(tarek_workspace *ws, const tarek_plant_segments *segs, long long plant_step,
+                        tarek_plant_run *run);
+
 /* `steps` RK4 plant steps from plant step `first_step` holding tau: q, v in place; `run` is the
  * run's state (above). Returns 0 on success. */
 int tarek_advance_steps(tarek_workspace *ws, const tarek_plant_segments *segs, double *q, double *v,
