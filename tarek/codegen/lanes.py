@@ -260,7 +260,7 @@ class LaneLoop:
         ``(rows, state_rows, control_rows, status, joint)`` as :meth:`ClosedLoop.run
         <tarek.codegen.loop.ClosedLoop.run>` does, and the wall seconds of the call."""
         from tarek.blocks.layout import loop_row_layout
-        from tarek.codegen.loop import segments_struct
+        from tarek.codegen.loop import run_arguments
 
         if not 1 <= len(runs) <= LANES:
             raise ValueError(f"1 to {LANES} runs per call, got {len(runs)}")
@@ -270,20 +270,12 @@ class LaneLoop:
         rows = []
         row_size, record_size = loop_row_layout(self.pipeline.n).size, self.pipeline.record_layout.size
         for a, run in zip(args, runs, strict=True):
-            q, v = np.array(run.q0, float), np.array(run.v0, float)
-            x = np.array(run.context.state, float)
-            p = np.ascontiguousarray(run.context.parameters.vector(), dtype=float)
+            keep += run_arguments(a, self.pipeline, run.plant, run.context, run.q0, run.v0, run.max_error)
             noise = np.ascontiguousarray(run.noise, dtype=float)
             state_rows, control_rows = np.empty((steps, row_size)), np.empty((steps, record_size))
-            starts, pis, disturbances = run.plant.segments()
-            segments, arrays = segments_struct(starts, pis, disturbances, run.plant.step_parameters())
-            a.k0, a.steps, a.substeps = 0, steps, int(round(self.pipeline.dt / run.plant.dt))
-            a.T, a.max_error = self.pipeline.dt, run.max_error
-            a.p, a.q, a.v = p.ctypes.data, q.ctypes.data, v.ctypes.data
-            a.x = x.ctypes.data if x.size else None
-            a.noise, a.plant = noise.ctypes.data, segments
+            a.steps, a.noise = steps, noise.ctypes.data
             a.rec_state, a.rec_control = state_rows.ctypes.data, control_rows.ctypes.data
-            keep += [q, v, x, p, noise, arrays]
+            keep.append(noise)
             rows.append((state_rows, control_rows))
         start = time.perf_counter()
         failed = self._lib.tarek_run_lanes(args, len(runs))

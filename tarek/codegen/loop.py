@@ -52,6 +52,7 @@ __all__ = [
     "BACKENDS",
     "compile_functions",
     "resolve_backend",
+    "run_arguments",
 ]
 
 BACKENDS = ("compiled", "vm")
@@ -233,6 +234,23 @@ def segments_struct(
     return _PlantSegments(len(starts), *(a.ctypes.data for a in arrays)), arrays
 
 
+def run_arguments(args: ctypes.Structure, pipeline, plant, context, q0, v0, max_error: float) -> list[np.ndarray]:
+    """Fill what a run's ``tarek_run_args`` ``args`` holds for the whole run (the period, the plant
+    steps per control step, the divergence limit, the pipeline's parameters and state from
+    ``context``, the initial q and v, the plant's segments) and return the arrays it points into
+    (the caller keeps them alive while it is used; q, v and x are written back at the end)."""
+    q, v = np.array(q0, float), np.array(v0, float)
+    x = np.array(context.state, float)
+    p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
+    starts, pis, disturbances = plant.segments()
+    args.plant, arrays = segments_struct(starts, pis, disturbances, plant.step_parameters())
+    args.k0, args.steps, args.substeps = 0, 0, int(round(pipeline.dt / plant.dt))
+    args.T, args.max_error = pipeline.dt, max_error
+    args.p, args.q, args.v = p.ctypes.data, q.ctypes.data, v.ctypes.data
+    args.x = x.ctypes.data if x.size else None
+    return [q, v, x, p, *arrays]
+
+
 #: control steps per generated call without a progress bar: Ctrl-C is seen between calls (a
 #: Panda EKF + SMFC step takes about 50 us: under a second), one call for most runs of a sweep
 CHUNK_STEPS = 10_000
@@ -299,27 +317,12 @@ class ClosedLoop:
         (rows, record layout) arrays, how the run ended and the 0-based joint of a divergence.
         """
         context = self.pipeline.new_context() if context is None else context
-        q, v = np.array(q0, float), np.array(v0, float)
-        x = np.array(context.state, float)
         noise = np.ascontiguousarray(noise, dtype=float)
         state_rows = np.empty((steps, self.row.size))
         control_rows = np.empty((steps, self.record.size))
-        p = np.ascontiguousarray(context.parameters.vector(), dtype=float)
-        starts, pis, disturbances = self.plant.segments()
-        segments, arrays = segments_struct(starts, pis, disturbances, self.plant.step_parameters())
+        args = _RunArgs()
+        arrays = run_arguments(args, self.pipeline, self.plant, context, q0, v0, max_error)
         engine_args, engine_arrays = (None, []) if self.engine is None else self.engine.arguments()
-        args = _RunArgs(
-            k0=0,
-            steps=0,
-            substeps=int(round(self.pipeline.dt / self.plant.dt)),
-            T=self.pipeline.dt,
-            max_error=max_error,
-            p=p.ctypes.data,
-            q=q.ctypes.data,
-            v=v.ctypes.data,
-            x=x.ctypes.data if x.size else None,
-            plant=segments,
-        )
         with interrupt_requested(interruptible) as stop:  # before the bar: a Ctrl-C once it shows stops the loop
             bar = progress_bar(steps, progress, leave=False)
             chunk = CHUNK_STEPS if bar is None else max(1, steps // 50)
