@@ -40,6 +40,7 @@ __all__ = [
     "simulate",
     "check_divergence",
     "compiled_result",
+    "control_steps",
     "noise_rows",
     "run_start",
     "SteppedPlant",
