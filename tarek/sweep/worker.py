@@ -252,7 +252,7 @@ def run_batch(topic: str, runs: list[tuple[int, ExperimentConfig, Path]], togeth
         if isinstance(prepared, dict):  # a row already: the run failed before its simulation
             finished([prepared])
         elif key is None:
-            finished([_simulated(index, prepared, prepared.run, begun)])
+            finished([_simulated(index, prepared, begun)])
         else:
             group.append((index, prepared, time.perf_counter() - begun))
             group_key = key
@@ -269,7 +269,7 @@ def _run_one(state: WorkerState, index: int, config: ExperimentConfig, file: Pat
     """The row of one run simulated alone."""
     begun = time.perf_counter()
     prepared = _prepare(state, index, config, file)
-    return prepared if isinstance(prepared, dict) else _simulated(index, prepared, prepared.run, begun)
+    return prepared if isinstance(prepared, dict) else _simulated(index, prepared, begun)
 
 
 def _prepare(state: WorkerState, index: int, config: ExperimentConfig, file: Path):
@@ -314,13 +314,13 @@ def _failure(index: int, exc: Exception) -> dict:
     return {"run": index, "status": "failed", "message": f"{type(exc).__name__}: {exc}"}
 
 
-def _simulated(index: int, experiment, simulate, begun: float, spent: float = 0.0) -> dict:
-    """The row of ``experiment`` simulated by ``simulate()``; ``run_time_s`` counts from ``begun``
-    plus ``spent`` (a group's share)."""
+def _simulated(index: int, experiment, begun: float, result=None, spent: float = 0.0) -> dict:
+    """The row of ``experiment``: its ``result`` (simulated together with others), or run now;
+    ``run_time_s`` counts from ``begun`` plus ``spent`` (a group's share)."""
     from tarek.outputs.metrics import summarize
 
     try:
-        summary = summarize(simulate(), experiment)
+        summary = summarize(experiment.run() if result is None else result, experiment)
     except Exception as exc:
         return _failure(index, exc)
     return {"run": index, **row_of(summary), "run_time_s": time.perf_counter() - begun + spent}
@@ -350,12 +350,10 @@ def _run_group(group: list) -> list[dict]:
         else:
             share = (time.perf_counter() - begun) / len(group)
             return [
-                _simulated(index, experiment, lambda r=result: r, time.perf_counter(), spent + share)
+                _simulated(index, experiment, time.perf_counter(), result, spent + share)
                 for (index, experiment, spent), result in zip(group, results, strict=True)
             ]
-    return [
-        _simulated(index, experiment, experiment.run, time.perf_counter(), spent) for index, experiment, spent in group
-    ]
+    return [_simulated(index, experiment, time.perf_counter(), spent=spent) for index, experiment, spent in group]
 
 
 def code_structure(config: ExperimentConfig) -> str:
